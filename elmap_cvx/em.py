@@ -27,10 +27,10 @@ import numpy as np
 
 from . import solvers as solver_registry
 from .constraints import ConstraintSet, ViaPoint, compile_constraints, insert_soft, via_point_residuals
-from .estep import NearestNodes
+from .estep import nearest_nodes
 from .demonstration import DemoLike, as_demonstrations, common_length, interleave
 from .initialisation import initial_nodes
-from .model import ElasticMap, EnergyTerms, cluster_sums, energy_terms
+from .model import ElasticMap, EnergyTerms, cluster_sums
 from .weights import data_weights
 
 STOP_RULES = ("assignment", "movement")
@@ -150,7 +150,7 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
 
     problem = solver_registry.MStepProblem(emap.stiffness_band(), dim, hard_set, dict(solver_options or {}))
     m_solver = solver_registry.get(solver)(problem)
-    e_step = NearestNodes(G)
+    e_step = nearest_nodes(G)
     timings = {"setup": time.perf_counter() - t_start, "e_step": 0.0, "m_step": 0.0}
 
     def timed_e_step(Y):
@@ -179,7 +179,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
                 f"solver {solver!r} returned {'non-finite nodes' if Y_new.shape == Y.shape else 'shape ' + str(Y_new.shape)}"
                 f" at iteration {iterations + 1}")
         iterations += 1
-        moved = float(np.sqrt(np.max(np.sum((Y_new - Y) ** 2, axis=1))))
+        if stop == "movement":
+            moved = float(np.sqrt(np.max(np.sum((Y_new - Y) ** 2, axis=1))))
         Y = Y_new
         new_assignment, dist = timed_e_step(Y)
         energies.append(total_energy(Y, dist))
@@ -202,7 +203,9 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     return Reproduction(
         nodes=Y, assignment=assignment, iterations=iterations, energies=np.array(energies),
         converged=stop_reason in STOP_RULES, stop_reason=stop_reason,
-        energy=energy_terms(emap, Y, G, w, assignment), data=G, weights=w, initial_nodes=Y0,
+        # U_Y from the E-step's exact distances (assignment is the nearest-node one of Y)
+        energy=EnergyTerms(float(np.dot(w, dist * dist) / b), emap.stretching_energy(Y), emap.bending_energy(Y)),
+        data=G, weights=w, initial_nodes=Y0,
         elastic_map=emap, solver=solver, constraints=constraints,
         constraint_residuals=via_point_residuals(Y, constraints), hard_constraints=hard_set,
         timings=timings)

@@ -115,17 +115,6 @@ class NearestNodes:
                 acc += t
         return np.sqrt(acc, out=acc)
 
-    def _rowdist(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-        """exact distances between data rows i and j (j of i's shape, or with leading axes more)."""
-        if self._g is not None:
-            t = self._g.take(j)
-            t -= self._g.take(i)
-            return np.abs(t)
-        r = self.G[j]
-        r -= self.G[i]
-        r *= r
-        return np.sqrt(r.sum(-1))
-
     # -- full searches -----------------------------------------------------------------------------
     def _tree(self, Y: np.ndarray) -> cKDTree:
         if self._tree_cache is None:
@@ -205,39 +194,9 @@ class NearestNodes:
 
     # -- first call ----------------------------------------------------------------------------------
     def _representatives(self) -> None:
-        """Representative rows for the first search.
-
-        The rows are taken as m interleaved time series (m found as the lag 1..16 between the most
-        similar rows: several demonstrations are stacked that way), the rows of every _STRIDE-th
-        time step represent the rows of their series at the time steps around it."""
-        M, s = self.M, _STRIDE
-        probe = np.arange(0, M - 16, max(1, (M - 16) // 64))
-        lags = np.arange(1, 17)[:, None]
-        score = self._rowdist(probe, probe + lags).sum(1) if probe.size else np.zeros(16)
-        m = int(np.flatnonzero(score <= 1.5 * score.min())[0]) + 1
-        if m == 1:
-            reps = np.arange(0, M, s)
-            rep_of = self._rows + s // 2
-            rep_of //= s
-            np.minimum(rep_of, reps.size - 1, out=rep_of)
-            rep = rep_of * s
-        else:
-            t, r = np.divmod(self._rows, m)
-            rep = t + s // 2
-            rep //= s
-            rep *= s * m
-            rep += r
-            late = rep >= M
-            rep[late] = (t[late] // s) * (s * m) + r[late]
-            reps = np.flatnonzero((t % s) == 0)
-            inv = np.zeros(M, dtype=np.intp)
-            inv[reps] = np.arange(reps.size)
-            rep_of = inv.take(rep)
-        self._reps = reps
-        self._rep_pts = self.G[reps]
-        self._rep_of = rep_of
-        self._rep_e = self._rowdist(self._rows, rep)
-        self._rep_e *= _INFLATE
+        """Representative rows for the first search (see :func:`representatives`)."""
+        self._reps, self._rep_of, self._rep_e = representatives(self.G)
+        self._rep_pts = self.G[self._reps]
 
     def _start(self, Y: np.ndarray, Yp: np.ndarray) -> None:
         """the first search (or one after a change of N): nearest nodes, anchors and bounds."""
@@ -401,3 +360,80 @@ class NearestNodes:
                 B[:, fb] = self._bounds_full(fD, ffar)
         self.u = u
         return p - W, u.copy()
+
+
+def representatives(G: np.ndarray, stride: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Representative rows of the data G (M, d) for the first search: (reps, rep_of, rep_e).
+
+    The rows are taken as m interleaved time series (m found as the lag 1..16 between the most similar
+    rows: several demonstrations are stacked that way); the rows of every ``stride``-th time step
+    (default _STRIDE) represent the rows of their series at the time steps around it. reps: the
+    representative rows; rep_of (M,): index into reps of each row's representative; rep_e (M,):
+    ||g_j - g_rep(j)||, inflated against rounding."""
+    G = np.asarray(G, dtype=float)
+    M, s = G.shape[0], stride or _STRIDE
+    rows = np.arange(M)
+
+    d = G.shape[1]
+    if d <= 2:
+        g = np.ascontiguousarray(G).view(complex)[:, 0] if d == 2 else G[:, 0]
+
+        def rowdist(i, j):          # |complex| is hypot: no overflow or underflow
+            t = g.take(j)
+            t -= g.take(i)
+            return np.abs(t)
+    else:
+        cols = [np.ascontiguousarray(G[:, k]) for k in range(d)]
+
+        def rowdist(i, j):
+            big, acc = 0.0, 0.0
+            for gk in cols:
+                t = np.abs(gk.take(j) - gk.take(i))
+                big = np.maximum(big, t)
+                acc = acc + t * t
+            e = np.sqrt(acc)
+            # where the squares underflowed, sqrt(d) max |t| still bounds the norm from above
+            return np.where(e < big, np.sqrt(d) * big, e)
+
+    probe = np.arange(0, M - 16, max(1, (M - 16) // 64))
+    lags = np.arange(1, 17)[:, None]
+    score = rowdist(probe, probe + lags).sum(1) if probe.size else np.zeros(16)
+    m = int(np.flatnonzero(score <= 1.5 * score.min())[0]) + 1
+    if m == 1:
+        reps = np.arange(0, M, s)
+        rep_of = rows + s // 2
+        rep_of //= s
+        np.minimum(rep_of, reps.size - 1, out=rep_of)
+        rep = rep_of * s
+    else:
+        t, r = np.divmod(rows, m)
+        rep = t + s // 2
+        rep //= s
+        rep *= s * m
+        rep += r
+        late = rep >= M
+        rep[late] = (t[late] // s) * (s * m) + r[late]
+        reps = np.flatnonzero((t % s) == 0)
+        inv = np.zeros(M, dtype=np.intp)
+        inv[reps] = np.arange(reps.size)
+        rep_of = inv.take(rep)
+    rep_e = rowdist(rows, rep)
+    rep_e *= _INFLATE
+    return reps, rep_of, rep_e
+
+
+def nearest_nodes(G: np.ndarray, window: int = _WINDOW, backend: str = "auto"):
+    """The E-step object for the data G (M, d): ``backend`` "compiled" (:mod:`elmap_cvx.compiled`,
+    needs Numba), "numpy" (:class:`NearestNodes`) or "auto" (compiled where Numba is installed and
+    the data lie within its range, |g| < 1e100, and ``compiled.ENABLED``). Both give the same exact
+    assignment."""
+    if backend not in ("auto", "compiled", "numpy"):
+        raise ValueError(f"backend must be 'auto', 'compiled' or 'numpy', got {backend!r}")
+    if backend != "numpy":
+        from . import compiled
+        if backend == "compiled" and not compiled.AVAILABLE:
+            raise ImportError("the compiled E-step needs numba: pip install numba")
+        G_arr = np.asarray(G, dtype=float)
+        if backend == "compiled" or (compiled.ENABLED and compiled._safe(G_arr)):
+            return compiled.CompiledNearestNodes(G_arr, window)
+    return NearestNodes(G, window)

@@ -130,7 +130,11 @@ class ElasticMap:
         return float(np.sum(self.lam * np.sum(np.diff(Y, axis=0) ** 2, axis=1)))
 
     def internal_energy(self, Y: np.ndarray) -> float:
-        """U_E + U_R of eqs. (2)-(3) in one pass over the differences [data units^2]."""
+        """U_E + U_R of eqs. (2)-(3) in one pass over the differences [data units^2] (compiled where
+        Numba is installed)."""
+        compiled = _compiled()
+        if compiled is not None:
+            return compiled.internal_energy(Y, self.lam, self.mu)
         d1 = Y[1:] - Y[:-1]
         energy = float(np.dot(self.lam, np.einsum("ij,ij->i", d1, d1)))
         if self.n_nodes >= 3:
@@ -172,11 +176,27 @@ def energy_terms(emap: ElasticMap, Y: np.ndarray, G: np.ndarray, w: np.ndarray,
                        emap.stretching_energy(Y), emap.bending_energy(Y))
 
 
+def _compiled():
+    """:mod:`elmap_cvx.compiled` if Numba is installed and the kernels are enabled, else None."""
+    global _COMPILED
+    if _COMPILED is None:
+        from . import compiled   # imported on first use: Numba takes ~0.3 s to import
+        _COMPILED = compiled
+    return _COMPILED if _COMPILED.ENABLED else None
+
+
+_COMPILED = None
+
+
 def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray, n_nodes: int,
                  wG: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """V_ii = sum_{j in K_i} w_j (N,) and C_i = sum_{j in K_i} w_j g_j (N, d); empty clusters give 0.
 
-    ``wG`` = G * w[:, None] may be passed in when it is reused across EM iterations."""
+    ``wG`` = G * w[:, None] may be passed in when it is reused across EM iterations. With Numba
+    installed the sums run compiled (:mod:`elmap_cvx.compiled`, the same sums in the same order)."""
+    compiled = _compiled()
+    if compiled is not None:
+        return compiled.cluster_sums(G, w, assignment, n_nodes)
     d = G.shape[1]
     V = np.bincount(assignment, weights=w, minlength=n_nodes)
     if wG is None:

@@ -1,4 +1,6 @@
-"""The incremental E-step against a brute-force nearest-node search, over many node movements."""
+"""The incremental E-step (NumPy and compiled) against a brute-force nearest-node search, over many node movements."""
+import os
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -7,11 +9,23 @@ from hypothesis import strategies as st
 import elmap_cvx as em
 import elmap_cvx.em as em_module
 from elmap_cvx import estep
-from elmap_cvx.estep import NearestNodes
+from elmap_cvx import compiled
+from elmap_cvx.estep import NearestNodes, nearest_nodes
 
 from conftest import wavy_curve
 
 REL = 1e-12
+IMPLEMENTATIONS = {"numpy": NearestNodes, "compiled": compiled.CompiledNearestNodes}
+
+
+@pytest.fixture(params=list(IMPLEMENTATIONS))
+def impl(request):
+    """each test runs with both implementations of the E-step (the compiled one needs numba)."""
+    if request.param == "compiled" and not compiled.AVAILABLE:
+        if os.environ.get("CI") == "true":
+            pytest.fail("numba is a dependency: the compiled E-step must be tested in CI")
+        pytest.skip("numba not installed")
+    return IMPLEMENTATIONS[request.param]
 
 
 def brute(G, Y):
@@ -33,8 +47,8 @@ def assert_exact(G, Y, a, dist):
     np.testing.assert_allclose(dist, mine, rtol=REL, atol=0)
 
 
-def run(G, Ys, **kwargs):
-    e = NearestNodes(G, **kwargs)
+def run(G, Ys, impl=NearestNodes, **kwargs):
+    e = impl(G, **kwargs)
     for Y in Ys:
         a, dist = e(Y)
         assert_exact(G, Y, a, dist)
@@ -100,24 +114,24 @@ def perturbed(Y0, rng, steps, scale):
 
 @pytest.mark.parametrize("d", [1, 2, 3, 7])
 @pytest.mark.parametrize("N", [1, 2, 5, 100])
-def test_random_movements_match_brute_force(d, N):
+def test_random_movements_match_brute_force(d, N, impl):
     rng = np.random.default_rng(1000 * d + N)
     for M in (1, 7, 300, 2000):
         G = curve(M, d, rng) if M > 7 else rng.standard_normal((M, d))
         Y0 = G[rng.integers(0, M, N)] + 0.1 * rng.standard_normal((N, d))
-        run(G, perturbed(Y0, rng, 17, scale=1.0))
+        run(G, perturbed(Y0, rng, 17, scale=1.0), impl=impl)
 
 
 @pytest.mark.parametrize("d", [1, 2, 3, 7])
 @pytest.mark.parametrize("N", [2, 5, 30, 100])
-def test_em_like_sequences_match_brute_force(d, N):
+def test_em_like_sequences_match_brute_force(d, N, impl):
     rng = np.random.default_rng(7 * d + N)
     G = curve(1500, d, rng)
-    run(G, em_like(G, N, rng, 12))
+    run(G, em_like(G, N, rng, 12), impl=impl)
 
 
 @pytest.mark.parametrize("d", [1, 2, 3])
-def test_few_nodes_moving_a_little(d):
+def test_few_nodes_moving_a_little(d, impl):
     """Late EM: most nodes stay exactly where they are and a few move slightly; the distances of
     the points of the moving nodes must follow exactly."""
     rng = np.random.default_rng(d)
@@ -128,11 +142,11 @@ def test_few_nodes_moving_a_little(d):
         s = rng.integers(0, 98)
         Y[s:s + 3] += 1e-3 * rng.standard_normal((3, d))
         Ys.append(Y.copy())
-    run(G, Ys)
+    run(G, Ys, impl=impl)
 
 
 @pytest.mark.parametrize("order", ["time", "random", "reversed", "two-demos", "seven-demos", "fast"])
-def test_data_order_does_not_matter(order):
+def test_data_order_does_not_matter(order, impl):
     rng = np.random.default_rng(3)
     G = wavy_curve(1200, 2, seed=5)
     if order == "random":
@@ -148,84 +162,85 @@ def test_data_order_does_not_matter(order):
         G = np.vstack([np.stack(demos, axis=1).reshape(-1, 2), [[0.0, 0.0], [10.0, 1.0], [5.0, 5.0]]])
     elif order == "fast":            # few rows per node: a row's nearest node is often far from its
         G = wavy_curve(300, 2, seed=5)  # representative's
-    run(G, em_like(G, 80 if order != "fast" else 100, rng, 10))
+    run(G, em_like(G, 80 if order != "fast" else 100, rng, 10), impl=impl)
 
 
 @pytest.mark.parametrize("window", [1, 2, 3, 5])
 @pytest.mark.parametrize("dense", [0, 10**9])
-def test_window_sizes_and_both_full_searches(window, dense, monkeypatch):
+def test_window_sizes_and_both_full_searches(window, dense, monkeypatch, impl):
     """dense = 0 sends every full search to the k-d tree, 10**9 to the dense search."""
     monkeypatch.setattr(estep, "_DENSE", dense)
     rng = np.random.default_rng(window)
     for d in (1, 2, 3):
         G = curve(800, d, rng)
-        run(G, em_like(G, 60, rng, 6) + perturbed(G[::20][:40].copy(), rng, 12, 1.0), window=window)
+        run(G, em_like(G, 60, rng, 6) + perturbed(G[::20][:40].copy(), rng, 12, 1.0), window=window, impl=impl)
 
 
-def test_first_search_through_representatives_falls_back_where_needed(monkeypatch):
+def test_first_search_through_representatives_falls_back_where_needed(monkeypatch, impl):
     """scattered rows make the representatives useless: every row must be searched in full."""
     rng = np.random.default_rng(11)
     G = rng.uniform(-100, 100, size=(1000, 2))
     Y = rng.uniform(-100, 100, size=(100, 2))
-    e = NearestNodes(G)
+    e = impl(G)
     assert_exact(G, Y, *e(Y))
     assert e.queried > 125             # more than the representatives were searched
     for stride in (2, 8, 50):
         monkeypatch.setattr(estep, "_STRIDE", stride)
         Gc = wavy_curve(1000, 2, seed=stride)
-        run(Gc, em_like(Gc, 100, rng, 4))
+        run(Gc, em_like(Gc, 100, rng, 4), impl=impl)
 
 
 @pytest.mark.parametrize("demos", [1, 2, 3])
-def test_first_search_certifies_time_series_from_representatives(demos):
+def test_first_search_certifies_time_series_from_representatives(demos, impl):
     """Rows of demonstrations stacked as em.fit does (interleaved): the first call searches only
     the representatives in full (a count, not a timing)."""
     parts = [wavy_curve(600, 2, seed=k) + [0.0, 6.0 * k] for k in range(demos)]
     parts = [p if k % 2 == 0 else p[::-1] for k, p in enumerate(parts)]    # a polyline through all
     G = np.stack(parts, axis=1).reshape(-1, 2)
     Y = np.vstack([p[::12] for p in parts])
-    e = NearestNodes(G)
+    e = impl(G)
     assert_exact(G, Y, *e(Y))
     assert e.queried <= 0.1 * len(G)
 
 
-def test_refresh_after_many_calls(monkeypatch):
+def test_refresh_after_many_calls(monkeypatch, impl):
     monkeypatch.setattr(estep, "_REFRESH", 3)
+    monkeypatch.setattr(compiled, "_REFRESH", 3)
     rng = np.random.default_rng(5)
     G = wavy_curve(500, 2)
-    run(G, em_like(G, 40, rng, 10))
+    run(G, em_like(G, 40, rng, 10), impl=impl)
 
 
-def test_far_jumps_and_extreme_scales():
+def test_far_jumps_and_extreme_scales(impl):
     rng = np.random.default_rng(2)
     for offset, scale in [(0.0, 1.0), (1e6, 1.0), (0.0, 1e-6), (-3e4, 1e5), (1e8, 1e-3)]:
         G = offset + scale * wavy_curve(600, 2, seed=1)
         Y0 = G[::12][:50].copy()
         Ys = [Y0, Y0 + 1e9 * scale, Y0[::-1].copy(), Y0 + 1e-9 * scale, Y0,
               np.full_like(Y0, offset), Y0 + scale * rng.standard_normal(Y0.shape)]
-        run(G, Ys)
+        run(G, Ys, impl=impl)
 
 
-def test_ties_and_points_on_nodes():
+def test_ties_and_points_on_nodes(impl):
     G = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.0], [2.0, 2.0], [0.5, 1.0]] * 20)
     for Y in (np.array([[0.0, 0.0], [1.0, 0.0]]),            # (0.5, 0) is an exact tie
               np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]]),  # duplicate nodes
               np.zeros((7, 2)),                                # all nodes in one place
               G[:5].copy()):                                   # every point on a node
-        e = NearestNodes(G)
+        e = impl(G)
         for _ in range(3):
             a, dist = e(Y)
             assert_exact(G, Y, a, dist)
             Y = Y.copy()
             Y[0] += 1e-15
-    e = NearestNodes(G)
+    e = impl(G)
     a, dist = e(G[:5])
     np.testing.assert_array_equal(dist, 0.0)
     np.testing.assert_array_equal(a, np.tile(np.arange(5), 20))
 
 
 @pytest.mark.parametrize("d", [1, 2, 3])
-def test_recentred_window_bounds_the_nodes_entering_it(d):
+def test_recentred_window_bounds_the_nodes_entering_it(d, impl):
     """A polyline folded back on itself (window half-width 1, one point at 0): the nearest node moves
     from 2 to 3, the window is re-centred to 2..4, and node 4 (never measured, only bounded by the
     far bound) then becomes the nearest."""
@@ -234,26 +249,26 @@ def test_recentred_window_bounds_the_nodes_entering_it(d):
     Ys = [line([10.0, 5.0, 1.0, 1.2, 2.2]),    # nearest 2; window {1, 2, 3}; far bound 2.2 (node 4)
           line([10.0, 5.0, 2.5, 0.5, 2.2]),    # nearest 3 inside the window: re-centred to {2, 3, 4}
           line([10.0, 5.0, 2.5, 0.5, 0.3])]    # node 4 comes closest
-    e = NearestNodes(G, window=1)
+    e = impl(G, window=1)
     got = [e(Y)[0][0] for Y in Ys]
     assert got == [2, 3, 4]
 
 
-def test_shape_changes_between_calls():
+def test_shape_changes_between_calls(impl):
     rng = np.random.default_rng(4)
     G = wavy_curve(700, 3, seed=4)
-    e = NearestNodes(G)
+    e = impl(G)
     for N in (50, 50, 3, 1, 1, 120, 120, 2):
         Y = G[rng.integers(0, len(G), N)] + 0.2 * rng.standard_normal((N, 3))
         assert_exact(G, Y, *e(Y))
         assert_exact(G, Y + 0.01, *e(Y + 0.01))
 
 
-def test_returned_arrays_are_not_changed_by_later_calls():
+def test_returned_arrays_are_not_changed_by_later_calls(impl):
     rng = np.random.default_rng(6)
     G = wavy_curve(900, 2)
     Ys = em_like(G, 60, rng, 8) + perturbed(G[::15][:60].copy(), rng, 10, 1.0)
-    e = NearestNodes(G)
+    e = impl(G)
     kept = []
     for Y in Ys:
         a, dist = e(Y)
@@ -269,12 +284,12 @@ def test_returned_arrays_are_not_changed_by_later_calls():
     assert_exact(G, Ys[0], *e(Ys[0]))
 
 
-def test_inputs_are_not_modified():
+def test_inputs_are_not_modified(impl):
     rng = np.random.default_rng(8)
     G = wavy_curve(600, 2)
     G0 = G.copy()
     G.flags.writeable = False
-    e = NearestNodes(G)
+    e = impl(G)
     for Y in em_like(G0, 40, rng, 6):
         Y.flags.writeable = False
         Yc = Y.copy()
@@ -283,37 +298,37 @@ def test_inputs_are_not_modified():
     np.testing.assert_array_equal(G, G0)
     # the object keeps its own copy of the data: changing the caller's array later has no effect
     G2 = G0.copy()
-    e2 = NearestNodes(G2)
+    e2 = impl(G2)
     Y = G0[::10].copy()
     e2(Y)
     G2 += 100.0
     assert_exact(G0, Y + 1e-3, *e2(Y + 1e-3))
 
 
-def test_other_input_types():
+def test_other_input_types(impl):
     G = wavy_curve(300, 2)
     Y = G[::10]
     for G_in in (G.tolist(), np.asfortranarray(G), G.astype(np.float32).astype(float)):
-        e = NearestNodes(G_in)
+        e = impl(G_in)
         Gf = np.asarray(G_in, dtype=float)
         for Y_in in (Y.tolist(), np.asfortranarray(Y), Y[::-1], (10 * Y).astype(int)):
             assert_exact(Gf, np.asarray(Y_in, dtype=float), *e(Y_in))
 
 
-def test_empty_data():
-    e = NearestNodes(np.zeros((0, 2)))
+def test_empty_data(impl):
+    e = impl(np.zeros((0, 2)))
     for Y in (np.zeros((3, 2)), np.ones((3, 2)), np.ones((4, 2))):
         a, dist = e(Y)
         assert a.shape == (0,) and dist.shape == (0,)
 
 
-def test_bad_input_raises_and_the_object_recovers():
+def test_bad_input_raises_and_the_object_recovers(impl):
     G = wavy_curve(200, 2)
     with pytest.raises(ValueError, match="finite"):
-        NearestNodes(np.array([[0.0, np.nan]]))
+        impl(np.array([[0.0, np.nan]]))
     with pytest.raises(ValueError, match="shape"):
-        NearestNodes(np.zeros(5))
-    e = NearestNodes(G)
+        impl(np.zeros(5))
+    e = impl(G)
     Y = G[::10].copy()
     assert_exact(G, Y, *e(Y))
     for bad in (np.zeros((5, 3)), np.zeros(5), np.zeros((0, 2))):
@@ -330,26 +345,90 @@ def test_bad_input_raises_and_the_object_recovers():
     assert_exact(G, Y, *e(Y))
 
 
-class _Checked(NearestNodes):
-    """NearestNodes that checks every call of a real fit against brute force."""
-    calls = 0
+def _checked(cls):
+    """an E-step class that checks every call of a real fit against brute force."""
+    class Checked(cls):
+        calls = 0
 
-    def __call__(self, Y):
-        a, dist = super().__call__(Y)
-        assert_exact(self.G, np.asarray(Y), a, dist)
-        type(self).calls += 1
-        return a, dist
+        def __call__(self, Y):
+            a, dist = super().__call__(Y)
+            assert_exact(self.G, np.asarray(Y), a, dist)
+            type(self).calls += 1
+            return a, dist
+    return Checked
 
 
 @pytest.mark.parametrize("d, N, init", [(2, 100, "distance"), (2, 30, "naive"), (3, 40, "distance"),
                                         (1, 15, "naive")])
-def test_every_e_step_of_a_fit_is_exact(d, N, init, monkeypatch):
-    monkeypatch.setattr(em_module, "NearestNodes", _Checked)
-    _Checked.calls = 0
+def test_every_e_step_of_a_fit_is_exact(d, N, init, impl, monkeypatch):
+    checked = _checked(impl)
+    monkeypatch.setattr(em_module, "nearest_nodes", lambda G: checked(G))
     X = wavy_curve(1000, d, seed=N)
     rep = em.fit(X, n_nodes=N, lam=0.01, mu=0.001, init=init)
-    assert _Checked.calls == rep.iterations + 1 >= 3
+    assert checked.calls == rep.iterations + 1 >= 3
     assert_exact(rep.data, rep.nodes, rep.assignment, np.linalg.norm(rep.data - rep.nodes[rep.assignment], axis=1))
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 5])
+def test_compiled_and_numpy_fits_agree(d):
+    """the compiled kernels (E-step, cluster sums, internal energy) give the NumPy fit, node for node."""
+    if not compiled.AVAILABLE:
+        pytest.skip("numba not installed")
+    X = wavy_curve(1000, d, seed=3)
+    fast = em.fit(X, n_nodes=80)
+    with compiled.disabled():
+        assert not compiled.ENABLED
+        slow = em.fit(X, n_nodes=80)
+    assert compiled.ENABLED
+    np.testing.assert_array_equal(fast.assignment, slow.assignment)
+    np.testing.assert_allclose(fast.nodes, slow.nodes, rtol=0, atol=1e-12 * np.ptp(X))
+    assert fast.iterations == slow.iterations and fast.stop_reason == slow.stop_reason
+    np.testing.assert_allclose(fast.energies, slow.energies, rtol=1e-12)
+    assert fast.energy.total == pytest.approx(slow.energy.total, rel=1e-12)
+
+
+def test_factory_picks_the_backend():
+    G = wavy_curve(300, 2)
+    assert isinstance(nearest_nodes(G, backend="numpy"), NearestNodes)
+    with compiled.disabled():
+        assert isinstance(nearest_nodes(G), NearestNodes)
+    if compiled.AVAILABLE:
+        assert isinstance(nearest_nodes(G), compiled.CompiledNearestNodes)
+        assert isinstance(nearest_nodes(G, backend="compiled"), compiled.CompiledNearestNodes)
+    # beyond 1e100 the squares could overflow: the NumPy version takes over, still exact
+    huge = 1e120 * G
+    e = nearest_nodes(huge)
+    assert isinstance(e, NearestNodes)
+    assert_exact(huge, huge[::10], *e(huge[::10]))
+    with pytest.raises(ValueError, match="backend"):
+        nearest_nodes(G, backend="fast")
+
+
+def test_compiled_hands_huge_nodes_to_numpy():
+    if not compiled.AVAILABLE:
+        pytest.skip("numba not installed")
+    G = wavy_curve(300, 2)
+    e = compiled.CompiledNearestNodes(G)
+    for Y in (G[::10], 1e150 * G[::10], G[::10] + 0.01, G[::10] + 0.02):
+        assert_exact(G, Y, *e(Y))
+    with pytest.raises(ValueError, match="1e"):
+        compiled.CompiledNearestNodes(1e120 * G)
+
+
+def test_compiled_cluster_sums_equal_bincount():
+    if not compiled.AVAILABLE:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(0)
+    G, w = rng.standard_normal((500, 3)), rng.uniform(0, 2, 500)
+    a = rng.integers(0, 40, 500)
+    V, C = compiled.cluster_sums(G, w, a, 40)
+    np.testing.assert_array_equal(V, np.bincount(a, weights=w, minlength=40))
+    for k in range(3):
+        np.testing.assert_array_equal(C[:, k], np.bincount(a, weights=w * G[:, k], minlength=40))
+    with pytest.raises(ValueError, match="outside"):
+        compiled.cluster_sums(G, w, np.full(500, 40), 40)
+    with pytest.raises(ValueError, match="match"):
+        compiled.cluster_sums(G, w[:-1], a, 40)
 
 
 @st.composite
@@ -364,9 +443,9 @@ def problems(draw):
     return d, N, M, seed, moves, grid
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(problems())
-def test_hypothesis_sequences(problem):
+def test_hypothesis_sequences(impl, problem):
     d, N, M, seed, moves, grid = problem
     rng = np.random.default_rng(seed)
     if grid:
@@ -375,7 +454,7 @@ def test_hypothesis_sequences(problem):
     else:
         G = np.cumsum(rng.standard_normal((M, d)), axis=0)
         Y = G[rng.integers(0, M, N)] if M else rng.standard_normal((N, d))
-    e = NearestNodes(G, window=int(rng.integers(1, 4)))
+    e = impl(G, window=int(rng.integers(1, 4)))
     assert_exact(G, Y, *e(Y))
     for move in moves:
         Y = Y.copy()

@@ -1,0 +1,381 @@
+"""The inner loop of EM compiled with Numba: the E-step (exact nearest nodes) and the cluster sums.
+
+Why a second implementation: at the paper's sizes (M = 1000, N = 100) the vectorised E-step of
+:mod:`elmap_cvx.estep` spends most of its ~35 us per EM iteration in the fixed cost of some forty NumPy
+calls, not in arithmetic; one compiled pass over the points does the same work in ~12 us, and the
+cluster sums of :func:`elmap_cvx.model.cluster_sums` take 2 us instead of 17 (the internal energy,
+evaluated after every M-step, 1 us instead of 7). The NumPy versions stay
+the reference (the tests hold both to brute force) and the fallback where Numba is missing.
+
+Bounds (Hamerly, SDM 2010, made local along the polyline, as in :mod:`elmap_cvx.estep`). Every data
+point g_j keeps its nearest node p_j, the exact distance u_j = ||g_j - y_{p_j}|| and two lower bounds,
+on the distance to
+
+* ``near`` l_j: the other nodes of the index window p_j - W .. p_j + W,
+* ``far``  f_j: every node outside that window.
+
+After the nodes move by delta_i, l_j -= max_{|i - p_j| <= W} delta_i and f_j -= max_i delta_i
+(triangle inequality) and u_j is recomputed. If u_j < min(l_j, f_j) the nearest node provably stays.
+Otherwise the window is searched exactly; its best node is certified if it is nearer than f_j, and
+the window moves to it (nodes leaving it join ``far`` with their exact distances); failing that, all
+N nodes are searched. Bounds are deflated by a relative 1e-9 and movements inflated by 1e-9, so
+rounding can only cause a re-search, never a wrong node. Searches compare squared distances.
+
+First call: the rows of every 12th time step (:func:`elmap_cvx.estep.representatives`: interleaved
+demonstrations are detected) are searched in full; every other row searches the window of its
+representative r and is certified by f_r - ||g_j - g_r||, else searched in full.
+
+Range: coordinates must stay below 1e100 in magnitude (squares of differences must not overflow):
+:func:`elmap_cvx.estep.nearest_nodes` hands data beyond that to the NumPy version, and a call with
+nodes beyond it is answered by a fresh NumPy search.
+
+The kernels are compiled on first use and cached next to this file (``__pycache__``), so a new
+process loads them in ~0.2 s; :func:`warm_up` does that ahead of timed work.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from typing import Iterator
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - exercised only where numba is not installed
+    numba = None
+
+AVAILABLE = numba is not None
+#: use the compiled kernels where they apply; False (or ``with disabled():``) runs the NumPy versions
+ENABLED = AVAILABLE
+_SLACK = 1e-9
+_DEFLATE = 1.0 - _SLACK
+_INFLATE = 1.0 + _SLACK
+_SAFE = 1e100          # largest coordinate magnitude handled here
+_REFRESH = 1_000_000   # start afresh after this many calls, as the NumPy version
+
+
+def _njit(fn=None, **options):
+    if fn is None:
+        return lambda f: _njit(f, **options)
+    return numba.njit(cache=True, nogil=True, error_model="numpy", **options)(fn) if AVAILABLE else fn
+
+
+@_njit(inline="always")
+def _dist(G, j, Y, i):
+    d = G.shape[1]
+    if d == 2:                   # the common case, unrolled (a loop of unknown length costs 3x)
+        a, b = G[j, 0] - Y[i, 0], G[j, 1] - Y[i, 1]
+        return np.sqrt(a * a + b * b)
+    if d == 3:
+        a, b, c = G[j, 0] - Y[i, 0], G[j, 1] - Y[i, 1], G[j, 2] - Y[i, 2]
+        return np.sqrt(a * a + b * b + c * c)
+    s = 0.0
+    for k in range(d):
+        t = G[j, k] - Y[i, k]
+        s += t * t
+    return np.sqrt(s)
+
+
+@_njit(inline="always")   # numba would otherwise call it, passing both arrays, per candidate
+def _sqdist(G, j, Y, i):
+    """squared distance ||g_j - y_i||^2 (searches compare these: no square root per candidate)."""
+    d = G.shape[1]
+    if d == 2:                   # the common cases, unrolled (a loop of unknown length costs 3x)
+        a, b = G[j, 0] - Y[i, 0], G[j, 1] - Y[i, 1]
+        return a * a + b * b
+    if d == 3:
+        a, b, c = G[j, 0] - Y[i, 0], G[j, 1] - Y[i, 1], G[j, 2] - Y[i, 2]
+        return a * a + b * b + c * c
+    s = 0.0
+    for k in range(d):
+        t = G[j, k] - Y[i, k]
+        s += t * t
+    return s
+
+
+@_njit(inline="always")
+def _full(G, j, Y, W, p, u, ln, lf, buf):
+    """all N nodes for row j: nearest node, and both bounds around it."""
+    N = Y.shape[0]
+    best, arg = np.inf, 0
+    for i in range(N):
+        dd = _sqdist(G, j, Y, i)
+        buf[i] = dd
+        if dd < best:
+            best, arg = dd, i
+    near, far = np.inf, np.inf
+    for i in range(max(0, arg - W), min(N - 1, arg + W) + 1):
+        if i != arg:
+            near = min(near, buf[i])
+    for i in range(0, arg - W):
+        far = min(far, buf[i])
+    for i in range(arg + W + 1, N):
+        far = min(far, buf[i])
+    p[j], u[j], ln[j], lf[j] = arg, np.sqrt(best), np.sqrt(near) * _DEFLATE, np.sqrt(far) * _DEFLATE
+
+
+@_njit(inline="always")
+def _window(G, j, Y, W, anchor, far, p, u, ln, lf, buf):
+    """search the window of ``anchor`` for row j, ``far`` bounding every node outside it; moves the
+    window to the best node. Returns False (nothing written) if the best cannot be certified."""
+    N = Y.shape[0]
+    lo, hi = max(0, anchor - W), min(N - 1, anchor + W)
+    best, arg = np.inf, lo
+    for i in range(lo, hi + 1):
+        dd = _sqdist(G, j, Y, i)
+        buf[i - lo] = dd
+        if dd < best:
+            best, arg = dd, i
+    best = np.sqrt(best)
+    if not best < far:
+        return False
+    lo2, hi2 = max(0, arg - W), min(N - 1, arg + W)
+    near, leave = np.inf, np.inf
+    for i in range(lo, hi + 1):
+        if i != arg:
+            if i < lo2 or i > hi2:
+                leave = min(leave, buf[i - lo])     # leaves the window: joins far
+            else:
+                near = min(near, buf[i - lo])
+    for i in range(lo2, hi2 + 1):                  # enters the window: bounded by far until now
+        if i < lo or i > hi:
+            near = min(near, _sqdist(G, j, Y, i))
+    p[j], u[j], ln[j] = arg, best, np.sqrt(near) * _DEFLATE
+    lf[j] = min(far, np.sqrt(leave) * _DEFLATE)
+    return True
+
+
+@_njit
+def _start(G, Y, W, rep_row, rep_e, is_rep, p, u, ln, lf, buf):
+    """first search; returns the number of rows searched in full."""
+    M = G.shape[0]
+    full = 0
+    for j in range(M):
+        if is_rep[j]:
+            _full(G, j, Y, W, p, u, ln, lf, buf)
+            full += 1
+    for j in range(M):
+        if not is_rep[j]:
+            r = rep_row[j]
+            # the representative's window is centred on its nearest node p_r; lf_r bounds the rest
+            if not _window(G, j, Y, W, p[r], lf[r] - rep_e[j], p, u, ln, lf, buf):
+                _full(G, j, Y, W, p, u, ln, lf, buf)
+                full += 1
+    return full
+
+
+@_njit
+def _update(G, Y, Y_old, W, p, u, ln, lf, buf, delta, dwin):
+    """one call after the nodes moved from Y_old to Y. Returns the number of full searches, or -1 if
+    a movement is not finite (the caller starts afresh)."""
+    M, d = G.shape
+    N = Y.shape[0]
+    top = 0.0
+    for i in range(N):
+        s, m = 0.0, 0.0
+        for k in range(d):
+            t = Y[i, k] - Y_old[i, k]
+            s += t * t
+            m = max(m, abs(t))
+        s = np.sqrt(s)
+        if s < m:                    # the squares underflowed: sqrt(d) max |t| bounds the norm
+            s = np.sqrt(d) * m
+        if not s <= 1e300:
+            return -1
+        delta[i] = s * _INFLATE
+        top = max(top, delta[i])
+    if top == 0.0:
+        return 0
+    for i in range(N):                # the largest movement in the window of each node
+        m = 0.0
+        for k in range(max(0, i - W), min(N - 1, i + W) + 1):
+            m = max(m, delta[k])
+        dwin[i] = m
+    full = 0
+    for j in range(M):
+        pj = p[j]
+        ln[j] -= dwin[pj]
+        lf[j] -= top
+        uj = _dist(G, j, Y, pj)
+        u[j] = uj
+        if uj < ln[j] and uj < lf[j]:
+            continue
+        if not _window(G, j, Y, W, pj, lf[j], p, u, ln, lf, buf):
+            _full(G, j, Y, W, p, u, ln, lf, buf)
+            full += 1
+    return full
+
+
+@_njit
+def _cluster_sums(G, w, assignment, V, C):
+    """V_i = sum_{j in K_i} w_j, C_i = sum_{j in K_i} w_j g_j; False if an index is out of range."""
+    N, d = C.shape
+    for j in range(G.shape[0]):
+        i = assignment[j]
+        if i < 0 or i >= N:
+            return False
+        V[i] += w[j]
+        for k in range(d):
+            C[i, k] += w[j] * G[j, k]
+    return True
+
+
+def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray,
+                 n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """The compiled :func:`elmap_cvx.model.cluster_sums`: V (N,) and C (N, d), sums in data order."""
+    G = np.ascontiguousarray(G, dtype=float)
+    w = np.ascontiguousarray(w, dtype=float)
+    a = np.ascontiguousarray(assignment, dtype=np.intp)
+    if G.ndim != 2 or w.shape != (G.shape[0],) or a.shape != w.shape:
+        raise ValueError(f"cluster_sums: G (M, d), w (M,) and assignment (M,) must match, got shapes "
+                         f"{G.shape}, {w.shape}, {a.shape}")
+    V, C = np.zeros(n_nodes), np.zeros((n_nodes, G.shape[1]))
+    if not _cluster_sums(G, w, a, V, C):
+        raise ValueError(f"cluster_sums: assignment outside 0..{n_nodes - 1}")
+    return V, C
+
+
+@_njit
+def _internal_energy(Y, lam, mu):
+    """sum_i lam_i ||y_{i+1} - y_i||^2 + sum_i mu_i ||y_{i+2} - 2 y_{i+1} + y_i||^2."""
+    N, d = Y.shape
+    energy = 0.0
+    for i in range(N - 1):
+        s = 0.0
+        for k in range(d):
+            t = Y[i + 1, k] - Y[i, k]
+            s += t * t
+        energy += lam[i] * s
+    for i in range(N - 2):
+        s = 0.0
+        for k in range(d):
+            t = Y[i + 2, k] - 2.0 * Y[i + 1, k] + Y[i, k]
+            s += t * t
+        energy += mu[i] * s
+    return energy
+
+
+def internal_energy(Y: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> float:
+    """The compiled :meth:`elmap_cvx.model.ElasticMap.internal_energy` (U_E + U_R) [data units^2]."""
+    Y = np.ascontiguousarray(Y, dtype=float)
+    if Y.ndim != 2 or lam.shape != (max(Y.shape[0] - 1, 0),) or mu.shape != (max(Y.shape[0] - 2, 0),):
+        raise ValueError(f"internal_energy: nodes {Y.shape} do not match lam {lam.shape} and mu {mu.shape}")
+    return float(_internal_energy(Y, lam, mu))
+
+
+@contextmanager
+def disabled() -> Iterator[None]:
+    """Run the NumPy versions inside the block (for comparisons and benchmarks)."""
+    global ENABLED
+    saved, ENABLED = ENABLED, False
+    try:
+        yield
+    finally:
+        ENABLED = saved
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel now, e.g. before timing fits in a new process."""
+    G = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]] * 20)
+    e = CompiledNearestNodes(G)
+    Y = G[[0, 20, 40, 59]]
+    a, _ = e(Y)
+    e(Y + 0.01)
+    cluster_sums(G, np.ones(len(G)), a, len(Y))
+    internal_energy(Y, np.ones(3), np.ones(2))
+
+
+@_njit
+def _range_code(A):
+    """0 if every entry of the 2-D array A is finite and below 1e100 in magnitude, 1 if one is not
+    finite, 2 if one is finite but too large."""
+    code = 0
+    for x in A.ravel():
+        if not np.isfinite(x):
+            return 1
+        if abs(x) >= _SAFE:
+            code = 2
+    return code
+
+
+def _safe(A: np.ndarray) -> bool:
+    """every entry finite and below 1e100 in magnitude."""
+    return _range_code(np.ascontiguousarray(A, dtype=float).reshape(-1, 1)) == 0
+
+
+class CompiledNearestNodes:
+    """Stateful exact nearest-node assignment of the fixed data ``G`` (M, d), compiled with Numba.
+
+    Same interface and guarantees as :class:`elmap_cvx.estep.NearestNodes`: called once per EM
+    iteration with the nodes Y (N, d), returns the nearest-node index (M,) and exact distance (M,)."""
+
+    def __init__(self, G: np.ndarray, window: int = 3) -> None:
+        if not AVAILABLE:
+            raise ImportError("the compiled E-step needs numba (pip install numba)")
+        from .estep import representatives
+        G = np.array(G, dtype=float, order="C")   # a private copy
+        if G.ndim != 2 or G.shape[1] < 1:
+            raise ValueError(f"data must be an (M, d) array with d >= 1, got shape {G.shape}")
+        code = _range_code(G)
+        if code == 1:
+            raise ValueError("data must be finite")
+        if code == 2:
+            raise ValueError(f"data beyond {_SAFE:g} in magnitude: use elmap_cvx.estep.NearestNodes")
+        self.G = G
+        self.M, self.d = G.shape
+        self.W = int(window)
+        if self.W < 1:
+            raise ValueError("window must be at least 1")
+        self.queried = 0
+        self._Y = None            # the nodes of the last call (None: start afresh)
+        self._calls = 0
+        self._p = np.zeros(self.M, dtype=np.intp)
+        self._u = np.zeros(self.M)
+        self._ln = np.zeros(self.M)
+        self._lf = np.zeros(self.M)
+        self._is_rep = np.ones(self.M, dtype=np.bool_)
+        self._rep_row = np.zeros(self.M, dtype=np.intp)
+        self._rep_e = np.zeros(self.M)
+        if self.M >= 48:
+            reps, rep_of, rep_e = representatives(G)
+            self._is_rep[:] = False
+            self._is_rep[reps] = True
+            self._rep_row, self._rep_e = reps[rep_of], rep_e
+
+    def __call__(self, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Assignment (M,) and exact distance (M,) of each data point to its nearest node of Y (N, d)."""
+        Y = np.array(Y, dtype=float, order="C")   # kept for the next call's movements
+        if Y.ndim != 2 or Y.shape[1] != self.d or Y.shape[0] < 1:
+            raise ValueError(f"nodes must be an (N, {self.d}) array with N >= 1, got shape {Y.shape}")
+        code = _range_code(Y)
+        if code == 1:
+            self._Y = None
+            raise ValueError("nodes must be finite")
+        if code == 2:
+            # squares would overflow here: one exact search by the NumPy version, then start afresh
+            from .estep import NearestNodes
+            self._Y = None
+            return NearestNodes(self.G, self.W)(Y)
+        N = Y.shape[0]
+        old = self._Y
+        if old is None or old.shape != Y.shape or self._calls >= _REFRESH:
+            self._buf = np.empty(max(N, 2 * self.W + 1))
+            self._delta = np.empty(N)
+            self._dwin = np.empty(N)
+            if self.M:
+                # N small against the window: every row searches all nodes anyway
+                is_rep = self._is_rep if N > 2 * self.W + 1 else np.ones(self.M, dtype=np.bool_)
+                self.queried += _start(self.G, Y, self.W, self._rep_row, self._rep_e, is_rep,
+                                       self._p, self._u, self._ln, self._lf, self._buf)
+            self._calls = 0
+        else:
+            full = _update(self.G, Y, old, self.W, self._p, self._u, self._ln, self._lf, self._buf,
+                           self._delta, self._dwin) if self.M else 0
+            if full < 0:
+                self._Y = None
+                return self(Y)
+            self.queried += full
+            self._calls += 1
+        self._Y = Y
+        return self._p.copy(), self._u.copy()
