@@ -1,10 +1,12 @@
-"""The inner loop of EM compiled with Numba: the E-step (exact nearest nodes) and the cluster sums.
+"""The inner loop of EM compiled with Numba: the E-step (exact nearest nodes), the cluster sums, the
+internal energy; and the discrete Fréchet recurrence of the metrics.
 
 Why a second implementation: at the paper's sizes (M = 1000, N = 100) the vectorised E-step of
 :mod:`elmap_cvx.estep` spends most of its ~35 us per EM iteration in the fixed cost of some forty NumPy
 calls, not in arithmetic; one compiled pass over the points does the same work in ~12 us, and the
 cluster sums of :func:`elmap_cvx.model.cluster_sums` take 2 us instead of 17 (the internal energy,
-evaluated after every M-step, 1 us instead of 7). The NumPy versions stay
+evaluated after every M-step, 1 us instead of 7). The discrete Fréchet distance of
+:mod:`elmap_cvx.metrics` runs its dynamic programme here too (1000 x 100: ~0.1 ms, 10x faster). The NumPy versions stay
 the reference (the tests hold both to brute force) and the fallback where Numba is missing.
 
 Bounds (Hamerly, SDM 2010, made local along the polyline, as in :mod:`elmap_cvx.estep`). Every data
@@ -264,6 +266,56 @@ def internal_energy(Y: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> float:
     return float(_internal_energy(Y, lam, mu))
 
 
+@_njit
+def _frechet_dp(D):
+    """ca[i,j] = max(D[i,j], min(ca[i-1,j], ca[i-1,j-1], ca[i,j-1])) row by row; returns ca[n-1, m-1]."""
+    n, m = D.shape
+    ca = np.empty(m)
+    ca[0] = D[0, 0]
+    for j in range(1, m):
+        ca[j] = max(D[0, j], ca[j - 1])
+    for i in range(1, n):
+        diag = ca[0]                      # ca[i-1, j-1] for the next j
+        ca[0] = max(D[i, 0], ca[0])
+        for j in range(1, m):
+            up = ca[j]                    # ca[i-1, j]
+            ca[j] = max(D[i, j], min(up, diag, ca[j - 1]))
+            diag = up
+    return ca[m - 1]
+
+
+@_njit
+def _frechet_points(P, Q):
+    """the recurrence of _frechet_dp with D[i, j] = ||P_i - Q_j|| computed on the fly (no n x m matrix)."""
+    n, m = P.shape[0], Q.shape[0]
+    ca = np.empty(m)
+    ca[0] = np.sqrt(_sqdist(P, 0, Q, 0))
+    for j in range(1, m):
+        ca[j] = max(np.sqrt(_sqdist(P, 0, Q, j)), ca[j - 1])
+    for i in range(1, n):
+        diag = ca[0]
+        ca[0] = max(np.sqrt(_sqdist(P, i, Q, 0)), ca[0])
+        for j in range(1, m):
+            up = ca[j]
+            ca[j] = max(np.sqrt(_sqdist(P, i, Q, j)), min(up, diag, ca[j - 1]))
+            diag = up
+    return ca[m - 1]
+
+
+def frechet(P: np.ndarray, Q: np.ndarray) -> float:
+    """The compiled :func:`elmap_cvx.metrics.frechet` for checked (n, d) and (m, d) curves."""
+    return float(_frechet_points(np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(Q, dtype=float)))
+
+
+def frechet_from_distances(D: np.ndarray) -> float:
+    """The compiled :func:`elmap_cvx.metrics._frechet_from_distances`: the discrete Fréchet coupling
+    value of the distance matrix D (n, m), exactly one of its entries (only min and max are used)."""
+    D = np.ascontiguousarray(D, dtype=float)
+    if D.ndim != 2 or D.size == 0:
+        raise ValueError(f"frechet: the distance matrix must be a non-empty (n, m) array, got shape {D.shape}")
+    return float(_frechet_dp(D))
+
+
 @contextmanager
 def disabled() -> Iterator[None]:
     """Run the NumPy versions inside the block (for comparisons and benchmarks)."""
@@ -284,6 +336,8 @@ def warm_up() -> None:
     e(Y + 0.01)
     cluster_sums(G, np.ones(len(G)), a, len(Y))
     internal_energy(Y, np.ones(3), np.ones(2))
+    frechet_from_distances(np.ones((3, 2)))
+    frechet(G[:3], Y)
 
 
 @_njit

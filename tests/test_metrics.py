@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from elmap_cvx import compiled
 from elmap_cvx.metrics import (
     JERK_STENCILS,
     angular_dissimilarity,
@@ -41,7 +42,19 @@ def _circle(n: int, r: float, closed: bool = True) -> np.ndarray:
 # --------------------------------------------------------------------------------------------------
 
 
-def test_frechet_matches_bruteforce_random_pairs():
+@pytest.fixture(params=["compiled", "numpy"])
+def frechet_path(request):
+    """run a Fréchet test through the compiled recurrence and through the NumPy one."""
+    if request.param == "numpy":
+        with compiled.disabled():
+            yield request.param
+    else:
+        if not compiled.AVAILABLE:
+            pytest.skip("numba not installed")
+        yield request.param
+
+
+def test_frechet_matches_bruteforce_random_pairs(frechet_path):
     rng = np.random.default_rng(12345)
     sizes = [(1, 1), (1, 7), (9, 1), (2, 2), (2, 13), (17, 3), (30, 30), (41, 5), (5, 41)]
     sizes += [tuple(rng.integers(1, 40, size=2)) for _ in range(120)]
@@ -52,7 +65,7 @@ def test_frechet_matches_bruteforce_random_pairs():
         assert abs(frechet(P, Q) - frechet_bruteforce(P, Q)) <= 1e-12, (n, m, d)
 
 
-def test_frechet_matches_bruteforce_with_ties():
+def test_frechet_matches_bruteforce_with_ties(frechet_path):
     # integer grids give many equal distances, which stresses the min/max bookkeeping
     rng = np.random.default_rng(7)
     for _ in range(100):
@@ -63,21 +76,21 @@ def test_frechet_matches_bruteforce_with_ties():
         assert abs(frechet(P, Q) - frechet_bruteforce(P, Q)) <= 1e-12
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
     d=st.integers(1, 3),
     n=st.integers(1, 15),
     m=st.integers(1, 15),
     data=st.data(),
 )
-def test_frechet_matches_bruteforce_hypothesis(d, n, m, data):
+def test_frechet_matches_bruteforce_hypothesis(frechet_path, d, n, m, data):
     elems = st.floats(-100, 100, allow_nan=False, allow_infinity=False)
     P = data.draw(hnp.arrays(np.float64, (n, d), elements=elems))
     Q = data.draw(hnp.arrays(np.float64, (m, d), elements=elems))
     assert abs(frechet(P, Q) - frechet_bruteforce(P, Q)) <= 1e-12 * max(1.0, frechet_bruteforce(P, Q))
 
 
-def test_frechet_one_point_is_max_distance():
+def test_frechet_one_point_is_max_distance(frechet_path):
     rng = np.random.default_rng(1)
     P = rng.normal(size=(1, 3))
     Q = rng.normal(size=(25, 3))
@@ -93,7 +106,7 @@ def test_frechet_parallel_lines_offset():
     assert frechet(P, Q) == pytest.approx(h, abs=1e-14)
 
 
-def test_frechet_hand_computed_1d():
+def test_frechet_hand_computed_1d(frechet_path):
     # D = |p - q| = [[0, 2], [1, 1], [2, 0]]; best coupling (0,0),(1,0)|(1,1),(2,1) has max 1
     assert frechet([0.0, 1.0, 2.0], [0.0, 2.0]) == pytest.approx(1.0, abs=0)
     # a back-and-forth excursion must be paid in full: Q goes out to 5 and back
