@@ -43,7 +43,7 @@ from typing import Sequence
 import numpy as np
 from tqdm import tqdm
 
-from . import baselines, datasets, metrics
+from . import baselines, compiled, datasets, metrics
 from .constraints import ViaPoint
 from .demonstration import Demonstration
 from .em import Reproduction, fit
@@ -336,6 +336,7 @@ def table3(paths: Sequence[str | Path], n_samples: int | None = 1000, n_nodes: i
     params = {"gmr": {}, "corrdmp": {}, "promp": {}, **(baseline_params or {})}
     curves, seconds = {}, {}
     rep = None
+    compiled.warm_up()   # the timed elastic-map fit must not load the compiled kernels
     for method in tqdm(TABLE3_METHODS, desc="Table III", unit="method", disable=not progress):
         t0 = time.perf_counter()
         if method == "elastic map":

@@ -327,8 +327,16 @@ def disabled() -> Iterator[None]:
         ENABLED = saved
 
 
+_WARM = False
+
+
 def warm_up() -> None:
-    """Compile (or load from the cache) every kernel now, e.g. before timing fits in a new process."""
+    """Compile (or load from Numba's cache, ~0.2 s) every kernel now, once per process, so that no
+    timed fit pays for it; a no-op after the first call or without Numba."""
+    global _WARM
+    if _WARM or not AVAILABLE:
+        return
+    _WARM = True
     G = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]] * 20)
     e = CompiledNearestNodes(G)
     Y = G[[0, 20, 40, 59]]

@@ -10,15 +10,24 @@ Worker processes pin BLAS to one thread, as the benchmarks do.
 
 from __future__ import annotations
 
+import sys
 from typing import Any, Callable, Iterable, Sequence
 
 from tqdm import tqdm
 
 
-def _one_thread(fn: Callable, item: Any) -> Any:
-    from threadpoolctl import threadpool_limits
+_CONTROLLER: list = [None, -1]   # threadpoolctl controller of this process, len(sys.modules) when made
 
-    with threadpool_limits(limits=1):
+
+def _one_thread(fn: Callable, item: Any) -> Any:
+    """fn(item) with BLAS pinned to one thread. threadpool_limits() inspects every loaded library
+    (~2 ms, longer than a fit): one controller per process is reused, and rebuilt only after new
+    modules (which may bring their own BLAS) have been imported."""
+    from threadpoolctl import ThreadpoolController
+
+    if _CONTROLLER[0] is None or _CONTROLLER[1] != len(sys.modules):
+        _CONTROLLER[:] = [ThreadpoolController(), len(sys.modules)]
+    with _CONTROLLER[0].limit(limits=1):
         return fn(item)
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import datasets
+from . import compiled, datasets
 from .constraints import Box, ViaPoint, compile_constraints
 from .em import Reproduction, fit
 
@@ -75,6 +75,7 @@ class Run:
 def run(task: Task, solver: str, constrained: bool = True, soft: bool = False, **options) -> Run:
     """Fit ``task`` with ``solver`` (hard constraints, soft via-points or none) and measure it."""
     cons = task.soft() if soft else (task.hard if constrained else [])
+    compiled.warm_up()   # no timed fit loads the compiled kernels
     t0 = time.perf_counter()
     rep = fit(task.demo, constraints=cons, solver=solver, **{**SETTINGS, **options})
     seconds = time.perf_counter() - t0

@@ -15,7 +15,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import datasets, metrics
+from . import compiled, datasets, metrics
 from .em import fit
 from .parallel import parallel_map
 from .reference import algorithm1
@@ -35,24 +35,10 @@ class SweepResult:
     iterations: np.ndarray
 
 
-_WARM = False
-
-
-def warm_up() -> None:
-    """Load the compiled kernels once per process (~0.2 s from Numba's cache), so that no timed fit
-    pays for it; a no-op without Numba."""
-    global _WARM
-    if not _WARM:
-        from . import compiled
-        if compiled.AVAILABLE:
-            compiled.warm_up()
-        _WARM = True
-
-
 def sweep_point(item: tuple[str, int, dict]) -> tuple[float, float, int]:
     """One cell of the sweep: (seconds per fit, Fréchet distance, EM iterations) for (shape, N, settings)."""
     shape, n, settings = item
-    warm_up()
+    compiled.warm_up()   # once per process: no timed fit loads the compiled kernels
     X = datasets.lasa(shape)[0].positions
     t0 = time.perf_counter()
     if n == 1:

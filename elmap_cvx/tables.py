@@ -19,7 +19,7 @@ from typing import Sequence
 import numpy as np
 from tqdm import tqdm
 
-from . import datasets, metrics
+from . import compiled, datasets, metrics
 from .em import fit
 
 INITIALISATIONS = ("naive", "distance", "douglas-peucker")
@@ -74,6 +74,7 @@ def table1(shapes: Sequence[str] | None = None, conventions: str = "published", 
     shapes = list(shapes) if shapes else datasets.lasa_shapes()
     raw = {m: np.zeros((len(shapes), 3, 3)) for m in METRICS}
     iterations = np.zeros((len(shapes), 3, 3), dtype=int)
+    compiled.warm_up()   # the first timed fit must not load the compiled kernels
     for s, shape in enumerate(tqdm(shapes, desc="Table I", unit="shape", disable=not progress)):
         X = datasets.lasa(shape)[0].positions
         for i, wname in enumerate(WEIGHTINGS):

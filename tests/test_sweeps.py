@@ -17,6 +17,20 @@ def test_parallel_map_keeps_order_and_rejects_bad_jobs():
         parallel_map(_square, range(3), jobs=0)
 
 
+def _blas_threads(_):
+    from threadpoolctl import threadpool_info
+    return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+
+
+def test_workers_pin_blas_to_one_thread_and_the_caller_keeps_its_setting():
+    from threadpoolctl import threadpool_info
+    before = [lib["num_threads"] for lib in threadpool_info()]
+    for jobs in (1, 2):
+        for threads in parallel_map(_blas_threads, range(5), jobs=jobs, progress=False):
+            assert threads and all(t == 1 for t in threads)
+    assert [lib["num_threads"] for lib in threadpool_info()] == before
+
+
 def test_small_sweep_is_sensible_and_equal_with_two_jobs():
     a = n_sweep(["Angle", "Worm"], [1, 2, 10, 50], progress=False)
     b = n_sweep(["Angle", "Worm"], [1, 2, 10, 50], jobs=2, progress=False)
