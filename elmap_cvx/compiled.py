@@ -2,12 +2,14 @@
 internal energy; and the discrete Fréchet recurrence of the metrics.
 
 Why a second implementation: at the paper's sizes (M = 1000, N = 100) the vectorised E-step of
-:mod:`elmap_cvx.estep` spends most of its ~35 us per EM iteration in the fixed cost of some forty NumPy
-calls, not in arithmetic; one compiled pass over the points does the same work in ~12 us, and the
-cluster sums of :func:`elmap_cvx.model.cluster_sums` take 2 us instead of 17 (the internal energy,
-evaluated after every M-step, 1 us instead of 7). The discrete Fréchet distance of
-:mod:`elmap_cvx.metrics` runs its dynamic programme here too (1000 x 100: ~0.1 ms, 10x faster). The NumPy versions stay
-the reference (the tests hold both to brute force) and the fallback where Numba is missing.
+:mod:`elmap_cvx.estep` spends most of its 35-55 us per EM iteration in the fixed cost of some forty
+NumPy calls, not in arithmetic; one compiled pass over the points does the same work in 12-20 us, the
+cluster sums of :func:`elmap_cvx.model.cluster_sums` take 2 us instead of 17 and the internal energy,
+evaluated after every M-step, 1 us instead of 7: a fit takes 0.9 ms instead of 1.6
+(``benchmarks/bench_fit.py``). The discrete Fréchet distance of :mod:`elmap_cvx.metrics` runs its
+recurrence here too (1000 x 100: 0.26 ms instead of 2.9). The NumPy versions stay the reference (the
+tests hold both to brute force) and the fallback where Numba is missing; they also run inside
+``with disabled():``.
 
 Bounds (Hamerly, SDM 2010, made local along the polyline, as in :mod:`elmap_cvx.estep`). Every data
 point g_j keeps its nearest node p_j, the exact distance u_j = ||g_j - y_{p_j}|| and two lower bounds,
@@ -28,8 +30,8 @@ demonstrations are detected) are searched in full; every other row searches the 
 representative r and is certified by f_r - ||g_j - g_r||, else searched in full.
 
 Range: coordinates must stay below 1e100 in magnitude (squares of differences must not overflow):
-:func:`elmap_cvx.estep.nearest_nodes` hands data beyond that to the NumPy version, and a call with
-nodes beyond it is answered by a fresh NumPy search.
+:func:`elmap_cvx.estep.nearest_nodes` and :func:`elmap_cvx.metrics.frechet` hand data beyond that to
+the NumPy versions, and an E-step call with nodes beyond it is answered by a fresh NumPy search.
 
 The kernels are compiled on first use and cached next to this file (``__pycache__``), so a new
 process loads them in ~0.2 s; :func:`warm_up` does that ahead of timed work.
@@ -63,22 +65,6 @@ def _njit(fn=None, **options):
     return numba.njit(cache=True, nogil=True, error_model="numpy", **options)(fn) if AVAILABLE else fn
 
 
-@_njit(inline="always")
-def _dist(G, j, Y, i):
-    d = G.shape[1]
-    if d == 2:                   # the common case, unrolled (a loop of unknown length costs 3x)
-        a, b = G[j, 0] - Y[i, 0], G[j, 1] - Y[i, 1]
-        return np.sqrt(a * a + b * b)
-    if d == 3:
-        a, b, c = G[j, 0] - Y[i, 0], G[j, 1] - Y[i, 1], G[j, 2] - Y[i, 2]
-        return np.sqrt(a * a + b * b + c * c)
-    s = 0.0
-    for k in range(d):
-        t = G[j, k] - Y[i, k]
-        s += t * t
-    return np.sqrt(s)
-
-
 @_njit(inline="always")   # numba would otherwise call it, passing both arrays, per candidate
 def _sqdist(G, j, Y, i):
     """squared distance ||g_j - y_i||^2 (searches compare these: no square root per candidate)."""
@@ -94,6 +80,12 @@ def _sqdist(G, j, Y, i):
         t = G[j, k] - Y[i, k]
         s += t * t
     return s
+
+
+@_njit(inline="always")
+def _dist(G, j, Y, i):
+    """distance ||g_j - y_i||."""
+    return np.sqrt(_sqdist(G, j, Y, i))
 
 
 @_njit(inline="always")
@@ -267,26 +259,10 @@ def internal_energy(Y: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> float:
 
 
 @_njit
-def _frechet_dp(D):
-    """ca[i,j] = max(D[i,j], min(ca[i-1,j], ca[i-1,j-1], ca[i,j-1])) row by row; returns ca[n-1, m-1]."""
-    n, m = D.shape
-    ca = np.empty(m)
-    ca[0] = D[0, 0]
-    for j in range(1, m):
-        ca[j] = max(D[0, j], ca[j - 1])
-    for i in range(1, n):
-        diag = ca[0]                      # ca[i-1, j-1] for the next j
-        ca[0] = max(D[i, 0], ca[0])
-        for j in range(1, m):
-            up = ca[j]                    # ca[i-1, j]
-            ca[j] = max(D[i, j], min(up, diag, ca[j - 1]))
-            diag = up
-    return ca[m - 1]
-
-
-@_njit
 def _frechet_points(P, Q):
-    """the recurrence of _frechet_dp with D[i, j] = ||P_i - Q_j|| computed on the fly (no n x m matrix)."""
+    """discrete Fréchet distance of P (n, d) and Q (m, d): ca[i,j] = max(D[i,j], min(ca[i-1,j],
+    ca[i-1,j-1], ca[i,j-1])) row by row, D[i, j] = ||P_i - Q_j|| computed on the fly (no n x m matrix).
+    Only min and max act on the distances, so the result is one of them."""
     n, m = P.shape[0], Q.shape[0]
     ca = np.empty(m)
     ca[0] = np.sqrt(_sqdist(P, 0, Q, 0))
@@ -305,15 +281,6 @@ def _frechet_points(P, Q):
 def frechet(P: np.ndarray, Q: np.ndarray) -> float:
     """The compiled :func:`elmap_cvx.metrics.frechet` for checked (n, d) and (m, d) curves."""
     return float(_frechet_points(np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(Q, dtype=float)))
-
-
-def frechet_from_distances(D: np.ndarray) -> float:
-    """The compiled :func:`elmap_cvx.metrics._frechet_from_distances`: the discrete Fréchet coupling
-    value of the distance matrix D (n, m), exactly one of its entries (only min and max are used)."""
-    D = np.ascontiguousarray(D, dtype=float)
-    if D.ndim != 2 or D.size == 0:
-        raise ValueError(f"frechet: the distance matrix must be a non-empty (n, m) array, got shape {D.shape}")
-    return float(_frechet_dp(D))
 
 
 @contextmanager
@@ -344,7 +311,6 @@ def warm_up() -> None:
     e(Y + 0.01)
     cluster_sums(G, np.ones(len(G)), a, len(Y))
     internal_energy(Y, np.ones(3), np.ones(2))
-    frechet_from_distances(np.ones((3, 2)))
     frechet(G[:3], Y)
 
 

@@ -104,9 +104,6 @@ def _frechet_from_distances(D: np.ndarray) -> float:
     vectorised ufunc calls on at most m entries (n + m - 1 steps in total). Only min/max are used,
     so the result is exactly one of the entries of ``D``.
     """
-    from . import compiled
-    if compiled.ENABLED:
-        return compiled.frechet_from_distances(D)   # the same recurrence, compiled (10x faster)
     n, m = D.shape
     if m == 1:
         # a single point on one side: the only coupling pairs it with every point of the other
@@ -334,7 +331,7 @@ def frechet_curvature(P: np.ndarray, Q: np.ndarray, n_samples: int = 200) -> flo
     s = np.linspace(0.0, 1.0, n_samples)[1:-1]
     kp = _turning_curvature(_resample_arclength(Pc, n_samples))
     kq = _turning_curvature(_resample_arclength(Qc, n_samples))
-    return _frechet_from_distances(cdist(np.column_stack([s, kp]), np.column_stack([s, kq])))
+    return frechet(np.column_stack([s, kp]), np.column_stack([s, kq]))
 
 
 # --------------------------------------------------------------------------------------------------

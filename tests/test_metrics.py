@@ -90,6 +90,15 @@ def test_frechet_matches_bruteforce_hypothesis(frechet_path, d, n, m, data):
     assert abs(frechet(P, Q) - frechet_bruteforce(P, Q)) <= 1e-12 * max(1.0, frechet_bruteforce(P, Q))
 
 
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 1e3, 1e120])
+def test_frechet_moves_with_translation_and_scaling(frechet_path, scale):
+    """delta(cP + t, cQ + t) = c delta(P, Q); at 1e120 the compiled path hands over to NumPy."""
+    rng = np.random.default_rng(3)
+    P, Q = rng.normal(size=(40, 2)), rng.normal(size=(25, 2)) + 0.5
+    t = rng.normal(size=2) * scale
+    assert frechet(scale * P + t, scale * Q + t) == pytest.approx(scale * frechet(P, Q), rel=1e-12)
+
+
 def test_frechet_one_point_is_max_distance(frechet_path):
     rng = np.random.default_rng(1)
     P = rng.normal(size=(1, 3))
