@@ -26,9 +26,12 @@ EXPERIMENTS = [
      "the total weight b. The authors' constrained runs used lambda = mu = 1e-5; we show that column and, "
      "beside it, the same via-points as hard constraints at the paper's lambda, mu, which need no retuning."),
     ("n_sweep.py", ["--jobs", "{jobs}"], "n_sweep.md", "Fig. 7",
-     "Same trend as the paper (time grows with N, Fréchet distance falls on a log scale). Absolute times "
-     "are ours (this 2-core machine); the speed-up against the published-equivalent literal Algorithm 1 is "
-     "measured on a subset and extrapolated, as stated in the section."),
+     "The Fréchet distance falls with N on a log scale as in the paper. The paper's time grows with N (its "
+     "dense solve and full distance matrix cost O(N^3) and O(MN) per iteration); ours stays between about 1 "
+     "and 2 ms per fit: below N = 100 the fits need more EM iterations (about 18 at N = 10, 9 at N = 100), "
+     "above it the per-iteration cost grows slowly with N (banded solve, local E-step). The speed-up "
+     "against the published-equivalent code is measured on a subset and extrapolated, as stated in the "
+     "section."),
     ("init_weight_table.py", [], "table1.md", "Table I",
      "With the published-code conventions (the 2022 jerk stencil for the 'Jerk' weighting and the total-jerk "
      "metric, the published initialisation rules) every metric cell matches to within 0.005. With the "
@@ -73,10 +76,18 @@ def build_report(out: Path, seconds: dict[str, float], command: str) -> Path:
     lines = ["# Reproducing the elastic-maps paper", "",
              f"Made by `{command}`. Each section below is the Markdown an experiment script wrote, "
              "with the command that made it; figures are beside this file.", ""]
+    report = out / "README.md"
     if seconds:
         total = sum(seconds.values())
         lines += [f"Wall time of this run on this 2-core machine: **{total / 60:.1f} min** "
                   "(" + ", ".join(f"{k} {v:.0f} s" for k, v in seconds.items()) + ").", ""]
+    elif report.exists():
+        # --report-only runs nothing: keep the timing of the last full run, saying so
+        old = [l for l in report.read_text().splitlines() if l.startswith("Wall time of")]
+        if old:
+            timing = old[0].split(": ", 1)[-1]
+            lines += [f"Wall time of the last full run (`python experiments/reproduce_all.py`, kept by "
+                      f"`--report-only`): {timing}", ""]
     lines += ["| experiment | paper | report |", "|---|---|---|"]
     for script, _, md, paper, _ in EXPERIMENTS:
         lines.append(f"| `experiments/{script}` | {paper} | [{md}]({md}) |")
@@ -91,7 +102,6 @@ def build_report(out: Path, seconds: dict[str, float], command: str) -> Path:
         else:
             lines.append(f"*(not run: `python experiments/{script}` writes {md})*")
         lines.append("")
-    report = out / "README.md"
     report.write_text("\n".join(lines))
     return report
 

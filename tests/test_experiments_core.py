@@ -130,3 +130,22 @@ def test_rail_generalization_main_writes_its_files(tmp_path, shared_data):
     assert (tmp_path / "rail_generalization.png").stat().st_size > 0
     assert "python experiments/rail_generalization.py" in md and "--scenarios reaching:3" in md
     assert md.count("| reaching, object B, start region 1 |") == 2
+
+
+# ------------------------------------------------------------------------------------ reproduce_all report
+def test_report_lists_every_experiment_and_keeps_the_last_timing(tmp_path):
+    ra = load_script("reproduce_all")
+    (tmp_path / "n_sweep.md").write_text("# Number of nodes\n\nsome table\n")
+    report = ra.build_report(tmp_path, {"n_sweep": 12.0, "init_weight_table": 6.0},
+                             "python experiments/reproduce_all.py")
+    text = report.read_text()
+    assert "**0.3 min** (n_sweep 12 s, init_weight_table 6 s)" in text
+    assert "## Number of nodes" in text                     # the section's heading, demoted
+    for script, _, md, *_ in ra.EXPERIMENTS:
+        assert f"`experiments/{script}`" in text
+    assert "*(not run: `python experiments/init_weight_table.py` writes table1.md)*" in text
+    # --report-only runs nothing and says the timing is the last full run's
+    for _ in range(2):
+        text = ra.build_report(tmp_path, {}, "python experiments/reproduce_all.py --report-only").read_text()
+        assert text.count("Wall time of") == 1
+        assert "last full run" in text and "**0.3 min**" in text
