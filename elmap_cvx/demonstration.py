@@ -19,6 +19,8 @@ from typing import Iterable, Sequence, Union
 
 import numpy as np
 
+from ._validate import as_points
+
 MIN_SAMPLES = 3
 
 
@@ -39,23 +41,9 @@ class Demonstration:
 
     def __post_init__(self) -> None:
         label = f"demonstration {self.name!r}" if self.name else "demonstration"
-        try:
-            pos = np.array(self.positions, dtype=float, copy=True)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{label}: positions must be a numeric (T, d) array ({exc})") from None
-        if pos.ndim == 1:
-            pos = pos[:, None]
-        if pos.ndim != 2:
-            raise ValueError(f"{label}: positions must be a (T, d) array, got shape {pos.shape}")
-        T, d = pos.shape
-        if d < 1:
-            raise ValueError(f"{label}: positions have no coordinates (shape {pos.shape})")
-        if T < MIN_SAMPLES:
-            raise ValueError(f"{label}: needs at least {MIN_SAMPLES} samples, got T={T}")
-        bad = ~np.isfinite(pos)
-        if bad.any():
-            row = int(np.argwhere(bad)[0, 0])
-            raise ValueError(f"{label}: positions contain NaN or inf (first at sample {row})")
+        pos = as_points(self.positions, f"{label} positions", min_rows=MIN_SAMPLES, row="sample", letter="T",
+                        allow_1d=True, copy=True)
+        T = pos.shape[0]
         pos.setflags(write=False)
         object.__setattr__(self, "positions", pos)
         if self.times is not None:

@@ -28,6 +28,8 @@ from typing import Any, Callable, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._validate import as_points
+
 Initialiser = Callable[[np.ndarray, int], np.ndarray]
 InitMethod = Union[str, Initialiser, ArrayLike]
 
@@ -41,23 +43,8 @@ _MINOR_MAX_DIM = 16
 # --------------------------------------------------------------------------------------------------
 
 def _check_data(G: ArrayLike, name: str = "G") -> np.ndarray:
-    """G as a finite float (M, d) array (a new array when a conversion was needed; never written to)."""
-    try:
-        arr = np.asarray(G, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: must be a numeric (M, d) array ({exc})") from None
-    if arr.ndim != 2:
-        raise ValueError(f"{name}: must be a 2-D (M, d) array, got ndim={arr.ndim} with shape {arr.shape} "
-                         f"(use reshape(-1, 1) for 1-D data)")
-    if arr.shape[1] < 1:
-        raise ValueError(f"{name}: has no coordinates (shape {arr.shape})")
-    if arr.shape[0] < 2:
-        raise ValueError(f"{name}: needs at least 2 points, got M={arr.shape[0]}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        row = int(np.argwhere(bad)[0, 0])
-        raise ValueError(f"{name}: contains NaN or inf (first at row {row})")
-    return arr
+    """G as a finite float (M, d) array, M >= 2 (a new array when a conversion was needed; never written to)."""
+    return as_points(G, name, min_rows=2, row="point", letter="M")
 
 
 def _check_n_nodes(n_nodes: Any, M: int, name: str = "n_nodes") -> int:

@@ -24,6 +24,8 @@ from typing import Optional
 import numpy as np
 from scipy.spatial.distance import cdist
 
+from ._validate import as_points
+
 __all__ = [
     "frechet",
     "frechet_bruteforce",
@@ -48,29 +50,8 @@ JERK_STENCILS: tuple[str, ...] = ("published", "printed", "third-difference")
 
 
 def _as_curve(x: object, name: str, min_points: int = 1) -> np.ndarray:
-    """Return a float copy of ``x`` as an ``(n, d)`` array, or raise ``ValueError`` naming ``name``."""
-    try:
-        arr = np.array(x, copy=True)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a numeric (n, d) array ({exc})") from None
-    if arr.dtype.kind == "c":
-        raise ValueError(f"{name} must be real-valued, got complex dtype {arr.dtype}")
-    if arr.dtype.kind not in "biuf":
-        raise ValueError(f"{name} must be a numeric (n, d) array, got dtype {arr.dtype}")
-    arr = arr.astype(float, copy=False)
-    if arr.ndim == 1:
-        arr = arr[:, None]
-    if arr.ndim != 2:
-        raise ValueError(f"{name} must be a 1-D (n,) or 2-D (n, d) array, got shape {arr.shape}")
-    n, d = arr.shape
-    if d < 1:
-        raise ValueError(f"{name} has no coordinates (shape {arr.shape}); need d >= 1")
-    if n < min_points:
-        raise ValueError(f"{name} needs at least {min_points} points, got n={n}")
-    if not np.isfinite(arr).all():
-        row = int(np.argwhere(~np.isfinite(arr))[0, 0])
-        raise ValueError(f"{name} contains NaN or inf (first at point {row})")
-    return arr
+    """A float copy of ``x`` as an (n, d) array (1-D input is (n, 1)); ValueError naming ``name``."""
+    return as_points(x, name, min_rows=min_points, row="point", letter="n", allow_1d=True, copy=True)
 
 
 def _check_same_dim(a: np.ndarray, name_a: str, b: np.ndarray, name_b: str) -> None:

@@ -21,6 +21,7 @@ from typing import Any, Callable, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._validate import as_points
 from .demonstration import Demonstration, interleave
 
 Weighting = Callable[[np.ndarray], np.ndarray]
@@ -28,23 +29,11 @@ WeightMethod = Union[str, Weighting, ArrayLike]
 
 
 def _check_demo(X: ArrayLike, min_samples: int, what: str, name: str = "X") -> np.ndarray:
-    """X as a finite float (T, d) array with T >= min_samples."""
-    try:
-        arr = np.asarray(X, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: must be a numeric (T, d) array ({exc})") from None
-    if arr.ndim != 2:
-        raise ValueError(f"{name}: must be a 2-D (T, d) array, got ndim={arr.ndim} with shape {arr.shape} "
-                         f"(use reshape(-1, 1) for 1-D data)")
-    if arr.shape[1] < 1:
-        raise ValueError(f"{name}: has no coordinates (shape {arr.shape})")
+    """X as a finite float (T, d) array with T >= min_samples (never written to)."""
+    arr = as_points(X, name, min_rows=0, row="sample", letter="T")
     if arr.shape[0] < min_samples:
         need = f"{what} weights need" if what else "needs"
         raise ValueError(f"{name}: {need} T >= {min_samples} samples, got T={arr.shape[0]}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        row = int(np.argwhere(bad)[0, 0])
-        raise ValueError(f"{name}: contains NaN or inf (first at sample {row})")
     return arr
 
 

@@ -350,7 +350,7 @@ G_OK = random_curve(40, 2, 9)
 
 @pytest.mark.parametrize("fn", [naive, distance, distance_interpolated, douglas_peucker])
 @pytest.mark.parametrize("G, N, match", [
-    (np.where(np.arange(80).reshape(40, 2) == 7, np.nan, G_OK), 5, "NaN or inf.*row 3"),
+    (np.where(np.arange(80).reshape(40, 2) == 7, np.nan, G_OK), 5, "NaN or inf.*point 3"),
     (np.where(np.arange(80).reshape(40, 2) == 7, np.inf, G_OK), 5, "NaN or inf"),
     (G_OK[:, 0], 5, "G: must be a 2-D"),
     (G_OK[None], 5, "G: must be a 2-D"),

@@ -267,9 +267,9 @@ def test_jerk_unknown_stencil_lists_names():
 
 
 def test_jerk_too_few_points():
-    with pytest.raises(ValueError, match="curve needs at least 5 points"):
+    with pytest.raises(ValueError, match="curve: needs at least 5 points"):
         total_jerk(_line(4))
-    with pytest.raises(ValueError, match="curve needs at least 4 points"):
+    with pytest.raises(ValueError, match="curve: needs at least 4 points"):
         total_jerk(_line(3), stencil="third-difference")
 
 
@@ -470,9 +470,9 @@ def test_two_curve_functions_reject_bad_input(func, first, second):
     big = np.vstack([GOOD, GOOD + [0.0, 2.0]])  # long enough to be a valid demo for angular
     for bad, problem in ((_with_nan(GOOD), "NaN or inf"), (_with_inf(GOOD), "NaN or inf"),
                          (GOOD[None], "shape"), ("abc", "numeric")):
-        with pytest.raises(ValueError, match=f"{first} .*{problem}|{first} must"):
+        with pytest.raises(ValueError, match=f"{first}: .*{problem}"):
             func(bad, big)
-        with pytest.raises(ValueError, match=f"{second} .*{problem}|{second} must"):
+        with pytest.raises(ValueError, match=f"{second}: .*{problem}"):
             func(big, bad)
     with pytest.raises(ValueError, match=f"{first} and {second} must have the same dimension d"):
         func(big, np.column_stack([GOOD, GOOD[:, :1]]))
@@ -481,28 +481,28 @@ def test_two_curve_functions_reject_bad_input(func, first, second):
 @pytest.mark.parametrize("func,first,second", TWO_CURVE)
 def test_two_curve_functions_reject_too_few_points(func, first, second):
     if func in (frechet, frechet_bruteforce):
-        with pytest.raises(ValueError, match=f"{first} needs at least 1 points"):
+        with pytest.raises(ValueError, match=f"{first}: needs at least 1 points"):
             func(np.empty((0, 2)), GOOD)
-        with pytest.raises(ValueError, match=f"{second} needs at least 1 points"):
+        with pytest.raises(ValueError, match=f"{second}: needs at least 1 points"):
             func(GOOD, np.empty((0, 2)))
     else:
-        with pytest.raises(ValueError, match=f"{first} needs at least 2 points"):
+        with pytest.raises(ValueError, match=f"{first}: needs at least 2 points"):
             func(GOOD[:1], GOOD)
-        with pytest.raises(ValueError, match=f"{second} needs at least 2 points"):
+        with pytest.raises(ValueError, match=f"{second}: needs at least 2 points"):
             func(GOOD, GOOD[:1])
 
 
 @pytest.mark.parametrize("func,name", ONE_CURVE)
 def test_one_curve_functions_reject_bad_input(func, name):
-    with pytest.raises(ValueError, match=f"{name} contains NaN or inf"):
+    with pytest.raises(ValueError, match=f"{name}: contains NaN or inf"):
         func(_with_nan(GOOD))
-    with pytest.raises(ValueError, match=f"{name} contains NaN or inf"):
+    with pytest.raises(ValueError, match=f"{name}: contains NaN or inf"):
         func(_with_inf(GOOD))
-    with pytest.raises(ValueError, match=f"{name} must be a 1-D \\(n,\\) or 2-D \\(n, d\\) array"):
+    with pytest.raises(ValueError, match=f"{name}: must be a 1-D \\(n,\\) or 2-D \\(n, d\\) array"):
         func(GOOD[None])
-    with pytest.raises(ValueError, match=f"{name} must be real-valued"):
+    with pytest.raises(ValueError, match=f"{name}: must be real-valued"):
         func(GOOD + 1j)
-    with pytest.raises(ValueError, match=f"{name} needs at least"):
+    with pytest.raises(ValueError, match=f"{name}: needs at least"):
         func(np.empty((0, 2)))
 
 
