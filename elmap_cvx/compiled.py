@@ -33,8 +33,9 @@ Range: coordinates must stay below 1e100 in magnitude (squares of differences mu
 :func:`elmap_cvx.estep.nearest_nodes` and :func:`elmap_cvx.metrics.frechet` hand data beyond that to
 the NumPy versions, and an E-step call with nodes beyond it is answered by a fresh NumPy search.
 
-The kernels are compiled on first use and cached next to this file (``__pycache__``), so a new
-process loads them in ~0.2 s; :func:`warm_up` does that ahead of timed work.
+The kernels are compiled on first use (about 4 s, once per install) and cached next to this file
+(``__pycache__``, or ``NUMBA_CACHE_DIR``), so a new process loads them in ~0.2 s; :func:`warm_up` does
+that ahead of timed work, and :func:`elmap_cvx.parallel.parallel_map` before it starts workers.
 """
 
 from __future__ import annotations

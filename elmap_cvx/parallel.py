@@ -56,6 +56,11 @@ def parallel_map(fn: Callable, items: Iterable, jobs: int = 1, scheduler: Any = 
     items = list(items)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs == 0 or jobs < -1:
         raise ValueError(f"jobs must be a positive integer or -1 (all cores), got {jobs!r}")
+    if jobs != 1 or scheduler is not None:
+        # compile the kernels here first: workers then load them from Numba's cache instead of each
+        # compiling them at the same time in a fresh install (seconds each)
+        from . import compiled
+        compiled.warm_up()
     if scheduler is not None:
         return _dask_map(fn, items, scheduler, desc, progress)
     bar = tqdm(total=len(items), desc=desc, disable=not progress)
