@@ -57,6 +57,9 @@ _SLACK = 1e-9
 _DEFLATE = 1.0 - _SLACK
 _INFLATE = 1.0 + _SLACK
 _SAFE = 1e100          # largest coordinate magnitude handled here
+# squared distances below this may have lost precision to underflow (their terms are subnormal below
+# 2.2e-308; 1e-290 leaves 1e-16 relative room for d up to 1e+2): such rows compare scaled distances
+_TINY = 1e-290
 _REFRESH = 1_000_000   # start afresh after this many calls, as the NumPy version
 
 
@@ -84,21 +87,41 @@ def _sqdist(G, j, Y, i):
 
 
 @_njit(inline="always")
-def _dist(G, j, Y, i):
-    """distance ||g_j - y_i||."""
-    return np.sqrt(_sqdist(G, j, Y, i))
+def _scaled_dist(G, j, Y, i):
+    """||g_j - y_i|| as m sqrt(sum (t_k / m)^2), m = max |t_k|: no underflow of the squares."""
+    m = 0.0
+    for k in range(G.shape[1]):
+        m = max(m, abs(G[j, k] - Y[i, k]))
+    if m == 0.0:
+        return 0.0
+    s = 0.0
+    for k in range(G.shape[1]):
+        t = (G[j, k] - Y[i, k]) / m
+        s += t * t
+    return m * np.sqrt(s)
 
 
 @_njit(inline="always")
-def _full(G, j, Y, W, p, u, ln, lf, buf):
-    """all N nodes for row j: nearest node, and both bounds around it."""
-    N = Y.shape[0]
+def _inexact(G, j, Y, i, sq):
+    """whether the squared distance sq = ||g_j - y_i||^2 may be wrong: below _TINY and not an exact
+    0 of coinciding points (those are common: nodes start on data points)."""
+    if sq >= _TINY:
+        return False
+    if sq > 0.0:
+        return True
+    for k in range(G.shape[1]):
+        if G[j, k] != Y[i, k]:
+            return True
+    return False
+
+
+@_njit(inline="always")
+def _nearest_and_bounds(buf, N, W):
+    """argmin of buf[:N] (first of ties), and the minima over its window (without it) and outside."""
     best, arg = np.inf, 0
     for i in range(N):
-        dd = _sqdist(G, j, Y, i)
-        buf[i] = dd
-        if dd < best:
-            best, arg = dd, i
+        if buf[i] < best:
+            best, arg = buf[i], i
     near, far = np.inf, np.inf
     for i in range(max(0, arg - W), min(N - 1, arg + W) + 1):
         if i != arg:
@@ -107,6 +130,27 @@ def _full(G, j, Y, W, p, u, ln, lf, buf):
         far = min(far, buf[i])
     for i in range(arg + W + 1, N):
         far = min(far, buf[i])
+    return arg, best, near, far
+
+
+@_njit(inline="always")
+def _full(G, j, Y, W, p, u, ln, lf, buf):
+    """all N nodes for row j: nearest node, and both bounds around it."""
+    N = Y.shape[0]
+    for i in range(N):
+        buf[i] = _sqdist(G, j, Y, i)
+    arg, best, near, far = _nearest_and_bounds(buf, N, W)
+    inexact = False
+    if min(best, near, far) < _TINY:      # rare: some node within 1e-145, or on the point itself
+        for i in range(N):
+            inexact |= _inexact(G, j, Y, i, buf[i])
+    if inexact:
+        # squares this small have lost precision (or vanished): compare the distances themselves
+        for i in range(N):
+            buf[i] = _scaled_dist(G, j, Y, i)
+        arg, best, near, far = _nearest_and_bounds(buf, N, W)
+        p[j], u[j], ln[j], lf[j] = arg, best, near * _DEFLATE, far * _DEFLATE
+        return
     p[j], u[j], ln[j], lf[j] = arg, np.sqrt(best), np.sqrt(near) * _DEFLATE, np.sqrt(far) * _DEFLATE
 
 
@@ -122,6 +166,8 @@ def _window(G, j, Y, W, anchor, far, p, u, ln, lf, buf):
         buf[i - lo] = dd
         if dd < best:
             best, arg = dd, i
+        if dd < _TINY and _inexact(G, j, Y, i, dd):
+            return False    # too small for squares: the full search compares scaled distances
     best = np.sqrt(best)
     if not best < far:
         return False
@@ -135,7 +181,10 @@ def _window(G, j, Y, W, anchor, far, p, u, ln, lf, buf):
                 near = min(near, buf[i - lo])
     for i in range(lo2, hi2 + 1):                  # enters the window: bounded by far until now
         if i < lo or i > hi:
-            near = min(near, _sqdist(G, j, Y, i))
+            dd = _sqdist(G, j, Y, i)
+            if dd < _TINY and _inexact(G, j, Y, i, dd):
+                return False
+            near = min(near, dd)
     p[j], u[j], ln[j] = arg, best, np.sqrt(near) * _DEFLATE
     lf[j] = min(far, np.sqrt(leave) * _DEFLATE)
     return True
@@ -173,9 +222,10 @@ def _update(G, Y, Y_old, W, p, u, ln, lf, buf, delta, dwin):
             t = Y[i, k] - Y_old[i, k]
             s += t * t
             m = max(m, abs(t))
-        s = np.sqrt(s)
-        if s < m:                    # the squares underflowed: sqrt(d) max |t| bounds the norm
+        if s < _TINY:                # the squares may have underflowed: sqrt(d) max |t| bounds the norm
             s = np.sqrt(d) * m
+        else:
+            s = np.sqrt(s)
         if not s <= 1e300:
             return -1
         delta[i] = s * _INFLATE
@@ -192,7 +242,12 @@ def _update(G, Y, Y_old, W, p, u, ln, lf, buf, delta, dwin):
         pj = p[j]
         ln[j] -= dwin[pj]
         lf[j] -= top
-        uj = _dist(G, j, Y, pj)
+        sq = _sqdist(G, j, Y, pj)
+        if sq < _TINY and _inexact(G, j, Y, pj, sq):   # search again with scaled distances
+            _full(G, j, Y, W, p, u, ln, lf, buf)
+            full += 1
+            continue
+        uj = np.sqrt(sq)
         u[j] = uj
         if uj < ln[j] and uj < lf[j]:
             continue
@@ -221,6 +276,9 @@ def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray,
     """The compiled :func:`elmap_cvx.model.cluster_sums`: V (N,) and C (N, d), sums in data order."""
     G = np.ascontiguousarray(G, dtype=float)
     w = np.ascontiguousarray(w, dtype=float)
+    if np.asarray(assignment).dtype.kind not in "iu":
+        raise ValueError(f"cluster_sums: the assignment must hold integer node indices, got dtype "
+                         f"{np.asarray(assignment).dtype}")
     a = np.ascontiguousarray(assignment, dtype=np.intp)
     if G.ndim != 2 or w.shape != (G.shape[0],) or a.shape != w.shape:
         raise ValueError(f"cluster_sums: G (M, d), w (M,) and assignment (M,) must match, got shapes "
@@ -254,6 +312,7 @@ def _internal_energy(Y, lam, mu):
 def internal_energy(Y: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> float:
     """The compiled :meth:`elmap_cvx.model.ElasticMap.internal_energy` (U_E + U_R) [data units^2]."""
     Y = np.ascontiguousarray(Y, dtype=float)
+    lam, mu = np.ascontiguousarray(lam, dtype=float), np.ascontiguousarray(mu, dtype=float)
     if Y.ndim != 2 or lam.shape != (max(Y.shape[0] - 1, 0),) or mu.shape != (max(Y.shape[0] - 2, 0),):
         raise ValueError(f"internal_energy: nodes {Y.shape} do not match lam {lam.shape} and mu {mu.shape}")
     return float(_internal_energy(Y, lam, mu))
@@ -280,8 +339,12 @@ def _frechet_points(P, Q):
 
 
 def frechet(P: np.ndarray, Q: np.ndarray) -> float:
-    """The compiled :func:`elmap_cvx.metrics.frechet` for checked (n, d) and (m, d) curves."""
-    return float(_frechet_points(np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(Q, dtype=float)))
+    """The compiled :func:`elmap_cvx.metrics.frechet` for non-empty (n, d) and (m, d) curves."""
+    P, Q = np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(Q, dtype=float)
+    if P.ndim != 2 or Q.ndim != 2 or P.shape[0] < 1 or Q.shape[0] < 1 or P.shape[1] != Q.shape[1] or P.shape[1] < 1:
+        raise ValueError(f"frechet: P and Q must be non-empty (n, d) and (m, d) arrays of the same d >= 1, "
+                         f"got shapes {P.shape} and {Q.shape}")
+    return float(_frechet_points(P, Q))
 
 
 @contextmanager
@@ -389,7 +452,7 @@ class CompiledNearestNodes:
         N = Y.shape[0]
         old = self._Y
         if old is None or old.shape != Y.shape or self._calls >= _REFRESH:
-            self._buf = np.empty(max(N, 2 * self.W + 1))
+            self._buf = np.empty(N)     # a full search fills N entries, a window at most min(N, 2W + 1)
             self._delta = np.empty(N)
             self._dwin = np.empty(N)
             if self.M:

@@ -37,6 +37,9 @@ _SLACK = 1e-9
 _DEFLATE = 1.0 - _SLACK
 _INFLATE = 1.0 + _SLACK
 _INF = np.inf
+# squared distances below this may have lost precision to underflow (d >= 3; for d <= 2 |complex| is
+# exact): those distances are recomputed scaled by the largest coordinate difference
+_TINY = 1e-290
 _WINDOW = 3          # half-width W of the index window of exact candidates
 _STRIDE = 12         # first search: one time step in this many represents the others
 _DENSE = 20_000      # full searches of f points with f * N up to this are dense, larger ones a k-d tree
@@ -113,6 +116,18 @@ class NearestNodes:
                 acc = t
             else:
                 acc += t
+        small = acc < _TINY
+        if small.any():
+            # squares this small have lost precision (or vanished): m sqrt(sum (t/m)^2), m = max |t|
+            at = idx[small]
+            r = np.broadcast_to(self._rows if rows is None else rows, idx.shape)[small]
+            diffs = np.stack([yk.take(at) - gk.take(r) for gk, yk in zip(self._cols, Yp)])
+            m = np.abs(diffs).max(0)
+            with np.errstate(invalid="ignore"):
+                exact = m * np.sqrt(((diffs / m) ** 2).sum(0))
+            out = np.sqrt(acc, out=acc)
+            out[small] = np.where(m > 0, exact, 0.0)
+            return out
         return np.sqrt(acc, out=acc)
 
     # -- full searches -----------------------------------------------------------------------------

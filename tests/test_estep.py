@@ -29,8 +29,12 @@ def impl(request):
 
 
 def brute(G, Y):
-    """exact distances (M, N) by explicit differences."""
-    return np.sqrt(((G[:, None, :] - Y[None, :, :]) ** 2).sum(-1))
+    """exact distances (M, N) by explicit differences, scaled by the largest one (no underflow)."""
+    D = G[:, None, :] - Y[None, :, :]
+    m = np.abs(D).max(-1, initial=0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = m * np.sqrt(((D / m[..., None]) ** 2).sum(-1))
+    return np.where(m > 0, out, 0.0)
 
 
 def assert_exact(G, Y, a, dist):
@@ -219,6 +223,27 @@ def test_far_jumps_and_extreme_scales(impl):
         Ys = [Y0, Y0 + 1e9 * scale, Y0[::-1].copy(), Y0 + 1e-9 * scale, Y0,
               np.full_like(Y0, offset), Y0 + scale * rng.standard_normal(Y0.shape)]
         run(G, Ys, impl=impl)
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 4])
+def test_distances_too_small_to_square(d, impl):
+    """Distances below 1.5e-154 have subnormal squares, below 1e-162 they vanish: the nearest node
+    must still be found and its distance be exact (the compiled E-step once returned node 0 at 0)."""
+    G = np.zeros((2, d))
+    G[1] = 5.0
+    Y = np.zeros((3, d))
+    Y[0, 0], Y[1, 0], Y[2] = 3e-170, 1e-170, 5.0
+    a, dist = impl(G)(Y)
+    assert a.tolist() == [1, 2] and dist[0] == pytest.approx(1e-170, rel=1e-12)
+    rng = np.random.default_rng(d)
+    for scale in (1e-150, 1e-160, 1e-170, 1e-300):
+        Gs = scale * curve(300, d, rng)
+        Ys = [Gs[::15][:20] + scale * 0.01 * rng.standard_normal((20, d)) for _ in range(5)]
+        run(Gs, Ys + [0.5 * Ys[-1], Ys[-1] + 1e-310], impl=impl)
+    # ordinary data, nodes converging onto points at the origin
+    G = np.vstack([np.zeros((1, d)), curve(200, d, rng)])
+    Y0 = G[::10][:15].copy()
+    run(G, [Y0 * f for f in (1.0, 1e-100, 1e-160, 1e-200, 1e-320, 0.0)], impl=impl)
 
 
 def test_ties_and_points_on_nodes(impl):
@@ -429,6 +454,19 @@ def test_compiled_cluster_sums_equal_bincount():
         compiled.cluster_sums(G, w, np.full(500, 40), 40)
     with pytest.raises(ValueError, match="match"):
         compiled.cluster_sums(G, w[:-1], a, 40)
+    with pytest.raises(ValueError, match="integer node indices"):
+        compiled.cluster_sums(G, w, a + 0.7, 40)
+    with pytest.raises(ValueError, match="integer node indices"):
+        compiled.cluster_sums(G, w, a > 3, 40)
+
+
+def test_compiled_frechet_refuses_what_it_cannot_index():
+    if not compiled.AVAILABLE:
+        pytest.skip("numba not installed")
+    P = np.ones((4, 2))
+    for A, B in ((np.ones((0, 2)), P), (P, np.ones((0, 2))), (P, np.ones((4, 3))), (P[0], P)):
+        with pytest.raises(ValueError, match="frechet: P and Q"):
+            compiled.frechet(A, B)
 
 
 @st.composite
