@@ -60,6 +60,7 @@ _SAFE = 1e100          # largest coordinate magnitude handled here
 # squared distances below this may have lost precision to underflow (their terms are subnormal below
 # 2.2e-308; 1e-290 leaves 1e-16 relative room for d up to 1e+2): such rows compare scaled distances
 _TINY = 1e-290
+_SQRT_TINY = 1e-145
 _REFRESH = 1_000_000   # start afresh after this many calls, as the NumPy version
 
 
@@ -113,6 +114,12 @@ def _inexact(G, j, Y, i, sq):
         if G[j, k] != Y[i, k]:
             return True
     return False
+
+
+@_njit
+def _scaled_dist_call(G, j, Y, i):
+    """_scaled_dist as a called function: the rare path stays out of the hot loops."""
+    return _scaled_dist(G, j, Y, i)
 
 
 @_njit(inline="always")
@@ -321,19 +328,26 @@ def internal_energy(Y: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> float:
 @_njit
 def _frechet_points(P, Q):
     """discrete Fréchet distance of P (n, d) and Q (m, d): ca[i,j] = max(D[i,j], min(ca[i-1,j],
-    ca[i-1,j-1], ca[i,j-1])) row by row, D[i, j] = ||P_i - Q_j|| computed on the fly (no n x m matrix).
-    Only min and max act on the distances, so the result is one of them."""
+    ca[i-1,j-1], ca[i,j-1])) row by row, D[i, j] = ||P_i - Q_j|| computed a row at a time (no n x m
+    matrix). Only min and max act on the distances, so the result is one of them."""
     n, m = P.shape[0], Q.shape[0]
-    ca = np.empty(m)
-    ca[0] = np.sqrt(_sqdist(P, 0, Q, 0))
-    for j in range(1, m):
-        ca[j] = max(np.sqrt(_sqdist(P, 0, Q, j)), ca[j - 1])
-    for i in range(1, n):
+    ca, row = np.empty(m), np.empty(m)
+    for i in range(n):
+        for j in range(m):               # a loop of its own: it vectorises, the recurrence cannot
+            row[j] = np.sqrt(_sqdist(P, i, Q, j))
+        for j in range(m):
+            if row[j] < _SQRT_TINY:      # rare: squares that may have underflowed
+                row[j] = _scaled_dist_call(P, i, Q, j)
+        if i == 0:
+            ca[0] = row[0]
+            for j in range(1, m):
+                ca[j] = max(row[j], ca[j - 1])
+            continue
         diag = ca[0]
-        ca[0] = max(np.sqrt(_sqdist(P, i, Q, 0)), ca[0])
+        ca[0] = max(row[0], ca[0])
         for j in range(1, m):
             up = ca[j]
-            ca[j] = max(np.sqrt(_sqdist(P, i, Q, j)), min(up, diag, ca[j - 1]))
+            ca[j] = max(row[j], min(up, diag, ca[j - 1]))
             diag = up
     return ca[m - 1]
 

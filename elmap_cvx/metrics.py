@@ -127,7 +127,16 @@ def frechet(P: np.ndarray, Q: np.ndarray) -> float:
     from . import compiled
     if compiled.ENABLED and compiled._safe(P) and compiled._safe(Q):
         return compiled.frechet(P, Q)    # the same recurrence, compiled, no n x m matrix (10-20x faster)
-    return _frechet_from_distances(cdist(P, Q))
+    D = cdist(P, Q)
+    small = D < 1e-145
+    if small.any():
+        # squares of differences this small lose precision or vanish: m sqrt(sum (t/m)^2), m = max |t|
+        i, j = np.nonzero(small)
+        diff = P[i] - Q[j]
+        m = np.abs(diff).max(axis=1)
+        with np.errstate(invalid="ignore"):
+            D[i, j] = np.where(m > 0, m * np.sqrt(((diff / np.where(m > 0, m, 1.0)[:, None]) ** 2).sum(1)), 0.0)
+    return _frechet_from_distances(D)
 
 
 def frechet_bruteforce(P: np.ndarray, Q: np.ndarray) -> float:

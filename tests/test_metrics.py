@@ -90,9 +90,10 @@ def test_frechet_matches_bruteforce_hypothesis(frechet_path, d, n, m, data):
     assert abs(frechet(P, Q) - frechet_bruteforce(P, Q)) <= 1e-12 * max(1.0, frechet_bruteforce(P, Q))
 
 
-@pytest.mark.parametrize("scale", [1e-3, 1.0, 1e3, 1e120])
+@pytest.mark.parametrize("scale", [1e-300, 1e-160, 1e-3, 1.0, 1e3, 1e120])
 def test_frechet_moves_with_translation_and_scaling(frechet_path, scale):
-    """delta(cP + t, cQ + t) = c delta(P, Q); at 1e120 the compiled path hands over to NumPy."""
+    """delta(cP + t, cQ + t) = c delta(P, Q); at 1e120 the compiled path hands over to NumPy, below
+    1e-154 the squares of the differences underflow and both paths must rescale."""
     rng = np.random.default_rng(3)
     P, Q = rng.normal(size=(40, 2)), rng.normal(size=(25, 2)) + 0.5
     t = rng.normal(size=2) * scale
