@@ -57,8 +57,9 @@ _SLACK = 1e-9
 _DEFLATE = 1.0 - _SLACK
 _INFLATE = 1.0 + _SLACK
 _SAFE = 1e100          # largest coordinate magnitude handled here
-# squared distances below this may have lost precision to underflow (their terms are subnormal below
-# 2.2e-308; 1e-290 leaves 1e-16 relative room for d up to 1e+2): such rows compare scaled distances
+# squared distances below this may have lost precision to underflow: a square below 2.2e-308 is
+# subnormal (spacing 4.9e-324), so a sum of d squares >= 1e-290 is still exact to 1e-16 relative for
+# any practical d, while a smaller one may not be; such rows compare scaled distances instead
 _TINY = 1e-290
 _SQRT_TINY = 1e-145
 _REFRESH = 1_000_000   # start afresh after this many calls, as the NumPy version
