@@ -53,6 +53,8 @@ except ImportError:  # pragma: no cover - exercised only where numba is not inst
 AVAILABLE = numba is not None
 #: use the compiled kernels where they apply; False (or ``with disabled():``) runs the NumPy versions
 ENABLED = AVAILABLE
+# the same rounding margins as elmap_cvx.estep (copied, not imported: Numba freezes globals into its
+# cache, which is keyed on this file only; tests/test_estep.py checks that the two agree)
 _SLACK = 1e-9
 _DEFLATE = 1.0 - _SLACK
 _INFLATE = 1.0 + _SLACK

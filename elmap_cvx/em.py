@@ -159,8 +159,12 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         timings["e_step"] += time.perf_counter() - t0
         return out
 
+    def approximation_energy(dist):
+        """U_Y of eq. (1) from the E-step's exact nearest-node distances."""
+        return float(np.dot(w, dist * dist) / b)
+
     def total_energy(Y, dist):
-        return float(np.dot(w, dist * dist) / b) + emap.internal_energy(Y)
+        return approximation_energy(dist) + emap.internal_energy(Y)
 
     wG = G * w[:, None]
     Y = Y0.copy()
@@ -203,8 +207,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     return Reproduction(
         nodes=Y, assignment=assignment, iterations=iterations, energies=np.array(energies),
         converged=stop_reason in STOP_RULES, stop_reason=stop_reason,
-        # U_Y from the E-step's exact distances (assignment is the nearest-node one of Y)
-        energy=EnergyTerms(float(np.dot(w, dist * dist) / b), emap.stretching_energy(Y), emap.bending_energy(Y)),
+        # assignment is the nearest-node one of Y, so its distances are the last E-step's
+        energy=EnergyTerms(approximation_energy(dist), emap.stretching_energy(Y), emap.bending_energy(Y)),
         data=G, weights=w, initial_nodes=Y0,
         elastic_map=emap, solver=solver, constraints=constraints,
         constraint_residuals=via_point_residuals(Y, constraints), hard_constraints=hard_set,

@@ -32,6 +32,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._geometry import scaled_norms
+
 # relative safety margin of every bound, far above the rounding error of the bound updates
 _SLACK = 1e-9
 _DEFLATE = 1.0 - _SLACK
@@ -118,15 +120,12 @@ class NearestNodes:
                 acc += t
         small = acc < _TINY
         if small.any():
-            # squares this small have lost precision (or vanished): m sqrt(sum (t/m)^2), m = max |t|
+            # squares this small have lost precision (or vanished)
             at = idx[small]
             r = np.broadcast_to(self._rows if rows is None else rows, idx.shape)[small]
             diffs = np.stack([yk.take(at) - gk.take(r) for gk, yk in zip(self._cols, Yp)])
-            m = np.abs(diffs).max(0)
-            with np.errstate(invalid="ignore"):
-                exact = m * np.sqrt(((diffs / m) ** 2).sum(0))
             out = np.sqrt(acc, out=acc)
-            out[small] = np.where(m > 0, exact, 0.0)
+            out[small] = scaled_norms(diffs, axis=0)
             return out
         return np.sqrt(acc, out=acc)
 
@@ -398,17 +397,8 @@ def representatives(G: np.ndarray, stride: int | None = None) -> tuple[np.ndarra
             t -= g.take(i)
             return np.abs(t)
     else:
-        cols = [np.ascontiguousarray(G[:, k]) for k in range(d)]
-
         def rowdist(i, j):
-            big, acc = 0.0, 0.0
-            for gk in cols:
-                t = np.abs(gk.take(j) - gk.take(i))
-                big = np.maximum(big, t)
-                acc = acc + t * t
-            e = np.sqrt(acc)
-            # where the squares underflowed, sqrt(d) max |t| still bounds the norm from above
-            return np.where(e < big, np.sqrt(d) * big, e)
+            return scaled_norms(G[j] - G[i])
 
     probe = np.arange(0, M - 16, max(1, (M - 16) // 64))
     lags = np.arange(1, 17)[:, None]

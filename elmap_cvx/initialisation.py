@@ -28,6 +28,7 @@ from typing import Any, Callable, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._geometry import row_norms
 from ._validate import as_points
 
 Initialiser = Callable[[np.ndarray, int], np.ndarray]
@@ -111,9 +112,7 @@ def naive(G: ArrayLike, n_nodes: int) -> np.ndarray:
 def _arc_length(G: np.ndarray) -> np.ndarray:
     """Cumulative arc length s (M,): s_0 = 0, s_j = sum_{i<j} ||g_{i+1} - g_i|| [data units]."""
     s = np.zeros(G.shape[0])
-    step = G[1:] - G[:-1]
-    # the row norms as np.linalg.norm(step, axis=1), 5x faster on (M, 2) arrays
-    np.cumsum(np.sqrt(np.einsum("ij,ij->i", step, step)), out=s[1:])
+    np.cumsum(row_norms(G[1:] - G[:-1]), out=s[1:])
     return s
 
 

@@ -24,6 +24,7 @@ from typing import Optional
 import numpy as np
 from scipy.spatial.distance import cdist
 
+from ._geometry import scaled_norms
 from ._validate import as_points
 
 __all__ = [
@@ -130,12 +131,9 @@ def frechet(P: np.ndarray, Q: np.ndarray) -> float:
     D = cdist(P, Q)
     small = D < 1e-145
     if small.any():
-        # squares of differences this small lose precision or vanish: m sqrt(sum (t/m)^2), m = max |t|
+        # squares of differences this small lose precision or vanish
         i, j = np.nonzero(small)
-        diff = P[i] - Q[j]
-        m = np.abs(diff).max(axis=1)
-        with np.errstate(invalid="ignore"):
-            D[i, j] = np.where(m > 0, m * np.sqrt(((diff / np.where(m > 0, m, 1.0)[:, None]) ** 2).sum(1)), 0.0)
+        D[i, j] = scaled_norms(P[i] - Q[j])
     return _frechet_from_distances(D)
 
 

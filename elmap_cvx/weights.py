@@ -21,6 +21,7 @@ from typing import Any, Callable, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._geometry import row_norms
 from ._validate import as_points
 from .demonstration import Demonstration, interleave
 
@@ -45,8 +46,7 @@ def _stencil_norm(X: np.ndarray, coefficients: Sequence[float]) -> np.ndarray:
     for r, c in enumerate(coefficients):
         if c != 0.0:
             acc += c * X[r:T - n + 1 + r]
-    # sqrt of the row sums of squares, as np.linalg.norm(acc, axis=1) but 5x faster on (T, 2) arrays
-    return np.sqrt(np.einsum("ij,ij->i", acc, acc))
+    return row_norms(acc)
 
 
 def _pad_ends(interior: np.ndarray, half: int) -> np.ndarray:

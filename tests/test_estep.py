@@ -412,6 +412,11 @@ def test_compiled_and_numpy_fits_agree(d):
     assert fast.energy.total == pytest.approx(slow.energy.total, rel=1e-12)
 
 
+def test_both_implementations_use_the_same_margins():
+    for name in ("_SLACK", "_DEFLATE", "_INFLATE", "_TINY", "_REFRESH"):
+        assert getattr(compiled, name) == getattr(estep, name), name
+
+
 def test_factory_picks_the_backend():
     G = wavy_curve(300, 2)
     assert isinstance(nearest_nodes(G, backend="numpy"), NearestNodes)
