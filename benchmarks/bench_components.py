@@ -15,7 +15,8 @@ import time
 from threadpoolctl import threadpool_limits
 
 import elmap_cvx as em
-from elmap_cvx import initialisation, metrics, weights
+from elmap_cvx.core import initialisation, weights
+from elmap_cvx import metrics
 
 
 def median_ms(fn, repeats: int = 50) -> float:

@@ -19,8 +19,8 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 import elmap_cvx as em
-from elmap_cvx.reference import algorithm1
-from elmap_cvx.solver_comparison import SETTINGS, lasa_task, run
+from elmap_cvx.core.reference import algorithm1
+from elmap_cvx.paper.solver_comparison import SETTINGS, lasa_task, run
 from elmap_cvx.solvers import SolverError, UnsupportedConstraint
 
 

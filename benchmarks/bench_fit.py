@@ -25,8 +25,8 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 import elmap_cvx as em
-from elmap_cvx import compiled
-from elmap_cvx.reference import algorithm1
+from elmap_cvx.core import compiled
+from elmap_cvx.core.reference import algorithm1
 
 SETTINGS = dict(n_nodes=100, lam=0.01, mu=0.001, init="distance", weights="curvature")
 
@@ -89,7 +89,7 @@ def main() -> None:
         f"{statistics.median(ratios):.1f}x (min {min(ratios):.1f}x) |",
         f"| EM iterations | {med('iterations'):.0f} | {med('iterations'):.0f} | {med('literal_iterations'):.0f} | |",
         f"| ms in E-step / M-step | {1e3 * med('e_step'):.2f} / {1e3 * med('m_step'):.2f} | | | |", "",
-        f"The compiled kernels (Numba, `elmap_cvx/compiled.py`) make the fit "
+        f"The compiled kernels (Numba, `elmap_cvx/core/compiled.py`) make the fit "
         f"{statistics.median(r['numpy'] / r['fast'] for r in rows):.2f}x faster than the NumPy versions "
         "(median over shapes, same assignments). The published 2022 code took 21.6 ms per fit on this "
         f"workload and machine kind (paper_facts.md): {21.6e-3 / med('fast'):.0f}x the median above.", "",

@@ -5,11 +5,12 @@
     rep = em.fit(demos, n_nodes=100, lam=0.01, mu=0.001, init="distance", weights="curvature")
     em.metrics.frechet(demos[0].positions, rep.nodes)
 """
-from . import datasets, initialisation, metrics, solvers, weights
+from . import datasets, metrics, solvers
+from .core import initialisation, weights
 from .constraints import Box, CvxpyConstraint, HalfSpace, InfeasibleConstraints, Tube, ViaPoint
-from .demonstration import Demonstration, stack
-from .em import Reproduction, fit
-from .model import ElasticMap
+from .core.demonstration import Demonstration, stack
+from .core.em import Reproduction, fit
+from .core.model import ElasticMap
 
 __all__ = ["Box", "CvxpyConstraint", "HalfSpace", "InfeasibleConstraints", "Tube", "Demonstration", "ElasticMap", "Reproduction", "ViaPoint", "datasets", "fit",
            "initialisation", "metrics", "solvers", "stack", "weights"]

@@ -14,9 +14,9 @@ from typing import Sequence
 import numpy as np
 
 from . import datasets
-from .em import fit
-from .initialisation import INITIALISERS
-from .weights import WEIGHTINGS
+from .core.em import fit
+from .core.initialisation import INITIALISERS
+from .core.weights import WEIGHTINGS
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -121,7 +121,7 @@ def _parse_point(text: str) -> list[float]:
 
 def _cmd_execute(args: argparse.Namespace) -> int:
     from . import robot
-    from .keypoints import press_points, via_points_at_positions
+    from .core.keypoints import press_points, via_points_at_positions
     from .robot.plotting import save_plan_figure
 
     demo = datasets.ur5e(args.input)[0]
@@ -152,7 +152,7 @@ def _cmd_execute(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from .lasa_figure import make_figure
+    from .paper.lasa_figure import make_figure
 
     shapes = args.shapes.split(",") if args.shapes else None
     png = make_figure(args.out, shapes, progress=not args.quiet)
@@ -164,9 +164,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command in ("run", "check"):
-            from . import task
+            from .tasks import commands
 
-            return task.cli_run(args.task, args.out) if args.command == "run" else task.cli_check(args.task)
+            return commands.cli_run(args.task, args.out) if args.command == "run" else commands.cli_check(args.task)
         return {"fit": _cmd_fit, "execute": _cmd_execute, "demo": _cmd_demo}[args.command](args)
     except (ValueError, FileNotFoundError, ImportError, OSError, RuntimeError) as exc:
         print(f"elmap-cvx: error: {exc}", file=sys.stderr)

@@ -1,7 +1,7 @@
 """Loaders that turn demonstration data on disk into ``list[Demonstration]``.
 
 Every loader takes its path as an argument (nothing here knows where the data lives) and returns
-fresh lists of immutable :class:`~elmap_cvx.demonstration.Demonstration` objects.
+fresh lists of immutable :class:`~elmap_cvx.core.demonstration.Demonstration` objects.
 
 Sources and units
 -----------------
@@ -33,7 +33,7 @@ from typing import Any, Mapping, Sequence, Union
 
 import numpy as np
 
-from .demonstration import Demonstration
+from .core.demonstration import Demonstration
 
 __all__ = [
     "LASA_SHAPES",

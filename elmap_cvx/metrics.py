@@ -24,8 +24,8 @@ from typing import Optional
 import numpy as np
 from scipy.spatial.distance import cdist
 
-from ._geometry import scaled_norms
-from ._validate import as_points
+from .numerics.geometry import scaled_norms
+from .numerics.validate import as_points
 
 __all__ = [
     "frechet",
@@ -125,7 +125,7 @@ def frechet(P: np.ndarray, Q: np.ndarray) -> float:
     _check_same_dim(P, "P", Q, "Q")
     if P.shape[0] < Q.shape[0]:
         P, Q = Q, P  # δ_dF is symmetric; keep the short curve along the diagonals
-    from . import compiled
+    from .core import compiled
     if compiled.ENABLED and compiled._safe(P) and compiled._safe(Q):
         return compiled.frechet(P, Q)    # the same recurrence, compiled, no n x m matrix (10-20x faster)
     D = cdist(P, Q)

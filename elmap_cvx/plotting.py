@@ -7,7 +7,7 @@ from typing import Sequence
 import numpy as np
 
 from .constraints import ViaPoint
-from .demonstration import Demonstration
+from .core.demonstration import Demonstration
 
 
 def _pyplot():

@@ -13,7 +13,7 @@ demonstration, each row divided by its maximum over the whole table. Also: Table
 resampled by arc length, Table II on every writing file (same settings), and the Fig. 11 grid on
 ``box.h5``: DMP (K, D) tunings against elastic-map (lambda, mu) tunings, with the distance of each
 reproduction to the box's corners. Writes ``table2.md``, ``dmp_comparison.png`` and ``box_tunings.png``
-(about 20 s). The computations are in :mod:`elmap_cvx.comparisons`.
+(about 20 s). The computations are in :mod:`elmap_cvx.paper.comparisons`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
-from elmap_cvx import comparisons as cmp
+from elmap_cvx.paper import comparisons as cmp
 from elmap_cvx.plotting import _pyplot
 
 WRITING = Path(__file__).resolve().parents[2] / "shared" / "data" / "writing"

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from elmap_cvx.tables import METRICS, PUBLISHED_TABLE1, table1
+from elmap_cvx.paper.tables import METRICS, PUBLISHED_TABLE1, table1
 
 
 def main() -> None:

@@ -3,7 +3,7 @@
     python experiments/lasa_reproductions.py [--shapes Angle,CShape] [--jobs 2] [--scheduler tcp://host:8786]
         [--out paper_figures]
 
-Four columns per shape. The first three are ``elmap_cvx.lasa_figure.fit_shape`` (the figure of
+Four columns per shape. The first three are ``elmap_cvx.paper.lasa_figure.fit_shape`` (the figure of
 ``elmap-cvx demo``): one demonstration, all seven, seven with the paper's soft via-points (initial point,
 mid-point of the first demo, mean end point), the last with lambda = mu = 1e-5 because with the paper's
 lambda = 0.1, mu = 0.01 the heavy soft points collapse the map (see that module's docstring). The fourth
@@ -26,9 +26,9 @@ from typing import Sequence
 import numpy as np
 
 from elmap_cvx import datasets, metrics
-from elmap_cvx.em import Reproduction, fit
-from elmap_cvx.lasa_figure import COLUMNS, PAPER_SETTINGS, SOFT_CONSTRAINT_SETTINGS, fit_shape, lasa_constraints
-from elmap_cvx.parallel import parallel_map
+from elmap_cvx.core.em import Reproduction, fit
+from elmap_cvx.paper.lasa_figure import COLUMNS, PAPER_SETTINGS, SOFT_CONSTRAINT_SETTINGS, fit_shape, lasa_constraints
+from elmap_cvx.paper.parallel import parallel_map
 from elmap_cvx.plotting import _pyplot, draw_reproduction
 
 HARD_SOLVER = "kkt"

@@ -10,7 +10,7 @@ functions), the baselines taken at N = 100 instants equally spaced in time. Fré
 dissimilarity and total jerk of each reproduction against each demonstration; each metric divided by its
 maximum over all 4 x 3 (method, demonstration) pairs, then averaged over the demonstrations (the Table I
 rule). Writes ``table3.md`` and ``multi_demo_comparison.png`` (a few seconds). The computations are in
-:mod:`elmap_cvx.comparisons`.
+:mod:`elmap_cvx.paper.comparisons`.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from elmap_cvx import comparisons as cmp
+from elmap_cvx.paper import comparisons as cmp
 from elmap_cvx.plotting import _pyplot
 
 UR5E = Path(__file__).resolve().parents[2] / "shared" / "data" / "ur5e"

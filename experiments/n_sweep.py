@@ -4,11 +4,11 @@
         [--literal-shapes Angle,Khamesh,Sine] [--literal-n 2,50,100,150,200,250,300] [--out paper_figures]
 
 Each cell (26 LASA shapes x N = 1..300, first demonstration, M = 1000) is one fit with lambda = 0.01,
-mu = 0.001, distance initialisation and curvature weights (``elmap_cvx.sweeps.n_sweep``); the time per fit
+mu = 0.001, distance initialisation and curvature weights (``elmap_cvx.paper.sweeps.n_sweep``); the time per fit
 and the Fréchet distance to the demonstration are averaged over the shapes, as in Fig. 7.
 
 Speed comparison. The published 2022 code is not run here; its stand-in is the literal transcription
-of Algorithm 1 (``elmap_cvx.sweeps.literal_sweep_seconds``: dense matrices, full distance matrix, the same
+of Algorithm 1 (``elmap_cvx.paper.sweeps.literal_sweep_seconds``: dense matrices, full distance matrix, the same
 stopping rule). Timing it on all 7800 cells would take long, so it is measured on a few shapes and a few N
 spread over 1..n_max, its mean time is interpolated linearly over N and summed over every cell of the
 sweep: an extrapolation, not a measurement. The published code runs about 2x faster than this literal
@@ -36,7 +36,7 @@ from tqdm import tqdm
 
 from elmap_cvx import datasets
 from elmap_cvx.plotting import _pyplot
-from elmap_cvx.sweeps import SETTINGS, SweepResult, literal_sweep_seconds, n_sweep
+from elmap_cvx.paper.sweeps import SETTINGS, SweepResult, literal_sweep_seconds, n_sweep
 
 #: 2022 code, distance init + curvature weights, N = 100, lambda = 0.01, mu = 0.001: median per fit (paper_facts.md)
 PUBLISHED_MS_AT_100 = 21.6

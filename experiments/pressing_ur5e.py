@@ -17,7 +17,7 @@ from pathlib import Path
 
 import elmap_cvx as em
 from elmap_cvx import robot
-from elmap_cvx.keypoints import press_points, via_points_at_samples
+from elmap_cvx.core.keypoints import press_points, via_points_at_samples
 from elmap_cvx.robot.plotting import save_plan_figure
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "ur5e" / "pressing.h5"

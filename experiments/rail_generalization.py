@@ -5,7 +5,7 @@
         [--shift 0.10] [--nodes 100] [--lam 0.01] [--mu 0.1]
 
 A scenario is one slot of the RAIL user files (object position slot % 2, start region slot // 2) fitted
-from several users' demonstrations of it; see ``elmap_cvx.rail_experiment`` for why (each user file mixes
+from several users' demonstrations of it; see ``elmap_cvx.paper.rail_experiment`` for why (each user file mixes
 two object positions and three starts). Two scenarios per skill: both object positions, start region 1.
 Each scenario is reproduced from two new starts (the mean start shifted 10 cm sideways; a held-out
 user's start) with the demonstrated end point, as hard constraints (kkt M-step) and as the paper's soft
@@ -25,8 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 from elmap_cvx.plotting import _pyplot, draw_reproduction
-from elmap_cvx.rail_experiment import (DEFAULT_DATA, HELD_OUT_USER, PAPER_SETTINGS, SHIFT, TRAIN_USERS, Scenario,
-                                       run_scenario)
+from elmap_cvx.paper.rail_experiment import DEFAULT_DATA, HELD_OUT_USER, PAPER_SETTINGS, SHIFT, TRAIN_USERS, Scenario, run_scenario
 
 DEFAULT_SCENARIOS = "pushing:2,pushing:3,reaching:2,reaching:3"
 

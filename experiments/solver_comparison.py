@@ -2,7 +2,7 @@
 
     python experiments/solver_comparison.py [--shapes Angle,CShape] [--solvers active-set,osqp] [--out paper_figures]
 
-Task (elmap_cvx.solver_comparison.lasa_task): first demonstration, N = 100, lambda = 0.01, mu = 0.001,
+Task (elmap_cvx.paper.solver_comparison.lasa_task): first demonstration, N = 100, lambda = 0.01, mu = 0.001,
 distance init, curvature weights; hard via-points at start, middle and end, and a box cutting 15 % into
 the demonstration. Each backend fits every shape; the paper's soft via-points (closed form, box not
 expressible) are fitted too. Writes ``solver_comparison.md`` and ``solver_comparison.png``.
@@ -20,7 +20,7 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 import elmap_cvx as em
-from elmap_cvx.solver_comparison import lasa_task, run
+from elmap_cvx.paper.solver_comparison import lasa_task, run
 from elmap_cvx.solvers import SolverError, UnsupportedConstraint
 
 SOFT = "soft via-points (paper)"

@@ -8,7 +8,7 @@ from elmap_cvx import baselines
 from elmap_cvx.baselines import BASELINES, DMP, GMR, CorrDMP, ProMP, make
 from elmap_cvx.baselines.base import extent
 from elmap_cvx.constraints import ViaPoint
-from elmap_cvx.demonstration import Demonstration
+from elmap_cvx.core.demonstration import Demonstration
 from elmap_cvx.metrics import frechet, rmse
 
 NAMES = sorted(BASELINES)

@@ -1,4 +1,4 @@
-"""Tables II and III and the box-tuning grid (elmap_cvx.comparisons) on the real data, and their helpers."""
+"""Tables II and III and the box-tuning grid (elmap_cvx.paper.comparisons) on the real data, and their helpers."""
 from __future__ import annotations
 
 import subprocess
@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from elmap_cvx import comparisons as cmp
+from elmap_cvx.paper import comparisons as cmp
 
 ROOT = Path(__file__).resolve().parents[1]
 PUSHING = ("pushing_1.h5", "pushing_2.h5", "pushing_3.h5")

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 import elmap_cvx as em
-from elmap_cvx.model import energy_gradient
-from elmap_cvx.reference import algorithm1
+from elmap_cvx.core.model import energy_gradient
+from elmap_cvx.core.reference import algorithm1
 
 from conftest import wavy_curve
 
@@ -57,7 +57,7 @@ def test_translation_and_scaling_move_the_result(curve2d):
 
 
 def test_one_demo_equals_that_demo_twice_with_half_weights(curve2d):
-    from elmap_cvx.weights import curvature
+    from elmap_cvx.core.weights import curvature
     w = curvature(curve2d)
     once = em.fit(curve2d, n_nodes=40, weights=w)
     twice = em.fit([curve2d, curve2d], n_nodes=40, weights=np.repeat(w / 2, 2), init=once.initial_nodes)

@@ -7,10 +7,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import elmap_cvx as em
-import elmap_cvx.em as em_module
-from elmap_cvx import estep
-from elmap_cvx import compiled
-from elmap_cvx.estep import NearestNodes, nearest_nodes
+import elmap_cvx.core.em as em_module
+from elmap_cvx.core import _estep_numpy as estep_numpy
+from elmap_cvx.core import compiled
+from elmap_cvx.core.estep import NearestNodes, nearest_nodes
 
 from conftest import wavy_curve
 
@@ -173,7 +173,7 @@ def test_data_order_does_not_matter(order, impl):
 @pytest.mark.parametrize("dense", [0, 10**9])
 def test_window_sizes_and_both_full_searches(window, dense, monkeypatch, impl):
     """dense = 0 sends every full search to the k-d tree, 10**9 to the dense search."""
-    monkeypatch.setattr(estep, "_DENSE", dense)
+    monkeypatch.setattr(estep_numpy, "_DENSE", dense)
     rng = np.random.default_rng(window)
     for d in (1, 2, 3):
         G = curve(800, d, rng)
@@ -189,7 +189,7 @@ def test_first_search_through_representatives_falls_back_where_needed(monkeypatc
     assert_exact(G, Y, *e(Y))
     assert e.queried > 125             # more than the representatives were searched
     for stride in (2, 8, 50):
-        monkeypatch.setattr(estep, "_STRIDE", stride)
+        monkeypatch.setattr(estep_numpy, "_STRIDE", stride)
         Gc = wavy_curve(1000, 2, seed=stride)
         run(Gc, em_like(Gc, 100, rng, 4), impl=impl)
 
@@ -208,7 +208,7 @@ def test_first_search_certifies_time_series_from_representatives(demos, impl):
 
 
 def test_refresh_after_many_calls(monkeypatch, impl):
-    monkeypatch.setattr(estep, "_REFRESH", 3)
+    monkeypatch.setattr(estep_numpy, "_REFRESH", 3)
     monkeypatch.setattr(compiled, "_REFRESH", 3)
     rng = np.random.default_rng(5)
     G = wavy_curve(500, 2)
@@ -414,7 +414,7 @@ def test_compiled_and_numpy_fits_agree(d):
 
 def test_both_implementations_use_the_same_margins():
     for name in ("_SLACK", "_DEFLATE", "_INFLATE", "_TINY", "_REFRESH"):
-        assert getattr(compiled, name) == getattr(estep, name), name
+        assert getattr(compiled, name) == getattr(estep_numpy, name), name
 
 
 def test_factory_picks_the_backend():

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from elmap_cvx import rail_experiment as rx
-from elmap_cvx.sweeps import n_sweep
+from elmap_cvx.paper import rail_experiment as rx
+from elmap_cvx.paper.sweeps import n_sweep
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 
@@ -149,3 +149,10 @@ def test_report_lists_every_experiment_and_keeps_the_last_timing(tmp_path):
         text = ra.build_report(tmp_path, {}, "python experiments/reproduce_all.py --report-only").read_text()
         assert text.count("Wall time of") == 1
         assert "last full run" in text and "**0.3 min**" in text
+
+
+def test_rail_experiment_default_data_is_the_shared_folder(shared_data):
+    """The RAIL core finds ../shared/data/rail by itself (a path counted from its own file)."""
+    from elmap_cvx.paper.rail_experiment import DEFAULT_DATA
+
+    assert DEFAULT_DATA.resolve() == (shared_data / "rail").resolve()

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from elmap_cvx._geometry import row_norms, scaled_norms
+from elmap_cvx.numerics.geometry import row_norms, scaled_norms
 
 
 def test_row_norms_equal_numpy():

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from elmap_cvx.initialisation import distance
-from elmap_cvx.keypoints import press_points, via_points_at_positions, via_points_at_samples
+from elmap_cvx.core.initialisation import distance
+from elmap_cvx.core.keypoints import press_points, via_points_at_positions, via_points_at_samples
 
 
 def _two_dips(T=600):

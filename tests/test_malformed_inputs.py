@@ -18,10 +18,10 @@ import pytest
 from elmap_cvx import solvers
 from elmap_cvx.constraints import InfeasibleConstraints
 from elmap_cvx.solvers.base import SolverNotFound, UnsupportedConstraint
-from elmap_cvx.task import Task
-from elmap_cvx.task_schema import (ConstraintConflict, DataError, MissingFileError, RobotError, RobotModelError,
-                                   SolverUnavailable, SolverUnsupported, TaskError, TaskFileError,
-                                   UnreachableError, to_toml)
+from elmap_cvx.tasks import Task
+from elmap_cvx.tasks import (ConstraintConflict, DataError, MissingFileError, RobotError, RobotModelError,
+                             SolverUnavailable, SolverUnsupported, TaskError, TaskFileError, UnreachableError,
+                             to_toml)
 
 # a UR5e-reachable 3-D curve [m] and a 2-D one
 S = np.linspace(0.0, 1.0, 200)

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from elmap_cvx import compiled
+from elmap_cvx.core import compiled
 from elmap_cvx.metrics import (
     JERK_STENCILS,
     angular_dissimilarity,

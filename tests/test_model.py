@@ -2,9 +2,8 @@
 import numpy as np
 import pytest
 
-from elmap_cvx.model import (ElasticMap, band_matvec, band_to_dense, cluster_sums, energy_gradient,
-                             energy_terms)
-from elmap_cvx.reference import dense_bending, dense_stretching
+from elmap_cvx.core.model import ElasticMap, band_matvec, band_to_dense, cluster_sums, energy_gradient, energy_terms
+from elmap_cvx.core.reference import dense_bending, dense_stretching
 
 
 @pytest.mark.parametrize("n", [2, 3, 4, 7, 50])

@@ -24,8 +24,8 @@ from scipy.optimize import linprog
 
 import elmap_cvx as em
 from elmap_cvx.constraints import Box, HalfSpace, InfeasibleConstraints, ViaPoint
-from elmap_cvx.task import Task
-from elmap_cvx.task_schema import TaskError
+from elmap_cvx.tasks import Task
+from elmap_cvx.tasks import TaskError
 
 SETTINGS = settings(max_examples=30, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from elmap_cvx import datasets
-from elmap_cvx.demonstration import Demonstration
+from elmap_cvx.core.demonstration import Demonstration
 from elmap_cvx.robot import fixed_orientation, match_times, orientations_from_demonstration, slerp_quaternions
 from elmap_cvx.robot.orientation import _monotone_assignment, as_rotation_matrices, continuous_quaternions
 

@@ -11,7 +11,7 @@ import elmap_cvx as em
 from elmap_cvx import solvers
 from elmap_cvx.constraints import (Box, CvxpyConstraint, HalfSpace, InfeasibleConstraints, Tube, ViaPoint,
                                    compile_constraints)
-from elmap_cvx.model import ElasticMap, band_to_dense
+from elmap_cvx.core.model import ElasticMap, band_to_dense
 from elmap_cvx.solvers import cvxpy_backend as cb
 from elmap_cvx.solvers.closed_form import ClosedForm
 

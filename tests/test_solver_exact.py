@@ -5,7 +5,7 @@ from scipy.optimize import lsq_linear
 
 import elmap_cvx as em
 from elmap_cvx.constraints import compile_constraints
-from elmap_cvx.model import ElasticMap, band_to_dense
+from elmap_cvx.core.model import ElasticMap, band_to_dense
 from elmap_cvx.solvers import MStepProblem, UnsupportedConstraint, get
 
 from conftest import wavy_curve
@@ -131,7 +131,7 @@ def test_hard_fit_meets_pins_exactly_and_energy_decreases(solver):
     assert rep.max_constraint_violation <= 1e-12 * 10
     assert np.all(np.diff(rep.energies) <= 1e-12 * rep.energies[0])
     # the final nodes solve the M-step of their own assignment: compare with a fresh exact M-step
-    from elmap_cvx.model import cluster_sums
+    from elmap_cvx.core.model import cluster_sums
     b = rep.weights.sum()
     V, C = cluster_sums(rep.data, rep.weights, rep.assignment, rep.n_nodes)
     again = get(solver)(MStepProblem(rep.elastic_map.stiffness_band(), 2, rep.hard_constraints)).solve(

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 import elmap_cvx as em
 from elmap_cvx import solvers
 from elmap_cvx.constraints import Box, HalfSpace, InfeasibleConstraints, Tube, ViaPoint, compile_constraints
-from elmap_cvx.model import ElasticMap, band_matvec, band_to_dense, cluster_sums
+from elmap_cvx.core.model import ElasticMap, band_matvec, band_to_dense, cluster_sums
 from elmap_cvx.solvers import qpsolvers_backend as qpb
 from elmap_cvx.solvers.base import MStepProblem, SolverError, UnsupportedConstraint
 from elmap_cvx.solvers.closed_form import ClosedForm

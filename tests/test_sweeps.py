@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from elmap_cvx.parallel import parallel_map
-from elmap_cvx.sweeps import n_sweep
+from elmap_cvx.paper.parallel import parallel_map
+from elmap_cvx.paper.sweeps import n_sweep
 
 
 def _square(x):

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from elmap_cvx.tables import METRICS, PUBLISHED_TABLE1, table1
+from elmap_cvx.paper.tables import METRICS, PUBLISHED_TABLE1, table1
 
 
 @pytest.fixture(scope="module")

@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from elmap_cvx import solvers
-from elmap_cvx.atomic import AtomicBatch, atomic_open, atomic_path, atomic_write
+from elmap_cvx.tasks.atomic import AtomicBatch, atomic_open, atomic_path, atomic_write
 from elmap_cvx.constraints import Box, HalfSpace, Tube, ViaPoint
-from elmap_cvx.task import ERROR_TYPES, Task, cli_check, cli_run, main
-from elmap_cvx.task_schema import (TOP_KEYS, ConstraintConflict, MapSpec, OutputsSpec, RobotSpec, TaskError,
-                                   UnreachableError, _CONSTRAINT_KEYS, _OUTPUT_SUFFIXES, _ROBOT_KEYS, to_toml)
+from elmap_cvx.tasks import ERROR_TYPES, Task, cli_check, cli_run, main
+from elmap_cvx.tasks import ConstraintConflict, TaskError, UnreachableError, to_toml
+from elmap_cvx.tasks.schema import TOP_KEYS, MapSpec, OutputsSpec, RobotSpec, _CONSTRAINT_KEYS, _OUTPUT_SUFFIXES, _ROBOT_KEYS
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -387,7 +387,7 @@ def test_failure_while_writing_outputs_keeps_every_old_file(tmp_path, monkeypatc
 
 
 def test_failure_while_rendering_writes_nothing(demo3, monkeypatch):
-    import elmap_cvx.task as task_mod
+    import elmap_cvx.tasks.runner as task_mod
 
     d = {"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 20}}
     out = demo3.parent / "out"

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from elmap_cvx._validate import as_points
+from elmap_cvx.numerics.validate import as_points
 
 
 @pytest.mark.parametrize("bad, match", [

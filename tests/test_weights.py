@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from elmap_cvx.demonstration import Demonstration, interleave
-from elmap_cvx.weights import WEIGHTINGS, curvature, data_weights, jerk, jerk_published, uniform
+from elmap_cvx.core.demonstration import Demonstration, interleave
+from elmap_cvx.core.weights import WEIGHTINGS, curvature, data_weights, jerk, jerk_published, uniform
 
 # a tiny 2-D demonstration used for hand-computed values
 X6 = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [3.0, 1.0], [3.0, 4.0], [0.0, 4.0]])

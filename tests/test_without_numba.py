@@ -18,7 +18,8 @@ import json, sys
 sys.modules["numba"] = None            # any 'import numba' now raises ImportError
 import numpy as np
 import elmap_cvx as em
-from elmap_cvx import compiled, estep, metrics
+from elmap_cvx import metrics
+from elmap_cvx.core import compiled, estep
 X = np.array(json.loads(sys.stdin.read()))
 rep = em.fit(X, n_nodes=60)
 print(json.dumps(dict(available=compiled.AVAILABLE, enabled=compiled.ENABLED,

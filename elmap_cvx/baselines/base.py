@@ -5,8 +5,8 @@ returns ``self``; ``reproduce(n_samples, start, goal, via_points)`` returns a ne
 positions [data units] at ``n`` phases equally spaced in normalised time s in [0, 1].
 
 Demonstrations are normalised exactly as :func:`elmap_cvx.fit` does: any input accepted by
-:func:`elmap_cvx.demonstration.as_demonstrations` (one Demonstration, one (T, d) array, a list of them,
-or an (m, T, d) array), then :func:`elmap_cvx.demonstration.common_length` resamples all of them to the
+:func:`elmap_cvx.core.demonstration.as_demonstrations` (one Demonstration, one (T, d) array, a list of them,
+or an (m, T, d) array), then :func:`elmap_cvx.core.demonstration.common_length` resamples all of them to the
 length T of the longest by linear interpolation in normalised time s = (t - t_0) / (t_end - t_0).
 
 Conditions: ``start`` (d,) and ``goal`` (d,) positions, and ``via_points``, a sequence of
@@ -16,7 +16,7 @@ saying so; nothing is silently ignored. Class attributes ``supports_start``, ``s
 ``supports_via_points`` state what each method can do.
 
 Fitting never writes into the caller's arrays: demonstrations are copied into read-only
-:class:`~elmap_cvx.demonstration.Demonstration` objects first, and every array handed to a library is a
+:class:`~elmap_cvx.core.demonstration.Demonstration` objects first, and every array handed to a library is a
 fresh copy.
 """
 
@@ -29,7 +29,7 @@ from typing import Any, ClassVar, Iterable, Sequence, Tuple
 
 import numpy as np
 
-from ..demonstration import DemoLike, Demonstration, as_demonstrations, common_length
+from ..core.demonstration import DemoLike, Demonstration, as_demonstrations, common_length
 
 __all__ = ["Baseline", "ViaPointLike", "DEFAULT_DURATION"]
 

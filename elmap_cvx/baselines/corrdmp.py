@@ -88,7 +88,7 @@ import math
 
 import numpy as np
 
-from ..demonstration import Demonstration
+from ..core.demonstration import Demonstration
 from .base import Baseline, check_float, check_int
 
 __all__ = ["CorrDMP"]

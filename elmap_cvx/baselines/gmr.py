@@ -56,7 +56,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..demonstration import Demonstration
+from ..core.demonstration import Demonstration
 from .base import Baseline, check_float, check_int
 
 __all__ = ["GMR"]

@@ -58,7 +58,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..demonstration import Demonstration
+from ..core.demonstration import Demonstration
 from .base import Baseline, check_float, check_int, single_threaded_blas
 
 __all__ = ["ProMP"]

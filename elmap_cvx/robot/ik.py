@@ -31,13 +31,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv as _posv
 
-from .model import RobotModel
 from .orientation import OrientationLike, as_rotation_matrices
+
+if TYPE_CHECKING:  # a type-only back-reference: RobotModel.ik calls solve_path
+    from .model import RobotModel
 
 __all__ = ["IKError", "UnreachablePoseError", "IKResult", "solve_path"]
 

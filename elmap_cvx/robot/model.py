@@ -29,6 +29,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
+from .ik import solve_path
+
 __all__ = ["JointLimits", "RobotModel", "UR5e", "ur5e_urdf", "UR5E_JOINT_NAMES",
            "UR5E_ACCELERATION_LIMIT"]
 
@@ -390,8 +392,6 @@ class RobotModel:
         """IK along a path of tool poses (N, 3) [m] with orientations (None: position only), warm-started
         from q_seed (n,) [rad] -> :class:`~elmap_cvx.robot.ik.IKResult`; see
         :func:`elmap_cvx.robot.ik.solve_path` for the options."""
-        from .ik import solve_path
-
         return solve_path(self, positions, orientations, q_seed, **options)
 
     def __repr__(self) -> str:

@@ -37,7 +37,7 @@ from typing import Literal, Union
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from ..demonstration import Demonstration
+from ..core.demonstration import Demonstration
 
 __all__ = ["NodeOrientations", "MATCH_METHODS", "as_rotation_matrices", "match_times",
            "slerp_quaternions", "orientations_from_demonstration", "fixed_orientation",

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..demonstration import Demonstration
+from ..core.demonstration import Demonstration
 from .checks import TrajectoryReport, check_trajectory
 from .ik import IKResult, solve_path
 from .model import RobotModel, UR5e

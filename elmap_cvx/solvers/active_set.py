@@ -27,7 +27,7 @@ from scipy.linalg import cholesky_banded, solve_triangular
 from scipy.optimize import lsq_linear
 
 from ..constraints import InfeasibleConstraints
-from ..model import band_matvec
+from ..numerics.bands import band_matvec
 from .banded import solve_with_fixed, submatrix_band
 from .base import MStepProblem, MStepSolver, SolverError, UnsupportedConstraint
 

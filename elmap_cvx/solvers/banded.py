@@ -14,7 +14,7 @@ import numpy as np
 from scipy.linalg import LinAlgError
 from scipy.linalg.lapack import dpbsv
 
-from ..model import band_matvec, band_to_dense
+from ..numerics.bands import band_matvec, band_to_dense
 
 
 def banded_solve(ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:

@@ -73,7 +73,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..constraints import InfeasibleConstraints, ViaPoint
-from ..model import band_matvec
+from ..numerics.bands import band_matvec
 from .base import MStepProblem, MStepSolver, SolverError, SolverNotFound, UnsupportedConstraint
 
 #: CVXPY solver name -> (Python module, pip package, "conic" if it takes second-order cones

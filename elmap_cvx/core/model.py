@@ -29,6 +29,8 @@ from typing import Union
 
 import numpy as np
 
+from ..numerics.bands import band_matvec, band_to_dense  # noqa: F401  (re-exported: the model's storage)
+
 ArrayLike = Union[float, np.ndarray]
 BENDING_SCALES = {"eq3": 1.0, "printed": 0.25}
 _D1 = np.array([-1.0, 1.0])
@@ -66,26 +68,6 @@ def _difference_band(n_nodes: int, stencil: np.ndarray, coeff: np.ndarray) -> np
             # row r of D touches columns r+p and r+q: entry A[r+p, r+q], offset q-p above the diagonal
             ab[2 - (q - p), q:q + rows] += coeff * cp * stencil[q]
     return ab
-
-
-def band_to_dense(ab: np.ndarray) -> np.ndarray:
-    """The full symmetric matrix of an upper banded (3, N) array (for tests and references)."""
-    n = ab.shape[1]
-    A = np.diag(ab[2])
-    for off in (1, 2):
-        if n > off:
-            A += np.diag(ab[2 - off, off:], off) + np.diag(ab[2 - off, off:], -off)
-    return A
-
-
-def band_matvec(ab: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """A @ Y for the symmetric pentadiagonal A stored as ``ab`` (3, N); Y is (N, d)."""
-    out = ab[2][:, None] * Y
-    for off in (1, 2):
-        a = ab[2 - off, off:][:, None]
-        out[:-off] += a * Y[off:]
-        out[off:] += a * Y[:-off]
-    return out
 
 
 @dataclass(frozen=True)
@@ -177,7 +159,7 @@ def energy_terms(emap: ElasticMap, Y: np.ndarray, G: np.ndarray, w: np.ndarray,
 
 
 def _compiled():
-    """:mod:`elmap_cvx.compiled` if Numba is installed and the kernels are enabled, else None."""
+    """:mod:`elmap_cvx.core.compiled` if Numba is installed and the kernels are enabled, else None."""
     global _COMPILED
     if _COMPILED is None:
         from . import compiled   # imported on first use: Numba takes ~0.3 s to import
@@ -193,7 +175,7 @@ def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray, n_nodes: 
     """V_ii = sum_{j in K_i} w_j (N,) and C_i = sum_{j in K_i} w_j g_j (N, d); empty clusters give 0.
 
     ``wG`` = G * w[:, None] may be passed in when it is reused across EM iterations. With Numba
-    installed the sums run compiled (:mod:`elmap_cvx.compiled`, the same sums in the same order)."""
+    installed the sums run compiled (:mod:`elmap_cvx.core.compiled`, the same sums in the same order)."""
     compiled = _compiled()
     if compiled is not None:
         return compiled.cluster_sums(G, w, assignment, n_nodes)

@@ -7,7 +7,7 @@ the target is untouched. The temporary name keeps the target's extension
 (``.fit.png.<random>.tmp.png``), so writers that choose a format from the extension (matplotlib's
 ``savefig``, ``JointTrajectory.save``) work on it unchanged.
 
-    from elmap_cvx.atomic import atomic_path, atomic_write, AtomicBatch
+    from elmap_cvx.tasks.atomic import atomic_path, atomic_write, AtomicBatch
 
     atomic_write("nodes.csv", text)                  # str or bytes
     with atomic_path("fit.png") as tmp:              # any writer that takes a path

@@ -4,7 +4,7 @@ A task file is TOML; :func:`parse_task` turns its table (a ``dict``) into the fr
 checking every key and value that can be checked without touching the file system: types, ranges,
 choices, mutually exclusive keys, output names. Unknown keys are errors, never ignored. Checks that
 need the data (files exist, dimensions, node indices, solver support, robot frames) are done by
-:meth:`elmap_cvx.task.Task.check`.
+:meth:`elmap_cvx.tasks.Task.check`.
 
 Every error is a :class:`TaskError` (a ``ValueError``) whose message starts with the key path of the
 cause, e.g. ``map.lam: must be a non-negative number, got "0.1"`` or
@@ -18,307 +18,27 @@ that catches the library errors catches these too. The full schema with defaults
 
 from __future__ import annotations
 
-import difflib
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any, Mapping, Optional, Union
 
-from .constraints import InfeasibleConstraints
-from .solvers.base import SolverError, SolverNotFound, UnsupportedConstraint
-
-__all__ = [
-    "TaskError", "TaskFileError", "MissingFileError", "DataError", "ConstraintConflict",
-    "SolverUnavailable", "SolverUnsupported", "RobotModelError", "UnreachableError", "RobotError",
-    "FitError", "ERROR_TYPES",
-    "DemonstrationsSpec", "MapSpec", "ViaPointSpec", "PressesSpec", "BoxSpec", "HalfSpaceSpec",
-    "TubeSpec", "SolverSpec", "RobotSpec", "OutputsSpec", "TaskSpec", "parse_task", "show",
-    "FORMATS", "INIT_METHODS", "WEIGHT_METHODS", "CONSTRAINT_TYPES", "to_toml",
-]
-
-
-# ----------------------------------------------------------------------------------------------
-# errors
-# ----------------------------------------------------------------------------------------------
-
-class TaskError(ValueError):
-    """A task is invalid or failed; ``key`` is the key path of the cause (``"map.lam"``,
-    ``"constraints[2].node"``; the task file's name for file-level errors), ``problem`` the rest.
-    ``str(error)`` is ``"<key>: <problem>"``."""
-
-    def __init__(self, key: str, problem: str) -> None:
-        self.key = key
-        self.problem = problem
-        # not super().__init__: some library bases (IKError) take other arguments
-        ValueError.__init__(self, f"{key}: {problem}" if key else problem)
-
-    def __reduce__(self):
-        return (type(self), (self.key, self.problem))
-
-
-class TaskFileError(TaskError):
-    """The task file cannot be read, is not valid TOML, or is not a table."""
-
-
-class MissingFileError(TaskError, FileNotFoundError):
-    """A file the task names (data, tube reference, URDF) does not exist."""
-
-
-class DataError(TaskError):
-    """A data file exists but cannot be used: unreadable, empty, wrong shapes, NaN, no motion."""
-
-
-class ConstraintConflict(TaskError, InfeasibleConstraints):
-    """The hard constraints cannot all hold (names the constraints in conflict)."""
-
-
-class SolverUnavailable(TaskError, SolverNotFound):
-    """The M-step solver is unknown or not installed."""
-
-
-class SolverUnsupported(TaskError, UnsupportedConstraint):
-    """The M-step solver (or, for ``name = "auto"``, every installed one) cannot enforce a constraint."""
-
-
-class RobotModelError(TaskError):
-    """The robot model cannot be built: invalid URDF, missing frame, bad limits."""
-
-
-class UnreachableError(TaskError):
-    """A via-point or a node lies outside the arm's reach. ``node``: the node index, if known."""
-
-    def __init__(self, key: str, problem: str, node: Optional[int] = None) -> None:
-        super().__init__(key, problem)
-        self.node = node
-
-    def __reduce__(self):
-        return (type(self), (self.key, self.problem, self.node))
-
-
-class RobotError(TaskError):
-    """The robot step failed while running: IK did not converge, TOPP-RA or the trajectory checks failed."""
-
-
-class FitError(TaskError, SolverError):
-    """The M-step solver failed while fitting (its status is in the message)."""
-
-
-#: (class, when it is raised) for the documentation table.
-ERROR_TYPES = (
-    (TaskError, "a key or value of the task is wrong: unknown key, wrong type, out of range, "
-                "missing required key, keys that exclude each other, a selection index out of range, an option "
-                "the solver does not take; an output figure that cannot be drawn"),
-    (TaskFileError, "the task file cannot be read, is not valid TOML, or needs tomli on Python 3.10"),
-    (MissingFileError, "a data file, tube reference file or URDF does not exist"),
-    (DataError, "a data file cannot be loaded or used: empty, not numeric, wrong array shape, NaN/inf, "
-                "zero-length or non-moving demonstration, mixed dimensions"),
-    (ConstraintConflict, "the hard constraints contradict each other (two via-points on one node, a "
-                         "via-point outside a box or half-space, empty box), found before or while fitting"),
-    (SolverUnavailable, "solver.name is not an installed M-step solver"),
-    (SolverUnsupported, "the solver cannot enforce a hard constraint (or no installed solver can, for auto)"),
-    (RobotModelError, "the URDF does not load, lacks the base or tool frame, or has unusable limits"),
-    (UnreachableError, "a via-point (check) or a node (run) is beyond the arm's reach"),
-    (RobotError, "IK, TOPP-RA or the trajectory checks fail during run"),
-    (FitError, "the M-step solver fails during the fit"),
+from .errors import ConstraintConflict, TaskError
+from .values import (
+    _boolean,
+    _check_keys,
+    _integer,
+    _item,
+    _join,
+    _nodes,
+    _number,
+    _number_or_vector,
+    _relative_path,
+    _string,
+    _table,
+    _vector,
+    show,
 )
-
-
-# ----------------------------------------------------------------------------------------------
-# showing values in messages the way they are written in TOML
-# ----------------------------------------------------------------------------------------------
-
-def show(value: Any, limit: int = 60) -> str:
-    """A value as TOML would write it (strings in double quotes, true/false, [..], {..}), shortened."""
-    text = _show(value)
-    return text if len(text) <= limit else text[:limit - 3] + "..."
-
-
-def _show(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, Mapping):
-        return "{" + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + "}"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_show(v) for v in value) + "]"
-    if value is None:
-        return "nothing"
-    return f"{value!s} ({type(value).__name__})"
-
-
-def _kind(value: Any) -> str:
-    """What a TOML value is, for messages: 'a string', 'a table', ..."""
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, (int, float)):
-        return "a number"
-    if isinstance(value, Mapping):
-        return "a table"
-    if isinstance(value, (list, tuple)):
-        return "an array"
-    return f"a {type(value).__name__}"
-
-
-# ----------------------------------------------------------------------------------------------
-# value readers: each raises TaskError(key, problem)
-# ----------------------------------------------------------------------------------------------
-
-def _join(key: str, name: str) -> str:
-    return f"{key}.{name}" if key else name
-
-
-def _item(key: str, index: int) -> str:
-    return f"{key}[{index}]"
-
-
-def _table(value: Any, key: str) -> dict:
-    if not isinstance(value, Mapping):
-        raise TaskError(key, f"must be a table, got {_kind(value)} {show(value)}")
-    bad = [k for k in value if not isinstance(k, str)]
-    if bad:
-        raise TaskError(key, f"keys must be strings, got {show(bad[0])}")
-    return dict(value)
-
-
-def _check_keys(table: Mapping, key: str, allowed: tuple, required: tuple = ()) -> None:
-    for name in table:
-        if name not in allowed:
-            close = difflib.get_close_matches(name, allowed, n=1, cutoff=0.6)
-            hint = f'; did you mean "{close[0]}"?' if close else ""
-            where = key or "the top level"
-            raise TaskError(_join(key, name), f"unknown key{hint} (keys of {where}: {', '.join(allowed)})")
-    for name in required:
-        if name not in table:
-            raise TaskError(_join(key, name), "required key is missing")
-
-
-def _number(value: Any, key: str, *, minimum: Optional[float] = None, maximum: Optional[float] = None,
-            open_min: bool = False, open_max: bool = False, allow_inf: bool = False) -> float:
-    if minimum == 0 and maximum is None:
-        what = "a positive number" if open_min else "a non-negative number"
-    elif minimum is not None and maximum is not None:
-        what = f"a number in {'(' if open_min else '['}{minimum:g}, {maximum:g}{')' if open_max else ']'}"
-    elif minimum is not None:
-        what = f"a number {'>' if open_min else '>='} {minimum:g}"
-    else:
-        what = "a number" if allow_inf else "a finite number"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TaskError(key, f"must be {what}, got {show(value)}")
-    x = float(value)
-    if math.isnan(x) or (math.isinf(x) and not allow_inf):
-        raise TaskError(key, f"must be {what}, got {show(value)}")
-    if minimum is not None and (x < minimum or (open_min and x == minimum)):
-        raise TaskError(key, f"must be {what}, got {show(value)}")
-    if maximum is not None and (x > maximum or (open_max and x == maximum)):
-        raise TaskError(key, f"must be {what}, got {show(value)}")
-    return x
-
-
-def _integer(value: Any, key: str, *, minimum: Optional[int] = None, maximum: Optional[int] = None) -> int:
-    if minimum is not None and maximum is not None:
-        what = f"an integer in [{minimum}, {maximum}]"
-    elif minimum is not None:
-        what = "a non-negative integer" if minimum == 0 else f"an integer >= {minimum}"
-    else:
-        what = "an integer"
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise TaskError(key, f"must be {what}, got {show(value)}")
-    if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
-        raise TaskError(key, f"must be {what}, got {show(value)}")
-    return int(value)
-
-
-def _boolean(value: Any, key: str) -> bool:
-    if not isinstance(value, bool):
-        raise TaskError(key, f"must be true or false, got {show(value)}")
-    return value
-
-
-def _string(value: Any, key: str, choices: Optional[tuple] = None, what: str = "a string") -> str:
-    if not isinstance(value, str):
-        if choices:
-            raise TaskError(key, f"must be one of {', '.join(json.dumps(c) for c in choices)}, got {show(value)}")
-        raise TaskError(key, f"must be {what}, got {show(value)}")
-    if choices is not None and value not in choices:
-        close = difflib.get_close_matches(value, choices, n=1, cutoff=0.6)
-        hint = f' (did you mean "{close[0]}"?)' if close else ""
-        raise TaskError(key, f"must be one of {', '.join(json.dumps(c) for c in choices)}, got {show(value)}{hint}")
-    if not value.strip() and choices is None:
-        raise TaskError(key, f"must be a non-empty string, got {show(value)}")
-    return value
-
-
-def _vector(value: Any, key: str, *, allow_inf: bool = False, length: Optional[int] = None) -> tuple:
-    if not isinstance(value, (list, tuple)) or not value:
-        raise TaskError(key, f"must be a non-empty array of numbers, got {show(value)}")
-    out = []
-    for i, v in enumerate(value):
-        out.append(_number(v, _item(key, i), allow_inf=allow_inf))
-    if length is not None and len(out) != length:
-        raise TaskError(key, f"must have {length} entries, got {len(out)}")
-    return tuple(out)
-
-
-def _number_or_vector(value: Any, key: str, **limits) -> Union[float, tuple]:
-    if isinstance(value, (list, tuple)):
-        if not value:
-            raise TaskError(key, f"must be a number or a non-empty array of numbers, got {show(value)}")
-        return tuple(_number(v, _item(key, i), **limits) for i, v in enumerate(value))
-    return _number(value, key, **limits)
-
-
-def _nodes(value: Any, key: str) -> Union[None, tuple, str]:
-    """``"all"`` -> None, ``"a:b[:c]"`` -> the slice text, ``[i, j, ...]`` -> a tuple of ints."""
-    if isinstance(value, str):
-        if value == "all":
-            return None
-        parts = value.split(":")
-        if 2 <= len(parts) <= 3:
-            try:
-                nums = [int(p) if p.strip() else None for p in parts]
-            except ValueError:
-                nums = None
-            if nums is not None:
-                if len(nums) == 3 and nums[2] == 0:
-                    raise TaskError(key, f"slice step must not be 0, got {show(value)}")
-                return value
-        raise TaskError(key, f'must be "all", a slice "start:stop[:step]" or an array of node indices, '
-                             f"got {show(value)}")
-    if isinstance(value, (list, tuple)):
-        if not value:
-            raise TaskError(key, "must select at least one node, got an empty array")
-        return tuple(_integer(v, _item(key, i)) for i, v in enumerate(value))
-    raise TaskError(key, f'must be "all", a slice "start:stop[:step]" or an array of node indices, '
-                         f"got {show(value)}")
-
-
-def node_slice(text: str) -> slice:
-    """The slice of a validated ``"start:stop[:step]"`` text."""
-    parts = [int(p) if p.strip() else None for p in text.split(":")]
-    return slice(*parts)
-
-
-def _relative_path(value: Any, key: str, base_dir: Path) -> Path:
-    text = _string(value, key, what="a path (relative to the task file's folder)")
-    p = Path(text).expanduser()
-    return p if p.is_absolute() else base_dir / p
-
-
-# ----------------------------------------------------------------------------------------------
-# specifications
-# ----------------------------------------------------------------------------------------------
 
 FORMATS = ("auto", "ur5e", "writing", "rail", "lasa", "csv", "npy", "npz")
 WRITING_KINDS = ("normalized", "smoothed", "unsmoothed")
@@ -478,9 +198,6 @@ class TaskSpec:
     outputs: OutputsSpec
 
 
-# ----------------------------------------------------------------------------------------------
-# parsing
-# ----------------------------------------------------------------------------------------------
 
 TOP_KEYS = ("name", "description", "demonstrations", "map", "constraints", "solver", "robot", "outputs")
 
@@ -809,56 +526,3 @@ def _parse_outputs(value: Any, base_dir: Path, robot: bool) -> OutputsSpec:
                                               f"give each output its own file")
         seen[norm] = name
     return OutputsSpec(out_dir, **names)
-
-
-# ----------------------------------------------------------------------------------------------
-# writing task files
-# ----------------------------------------------------------------------------------------------
-
-def _toml_value(v: Any, key: str) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(int(v))
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(float(v))
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
-    if hasattr(v, "tolist") and not isinstance(v, (list, tuple)):  # numpy scalars and arrays
-        return _toml_value(v.tolist(), key)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x, key) for x in v) + "]"
-    if isinstance(v, Mapping):
-        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(x, key)}" for k, x in v.items()) + "}"
-    raise TypeError(f"to_toml: {key}: cannot write {type(v).__name__} values")
-
-
-def _toml_key(k: str) -> str:
-    return k if k and all(c.isalnum() or c in "-_" for c in k) else json.dumps(k)
-
-
-def _is_table_array(v: Any) -> bool:
-    return isinstance(v, (list, tuple)) and bool(v) and all(isinstance(x, Mapping) for x in v)
-
-
-def to_toml(data: Mapping[str, Any]) -> str:
-    """TOML text of a task table (the inverse of reading one): scalars and arrays first, then
-    ``[tables]`` and ``[[arrays of tables]]``; nested tables inside those are written inline.
-    Covers what task files use (strings, numbers incl. +-inf, booleans, arrays, tables)."""
-    lines: list = []
-    scalars = {k: v for k, v in data.items() if not isinstance(v, Mapping) and not _is_table_array(v)}
-    for k, v in scalars.items():
-        lines.append(f"{_toml_key(k)} = {_toml_value(v, k)}")
-    for k, v in data.items():
-        if isinstance(v, Mapping):
-            lines += ["", f"[{_toml_key(k)}]"]
-            lines += [f"{_toml_key(kk)} = {_toml_value(vv, f'{k}.{kk}')}" for kk, vv in v.items()]
-        elif _is_table_array(v):
-            for item in v:
-                lines += ["", f"[[{_toml_key(k)}]]"]
-                lines += [f"{_toml_key(kk)} = {_toml_value(vv, f'{k}.{kk}')}" for kk, vv in item.items()]
-    return "\n".join(lines) + "\n"

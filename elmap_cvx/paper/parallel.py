@@ -59,7 +59,7 @@ def parallel_map(fn: Callable, items: Iterable, jobs: int = 1, scheduler: Any = 
     if jobs != 1 or scheduler is not None:
         # compile the kernels here first: workers then load them from Numba's cache instead of each
         # compiling them at the same time in a fresh install (seconds each)
-        from . import compiled
+        from ..core import compiled
         compiled.warm_up()
     if scheduler is not None:
         return _dask_map(fn, items, scheduler, desc, progress)

@@ -2,7 +2,7 @@
 
 Each weighting maps one demonstration X (T, d) to T weights; with m demonstrations the weights are
 computed per demonstration and interleaved exactly like G (``w[i*m + k] = w^k[i]``, see
-:func:`elmap_cvx.demonstration.interleave`). The energy U_Y divides by sum w, so only relative
+:func:`elmap_cvx.core.demonstration.interleave`). The energy U_Y divides by sum w, so only relative
 weights matter.
 
 The stencils are applied to raw samples (not divided by the sample period), so curvature and jerk
@@ -21,8 +21,8 @@ from typing import Any, Callable, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._geometry import row_norms
-from ._validate import as_points
+from ..numerics.geometry import row_norms
+from ..numerics.validate import as_points
 from .demonstration import Demonstration, interleave
 
 Weighting = Callable[[np.ndarray], np.ndarray]

@@ -19,8 +19,9 @@ from typing import Sequence
 import numpy as np
 from tqdm import tqdm
 
-from . import compiled, datasets, metrics
-from .em import fit
+from ..core import compiled
+from .. import datasets, metrics
+from ..core.em import fit
 
 INITIALISATIONS = ("naive", "distance", "douglas-peucker")
 WEIGHTINGS = ("uniform", "curvature", "jerk")

@@ -28,8 +28,8 @@ from typing import Any, Callable, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._geometry import row_norms
-from ._validate import as_points
+from ..numerics.geometry import row_norms
+from ..numerics.validate import as_points
 
 Initialiser = Callable[[np.ndarray, int], np.ndarray]
 InitMethod = Union[str, Initialiser, ArrayLike]

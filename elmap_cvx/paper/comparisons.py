@@ -43,11 +43,12 @@ from typing import Sequence
 import numpy as np
 from tqdm import tqdm
 
-from . import baselines, compiled, datasets, metrics
-from .constraints import ViaPoint
-from .demonstration import Demonstration
-from .em import Reproduction, fit
-from .keypoints import via_points_at_positions
+from .. import baselines, datasets, metrics
+from ..core import compiled
+from ..constraints import ViaPoint
+from ..core.demonstration import Demonstration
+from ..core.em import Reproduction, fit
+from ..core.keypoints import via_points_at_positions
 
 METRICS = ("frechet", "angular", "jerk")
 METRIC_LABELS = {"frechet": "Fréchet", "angular": "Angular", "jerk": "Jerk"}

@@ -13,9 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import compiled, datasets
-from .constraints import Box, ViaPoint, compile_constraints
-from .em import Reproduction, fit
+from ..core import compiled
+from .. import datasets
+from ..constraints import Box, ViaPoint, compile_constraints
+from ..core.em import Reproduction, fit
 
 SETTINGS = dict(n_nodes=100, lam=0.01, mu=0.001, init="distance", weights="curvature")
 CUT = 0.15

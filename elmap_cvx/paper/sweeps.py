@@ -15,11 +15,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import compiled, datasets, metrics
-from .em import fit
+from ..core import compiled
+from .. import datasets, metrics
+from ..core.em import fit
 from .parallel import parallel_map
-from .reference import algorithm1
-from .weights import curvature
+from ..core.reference import algorithm1
+from ..core.weights import curvature
 
 SETTINGS = dict(lam=0.01, mu=0.001, init="distance", weights="curvature")
 

@@ -2,7 +2,7 @@
 
 E-step: every data point g_j joins the cluster K_i of its nearest node y_i (exact Euclidean nearest
 neighbour: a k-d tree over the nodes, with Hamerly's bounds to skip points whose nearest node cannot
-have changed, see :mod:`elmap_cvx.estep`).
+have changed, see :mod:`elmap_cvx.core.estep`).
 M-step: the nodes minimising the energy (1)-(3) for that assignment, by a pluggable solver from
 :mod:`elmap_cvx.solvers` (``"closed-form"``: one banded Cholesky solve).
 
@@ -25,8 +25,8 @@ from typing import Callable, Sequence, Union
 
 import numpy as np
 
-from . import solvers as solver_registry
-from .constraints import ConstraintSet, ViaPoint, compile_constraints, insert_soft, via_point_residuals
+from .. import solvers as solver_registry
+from ..constraints import ConstraintSet, ViaPoint, compile_constraints, insert_soft, via_point_residuals
 from .estep import nearest_nodes
 from .demonstration import DemoLike, as_demonstrations, common_length, interleave
 from .initialisation import initial_nodes
@@ -105,7 +105,7 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     """Fit an elastic map of ``n_nodes`` nodes to one or more demonstrations (Algorithm 1).
 
     demos: a Demonstration, a (T, d) array or a list of them (different lengths are resampled to the
-    longest, see :mod:`elmap_cvx.demonstration`). lam, mu: stretching and bending stiffness, scalars
+    longest, see :mod:`elmap_cvx.core.demonstration`). lam, mu: stretching and bending stiffness, scalars
     or per-edge (N-1,) / per-rib (N-2,) arrays, >= 0. init: "naive", "distance", "distance-interpolated",
     "douglas-peucker", an (N, d) array or a callable (G, N) -> (N, d); n_nodes may be None for an
     array, or for "douglas-peucker" with ``init_options={"epsilon": tol}`` (the classic tolerance rule).

@@ -40,14 +40,14 @@ from typing import Sequence
 
 import numpy as np
 
-from . import datasets, metrics
-from .constraints import ViaPoint
-from .demonstration import Demonstration
-from .em import Reproduction, fit
+from .. import datasets, metrics
+from ..constraints import ViaPoint
+from ..core.demonstration import Demonstration
+from ..core.em import Reproduction, fit
 
 #: The paper's settings for the RAIL experiment (Sec. V-D; N = 100 from Sec. V-B on).
 PAPER_SETTINGS = dict(n_nodes=100, lam=0.01, mu=0.1, init="distance", weights="curvature")
-DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "rail"
+DEFAULT_DATA = Path(__file__).resolve().parents[3] / "shared" / "data" / "rail"
 SKILLS = ("pushing", "reaching")
 N_SLOTS = 6
 TRAIN_USERS = (1, 2, 3, 4, 5)

@@ -21,10 +21,10 @@ from typing import Sequence
 import numpy as np
 from tqdm import tqdm
 
-from . import datasets
-from .constraints import ViaPoint
-from .em import Reproduction, fit
-from .plotting import _pyplot, draw_reproduction
+from .. import datasets
+from ..constraints import ViaPoint
+from ..core.em import Reproduction, fit
+from ..plotting import _pyplot, draw_reproduction
 
 PAPER_SETTINGS = dict(n_nodes=100, lam=0.1, mu=0.01, weights="curvature", init="distance")
 SOFT_CONSTRAINT_SETTINGS = dict(lam=1e-5, mu=1e-5)

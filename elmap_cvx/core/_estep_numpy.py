@@ -1,4 +1,5 @@
-"""The E-step: assign every data point to its nearest node, exactly, and cheaply across iterations.
+"""The NumPy E-step, the reference the compiled kernels are held to: assign every data point to its
+nearest node, exactly, and cheaply across iterations.
 
 ``NearestNodes(G)`` is called once per EM iteration with the current nodes Y (N, d) and returns the
 exact nearest-node index and the exact Euclidean distance of every data row.
@@ -32,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ._geometry import scaled_norms
+from ..numerics.geometry import scaled_norms
 
 # relative safety margin of every bound, far above the rounding error of the bound updates
 _SLACK = 1e-9
@@ -425,20 +426,3 @@ def representatives(G: np.ndarray, stride: int | None = None) -> tuple[np.ndarra
     rep_e = rowdist(rows, rep)
     rep_e *= _INFLATE
     return reps, rep_of, rep_e
-
-
-def nearest_nodes(G: np.ndarray, window: int = _WINDOW, backend: str = "auto"):
-    """The E-step object for the data G (M, d): ``backend`` "compiled" (:mod:`elmap_cvx.compiled`,
-    needs Numba), "numpy" (:class:`NearestNodes`) or "auto" (compiled where Numba is installed and
-    the data lie within its range, |g| < 1e100, and ``compiled.ENABLED``). Both give the same exact
-    assignment."""
-    if backend not in ("auto", "compiled", "numpy"):
-        raise ValueError(f"backend must be 'auto', 'compiled' or 'numpy', got {backend!r}")
-    if backend != "numpy":
-        from . import compiled
-        if backend == "compiled" and not compiled.AVAILABLE:
-            raise ImportError("the compiled E-step needs numba: pip install numba")
-        G_arr = np.asarray(G, dtype=float)
-        if backend == "compiled" or (compiled.ENABLED and compiled._safe(G_arr)):
-            return compiled.CompiledNearestNodes(G_arr, window)
-    return NearestNodes(G, window)

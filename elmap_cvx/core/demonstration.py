@@ -19,7 +19,7 @@ from typing import Iterable, Sequence, Union
 
 import numpy as np
 
-from ._validate import as_points
+from ..numerics.validate import as_points
 
 MIN_SAMPLES = 3
 

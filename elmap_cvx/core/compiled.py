@@ -2,16 +2,16 @@
 internal energy; and the discrete Fréchet recurrence of the metrics.
 
 Why a second implementation: at the paper's sizes (M = 1000, N = 100) the vectorised E-step of
-:mod:`elmap_cvx.estep` spends most of its 35-55 us per EM iteration in the fixed cost of some forty
+:mod:`elmap_cvx.core.estep` spends most of its 35-55 us per EM iteration in the fixed cost of some forty
 NumPy calls, not in arithmetic; one compiled pass over the points does the same work in 12-20 us, the
-cluster sums of :func:`elmap_cvx.model.cluster_sums` take 2 us instead of 17 and the internal energy,
+cluster sums of :func:`elmap_cvx.core.model.cluster_sums` take 2 us instead of 17 and the internal energy,
 evaluated after every M-step, 1 us instead of 7: a fit takes 0.9 ms instead of 1.6
 (``benchmarks/bench_fit.py``). The discrete Fréchet distance of :mod:`elmap_cvx.metrics` runs its
 recurrence here too (1000 x 100: 0.26 ms instead of 2.9). The NumPy versions stay the reference (the
 tests hold both to brute force) and the fallback where Numba is missing; they also run inside
 ``with disabled():``.
 
-Bounds (Hamerly, SDM 2010, made local along the polyline, as in :mod:`elmap_cvx.estep`). Every data
+Bounds (Hamerly, SDM 2010, made local along the polyline, as in :mod:`elmap_cvx.core.estep`). Every data
 point g_j keeps its nearest node p_j, the exact distance u_j = ||g_j - y_{p_j}|| and two lower bounds,
 on the distance to
 
@@ -25,17 +25,17 @@ the window moves to it (nodes leaving it join ``far`` with their exact distances
 N nodes are searched. Bounds are deflated by a relative 1e-9 and movements inflated by 1e-9, so
 rounding can only cause a re-search, never a wrong node. Searches compare squared distances.
 
-First call: the rows of every 12th time step (:func:`elmap_cvx.estep.representatives`: interleaved
+First call: the rows of every 12th time step (:func:`elmap_cvx.core.estep.representatives`: interleaved
 demonstrations are detected) are searched in full; every other row searches the window of its
 representative r and is certified by f_r - ||g_j - g_r||, else searched in full.
 
 Range: coordinates must stay below 1e100 in magnitude (squares of differences must not overflow):
-:func:`elmap_cvx.estep.nearest_nodes` and :func:`elmap_cvx.metrics.frechet` hand data beyond that to
+:func:`elmap_cvx.core.estep.nearest_nodes` and :func:`elmap_cvx.metrics.frechet` hand data beyond that to
 the NumPy versions, and an E-step call with nodes beyond it is answered by a fresh NumPy search.
 
 The kernels are compiled on first use (about 4 s, once per install) and cached next to this file
 (``__pycache__``, or ``NUMBA_CACHE_DIR``), so a new process loads them in ~0.2 s; :func:`warm_up` does
-that ahead of timed work, and :func:`elmap_cvx.parallel.parallel_map` before it starts workers.
+that ahead of timed work, and :func:`elmap_cvx.paper.parallel.parallel_map` before it starts workers.
 """
 
 from __future__ import annotations
@@ -45,6 +45,8 @@ from typing import Iterator
 
 import numpy as np
 
+from ._estep_numpy import NearestNodes, representatives
+
 try:
     import numba
 except ImportError:  # pragma: no cover - exercised only where numba is not installed
@@ -53,7 +55,7 @@ except ImportError:  # pragma: no cover - exercised only where numba is not inst
 AVAILABLE = numba is not None
 #: use the compiled kernels where they apply; False (or ``with disabled():``) runs the NumPy versions
 ENABLED = AVAILABLE
-# the same rounding margins as elmap_cvx.estep (copied, not imported: Numba freezes globals into its
+# the same rounding margins as elmap_cvx.core._estep_numpy (copied, not imported: Numba freezes globals into its
 # cache, which is keyed on this file only; tests/test_estep.py checks that the two agree)
 _SLACK = 1e-9
 _DEFLATE = 1.0 - _SLACK
@@ -283,7 +285,7 @@ def _cluster_sums(G, w, assignment, V, C):
 
 def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray,
                  n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
-    """The compiled :func:`elmap_cvx.model.cluster_sums`: V (N,) and C (N, d), sums in data order."""
+    """The compiled :func:`elmap_cvx.core.model.cluster_sums`: V (N,) and C (N, d), sums in data order."""
     G = np.ascontiguousarray(G, dtype=float)
     w = np.ascontiguousarray(w, dtype=float)
     if np.asarray(assignment).dtype.kind not in "iu":
@@ -320,7 +322,7 @@ def _internal_energy(Y, lam, mu):
 
 
 def internal_energy(Y: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> float:
-    """The compiled :meth:`elmap_cvx.model.ElasticMap.internal_energy` (U_E + U_R) [data units^2]."""
+    """The compiled :meth:`elmap_cvx.core.model.ElasticMap.internal_energy` (U_E + U_R) [data units^2]."""
     Y = np.ascontiguousarray(Y, dtype=float)
     lam, mu = np.ascontiguousarray(lam, dtype=float), np.ascontiguousarray(mu, dtype=float)
     if Y.ndim != 2 or lam.shape != (max(Y.shape[0] - 1, 0),) or mu.shape != (max(Y.shape[0] - 2, 0),):
@@ -416,13 +418,12 @@ def _safe(A: np.ndarray) -> bool:
 class CompiledNearestNodes:
     """Stateful exact nearest-node assignment of the fixed data ``G`` (M, d), compiled with Numba.
 
-    Same interface and guarantees as :class:`elmap_cvx.estep.NearestNodes`: called once per EM
+    Same interface and guarantees as :class:`elmap_cvx.core.estep.NearestNodes`: called once per EM
     iteration with the nodes Y (N, d), returns the nearest-node index (M,) and exact distance (M,)."""
 
     def __init__(self, G: np.ndarray, window: int = 3) -> None:
         if not AVAILABLE:
             raise ImportError("the compiled E-step needs numba (pip install numba)")
-        from .estep import representatives
         G = np.array(G, dtype=float, order="C")   # a private copy
         if G.ndim != 2 or G.shape[1] < 1:
             raise ValueError(f"data must be an (M, d) array with d >= 1, got shape {G.shape}")
@@ -430,7 +431,7 @@ class CompiledNearestNodes:
         if code == 1:
             raise ValueError("data must be finite")
         if code == 2:
-            raise ValueError(f"data beyond {_SAFE:g} in magnitude: use elmap_cvx.estep.NearestNodes")
+            raise ValueError(f"data beyond {_SAFE:g} in magnitude: use elmap_cvx.core.estep.NearestNodes")
         self.G = G
         self.M, self.d = G.shape
         self.W = int(window)
@@ -463,7 +464,6 @@ class CompiledNearestNodes:
             raise ValueError("nodes must be finite")
         if code == 2:
             # squares would overflow here: one exact search by the NumPy version, then start afresh
-            from .estep import NearestNodes
             self._Y = None
             return NearestNodes(self.G, self.W)(Y)
         N = Y.shape[0]

@@ -14,7 +14,7 @@ from typing import Sequence
 import numpy as np
 from scipy.signal import find_peaks
 
-from .constraints import ViaPoint
+from ..constraints import ViaPoint
 from .demonstration import Demonstration
 from .initialisation import initial_nodes
 

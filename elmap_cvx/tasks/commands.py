@@ -1,0 +1,74 @@
+"""``elmap-cvx run`` / ``elmap-cvx check`` (and ``python -m elmap_cvx.tasks``): print, and return the exit
+status, 0 or 2 with one ``elmap-cvx: error: ...`` line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Optional, Sequence, TextIO, Union
+
+from .errors import TaskError
+from .task import Task
+
+_CLI_ERRORS = (TaskError, ValueError, OSError, RuntimeError, ImportError)
+
+
+def _error(exc: BaseException, stderr: TextIO) -> int:
+    text = " ".join(str(exc).split("\n"))
+    print(f"elmap-cvx: error: {text}", file=stderr)
+    return 2
+
+
+def cli_check(path: Union[str, Path], *, stdout: Optional[TextIO] = None, stderr: Optional[TextIO] = None) -> int:
+    """``elmap-cvx check TASK.toml``: validate without fitting; print a summary; 0 if valid, else 2
+    with one ``elmap-cvx: error: <key>: <problem>`` line on stderr."""
+    stdout = stdout or sys.stdout
+    stderr = stderr or sys.stderr
+    try:
+        checked = Task.from_file(path).check()
+    except _CLI_ERRORS as exc:
+        return _error(exc, stderr)
+    print(checked.summary(), file=stdout)
+    return 0
+
+
+def cli_run(argv_path: Union[str, Path], out_dir: Union[str, Path, None] = None, *,
+            stdout: Optional[TextIO] = None, stderr: Optional[TextIO] = None) -> int:
+    """``elmap-cvx run TASK.toml [--out DIR]``: check, fit, robot step, write the outputs; print what
+    was done; 0 on success, else 2 with one ``elmap-cvx: error: ...`` line on stderr."""
+    stdout = stdout or sys.stdout
+    stderr = stderr or sys.stderr
+    try:
+        task = Task.from_file(argv_path)
+        result = task.run(out_dir)
+    except _CLI_ERRORS as exc:
+        return _error(exc, stderr)
+    rep, m = result.reproduction, result.metrics
+    print(f"task {task.name}: {len(result.checked.demos)} demonstration(s), M = {result.checked.n_data} points, "
+          f"{len(result.checked.constraints)} constraint(s), solver {result.checked.solver}", file=stdout)
+    print(f"fit: N = {rep.n_nodes}, {rep.iterations} EM iterations ({rep.stop_reason}), energy "
+          f"{rep.energies[-1]:.6g}, max constraint violation {m['max_constraint_violation']:.3g}, "
+          f"{1e3 * rep.timings['total']:.0f} ms", file=stdout)
+    if result.plan is not None:
+        print(result.plan.summary(), file=stdout)
+    for name, p in result.files.items():
+        print(f"{name} written to {p}", file=stdout)
+    return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """``python -m elmap_cvx.tasks run TASK.toml [--out DIR]`` or ``... check TASK.toml``."""
+    ap = argparse.ArgumentParser(prog="python -m elmap_cvx.tasks", description="Run or check elmap_cvx task files.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="check, fit, robot step, write the outputs")
+    r.add_argument("task", help="a TOML task file")
+    r.add_argument("--out", default=None, help="output folder (default: outputs.dir, else out/<name>)")
+    c = sub.add_parser("check", help="validate a task file without fitting")
+    c.add_argument("task", help="a TOML task file")
+    args = ap.parse_args(argv)
+    if args.command == "run":
+        return cli_run(args.task, args.out)
+    return cli_check(args.task)
+

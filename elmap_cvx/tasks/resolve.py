@@ -1,0 +1,250 @@
+"""Resolving a task into what a fit needs (``Task.check``): the demonstrations, the constraint objects
+with the key each came from, the compiled hard constraints (conflicts named by key), the solver and
+the robot. :class:`CheckedTask` is the result; nothing here fits or writes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import (
+    TYPE_CHECKING,
+    Any,
+    Optional,
+)
+
+import numpy as np
+
+from .. import datasets
+from ..constraints import (
+    Box,
+    ConstraintSet,
+    HalfSpace,
+    Tube,
+    ViaPoint,
+)
+from ..core.demonstration import Demonstration, common_length, interleave
+from ..core.initialisation import initial_nodes
+from ..core.model import ElasticMap
+from ..core.weights import data_weights
+from .conflicts import _compile
+from .data import _LOAD_ERRORS, _load_demos
+from .errors import DataError, MissingFileError, TaskError
+from .robot_setup import _build_robot
+from .schema import BoxSpec, HalfSpaceSpec, PressesSpec, TubeSpec, ViaPointSpec
+from .solver_choice import _choose_solver
+from .values import _coeff, _describe, _fmt_coeff, node_slice, show
+
+if TYPE_CHECKING:
+    from .task import Task
+
+
+@dataclass
+class CheckedTask:
+    """What :meth:`Task.check` established: the selected demonstrations (``demos``, reference
+    ``reference``), the stacked data size, the initial map ``initial_nodes``, the library constraint
+    objects with the key of the task entry each came from (``constraint_keys``), the compiled hard
+    constraints, the solver to use, and the robot model, seed and orientation argument (None without
+    a robot step). ``presses``: constraint key -> sample indices of the presses found."""
+
+    task: Task
+    demos: list
+    reference: Demonstration
+    dim: int
+    n_samples: int
+    n_data: int
+    initial_nodes: np.ndarray
+    constraints: tuple
+    constraint_keys: tuple
+    hard_constraints: ConstraintSet
+    solver: str
+    solver_auto: bool
+    model: Any = None
+    q_seed: Optional[np.ndarray] = None
+    orientation: Any = None
+    presses: dict = field(default_factory=dict)
+
+    def summary(self) -> str:
+        """A few lines for ``elmap-cvx check``."""
+        t = self.task
+        m = t.map
+        lines = [f"{t.source or t.name}: OK",
+                 f"  demonstrations: {len(self.demos)} selected ({', '.join(d.name for d in self.demos[:4])}"
+                 f"{', ...' if len(self.demos) > 4 else ''}), {self.n_samples} samples each, d = {self.dim}, "
+                 f"M = {self.n_data} data points",
+                 f"  map: N = {m.n_nodes}, lambda = {_fmt_coeff(m.lam)}, mu = {_fmt_coeff(m.mu)}, init = {m.init}, "
+                 f"weights = {m.weights}"]
+        kinds: dict = {}
+        for c in self.constraints:
+            label = _describe(c)
+            kinds[label] = kinds.get(label, 0) + 1
+        lines.append(f"  constraints: {len(self.constraints)}"
+                     + (" (" + ", ".join(f"{k}: {n}" for k, n in kinds.items()) + ")" if kinds else ""))
+        for key, samples in self.presses.items():
+            lines.append(f"    {key}: {len(samples)} presses at samples {list(map(int, samples))}")
+        lines.append(f"  solver: {self.solver}" + (" (auto)" if self.solver_auto else ""))
+        if t.robot is None:
+            lines.append("  robot: none (no robot step)")
+        else:
+            r = t.robot
+            ori = {"slerp": f"Slerp of the recorded quaternions ({r.match} matching)",
+                   "fixed": f"fixed {list(r.quaternion_xyzw or ())}", "position-only": "position-only IK"}[r.orientation]
+            lines.append(f"  robot: {self.model!r}, {ori}, seed {np.round(self.q_seed, 4).tolist()}, "
+                         f"velocity x{r.velocity_scale:g}, acceleration x{r.acceleration_scale:g}")
+        files = ", ".join(t.outputs.files().values()) or "none"
+        lines.append(f"  outputs -> {t.output_dir()}: {files}")
+        return "\n".join(lines)
+
+
+def _node_arg(sel, key: str, n_nodes: int):
+    """A node selection of the task as the argument of Box/HalfSpace/Tube, checked against N."""
+    if sel is None:
+        return None
+    if isinstance(sel, str):
+        s = node_slice(sel)
+        if np.arange(n_nodes)[s].size == 0:
+            raise TaskError(f"{key}.nodes", f"the slice {show(sel)} selects no node of a map of {n_nodes} nodes")
+        return s
+    for j, k in enumerate(sel):
+        if not -n_nodes <= k < n_nodes:
+            raise TaskError(f"{key}.nodes[{j}]", f"node {k} is out of range for a map of {n_nodes} nodes "
+                                                 f"(valid: 0..{n_nodes - 1}, or negative from the end)")
+    return list(sel)
+
+
+def _check_dim(values: tuple, key: str, dim: int, what: str = "coordinates") -> None:
+    if len(values) != dim:
+        raise TaskError(key, f"has {len(values)} {what} but the data is {dim}-D")
+
+
+def _resolve_constraints(task: Task, ref: Demonstration, dim: int, Y0: np.ndarray) -> tuple:
+    """Library constraint objects, their keys, and the presses found (key -> samples)."""
+    N = Y0.shape[0]
+    objs: list = []
+    keys: list = []
+    presses: dict = {}
+    pending: list = []  # (slot, key, position, spec) for via-points placed on the nearest free node
+    used: set = set()
+    for c in task.constraints:
+        k = c.key
+        if isinstance(c, ViaPointSpec):
+            if isinstance(c.position, str):
+                pos = ref.positions[0] if c.position == "start" else ref.positions[-1]
+            else:
+                _check_dim(c.position, f"{k}.position", dim)
+                pos = np.array(c.position)
+            if c.node is not None:
+                if not -N <= c.node < N:
+                    raise TaskError(f"{k}.node", f"node {c.node} is out of range for a map of {N} nodes "
+                                                 f"(valid: 0..{N - 1}, or negative from the end)")
+                obj = ViaPoint(pos, node=c.node, radius=c.radius, soft=c.soft, weight=c.weight)
+            elif c.phase is not None:
+                obj = ViaPoint(pos, phase=c.phase, radius=c.radius, soft=c.soft, weight=c.weight)
+            else:
+                pending.append((len(objs), k, pos, c))
+                objs.append(None)
+                keys.append(k)
+                continue
+            used.add(obj.node_index(N))
+            objs.append(obj)
+            keys.append(k)
+        elif isinstance(c, PressesSpec):
+            if c.axis >= dim:
+                raise TaskError(f"{k}.axis", f"axis {c.axis} does not exist in {dim}-D data (axes 0..{dim - 1})")
+            from ..core.keypoints import press_points
+
+            samples = press_points(ref, prominence=c.prominence, axis=c.axis)
+            name = "xyz"[c.axis] if c.axis < 3 else f"coordinate {c.axis}"
+            if samples.size == 0:
+                span = float(np.ptp(ref.positions[:, c.axis]))
+                raise TaskError(k, f"no presses found: no local minimum of {name} in {ref.name!r} stands out by "
+                                   f"prominence = {c.prominence:g} (its {name} range is {span:.4g})")
+            if c.expect is not None and samples.size != c.expect:
+                raise TaskError(f"{k}.expect", f"expected {c.expect} presses, found {samples.size} at samples "
+                                               f"{samples.tolist()} (change prominence or expect)")
+            presses[k] = samples
+            for j in samples:
+                label = f"{k} (press at sample {int(j)})"
+                pending.append((len(objs), label, ref.positions[j], c))
+                objs.append(None)
+                keys.append(label)
+        elif isinstance(c, BoxSpec):
+            _check_dim(c.lower, f"{k}.lower", dim, "entries")
+            _check_dim(c.upper, f"{k}.upper", dim, "entries")
+            objs.append(Box(c.lower, c.upper, _node_arg(c.nodes, k, N)))
+            keys.append(k)
+        elif isinstance(c, HalfSpaceSpec):
+            _check_dim(c.normal, f"{k}.normal", dim, "entries")
+            objs.append(HalfSpace(c.normal, c.offset, _node_arg(c.nodes, k, N)))
+            keys.append(k)
+        elif isinstance(c, TubeSpec):
+            if c.reference == "demonstration":
+                reference = ref.positions
+            else:
+                reference = _tube_reference(task, c)
+            if reference.shape[1] != dim:
+                raise TaskError(f"{k}.reference", f"the reference is {reference.shape[1]}-D but the data is {dim}-D")
+            try:
+                objs.append(Tube(reference, c.radius, _node_arg(c.nodes, k, N)))
+            except ValueError as exc:
+                raise DataError(f"{k}.reference", str(exc)) from None
+            keys.append(k)
+        else:  # pragma: no cover - parse_task only makes the types above
+            raise TaskError(k, f"unknown constraint {c!r}")
+    for slot, label, pos, c in pending:
+        order = np.argsort(np.linalg.norm(Y0 - pos, axis=1), kind="stable")
+        node = next((int(i) for i in order if int(i) not in used), None)
+        if node is None:
+            raise TaskError(c.key, f"more via-points than the {N} nodes of the map")
+        used.add(node)
+        objs[slot] = ViaPoint(pos, node=node, radius=c.radius, soft=c.soft, weight=c.weight)
+    return tuple(objs), tuple(keys), presses
+
+
+def _tube_reference(task: Task, c: TubeSpec) -> np.ndarray:
+    p = Path(c.reference)
+    key = f"{c.key}.reference"
+    if not p.exists():
+        raise MissingFileError(key, f"no such file: {p}")
+    try:
+        demos = datasets.load(p)
+    except FileNotFoundError as exc:
+        raise MissingFileError(key, str(exc)) from None
+    except _LOAD_ERRORS as exc:
+        raise DataError(key, str(exc)) from None
+    if c.reference_demo >= len(demos):
+        raise TaskError(f"{c.key}.reference_demo", f"index {c.reference_demo} is out of range: {p} holds "
+                                                   f"{len(demos)} demonstration(s)")
+    return np.asarray(demos[c.reference_demo].positions, dtype=float)
+
+
+def _check(task: Task) -> CheckedTask:
+    demos, _ = _load_demos(task)
+    ref = demos[task.demonstrations.reference]
+    common = common_length(demos)
+    dim = common[0].dim
+    positions = [d.positions for d in common]
+    G = interleave(positions)
+    M, N = G.shape[0], task.map.n_nodes
+    if N > M:
+        raise TaskError("map.n_nodes", f"{N} nodes exceed the number of data points M = {M}")
+    try:
+        data_weights(task.map.weights, positions)
+    except ValueError as exc:
+        raise TaskError("map.weights", str(exc)) from None
+    try:
+        Y0 = np.asarray(initial_nodes(task.map.init, G, N), dtype=float)
+    except ValueError as exc:
+        raise TaskError("map.init", str(exc)) from None
+    try:
+        emap = ElasticMap.create(N, _coeff(task.map.lam), _coeff(task.map.mu), task.map.bending)
+    except ValueError as exc:
+        raise TaskError("map", str(exc)) from None
+    objs, keys, presses = _resolve_constraints(task, ref, dim, Y0)
+    hard = _compile(objs, keys, N, dim)
+    solver, auto = _choose_solver(task, objs, keys, hard, emap.stiffness_band(), dim)
+    model = q_seed = orientation = None
+    if task.robot is not None:
+        model, q_seed, orientation = _build_robot(task, ref, dim, objs, keys)
+    return CheckedTask(task, demos, ref, dim, common[0].n_samples, M, Y0, objs, keys, hard, solver, auto,
+                       model, q_seed, orientation, presses)

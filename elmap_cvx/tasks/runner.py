@@ -1,0 +1,250 @@
+"""Running a checked task (``Task.run``): fit, robot step, metrics, then every output rendered in memory
+and written as one atomic batch (:mod:`elmap_cvx.tasks.atomic`), so a failure leaves the folder as it was.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import (
+    TYPE_CHECKING,
+    Any,
+    Callable,
+)
+
+import numpy as np
+
+from .. import metrics as em_metrics
+from .. import solvers as solver_registry
+from ..constraints import InfeasibleConstraints, ViaPoint, compile_constraints
+from ..core.em import Reproduction, fit
+from .atomic import AtomicBatch
+from .errors import (
+    ConstraintConflict,
+    FitError,
+    RobotError,
+    TaskError,
+    UnreachableError,
+)
+from .summary import _summary_figure
+from .values import _coeff, _describe
+
+if TYPE_CHECKING:
+    from .resolve import CheckedTask
+    from .task import Task
+
+
+@dataclass
+class TaskResult:
+    """The outcome of :meth:`Task.run`: the reproduction, the robot plan (None without a robot step),
+    the output folder, the files written (output name -> path) and the key numbers (``metrics``, also
+    written as the JSON report)."""
+
+    task: Task
+    checked: CheckedTask
+    reproduction: Reproduction
+    plan: Any
+    out_dir: Path
+    files: dict
+    metrics: dict
+
+    @property
+    def nodes(self) -> np.ndarray:
+        return self.reproduction.nodes
+
+
+def _fit(task: Task, checked: CheckedTask) -> Reproduction:
+    m = task.map
+    try:
+        return fit(checked.demos, n_nodes=m.n_nodes, lam=_coeff(m.lam), mu=_coeff(m.mu), init=m.init,
+                   weights=m.weights, constraints=checked.constraints, solver=checked.solver, bending=m.bending,
+                   stop=m.stop, tol=m.tol, max_iter=m.max_iter, solver_options=dict(task.solver.options))
+    except InfeasibleConstraints as exc:
+        raise ConstraintConflict("constraints", f"solver {checked.solver!r} found the hard constraints "
+                                                f"infeasible: {exc}") from None
+    except solver_registry.SolverError as exc:
+        raise FitError("solver.name", f"the M-step failed: {exc}") from None
+    except ValueError as exc:
+        raise TaskError("map", str(exc)) from None
+
+
+def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
+    from .. import robot as robot_pkg
+
+    spec = task.robot
+    try:
+        return robot_pkg.plan_demonstration(rep, checked.reference, checked.model, orientation=checked.orientation,
+                                            q_seed=checked.q_seed, velocity_scale=spec.velocity_scale,
+                                            acceleration_scale=spec.acceleration_scale, check=spec.check)
+    except robot_pkg.UnreachablePoseError as exc:
+        key = "robot"
+        for obj, k in zip(checked.constraints, checked.constraint_keys):
+            if isinstance(obj, ViaPoint) and not obj.soft and obj.node_index(rep.n_nodes) == exc.node:
+                key = k
+                break
+        raise UnreachableError(key, f"IK: {exc}", exc.node) from None
+    except (robot_pkg.IKError, robot_pkg.TimeParameterizationError, robot_pkg.TrajectoryCheckError,
+            ValueError) as exc:
+        raise RobotError("robot", str(exc)) from None
+
+
+def _constraint_rows(checked: CheckedTask, Y: np.ndarray) -> list:
+    N, d = Y.shape
+    rows = []
+    for obj, key in zip(checked.constraints, checked.constraint_keys):
+        row: dict = {"key": key, "type": _describe(obj)}
+        if isinstance(obj, ViaPoint):
+            k = obj.node_index(N)
+            row.update(node=k, position=obj.position.tolist(), radius=obj.radius,
+                       residual=float(np.linalg.norm(Y[k] - obj.position)))
+        if isinstance(obj, ViaPoint) and obj.soft:
+            row["violation"] = None
+        else:
+            row["violation"] = compile_constraints([obj], N, d).violation(Y)
+        rows.append(row)
+    return rows
+
+
+def _finite(x: Any) -> Any:
+    """JSON-safe numbers (NaN and inf become None)."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(float(x)) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.ndarray):
+        return _finite(x.tolist())
+    return x
+
+
+def _metrics(task: Task, checked: CheckedTask, rep: Reproduction, plan, files: dict) -> dict:
+    Y = rep.nodes
+    m = task.map
+    out = {
+        "task": task.name,
+        "description": task.spec.description,
+        "demonstrations": [d.name for d in checked.demos],
+        "samples_per_demonstration": checked.n_samples,
+        "dim": checked.dim,
+        "data_points": checked.n_data,
+        "map": {"n_nodes": m.n_nodes, "lam": m.lam, "mu": m.mu, "init": m.init, "weights": m.weights,
+                "bending": m.bending},
+        "solver": checked.solver,
+        "iterations": rep.iterations,
+        "stop_reason": rep.stop_reason,
+        "converged": rep.converged,
+        "energy_initial": float(rep.energies[0]),
+        "energy_final": float(rep.energies[-1]),
+        "energy_terms": {"approximation": rep.energy.approximation, "stretching": rep.energy.stretching,
+                         "bending": rep.energy.bending},
+        "max_constraint_violation": rep.max_constraint_violation,
+        "max_via_point_residual": rep.max_constraint_error,
+        "constraints": _constraint_rows(checked, Y),
+        "presses": {k: [int(s) for s in v] for k, v in checked.presses.items()},
+        "frechet_to_reference": em_metrics.frechet(checked.reference.positions, Y),
+        "path_length": em_metrics.path_length(Y),
+        "reference_path_length": em_metrics.path_length(checked.reference.positions),
+        "robot": None,
+        "files": sorted(files),
+    }
+    if plan is not None:
+        traj, rpt = plan.trajectory, plan.report
+        out["robot"] = {
+            "model": repr(checked.model),
+            "orientation": task.robot.orientation,
+            "duration": traj.duration,
+            "samples": traj.n_samples,
+            "sample_rate": 1.0 / traj.sample_period,
+            "ik_max_position_error": plan.ik.max_position_error,
+            "max_joint_step": plan.max_joint_step,
+            "velocity_ratio": None if rpt is None else rpt.velocity_ratio,
+            "acceleration_ratio": None if rpt is None else rpt.acceleration_ratio,
+            "node_position_error": None if rpt is None else rpt.node_position_error,
+            "node_orientation_error": None if rpt is None else rpt.node_orientation_error,
+            "path_deviation": None if rpt is None else rpt.path_deviation,
+            "checks": None if rpt is None else ("passed" if rpt.ok else list(rpt.failures)),
+        }
+    return _finite(out)
+
+
+def _figure_bytes(draw: Callable[[Any], None], suffix: str, key: str) -> bytes:
+    """Run a drawing function that saves to a file object; return the bytes (format from suffix).
+    A drawing that fails is a TaskError naming the output."""
+    import matplotlib
+
+    buf = io.BytesIO()
+    try:
+        with matplotlib.rc_context({"savefig.format": suffix.lstrip(".").lower()}):
+            draw(buf)
+    except Exception as exc:  # noqa: BLE001 - any plotting failure, reported with the output's key
+        raise TaskError(key, f"the figure could not be drawn ({type(exc).__name__}: {exc}); set {key} = false "
+                             f"to skip it") from exc
+    return buf.getvalue()
+
+
+def _nodes_bytes(nodes: np.ndarray, suffix: str) -> bytes:
+    buf = io.BytesIO()
+    if suffix.lower() == ".npy":
+        np.save(buf, nodes)
+        return buf.getvalue()
+    d = nodes.shape[1]
+    header = ",".join("xyz"[k] if d <= 3 else f"x{k}" for k in range(d))
+    text = io.StringIO()
+    np.savetxt(text, nodes, delimiter=",", header=header, comments="", fmt="%.17g")
+    return text.getvalue().encode()
+
+
+def _run(task: Task, out_dir) -> TaskResult:
+    checked = task.check()
+    out = task.output_dir(out_dir)
+    if out.exists() and not out.is_dir():
+        raise TaskError("outputs.dir", f"{out} exists and is not a folder")
+    rep = _fit(task, checked)
+    plan = _plan(task, checked, rep) if task.robot is not None else None
+    names = task.outputs.files()
+    metrics = _metrics(task, checked, rep, plan, names)
+    # render everything in memory first: nothing touches the output folder until all of it worked
+    blobs: dict = {}
+    via = [c for c in checked.constraints if isinstance(c, ViaPoint)]
+    title = f"{task.name}: N = {rep.n_nodes}, {rep.iterations} EM iterations ({rep.stop_reason})"
+    for name, fname in names.items():
+        suffix = Path(fname).suffix
+        if name == "nodes":
+            blobs[name] = _nodes_bytes(rep.nodes, suffix)
+        elif name == "report":
+            blobs[name] = (json.dumps(metrics, indent=2) + "\n").encode()
+        elif name == "figure":
+            from ..plotting import save_reproduction
+
+            blobs[name] = _figure_bytes(lambda f: save_reproduction(f, checked.demos, rep.nodes, via, title), suffix,
+                                        "outputs.figure")
+        elif name == "summary":
+            blobs[name] = _figure_bytes(lambda f: _summary_figure(f, task, checked, rep, plan, metrics), suffix,
+                                        "outputs.summary")
+        elif name == "robot_figure":
+            from ..robot.plotting import save_plan_figure
+
+            rtitle = f"{task.name}: IK + TOPP-RA, {plan.trajectory.duration:.2f} s"
+            blobs[name] = _figure_bytes(lambda f: save_plan_figure(f, plan, checked.reference.positions, via, rtitle),
+                                        suffix, "outputs.robot_figure")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        files = {}
+        with AtomicBatch() as batch:
+            for name, fname in names.items():
+                target = out / fname
+                target.parent.mkdir(parents=True, exist_ok=True)
+                if name == "trajectory":
+                    plan.trajectory.save(batch.path(target))
+                else:
+                    batch.write(target, blobs[name])
+                files[name] = target
+    except OSError as exc:
+        raise TaskError("outputs.dir", f"cannot write the outputs to {out}: {exc}") from None
+    return TaskResult(task, checked, rep, plan, out, files, metrics)
