@@ -14,7 +14,9 @@ from elmap_cvx.metrics import frechet, rmse
 NAMES = sorted(BASELINES)
 #: RMSE bound relative to the bounding-box diagonal for one demonstration (Frechet: twice that);
 #: GMR approximates the curve piecewise-linearly in the phase with 10 components, hence looser
-SINGLE_RMSE = {"dmp": 0.01, "promp": 0.01, "corrdmp": 0.01, "gmr": 0.04}
+SINGLE_RMSE = {"dmp": 0.01, "promp": 0.01, "corrdmp": 0.01, "gmr": 0.04,
+               # 20 LWR kernels (local slopes in the phase) approximate the 2.5-wave test curve coarsely
+               "pastor-dmp": 0.04}
 
 
 def rest_curve(T: int = 150, d: int = 2, shift: float = 0.0, duration: float | None = None):
@@ -45,7 +47,7 @@ def rel(value: float, X: np.ndarray) -> float:
 
 
 def test_registry_and_make():
-    assert set(BASELINES) == {"dmp", "corrdmp", "promp", "gmr"}
+    assert set(BASELINES) == {"dmp", "pastor-dmp", "corrdmp", "promp", "gmr"}
     assert BASELINES["dmp"] is DMP and BASELINES["corrdmp"] is CorrDMP
     assert BASELINES["promp"] is ProMP and BASELINES["gmr"] is GMR
     m = make("dmp", K=80.0)
@@ -221,7 +223,7 @@ def test_promp_em_estimator():
 
 
 @pytest.mark.parametrize("name, condition", [
-    ("dmp", "via_points"),
+    ("dmp", "via_points"), ("pastor-dmp", "via_points"),
     ("gmr", "start"), ("gmr", "goal"), ("gmr", "via_points"),
     ("corrdmp", "goal"), ("corrdmp", "via_points"),
 ])

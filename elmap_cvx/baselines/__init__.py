@@ -4,14 +4,17 @@
     model = baselines.make("dmp", K=50.0).fit(demos)      # or baselines.DMP(K=50.0)
     Y = model.reproduce(n_samples=200, goal=[1.0, 2.0])    # (200, d)
 
-========  ===========================================================  ======  =====  =====
-name      method                                                       start   goal   via
-========  ===========================================================  ======  =====  =====
-dmp       DMP, Pastor et al. 2009 [1] (movement_primitives)            yes     yes    no
-corrdmp   CorrDMP, Calinon et al. IROS 2010 [2] (our implementation)   yes     no     no
-promp     ProMP, Paraschos et al. 2013 [3] (movement_primitives)       yes     yes    yes
-gmr       time-indexed GMM/GMR, Calinon et al. 2007 [4] (gmr)          no      no     no
-========  ===========================================================  ======  =====  =====
+==========  ==========================================================  ======  =====  =====
+name        method                                                      start   goal   via
+==========  ==========================================================  ======  =====  =====
+pastor-dmp  the paper's DMP: Pastor et al. 2009 [1], LWR forcing term,   yes     yes    no
+            20 kernels, K = 50, D = K/4 (our implementation)
+dmp         DMP, Pastor et al. 2009 [1] (movement_primitives; a second,  yes     yes    no
+            differently regressed formulation)
+corrdmp     CorrDMP, Calinon et al. IROS 2010 [2] (our implementation)  yes     no     no
+promp       ProMP, Paraschos et al. 2013 [3] (movement_primitives)      yes     yes    yes
+gmr         time-indexed GMM/GMR, Calinon et al. 2007 [4] (gmr)         no      no     no
+==========  ==========================================================  ======  =====  =====
 
 Every class follows :class:`~elmap_cvx.baselines.base.Baseline`: ``fit(demos) -> self`` and
 ``reproduce(n_samples=None, start=None, goal=None, via_points=()) -> (n, d) array``; an unsupported
@@ -31,12 +34,14 @@ from .base import Baseline
 from .corrdmp import CorrDMP
 from .dmp import DMP
 from .gmr import GMR
+from .pastor_dmp import PastorDMP
 from .promp import ProMP
 
-__all__ = ["BASELINES", "Baseline", "CorrDMP", "DMP", "GMR", "ProMP", "make"]
+__all__ = ["BASELINES", "Baseline", "CorrDMP", "DMP", "GMR", "PastorDMP", "ProMP", "make"]
 
 #: name -> class of every baseline
-BASELINES: dict[str, type[Baseline]] = {"dmp": DMP, "corrdmp": CorrDMP, "promp": ProMP, "gmr": GMR}
+BASELINES: dict[str, type[Baseline]] = {"dmp": DMP, "pastor-dmp": PastorDMP, "corrdmp": CorrDMP,
+                                        "promp": ProMP, "gmr": GMR}
 
 
 def make(name: str, **params) -> Baseline:
