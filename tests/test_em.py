@@ -104,7 +104,22 @@ def test_soft_constraints_follow_the_published_rule(curve2d):
 
 def test_hard_constraints_need_a_constrained_solver(curve2d):
     with pytest.raises(ValueError, match="cannot enforce"):
-        em.fit(curve2d, n_nodes=20, constraints=[em.ViaPoint([0.0, 0.0], node=0)])
+        em.fit(curve2d, n_nodes=20, constraints=[em.ViaPoint([0.0, 0.0], node=0)], solver="closed-form")
+
+
+def test_the_default_solver_picks_one_that_enforces_the_constraints(curve2d):
+    """solver="auto" (the default): closed-form without hard constraints, kkt for pins, active-set for
+    boxes and axis-aligned half-spaces, a general QP for oblique half-spaces, a conic one for balls."""
+    lo, hi = curve2d.min(0), curve2d.max(0)
+    pin = em.ViaPoint(curve2d[0], node=0)
+    cases = [((), "closed-form"), ((pin,), "kkt"), ((pin, em.Box(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo))), "active-set"),
+             ((em.HalfSpace([0.0, 1.0], hi[1] - 0.5),), "active-set"),
+             ((em.HalfSpace([1.0, 1.0], hi.sum() - 1.0),), "osqp"),
+             ((em.ViaPoint(curve2d[0], node=0, radius=0.1),), "cvxpy:CLARABEL")]
+    for cons, name in cases:
+        rep = em.fit(curve2d, n_nodes=20, constraints=list(cons))
+        assert rep.solver == name, cons
+        assert rep.max_constraint_violation <= 1e-9 * np.abs(curve2d).max()
 
 
 def test_inputs_are_not_modified(curve2d):

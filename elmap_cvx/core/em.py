@@ -26,6 +26,8 @@ from typing import Callable, Sequence, Union
 import numpy as np
 
 from .. import solvers as solver_registry
+from ..solvers.certified import CertifiedMStep
+from ..solvers.frame import frame_of
 from ..constraints import ConstraintSet, ViaPoint, compile_constraints, insert_soft, via_point_residuals
 from .estep import nearest_nodes
 from .demonstration import DemoLike, as_demonstrations, common_length, interleave
@@ -64,6 +66,8 @@ class Reproduction:
     constraint_residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))
     hard_constraints: ConstraintSet | None = None
     timings: dict = field(default_factory=dict)
+    multipliers: tuple = ()
+    m_steps: list = field(default_factory=list)
 
     @property
     def n_nodes(self) -> int:
@@ -94,8 +98,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         mu: Union[float, np.ndarray] = 0.001,
         init: Union[str, np.ndarray, Callable] = "distance",
         weights: Union[str, np.ndarray, Callable] = "curvature",
-        constraints: Sequence[ViaPoint] = (),
-        solver: str = "closed-form",
+        constraints: Sequence[object] = (),
+        solver: str = "auto",
         bending: str = "eq3",
         stop: str = "assignment",
         tol: float = 1e-9,
@@ -112,7 +116,9 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     weights: "uniform", "curvature", "jerk", "jerk-published", an array over G or a callable per demo.
     constraints: ViaPoint, Box, HalfSpace, Tube, CvxpyConstraint objects (:mod:`elmap_cvx.constraints`);
     soft via-points are inserted as heavy data points, hard constraints go to the M-step ``solver``
-    (a name from :func:`elmap_cvx.solvers.available`, with ``solver_options`` for it). bending: "eq3" (S = mu D2^T D2) or "printed" (mu/4). See the module docstring for ``stop``.
+    (a name from :func:`elmap_cvx.solvers.available`, with ``solver_options`` for it; ``"auto"``, the
+    default, takes the cheapest installed backend that enforces them all, see
+    :func:`elmap_cvx.solvers.choose`). Every M-step answer is certified (:mod:`elmap_cvx.solvers.certified`). bending: "eq3" (S = mu D2^T D2) or "printed" (mu/4). See the module docstring for ``stop``.
     """
     t_start = time.perf_counter()
     demo_list = common_length(as_demonstrations(demos))
@@ -149,9 +155,12 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     b = float(np.sum(w))
 
     problem = solver_registry.MStepProblem(emap.stiffness_band(), dim, hard_set, dict(solver_options or {}))
-    m_solver = solver_registry.get(solver)(problem)
+    if solver == "auto":
+        solver = solver_registry.choose(problem)
+    m_solver = CertifiedMStep(solver, solver_registry.get(solver), problem, frame_of(G))
     e_step = nearest_nodes(G)
-    timings = {"setup": time.perf_counter() - t_start, "e_step": 0.0, "m_step": 0.0}
+    timings = {"setup": time.perf_counter() - t_start, "solver_setup": m_solver.setup_seconds,
+               "e_step": 0.0, "m_step": 0.0}
 
     def timed_e_step(Y):
         t0 = time.perf_counter()
@@ -176,12 +185,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     while iterations < max_iter:
         t0 = time.perf_counter()
         V, C = cluster_sums(G, w, assignment, n_nodes, wG)
-        Y_new = np.asarray(m_solver.solve(V / b, C / b, Y), dtype=float)
+        Y_new = m_solver.solve(V / b, C / b, Y)   # certified: a wrong answer raises SolverError
         timings["m_step"] += time.perf_counter() - t0
-        if Y_new.shape != Y.shape or not np.isfinite(Y_new).all():
-            raise solver_registry.SolverError(
-                f"solver {solver!r} returned {'non-finite nodes' if Y_new.shape == Y.shape else 'shape ' + str(Y_new.shape)}"
-                f" at iteration {iterations + 1}")
         iterations += 1
         if stop == "movement":
             moved = float(np.sqrt(np.max(np.sum((Y_new - Y) ** 2, axis=1))))
@@ -212,4 +217,4 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         data=G, weights=w, initial_nodes=Y0,
         elastic_map=emap, solver=solver, constraints=constraints,
         constraint_residuals=via_point_residuals(Y, constraints), hard_constraints=hard_set,
-        timings=timings)
+        timings=timings, multipliers=m_solver.multipliers(constraints), m_steps=m_solver.diagnostics)

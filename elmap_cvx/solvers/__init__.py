@@ -1,6 +1,8 @@
 """Registry of M-step solvers.
 
-Each backend is a module of this package that defines ``SOLVERS = {name: class}``; modules are
+Every backend answers the same question (:class:`~.base.MStepProblem`: given the clusters, return the
+nodes); :func:`elmap_cvx.fit` runs the chosen one through :class:`~.certified.CertifiedMStep`, which
+poses the problem in a unit-free frame and certifies every answer. Each backend is a module of this package that defines ``SOLVERS = {name: class}``; modules are
 discovered at import. A backend whose package is missing defines ``MISSING = {name: install hint}``
 instead, so that asking for it raises :class:`SolverNotFound` with that hint.
 """
@@ -9,6 +11,8 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+
+import numpy as np
 
 from .base import MStepProblem, MStepSolver, SolverError, SolverNotFound, UnsupportedConstraint
 
@@ -37,6 +41,33 @@ def available() -> list[str]:
     return sorted(_REGISTRY)
 
 
+#: Order in which ``solver="auto"`` tries the installed backends: the cheapest exact one that enforces
+#: every hard constraint (closed-form without constraints, kkt for pins, active-set for pins, boxes and
+#: axis-aligned half-spaces), then general QP backends (oblique half-spaces), then conic ones (balls,
+#: tubes, custom CVXPY constraints).
+PREFERENCE = ("closed-form", "kkt", "active-set", "osqp", "piqp", "qpsolvers:clarabel", "qpsolvers:quadprog",
+              "qpsolvers:proxqp", "qpsolvers:daqp", "qpsolvers:highs", "qpsolvers:piqp", "qpsolvers:osqp",
+              "qpsolvers:scs", "cvxpy:CLARABEL", "cvxpy:SCS", "cvxpy:ECOS", "cvxpy:MOSEK")
+
+
+def choose(problem: MStepProblem) -> str:
+    """The first backend of :data:`PREFERENCE` (then any other installed one) that is installed and
+    enforces every hard constraint of ``problem``; raises :class:`UnsupportedConstraint` naming the
+    constraint kinds when none does."""
+    kinds = problem.constraints.kinds()
+    names = [n for n in PREFERENCE if n in _REGISTRY] + sorted(set(_REGISTRY) - set(PREFERENCE))
+    for name in names:
+        cls = _REGISTRY[name]
+        if not kinds <= set(cls.supports):
+            continue
+        if name == "active-set" and problem.constraints.halfspaces:
+            if any(np.count_nonzero(normal) != 1 for _, normal, _ in problem.constraints.halfspaces):
+                continue   # active-set takes axis-aligned half-spaces only
+        return name
+    raise UnsupportedConstraint(f"no installed M-step solver enforces these constraint kinds together: "
+                                f"{', '.join(sorted(kinds))}; installed: {', '.join(available())}")
+
+
 def get(name: str) -> type[MStepSolver]:
     """The solver class registered as ``name``."""
     if name in _REGISTRY:
@@ -49,4 +80,4 @@ def get(name: str) -> type[MStepSolver]:
 _discover()
 
 __all__ = ["MStepProblem", "MStepSolver", "SolverError", "SolverNotFound", "UnsupportedConstraint",
-           "available", "get", "register"]
+           "PREFERENCE", "available", "choose", "get", "register"]

@@ -61,9 +61,11 @@ def solve_with_fixed(ab: np.ndarray, rhs: np.ndarray, fixed: np.ndarray, values:
     """Minimise y^T A y - 2 rhs^T y with the rows in mask ``fixed`` held at ``values``.
 
     The free rows F solve A_FF y_F = rhs_F - A_F,fixed y_fixed (banded). rhs and values are (N,) or
-    (N, d); values matter only on fixed rows. If A_FF is singular (lambda = 0 and too few data), the
-    ``empty`` rows (clusters without data) are also held, at ``previous``; if it is still singular, the
-    minimum-norm least-squares solution of the reduced system is taken."""
+    (N, d); values matter only on fixed rows. If A_FF is singular (lambda = 0 and clusters without data
+    leave directions the energy does not see), the minimisers form an affine set and the one nearest
+    to ``previous`` (default: the origin) is returned: y_F = p_F + A_FF^+ (r_F - A_FF p_F), the
+    minimum-norm least-squares step (dense, only in this case). ``empty`` is accepted for backward
+    compatibility and not needed: the minimum-norm step is a true minimiser whatever the clusters."""
     y = np.where(fixed if rhs.ndim == 1 else fixed[:, None], values, 0.0).astype(float)
     free = ~fixed
     if not free.any():
@@ -73,9 +75,15 @@ def solve_with_fixed(ab: np.ndarray, rhs: np.ndarray, fixed: np.ndarray, values:
     try:
         y[free] = banded_solve(sub, reduced_rhs)
     except LinAlgError:
-        if empty is not None and (empty & free).any():
-            both = fixed | empty
-            held = np.where((fixed if rhs.ndim == 1 else fixed[:, None]), values, previous)
-            return solve_with_fixed(ab, rhs, both, held)
-        y[free] = np.linalg.lstsq(band_to_dense(sub), reduced_rhs, rcond=None)[0]
+        y[free] = minimum_norm_step(sub, reduced_rhs, None if previous is None else np.asarray(previous)[free])
     return y
+
+
+def minimum_norm_step(ab: np.ndarray, rhs: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
+    """The minimiser of y^T A y - 2 rhs^T y nearest to ``start`` for a singular PSD banded A:
+    start + A^+ (rhs - A start). (rhs lies in the range of A for an M-step: its entries vanish where
+    a cluster is empty, and A's null space only moves nodes of empty clusters.)"""
+    A = band_to_dense(ab)
+    p = np.zeros_like(rhs, dtype=float) if start is None else np.asarray(start, dtype=float).reshape(rhs.shape)
+    residual = rhs - (A @ p.reshape(len(p), -1)).reshape(rhs.shape)
+    return p + np.linalg.lstsq(A, residual, rcond=None)[0]

@@ -2,8 +2,9 @@
 
 Solves (diag(v) + E + S) Y = c with LAPACK's ``pbsv`` (``scipy.linalg.solveh_banded``) on the
 pentadiagonal matrix: O(N d) work, no dense matrix, no inverse. Exact to rounding; nothing to warm-start.
-When the matrix is singular (lambda = 0 and too few non-empty clusters to fix the map), the nodes of
-empty clusters keep their previous positions and the rest are solved for (still banded).
+When the matrix is singular (lambda = 0 and too few non-empty clusters to fix the map) the minimisers
+form an affine set; the one nearest to the previous nodes is returned (minimum-norm least-squares
+step, dense, only then), a true minimiser of the M-step.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import LinAlgError
 
-from .banded import banded_solve, solve_with_fixed
+from .banded import banded_solve, minimum_norm_step
 from .base import MStepSolver
 
 
@@ -24,7 +25,7 @@ class ClosedForm(MStepSolver):
         try:
             return banded_solve(ab, c)
         except LinAlgError:
-            return solve_with_fixed(ab, c, v <= 0, y_prev)
+            return minimum_norm_step(ab, c, y_prev)
 
 
 SOLVERS = {"closed-form": ClosedForm}

@@ -75,6 +75,7 @@ import scipy.sparse as sp
 from ..constraints import InfeasibleConstraints, ViaPoint
 from ..numerics.bands import band_matvec
 from .base import MStepProblem, MStepSolver, SolverError, SolverNotFound, UnsupportedConstraint
+from .qpsolvers_backend import _quiet_stdout
 
 #: CVXPY solver name -> (Python module, pip package, "conic" if it takes second-order cones
 #: together with a quadratic objective, "qp" if only linear constraints). LP-only solvers (SCIPY,
@@ -405,14 +406,20 @@ class CvxpyMStep(MStepSolver):
         if np.isfinite(y_prev).all():
             self._z.value = ((y_prev - o) / L).T.ravel()   # for solvers that start from variable values
         cp = self._cp
+        verbose = bool(self.settings["verbose"])
         try:
-            self.cvx_problem.solve(solver=self.cvxpy_solver, warm_start=bool(self.settings["warm_start"]),
-                                   verbose=bool(self.settings["verbose"]), **dict(self.solver_settings))
+            # HiGHS prints its banner and OSQP "Polishing not needed" from C whatever their verbosity
+            with _quiet_stdout(not verbose):
+                self.cvx_problem.solve(solver=self.cvxpy_solver, warm_start=bool(self.settings["warm_start"]),
+                                       verbose=verbose, **dict(self.solver_settings))
         except cp.error.SolverError as exc:
             self.last_status = "solver_error"
             raise SolverError(f"solver {self.name!r} failed: {exc}") from exc
         status = self.last_status = self.cvx_problem.status
-        if status == cp.OPTIMAL or (status == cp.OPTIMAL_INACCURATE and self.settings["accept_inaccurate"]):
+        stats = self.cvx_problem.solver_stats
+        self.last_info = {"status": status, "iterations": getattr(stats, "num_iters", None)}
+        inexact_ok = self.settings["accept_inaccurate"] or getattr(self, "accept_inexact", False)
+        if status == cp.OPTIMAL or (status == cp.OPTIMAL_INACCURATE and inexact_ok):
             value = self.node_expression.value
             if value is None or not np.isfinite(value).all():
                 raise SolverError(f"solver {self.name!r} reported status {status!r} "

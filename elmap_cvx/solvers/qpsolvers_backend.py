@@ -233,6 +233,14 @@ class _QPBackend(MStepSolver):
                               f"{'non-finite values' if x.size == self.form.n else 'shape ' + str(x.shape)}")
         return x.reshape(self.form.n_nodes, self.form.dim)
 
+    def _inexact(self, x: Any, status: str) -> np.ndarray | None:
+        """The solver's last iterate when it stopped short of its own tolerances (not infeasible) and
+        the caller certifies answers itself (``accept_inexact``, set by CertifiedMStep), else None."""
+        if not getattr(self, "accept_inexact", False) or x is None or _says_infeasible(status):
+            return None
+        x = np.asarray(x, dtype=float).reshape(-1)
+        return x if x.shape == (self.form.n,) and np.isfinite(x).all() else None
+
     def _fail(self, status: str, detail: str = "") -> None:
         """Raise InfeasibleConstraints when the solver or an LP check proves infeasibility, else SolverError."""
         verdict = _says_infeasible(status)
@@ -294,10 +302,15 @@ class QpsolversSolver(_QPBackend):
                                               verbose=self.verbose, **self.solver_settings)
             except Exception as exc:  # the solvers raise all sorts (ValueError, ProblemError, panics)
                 raise SolverError(f"solver {self.name!r} raised {type(exc).__name__}: {exc}") from exc
+        status = _solution_status(sol)
+        self.last_info = {"status": status, "iterations": _solution_iterations(sol)}
         if not sol.found or sol.x is None:
-            notes = [str(w.message) for w in caught if not issubclass(w.category, (DeprecationWarning,
-                                                                                  PendingDeprecationWarning))]
-            self._fail(_solution_status(sol), "; ".join(notes))
+            x = self._inexact(sol.x, status)
+            if x is None:
+                notes = [str(w.message) for w in caught if not issubclass(w.category, (DeprecationWarning,
+                                                                                      PendingDeprecationWarning))]
+                self._fail(status, "; ".join(notes))
+            return self._output(x if x0 is None else x0 + x)
         return self._output(sol.x if x0 is None else x0 + sol.x)
 
 
@@ -309,6 +322,17 @@ def _solution_status(sol: Any) -> str:
         if value is not None:
             return str(value)
     return "unknown (the solver reports no status through qpsolvers)"
+
+
+def _solution_iterations(sol: Any) -> int | None:
+    """The solver's iteration count from a qpsolvers Solution, where its wrapper keeps one."""
+    extras = sol.extras if isinstance(sol.extras, dict) else {}
+    info = extras.get("info")
+    for value in (extras.get("iter"), extras.get("iterations"), getattr(info, "iter", None),
+                  getattr(info, "iterations", None)):
+        if isinstance(value, (int, np.integer)):
+            return int(value)
+    return None
 
 
 def _make_qpsolvers_class(solver: str) -> type[QpsolversSolver]:
@@ -378,10 +402,15 @@ class OSQPSolver(_QPBackend):
                 res = self._solver.solve(raise_error=False)
             except Exception as exc:
                 raise SolverError(f"solver {self.name!r} raised {type(exc).__name__}: {exc}") from exc
+        self.last_info = {"status": str(res.info.status), "iterations": int(res.info.iter)}
         if res.info.status_val != _OSQPStatus.OSQP_SOLVED:
             code = next((m.name for m in _OSQPStatus if m.value == res.info.status_val), res.info.status_val)
-            self._fail(f"{res.info.status!r} ({code}) after {res.info.iter} iterations, "
-                       f"primal residual {res.info.prim_res:.2e}, dual residual {res.info.dual_res:.2e}")
+            status = f"{res.info.status!r} ({code})"
+            x = self._inexact(res.x, f"{res.info.status} {code}")
+            if x is None:
+                self._fail(f"{status} after {res.info.iter} iterations, primal residual "
+                           f"{res.info.prim_res:.2e}, dual residual {res.info.dual_res:.2e}")
+            return self._output(x if x0 is None else x0 + x)
         return self._output(res.x if x0 is None else x0 + res.x)
 
 
@@ -423,10 +452,14 @@ class PIQPSolver(_QPBackend):
             status = self._solver.solve()
         except Exception as exc:
             raise SolverError(f"solver {self.name!r} raised {type(exc).__name__}: {exc}") from exc
+        info = self._solver.result.info
+        self.last_info = {"status": status.name, "iterations": int(info.iter)}
         if status != _piqp.PIQP_SOLVED:
-            info = self._solver.result.info
-            self._fail(f"{status.name} after {info.iter} iterations, primal residual {info.primal_res:.2e}, "
-                       f"dual residual {info.dual_res:.2e}")
+            x = self._inexact(self._solver.result.x, status.name)
+            if x is None:
+                self._fail(f"{status.name} after {info.iter} iterations, primal residual {info.primal_res:.2e}, "
+                           f"dual residual {info.dual_res:.2e}")
+            return self._output(x if x0 is None else x0 + x)
         x = self._solver.result.x  # a view into PIQP's memory: _output copies it
         return self._output(x if x0 is None else x0 + x)
 

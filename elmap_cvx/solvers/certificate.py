@@ -1,0 +1,388 @@
+"""The optimality certificate of an M-step answer, its multipliers, and the polish that repairs it.
+
+The M-step in the unit-free frame (:mod:`.frame`) is
+
+    min_Z f(Z) = tr(Z^T A Z) - 2 tr(c^T Z),   A = diag(v) + E + S   (banded, PSD),
+
+subject to hard constraints that each act on one node: pins z_k = p, bounds l <= z_ik <= u,
+half-spaces n^ . z_i <= h (|n^| = 1), balls and tubes ||z_i - q|| <= r. Given an answer Z from any
+backend, :func:`certify` computes
+
+* **primal**: the largest violation of any constraint (unit-free lengths);
+* **multipliers**: for each constraint active at Z (slack <= ``active``), lambda >= 0 (inequalities;
+  any sign for pins) minimising the stationarity residual node by node (every constraint acts on one
+  node, so this is a small non-negative least squares per node; bound-only nodes in closed form);
+* **stationarity**: ||grad f(Z) + sum_j lambda_j grad g_j(Z)||_inf, grad f = 2 (A Z - c);
+* **complementarity**: max_j lambda_j |g_j(Z)| over the constraints given a multiplier;
+* **gap**: f(Z) minus the Lagrangian dual bound q(lambda) = min_Z L(Z, lambda). With the cones
+  written as (||z - q||^2 - r^2) / (2 r) <= 0 (same gradient on the sphere) the Lagrangian is
+  quadratic and f(Z) - q(lambda) = -sum_j lambda_j g_j(Z) + (1/4) s^T (A + D/2)^-1 s, s the
+  stationarity residual, D the cones' lambda/r on the diagonal: one banded solve. The gap bounds
+  f(Z) - f* from above (weak duality), so a small gap proves Z optimal to that accuracy.
+
+Stationarity and complementarity are measured relative to the size of the gradient's terms,
+``scale`` = |2 c|_inf + |2 diag(v) Z|_inf + |2 (E + S) Z|_inf; the gap relative to the energy's terms.
+Custom CVXPY constraints cannot be certified here (no multipliers): problems with them are checked
+for the built-in kinds only, which :attr:`Certificate.partial` says.
+
+:func:`polish` repairs an answer that fails: it holds the constraints active at Z (slack below a
+looser threshold) as equalities and solves the equality-constrained QP exactly (a sparse KKT
+system; cones linearised at Z and the node projected back onto the sphere, repeated), then drops
+constraints whose multiplier has the wrong sign and adds violated ones, a few rounds, like one
+primal active-set method started at the backend's active set.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.linalg import LinAlgError
+from scipy.optimize import nnls
+from scipy.sparse.linalg import splu
+
+from ..constraints import ConstraintSet
+from ..numerics.bands import band_matvec, band_to_dense
+from .banded import banded_solve
+
+__all__ = ["Certificate", "Tolerances", "certify", "polish", "objective"]
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """What a certified M-step answer must meet (unit-free frame): primal violation <= ``primal``
+    [half extents]; stationarity and complementarity <= ``dual`` x scale; gap <= ``gap`` x energy
+    scale; constraints with slack <= ``active`` get a multiplier."""
+
+    primal: float = 1e-9
+    dual: float = 1e-8
+    gap: float = 1e-9
+    active: float = 1e-9
+
+
+DEFAULT_TOLERANCES = Tolerances()
+
+
+@dataclass
+class Certificate:
+    """Residuals of one M-step answer (see the module docstring) and whether they meet the tolerances."""
+
+    primal: float
+    stationarity: float
+    complementarity: float
+    gap: float
+    scale: float
+    energy_scale: float
+    ok: bool
+    partial: bool = False
+    #: (N, d) pin multipliers, (N, d) bound multipliers (+ at upper, - at lower), per-row half-space,
+    #: ball and tube multipliers, all in the unit-free frame (energy per unit length)
+    multipliers: dict | None = None
+
+    def describe(self) -> str:
+        return (f"primal violation {self.primal:.2e}, stationarity {self.stationarity:.2e}, "
+                f"complementarity {self.complementarity:.2e} (relative to gradient scale {self.scale:.2e}), "
+                f"duality gap {self.gap:.2e} (energy scale {self.energy_scale:.2e})")
+
+
+def objective(band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray) -> float:
+    """f(Z) = tr(Z^T A Z) - 2 tr(c^T Z) with A = diag(v) + band."""
+    AZ = band_matvec(band, Z) + v[:, None] * Z
+    return float(np.sum(Z * AZ) - 2.0 * np.sum(c * Z))
+
+
+def _rows(cs: ConstraintSet, Z: np.ndarray):
+    """Every inequality as (node, gradient (d,), value g(Z), kind, key) with g <= 0 feasible.
+
+    Bounds are handled separately (closed form); here: half-spaces, balls, tubes."""
+    out = []
+    for hi, (nodes, unit, h) in enumerate(cs.halfspaces):
+        vals = Z[nodes] @ unit - h
+        for j, i in enumerate(nodes):
+            out.append((int(i), unit, float(vals[j]), "halfspace", (hi, j), None))
+    for bi, (k, q, r) in enumerate(cs.balls):
+        diff = Z[k] - q
+        dist = float(np.linalg.norm(diff))
+        out.append((int(k), diff / dist if dist > 0 else np.zeros_like(diff), dist - r, "ball", (bi, 0), r))
+    for ti, (nodes, centres, r) in enumerate(cs.tubes):
+        diff = Z[nodes] - centres
+        dist = np.linalg.norm(diff, axis=1)
+        for j, i in enumerate(nodes):
+            g = diff[j] / dist[j] if dist[j] > 0 else np.zeros(Z.shape[1])
+            out.append((int(i), g, float(dist[j] - r), "tube", (ti, j), r))
+    return out
+
+
+def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
+            tol: Tolerances = DEFAULT_TOLERANCES) -> Certificate:
+    """The certificate of nodes Z (N, d) for the M-step (band, v, c) under constraints ``cs``, all
+    in the unit-free frame (module docstring)."""
+    Z = np.asarray(Z, dtype=float)
+    N, d = Z.shape
+    KZ = band_matvec(band, Z)
+    VZ = v[:, None] * Z
+    grad = 2.0 * (KZ + VZ - c)
+    scale = float(np.abs(2.0 * c).max() + np.abs(2.0 * VZ).max() + np.abs(2.0 * KZ).max()) or 1.0
+    energy_scale = float(np.sum(Z * (KZ + VZ)) + 2.0 * np.abs(np.sum(c * Z))) or 1.0
+    primal = cs.violation(Z) if cs.kinds() - {"custom"} else 0.0
+    s = grad.copy()                    # stationarity residual, built up below
+    comp = 0.0
+    lam_sum = 0.0                      # sum_j lambda_j (-g_j), the complementarity part of the gap
+    diag_extra = np.zeros(N)           # D/2: the cones' lambda / (2 r), per node
+    pin_mult = np.zeros((N, d))
+    bound_mult = np.zeros((N, d))
+    # bounds, coordinate-wise closed form (nodes with other active inequalities are redone below)
+    # slacks of the bounds (0 where a side is open: no multiplier there, and no inf * 0)
+    lo_slack = np.where(np.isfinite(cs.lower), Z - cs.lower, 0.0)
+    hi_slack = np.where(np.isfinite(cs.upper), cs.upper - Z, 0.0)
+    at_lo = np.isfinite(cs.lower) & (lo_slack <= tol.active)
+    at_hi = np.isfinite(cs.upper) & (hi_slack <= tol.active) & ~at_lo
+    lam_hi = np.where(at_hi, np.maximum(-grad, 0.0), 0.0)    # r + lambda e = 0 at an upper bound
+    lam_lo = np.where(at_lo, np.maximum(grad, 0.0), 0.0)     # r - lambda e = 0 at a lower bound
+    s += lam_hi - lam_lo
+    bound_mult = lam_hi - lam_lo
+    rows = _rows(cs, Z)
+    active_rows = [r for r in rows if r[2] >= -tol.active]
+    row_mult: dict = {}
+    by_node: dict[int, list] = {}
+    for r in active_rows:
+        by_node.setdefault(r[0], []).append(r)
+    for i, node_rows in by_node.items():
+        if i in cs.pins:
+            continue
+        # columns: the active rows' gradients and this node's active bounds (+e_k upper, -e_k lower)
+        cols = [r[1] for r in node_rows]
+        bk = [(k, +1.0) for k in np.flatnonzero(at_hi[i])] + [(k, -1.0) for k in np.flatnonzero(at_lo[i])]
+        for k, sign in bk:
+            e = np.zeros(d)
+            e[k] = sign
+            cols.append(e)
+        B = np.column_stack(cols)
+        lam, _ = nnls(B, -grad[i])
+        s[i] = grad[i] + B @ lam
+        for j, r in enumerate(node_rows):
+            row_mult[(r[3], r[4])] = lam[j]
+            if r[3] != "halfspace" and lam[j] > 0:
+                diag_extra[i] += lam[j] / (2.0 * r[5])
+        bound_mult[i] = 0.0
+        for j, (k, sign) in enumerate(bk):
+            bound_mult[i, k] += sign * lam[len(node_rows) + j]
+    for r in active_rows:
+        lam = row_mult.get((r[3], r[4]), 0.0)
+        comp = max(comp, lam * abs(r[2]))
+        lam_sum += lam * (-r[2])
+    gl = np.where(bound_mult < 0, -bound_mult * np.abs(lo_slack), 0.0)
+    gu = np.where(bound_mult > 0, bound_mult * np.abs(hi_slack), 0.0)
+    comp = max(comp, float(np.max(gl, initial=0.0)), float(np.max(gu, initial=0.0)))
+    lam_sum += float(np.sum(np.where(bound_mult < 0, -bound_mult * lo_slack, 0.0)))
+    lam_sum += float(np.sum(np.where(bound_mult > 0, bound_mult * hi_slack, 0.0)))
+    for k in cs.pins:                  # a pin's multiplier takes the whole residual of its node
+        pin_mult[k] = -grad[k]
+        s[k] = 0.0
+        bound_mult[k] = 0.0
+    stationarity = float(np.abs(s).max())
+    gap = lam_sum + _stationarity_gap(band, v + diag_extra, s, cs)
+    partial = bool(cs.custom)
+    ok = (primal <= tol.primal and stationarity <= tol.dual * scale and comp <= tol.dual * scale
+          and abs(gap) <= tol.gap * energy_scale)
+    mult = {"pins": pin_mult, "bounds": bound_mult, "rows": row_mult}
+    return Certificate(primal, stationarity, comp, gap, scale, energy_scale, bool(ok), partial, mult)
+
+
+def _stationarity_gap(band: np.ndarray, diag: np.ndarray, s: np.ndarray, cs: ConstraintSet) -> float:
+    """(1/4) s^T (A + D/2)^-1 s, with pinned nodes removed (their multipliers absorb s there)."""
+    if not np.any(s):
+        return 0.0
+    ab = band.copy()
+    ab[2] += diag
+    keep = np.ones(band.shape[1], dtype=bool)
+    keep[list(cs.pins)] = False
+    if not keep.any():
+        return 0.0
+    from .banded import submatrix_band
+
+    sub = submatrix_band(ab, keep)
+    rhs = s[keep]
+    try:
+        x = banded_solve(sub, rhs)
+    except LinAlgError:
+        x = np.linalg.lstsq(band_to_dense(sub), rhs, rcond=None)[0]
+        if np.abs(band_to_dense(sub) @ x - rhs).max() > 1e-9 * (np.abs(rhs).max() + 1e-300):
+            return np.inf  # the Lagrangian is unbounded below: no dual bound at these multipliers
+    return 0.25 * float(np.sum(rhs * x))
+
+
+# ---------------------------------------------------------------------------------------------------
+# polish
+
+
+def _equality_rows(cs: ConstraintSet, Z: np.ndarray, held: dict) -> tuple[list, list, list, list]:
+    """The held constraints as equality rows: (columns, values, right-hand side, key, sign) lists,
+    sign such that sign * nu >= 0 is the right sign of the multiplier nu of the row."""
+    N, d = Z.shape
+    idx, vals, rhs, keys = [], [], [], []
+    for k, p in cs.pins.items():
+        for j in range(d):
+            idx.append([k * d + j]); vals.append([1.0]); rhs.append(float(p[j])); keys.append((None, 0.0))
+    for (i, j), side in held["bounds"].items():
+        idx.append([i * d + j]); vals.append([1.0])
+        rhs.append(float(cs.upper[i, j] if side > 0 else cs.lower[i, j]))
+        keys.append((("bounds", (i, j)), float(side)))
+    for key in sorted(held["rows"]):
+        kind, (a, b) = key
+        if kind == "halfspace":
+            nodes, unit, h = cs.halfspaces[a]
+            i, n, e = int(nodes[b]), unit, float(h)
+        else:
+            if kind == "ball":
+                i, q, r = cs.balls[a]
+            else:
+                nodes, centres, r = cs.tubes[a]
+                i, q = int(nodes[b]), centres[b]
+            diff = Z[i] - q
+            n = diff / (np.linalg.norm(diff) or 1.0)
+            e = float(n @ q + r)
+        idx.append(list(i * d + np.arange(d))); vals.append(list(n)); rhs.append(e)
+        keys.append((("rows", key), 1.0))
+    return idx, vals, rhs, keys
+
+
+def _hessian(band: np.ndarray, v: np.ndarray, d: int) -> sp.csc_matrix:
+    """2 (diag(v) + E + S) kron I_d, node-major (x[i d + k] = Z[i, k])."""
+    n = band.shape[1] * d
+    H = sp.diags(np.repeat(band[2] + v, d), 0, shape=(n, n))
+    for off in (1, 2):
+        blk = sp.diags(np.repeat(band[2 - off, off:], d), off * d, shape=(n, n))
+        H = H + blk + blk.T
+    return (2.0 * H).tocsc()
+
+
+def _kkt_solve(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
+               held: dict) -> tuple[np.ndarray, dict]:
+    """min f(Z) s.t. the held constraints as equalities (cones linearised at Z), by a sparse KKT
+    solve for the step from Z (minimum-norm least squares if the KKT matrix is singular). Returns
+    the nodes and the signed multipliers (sign * nu, >= 0 when right) of the held inequalities."""
+    N, d = Z.shape
+    n = N * d
+    H = _hessian(band, v, d)
+    idx, vals, rhs, keys = _equality_rows(cs, Z, held)
+    m = len(rhs)
+    if m:
+        rows = np.concatenate([np.full(len(ix), r) for r, ix in enumerate(idx)])
+        B = sp.csc_matrix((np.concatenate(vals), (rows, np.concatenate(idx))), shape=(m, n))
+        K = sp.bmat([[H, B.T], [B, None]], format="csc")
+    else:
+        K = H
+    b = np.concatenate([2.0 * np.asarray(c, dtype=float).reshape(-1), np.asarray(rhs, dtype=float)])
+    x0 = np.concatenate([Z.reshape(-1), np.zeros(m)])
+    r0 = b - K @ x0
+    try:
+        step = splu(K).solve(r0)
+        if not np.isfinite(step).all():
+            raise RuntimeError("non-finite step")
+    except (RuntimeError, ValueError):
+        step = np.linalg.lstsq(K.toarray(), r0, rcond=None)[0]
+    x = x0 + step
+    signed = {key: sign * x[n + r] for r, (key, sign) in enumerate(keys) if key is not None}
+    return x[:n].reshape(N, d), signed
+
+
+def _project_cones(cs: ConstraintSet, Z: np.ndarray, held: dict) -> np.ndarray:
+    """Nodes of held cone constraints moved radially onto their spheres."""
+    Z = Z.copy()
+    for kind, (a, b) in held["rows"]:
+        if kind == "ball":
+            i, q, r = cs.balls[a]
+        elif kind == "tube":
+            nodes, centres, r = cs.tubes[a]
+            i, q = int(nodes[b]), centres[b]
+        else:
+            continue
+        diff = Z[i] - q
+        dist = np.linalg.norm(diff)
+        if dist > 0:
+            Z[i] = q + diff * (r / dist)
+    return Z
+
+
+def polish(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
+           tol: Tolerances = DEFAULT_TOLERANCES, threshold: float = 1e-5, rounds: int = 20
+           ) -> tuple[np.ndarray, Certificate]:
+    """An exact solution on the active set of Z (module docstring) and its certificate; the best
+    answer found (by its worst residual over tolerance) is returned if none meets the tolerances."""
+    Z = np.asarray(Z, dtype=float)
+    best = (Z, certify(cs, band, v, c, Z, tol))
+    if cs.custom:
+        return best
+    held = _active_at(cs, Z, threshold)
+    has_cones = bool(cs.balls or cs.tubes)
+    for _ in range(rounds):
+        W, signed = Z, {}
+        for _inner in range(8 if has_cones else 1):    # cones: linearise, solve, project, until settled
+            W_new, signed = _kkt_solve(cs, band, v, c, W, held)
+            W_new = _project_cones(cs, W_new, held)
+            settled = np.abs(W_new - W).max() <= 1e-15 * (1.0 + np.abs(W).max())
+            W = W_new
+            if settled:
+                break
+        cert = certify(cs, band, v, c, W, tol)
+        if _badness(cert, tol) < _badness(best[1], tol):
+            best = (W, cert)
+        if cert.ok:
+            return W, cert
+        if not _update_active(cs, W, held, signed, cert, tol):
+            break
+        Z = W
+    return best
+
+
+def _badness(cert: Certificate, tol: Tolerances) -> float:
+    """The worst residual as a multiple of its tolerance (< 1 for a certified answer)."""
+    return max(cert.primal / tol.primal, cert.stationarity / (tol.dual * cert.scale),
+               cert.complementarity / (tol.dual * cert.scale), abs(cert.gap) / (tol.gap * cert.energy_scale))
+
+
+def _active_at(cs: ConstraintSet, Z: np.ndarray, threshold: float) -> dict:
+    """Constraints with slack <= threshold at Z, pinned nodes left out (the pin decides there)."""
+    pinned = set(cs.pins)
+    bounds = {}
+    for i, j in np.argwhere(np.isfinite(cs.upper) & (cs.upper - Z <= threshold)):
+        if int(i) not in pinned:
+            bounds[(int(i), int(j))] = +1
+    for i, j in np.argwhere(np.isfinite(cs.lower) & (Z - cs.lower <= threshold)):
+        if int(i) not in pinned and (int(i), int(j)) not in bounds:
+            bounds[(int(i), int(j))] = -1
+    rows = {(r[3], r[4]) for r in _rows(cs, Z) if r[2] >= -threshold and r[0] not in pinned}
+    return {"bounds": bounds, "rows": rows}
+
+
+def _update_active(cs: ConstraintSet, Z: np.ndarray, held: dict, signed: dict, cert: Certificate,
+                   tol: Tolerances) -> bool:
+    """One primal active-set update: hold the most violated constraint, else release the held one
+    whose multiplier has the most wrong sign. True if the set changed."""
+    pinned = set(cs.pins)
+    worst, add = tol.primal, None
+    for bound, side, viol in ((cs.upper, +1, Z - cs.upper), (cs.lower, -1, cs.lower - Z)):
+        viol = np.where(np.isfinite(bound), viol, -np.inf)
+        i, j = (int(x) for x in np.unravel_index(int(np.argmax(viol)), viol.shape))
+        if viol[i, j] > worst and (i, j) not in held["bounds"] and i not in pinned:
+            worst, add = float(viol[i, j]), ("bounds", (i, j), side)
+    for r in _rows(cs, Z):
+        if r[2] > worst and (r[3], r[4]) not in held["rows"] and r[0] not in pinned:
+            worst, add = r[2], ("rows", (r[3], r[4]), None)
+    if add is not None:
+        if add[0] == "bounds":
+            held["bounds"][add[1]] = add[2]
+        else:
+            held["rows"].add(add[1])
+        return True
+    drop = min(signed.items(), key=lambda kv: kv[1], default=(None, 0.0))
+    if drop[0] is None or drop[1] >= -tol.dual * cert.scale:
+        return False
+    kind, key = drop[0]
+    if kind == "bounds":
+        held["bounds"].pop(key, None)
+    else:
+        held["rows"].discard(key)
+    return True
