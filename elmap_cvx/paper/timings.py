@@ -1,0 +1,48 @@
+"""Measured times kept apart from the tables: ``paper_figures/timings/<experiment>.json``.
+
+Tables that hold only results do not change when a re-run only measures different times; the times
+of each run go to their own JSON file (seconds, with the machine's load and core count), which
+:func:`markdown` turns into a short section.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+__all__ = ["write", "read", "markdown"]
+
+
+def _path(out: str | Path, experiment: str) -> Path:
+    return Path(out) / "timings" / f"{experiment}.json"
+
+
+def write(out: str | Path, experiment: str, seconds: dict[str, float], command: str = "",
+          notes: dict | None = None) -> Path:
+    """Write {name: seconds} of one run (plus the command, cores and load average) and return the path."""
+    path = _path(out, experiment)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        load = [round(x, 2) for x in os.getloadavg()]
+    except OSError:  # pragma: no cover - not on every platform
+        load = []
+    record = {"command": command, "cores": os.cpu_count(), "load_average": load,
+              "seconds": {k: round(float(v), 6) for k, v in seconds.items()}, **(notes or {})}
+    path.write_text(json.dumps(record, indent=1) + "\n")
+    return path
+
+
+def read(out: str | Path, experiment: str) -> dict:
+    """The record :func:`write` wrote, or {} if there is none."""
+    path = _path(out, experiment)
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def markdown(out: str | Path, experiment: str) -> str:
+    """One line: the timings of the last run, from the JSON file."""
+    rec = read(out, experiment)
+    if not rec:
+        return ""
+    items = ", ".join(f"{k} {v:.3g} s" for k, v in rec["seconds"].items())
+    return f"Times of the last run ({rec['cores']} cores, load {rec['load_average']}): {items}."
