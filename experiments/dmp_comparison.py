@@ -1,19 +1,19 @@
 """Table II and Figs. 10-11 of the paper: elastic maps against DMPs on 2-D writing demonstrations.
 
-    python experiments/dmp_comparison.py [--demo-file ../shared/data/writing/alt_a.h5] [--out paper_figures]
+    python experiments/dmp_comparison.py [--demo-file ../shared/data/writing/eel.h5] [--out paper_figures]
+                                         [--format pdf,png]
 
-Table II: one writing demonstration (default: demo 0 of ``alt_a.h5``, a handwritten letter "a"; the
-paper's own writing demonstration was not published) reproduced by an elastic map (N = 100,
-lambda = 0.01, mu = 0.001 -- Table I's values, the paper gives none for this experiment -- distance
-init, curvature weights) and by a DMP (Pastor et al. 2009, 20 basis functions, K = 50, D = K/4, taken
-at N = 100 instants equally spaced in time), unconstrained and constrained (new start and goal moved by
-10 % of the drawing's bounding-box diagonal; the elastic map also passes a hard via-point at half the
-drawing's arc length; the DMP can only take the new start and goal). Metrics against the
-demonstration, each row divided by its maximum over the whole table. Also: Table II with the DMP
-resampled by arc length, Table II on every writing file (same settings), and the Fig. 11 grid on
-``box.h5``: DMP (K, D) tunings against elastic-map (lambda, mu) tunings, with the distance of each
-reproduction to the box's corners. Writes ``table2.md``, ``dmp_comparison.png`` and ``box_tunings.png``
-(about 20 s). The computations are in :mod:`elmap_cvx.paper.comparisons`.
+Table II: demo 0 of ``eel.h5`` (the authors' writing demo kept at the top of their data folder, most
+likely the paper's) reproduced by an elastic map (N = 100, lambda = 0.01, mu = 0.001, distance init,
+curvature weights) and by the paper's DMP (Pastor et al. 2009 improved form, 20 LWR kernels, K = 50,
+D = K/4, rolled out at the demo's 1000 samples: :class:`elmap_cvx.baselines.PastorDMP`), unconstrained
+and in our constrained scenario (new start and goal moved by 10 % of the drawing's bounding-box
+diagonal; the elastic map also passes a hard via-point at half the arc length). Also: the same table
+with the DMP resampled to N = 100 points, with the movement_primitives DMP, on ``alt_a.h5``, and on
+every writing file; the Fig. 11 grid on ``box.h5`` (both DMP formulations over K = 25..5000 against
+elastic-map lambda, mu) with the distance of each reproduction to the box's corners. Writes
+``table2.md``, ``dmp_comparison.{pdf,png}``, ``box_tunings.{pdf,png}`` and ``timings/dmp_comparison.json``.
+The computations are in :mod:`elmap_cvx.paper.comparisons`.
 """
 
 from __future__ import annotations
@@ -29,14 +29,22 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from elmap_cvx.paper import comparisons as cmp
+from elmap_cvx.paper import provenance, timings
+from elmap_cvx.paper.figures import DEFAULT_FORMATS, check_formats, save_figure, style
 from elmap_cvx.plotting import _pyplot
 
 WRITING = Path(__file__).resolve().parents[2] / "shared" / "data" / "writing"
-DEFAULT_DEMO = WRITING / "alt_a.h5"
+DEFAULT_DEMO = WRITING / "eel.h5"
+SECOND_DEMO = WRITING / "alt_a.h5"
 DEFAULT_BOX = WRITING / "box.h5"
-COLUMN_TITLES = ("EM unc.", "DMP unc.", "EM con.", "DMP con.")
 # published orderings of elastic map vs DMP: True where the elastic map's value is the smaller one
 PUBLISHED_EM_BETTER = cmp.PUBLISHED_TABLE2[:, [0, 2]] < cmp.PUBLISHED_TABLE2[:, [1, 3]]
+#: the authors' 2022 code on eel.h5 #0, unconstrained (paper_facts.md): (Fréchet, angular, jerk)
+AUTHORS_EEL = {"elastic map": (0.0122, 0.0097, 12.05), "dmp": (0.0336, 0.2152, 12.03)}
+#: tunings drawn in Fig. 11 (the table has them all): K with D = K/4, and (lambda, mu)
+FIG11_K = (50.0, 500.0, 5000.0)
+FIG11_EM = ((1e-4, 1e-5), (1e-2, 1e-3), (1.0, 0.1))
+COLOURS = {"elastic map": "tab:red", "pastor-dmp": "tab:blue", "dmp": "tab:orange"}
 
 
 def _command() -> str:
@@ -47,58 +55,88 @@ def _fmt(x: float) -> str:
     return f"{x:.2e}" if x and abs(x) < 1e-3 else f"{x:.4f}"
 
 
-def plot_table2(t: cmp.Table2, path: Path, command: str) -> None:
+# --------------------------------------------------------------------------------------------------
+# figures
+# --------------------------------------------------------------------------------------------------
+
+
+def plot_table2(t: cmp.Table2, t_lib: cmp.Table2, stem: Path, command: str, formats) -> list[Path]:
+    """Fig. 10: unconstrained and constrained reproductions of the demo by the map and both DMPs."""
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    fig, axes = plt.subplots(1, 2, figsize=(7.2, 3.6))
     X = t.demo.positions
     for ax, scenario in zip(axes, ("unconstrained", "constrained")):
-        ax.plot(*X.T, color="0.65", lw=4, label="demonstration", zorder=1)
-        em_curve, dmp_curve = t.curves[(scenario, "elastic map")], t.curves[(scenario, "dmp")]
-        ax.plot(*dmp_curve.T, color="tab:blue", lw=1.6, label=f"DMP (K={t.settings['K']:g}, D={t.settings['D']:g})",
-                zorder=2)
-        ax.plot(*em_curve.T, ".-", color="tab:red", lw=1.4, ms=3, label="elastic map", zorder=3)
+        ax.plot(*X.T, color="0.7", lw=3.5, label="demonstration", zorder=1)
+        ax.plot(*t.curves[(scenario, "dmp")].T, color=COLOURS["pastor-dmp"], lw=1.4,
+                label=f"DMP, paper's (K={t.settings['K']:g}, D={t.settings['D']:g})", zorder=2)
+        ax.plot(*t_lib.curves[(scenario, "dmp")].T, color=COLOURS["dmp"], lw=1.2, ls="--",
+                label="DMP, movement_primitives", zorder=2)
+        ax.plot(*t.curves[(scenario, "elastic map")].T, ".-", color=COLOURS["elastic map"], lw=1.2, ms=2.5,
+                label=f"elastic map (N={t.settings['n_nodes']})", zorder=3)
         if scenario == "constrained":
             sc = t.scenario
             pts = np.array([c.position for c in sc.constraints])
-            ax.scatter(*pts.T, color="black", s=30, zorder=4, label="elastic-map via-points")
-            ax.scatter(*np.array([sc.start, sc.goal]).T, facecolors="none", edgecolors="tab:blue", s=110, lw=1.5,
+            ax.scatter(*pts.T, color="black", s=22, zorder=4, label="map via-points (hard)")
+            ax.scatter(*np.array([sc.start, sc.goal]).T, facecolors="none", edgecolors="tab:blue", s=90, lw=1.2,
                        zorder=4, label="DMP start / goal")
-        ax.plot(*X[0], "k>", ms=7, zorder=5)
-        ax.set_title(f"{scenario} (Table II, {t.settings['demo_file'].split('/')[-1]} #{t.settings['demo_index']})",
-                     fontsize=10)
+        ax.plot(*X[0], "k>", ms=6, zorder=5, label="demo start")
+        ax.set_title(scenario)
+        ax.set_xlabel("x [normalised units]")
+        ax.set_ylabel("y [normalised units]")
         ax.set_aspect("equal", adjustable="datalim")
-        ax.legend(fontsize=7, loc="best")
-    fig.suptitle(f"Elastic map (N={t.settings['n_nodes']}, lambda={t.settings['lam']:g}, mu={t.settings['mu']:g}) "
-                 f"vs DMP ({t.settings['n_basis']} basis functions); > marks the demo's start\nmade by `{command}`",
-                 fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+        ax.invert_yaxis()  # screen coordinates: y grows downwards
+    h, lab = axes[1].get_legend_handles_labels()
+    fig.legend(h, lab, loc="lower center", ncol=3, frameon=False)
+    fig.tight_layout(rect=(0, 0.16, 1, 1))
+    paths = save_figure(fig, stem, formats, command=command, title="Table II / Fig. 10: elastic map vs DMPs")
     plt.close(fig)
+    return paths
 
 
-def plot_box_grid(g: cmp.BoxGrid, path: Path, command: str, per_row: int = 5) -> None:
+def plot_box_grid(g: cmp.BoxGrid, stem: Path, command: str, formats) -> list[Path]:
+    """Fig. 11: a row per method (paper's DMP, movement_primitives DMP, elastic map), three tunings each."""
     plt = _pyplot()
-    rows = int(np.ceil(len(g.tunings) / per_row))
-    fig, axes = plt.subplots(rows, per_row, figsize=(3.0 * per_row, 3.0 * rows), squeeze=False)
+    rows = [("pastor-dmp", [g.find("pastor-dmp", K=K, D=K / 4) for K in FIG11_K]),
+            ("dmp", [g.find("dmp", K=K, D=K / 4) for K in FIG11_K]),
+            ("elastic map", [g.find("elastic map", lam=a, mu=b) for a, b in FIG11_EM])]
+    fig, axes = plt.subplots(3, 3, figsize=(7.2, 7.4), sharex=True, sharey=True)
     X = g.demos[0].positions
     C = X[g.corners[0]]
-    for ax in axes.flat:
-        ax.set_axis_off()
-    for ax, tun in zip(axes.flat, g.tunings):
-        ax.set_axis_on()
-        ax.plot(*X.T, color="0.65", lw=3)
-        colour = "tab:blue" if tun.method == "dmp" else "tab:red"
-        ax.plot(*tun.curve.T, color=colour, lw=1.2)
-        ax.scatter(*C.T, marker="x", color="black", s=30, zorder=4)
-        ax.set_title(f"{tun.label}\ncorners {tun.mean_corner:.4f}, Fréchet {tun.frechet[0]:.3f}", fontsize=7.5)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.tick_params(labelsize=6)
-    fig.suptitle("Fig. 11: DMP tunings (blue, 20 basis functions) vs elastic-map tunings (red, N=100) on box.h5 #0; "
-                 "x = corners, 'corners' = mean distance of the 3 corners to the reproduction\n"
-                 f"made by `{command}`", fontsize=9)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
-    fig.savefig(path, dpi=90)
+    names = {"pastor-dmp": "DMP (paper's)", "dmp": "DMP (movement_primitives)", "elastic map": "elastic map"}
+    for r, (method, tuns) in enumerate(rows):
+        for c, tun in enumerate(tuns):
+            ax = axes[r, c]
+            ax.plot(*X.T, color="0.7", lw=3, label="demonstration")
+            ax.plot(*tun.curve.T, color=COLOURS[method], lw=1.2, label=names[method])
+            ax.scatter(*C.T, marker="x", color="black", s=28, zorder=4, label="corners")
+            p = tun.params
+            what = f"K={p['K']:g}, D=K/4" if method != "elastic map" else f"λ={p['lam']:g}, μ={p['mu']:g}"
+            ax.set_title(f"{names[method]}\n{what}: corners {tun.mean_corner_all:.4f}", fontsize=8)
+            ax.set_aspect("equal", adjustable="box")
+            if r == 2:
+                ax.set_xlabel("x [normalised]")
+            if c == 0:
+                ax.set_ylabel("y [normalised]")
+    axes[0, 0].invert_yaxis()
+    handles = [axes[r, 0].get_legend_handles_labels() for r in range(3)]
+    h = [handles[0][0][0], handles[0][0][2]] + [handles[r][0][1] for r in range(3)]
+    lab = [handles[0][1][0], handles[0][1][2]] + [handles[r][1][1] for r in range(3)]
+    fig.legend(h, lab, loc="lower center", ncol=5, frameon=False, fontsize=7.5)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    paths = save_figure(fig, stem, formats, command=command, title="Fig. 11: tunings on the box drawing")
     plt.close(fig)
+    return paths
+
+
+# --------------------------------------------------------------------------------------------------
+# computations
+# --------------------------------------------------------------------------------------------------
+
+
+def _settings(args: argparse.Namespace) -> dict:
+    return dict(n_nodes=args.nodes, lam=args.lam, mu=args.mu, n_basis=args.basis, K=args.K, D=args.D,
+                start_offset=tuple(args.start_offset), goal_offset=tuple(args.goal_offset), via=not args.no_via,
+                scope=args.scope, sampling=args.sampling)
 
 
 def survey(files: list[Path], args: argparse.Namespace) -> tuple[list, np.ndarray]:
@@ -112,22 +150,17 @@ def survey(files: list[Path], args: argparse.Namespace) -> tuple[list, np.ndarra
     return out, agree
 
 
-def _settings(args: argparse.Namespace) -> dict:
-    return dict(n_nodes=args.nodes, lam=args.lam, mu=args.mu, n_basis=args.basis, K=args.K, D=args.D,
-                start_offset=tuple(args.start_offset), goal_offset=tuple(args.goal_offset), via=not args.no_via,
-                scope=args.scope, sampling=args.sampling)
-
-
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     ap.add_argument("--demo-file", default=str(DEFAULT_DEMO), help="writing .h5 file for Table II")
+    ap.add_argument("--second-file", default=str(SECOND_DEMO), help="writing .h5 file for the second Table II")
     ap.add_argument("--demo", type=int, default=0, help="demonstration index in the file")
     ap.add_argument("--box-file", default=str(DEFAULT_BOX), help="writing .h5 file of the Fig. 11 grid")
-    ap.add_argument("--nodes", type=int, default=100, help="N, also the number of DMP samples")
+    ap.add_argument("--nodes", type=int, default=100, help="N (the resampled DMP has N points too)")
     ap.add_argument("--lam", type=float, default=0.01, help="elastic-map stretching (Table II)")
     ap.add_argument("--mu", type=float, default=0.001, help="elastic-map bending (Table II)")
-    ap.add_argument("--basis", type=int, default=20, help="DMP basis functions per dimension")
+    ap.add_argument("--basis", type=int, default=20, help="DMP kernels per dimension")
     ap.add_argument("--K", type=float, default=50.0, help="DMP spring constant (Table II)")
     ap.add_argument("--D", type=float, default=None, help="DMP damping (Table II); default K/4")
     ap.add_argument("--start-offset", type=float, nargs=2, default=(-0.1, 0.1),
@@ -137,113 +170,141 @@ def main() -> None:
     ap.add_argument("--no-via", action="store_true", help="constrained elastic map without the middle via-point")
     ap.add_argument("--scope", default="table", choices=["table", "scenario"],
                     help="normalise each metric row over the whole table or within each scenario")
-    ap.add_argument("--sampling", default="time", choices=list(cmp.SAMPLINGS),
-                    help="DMP reproductions as N instants equally spaced in time, or resampled to N points "
-                         "equally spaced in arc length (the other one is reported as a check)")
+    ap.add_argument("--sampling", default="native", choices=list(cmp.SAMPLINGS),
+                    help="DMP reproductions at their native rollout (the demo's samples), at N instants equally "
+                         "spaced in time, or resampled to N points equally spaced in arc length")
     ap.add_argument("--no-survey", action="store_true", help="skip Table II on every writing file")
+    ap.add_argument("--format", default=",".join(DEFAULT_FORMATS), help="figure formats, e.g. pdf,png,svg")
     ap.add_argument("--out", default="paper_figures")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    formats = check_formats(args.format)
     command = _command()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    t_start = time.perf_counter()
+    seconds = {}
     with threadpool_limits(limits=1):
+        t0 = time.perf_counter()
         t = cmp.table2(args.demo_file, args.demo, **_settings(args))
+        resampled = "time" if args.sampling == "native" else "native"
+        t_res = cmp.table2(args.demo_file, args.demo, **{**_settings(args), "sampling": resampled})
+        t_lib = cmp.table2(args.demo_file, args.demo, dmp="dmp", **_settings(args))
+        t_alt = cmp.table2(args.second_file, args.demo, **_settings(args))
+        t_alt_lib = cmp.table2(args.second_file, args.demo, dmp="dmp", **_settings(args))
+        seconds["Table II variants"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
         files = sorted(Path(args.demo_file).parent.glob("*.h5"))
         rows, agree = ([], None) if args.no_survey else survey(files, args)
-        other = [x for x in cmp.SAMPLINGS if x != args.sampling][0]
-        t_other = cmp.table2(args.demo_file, args.demo, **{**_settings(args), "sampling": other})
-        g = cmp.box_grid(args.box_file, n_nodes=args.nodes, n_basis=args.basis, sampling=args.sampling, progress=True)
-        g_other = cmp.box_grid(args.box_file, n_nodes=args.nodes, n_basis=args.basis, sampling=other,
-                                 progress=True)
-    elapsed = time.perf_counter() - t_start
-    plot_table2(t, out / "dmp_comparison.png", command)
-    plot_box_grid(g, out / "box_tunings.png", command)
-    text = table2_markdown(t, t_other, rows, agree, args, command, elapsed)
-    text += box_markdown(g, g_other, args)
+        seconds["survey of the writing files"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        g = cmp.box_grid(args.box_file, n_nodes=args.nodes, n_basis=args.basis, progress=True)
+        seconds["box grid"] = time.perf_counter() - t0
+    style()
+    plot_table2(t, t_lib, out / "dmp_comparison", command, formats)
+    plot_box_grid(g, out / "box_tunings", command, formats)
+    text = table2_markdown(t, t_res, t_lib, t_alt, t_alt_lib, rows, agree, args, command)
+    text += box_markdown(g, args)
+    text.append(provenance.markdown(command))
     (out / "table2.md").write_text("\n".join(text))
+    timings.write(out, "dmp_comparison", seconds, command)
     print("\n".join(text))
 
 
-SAMPLING_TEXT = {"time": "at N instants equally spaced in time (its natural output)",
-                 "arclength": "at the demonstration's T time steps, resampled to N points equally spaced in arc length"}
+# --------------------------------------------------------------------------------------------------
+# Markdown
+# --------------------------------------------------------------------------------------------------
 
 
-def table2_markdown(t: cmp.Table2, t_other: cmp.Table2, rows: list, agree, args, command: str,
-                    elapsed: float) -> list[str]:
+SAMPLING_TEXT = {"native": "at its native rollout (forward Euler at the demonstration's 1000 samples)",
+                 "time": "resampled to N = 100 instants equally spaced in time",
+                 "arclength": "resampled to N = 100 points equally spaced in arc length"}
+
+
+def _raw_with_authors(t: cmp.Table2) -> str:
+    header = ["Metric", "Elastic Maps (unc.)", "authors' code", "DMP (unc.)", "authors' code",
+              "Elastic Maps (con.)", "DMP (con.)"]
+    rows = []
+    for i, m in enumerate(cmp.METRICS):
+        rows.append([cmp.METRIC_LABELS[m], f"{t.raw[i, 0]:.4g}", f"{AUTHORS_EEL['elastic map'][i]:.4g}",
+                     f"{t.raw[i, 1]:.4g}", f"{AUTHORS_EEL['dmp'][i]:.4g}", f"{t.raw[i, 2]:.4g}", f"{t.raw[i, 3]:.4g}"])
+    return cmp._markdown_table(header, rows)
+
+
+def table2_markdown(t: cmp.Table2, t_res: cmp.Table2, t_lib: cmp.Table2, t_alt: cmp.Table2, t_alt_lib: cmp.Table2,
+                    rows: list, agree, args, command: str) -> list[str]:
     s, e = t.settings, t.errors
     name = Path(s["demo_file"]).name
+    is_eel = name == "eel.h5" and s["demo_index"] == 0
     text = ["# Table II and Figs. 10-11: elastic maps vs DMPs on 2-D writing", "",
-            f"Made by `{command}` in {elapsed:.1f} s (BLAS pinned to one thread). The same command wrote "
-            "`dmp_comparison.png` (Fig. 10 style) and `box_tunings.png` (Fig. 11 style).", "",
+            f"Made by `{command}` (BLAS pinned to one thread; times in `timings/dmp_comparison.json`). The same "
+            "command wrote `dmp_comparison.pdf/.png` (Fig. 10 style) and `box_tunings.pdf/.png` (Fig. 11 style).", "",
             "## Settings", "",
             f"- Demonstration: `{name}`, normalised demo #{s['demo_index']} (1000 samples, dimensionless "
-            "coordinates). The paper's own writing demonstration was not published; the default is one of the ten "
-            "2-D writing drawings in `../shared/data/writing`, `alt_a.h5` (a handwritten letter \"a\", the first file "
-            "of the folder). Table II on all ten files is below.",
+            "coordinates). `eel.h5` is one of the authors' ten writing demos and the one also kept at the top of "
+            "their data folder, most likely the paper's Table II demo (an inference: the paper does not name it). "
+            f"A second table on `{Path(t_alt.settings['demo_file']).name}` and Table II on all ten files follow.",
             f"- Elastic map: N = {s['n_nodes']}, lambda = {s['lam']:g}, mu = {s['mu']:g}, distance-based init, "
-            "curvature weights. The paper does not state lambda and mu for this experiment; these are the values of "
-            "its Table I, where this init/weight combination was chosen.",
-            f"- DMP: Pastor et al. 2009 via movement_primitives, {s['n_basis']} basis functions, K = {s['K']:g}, "
-            f"D = {s['D']:g} (the authors' usual K = 50, D = K/4), taken {SAMPLING_TEXT[s['sampling']]} "
-            f"(N = {s['n_nodes']}, as many points as the map has nodes).",
+            "curvature weights (the paper states no lambda, mu here; these are its Table I values).",
+            f"- DMP (the paper's): Pastor et al. 2009 improved form, {s['n_basis']} LWR kernels, K = {s['K']:g}, "
+            f"D = {s['D']:g}, canonical cutoff 0.001, taken {SAMPLING_TEXT[s['sampling']]} "
+            "(`elmap_cvx.baselines.PastorDMP`, our implementation of the authors' DMP). A second DMP row uses "
+            "movement_primitives' DMP (same equations, weights by global least squares on its own basis).",
             "- Unconstrained: both reproduce the demonstration from its own start to its own end.",
-            f"- Constrained (Fig. 10 right: the text only says \"with constraints\"): the start is moved by "
-            f"{tuple(s['start_offset'])} x the bounding-box diagonal ({_fmt(e['start shift'])}) and the goal by "
+            f"- Constrained (**our scenario**: the paper's constrained environment was not published): the start is "
+            f"moved by {tuple(s['start_offset'])} x the bounding-box diagonal ({_fmt(e['start shift'])}) and the goal by "
             f"{tuple(s['goal_offset'])} x it ({_fmt(e['goal shift'])}). The elastic map gets them as hard "
             "via-points on nodes 0 and N-1" + (", plus a hard via-point through the demonstration's sample at half "
-                                               "its arc length (the reproduction must still pass the middle of the "
-                                               "letter), on the nearest free node of the initial map"
-                                               if s["via"] else "") + "; kkt M-step solver. The DMP gets the new "
+                                               "its arc length, on the nearest free node of the initial map"
+                                               if s["via"] else "") + " (kkt M-step). The DMP gets the new "
             "start and goal, which is all a DMP can take.",
             "- Metrics against the demonstration: discrete Fréchet, angular dissimilarity, total jerk (2022 code "
             "stencil, about 8 x path length). Normalisation: "
-            + ("each metric row divided by its maximum over all four cells. This matches the published pattern "
-               "(one 1.00 per row, none among the unconstrained cells); per-scenario maxima (`--scope scenario`) "
-               "would put a 1.00 into each scenario." if t.scope == "table" else
-               "each metric row divided by its maximum within each scenario (`--scope scenario`); the published "
-               "table has no 1.00 among its unconstrained cells, so it was normalised over the whole table."), "",
-            "## Table II: ours (published)", "", t.markdown(), "",
-            "Raw values (Fréchet in the drawing's normalised units, angular dimensionless, jerk = stencil sum):", "",
-            t.markdown(raw=True), "",
-            f"With the DMP taken {SAMPLING_TEXT[t_other.settings['sampling']]} (`--sampling "
-            f"{t_other.settings['sampling']}`) instead:", "", t_other.markdown(), "",
+            + ("each metric row divided by its maximum over all four cells (one 1.00 per row, as published)."
+               if t.scope == "table" else "each metric row divided by its maximum within each scenario."), "",
+            f"## Table II on `{name}`: ours (published)", "", t.markdown(), "",
+            "Raw values (Fréchet in normalised units, angular dimensionless, jerk = stencil sum)"
+            + (", with the authors' 2022 code on the same demo (paper_facts.md) beside ours:" if is_eel else ":"), "",
+            _raw_with_authors(t) if is_eel else t.markdown(raw=True), "",
+            f"The DMP {SAMPLING_TEXT[t_res.settings['sampling']]} instead:", "", t_res.markdown(), "",
+            "With movement_primitives' DMP (native rollout) instead of the paper's:", "", t_lib.markdown(), "",
             f"Constraint errors: elastic-map hard via-points {e['elastic map via-points']:.1e} (max over the "
             f"{len(t.scenario.constraints)} via-points); DMP start {e['dmp start (constrained)']:.1e}; the DMP ends "
-            f"{_fmt(e['dmp goal (constrained)'])} from its new goal "
-            f"({e['dmp goal (constrained)'] / e['goal shift']:.0%} "
+            f"{_fmt(e['dmp goal (constrained)'])} from its new goal ({e['dmp goal (constrained)'] / e['goal shift']:.0%} "
             f"of the goal shift; {_fmt(e['dmp goal (unconstrained)'])} from the demo's goal unconstrained): at t = tau "
             "its transformation system is still moving; integrated on to 3 tau it ends "
             f"{_fmt(e['dmp goal at 3 tau (constrained)'])} from the new goal.", ""]
+    em_better = (t.raw[:, [0, 2]] < t.raw[:, [1, 3]])
+    same = em_better == PUBLISHED_EM_BETTER
     diff = t.difference()
-    tie = np.isclose(t.raw[0, 2], t.raw[0, 3], rtol=1e-6)
-    em_loses_angular = t.raw[1, 0] > t.raw[1, 1]
     text += ["## Where ours differ from the published numbers, and why", "",
-             f"Largest |ours - published| over the 12 cells: {np.abs(diff).max():.2f}.", "",
-             "- The demonstration is not the paper's (unpublished), so no cell can be expected to agree; "
-             "what can be compared is the pattern (which method is smaller in each row and scenario).",
-             "- Constrained Fréchet: both methods meet the new start and goal, so both Fréchet distances are at "
-             f"least the larger endpoint shift ({_fmt(max(e['start shift'], e['goal shift']))}). Here "
-             + ("both are equal to it (1.00 / 1.00): neither deforms the drawing by more than the endpoint shift, "
-                "so this row cannot separate them. If the paper's two methods met the same new end points, its "
-                "0.72 vs 1.00 means that its DMP deformed the drawing by more than the end points moved." if tie
-                else f"the elastic map's is {t.raw[0, 2]:.4f} and the DMP's {t.raw[0, 3]:.4f}."),
-             "- Elastic maps deform the drawing only near a moved constraint (the data still pulls every other node "
-             "onto the demonstration), with a sharp bend where the map leaves the data for the new start or goal; a "
-             "DMP spreads the start/goal change over the whole movement. The sharp bends cost the elastic map on the "
-             "angular metric in the constrained scenario"
-             + (", as in the paper (published 1.00 vs 0.56)." if t.raw[1, 2] > t.raw[1, 3] else
-                "; here the DMP's is larger still, unlike in the paper."),
-             ("- Unconstrained angular: on this drawing the DMP follows the direction of the stroke better than the "
-              f"map ({t.raw[1, 1]:.4f} vs {t.raw[1, 0]:.4f}), unlike in the paper; the cell depends on the drawing "
-              "(see the ten files below)." if em_loses_angular else
-              f"- Unconstrained angular: the map follows the stroke direction better ({t.raw[1, 0]:.4f} vs "
-              f"{t.raw[1, 1]:.4f}), as in the paper."),
-             "- The jerk row (about 8 x path length) differs little between methods, as in the paper.",
-             "- The sampling of the DMP changes the angular cells most (compare the two tables above); the paper "
-             "does not say how its DMP reproduction was sampled.", ""]
+             f"Ordering of elastic map vs DMP as published in {int(same.sum())} of 6 (metric, scenario) pairs "
+             f"(unconstrained: {int(same[:, 0].sum())} of 3, constrained: {int(same[:, 1].sum())} of 3); largest "
+             f"|ours - published| over the 12 cells {np.abs(diff).max():.2f}.", ""]
+    if is_eel:
+        text.append("- Unconstrained, our raw values agree with the authors' own code on this demo to within "
+                    f"{max(abs(t.raw[i, j] / AUTHORS_EEL[k][i] - 1) for i in range(3) for j, k in ((0, 'elastic map'), (1, 'dmp'))):.1%} "
+                    "(table above), so the unconstrained half is the paper's computation. The Fréchet ratio map / DMP "
+                    f"is {t.raw[0, 0] / t.raw[0, 1]:.2f} (published 0.15 / 0.46 = 0.33).")
+    text += [f"- Angular: the native DMP (1000 points) has {t.raw[1, 1]:.4f}, resampled to 100 points "
+             f"{t_res.raw[1, 1]:.4f}: the dense rollout's tiny steps where the pen is slow point in noisy directions. "
+             "The published 0.03 vs 0.20 is matched in order by the native rollout "
+             f"(map {t.raw[1, 0]:.4f}).",
+             "- Constrained: the scenario is ours, so these cells can only agree in pattern. Both methods meet the new "
+             f"start and goal, so both Fréchet distances are at least the larger endpoint shift "
+             f"({_fmt(max(e['start shift'], e['goal shift']))}); ours are {t.raw[0, 2]:.4f} (map) and "
+             f"{t.raw[0, 3]:.4f} (DMP). The map bends sharply where it leaves the data for a moved end point, the DMP "
+             "spreads the change over the whole movement: constrained angular map "
+             f"{t.raw[1, 2]:.4f} vs DMP {t.raw[1, 3]:.4f} (published 1.00 vs 0.56, the map worse).",
+             "- The jerk row (about 8 x path length) differs little between methods, as in the paper.", "",
+             "![Fig. 10](dmp_comparison.png)", "",
+             f"*Fig. 10 (ours): `{name}` #{s['demo_index']} (grey) reproduced by the elastic map (red, nodes as dots), "
+             "the paper's DMP (blue) and movement_primitives' DMP (orange, dashed); right: our constrained scenario "
+             "(black: the map's hard via-points; circles: the DMP's new start and goal). y grows downwards (screen "
+             "coordinates).*", "",
+             f"## Table II on `{Path(t_alt.settings['demo_file']).name}` (second table, same settings)", "",
+             t_alt.markdown(), "", "Raw values:", "", t_alt.markdown(raw=True), "",
+             "With movement_primitives' DMP:", "", t_alt_lib.markdown(), ""]
     if rows:
-        text += [f"## Table II on every writing file (demo #{args.demo}, same settings)", "",
+        text += [f"## Table II on every writing file (demo #{args.demo}, same settings, the paper's DMP)", "",
                  "Cells: EM unconstrained / DMP unconstrained / EM constrained / DMP constrained, normalised as above.",
                  "", "| file | Fréchet | Angular | Jerk |", "|---|---|---|---|"]
         for stem, tt in rows:
@@ -259,82 +320,54 @@ def table2_markdown(t: cmp.Table2, t_other: cmp.Table2, rows: list, agree, args,
                  "| metric | unconstrained | constrained |", "|---|---|---|"]
         for i, m in enumerate(cmp.METRICS):
             text.append(f"| {cmp.METRIC_LABELS[m]} | {agree[i, 0]} / {n} | {agree[i, 1]} / {n} |")
-        text += ["", "A tie (equal raw values, e.g. both constrained Fréchet distances equal to the endpoint shift) "
-                 "counts as the map not being smaller.", ""]
+        text += ["", "A tie (equal raw values) counts as the map not being smaller.", ""]
     return text
 
 
-def _corner_speed_ratio(g: cmp.BoxGrid) -> tuple[float, float]:
-    """Pen speed at the corners relative to the median speed of the drawing: (mean, max) over all corners."""
-    ratios = []
-    for d, idx in zip(g.demos, g.corners):
-        v = np.linalg.norm(np.gradient(d.positions, d.times, axis=0), axis=1)
-        ratios.extend(v[idx] / np.median(v))
-    return float(np.mean(ratios)), float(np.max(ratios))
-
-
-def fr_sentence(em_best: cmp.Tuning, dmp_best: cmp.Tuning, dmp_best_other: cmp.Tuning, other: str) -> str:
-    em_v, dmp_v, dmp_o = (float(np.mean(u.frechet)) for u in (em_best, dmp_best, dmp_best_other))
-    text = (f"- By the Fréchet distance to the whole drawing (mean over the demos), the best map ({em_best.label}, "
-            f"{em_v:.4f}) is {'closer than' if em_v < dmp_v else 'not closer than'} the best DMP ({dmp_best.label}, "
-            f"{dmp_v:.4f}). With the DMPs sampled by {other} the best DMP ({dmp_best_other.label}) has {dmp_o:.4f}")
-    if (em_v < dmp_v) != (em_v < dmp_o):
-        text += (", so this ordering comes from how the DMP's curve is sampled (sparse where the pen is fast), "
-                 "not from its shape.")
-    else:
-        text += ", the same ordering."
-    return text
-
-
-def box_markdown(g: cmp.BoxGrid, g_other: cmp.BoxGrid, args) -> list[str]:
+def box_summary(g: cmp.BoxGrid) -> dict:
+    """Numbers of the Fig. 11 claim: best/worst mean corner distance per method and the small-lambda map's."""
     em_small = g.find("elastic map", lam=1e-4, mu=1e-5)
-    em_best = min(g.by_method("elastic map"), key=lambda u: u.mean_corner_all)
-    dmp_usual = g.find("dmp", K=50.0, D=12.5)
-    dmps = g.by_method("dmp")
-    # "rounds the corners": mean corner distance more than twice the small-lambda map's
-    farther = [u.label for u in dmps if u.mean_corner_all > 2 * em_small.mean_corner_all]
-    closer = [u for u in dmps if u.mean_corner_all <= 2 * em_small.mean_corner_all]
-    dmp_best = min(dmps, key=lambda u: u.mean_corner_all)
-    dmp_best_fr = min(dmps, key=lambda u: np.mean(u.frechet))
-    em_best_fr = min(g.by_method("elastic map"), key=lambda u: np.mean(u.frechet))
-    other = g_other.settings["sampling"]
-    ratio_mean, ratio_max = _corner_speed_ratio(g)
-    table = g.markdown().split("\n")
-    table[0] += f" corner mean / Fréchet mean ({len(g.demos)} demos), DMP sampled by {other} |"
-    table[1] += "---|"
-    for k, (a, b) in enumerate(zip(g.tunings, g_other.tunings)):
-        table[k + 2] += f" {b.mean_corner_all:.4f} / {np.mean(b.frechet):.4f} |"
-    text = ["## Figs. 10-11: tunings on the box drawing, and keeping the corners", "",
-            f"`{Path(args.box_file).name}`, all {len(g.demos)} normalised demos (the figure shows #0). DMPs with 20 "
-            f"basis functions taken {SAMPLING_TEXT[g.settings['sampling']]}, N = 100; elastic maps with N = 100, "
-            "distance init, curvature weights. Corners: the 3 interior corners of each drawing (largest turning "
-            "angle over +-2 % of the arc length, at least 10 % apart, not within 5 % of either end: the box starts "
-            "and ends at its fourth corner, which every method meets by construction). Corner distance: Euclidean "
-            "distance of a corner to the reproduction polyline, in the drawing's normalised units (the box is about "
-            "0.5 wide). The last column repeats the two means with the DMPs sampled the other way.", "",
-            *table, "",
+    out = {"em_small": em_small.mean_corner_all,
+           "em_round": g.find("elastic map", lam=1.0, mu=0.1).mean_corner_all}
+    for m in cmp.DMP_METHODS:
+        tuns = g.by_method(m)
+        best = min(tuns, key=lambda u: u.mean_corner_all)
+        out[m] = dict(best=best.mean_corner_all, best_label=best.label,
+                      worst=max(u.mean_corner_all for u in tuns),
+                      K_range=(min(u.params["K"] for u in tuns), max(u.params["K"] for u in tuns)),
+                      rounding=sum(u.mean_corner_all > 2 * em_small.mean_corner_all for u in tuns), n=len(tuns))
+    return out
+
+
+def box_markdown(g: cmp.BoxGrid, args) -> list[str]:
+    b = box_summary(g)
+    p, lib = b["pastor-dmp"], b["dmp"]
+    return ["## Figs. 10-11: tunings on the box drawing, and keeping the corners", "",
+            f"`{Path(args.box_file).name}`, all {len(g.demos)} normalised demos (the figure shows #0). Both DMP "
+            "formulations with 20 kernels / basis functions at their native rollout (1000 samples); elastic maps "
+            "with N = 100, distance init, curvature weights. **Corner metric**: the 3 interior corners of each "
+            "drawing (largest turning angle over +-2 % of the arc length, at least 10 % apart, not within 5 % of "
+            "either end: the box starts and ends at its fourth corner, which every method meets by construction); "
+            "corner distance = Euclidean distance of a corner to the reproduction polyline, in the drawing's "
+            "normalised units (the box is about 0.5 wide), averaged over the corners.", "",
+            g.markdown(), "",
             "What this shows:", "",
-            f"- Elastic maps can be tuned to keep or to round the corners: small lambda, mu (1e-4, 1e-5) come within "
-            f"{em_small.mean_corner_all:.4f} of the corners on average, lambda = 1 stays "
-            f"{g.find('elastic map', lam=1.0, mu=0.1).mean_corner_all:.4f} "
-            "away (rounded corners, and the map's open ends pull in).",
-            f"- The DMP at the authors' usual gains (K = 50, D = K/4) rounds the corners and drifts from the drawing: "
-            f"mean corner distance {dmp_usual.mean_corner_all:.4f}, "
-            f"{dmp_usual.mean_corner_all / em_small.mean_corner_all:.0f} x the small-lambda map's. Counting a tuning "
-            "as "
-            "rounding the corners when its mean corner distance is more than twice the small-lambda map's, the "
-            f"paper's claim holds for {len(farther)} of the {len(dmps)} DMP tunings: " + ", ".join(farther) + ".",
-            ("- The claim that *no* DMP tuning keeps the corners does not hold on this data: "
-             + ", ".join(f"{u.label} ({u.mean_corner_all:.4f})" for u in closer)
-             + f" come within twice the small-lambda map's distance or closer (closest DMP: {dmp_best.label}, "
-             f"{dmp_best.mean_corner_all:.4f}; closest map: {em_best.label}, {em_best.mean_corner_all:.4f}). The "
-             f"hand-drawn box slows down at its corners (pen speed there {ratio_mean:.2f} x the drawing's median speed "
-             f"on average, at most {ratio_max:.2f} x), so each coordinate is a smooth function of time through a "
-             "corner and a stiff DMP tracks it." if closer else
-             "- No DMP tuning of the grid comes within twice the small-lambda map's corner distance."),
-            fr_sentence(em_best_fr, dmp_best_fr, min(g_other.by_method("dmp"), key=lambda u: np.mean(u.frechet)),
-                        other), ""]
-    return text
+            f"- The paper's DMP rounds the corners at every stiffness tried (K = {p['K_range'][0]:g} to "
+            f"{p['K_range'][1]:g}): its mean corner distance stays between {p['best']:.4f} and {p['worst']:.4f}, "
+            f"{p['best'] / b['em_small']:.0f}-{p['worst'] / b['em_small']:.0f} x the small-lambda map's "
+            f"({b['em_small']:.4f}); {p['rounding']} of its {p['n']} tunings are more than twice the map's. Stiffer "
+            "is not closer: in the stiff limit x follows g - (g - x0) s + f(s), the 20-kernel regression of the "
+            "drawing, which smooths the corners. **The paper's claim holds with the paper's DMP.**",
+            f"- movement_primitives' DMP, a different regression of the same equations, does reach the corners "
+            f"when stiff (best {lib['best_label']}: {lib['best']:.4f}; {lib['rounding']} of its {lib['n']} tunings "
+            "round them). The two DMP formulations disagree on the corners; the earlier report's \"stiff DMPs keep "
+            "the corners too\" came from this one.",
+            f"- Elastic maps can keep or round the corners: lambda = 1e-4, mu = 1e-5 come within {b['em_small']:.4f}, "
+            f"lambda = 1, mu = 0.1 stay {b['em_round']:.4f} away.", "",
+            "![Fig. 11](box_tunings.png)", "",
+            "*Fig. 11 (ours): rows: the paper's DMP, movement_primitives' DMP (K = 50, 500, 5000, D = K/4), elastic "
+            "maps (lambda, mu as titled); grey: demonstration #0; x: its three interior corners; the number in each "
+            "title is the mean corner distance over all 5 demos (normalised units).*", ""]
 
 
 if __name__ == "__main__":

@@ -31,14 +31,32 @@ def table2(shared_data):
     return cmp.table2(shared_data / "writing" / "alt_a.h5")
 
 
+@pytest.fixture(scope="module")
+def table2_eel(shared_data):
+    return cmp.table2(shared_data / "writing" / "eel.h5")
+
+
+def test_table2_on_eel_matches_the_authors_measurements(table2_eel):
+    """paper_facts.md: the authors' 2022 code on eel.h5 #0 gives the map 0.0122 / 0.0097 / 12.05 and their
+    DMP (1000 points) 0.0336 / 0.2152 / 12.03 (Fréchet / angular / jerk); the map wins all three rows."""
+    t = table2_eel
+    assert t.settings["dmp"] == "pastor-dmp" and t.settings["sampling"] == "native"
+    np.testing.assert_allclose(t.raw[:, 0], [0.0122, 0.0097, 12.05], rtol=0.01)
+    np.testing.assert_allclose(t.raw[:, 1], [0.0336, 0.2152, 12.03], rtol=0.01)
+    assert t.curves[("unconstrained", "dmp")].shape == (1000, 2)
+    # the published ordering of the unconstrained half: the map's Fréchet and angular are smaller
+    assert t.raw[0, 0] < t.raw[0, 1] and t.raw[1, 0] < t.raw[1, 1]
+
+
 def test_table2_shape_and_whole_table_normalisation(table2):
     t = table2
     _check_normalised(t.cells)
     assert t.raw.shape == (3, 4) and np.all(t.raw > 0)
     np.testing.assert_allclose(t.cells, t.raw / t.raw.max(axis=1, keepdims=True))
     assert set(t.curves) == set(cmp.TABLE2_COLUMNS)
-    for curve in t.curves.values():
-        assert curve.shape == (100, 2)
+    for (scenario, method), curve in t.curves.items():
+        # the map has N = 100 nodes; the DMP is taken at its native rollout (the demo's 1000 samples)
+        assert curve.shape == ((100, 2) if method == "elastic map" else (1000, 2))
     assert "Fréchet" in t.markdown() and "(0.46)" in t.markdown()  # published value printed beside ours
 
 
@@ -83,15 +101,19 @@ def test_table2_dmp_starts_at_and_reaches_its_new_goal(table2):
     assert table2.errors["dmp goal at 3 tau (constrained)"] <= 0.01 * shift
 
 
-def test_table2_constrained_frechet_is_bounded_by_the_endpoint_shift(table2):
-    shift = max(table2.errors["start shift"], table2.errors["goal shift"])
-    assert np.all(table2.raw[0, 2:] >= shift - 1e-12)
-    # unconstrained, both stay much closer to the demonstration; the map closer than the DMP
-    assert table2.raw[0, 0] < table2.raw[0, 1] < shift
+@pytest.mark.parametrize("which", ["table2", "table2_eel"])
+def test_table2_constrained_frechet_is_bounded_by_the_endpoint_shift(which, request):
+    t = request.getfixturevalue(which)
+    shift = max(t.errors["start shift"], t.errors["goal shift"])
+    assert np.all(t.raw[0, 2:] >= shift - 1e-12)
+    # unconstrained, both stay much closer to the demonstration (on alt_a the paper's DMP is the closer one)
+    assert max(t.raw[0, 0], t.raw[0, 1]) < shift
 
 
-def test_table2_arclength_sampling_keeps_the_dmp_end_points(shared_data, table2):
-    t = cmp.table2(shared_data / "writing" / "alt_a.h5", sampling="arclength")
+@pytest.mark.parametrize("sampling", ["arclength", "time"])
+def test_table2_resampled_dmp_keeps_its_end_points(shared_data, table2, sampling):
+    t = cmp.table2(shared_data / "writing" / "alt_a.h5", sampling=sampling)
+    assert t.curves[("unconstrained", "dmp")].shape == (100, 2)
     _check_normalised(t.cells)
     for key in (("unconstrained", "dmp"), ("constrained", "dmp")):
         np.testing.assert_allclose(t.curves[key][[0, -1]], table2.curves[key][[0, -1]], atol=1e-12)
@@ -163,7 +185,8 @@ def test_normalise_table3_rules():
 @pytest.fixture(scope="module")
 def box_grid(shared_data):
     return cmp.box_grid(shared_data / "writing" / "box.h5", demo_indices=[0, 1],
-                        dmp_tunings=((50.0, None), (1600.0, 80.0)), elmap_tunings=((1e-4, 1e-5), (1.0, 0.1)))
+                        dmp_tunings=((50.0, None), (1600.0, 80.0), (5000.0, None)),
+                        elmap_tunings=((1e-4, 1e-5), (1.0, 0.1)))
 
 
 def test_box_corners_are_the_three_interior_corners(box_grid):
@@ -186,12 +209,23 @@ def test_small_lambda_elastic_map_keeps_the_corners_better_than_the_usual_dmp(bo
     assert em_small.mean_corner_all < 0.005  # within 1 % of the box's width
 
 
-def test_a_stiff_dmp_also_reaches_the_corners(box_grid):
-    """The paper says no DMP tuning keeps the corners; on this data a stiff one does (reported in table2.md)."""
+def test_the_papers_dmp_rounds_the_corners_at_every_stiffness(box_grid):
+    """The paper's claim, with the paper's DMP (20 LWR kernels): K = 50 to 5000 all stay far from the corners,
+    and stiffer is not closer (the stiff limit tracks the kernels' regression, not the drawing)."""
+    em_small = box_grid.find("elastic map", lam=1e-4, mu=1e-5)
+    paper = [box_grid.find("pastor-dmp", K=K) for K in (50.0, 1600.0, 5000.0)]
+    for t in paper:
+        assert t.mean_corner_all > 5 * em_small.mean_corner_all, t.label
+    assert paper[-1].mean_corner_all > 0.8 * paper[0].mean_corner_all
+
+
+def test_the_library_dmp_reaches_the_corners_when_stiff(box_grid):
+    """movement_primitives' DMP (global least squares on its own basis) is a different formulation: stiff, it
+    does reach the corners -- the two formulations disagree (reported in table2.md)."""
     em_small = box_grid.find("elastic map", lam=1e-4, mu=1e-5)
     dmp_stiff = box_grid.find("dmp", K=1600.0, D=80.0)
     assert dmp_stiff.mean_corner_all < 2 * em_small.mean_corner_all
-    assert "K=1600" in box_grid.markdown()
+    assert "DMP mp K=1600" in box_grid.markdown() and "DMP paper K=5000" in box_grid.markdown()
 
 
 def test_distance_to_polyline():

@@ -73,11 +73,14 @@ PUBLISHED_TABLE3 = np.array([[0.85, 0.47, 0.47, 0.47],
 TABLE2_ELMAP = dict(n_nodes=100, lam=0.01, mu=0.001, init="distance", weights="curvature")
 #: the DMP of Table II: Pastor et al. 2009, 20 basis functions, the authors' usual K = 50, D = K / 4
 TABLE2_DMP = dict(n_weights_per_dim=20, K=50.0, D=None)
+#: the two DMP formulations: the paper's (our implementation of the authors' DMP) and movement_primitives'
+DMP_METHODS = ("pastor-dmp", "dmp")
+DMP_LABELS = {"pastor-dmp": "DMP (paper: Pastor 2009, LWR)", "dmp": "DMP (movement_primitives)"}
 #: elastic-map settings of Table III: the paper's setting for pushing skills (RAIL, Sec. V-D)
 TABLE3_ELMAP = dict(n_nodes=100, lam=0.01, mu=0.1, init="distance", weights="curvature")
 
 #: DMP tunings of the box grid (Fig. 11): (K, D); D None means K / 4
-BOX_DMP_TUNINGS = ((25.0, None), (50.0, None), (100.0, None), (400.0, None), (1600.0, None),
+BOX_DMP_TUNINGS = ((25.0, None), (50.0, None), (100.0, None), (500.0, None), (1000.0, None), (5000.0, None),
                    (50.0, 2 * np.sqrt(50.0)), (50.0, 25.0), (400.0, 40.0), (400.0, 10.0), (1600.0, 80.0))
 #: elastic-map tunings of the box grid: (lambda, mu)
 BOX_ELMAP_TUNINGS = ((1e-4, 1e-5), (1e-3, 1e-4), (1e-2, 1e-3), (1e-1, 1e-2), (1.0, 1e-1),
@@ -95,17 +98,29 @@ def score(demo: np.ndarray, curve: np.ndarray) -> np.ndarray:
                      metrics.total_jerk(curve, stencil="published")])
 
 
-SAMPLINGS = ("time", "arclength")
+SAMPLINGS = ("native", "time", "arclength")
 
 
 def baseline_curve(model, n_points: int, sampling: str = "time", **conditions) -> np.ndarray:
-    """A fitted baseline's reproduction as ``n_points`` points (see the module docstring on sampling)."""
+    """A fitted baseline's reproduction as ``n_points`` points (see the module docstring on sampling);
+    ``sampling="native"``: as many points as the demonstration has samples, ``n_points`` ignored."""
+    if sampling == "native":
+        return model.reproduce(**conditions)
     if sampling == "time":
         return model.reproduce(n_points, **conditions)
     if sampling != "arclength":
         raise ValueError(f"sampling must be one of {SAMPLINGS}, got {sampling!r}")
     dense = model.reproduce(max(model.n_samples_, n_points), **conditions)
     return metrics.resample_arclength(dense, n_points)
+
+
+def make_dmp(method: str, n_basis: int = 20, K: float = 50.0, D: float | None = None):
+    """An unfitted DMP of either formulation (:data:`DMP_METHODS`) with ``n_basis`` kernels, K and D."""
+    if method == "pastor-dmp":
+        return baselines.make(method, n_kernels=n_basis, K=K, D=D)
+    if method == "dmp":
+        return baselines.make(method, n_weights_per_dim=n_basis, K=K, D=D)
+    raise ValueError(f"method must be one of {DMP_METHODS}, got {method!r}")
 
 
 def normalise_rows(raw: np.ndarray, groups: Sequence[Sequence[int]] | None = None) -> np.ndarray:
@@ -209,6 +224,9 @@ class Table2:
 def _dmp_settled_error(dmp, start: np.ndarray, goal: np.ndarray, periods: float) -> float:
     """Distance from the goal of a fitted DMP integrated on to ``periods`` x its execution time (a diagnostic:
     the reproductions stop at t = tau)."""
+    if hasattr(dmp, "rollout"):  # PastorDMP
+        _, Y, _ = dmp.rollout(start, goal, periods=periods)
+        return float(np.linalg.norm(Y[-1] - goal))
     lib = dmp.dmp_
     lib.configure(start_y=np.array(start, copy=True), goal_y=np.array(goal, copy=True))
     _, Y = lib.open_loop(run_t=periods * dmp.duration_, step_function=dmp.step_function)
@@ -219,13 +237,17 @@ def table2(demo_file: str | Path, demo_index: int = 0, n_nodes: int = 100, lam: 
            mu: float = 0.001, init: str = "distance", weights: str = "curvature", n_basis: int = 20,
            K: float = 50.0, D: float | None = None, start_offset: Sequence[float] = (-0.1, 0.1),
            goal_offset: Sequence[float] = (0.1, -0.1), via: bool = True, solver: str = "kkt",
-           scope: str = "table", sampling: str = "time", kind: str = "normalized") -> Table2:
+           scope: str = "table", sampling: str = "native", kind: str = "normalized",
+           dmp: str = "pastor-dmp") -> Table2:
     """Compute Table II on demonstration ``demo_index`` of a writing file (see the module docstring).
 
     Unconstrained: both methods reproduce the demonstration from its own start to its own goal.
     Constrained: :func:`constrained_scenario` (new start and goal; the elastic map also passes a hard
     via-point in the middle of the drawing, solved exactly by ``solver``; the DMP takes start and goal).
     ``scope``: "table" (row maximum over all four cells, the published pattern) or "scenario".
+    ``dmp``: "pastor-dmp" (the paper's formulation, default) or "dmp" (movement_primitives);
+    ``sampling``: "native" (the DMP's rollout at the demonstration's T samples, default), "time" (N
+    instants equally spaced in time) or "arclength".
     """
     if scope not in ("table", "scenario"):
         raise ValueError(f"scope must be 'table' or 'scenario', got {scope!r}")
@@ -236,7 +258,8 @@ def table2(demo_file: str | Path, demo_index: int = 0, n_nodes: int = 100, lam: 
     sc = constrained_scenario(X, n_nodes, start_offset, goal_offset, via, init)
     free = fit(demo, **em_opts)
     held = fit(demo, constraints=sc.constraints, solver=solver, **em_opts)
-    dmp = baselines.make("dmp", n_weights_per_dim=n_basis, K=K, D=D).fit(demo)
+    dmp_name = dmp
+    dmp = make_dmp(dmp_name, n_basis, K, D).fit(demo)
     curves = {("unconstrained", "elastic map"): free.nodes,
               ("unconstrained", "dmp"): baseline_curve(dmp, n_nodes, sampling),
               ("constrained", "elastic map"): held.nodes,
@@ -255,7 +278,7 @@ def table2(demo_file: str | Path, demo_index: int = 0, n_nodes: int = 100, lam: 
               "start shift": float(np.linalg.norm(sc.start - X[0]))}
     settings = dict(demo_file=str(demo_file), demo_index=demo_index, kind=kind, **em_opts, solver=solver,
                     n_basis=n_basis, K=float(K), D=float(dmp.D), start_offset=tuple(start_offset),
-                    goal_offset=tuple(goal_offset), via=via, sampling=sampling)
+                    goal_offset=tuple(goal_offset), via=via, sampling=sampling, dmp=dmp_name)
     return Table2(normalise_rows(raw, groups), raw, demo, curves, sc, {"free": free, "held": held, "dmp": dmp},
                   errors, settings, scope, time.perf_counter() - t0)
 
@@ -402,8 +425,8 @@ def distance_to_polyline(points: np.ndarray, curve: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Tuning:
-    """One panel of the box grid: method ("dmp" or "elastic map"), its parameters, the reproduction of the
-    first demo, and per demo the Fréchet distance and the corner distances (K,)."""
+    """One panel of the box grid: method ("pastor-dmp", "dmp" or "elastic map"), its parameters, the
+    reproduction of the first demo, and per demo the Fréchet distance and the corner distances (K,)."""
 
     method: str
     params: dict
@@ -413,9 +436,10 @@ class Tuning:
 
     @property
     def label(self) -> str:
-        if self.method == "dmp":
+        if self.method in DMP_METHODS:
             K, D = self.params["K"], self.params["D"]
-            return f"DMP K={K:g}, D={D:.3g}" + (" (K/4)" if np.isclose(D, K / 4) else "")
+            short = "DMP paper" if self.method == "pastor-dmp" else "DMP mp"
+            return f"{short} K={K:g}, D={D:.3g}" + (" (K/4)" if np.isclose(D, K / 4) else "")
         return f"EM lambda={self.params['lam']:g}, mu={self.params['mu']:g}"
 
     @property
@@ -463,26 +487,29 @@ class BoxGrid:
 def box_grid(path: str | Path, demo_indices: Sequence[int] | None = None, n_nodes: int = 100,
              dmp_tunings: Sequence[tuple] = BOX_DMP_TUNINGS, elmap_tunings: Sequence[tuple] = BOX_ELMAP_TUNINGS,
              n_basis: int = 20, n_corners: int = 3, init: str = "distance", weights: str = "curvature",
-             sampling: str = "time", kind: str = "normalized", progress: bool = False) -> BoxGrid:
+             sampling: str = "native", kind: str = "normalized", dmp_methods: Sequence[str] = DMP_METHODS,
+             progress: bool = False) -> BoxGrid:
     """Reproduce the box drawing(s) with every DMP (K, D) and elastic-map (lambda, mu) tuning.
 
     For each tuning and demonstration: the Fréchet distance to the demonstration and the distance of each
     of its ``n_corners`` interior corners (:func:`find_corners`) to the reproduction polyline. DMPs have
-    ``n_basis`` basis functions and are taken as ``n_nodes`` points (``sampling``); maps have ``n_nodes`` nodes.
+    ``n_basis`` basis functions, one set of tunings per formulation in ``dmp_methods``, and are taken as
+    ``sampling`` says (default: their native rollout at the demonstration's samples); maps have ``n_nodes`` nodes.
     ``demo_indices`` None: every demonstration in the file (the figure shows the first).
     """
     demos = datasets.writing(path, kind=kind)
     if demo_indices is not None:
         demos = [datasets.writing(path, kind=kind, demo=int(k))[0] for k in demo_indices]
     corners = [find_corners(d.positions, n_corners) for d in demos]
-    jobs = [("dmp", dict(K=float(K), D=float(K) / 4.0 if D is None else float(D))) for K, D in dmp_tunings]
+    jobs = [(name, dict(K=float(K), D=float(K) / 4.0 if D is None else float(D)))
+            for name in dmp_methods for K, D in dmp_tunings]
     jobs += [("elastic map", dict(lam=float(lam), mu=float(mu))) for lam, mu in elmap_tunings]
     tunings = []
     for method, p in tqdm(jobs, desc="box tunings", unit="tuning", disable=not progress):
         curves = []
         for d in demos:
-            if method == "dmp":
-                model = baselines.make("dmp", n_weights_per_dim=n_basis, **p).fit(d)
+            if method in DMP_METHODS:
+                model = make_dmp(method, n_basis, **p).fit(d)
                 curves.append(baseline_curve(model, n_nodes, sampling))
             else:
                 curves.append(fit(d, n_nodes=n_nodes, init=init, weights=weights, **p).nodes)
@@ -490,5 +517,5 @@ def box_grid(path: str | Path, demo_indices: Sequence[int] | None = None, n_node
         cd = [distance_to_polyline(d.positions[j], c) for d, j, c in zip(demos, corners, curves)]
         tunings.append(Tuning(method, p, curves[0], fr, cd))
     settings = dict(path=str(path), n_nodes=n_nodes, n_basis=n_basis, n_corners=n_corners, init=init,
-                    weights=weights, sampling=sampling, demos=[d.name for d in demos])
+                    weights=weights, sampling=sampling, demos=[d.name for d in demos], dmp_methods=tuple(dmp_methods))
     return BoxGrid(demos, corners, tunings, settings)
