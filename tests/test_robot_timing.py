@@ -126,12 +126,27 @@ def test_jittering_waypoints_stay_within_limits(arm):
     assert rep.ok, rep.summary()
 
 
-def test_zero_velocity_scale_is_infeasible(pressing, arm):
+@pytest.mark.parametrize("kw", [dict(velocity_scale=0.0), dict(acceleration_scale=-1.0), dict(velocity_scale=1.5),
+                                dict(acceleration_scale=3.0), dict(velocity_scale=float("nan")),
+                                dict(velocity_scale=True)])
+def test_scales_outside_0_1_are_refused(pressing, arm, kw):
     _, _, ik, _ = pressing
-    with pytest.raises(TimeParameterizationError, match="infeasible limits: velocity_scale must be a positive"):
-        time_parameterize(ik.q, arm, velocity_scale=0.0)
-    with pytest.raises(TimeParameterizationError, match="acceleration_scale"):
-        time_parameterize(ik.q, arm, acceleration_scale=-1.0)
+    name = next(iter(kw))
+    with pytest.raises(TimeParameterizationError, match=rf"{name} must be a number with 0 < {name} <= 1"):
+        time_parameterize(ik.q, arm, **kw)
+
+
+@pytest.mark.parametrize("kw", [dict(velocity_scale=1e-6), dict(acceleration_scale=1e-9)])
+def test_tiny_scales_hit_the_sample_cap_before_any_large_allocation(pressing, arm, kw):
+    """Issue 13: acceleration_scale=1e-9 used to run 116 s and ask for 2.7 TiB; now it is refused at once."""
+    import tracemalloc
+    _, _, ik, _ = pressing
+    tracemalloc.start()
+    with pytest.raises(TimeParameterizationError, match=r"samples at 500 Hz, more than max_samples = 900000"):
+        time_parameterize(ik.q, arm, **kw)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 50e6
 
 
 def test_waypoint_outside_the_limits_is_named(arm):

@@ -9,7 +9,12 @@ Steps, one module each:
 * :mod:`~elmap_cvx.robot.ik`: damped-least-squares IK on SE(3) along the path, warm-started node to node.
 * :mod:`~elmap_cvx.robot.timing`: TOPP-RA under joint velocity/acceleration limits, sampled at 500 Hz
   (:class:`JointTrajectory`, CSV/NPZ).
-* :mod:`~elmap_cvx.robot.checks`: limits, sample jumps and FK-vs-nodes checks of the samples.
+* :mod:`~elmap_cvx.robot.jerk`: jerk-limited timing (continuous acceleration, rest at both ends), TOPP-RA
+  as its time-optimal reference.
+* :mod:`~elmap_cvx.robot.approach`: the joint-space approach / retreat move and joining trajectories.
+* :mod:`~elmap_cvx.robot.guards`: joint step between nodes, path tolerance, singularity warning, errors
+  naming the via-point.
+* :mod:`~elmap_cvx.robot.checks`: limits, sample jumps, finite-difference jerk and FK-vs-nodes checks.
 * :mod:`~elmap_cvx.robot.pipeline`: :func:`plan` / :func:`plan_demonstration`, all of the above.
 
     from elmap_cvx import robot
@@ -25,8 +30,11 @@ from .ik import IKError, IKResult, UnreachablePoseError, solve_path
 from .model import UR5E_ACCELERATION_LIMIT, UR5E_JOINT_NAMES, JointLimits, RobotModel, UR5e, ur5e_urdf
 from .orientation import (MATCH_METHODS, NodeOrientations, fixed_orientation, match_times,
                           orientations_from_demonstration, slerp_quaternions)
-from .pipeline import Plan, plan, plan_demonstration
-from .timing import SAMPLE_RATE, JointTrajectory, TimeParameterizationError, time_parameterize
+from .approach import concatenate, joint_move
+from .guards import SingularityWarning
+from .jerk import DEFAULT_JERK_LIMIT, jerk_limited
+from .pipeline import TIMINGS, Plan, plan, plan_demonstration
+from .timing import MAX_SAMPLES, SAMPLE_RATE, JointTrajectory, TimeParameterizationError, time_parameterize
 
 __all__ = [
     "UR5e", "RobotModel", "JointLimits", "ur5e_urdf", "UR5E_JOINT_NAMES", "UR5E_ACCELERATION_LIMIT",
@@ -35,5 +43,6 @@ __all__ = [
     "solve_path", "IKResult", "IKError", "UnreachablePoseError",
     "time_parameterize", "JointTrajectory", "TimeParameterizationError", "SAMPLE_RATE",
     "check_trajectory", "TrajectoryReport", "TrajectoryCheckError", "polyline_distance",
-    "plan", "plan_demonstration", "Plan",
+    "plan", "plan_demonstration", "Plan", "TIMINGS",
+    "jerk_limited", "DEFAULT_JERK_LIMIT", "joint_move", "concatenate", "SingularityWarning", "MAX_SAMPLES",
 ]

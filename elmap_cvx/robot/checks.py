@@ -12,6 +12,10 @@
   q(t_i) at the waypoint times t_i by a second-order Taylor step from the sample before t_i
   (:meth:`JointTrajectory.state_at`). Without waypoint times (a trajectory read back from CSV) the
   nearest sampled tool position to each node is used instead.
+* jerk-limited trajectories (``traj.jerk_limit`` set): finite differences of the samples at their rate,
+  velocity diff(q)/dt, acceleration diff(qd)/dt and jerk diff(qdd)/dt, each within ``fd_tol`` = 1.02 of
+  its limit; the acceleration continuous, no step |qdd_{k+1} - qdd_k| above jerk_limit dt ``step_tol``
+  (1.05); and at rest at both ends (|qd|, |qdd| <= 1e-9 at the first and last sample)
 * path deviation: the largest distance of a sampled tool position from the node polyline [m]
   (reported; a failure only if ``path_tolerance`` is given: between nodes the arm follows a joint-space
   spline, not the straight segment).
@@ -52,6 +56,11 @@ class TrajectoryReport:
     nodes_at_waypoint_times: bool
     tolerances: dict = field(default_factory=dict)
     failures: tuple = ()
+    fd_velocity_ratio: float | None = None
+    fd_acceleration_ratio: float | None = None
+    fd_jerk_ratio: float | None = None
+    acceleration_step_ratio: float | None = None
+    end_speed: float | None = None
 
     @property
     def ok(self) -> bool:
@@ -67,6 +76,10 @@ class TrajectoryReport:
         parts = [f"velocity {self.velocity_ratio:.4f}x", f"acceleration {self.acceleration_ratio:.4f}x",
                  f"position outside limits {self.position_violation:.2g} rad",
                  f"sample step {self.sample_step_ratio:.4f}x of v_max dt"]
+        if self.fd_jerk_ratio is not None:
+            parts.append(f"finite differences: velocity {self.fd_velocity_ratio:.4f}x, acceleration "
+                         f"{self.fd_acceleration_ratio:.4f}x, jerk {self.fd_jerk_ratio:.4f}x, largest "
+                         f"acceleration step {self.acceleration_step_ratio:.4f}x of jerk_limit dt")
         if self.node_position_error is not None:
             parts.append(f"node position error {self.node_position_error * 1e3:.4f} mm")
         if self.node_orientation_error is not None:
@@ -99,10 +112,13 @@ def polyline_distance(points: np.ndarray, vertices: np.ndarray, chunk: int = 204
 def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray | None = None,
                      orientations: OrientationLike | None = None, *, ratio_tol: float = 1.01,
                      node_tolerance: float = 1e-3, orientation_tolerance: float = 1e-3,
-                     path_tolerance: float | None = None, raise_on_failure: bool = False) -> TrajectoryReport:
+                     path_tolerance: float | None = None, raise_on_failure: bool = False,
+                     fd_tol: float = 1.02, step_tol: float = 1.05,
+                     path_window: tuple | None = None) -> TrajectoryReport:
     """Check a sampled trajectory against the limits and (optionally) the task-space nodes (N, 3) [m]
     and their orientations; see the module docstring. ``raise_on_failure``: raise
-    :class:`TrajectoryCheckError` instead of returning a failed report."""
+    :class:`TrajectoryCheckError` instead of returning a failed report. path_window (t0, t1) [s]: measure the
+    path deviation on the samples in that window only (the path part of a trajectory with an approach)."""
     if not isinstance(traj, JointTrajectory):
         raise TypeError(f"traj must be a JointTrajectory, got {type(traj).__name__}")
     if traj.n_joints != model.n_joints:
@@ -130,6 +146,25 @@ def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray
         failures.append(f"a joint jumps {step_ratio:.3f}x the distance its velocity limit allows "
                         f"between two samples")
 
+    fd = [None] * 5
+    if traj.jerk_limit is not None and traj.n_samples > 1:
+        jmax = traj.jerk_limit
+        dt = np.diff(traj.t)[:, None]
+        dqd, dqdd = np.diff(traj.qd, axis=0), np.diff(traj.qdd, axis=0)
+        fd = [float((np.abs(np.diff(traj.q, axis=0)) / (vmax * dt)).max()),
+              float((np.abs(dqd) / (amax * dt)).max()), float((np.abs(dqdd) / (jmax * dt)).max()),
+              float((np.abs(dqdd) / (jmax * dt)).max()),
+              float(max(np.abs(traj.qd[[0, -1]]).max(), np.abs(traj.qdd[[0, -1]]).max()))]
+        for label, r in (("velocity", fd[0]), ("acceleration", fd[1]), ("jerk", fd[2])):
+            if r > fd_tol:
+                failures.append(f"finite-difference joint {label} reaches {r:.4f}x its limit (allowed {fd_tol}x)")
+        if fd[3] > step_tol:
+            k = int(np.unravel_index(np.argmax(np.abs(dqdd) / (jmax * dt)), dqdd.shape)[0])
+            failures.append(f"the acceleration steps by {fd[3]:.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s "
+                            f"(allowed {step_tol}x)")
+        if fd[4] > 1e-9:
+            failures.append(f"not at rest at the ends (|qd| or |qdd| = {fd[4]:.3g})")
+
     node_err = ori_err = deviation = None
     at_times = False
     if nodes is not None:
@@ -139,7 +174,9 @@ def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray
         if not np.isfinite(Y).all():
             raise ValueError("nodes contain NaN or inf")
         Rs, P = model.rotations_batch(traj.q)
-        deviation = float(polyline_distance(P, Y).max())
+        in_window = np.ones(traj.n_samples, dtype=bool) if path_window is None else (
+            (traj.t >= path_window[0] - 1e-12) & (traj.t <= path_window[1] + 1e-12))
+        deviation = float(polyline_distance(P[in_window], Y).max()) if in_window.any() else 0.0
         wt = traj.waypoint_times
         if wt is not None and wt.shape[0] == Y.shape[0]:
             at_times = True
@@ -172,7 +209,8 @@ def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray
     report = TrajectoryReport(v_ratio, a_ratio, pos_violation, step_ratio, node_err, ori_err, deviation,
                               at_times, dict(ratio_tol=ratio_tol, node_tolerance=node_tolerance,
                                              orientation_tolerance=orientation_tolerance,
-                                             path_tolerance=path_tolerance), tuple(failures))
+                                             path_tolerance=path_tolerance, fd_tol=fd_tol, step_tol=step_tol),
+                              tuple(failures), *fd)
     if raise_on_failure:
         report.raise_if_failed()
     return report

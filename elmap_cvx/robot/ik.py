@@ -44,6 +44,7 @@ if TYPE_CHECKING:  # a type-only back-reference: RobotModel.ik calls solve_path
 
 __all__ = ["IKError", "UnreachablePoseError", "IKResult", "solve_path"]
 
+_SINGULAR = 1e-2  # smallest singular value of the Jacobian below which an IK failure is blamed on a singularity
 _DAMPING_FADE = 1e-2  # error norm [m, rad] below which the damping fades as lambda^2 (|e| / 1e-2)^2
 
 
@@ -56,7 +57,9 @@ class IKError(ValueError):
 
 
 class UnreachablePoseError(IKError):
-    """The target of a node lies outside the arm's reach."""
+    """The target of a node lies outside the arm's reach; ``nodes``: all nodes out of reach (when known)."""
+
+    nodes: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -159,9 +162,13 @@ def solve_path(model: RobotModel, positions: np.ndarray, orientations: Orientati
     far = np.flatnonzero(dist > model.reach)
     if far.size:
         i = int(far[0])
-        raise UnreachablePoseError(
+        err = UnreachablePoseError(
             f"node {i}: target position {np.round(P[i], 4).tolist()} m is {dist[i]:.3f} m from the first "
-            f"joint, beyond the arm's reach of {model.reach:.3f} m ({far.size} node(s) out of reach)", i)
+            f"joint, beyond the arm's reach of {model.reach:.3f} m ({far.size} node(s) out of reach, "
+            f"nodes {int(far[0])}-{int(far[-1])})", i)
+        err.nodes = far.copy()  # every node out of reach (a via-point that pulled the path out is among them)
+        err.distances = dist[far].copy()
+        raise err
 
     n = model.n_joints
     damping2 = damping ** 2
@@ -223,8 +230,18 @@ def solve_path(model: RobotModel, positions: np.ndarray, orientations: Orientati
         if not converged:
             at_limit = [model.joint_names[j] for j in range(n)
                         if q[j] <= lower[j] + 1e-9 or q[j] >= upper[j] - 1e-9]
-            hint = (f"; joints at a position limit: {', '.join(at_limit)}" if at_limit else
-                    "; the pose may be outside the workspace or need another arm configuration")
+            model._root_pose(q)
+            J_end = model._root_jacobian_at_last_pose()
+            sv_min = float(np.linalg.svd(J_end if R_star is not None else J_end[:3], compute_uv=False)[-1])
+            if sv_min < _SINGULAR:
+                # near a singularity the joints it leaves free wander to their limits: say so first
+                hint = (f"; the arm is at a singularity there (smallest singular value of the tool Jacobian "
+                        f"{sv_min:.2g}; e.g. wrist_2 near 0 aligns wrist_1 and wrist_3)")
+                if at_limit:
+                    hint += f"; joints at a position limit: {', '.join(at_limit)}"
+            else:
+                hint = (f"; joints at a position limit: {', '.join(at_limit)}" if at_limit else
+                        "; the pose may be outside the workspace or need another arm configuration")
             ori = "" if R_star is None else f", orientation error {eo_norm:.3g} rad (tol {tol_orientation:g})"
             raise IKError(f"node {i}: IK did not reach the tolerance in {max_iter} iterations (position "
                           f"error {ep_norm:.3g} m (tol {tol_position:g}){ori}) for target "

@@ -22,27 +22,47 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..core.demonstration import Demonstration
+from .approach import concatenate, joint_move
 from .checks import TrajectoryReport, check_trajectory
-from .ik import IKResult, solve_path
+from .guards import (MAX_NODE_STEP, MIN_SINGULAR_VALUE, PATH_TOLERANCE, name_via_point, via_point_refs,
+                     warn_singular)
+from .ik import IKError, IKResult, solve_path
+from .jerk import jerk_limited
 from .model import RobotModel, UR5e
 from .orientation import (MATCH_METHODS, NodeOrientations, OrientationLike, as_rotation_matrices,
                           continuous_quaternions, orientations_from_demonstration)
-from .timing import SAMPLE_RATE, JointTrajectory, time_parameterize
+from .timing import (MAX_SAMPLES, SAMPLE_RATE, JointTrajectory, TimeParameterizationError, check_scale,
+                     time_parameterize)
 
-__all__ = ["Plan", "plan", "plan_demonstration"]
+__all__ = ["Plan", "plan", "plan_demonstration", "TIMINGS"]
+
+#: Timing laws of :func:`plan`.
+TIMINGS = ("toppra", "jerk-limited")
 
 
 @dataclass(frozen=True)
 class Plan:
-    """trajectory: the sampled joint trajectory; ik: per-node IK result (joint steps, errors);
-    nodes (N, 3) [m]; orientations: the node orientations used (None: position only);
-    report: the checks (None if not run)."""
+    """trajectory: the sampled joint trajectory (approach, path and retreat when asked for); ik: per-node
+    IK result (joint steps, errors); nodes (N, 3) [m]; orientations: the node orientations used (None:
+    position only); report: the checks (None if not run). timing: "toppra" or "jerk-limited";
+    toppra_duration: the time-optimal TOPP-RA duration of the path alone [s] (the reference);
+    path_start / path_end: when the path part starts and ends in ``trajectory`` [s];
+    approach_duration / retreat_duration [s] (0 without); singular_values (N,): the smallest singular
+    value of the tool Jacobian at every node; collisions: the collision report (None if not checked)."""
 
     trajectory: JointTrajectory
     ik: IKResult
     nodes: np.ndarray
     orientations: NodeOrientations | None
     report: TrajectoryReport | None
+    timing: str = "toppra"
+    toppra_duration: float | None = None
+    path_start: float = 0.0
+    path_end: float | None = None
+    approach_duration: float = 0.0
+    retreat_duration: float = 0.0
+    singular_values: np.ndarray | None = None
+    collisions: object = None
 
     @property
     def duration(self) -> float:
@@ -50,14 +70,28 @@ class Plan:
         return self.trajectory.duration
 
     @property
+    def path_duration(self) -> float:
+        """Duration of the path part alone [s] (without approach and retreat)."""
+        end = self.trajectory.duration if self.path_end is None else self.path_end
+        return end - self.path_start - (0.0 if self.path_end is not None else self.retreat_duration)
+
+    @property
     def max_joint_step(self) -> float:
         """Largest joint change between consecutive nodes [rad]."""
         return self.ik.max_joint_step
 
     def summary(self) -> str:
+        tr = self.trajectory
+        name = "TOPP-RA" if self.timing == "toppra" else "jerk-limited"
         lines = [self.ik.summary(),
-                 f"TOPP-RA: duration {self.trajectory.duration:.3f} s, {self.trajectory.n_samples} samples "
-                 f"at {1.0 / self.trajectory.sample_period:.0f} Hz"]
+                 f"{name}: duration {tr.duration:.3f} s, {tr.n_samples} samples at {1.0 / tr.sample_period:.0f} Hz"
+                 + (f"; path {self.path_duration:.3f} s vs TOPP-RA {self.toppra_duration:.3f} s "
+                    f"({self.path_duration / self.toppra_duration:.2f}x)"
+                    if self.timing != "toppra" and self.toppra_duration else "")
+                 + (f"; approach {self.approach_duration:.3f} s" if self.approach_duration else "")
+                 + (f"; retreat {self.retreat_duration:.3f} s" if self.retreat_duration else "")]
+        if self.collisions is not None:
+            lines.append("collisions: " + self.collisions.summary())
         if self.report is not None:
             lines.append("checks: " + self.report.summary())
         return "\n".join(lines)
@@ -78,18 +112,41 @@ def _nodes_of(nodes) -> np.ndarray:
 def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model: RobotModel | None = None, *,
          velocity_scale: float = 1.0, acceleration_scale: float = 1.0, start_at_rest: bool = True,
          end_at_rest: bool = True, sample_rate: float = SAMPLE_RATE, check: bool = True,
-         ik_options: dict | None = None, timing_options: dict | None = None) -> Plan:
-    """IK along the nodes, TOPP-RA, and the checks; a failed check raises
+         ik_options: dict | None = None, timing_options: dict | None = None, timing: str = "toppra",
+         jerk_limit=None, jerk_scale: float = 1.0, q_start: np.ndarray | None = None, retreat=None,
+         via_points=None, max_node_step: float | None = MAX_NODE_STEP,
+         path_tolerance: float | None = PATH_TOLERANCE, min_singular_value: float | None = MIN_SINGULAR_VALUE,
+         collision=None, max_samples: int = MAX_SAMPLES) -> Plan:
+    """IK along the nodes, time parameterisation, and the checks; a failed check raises
     :class:`~elmap_cvx.robot.checks.TrajectoryCheckError` (``check=False`` skips them).
 
     nodes (N, 3) [m] in the base frame (or a Reproduction); orientations: one for all nodes, one per
     node, or None (position-only IK); q_seed (n,) [rad]; model: default :class:`UR5e`. velocity_scale,
-    acceleration_scale, start_at_rest, end_at_rest, sample_rate [Hz]: see
+    acceleration_scale (0 < scale <= 1), start_at_rest, end_at_rest, sample_rate [Hz]: see
     :func:`~elmap_cvx.robot.timing.time_parameterize`; ik_options / timing_options: further keyword
-    arguments of :func:`~elmap_cvx.robot.ik.solve_path` / ``time_parameterize``.
+    arguments of :func:`~elmap_cvx.robot.ik.solve_path` / the timing function.
+
+    timing: ``"toppra"`` (time-optimal, piecewise-constant acceleration) or ``"jerk-limited"``
+    (:func:`~elmap_cvx.robot.jerk.jerk_limited`: continuous acceleration, jerk_limit [rad/s^3] times
+    jerk_scale, rest at both ends). q_start (n,): the robot's current joints; a joint-space approach move
+    from there to the path start is prepended (:mod:`~elmap_cvx.robot.approach`). retreat: joints to move
+    to after the path, or True for back to q_start. via_points: the ViaPoints (or (label, ViaPoint)
+    pairs) the nodes were fitted to, so that errors name them. Guards (on by default, None turns one off;
+    :mod:`~elmap_cvx.robot.guards`): max_node_step [rad] between consecutive nodes (a branch flip),
+    path_tolerance [m] of the sampled tool path from the node polyline, min_singular_value (a
+    :class:`~elmap_cvx.robot.guards.SingularityWarning` below it). collision: a
+    :class:`~elmap_cvx.robot.collision.CollisionChecker` (or an environment for one) to check every sample
+    against; a collision raises :class:`~elmap_cvx.robot.collision.CollisionError`. max_samples: cap on
+    the samples (a longer trajectory is an error before it is sampled).
     """
     Y = _nodes_of(nodes)
     model = UR5e() if model is None else model
+    if timing not in TIMINGS:
+        raise ValueError(f"timing must be one of {', '.join(TIMINGS)}, got {timing!r}")
+    for name, v in (("velocity_scale", velocity_scale), ("acceleration_scale", acceleration_scale),
+                    ("jerk_scale", jerk_scale)):
+        check_scale(name, v)
+    refs = via_point_refs(via_points, Y.shape[0])
     node_ori = None
     if orientations is not None:
         if isinstance(orientations, NodeOrientations):
@@ -99,25 +156,117 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
             node_ori = NodeOrientations(continuous_quaternions(Rotation.from_matrix(R).as_quat()))
         if len(node_ori) != Y.shape[0]:
             raise ValueError(f"{len(node_ori)} orientations for {Y.shape[0]} nodes")
-    ik = solve_path(model, Y, node_ori, q_seed, **(ik_options or {}))
-    traj = time_parameterize(ik.q, model, velocity_scale=velocity_scale, acceleration_scale=acceleration_scale,
-                             start_at_rest=start_at_rest, end_at_rest=end_at_rest, sample_rate=sample_rate,
-                             **(timing_options or {}))
+    ik_kw = dict(ik_options or {})
+    ik_kw.setdefault("max_node_step", max_node_step)
+    try:
+        ik = solve_path(model, Y, node_ori, q_seed, **ik_kw)
+    except IKError as exc:
+        ref = None
+        far = getattr(exc, "nodes", None)
+        if far is not None and refs:  # the via-point farthest out among the nodes out of reach
+            inside = [r for r in refs if r.node in set(int(k) for k in far)]
+            if inside:
+                ref = max(inside, key=lambda r: float(np.linalg.norm(np.asarray(r.position)
+                                                                     - model.first_joint_position())))
+        if ref is None:
+            ref = name_via_point(refs, exc.node, Y[exc.node] if 0 <= exc.node < Y.shape[0] else None)
+        if ref is None:
+            raise
+        err = type(exc)(f"{ref.describe()}: {exc}", exc.node)
+        err.via_point = ref
+        raise err from None
+    sv = warn_singular(model, ik.q, min_singular_value, refs) if min_singular_value is not None else None
+    t_kw = dict(timing_options or {})
+    common = dict(velocity_scale=velocity_scale, acceleration_scale=acceleration_scale, sample_rate=sample_rate,
+                  max_samples=max_samples)
+    if timing == "toppra":
+        path_traj = time_parameterize(ik.q, model, start_at_rest=start_at_rest, end_at_rest=end_at_rest,
+                                      **common, **t_kw)
+        reference = path_traj.duration
+        move_kw = dict(common)
+    else:
+        if not (start_at_rest and end_at_rest):
+            raise ValueError('timing="jerk-limited" plans rest-to-rest trajectories (start_at_rest and '
+                             'end_at_rest must be True)')
+        path_traj = jerk_limited(ik.q, model, jerk_limit=jerk_limit, jerk_scale=jerk_scale, **common, **t_kw)
+        reference = float(path_traj.info["toppra_duration"])
+        move_kw = dict(common, jerk_limit=jerk_limit, jerk_scale=jerk_scale)
+    parts = [path_traj]
+    approach = retreat_traj = None
+    if q_start is not None:
+        qs = model.check_q(q_start, "q_start")
+        if qs.shape != (model.n_joints,):
+            raise ValueError(f"q_start must have shape ({model.n_joints},), got {qs.shape}")
+        if not start_at_rest:
+            raise ValueError("an approach move needs start_at_rest=True")
+        _within_limits(model, qs, "q_start")
+        approach = joint_move(qs, ik.q[0], model, timing=timing, **move_kw)
+    if retreat is not None and retreat is not False:
+        if retreat is True:
+            if q_start is None:
+                raise ValueError("retreat=True moves back to q_start, and no q_start was given")
+            qr = np.array(q_start, dtype=float)
+        else:
+            qr = model.check_q(retreat, "retreat")
+        if qr.shape != (model.n_joints,):
+            raise ValueError(f"retreat must be True or have shape ({model.n_joints},), got {qr.shape}")
+        if not end_at_rest:
+            raise ValueError("a retreat move needs end_at_rest=True")
+        _within_limits(model, qr, "retreat")
+        retreat_traj = joint_move(ik.q[-1], qr, model, timing=timing, **move_kw)
+    traj, starts = concatenate([approach, path_traj, retreat_traj])
+    path_start = starts[1]
+    path_end = path_start + path_traj.duration
+    if traj.n_samples > max_samples:
+        raise TimeParameterizationError(f"the trajectory has {traj.n_samples} samples, more than max_samples = "
+                                        f"{max_samples}")
     report = None
     if check:
-        report = check_trajectory(traj, model, Y, node_ori, raise_on_failure=True)
-    return Plan(traj, ik, Y, node_ori, report)
+        report = check_trajectory(traj, model, Y, node_ori, path_tolerance=path_tolerance,
+                                  path_window=(path_start, path_start + path_traj.t[-1]))
+        if not report.ok:
+            hint = ""
+            if report.path_deviation is not None and path_tolerance is not None and \
+                    report.path_deviation > path_tolerance and refs:
+                hint = " (fitted to " + "; ".join(r.describe() for r in refs) + ")"
+            report.raise_if_failed() if not hint else _raise_with(report, hint)
+    collisions = None
+    if collision is not None:
+        from .collision import CollisionChecker
+
+        checker = collision if isinstance(collision, CollisionChecker) else CollisionChecker(model, collision)
+        collisions = checker.check_trajectory(traj, waypoint_times=traj.waypoint_times, via_points=refs,
+                                              raise_on_collision=True)
+    return Plan(traj, ik, Y, node_ori, report, timing, reference, path_start, path_end,
+                0.0 if approach is None else approach.duration,
+                0.0 if retreat_traj is None else retreat_traj.duration, sv, collisions)
+
+
+def _within_limits(model: RobotModel, q: np.ndarray, what: str) -> None:
+    outside = model.limits.violation(q)
+    if np.any(outside > 1e-12):
+        j = int(np.argmax(outside))
+        raise ValueError(f"{what}: joint {j} ({model.joint_names[j]}) = {q[j]:.6g} rad lies outside its limits "
+                         f"[{model.limits.lower[j]:.6g}, {model.limits.upper[j]:.6g}]")
+
+
+def _raise_with(report: TrajectoryReport, hint: str):
+    from .checks import TrajectoryCheckError
+
+    raise TrajectoryCheckError("trajectory check failed: " + "; ".join(report.failures) + hint)
 
 
 def plan_demonstration(nodes, demo: Demonstration, model: RobotModel | None = None, *,
                        orientation: str | OrientationLike | None = "monotone",
-                       q_seed: np.ndarray | None = None, **kwargs) -> Plan:
+                       q_seed: np.ndarray | None = None, q_start="demonstration", **kwargs) -> Plan:
     """:func:`plan` for nodes reproducing a UR5e demonstration (from :func:`elmap_cvx.datasets.ur5e`).
 
     orientation: ``"monotone"``, ``"nearest"`` or ``"phase"`` (recorded quaternions Slerp-ed at the
     matched times, see :mod:`elmap_cvx.robot.orientation`), a fixed orientation (quaternion xyzw,
     rotation matrix, ``Rotation``) or per-node orientations, or None (position-only IK).
     q_seed: default the demonstration's first recorded joint angles ``extras["joint_positions"][0]``.
+    q_start: the robot's current joints for the approach move: ``"demonstration"`` (default: the
+    recording's first joint sample, when it has one), joints (n,), or None (no approach).
     Other keyword arguments go to :func:`plan`.
     """
     Y = _nodes_of(nodes)
@@ -125,6 +274,11 @@ def plan_demonstration(nodes, demo: Demonstration, model: RobotModel | None = No
         if "joint_positions" not in demo.extras:
             raise ValueError(f"demonstration {demo.name!r} has no recorded joint_positions; give q_seed")
         q_seed = np.asarray(demo.extras["joint_positions"][0], dtype=float)
+    if isinstance(q_start, str):
+        if q_start != "demonstration":
+            raise ValueError(f'q_start must be "demonstration", joint angles or None, got {q_start!r}')
+        q_start = (np.asarray(demo.extras["joint_positions"][0], dtype=float)
+                   if "joint_positions" in demo.extras else None)
     if isinstance(orientation, str):
         if orientation not in MATCH_METHODS:
             raise ValueError(f"orientation {orientation!r}: expected one of {', '.join(MATCH_METHODS)}, an "
@@ -132,4 +286,4 @@ def plan_demonstration(nodes, demo: Demonstration, model: RobotModel | None = No
         ori = orientations_from_demonstration(Y, demo, orientation)
     else:
         ori = orientation  # None (position only), one orientation or one per node: plan() handles them
-    return plan(Y, ori, q_seed, model, **kwargs)
+    return plan(Y, ori, q_seed, model, q_start=q_start, **kwargs)

@@ -48,13 +48,19 @@ import numpy as np
 
 from .model import JointLimits, RobotModel
 
-__all__ = ["JointTrajectory", "TimeParameterizationError", "time_parameterize", "SAMPLE_RATE"]
+__all__ = ["JointTrajectory", "TimeParameterizationError", "time_parameterize", "SAMPLE_RATE", "MAX_SAMPLES",
+           "MAX_GRIDPOINTS", "check_scale", "duration_lower_bound"]
 
 PathLike = Union[str, Path]
 #: The UR controller's rate [Hz].
 SAMPLE_RATE = 500.0
 _MERGE_TOL = 1e-12
 _END_MARGIN = 1e-3  # not-at-rest ends: this fraction below the fastest path speed, against round-off
+#: Cap on the samples of one trajectory (30 min at 500 Hz; ~43 MB per (K, 6) array): a request needing
+#: more is refused with an error before anything that large is allocated.
+MAX_SAMPLES = 900_000
+#: Cap on TOPP-RA's grid while refining (each solve is linear in it).
+MAX_GRIDPOINTS = 200_000
 _RETRIES = 2  # a failed TOPP-RA solve is retried this often, each time on a grid twice as fine
 #: Spline knot spacing s_{i+1} - s_i = ||q_{i+1} - q_i||^alpha for each rule.
 KNOT_RULES = {"uniform": 0.0, "centripetal": 0.5, "chord": 1.0}
@@ -94,6 +100,8 @@ class JointTrajectory:
     velocity_limit: np.ndarray | None = None
     acceleration_limit: np.ndarray | None = None
     info: dict = field(default_factory=dict)
+    jerk_limit: np.ndarray | None = None
+    qddd: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = _readonly(self.t).reshape(-1)
@@ -125,9 +133,14 @@ class JointTrajectory:
             object.__setattr__(self, name, a)
         object.__setattr__(self, "joint_names", names)
         object.__setattr__(self, "duration", float(self.duration))
-        for name in ("waypoint_times", "velocity_limit", "acceleration_limit"):
+        for name in ("waypoint_times", "velocity_limit", "acceleration_limit", "jerk_limit"):
             v = getattr(self, name)
             object.__setattr__(self, name, None if v is None else _readonly(v).reshape(-1))
+        if self.qddd is not None:
+            j = _readonly(self.qddd)
+            if j.shape != arrays["q"].shape or not np.isfinite(j).all():
+                raise ValueError(f"JointTrajectory: qddd must be finite with shape {arrays['q'].shape}, got {j.shape}")
+            object.__setattr__(self, "qddd", j)
         object.__setattr__(self, "info", dict(self.info))
 
     @property
@@ -180,11 +193,12 @@ class JointTrajectory:
         return p
 
     def save_npz(self, path: PathLike) -> Path:
-        """NPZ with t, q, qd, qdd, duration, joint_names and (when known) waypoint_times and limits."""
+        """NPZ with t, q, qd, qdd, duration, joint_names and (when known) waypoint_times, the limits it was
+        planned under (velocity_limit, acceleration_limit, jerk_limit, per joint) and qddd."""
         p = Path(path)
         arrays = dict(t=self.t, q=self.q, qd=self.qd, qdd=self.qdd, duration=np.array(self.duration),
                       joint_names=np.array(self.joint_names))
-        for name in ("waypoint_times", "velocity_limit", "acceleration_limit"):
+        for name in ("waypoint_times", "velocity_limit", "acceleration_limit", "jerk_limit", "qddd"):
             v = getattr(self, name)
             if v is not None:
                 arrays[name] = v
@@ -204,7 +218,8 @@ class JointTrajectory:
                 missing = [k for k in ("t", "q", "qd", "qdd") if k not in z.files]
                 if missing:
                     raise ValueError(f"{p}: not a joint trajectory (missing {', '.join(missing)})")
-                opt = {k: z[k] for k in ("waypoint_times", "velocity_limit", "acceleration_limit") if k in z.files}
+                opt = {k: z[k] for k in ("waypoint_times", "velocity_limit", "acceleration_limit", "jerk_limit",
+                                         "qddd") if k in z.files}
                 names = tuple(z["joint_names"].tolist()) if "joint_names" in z.files else ()
                 duration = float(z["duration"]) if "duration" in z.files else float(z["t"][-1] - z["t"][0])
                 return cls(z["t"], z["q"], z["qd"], z["qdd"], duration, names, **opt)
@@ -248,6 +263,47 @@ def _grid(ss: np.ndarray, grid_step: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _fail(message: str) -> NoReturn:
     raise TimeParameterizationError(message)
+
+
+def check_scale(name: str, value) -> float:
+    """The one rule for every limit scale (API, CLI, task files): a number with 0 < scale <= 1."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(value) or not 0.0 < value <= 1.0:
+        raise TimeParameterizationError(f"{name} must be a number with 0 < {name} <= 1 (a fraction of the "
+                                        f"robot's limits), got {value!r}")
+    return float(value)
+
+
+def duration_lower_bound(Q: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> float:
+    """A lower bound [s] on the duration of any rest-to-rest motion through the waypoints Q (N, n):
+    joint j travels at least its total variation L_j, so T >= L_j / v_j and T >= 2 sqrt(L_j / a_j)
+    (from rest to rest |qd_j(t)| <= a_j min(t, T - t), which integrates to a_j T^2 / 4)."""
+    L = np.abs(np.diff(Q, axis=0)).sum(axis=0)
+    return float(max((L / velocity).max(), (2.0 * np.sqrt(L / acceleration)).max()))
+
+
+def check_samples(duration: float, sample_rate: float, max_samples: int, what: str = "the trajectory") -> int:
+    """K + 1 samples for a duration [s] at sample_rate [Hz]; more than ``max_samples`` is an error."""
+    K = int(math.ceil(duration / (1.0 / sample_rate) - 1e-9)) if math.isfinite(duration) and duration < 1e15 else max_samples + 1
+    if K + 1 > max_samples:
+        _fail(f"{what} would last {duration:.6g} s, {K + 1} samples at {sample_rate:g} Hz, more than "
+              f"max_samples = {max_samples}: raise the velocity/acceleration scales or max_samples")
+    return K
+
+
+def joint_spline(Q: np.ndarray, knots: str):
+    """The cubic path q(s) through the waypoints (repeats within 1e-12 rad merged): (spline, knot
+    parameters ss of the kept waypoints, keep mask (N,))."""
+    import toppra as ta
+
+    step = np.linalg.norm(np.diff(Q, axis=0), axis=1)
+    keep = np.concatenate([[True], step > _MERGE_TOL])
+    Qk = Q[keep]
+    if Qk.shape[0] < 2:
+        _fail(f"all {Q.shape[0]} waypoints are the same configuration: the path has no length")
+    chord = np.linalg.norm(np.diff(Qk, axis=0), axis=1)
+    ss = np.concatenate([[0.0], np.cumsum(chord ** KNOT_RULES[knots])])
+    return ta.SplineInterpolator(ss, Qk), ss, keep
 
 
 def _solve(algo, constraints, path, grid, wp_grid, kept_index, scaled: JointLimits,
@@ -364,12 +420,19 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
                       start_at_rest: bool = True, end_at_rest: bool = True,
                       sample_rate: float = SAMPLE_RATE, knots: str = "centripetal",
                       grid_points: int = 100, refine_tol: float = 0.005, max_refinements: int = 8,
-                      joint_names: Sequence[str] | None = None) -> JointTrajectory:
+                      joint_names: Sequence[str] | None = None, max_samples: int = MAX_SAMPLES,
+                      max_gridpoints: int = MAX_GRIDPOINTS, path_speed_limit=None) -> JointTrajectory:
     """Fastest trajectory through joint waypoints (N, n) [rad] within the joint limits (TOPP-RA).
 
     limits: a :class:`RobotModel` (its limits and joint names) or :class:`JointLimits`.
-    velocity_scale, acceleration_scale: factors (> 0) on the velocity [rad/s] and acceleration
-    [rad/s^2] limits. start_at_rest / end_at_rest: zero velocity at the ends; otherwise the path ends
+    velocity_scale, acceleration_scale: factors 0 < scale <= 1 on the velocity [rad/s] and acceleration
+    [rad/s^2] limits (:func:`check_scale`). max_samples: cap on the samples; a path whose duration lower
+    bound (:func:`duration_lower_bound`) or TOPP-RA duration needs more is refused before sampling.
+    max_gridpoints: cap on the refined TOPP-RA grid (refinement stops there and the profile is slowed
+    uniformly instead). path_speed_limit: optional function of the path parameter s (array) giving an upper
+    bound on the path speed ds/dt there (used by :func:`~elmap_cvx.robot.jerk.jerk_limited` to slow down
+    where the spline's third derivative is large); enforced at the grid points through the joint with
+    the largest |q'(s)|. start_at_rest / end_at_rest: zero velocity at the ends; otherwise the path ends
     at the fastest path speed reachable from the start, and starts at the fastest speed from which that
     end can still be met (both 0.1 % below, against round-off). sample_rate [Hz]. knots: spline
     knot rule ("centripetal", "chord", "uniform"). grid_points: initial TOPP-RA grid resolution;
@@ -377,7 +440,6 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
     docstring. Raises :class:`TimeParameterizationError` (a ValueError) saying why when there is no
     parameterisation (infeasible scale, waypoint outside the position limits, TOPP-RA failure).
     """
-    import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
@@ -398,10 +460,10 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
     for name, v in (("sample_rate", sample_rate), ("grid_points", grid_points), ("refine_tol", refine_tol)):
         if not (isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be positive, got {v!r}")
-    try:
-        scaled = lim.scaled(velocity_scale, acceleration_scale)
-    except ValueError as exc:
-        raise TimeParameterizationError(f"infeasible limits: {exc}") from None
+    if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) or max_samples < 2:
+        raise ValueError(f"max_samples must be an integer >= 2, got {max_samples!r}")
+    scaled = lim.scaled(check_scale("velocity_scale", velocity_scale),
+                        check_scale("acceleration_scale", acceleration_scale))
     outside = lim.violation(Q)
     if np.any(outside > 1e-9):
         i, j = (int(v) for v in np.unravel_index(np.argmax(outside), outside.shape))
@@ -411,18 +473,25 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
               f"waypoint(s) outside)")
 
     # merge repeated waypoints; kept_index maps every input waypoint to the kept one it merged into
-    step = np.linalg.norm(np.diff(Q, axis=0), axis=1)
-    keep = np.concatenate([[True], step > _MERGE_TOL])
+    path, ss, keep = joint_spline(Q, knots)
     kept_index = np.cumsum(keep) - 1
-    Qk = Q[keep]
-    if Qk.shape[0] < 2:
-        _fail(f"all {Q.shape[0]} waypoints are the same configuration: the path has no length")
-    chord = np.linalg.norm(np.diff(Qk, axis=0), axis=1)
-    ss = np.concatenate([[0.0], np.cumsum(chord ** KNOT_RULES[knots])])
+    if start_at_rest and end_at_rest:
+        check_samples(duration_lower_bound(Q, scaled.velocity, scaled.acceleration), sample_rate, max_samples,
+                      "at these limits, the trajectory")
     grid, wp_grid = _grid(ss, ss[-1] / grid_points)
-
-    path = ta.SplineInterpolator(ss, Qk)
     pc_vel = constraint.JointVelocityConstraint(scaled.velocity)
+    if path_speed_limit is not None:
+        vel = scaled.velocity
+
+        def vlim(s_: float) -> np.ndarray:
+            d = np.abs(path(np.array([s_]), 1)[0])
+            cap = float(np.asarray(path_speed_limit(np.array([s_])), dtype=float).reshape(-1)[0])
+            out = vel.copy()
+            j = int(np.argmax(d))
+            out[j] = min(out[j], max(d[j] * cap, 1e-9))
+            return np.column_stack([-out, out])
+
+        pc_vel = constraint.JointVelocityConstraintVarying(vlim)
     pc_acc = constraint.JointAccelerationConstraint(
         scaled.acceleration, discretization_scheme=constraint.DiscretizationType.Interpolation)
 
@@ -440,7 +509,7 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
             continue
         ts, us = _const_accel_times(gs, sd)
         pieces, worst = _refinement(path, gs, sd, us, scaled, refine_tol)
-        if not (pieces > 1).any() or refinements >= max_refinements:
+        if not (pieces > 1).any() or refinements >= max_refinements or gs.size + int((pieces - 1).sum()) > max_gridpoints:
             break
         grid, wp_grid = _split(gs, wp_grid, pieces)
         refinements += 1
@@ -453,7 +522,7 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
     T = float(ts[-1])
 
     dt = 1.0 / float(sample_rate)
-    K = int(math.ceil(T / dt - 1e-9))
+    K = check_samples(T, float(sample_rate), max_samples)
     t_samples = np.arange(K + 1) * dt
     te = np.minimum(t_samples, T)
     idx = np.clip(np.searchsorted(ts, te, side="right") - 1, 0, len(us) - 1)

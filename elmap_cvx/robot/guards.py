@@ -1,0 +1,104 @@
+"""Guards that are on by default in :func:`~elmap_cvx.robot.pipeline.plan`, and errors that name the
+via-point the user gave rather than an internal node.
+
+* largest joint step between consecutive nodes (:data:`MAX_NODE_STEP` = 0.5 rad): a branch flip (elbow,
+  wrist) between two nodes moves a joint by ~pi; on the four UR5e recordings fitted with N = 100 the
+  largest step is 0.05-0.12 rad.
+* FK of the sampled trajectory within :data:`PATH_TOLERANCE` = 10 mm of the node polyline (the four
+  recordings: 0.3-1.5 mm; between nodes the arm follows a joint-space spline, not the straight segment).
+* manipulability: the smallest singular value of the 6 x n tool Jacobian at each node; below
+  :data:`MIN_SINGULAR_VALUE` = 0.02 a :class:`SingularityWarning` names the node (the recordings: >= 0.09).
+  Near a singularity small tool motions need large joint motions, the timing slows right down and
+  IK accuracy drops; a wrist singularity (wrist_2 near 0) is the common one on the UR5e.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+__all__ = ["MAX_NODE_STEP", "PATH_TOLERANCE", "MIN_SINGULAR_VALUE", "SingularityWarning", "ViaPointRef",
+           "via_point_refs", "name_via_point", "manipulability"]
+
+MAX_NODE_STEP = 0.5           # [rad]
+PATH_TOLERANCE = 10e-3        # [m]
+MIN_SINGULAR_VALUE = 0.02     # [m/rad, rad/rad] smallest singular value of the tool Jacobian
+_NEAR_NODES = 3               # a failure within this many nodes of a via-point's node is blamed on it
+
+
+class SingularityWarning(UserWarning):
+    """The path passes close to a kinematic singularity (names the node)."""
+
+
+@dataclass(frozen=True)
+class ViaPointRef:
+    """A via-point as the user gave it: its index in their list, position (3,) [m] and node."""
+
+    index: int
+    position: tuple
+    node: int
+    label: str = ""
+
+    def describe(self) -> str:
+        name = self.label or f"via-point {self.index}"
+        return f"{name} at {[round(float(v), 4) for v in self.position]} m (node {self.node})"
+
+
+def via_point_refs(via_points, n_nodes: int) -> list[ViaPointRef]:
+    """ViaPointRefs from ViaPoint objects (``constraints.ViaPoint``), (label, ViaPoint) pairs, or refs."""
+    refs = []
+    for i, v in enumerate(via_points or ()):
+        if isinstance(v, ViaPointRef):
+            refs.append(v)
+            continue
+        label = ""
+        if isinstance(v, tuple) and len(v) == 2 and isinstance(v[0], str):
+            label, v = v
+        if not hasattr(v, "node_index") or not hasattr(v, "position"):
+            raise TypeError(f"via_points[{i}]: expected a ViaPoint, got {type(v).__name__}")
+        pos = np.asarray(v.position, dtype=float).reshape(-1)
+        refs.append(ViaPointRef(i, tuple(pos.tolist()), int(v.node_index(n_nodes)), label))
+    return refs
+
+
+def name_via_point(refs: Sequence[ViaPointRef], node: int, target=None) -> ViaPointRef | None:
+    """The via-point behind a failure at ``node``: the one on that node, else the nearest one within
+    3 nodes, else one whose position is within 5 cm of the failing target (3,) [m]; None if none is."""
+    if not refs or node is None or node < 0:
+        return None
+    exact = [r for r in refs if r.node == node]
+    if exact:
+        return exact[0]
+    near = sorted(refs, key=lambda r: abs(r.node - node))
+    if abs(near[0].node - node) <= _NEAR_NODES:
+        return near[0]
+    if target is not None:
+        t = np.asarray(target, dtype=float).reshape(-1)
+        d = [float(np.linalg.norm(np.asarray(r.position) - t)) for r in refs]
+        k = int(np.argmin(d))
+        if d[k] <= 0.05:
+            return refs[k]
+    return None
+
+
+def manipulability(model, Q: np.ndarray) -> np.ndarray:
+    """Smallest singular value of the tool Jacobian at each configuration Q (N, n)."""
+    Q = np.asarray(Q, dtype=float).reshape(-1, model.n_joints)
+    return np.array([np.linalg.svd(model.jacobian(q), compute_uv=False)[-1] for q in Q])
+
+
+def warn_singular(model, Q: np.ndarray, threshold: float, refs: Sequence[ViaPointRef] = ()) -> np.ndarray:
+    """Warn (:class:`SingularityWarning`) when a node's smallest singular value is below threshold."""
+    sv = manipulability(model, Q)
+    low = np.flatnonzero(sv < threshold)
+    if low.size:
+        i = int(low[np.argmin(sv[low])])
+        ref = name_via_point(refs, i)
+        via = f" (near {ref.describe()})" if ref else ""
+        warnings.warn(f"node {i}{via}: the tool Jacobian's smallest singular value is {sv[i]:.3g} "
+                      f"(< {threshold:g}): close to a singularity ({low.size} node(s) below); joint speeds "
+                      f"grow and the timing slows down there", SingularityWarning, stacklevel=3)
+    return sv
