@@ -66,17 +66,34 @@ def test_lasa_columns_hard_column_meets_via_points():
     lr = load_script("lasa_reproductions")
     for shape in ("Angle", "Worm"):
         r = lr.fit_shape_columns(shape)
-        assert len(r.fits) == 4 and len(r.frechet) == 4 and len(lr.ALL_COLUMNS) == 4
-        hard = r.fits[3]
-        assert hard.solver == "kkt" and hard.elastic_map is not None
+        assert len(r.fits) == 5 and len(r.frechet) == 5 and len(lr.ALL_COLUMNS) == 5
+        for hard in r.fits[3:]:
+            assert hard.solver == "kkt" and hard.elastic_map is not None
+            for c in r.hard_constraints:
+                assert np.linalg.norm(hard.nodes[c.node_index(hard.n_nodes)] - c.position) <= 1e-9
+        assert r.fits[3].elastic_map.lam[0] == 1e-5 and r.fits[4].elastic_map.lam[0] == 0.1
         assert len(r.hard_constraints) == 3 and not any(c.soft for c in r.hard_constraints)
-        for c in r.hard_constraints:
-            assert np.linalg.norm(hard.nodes[c.node_index(hard.n_nodes)] - c.position) <= 1e-9
         assert r.hard_residual <= 1e-9
         assert r.soft_residual > r.hard_residual  # the paper's soft points miss a little
         assert all(np.isfinite(f) and f > 0 for f in r.frechet)
-        # columns 2-4 fit all 7 demos, column 1 only the first
+        # columns 2-5 fit all 7 demos, column 1 only the first
         assert r.fits[0].data.shape[0] == 1000 and r.fits[3].data.shape[0] == 7000
+
+
+def test_authors_constraints_move_two_points_outward():
+    from elmap_cvx import datasets
+    from elmap_cvx.paper.lasa_figure import authors_constraints
+
+    demos = datasets.lasa("Angle")
+    cons = authors_constraints(demos, 100)
+    X = np.stack([d.positions for d in demos])  # (7, 1000, 2); G[i*7 + k] = X[k, i]; M / 2 = 3500 -> X[0, 500]
+    np.testing.assert_allclose(cons[0].position, 1.3 * X[0, 0])
+    np.testing.assert_allclose(cons[1].position, 1.3 * X[0, 500])
+    np.testing.assert_allclose(cons[2].position, X[6, 999])
+    assert [c.node for c in cons] == [0, 50, 99] and all(c.soft for c in cons)
+    # the scaled points lie off every demonstration (LASA ends at the origin: x 1.3 is 30 % outward)
+    for c in cons[:2]:
+        assert np.min(np.linalg.norm(X.reshape(-1, 2) - c.position, axis=1)) > 1.0
 
 
 # ------------------------------------------------------------------------------------------------ N sweep
@@ -111,7 +128,9 @@ def test_default_literal_n_is_spread_and_bounded():
 def test_lasa_reproductions_main_writes_its_files(tmp_path):
     load_script("lasa_reproductions").main(["--shapes", "Angle", "--out", str(tmp_path), "--quiet"])
     md = (tmp_path / "lasa_reproductions.md").read_text()
-    assert (tmp_path / "lasa_reproductions.png").stat().st_size > 0
+    for ext in ("png", "pdf"):
+        assert (tmp_path / f"lasa_reproductions_1.{ext}").stat().st_size > 0
+    assert (tmp_path / "timings" / "lasa_reproductions.json").exists()
     assert "python experiments/lasa_reproductions.py --shapes Angle" in md and "| Angle |" in md
 
 

@@ -1,9 +1,12 @@
 """The paper's Fig. 6 on the 26 LASA shapes: one demo, all 7 demos, 7 demos with constraints.
 
 Settings as stated in Sec. V-A: N = 100, lambda = 0.1, mu = 0.01, curvature weights, distance-based
-initialisation. The constrained column pins the start of the first demonstration, the mean end point
-of the demonstrations and the first demonstration's mid-point (phase 0.5) as soft via-points, the way
-the paper inserts them; its achieved residuals are listed in the Markdown table written beside the figure.
+initialisation. The constrained column uses the authors' constraints (paper_facts.md, "What the
+authors' scripts did"): with G the interleaved data (G[i m + k] = X^k[i], M = m T points), the first
+point G[0] times 1.3 on node 0, the middle point G[M/2] times 1.3 on node N/2, and the last point
+G[M-1] as is on node N-1. LASA shapes end at the origin, so "times 1.3" moves the first two points 30 %
+outward, off the demonstrations: the map must deform to reach them. They are soft via-points, inserted
+the way the paper inserts them; the residuals are listed in the Markdown table written beside the figure.
 
 With soft via-points the total weight b is dominated by the inserted points (each weighs (M + n) d), so
 the demonstrations' share of U_Y collapses and lambda = 0.1, mu = 0.01 pull the map into straight lines
@@ -25,10 +28,11 @@ from .. import datasets
 from ..constraints import ViaPoint
 from ..core.em import Reproduction, fit
 from ..plotting import _pyplot, draw_reproduction
+from .figures import save_figure
 
 PAPER_SETTINGS = dict(n_nodes=100, lam=0.1, mu=0.01, weights="curvature", init="distance")
 SOFT_CONSTRAINT_SETTINGS = dict(lam=1e-5, mu=1e-5)
-COLUMNS = ("1 demonstration", "7 demonstrations", "7 demos + soft via-points\n(lambda = mu = 1e-5)")
+COLUMNS = ("1 demonstration", "7 demonstrations", "7 demos + soft via-points\n(authors', λ = μ = 1e-5)")
 
 
 @dataclass
@@ -39,8 +43,27 @@ class ShapeFits:
     fits: tuple[Reproduction, Reproduction, Reproduction]
 
 
+#: the authors' outward scaling of the first and middle constraint points (about the origin)
+AUTHORS_SCALE = 1.3
+
+
+def authors_constraints(demos: Sequence, n_nodes: int = 100, scale: float = AUTHORS_SCALE,
+                        soft: bool = True) -> list[ViaPoint]:
+    """The authors' Fig. 6 via-points: G[0] x scale on node 0, G[M/2] x scale on node N/2, G[M-1] on node N-1.
+
+    G interleaves the (equal-length) demonstrations: G[i m + k] = X^k[i]; scaling is about the origin.
+    """
+    X = np.stack([d.positions for d in demos])  # (m, T, d)
+    m, T = X.shape[:2]
+    mid = (m * T) // 2
+    g_mid = X[mid % m, mid // m]
+    return [ViaPoint(scale * X[0, 0], node=0, soft=soft), ViaPoint(scale * g_mid, node=n_nodes // 2, soft=soft),
+            ViaPoint(np.array(X[m - 1, T - 1]), node=n_nodes - 1, soft=soft)]
+
+
 def lasa_constraints(demos: Sequence, soft: bool = True) -> list[ViaPoint]:
-    """Initial, final and mid via-points for a LASA shape (see the module docstring)."""
+    """Via-points on the demonstrations (start of demo 1, its mid-point at phase 0.5, the mean end point):
+    the earlier, non-deforming variant, kept for comparison."""
     first = demos[0].positions
     end = np.mean([d.positions[-1] for d in demos], axis=0)
     return [ViaPoint(first[0], node=0, soft=soft), ViaPoint(first[len(first) // 2], phase=0.5, soft=soft),
@@ -51,7 +74,7 @@ def fit_shape(shape: str, **settings) -> ShapeFits:
     """The three fits of Fig. 6 for one LASA shape."""
     opts = {**PAPER_SETTINGS, **settings}
     demos = datasets.lasa(shape)
-    cons = lasa_constraints(demos)
+    cons = authors_constraints(demos, opts["n_nodes"])
     constrained = {**opts, **SOFT_CONSTRAINT_SETTINGS, **settings}
     fits = (fit(demos[0], **opts), fit(demos, **opts), fit(demos, constraints=cons, **constrained))
     return ShapeFits(shape, demos, cons, fits)
@@ -83,11 +106,11 @@ def make_figure(out_dir: str | Path = "paper_figures", shapes: Sequence[str] | N
                               COLUMNS[j] if row == 0 else "")
             if j == 0:
                 ax.set_ylabel(r.shape, fontsize=9)
-    fig.suptitle(f"Elastic maps on LASA (N=100, lambda=0.1, mu=0.01, curvature weights, distance init)\n"
-                 f"made by `{command}`", fontsize=10)
+    fig.suptitle("Elastic maps on LASA (N=100, λ=0.1, μ=0.01 unless stated, curvature weights, distance init)",
+                 fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.6 / rows / 2.0))
     png = out / "lasa_fig6.png"
-    fig.savefig(png, dpi=70)
+    save_figure(fig, png, ("png",), command=command, title="Fig. 6: elastic maps on LASA")
     plt.close(fig)
 
     lines = ["# LASA reproductions (paper Fig. 6)", "", f"Made by `{command}` in {elapsed:.1f} s.", "",
