@@ -14,6 +14,7 @@ Steps, one module each:
 * :mod:`~elmap_cvx.robot.approach`: the joint-space approach / retreat move and joining trajectories.
 * :mod:`~elmap_cvx.robot.guards`: joint step between nodes, path tolerance, singularity warning, errors
   naming the via-point.
+* :mod:`~elmap_cvx.robot.collision`: self-collision and table/box checks (Pinocchio geometry + coal).
 * :mod:`~elmap_cvx.robot.checks`: limits, sample jumps, finite-difference jerk and FK-vs-nodes checks.
 * :mod:`~elmap_cvx.robot.pipeline`: :func:`plan` / :func:`plan_demonstration`, all of the above.
 
