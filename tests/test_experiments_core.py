@@ -175,3 +175,20 @@ def test_rail_experiment_default_data_is_the_shared_folder(shared_data):
     from elmap_cvx.paper.rail_experiment import DEFAULT_DATA
 
     assert DEFAULT_DATA.resolve() == (shared_data / "rail").resolve()
+
+
+# ------------------------------------------------------------------------------------------------ pressing
+
+
+def test_pressing_authors_via_points_are_the_lowered_samples(shared_data):
+    import elmap_cvx as em
+
+    pr = load_script("pressing_ur5e")
+    demo = em.datasets.ur5e(shared_data / "ur5e" / "pressing.h5")[0]
+    vias = pr.authors_via_points(demo, 100)
+    assert [v.node for v in vias] == [33, 66] and all(v.soft for v in vias)
+    for v, sample in zip(vias, (1580, 3060)):
+        np.testing.assert_allclose(v.position, demo.positions[sample] - [0.0, 0.0, 0.005])
+    rep = em.fit(demo, constraints=vias, n_nodes=100, **pr.AUTHORS_SETTINGS, **pr.COMMON)
+    err = pr.via_errors(rep, vias)
+    assert err["node"] < 1e-6  # the authors' tiny lambda, mu make the soft points nearly exact (1e-5 mm)
