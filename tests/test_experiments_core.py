@@ -148,7 +148,22 @@ def test_rail_generalization_main_writes_its_files(tmp_path, shared_data):
     md = (tmp_path / "rail_generalization.md").read_text()
     assert (tmp_path / "rail_generalization.png").stat().st_size > 0
     assert "python experiments/rail_generalization.py" in md and "--scenarios reaching:3" in md
-    assert md.count("| reaching, object B, start region 1 |") == 2
+    assert md.count("| reaching, object B, start region 1 |") == 5  # 2 starts, the authors' check, 2 variant rows
+    assert "authors' own EM" in md and "Variant (ours, labelled)" in md
+    assert (tmp_path / "rail_generalization.pdf").stat().st_size > 0
+
+
+def test_rail_matches_the_authors_em_and_the_variant_follows_the_demos(shared_data):
+    """paper_facts / the authors' 2022 EM on reaching slot 3, users 1-5: unconstrained path 2.12 x the mean demo,
+    soft map a straight segment; the variant's settings bring the path back to the demos' length."""
+    res = rx.run_scenario(rx.Scenario("reaching", 3), shared_data / "rail", kinds=("shifted",), variant=True)
+    assert res.free_length_ratio == pytest.approx(2.122, abs=0.005)
+    g = res.run("shifted")
+    assert rx.distance_from_segment(g.soft.nodes, g.start, g.end) < 1e-4  # collapsed: within 0.1 mm of a line
+    assert res.variant_settings["length_ratio"] <= rx.VARIANT_MAX_RATIO
+    assert res.variant_settings["mu"] == pytest.approx(rx.VARIANT_MU_RATIO * res.variant_settings["lam"])
+    kind, hard, _, _, ratio = res.variant_runs[0]
+    assert kind == "shifted" and hard.max_constraint_error <= 1e-9 and ratio < g.hard_length_ratio
 
 
 # ------------------------------------------------------------------------------------ reproduce_all report

@@ -29,7 +29,15 @@ Two per scenario, each imposed as a constraint on node 0 together with the demon
 Each new start is fitted twice with the paper's settings (N = 100, lambda = 0.01, mu = 0.1, distance
 initialisation, curvature weights): with hard constraints (``solver="kkt"``: node 0 and node N-1
 pinned exactly at every M-step) and with the paper's soft constraints (heavy data points of weight
-(M + n) d). :func:`run_scenario` returns the numbers; nothing here draws or prints.
+(M + n) d). Without constraints (``free``) the same settings show how far the map winds between the
+demonstrations.
+
+A labelled variant (``variant=True``): settings that follow the demonstrations instead of the paper's
+statement. :func:`follow_demos_settings` takes the smallest lambda of a grid (mu = 10 lambda, the paper's
+ratio for this experiment) whose unconstrained map is at most ``max_ratio`` (1.1) times as long as the
+mean demonstration, i.e. follows the bundle instead of winding between its members; the new starts are
+then fitted again with hard constraints at those settings. :func:`run_scenario` returns the numbers;
+nothing here draws or prints.
 """
 
 from __future__ import annotations
@@ -57,6 +65,10 @@ START_KINDS = ("shifted", "held-out")
 #: Largest spread [m] of the demonstrated end points allowed in one scenario (a guard against mixing
 #: object positions; the users' end points of one slot agree within 3 cm).
 MAX_END_SPREAD = 0.06
+#: lambda grid of the "settings follow the demos" variant (mu = VARIANT_MU_RATIO x lambda)
+VARIANT_LAMBDAS = (0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0)
+VARIANT_MU_RATIO = 10.0
+VARIANT_MAX_RATIO = 1.1
 
 
 @dataclass(frozen=True)
@@ -143,6 +155,10 @@ class ScenarioResult:
     held_out: Demonstration
     mean_demo: np.ndarray
     runs: list = field(default_factory=list)
+    free: Reproduction | None = None
+    free_length_ratio: float = float("nan")
+    variant_settings: dict = field(default_factory=dict)
+    variant_runs: list = field(default_factory=list)
 
     def run(self, kind: str) -> Generalisation:
         for r in self.runs:
@@ -206,19 +222,52 @@ def reproduce(demos: Sequence[Demonstration], start: np.ndarray, end: np.ndarray
     return hard, soft
 
 
+def length_ratio(nodes: np.ndarray, mean_demo: np.ndarray) -> float:
+    """Path length of ``nodes`` over that of the mean demonstration (above 1: the map winds)."""
+    return metrics.path_length(nodes) / metrics.path_length(mean_demo)
+
+
+def distance_from_segment(nodes: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Largest distance [m] of the nodes from the straight line through a and b (0: a collapsed map)."""
+    u = (b - a) / np.linalg.norm(b - a)
+    rel = nodes - a
+    return float(np.linalg.norm(rel - np.outer(rel @ u, u), axis=1).max())
+
+
+def follow_demos_settings(demos: Sequence[Demonstration], lambdas: Sequence[float] = VARIANT_LAMBDAS,
+                          mu_ratio: float = VARIANT_MU_RATIO, max_ratio: float = VARIANT_MAX_RATIO,
+                          **settings) -> dict:
+    """The smallest lambda of ``lambdas`` (mu = mu_ratio lambda) whose unconstrained map is at most
+    ``max_ratio`` times as long as the mean demonstration (the last one if none is); adds "length_ratio"."""
+    opts = {**PAPER_SETTINGS, **settings}
+    mean_demo = np.mean([d.positions for d in demos], axis=0)
+    chosen = {}
+    for lam in lambdas:
+        rep = fit(demos, **{**opts, "lam": float(lam), "mu": float(mu_ratio * lam)})
+        chosen = {**opts, "lam": float(lam), "mu": float(mu_ratio * lam),
+                  "length_ratio": length_ratio(rep.nodes, mean_demo)}
+        if chosen["length_ratio"] <= max_ratio:
+            break
+    return chosen
+
+
 def _data_share(rep: Reproduction, n_soft: int) -> float:
     w = rep.weights
     return float(w[: len(w) - n_soft].sum() / w.sum())
 
 
 def run_scenario(scenario: Scenario, root: str | Path = DEFAULT_DATA, shift: float = SHIFT,
-                 kinds: Sequence[str] = START_KINDS, **settings) -> ScenarioResult:
-    """Fit the scenario from each kind of new start (see the module docstring); returns the numbers."""
+                 kinds: Sequence[str] = START_KINDS, variant: bool = False, **settings) -> ScenarioResult:
+    """Fit the scenario from each kind of new start (see the module docstring); returns the numbers.
+    ``variant``: also the hard fits at :func:`follow_demos_settings` (in ``variant_runs``)."""
     demos, held_out = load_scenario(scenario, root)
     mean_demo = np.mean([d.positions for d in demos], axis=0)
     mean_start = mean_demo[0]
     end = demonstrated_end(demos)
     result = ScenarioResult(scenario, demos, held_out, mean_demo)
+    result.free = fit(demos, **{**PAPER_SETTINGS, **settings})
+    result.free_length_ratio = length_ratio(result.free.nodes, mean_demo)
+    starts = {}
     for kind in kinds:
         if kind == "shifted":
             start = shifted_start(demos, shift)
@@ -228,6 +277,7 @@ def run_scenario(scenario: Scenario, root: str | Path = DEFAULT_DATA, shift: flo
             how = f"start of held-out user {scenario.held_out_user}'s demo of the same slot"
         else:
             raise ValueError(f"kind must be one of {START_KINDS}, got {kind!r}")
+        starts[kind] = start
         hard, soft = reproduce(demos, start, end, **settings)
         result.runs.append(Generalisation(
             kind=kind, how=how, start=start, end=end,
@@ -241,4 +291,13 @@ def run_scenario(scenario: Scenario, root: str | Path = DEFAULT_DATA, shift: flo
             frechet_hard_held_out=metrics.frechet(held_out.positions, hard.nodes),
             soft_data_share=_data_share(soft, 2),
             hard_length_ratio=metrics.path_length(hard.nodes) / metrics.path_length(mean_demo)))
+    if variant:
+        chosen = follow_demos_settings(demos, **settings)
+        result.variant_settings = chosen
+        opts = {k: v for k, v in chosen.items() if k != "length_ratio"}
+        for kind, start in starts.items():
+            hard = fit(demos, constraints=constraints_for(start, end, soft=False), solver="kkt", **opts)
+            result.variant_runs.append((kind, hard, metrics.frechet(mean_demo, hard.nodes),
+                                        metrics.frechet(held_out.positions, hard.nodes),
+                                        length_ratio(hard.nodes, mean_demo)))
     return result
