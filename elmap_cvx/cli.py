@@ -50,10 +50,39 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--solver", default=None, help="M-step solver (default: kkt, or closed-form without via-points)")
     x.add_argument("--orientation", default="monotone", choices=["monotone", "nearest", "phase", "position-only"],
                    help="orientations: recorded quaternions Slerp-ed at matched times, or position-only IK")
-    x.add_argument("--velocity-scale", type=float, default=1.0, help="fraction of the joint velocity limits")
-    x.add_argument("--acceleration-scale", type=float, default=1.0, help="fraction of the acceleration limits")
+    x.add_argument("--velocity-scale", type=float, default=1.0,
+                   help="fraction 0 < s <= 1 of the joint velocity limits (default 1)")
+    x.add_argument("--acceleration-scale", type=float, default=1.0,
+                   help="fraction 0 < s <= 1 of the acceleration limits (default 1)")
+    x.add_argument("--timing", default="jerk-limited", choices=["jerk-limited", "toppra"],
+                   help="jerk-limited (continuous acceleration, default) or toppra (time-optimal, acceleration jumps)")
+    x.add_argument("--jerk-limit", type=float, default=None,
+                   help="joint jerk limit [rad/s^3] (default 50: UR publishes none)")
+    x.add_argument("--jerk-scale", type=float, default=1.0, help="fraction 0 < s <= 1 of the jerk limit")
+    x.add_argument("--from-joints", default=None, metavar="Q1,...,Q6",
+                   help="the robot's current joints [rad]: an approach move from there starts the trajectory "
+                        "(default: the recording's first joint sample; 'none': no approach)")
+    x.add_argument("--retreat", action="store_true", help="end with a move back to the --from-joints joints")
+    x.add_argument("--table-z", type=float, default=None,
+                   help="table plane height [m] in the base frame for the collision check (default -0.05)")
+    x.add_argument("--no-table", action="store_true", help="no table plane in the collision check")
+    x.add_argument("--obstacle", action="append", default=[], metavar="X0,Y0,Z0,X1,Y1,Z1",
+                   help="an axis-aligned box obstacle, lower and upper corner [m] (repeatable)")
+    x.add_argument("--no-collision-check", action="store_true", help="skip the collision check")
+    x.add_argument("--tool-length", type=float, default=0.0,
+                   help="a tool (cylinder, radius 4 cm) this long [m] along tool0 z in the collision check")
+    x.add_argument("--max-node-step", type=float, default=0.5,
+                   help="largest joint change between consecutive nodes [rad] before it is a branch flip (default 0.5)")
+    x.add_argument("--path-tolerance", type=float, default=0.01,
+                   help="largest distance [m] of the tool from the node polyline (default 0.01)")
+    x.add_argument("--tcp", default=None, metavar="X,Y,Z,RX,RY,RZ",
+                   help="tool centre point for set_tcp in a .script export [m, rad]")
+    x.add_argument("--payload", type=float, default=None, help="payload [kg] for set_payload in a .script export")
     x.add_argument("--urdf", default=None, help="a robot URDF instead of the built-in UR5e (frames base, tool0)")
-    x.add_argument("--out", default="trajectory.csv", help="trajectory file, .csv or .npz (default trajectory.csv)")
+    x.add_argument("--out", default="trajectory.csv",
+                   help="trajectory file; the extension picks the format: .csv, .npz (with the limits), .script "
+                        "(URScript: movej + servoj at 500 Hz), .yaml (ROS 2 JointTrajectory), .mcap (the same as "
+                        "an MCAP bag) (default trajectory.csv)")
     x.add_argument("--plot", default=None, help="figure of the path and q, qd, qdd against the limits (.png)")
 
     r = sub.add_parser("run", help="run a task file (fit, optional IK + TOPP-RA) and write its outputs")
@@ -119,31 +148,92 @@ def _parse_point(text: str) -> list[float]:
     return values
 
 
+def _floats(text: str, n: int, what: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.replace(";", ",").split(",")]
+    except ValueError:
+        raise ValueError(f"{what} must be {n} comma-separated numbers, got {text!r}") from None
+    if len(values) != n:
+        raise ValueError(f"{what} must have {n} numbers, got {len(values)} in {text!r}")
+    return values
+
+
 def _cmd_execute(args: argparse.Namespace) -> int:
     from . import robot
     from .core.keypoints import press_points, via_points_at_positions
+    from .robot.collision import DEFAULT_TABLE_Z, Environment, ObstacleBox
+    from .robot.export import EXPORT_FORMATS, save_trajectory
     from .robot.plotting import save_plan_figure
+    from .robot.timing import check_scale
 
+    for name in ("velocity_scale", "acceleration_scale", "jerk_scale"):
+        check_scale("--" + name.replace("_", "-"), getattr(args, name))
+    suffix = Path(args.out).suffix.lower()
+    if suffix not in EXPORT_FORMATS:
+        raise ValueError(f"--out {args.out}: unknown extension {suffix!r}; use one of {', '.join(EXPORT_FORMATS)}")
+    export_options = {}
+    if args.tcp is not None or args.payload is not None:
+        if suffix != ".script":
+            raise ValueError("--tcp and --payload go into a URScript export: use --out FILE.script")
+        if args.tcp is not None:
+            export_options["tcp"] = _floats(args.tcp, 6, "--tcp")
+        if args.payload is not None:
+            export_options["payload"] = args.payload
     demo = datasets.ur5e(args.input)[0]
-    points = [_parse_point(v) for v in args.via]
+    labelled: list[tuple[str, list[float]]] = []
+    for k, v in enumerate(args.via):
+        labelled.append((f"--via {k} ({v})", _parse_point(v)))
     if args.via_file:
         arr = np.loadtxt(args.via_file, delimiter=",", ndmin=2)
         if arr.shape[1] != 3:
             raise ValueError(f"--via-file {args.via_file}: expected 3 columns x,y,z, got {arr.shape[1]}")
-        points += arr.tolist()
+        labelled += [(f"--via-file row {k}", row) for k, row in enumerate(arr.tolist())]
     if args.presses:
-        points += demo.positions[press_points(demo)].tolist()
-    vias = via_points_at_positions(demo, np.array(points).reshape(-1, 3), args.nodes, with_ends=not args.no_ends)
+        labelled += [(f"press {k}", p) for k, p in enumerate(demo.positions[press_points(demo)].tolist())]
+    points = np.array([p for _, p in labelled], dtype=float).reshape(-1, 3)
+    vias = via_points_at_positions(demo, points, args.nodes, with_ends=not args.no_ends)
+    labels = [name for name, _ in labelled]
+    if not args.no_ends:
+        labels = ["start of the recording"] + labels + ["end of the recording"]
     solver = args.solver or ("kkt" if vias else "closed-form")
     rep = fit(demo, n_nodes=args.nodes, lam=args.lam, mu=args.mu, constraints=vias, solver=solver)
     print(f"fit: {rep.iterations} EM iterations ({rep.stop_reason}), {len(vias)} via-points, "
           f"max via-point error {rep.max_constraint_error:.2e} m")
     model = robot.RobotModel.from_urdf(args.urdf) if args.urdf else None
+    if args.from_joints is None:
+        q_start = "demonstration"
+    elif args.from_joints.strip().lower() == "none":
+        q_start = None
+    else:
+        n = 6 if model is None else model.n_joints
+        q_start = np.array(_floats(args.from_joints, n, "--from-joints"))
+    if args.retreat and q_start is None:
+        raise ValueError("--retreat moves back to --from-joints; it cannot be 'none'")
+    collision = None
+    if not args.no_collision_check:
+        if args.no_table and args.table_z is not None:
+            raise ValueError("--no-table and --table-z exclude each other")
+        boxes = []
+        for k, text in enumerate(args.obstacle):
+            v = _floats(text, 6, f"--obstacle {k}")
+            boxes.append(ObstacleBox(v[:3], v[3:], f"obstacle {k}"))
+        table = None if args.no_table else (DEFAULT_TABLE_Z if args.table_z is None else args.table_z)
+        collision = Environment(table, tuple(boxes))
+        if model is not None or args.tool_length:
+            from .robot.collision import CollisionChecker
+
+            collision = CollisionChecker(model or robot.UR5e(), collision, tool_length=args.tool_length)
+    elif args.obstacle or args.table_z is not None:
+        raise ValueError("--obstacle/--table-z need the collision check (remove --no-collision-check)")
     plan = robot.plan_demonstration(rep, demo, model,
                                     orientation=None if args.orientation == "position-only" else args.orientation,
-                                    velocity_scale=args.velocity_scale, acceleration_scale=args.acceleration_scale)
+                                    velocity_scale=args.velocity_scale, acceleration_scale=args.acceleration_scale,
+                                    timing=args.timing, jerk_limit=args.jerk_limit, jerk_scale=args.jerk_scale,
+                                    q_start=q_start, retreat=True if args.retreat else None,
+                                    via_points=list(zip(labels, vias)), max_node_step=args.max_node_step,
+                                    path_tolerance=args.path_tolerance, collision=collision)
     print(plan.summary())
-    path = plan.trajectory.save(args.out)
+    path = save_trajectory(plan.trajectory, args.out, **export_options)
     print(f"trajectory written to {path}")
     if args.plot:
         save_plan_figure(args.plot, plan, demo.positions, vias, f"{args.input}: {plan.trajectory.duration:.2f} s")

@@ -1,0 +1,70 @@
+"""`elmap-cvx execute`: exports by extension, approach from --from-joints, collisions, guards, scales."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from elmap_cvx import datasets
+from elmap_cvx.cli import main
+from elmap_cvx.robot import JointTrajectory
+from elmap_cvx.robot.export import read_mcap, read_urscript
+
+
+@pytest.fixture(scope="module")
+def pushing(shared_data):
+    return shared_data / "ur5e" / "pushing_2.h5"
+
+
+def test_execute_writes_a_urscript_with_the_approach(pushing, tmp_path, capsys):
+    out = tmp_path / "p.script"
+    home = "0.0,-1.57,1.57,-1.57,-1.57,0.0"
+    assert main(["execute", str(pushing), "--out", str(out), "--from-joints", home, "--retreat",
+                 "--tcp", "0,0,0.1,0,0,0", "--payload", "0.5"]) == 0
+    text = capsys.readouterr().out
+    assert "jerk-limited: duration" in text and "vs TOPP-RA" in text and "approach" in text and "retreat" in text
+    t, q = read_urscript(out.read_text())
+    np.testing.assert_allclose(q[0], [0.0, -1.57, 1.57, -1.57, -1.57, 0.0], atol=1e-10)
+    np.testing.assert_allclose(q[-1], q[0], atol=1e-10)
+    # a servoj stream within the limits: finite differences of the parsed samples
+    dt = 0.002
+    v = np.abs(np.diff(q, axis=0)) / dt
+    a = np.abs(np.diff(q, 2, axis=0)) / dt ** 2
+    assert v.max() <= np.pi * 1.02 and a.max() <= 5.0 * 1.02
+    assert "set_tcp(p[" in out.read_text() and "set_payload(" in out.read_text()
+
+
+def test_execute_default_approach_starts_at_the_recorded_joints(pushing, tmp_path):
+    out = tmp_path / "p.npz"
+    assert main(["execute", str(pushing), "--out", str(out)]) == 0
+    traj = JointTrajectory.load(out)
+    demo = datasets.ur5e(pushing)[0]
+    np.testing.assert_allclose(traj.q[0], demo.extras["joint_positions"][0], atol=1e-12)
+    np.testing.assert_allclose(traj.jerk_limit, 50.0)
+    np.testing.assert_allclose(traj.velocity_limit, np.pi)
+
+
+def test_execute_mcap_and_toppra(pushing, tmp_path):
+    out = tmp_path / "p.mcap"
+    assert main(["execute", str(pushing), "--out", str(out), "--timing", "toppra", "--from-joints", "none"]) == 0
+    back = read_mcap(out)
+    assert back.n_joints == 6 and back.duration > 1.0
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--velocity-scale", "1.5"], "--velocity-scale must be a number with 0 < --velocity-scale <= 1"),
+    (["--acceleration-scale", "0"], "--acceleration-scale must be a number"),
+    (["--jerk-scale", "2"], "--jerk-scale must be"),
+    (["--out", "x.txt"], "unknown extension '.txt'"),
+    (["--tcp", "0,0,0.1,0,0,0"], "--tcp and --payload go into a URScript export"),
+    (["--from-joints", "0,0,0"], "--from-joints must have 6 numbers"),
+    (["--via", "0.0,-0.6,-0.25"], r"collision at t = .* caused by --via 0 \(0.0,-0.6,-0.25\) at \[0.0, -0.6, -0.25\] m"),
+    (["--via", "0.0,-1.3,0.3"], r"--via 0 \(0.0,-1.3,0.3\) at \[0.0, -1.3, 0.3\] m \(node \d+\): node \d+: target"),
+])
+def test_execute_errors_name_their_cause(pushing, tmp_path, capsys, argv, message):
+    import re
+    if "--out" not in argv:
+        argv = argv + ["--out", str(tmp_path / "t.csv")]
+    assert main(["execute", str(pushing)] + argv) == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err), err
+    assert not (tmp_path / "t.csv").exists()
