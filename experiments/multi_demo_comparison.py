@@ -9,8 +9,9 @@ distance init, curvature weights), GMM/GMR (10 components), CorrDMP (15 states) 
 functions), the baselines taken at N = 100 instants equally spaced in time. Fréchet, angular
 dissimilarity and total jerk of each reproduction against each demonstration; each metric divided by its
 maximum over all 4 x 3 (method, demonstration) pairs, then averaged over the demonstrations (the Table I
-rule). Writes ``table3.md`` and ``multi_demo_comparison.png`` (a few seconds). The computations are in
-:mod:`elmap_cvx.paper.comparisons`.
+rule). Also a labelled sensitivity study over lambda, mu and the baselines' main settings
+(:mod:`elmap_cvx.paper.sensitivity`). Writes ``table3.md``, ``multi_demo_comparison.{pdf,png}`` and
+``timings/multi_demo_comparison.json``. The computations are in :mod:`elmap_cvx.paper.comparisons`.
 """
 
 from __future__ import annotations
@@ -25,13 +26,16 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from elmap_cvx.paper import comparisons as cmp
+from elmap_cvx.paper import provenance, timings
+from elmap_cvx.paper.figures import DEFAULT_FORMATS, check_formats, save_figure, style
+from elmap_cvx.paper.sensitivity import table3_sensitivity
 from elmap_cvx.plotting import _pyplot
 
 UR5E = Path(__file__).resolve().parents[2] / "shared" / "data" / "ur5e"
 FILES = ("pushing_1.h5", "pushing_2.h5", "pushing_3.h5")
 COLOURS = {"elastic map": "tab:red", "gmr": "tab:green", "corrdmp": "tab:purple", "promp": "tab:orange"}
-SENSITIVITY = ((0.01, 0.1), (0.01, 0.01), (0.01, 0.001), (0.1, 0.01), (0.001, 0.1))
-SAMPLING_TEXT = {"time": "at N instants equally spaced in time (their natural output)",
+SAMPLING_TEXT = {"native": "at their native output (the demonstrations' 1000 time steps)",
+                 "time": "at N instants equally spaced in time (their natural output)",
                  "arclength": "at the demonstrations' T time steps, resampled to N points equally spaced in arc length"}
 
 
@@ -39,33 +43,71 @@ def _command() -> str:
     return "python experiments/multi_demo_comparison.py" + "".join(" " + shlex.quote(a) for a in sys.argv[1:])
 
 
-def plot_table3(t: cmp.Table3, path: Path, command: str) -> None:
+def plot_table3(t: cmp.Table3, stem: Path, command: str, formats=DEFAULT_FORMATS) -> None:
     plt = _pyplot()
-    fig = plt.figure(figsize=(13, 10))
+    fig = plt.figure(figsize=(7.2, 7.0))
     for k, method in enumerate(cmp.TABLE3_METHODS):
         ax = fig.add_subplot(2, 2, k + 1, projection="3d")
         for j, d in enumerate(t.demos):
             ax.plot(*d.positions.T, color="0.6", lw=1.0, label="demonstrations" if j == 0 else None)
-            ax.scatter(*d.positions[0], color="0.4", s=12)
+            ax.scatter(*d.positions[0], color="0.4", s=10)
         Y = t.curves[method]
-        ax.plot(*Y.T, color=COLOURS[method], lw=2.0, label=cmp.TABLE3_LABELS[method])
-        ax.scatter(*Y[0], color=COLOURS[method], marker="o", s=25)
-        ax.scatter(*Y[-1], color=COLOURS[method], marker="s", s=25)
+        ax.plot(*Y.T, color=COLOURS[method], lw=1.8, label=cmp.TABLE3_LABELS[method])
+        ax.scatter(*Y[0], color=COLOURS[method], marker="o", s=20, label="start")
+        ax.scatter(*Y[-1], color=COLOURS[method], marker="s", s=20, label="end")
         cells = ", ".join(f"{cmp.METRIC_LABELS[m]} {t.cells[i, k]:.2f}" for i, m in enumerate(cmp.METRICS))
-        ax.set_title(f"{cmp.TABLE3_LABELS[method]} ({cells})", fontsize=9)
+        ax.set_title(f"{cmp.TABLE3_LABELS[method]}\n{cells}", fontsize=8)
         ax.set_xlabel("x [m]", fontsize=7)
         ax.set_ylabel("y [m]", fontsize=7)
         ax.set_zlabel("z [m]", fontsize=7)
         ax.tick_params(labelsize=6)
         ax.view_init(elev=25, azim=-60)
-        ax.legend(fontsize=7, loc="upper left")
-    s = t.settings
-    fig.suptitle(f"Fig. 12: three UR5e pushing demonstrations (grey, dots = starts) and each method's reproduction "
-                 f"(circle = start, square = end); elastic map N={s['n_nodes']}, lambda={s['lam']:g}, mu={s['mu']:g}\n"
-                 f"made by `{command}`", fontsize=9)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
-    fig.savefig(path, dpi=100)
+        ax.legend(fontsize=6.5, loc="upper left")
+    fig.tight_layout()
+    save_figure(fig, stem, formats, command=command, title="Fig. 12 / Table III: four LfD methods on three UR5e pushes")
     plt.close(fig)
+
+
+def sensitivity_markdown(sens) -> list[str]:
+    """The labelled sensitivity table and the combination closest to the published one."""
+    names = sens.settings["parameter_names"]
+
+    def label(m: str, v) -> str:
+        return f"lambda = {v[0]:g}, mu = {v[1]:g}" if m == "elastic map" else f"{names[m]} = {v}"
+
+    def cells(c: np.ndarray) -> str:
+        return " | ".join(" / ".join(f"{x:.2f}" for x in c[i]) for i in range(3))
+
+    base = sens.default()
+    base_cells = sens.cells(base)
+    lines = ["## Sensitivity (labelled: not part of the reproduction)", "",
+             "Each method's main setting varied one at a time from our defaults (elastic map lambda = "
+             f"{base['elastic map'][0]:g}, mu = {base['elastic map'][1]:g}; GMM/GMR {base['gmr']} components; CorrDMP "
+             f"{base['corrdmp']} states; ProMP {base['promp']} basis functions), cells renormalised each time; last "
+             "column: largest |cell - published|.", "",
+             "| varied | setting | Fréchet (EM / GMR / CorrDMP / ProMP) | Angular | Jerk | max diff |",
+             "|---|---|---|---|---|---|",
+             f"| (defaults) | - | {cells(base_cells)} | {np.abs(base_cells - cmp.PUBLISHED_TABLE3).max():.2f} |"]
+    for m, v, c in sens.one_at_a_time():
+        lines.append(f"| {cmp.TABLE3_LABELS[m]} | {label(m, v)} | {cells(c)} | "
+                     f"{np.abs(c - cmp.PUBLISHED_TABLE3).max():.2f} |")
+    best, best_cells, best_diff = sens.closest()
+    n = sum(1 for _ in sens.combinations())
+    lines += ["", f"**Tuned to the paper (labelled; not our default)**: of all {n} combinations of the grid, the one "
+              "closest to the published table (smallest largest difference) is "
+              + "; ".join(f"{cmp.TABLE3_LABELS[m]} {label(m, best[m])}" for m in cmp.TABLE3_METHODS)
+              + f". It still differs from the published cells by up to {best_diff:.2f} (defaults: "
+              f"{np.abs(base_cells - cmp.PUBLISHED_TABLE3).max():.2f}):", "",
+              "| Metric | " + " | ".join(cmp.TABLE3_LABELS[m] for m in cmp.TABLE3_METHODS) + " |", "|---|---|---|---|---|"]
+    for i, m in enumerate(cmp.METRICS):
+        lines.append(f"| {cmp.METRIC_LABELS[m]} | " + " | ".join(f"{best_cells[i, k]:.2f} ({cmp.PUBLISHED_TABLE3[i, k]:.2f})"
+                                                                 for k in range(4)) + " |")
+    diff = np.abs(best_cells - cmp.PUBLISHED_TABLE3)
+    i, k = np.unravel_index(int(np.argmax(diff)), diff.shape)
+    lines += ["", f"The remaining largest gap is {cmp.METRIC_LABELS[cmp.METRICS[i]]} / {cmp.TABLE3_LABELS[cmp.TABLE3_METHODS[k]]} "
+              f"({best_cells[i, k]:.2f} vs {cmp.PUBLISHED_TABLE3[i, k]:.2f}): no setting of this grid reaches the "
+              "published cells, so the published table used settings or implementations outside it.", ""]
+    return lines
 
 
 def _row_max_markdown(cells: np.ndarray) -> str:
@@ -104,8 +146,10 @@ def main() -> None:
     ap.add_argument("--sampling", default="time", choices=list(cmp.SAMPLINGS),
                     help="baselines at N instants equally spaced in time, or resampled to N points equally spaced "
                          "in arc length (the other one is reported as a check)")
+    ap.add_argument("--format", default=",".join(DEFAULT_FORMATS), help="figure formats, e.g. pdf,png,svg")
     ap.add_argument("--out", default="paper_figures")
     args = ap.parse_args()
+    formats = check_formats(args.format)
     command = _command()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -113,26 +157,36 @@ def main() -> None:
     params = {"gmr": {"n_components": args.gmr_components}, "corrdmp": {"n_states": args.corrdmp_states},
               "promp": {"n_weights_per_dim": args.promp_basis}}
     common = dict(n_samples=args.samples, n_nodes=args.nodes, baseline_params=params)
-    other = [x for x in cmp.SAMPLINGS if x != args.sampling][0]
-    t_start = time.perf_counter()
+    other = "arclength" if args.sampling != "arclength" else "time"
+    seconds = {}
     with threadpool_limits(limits=1):
+        t0 = time.perf_counter()
         t = cmp.table3(paths, lam=args.lam, mu=args.mu, normalisation=args.normalisation, sampling=args.sampling,
                        progress=True, **common)
+        seconds["Table III"] = time.perf_counter() - t0
         t_other = cmp.table3(paths, lam=args.lam, mu=args.mu, normalisation=args.normalisation, sampling=other,
                              **common)
-        sens = [(lam, mu, cmp.table3(paths, lam=lam, mu=mu, normalisation=args.normalisation,
-                                     sampling=args.sampling, **common)) for lam, mu in SENSITIVITY
-                if not (np.isclose(lam, args.lam) and np.isclose(mu, args.mu))]
-    elapsed = time.perf_counter() - t_start
-    plot_table3(t, out / "multi_demo_comparison.png", command)
+        t0 = time.perf_counter()
+        sens = table3_sensitivity(paths, n_samples=args.samples, n_nodes=args.nodes, normalisation=args.normalisation,
+                                  sampling=args.sampling, progress=True)
+        seconds["sensitivity"] = time.perf_counter() - t0
+    seconds.update({f"fit + reproduce {cmp.TABLE3_LABELS[m]}": v for m, v in t.fit_seconds.items()})
+    style()
+    plot_table3(t, out / "multi_demo_comparison", command, formats)
 
     raw_lengths = [int(n) for n in _raw_lengths(paths)]
     s = t.settings
     alt = cmp.normalise_table3(t.raw, "row-max" if args.normalisation == "per-demo" else "per-demo")
     diff = t.difference()
     text = ["# Table III and Fig. 12: elastic maps vs GMM/GMR, CorrDMP, ProMP on three UR5e pushes", "",
-            f"Made by `{command}` in {elapsed:.1f} s (BLAS pinned to one thread; this includes the extra tables "
-            "below). The same command wrote `multi_demo_comparison.png` (Fig. 12 style).", "",
+            f"Made by `{command}` (BLAS pinned to one thread; times in `timings/multi_demo_comparison.json`). The "
+            "same command wrote `multi_demo_comparison.pdf/.png` (Fig. 12 style).", "",
+            "## Provenance", "",
+            "- The three recordings are the paper's: `pushing_1..3.h5` in `../shared/data/ur5e` are byte-identical "
+            "to the three files behind Table III in the authors' repository (paper_facts.md).",
+            "- Not published: the script that made the table, lambda and mu, the baselines' implementations and "
+            "hyper-parameters, how their reproductions were sampled. Everything below that is not the data is "
+            "therefore our choice, stated as such; the sensitivity study shows how much the cells move with it.", "",
             "## Settings", "",
             f"- Demonstrations: {', '.join(f'`{p.name}`' for p in paths)} (first `demoN` group of each, 3-D tool "
             f"positions in metres, {' / '.join(map(str, raw_lengths))} samples), resampled linearly in normalised time "
@@ -160,25 +214,18 @@ def main() -> None:
             f"With the other normalisation ({'row-max' if t.normalisation == 'per-demo' else 'per-demo'}):", "",
             _row_max_markdown(alt), "",
             f"With the baselines taken {SAMPLING_TEXT[other]} (`--sampling {other}`):", "", t_other.markdown(), "",
-            "Per metric: " + "; ".join(_orderings(t_other.cells)) + ".", "",
-            "Elastic-map lambda, mu (the baselines unchanged; cells renormalised each time):", "",
-            "| lambda, mu | " + " | ".join(f"{cmp.METRIC_LABELS[m]} (EM / GMR / CorrDMP / ProMP)" for m in cmp.METRICS)
-            + " |", "|---|---|---|---|",
-            f"| {s['lam']:g}, {s['mu']:g} (default) | "
-            + " | ".join(" / ".join(f"{v:.2f}" for v in t.cells[i]) for i in range(3)) + " |"]
-    for lam, mu, ts in sens:
-        text.append(f"| {lam:g}, {mu:g} | " + " | ".join(" / ".join(f"{v:.2f}" for v in ts.cells[i])
-                                                       for i in range(3)) + " |")
-    text += ["", "Fit and reproduction time per method [s]: "
-             + ", ".join(f"{cmp.TABLE3_LABELS[m]} {v:.2f}" for m, v in t.fit_seconds.items()) + ".", "",
-             "## Where ours differ from the published numbers, and why", "",
+            "Per metric: " + "; ".join(_orderings(t_other.cells)) + ".", ""]
+    text += sensitivity_markdown(sens)
+    text += ["## Where ours differ from the published numbers, and why", "",
              f"Largest |ours - published| over the 12 cells: {np.abs(diff).max():.2f}.", "",
-             "- We cannot tell whether these three recordings are the ones behind the published table (the paper's "
-             "demonstrations were not published with it), the paper states neither lambda, mu nor the baselines' "
+             "- The data are the paper's, but the paper states neither lambda, mu nor the baselines' "
              "hyper-parameters for this experiment, and our CorrDMP is our own reading of Calinon et al. 2010. "
-             "Cells can therefore only be expected to agree in pattern.",
+             "The cells can be expected to agree in pattern; the sensitivity study above shows how far any "
+             "setting of the grid gets.",
              *why_lines(t, t_other), ""]
+    text.append(provenance.markdown(command))
     (out / "table3.md").write_text("\n".join(text))
+    timings.write(out, "multi_demo_comparison", seconds, command)
     print("\n".join(text))
 
 

@@ -254,3 +254,22 @@ def test_scripts_have_help(script):
                          text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": ""}, timeout=60)
     assert res.returncode == 0, res.stderr
     assert "--out" in res.stdout and "--sampling" in res.stdout
+
+
+# ------------------------------------------------------------------------------------------------
+# Table III sensitivity
+
+
+def test_table3_sensitivity_combines_settings_without_refitting(pushing_paths, table3):
+    from elmap_cvx.paper.sensitivity import table3_sensitivity
+
+    sens = table3_sensitivity(pushing_paths, em_grid=((0.01, 0.1), (0.1, 0.01)),
+                              baseline_grid={"gmr": ("n_components", (10,)), "corrdmp": ("n_states", (15, 25)),
+                                             "promp": ("n_weights_per_dim", (20,))})
+    # the default combination reproduces Table III exactly
+    np.testing.assert_allclose(sens.cells(sens.default()), table3.cells, atol=1e-12)
+    assert sum(1 for _ in sens.combinations()) == 4
+    best, cells, diff = sens.closest()
+    assert diff == pytest.approx(np.abs(cells - cmp.PUBLISHED_TABLE3).max())
+    assert diff <= np.abs(table3.cells - cmp.PUBLISHED_TABLE3).max() + 1e-12
+    assert len(sens.one_at_a_time()) == 2
