@@ -73,19 +73,54 @@ def _fit(task: Task, checked: CheckedTask) -> Reproduction:
 
 def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
     from .. import robot as robot_pkg
+    from ..robot.collision import CollisionChecker, CollisionError, Environment, ObstacleBox
 
     spec = task.robot
+    ref = checked.reference
+    if spec.from_joints == "none":
+        q_start = None
+    elif spec.from_joints == "demonstration":
+        q_start = (np.asarray(ref.extras["joint_positions"][0], dtype=float)
+                   if "joint_positions" in ref.extras else None)
+    else:
+        q_start = np.array(spec.from_joints, dtype=float)
+        if q_start.shape != (checked.model.n_joints,):
+            raise TaskError("robot.from_joints", f"has {q_start.size} entries but the model has "
+                                                 f"{checked.model.n_joints} joints")
+    collision = None
+    auto = spec.collision_check is None
+    if auto and not isinstance(checked.model, robot_pkg.UR5e) and "<collision" not in checked.model.urdf:
+        pass  # a URDF without collision geometry: nothing to check unless asked for (then it is an error)
+    elif spec.collision_check is not False:
+        try:
+            env = Environment(spec.table_z, tuple(ObstacleBox(lo, hi, name) for lo, hi, name in spec.obstacles))
+            collision = CollisionChecker(checked.model, env, tool_length=spec.tool_length)
+        except ValueError as exc:
+            raise TaskError("robot.collision_check", str(exc)) from None
+    vias = [(k, obj) for obj, k in zip(checked.constraints, checked.constraint_keys)
+            if isinstance(obj, ViaPoint) and not obj.soft]
+    jerk = (np.array(spec.jerk_limit, dtype=float) if isinstance(spec.jerk_limit, tuple) else spec.jerk_limit)
     try:
-        return robot_pkg.plan_demonstration(rep, checked.reference, checked.model, orientation=checked.orientation,
-                                            q_seed=checked.q_seed, velocity_scale=spec.velocity_scale,
-                                            acceleration_scale=spec.acceleration_scale, check=spec.check)
+        return robot_pkg.plan_demonstration(
+            rep, ref, checked.model, orientation=checked.orientation, q_seed=checked.q_seed,
+            velocity_scale=spec.velocity_scale, acceleration_scale=spec.acceleration_scale, check=spec.check,
+            timing=spec.timing, jerk_limit=jerk, jerk_scale=spec.jerk_scale, q_start=q_start,
+            retreat=True if spec.retreat else None, via_points=vias, max_node_step=spec.max_node_step,
+            path_tolerance=spec.path_tolerance, collision=collision)
     except robot_pkg.UnreachablePoseError as exc:
         key = "robot"
-        for obj, k in zip(checked.constraints, checked.constraint_keys):
-            if isinstance(obj, ViaPoint) and not obj.soft and obj.node_index(rep.n_nodes) == exc.node:
-                key = k
-                break
+        via = getattr(exc, "via_point", None)
+        if via is not None and via.label:
+            key = via.label
+        else:
+            for obj, k in zip(checked.constraints, checked.constraint_keys):
+                if isinstance(obj, ViaPoint) and not obj.soft and obj.node_index(rep.n_nodes) == exc.node:
+                    key = k
+                    break
         raise UnreachableError(key, f"IK: {exc}", exc.node) from None
+    except CollisionError as exc:
+        key = exc.via_point.label if exc.via_point is not None and exc.via_point.label else "robot"
+        raise RobotError(key, str(exc)) from None
     except (robot_pkg.IKError, robot_pkg.TimeParameterizationError, robot_pkg.TrajectoryCheckError,
             ValueError) as exc:
         raise RobotError("robot", str(exc)) from None
@@ -169,6 +204,15 @@ def _metrics(task: Task, checked: CheckedTask, rep: Reproduction, plan, files: d
             "node_orientation_error": None if rpt is None else rpt.node_orientation_error,
             "path_deviation": None if rpt is None else rpt.path_deviation,
             "checks": None if rpt is None else ("passed" if rpt.ok else list(rpt.failures)),
+            "timing": plan.timing,
+            "toppra_duration": plan.toppra_duration,
+            "path_duration": plan.path_duration,
+            "approach_duration": plan.approach_duration,
+            "retreat_duration": plan.retreat_duration,
+            "jerk_ratio": None if rpt is None else rpt.fd_jerk_ratio,
+            "min_singular_value": None if plan.singular_values is None else float(plan.singular_values.min()),
+            "collision_clearance": None if plan.collisions is None else plan.collisions.min_distance,
+            "closest_bodies": None if plan.collisions is None else list(plan.collisions.closest_pair),
         }
     return _finite(out)
 
