@@ -16,7 +16,10 @@ version (paper_facts.md: 21.6 ms median per fit at N = 100 for the 2022 code on 
 factor is measured here as 21.6 ms over the literal version's median at N = 100 over the sweep's shapes,
 and the published-equivalent time is the literal estimate times that factor (assuming the 2022 code
 scales with N as the literal version does). BLAS is pinned to one thread for every timed fit (ours in
-``parallel_map``'s workers, the literal ones with threadpoolctl). Writes ``n_sweep.png`` and ``n_sweep.md``.
+``parallel_map``'s workers, the literal ones with threadpoolctl). Fig. 7 shows the literal Algorithm 1's
+measured time per fit across N beside ours on the same shapes, so the difference in trend is a
+measurement. Writes ``n_sweep.{pdf,png}``, ``n_sweep.md`` (settings, Fréchet distances, EM iterations:
+what does not change between runs) and ``timings/n_sweep.md`` + ``timings/n_sweep.json`` (every time).
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from elmap_cvx import datasets
+from elmap_cvx.paper import provenance, timings
+from elmap_cvx.paper.figures import DEFAULT_FORMATS, check_formats, save_figure, style
 from elmap_cvx.plotting import _pyplot
 from elmap_cvx.paper.sweeps import SETTINGS, SweepResult, literal_sweep_seconds, n_sweep
 
@@ -67,6 +72,7 @@ class LiteralEstimate:
     published_total: float
     our_seconds: float
     measured_seconds: float
+    per_shape_seconds: np.ndarray | None = None  # (len(sample_shapes), len(sample_n)) literal seconds per fit
 
     @property
     def ratio_literal(self) -> float:
@@ -98,13 +104,14 @@ def literal_estimate(sample_shapes: Sequence[str], sample_n: Sequence[int], swee
         for shape, n in tqdm(jobs, desc="literal Algorithm 1", unit="fit", disable=not progress):
             times.setdefault((shape, n), []).append(measure(shape, n))
     measured = time.perf_counter() - t0
-    sample_seconds = np.array([np.mean([times[(s, int(n))][0] for s in sample_shapes]) for n in ns])
+    per_shape = np.array([[times[(s, int(n))][0] for n in ns] for s in sample_shapes])
+    sample_seconds = per_shape.mean(axis=0)
     literal_total = float(n_shapes * np.interp(sweep, ns, sample_seconds).sum())
     # the calibration fits at N = 100 (the last entry of each list when 100 is also a sample N)
     literal_ms = 1e3 * float(np.median([times[(s, 100)][-1] for s in calibration_shapes]))
     factor = PUBLISHED_MS_AT_100 / literal_ms
     return LiteralEstimate(sample_shapes, ns, sample_seconds, sweep, n_shapes, literal_total, calibration_shapes,
-                           literal_ms, factor, literal_total * factor, float(our_seconds), measured)
+                           literal_ms, factor, literal_total * factor, float(our_seconds), measured, per_shape)
 
 
 def default_literal_n(n_max: int) -> list[int]:
@@ -113,24 +120,45 @@ def default_literal_n(n_max: int) -> list[int]:
     return sorted({n for n in grid if n <= n_max} | {max(2, n_max)})
 
 
-def plot(res: SweepResult, path: Path, command: str) -> None:
+def plot(res: SweepResult, est: LiteralEstimate, stem: Path, command: str, formats=DEFAULT_FORMATS) -> None:
+    """Fig. 7: (left) time per fit against N, ours and the literal dense Algorithm 1 on the same shapes,
+    log scale; (right) the mean Fréchet distance against N, log scale."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    ms = 1e3 * res.time.mean(axis=0)
-    ax.plot(res.n_nodes, ms, color="tab:blue", lw=1.4)
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(7.2, 3.2))
+    ax.plot(res.n_nodes, 1e3 * res.time.mean(axis=0), color="tab:blue", lw=1.2,
+            label=f"ours, mean over {len(res.shapes)} shapes")
+    idx = [res.shapes.index(s) for s in est.sample_shapes if s in res.shapes]
+    if idx:
+        ax.plot(res.n_nodes, 1e3 * res.time[idx].mean(axis=0), color="tab:cyan", lw=0.8, alpha=0.8,
+                label=f"ours, mean over {', '.join(est.sample_shapes)}")
+    ax.plot(est.sample_n, 1e3 * est.sample_seconds, "o-", color="black", lw=1.2, ms=4,
+            label=f"literal dense Algorithm 1, mean over {', '.join(est.sample_shapes)}")
+    ax.set_yscale("log")
     ax.set_xlabel("number of nodes N")
-    ax.set_ylabel("mean time per fit [ms]", color="tab:blue")
-    ax.tick_params(axis="y", labelcolor="tab:blue")
-    ax2 = ax.twinx()
-    ax2.plot(res.n_nodes, res.frechet.mean(axis=0), color="tab:red", lw=1.4)
+    ax.set_ylabel("time per fit [ms] (log)")
+    ax.set_title("computation time (one core, one BLAS thread)")
+    ax.legend(fontsize=6.5, loc="lower right", framealpha=0.9)
+    ax2.plot(res.n_nodes, res.frechet.mean(axis=0), color="tab:red", lw=1.2)
     ax2.set_yscale("log")
-    ax2.set_ylabel("mean Fréchet distance [mm] (log)", color="tab:red")
-    ax2.tick_params(axis="y", labelcolor="tab:red")
-    ax.set_title(f"N sweep on {len(res.shapes)} LASA shapes (lambda=0.01, mu=0.001, distance init, curvature "
-                 f"weights)\nmade by `{command}`", fontsize=8)
+    ax2.set_xlabel("number of nodes N")
+    ax2.set_ylabel("mean Fréchet distance [mm] (log)")
+    ax2.set_title(f"dissimilarity ({len(res.shapes)} LASA shapes)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, stem, formats, command=command, title="Fig. 7: number of nodes, time vs dissimilarity")
     plt.close(fig)
+
+
+def growth_sentence(res: SweepResult, est: LiteralEstimate) -> str:
+    """The trend in words, from the measurements: literal and ours, largest over smallest sampled N."""
+    lo, hi = int(est.sample_n[0]), int(est.sample_n[-1])
+    k_lo, k_hi = (int(np.argmin(np.abs(res.n_nodes - n))) for n in (lo, hi))
+    idx = [res.shapes.index(s) for s in est.sample_shapes if s in res.shapes] or list(range(len(res.shapes)))
+    ours = res.time[idx].mean(axis=0)
+    return (f"From N = {lo} to N = {hi} the literal dense Algorithm 1 grows from {1e3 * est.sample_seconds[0]:.1f} to "
+            f"{1e3 * est.sample_seconds[-1]:.1f} ms per fit ({est.sample_seconds[-1] / est.sample_seconds[0]:.0f}x: "
+            "an N x N dense solve and an M x N distance matrix every iteration), ours from "
+            f"{1e3 * ours[k_lo]:.2f} to {1e3 * ours[k_hi]:.2f} ms ({ours[k_hi] / ours[k_lo]:.1f}x: banded solve, local "
+            "E-step) on the same shapes.")
 
 
 def markdown(res: SweepResult, est: LiteralEstimate, wall: float, command: str, jobs: int, scheduler,
@@ -146,13 +174,31 @@ def markdown(res: SweepResult, est: LiteralEstimate, wall: float, command: str, 
     it_mid, it_hi = res.iterations[:, k_mid].mean(), res.iterations[:, -1].mean()
     rows = [f"| {n} | {1e3 * t:.1f} |" for n, t in zip(est.sample_n, est.sample_seconds)]
     pick = sorted({int(np.argmin(np.abs(res.n_nodes - n))) for n in (1, 2, 10, 25, 50, 100, 150, 200, 250, 300)})
-    table = [f"| {res.n_nodes[k]} | {1e3 * res.time[:, k].mean():.2f} | {res.frechet[:, k].mean():.3g} | "
-             f"{res.iterations[:, k].mean():.1f} |" for k in pick]
-    lines = ["# Number of nodes: time vs. dissimilarity (paper Fig. 7)", "",
+    table = [f"| {res.n_nodes[k]} | {res.frechet[:, k].mean():.3g} | {res.iterations[:, k].mean():.1f} |"
+             for k in pick]
+    main_lines = ["# Number of nodes: time vs. dissimilarity (paper Fig. 7)", "",
+                  f"Made by `{command}` ({where}; BLAS pinned to one thread in every timed fit). Every measured time is "
+                  "in [timings/n_sweep.md](timings/n_sweep.md), so that this file changes only when results do.", "",
+                  f"{len(res.shapes)} LASA shapes x N = {n_lo}..{n_hi} ({cells} fits), first demonstration (M = 1000), "
+                  f"lambda = {SETTINGS['lam']}, mu = {SETTINGS['mu']}, {SETTINGS['init']} initialisation, "
+                  f"{SETTINGS['weights']} weights. N = 1 is the weighted mean of the data (no edges, no EM). The time "
+                  f"panel of the figure also shows the literal dense Algorithm 1 (the published-equivalent "
+                  f"implementation) timed on {', '.join(est.sample_shapes)} at N = {', '.join(map(str, est.sample_n))}; "
+                  "the speed-up against the published code is extrapolated from those measurements (see the timings "
+                  "file).", "",
+                  "## Mean over the shapes at some N", "",
+                  "| N | Fréchet [mm] | EM iterations |", "|---|---|---|", *table, "",
+                  f"The mean Fréchet distance falls from {res.frechet[:, 0].mean():.3g} mm (N = {n_lo}) to "
+                  f"{res.frechet[:, -1].mean():.3g} mm (N = {n_hi}); mean EM iterations {it_mid:.1f} at N = {n_mid} and "
+                  f"{it_hi:.1f} at N = {n_hi}.", "",
+                  "![N sweep](n_sweep.png)", "",
+                  "*Fig. 7 (ours): left, time per fit against N (log scale): ours (blue: all shapes; cyan: the shapes "
+                  "the literal version was timed on) and the literal dense Algorithm 1 (black); right, the mean "
+                  "discrete Fréchet distance to the demonstration (log scale).*", ""]
+    time_table = [f"| {res.n_nodes[k]} | {1e3 * res.time[:, k].mean():.2f} |" for k in pick]
+    lines = ["# Number of nodes: measured times (paper Fig. 7)", "",
              f"Made by `{command}` ({where}; BLAS pinned to one thread in every timed fit).", "",
-             f"{len(res.shapes)} LASA shapes x N = {n_lo}..{n_hi} ({cells} fits), first demonstration (M = 1000), "
-             f"lambda = {SETTINGS['lam']}, mu = {SETTINGS['mu']}, {SETTINGS['init']} initialisation, "
-             f"{SETTINGS['weights']} weights. N = 1 is the weighted mean of the data (no edges, no EM).", "",
+             growth_sentence(res, est), "",
              "## Time of the sweep", "",
              f"- measured wall-clock time of the whole sweep (fits and Fréchet distances): **{wall:.4g} s**",
              f"- sum of the per-fit times over all {cells} cells (one core, one BLAS thread): **{fit_sum:.4g} s**"
@@ -179,13 +225,11 @@ def markdown(res: SweepResult, est: LiteralEstimate, wall: float, command: str, 
              f"| wall clock as run ({wall:.4g} s) | {ratio_wall_lit:.3g}x | {ratio_wall_pub:.3g}x |", "",
              f"Per core, this sweep {verdict} the target of at least {TARGET_SPEEDUP:.0f}x faster than the published "
              "code would need (estimated, see above).", "",
-             "## Mean over the shapes at some N", "",
-             "| N | ms per fit | Fréchet [mm] | EM iterations |", "|---|---|---|---|", *table, "",
+             "## Mean time per fit over the shapes at some N", "",
+             "| N | ms per fit |", "|---|---|", *time_table, "",
              f"Mean time per fit at N = {n_hi} is {t_hi / t_mid:.2f}x that at N = {n_mid} (mean EM iterations "
-             f"{it_hi:.1f} vs {it_mid:.1f}); the mean Fréchet distance falls from {res.frechet[:, 0].mean():.3g} mm "
-             f"(N = {n_lo}) to {res.frechet[:, -1].mean():.3g} mm (N = {n_hi}).", "",
-             "![N sweep](n_sweep.png)", ""]
-    return "\n".join(lines)
+             f"{it_hi:.1f} vs {it_mid:.1f}).", ""]
+    return "\n".join(main_lines), "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -199,6 +243,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                          "shapes, else the first sweep shape)")
     ap.add_argument("--literal-n", default=None, help="N at which it is timed (default: 2,50,...,300 up to n_max)")
     ap.add_argument("--out", default="paper_figures", help="output folder (default: %(default)s)")
+    ap.add_argument("--format", default=",".join(DEFAULT_FORMATS), help="figure formats, e.g. pdf,png,svg")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     args = ap.parse_args(argv)
     argv = list(argv) if argv is not None else sys.argv[1:]
@@ -221,10 +266,17 @@ def main(argv: Sequence[str] | None = None) -> None:
                            calibration_shapes=shapes, progress=not args.quiet)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    plot(res, out / "n_sweep.png", command)
-    text = markdown(res, est, wall, command, args.jobs, args.scheduler, (load_before, load_after))
-    (out / "n_sweep.md").write_text(text)
+    style()
+    plot(res, est, out / "n_sweep", command, check_formats(args.format))
+    text, timing_text = markdown(res, est, wall, command, args.jobs, args.scheduler, (load_before, load_after))
+    (out / "n_sweep.md").write_text(text + provenance.markdown(command))
+    timings.write(out, "n_sweep", {"sweep wall clock": wall, "sum of fit times": float(res.time.sum()),
+                                   "literal measurement": est.measured_seconds}, command,
+                  {"literal_ms_per_fit": dict(zip(map(str, est.sample_n.tolist()), (1e3 * est.sample_seconds).tolist())),
+                   "speed_up_per_core_vs_published_equivalent": est.ratio_published})
+    (out / "timings" / "n_sweep.md").write_text(timing_text + provenance.markdown(command))
     print(text)
+    print(timing_text)
 
 
 if __name__ == "__main__":

@@ -137,9 +137,13 @@ def test_lasa_reproductions_main_writes_its_files(tmp_path):
 def test_n_sweep_main_writes_its_files(tmp_path):
     load_script("n_sweep").main(["--shapes", "Angle", "--n-max", "5", "--out", str(tmp_path), "--quiet"])
     md = (tmp_path / "n_sweep.md").read_text()
-    assert (tmp_path / "n_sweep.png").stat().st_size > 0
+    assert (tmp_path / "n_sweep.png").stat().st_size > 0 and (tmp_path / "n_sweep.pdf").stat().st_size > 0
     assert "python experiments/n_sweep.py --shapes Angle --n-max 5" in md
     assert "extrapolat" in md and "published-equivalent" in md and "N = 1..5 (5 fits)" in md
+    assert "ms per fit" not in md  # the times live in their own files, so this one does not churn
+    timing = (tmp_path / "timings" / "n_sweep.md").read_text()
+    assert "literal dense Algorithm 1 grows" in timing and "ms per fit" in timing
+    assert (tmp_path / "timings" / "n_sweep.json").exists()
 
 
 def test_rail_generalization_main_writes_its_files(tmp_path, shared_data):
