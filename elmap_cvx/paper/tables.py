@@ -51,10 +51,11 @@ class Table1:
         """Ours minus published, per metric (3 x 3)."""
         return {m: self.cells[m] - PUBLISHED_TABLE1[m] for m in METRICS}
 
-    def markdown(self, with_published: bool = True) -> str:
+    def markdown(self, with_published: bool = True, metrics: Sequence[str] = METRICS) -> str:
+        """The cells of ``metrics`` as a Markdown table, ours (published)."""
         head = "| metric | weighting | " + " | ".join(INITIALISATIONS) + " |"
         lines = [head, "|---|---|" + "---|" * len(INITIALISATIONS)]
-        for m in METRICS:
+        for m in metrics:
             for i, wname in enumerate(WEIGHTINGS):
                 cells = []
                 for j in range(len(INITIALISATIONS)):
