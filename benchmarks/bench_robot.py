@@ -1,4 +1,5 @@
-"""Speed of the robot-execution steps: IK along a 100-node path and TOPP-RA on it (targets 10 / 30 ms).
+"""Speed of the robot-execution steps: IK along a 100-node path, TOPP-RA and jerk-limited timing on it,
+collision checking of the sampled trajectory (targets 10 / 30 ms for IK / TOPP-RA).
 
 Workloads (UR5e, built-in model, default limits: pi rad/s, 5 rad/s^2):
 
@@ -8,8 +9,11 @@ Workloads (UR5e, built-in model, default limits: pi rad/s, 5 rad/s^2):
 * ``pushing_1``: as ``pressing``, for the first pushing recording.
 
 Timed, each the median of ``--repeats`` runs: IK (SE(3) and position-only), TOPP-RA
-(``time_parameterize``: all solves and grid refinements, plus sampling at 500 Hz), the checks, and
-``plan`` (all of it). Wall-clock (perf_counter) and process CPU time (process_time) are both reported:
+(``time_parameterize``: all solves and grid refinements, plus sampling at 500 Hz), the jerk-limited
+timing (``jerk_limited``: 4 TOPP-RA solves, 12 smoothing candidates, sampling; reported as a ratio to
+TOPP-RA's time in the same run), the collision check of every 500 Hz sample of the jerk-limited
+trajectory (self-collision + table, ``CollisionChecker.check_trajectory``), the checks, and ``plan``
+(all of it, TOPP-RA timing). Wall-clock (perf_counter) and process CPU time (process_time) are both reported:
 on a shared machine the CPU time is the steadier of the two. BLAS is pinned to one thread
 (threadpoolctl); the 1-minute load average before and after the run is printed.
 
@@ -30,6 +34,7 @@ from threadpoolctl import threadpool_limits
 
 import elmap_cvx as em
 from elmap_cvx import robot
+from elmap_cvx.robot.collision import CollisionChecker
 
 DEFAULT_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 TARGETS_MS = {"IK (SE(3))": 10.0, "TOPP-RA": 30.0}
@@ -73,6 +78,14 @@ def bench(data: Path, repeats: int) -> list[dict]:
         w, c, traj = _median_times(lambda: robot.time_parameterize(ik.q, arm), repeats)
         row["TOPP-RA"] = (w, c)
         row["traj"] = traj
+        w, c, jerk = _median_times(lambda: robot.jerk_limited(ik.q, arm), max(3, repeats // 3))
+        row["jerk-limited"] = (w, c)
+        row["jerk"] = jerk
+        checker = CollisionChecker(arm)
+        w, c, col = _median_times(lambda: checker.check_trajectory(jerk, raise_on_collision=False),
+                                  max(3, repeats // 3))
+        row["collisions"] = (w, c)
+        row["col"] = col
         w, c, report = _median_times(lambda: robot.check_trajectory(traj, arm, nodes, ori), max(3, repeats // 3))
         row["checks"] = (w, c)
         row["report"] = report
@@ -95,9 +108,9 @@ def main() -> None:
     with threadpool_limits(limits=1):
         rows = bench(data, args.repeats)
     load_after = os.getloadavg()[0]
-    steps = ["IK (SE(3))", "IK (position only)", "TOPP-RA", "checks", "plan (all)"]
+    steps = ["IK (SE(3))", "IK (position only)", "TOPP-RA", "jerk-limited", "collisions", "checks", "plan (all)"]
     lines = [
-        "# Benchmark: robot execution (IK and TOPP-RA, 100 nodes)", "",
+        "# Benchmark: robot execution (IK, TOPP-RA, jerk-limited timing, collisions; 100 nodes)", "",
         f"Command: `python benchmarks/bench_robot.py --repeats {args.repeats}`; BLAS pinned to 1 thread "
         f"(threadpoolctl); {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
         f"Python {platform.python_version()}; 1-min load average {load_before:.2f} before, "
@@ -109,14 +122,19 @@ def main() -> None:
         cells = [f"{1e3 * r[s][0]:.1f} / {1e3 * r[s][1]:.1f}" for s in steps]
         lines.append(f"| {r['workload']} | " + " | ".join(cells) + " |")
     lines += ["", "| workload | IK iterations (total, max per node) | largest joint step [rad] | "
-              "TOPP-RA solves (grid points) | duration [s] | max velocity / acceleration ratio |",
-              "|---|---|---|---|---|---|"]
+              "TOPP-RA solves (grid points) | duration [s] | max velocity / acceleration ratio | "
+              "jerk-limited duration [s] (x TOPP-RA) | jerk-limited time / TOPP-RA time (CPU) | "
+              "collision-check samples, closest pair |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        ik, traj, rep = r["ik"], r["traj"], r["report"]
+        ik, traj, rep, jerk, col = r["ik"], r["traj"], r["report"], r["jerk"], r["col"]
         lines.append(f"| {r['workload']} | {int(ik.iterations.sum())}, {int(ik.iterations.max())} | "
                      f"{ik.max_joint_step:.3f} | {1 + traj.info['refinements'] + traj.info['retries']} "
                      f"({traj.info['gridpoints']}) | {traj.duration:.2f} | "
-                     f"{rep.velocity_ratio:.3f} / {rep.acceleration_ratio:.4f} |")
+                     f"{rep.velocity_ratio:.3f} / {rep.acceleration_ratio:.4f} | "
+                     f"{jerk.duration:.2f} ({jerk.duration / traj.duration:.2f}x) | "
+                     f"{r['jerk-limited'][1] / r['TOPP-RA'][1]:.1f}x | "
+                     f"{col.samples}, {col.closest_pair[0]} - {col.closest_pair[1]} {1e3 * col.min_distance:.0f} mm |")
     verdict = []
     for step, target in TARGETS_MS.items():
         worst = max(1e3 * r[step][1] for r in rows)
