@@ -20,50 +20,116 @@ ROOT = HERE.parent
 
 #: (script, extra arguments, Markdown it writes, what the paper shows, where and why we differ)
 EXPERIMENTS = [
-    ("lasa_reproductions.py", ["--jobs", "{jobs}"], "lasa_reproductions.md", "Fig. 6",
-     "The paper's stated lambda = 0.1, mu = 0.01 work for one and for seven demonstrations; with soft "
-     "via-points they collapse the map onto the via-points, because the inserted points' weights dominate "
-     "the total weight b. The authors' constrained runs used lambda = mu = 1e-5; we show that column and, "
-     "beside it, the same via-points as hard constraints at the paper's lambda, mu, which need no retuning."),
-    ("n_sweep.py", ["--jobs", "{jobs}"], "n_sweep.md", "Fig. 7",
-     "The Fréchet distance falls with N on a log scale as in the paper. The paper's time grows with N (its "
-     "dense solve and full distance matrix cost O(N^3) and O(MN) per iteration); ours stays between about 1 "
-     "and 2 ms per fit: below N = 100 the fits need more EM iterations (about 18 at N = 10, 9 at N = 100), "
-     "above it the per-iteration cost grows slowly with N (banded solve, local E-step). The speed-up "
-     "against the published-equivalent code is measured on a subset and extrapolated, as stated in the "
-     "section."),
+    ("lasa_reproductions.py", ["--jobs", "{jobs}", "--format", "{format}"], "lasa_reproductions.md", "Fig. 6",
+     "The stated lambda = 0.1, mu = 0.01 work for one and for seven demonstrations. The constrained column uses "
+     "the authors' constraints (first and middle points of G moved 30 % outward, the last point as is) and their "
+     "lambda = mu = 1e-5: the soft points carry all but about 1e-4 of the total weight b, which shrinks the data "
+     "term by that factor, so 1e-5 still smooths the map. The same points hard need the stated 0.1 / 0.01 (at "
+     "1e-5 the hard map winds between the seven demos, path about 4.7 x the mean demo's)."),
+    ("n_sweep.py", ["--jobs", "{jobs}", "--format", "{format}"], "n_sweep.md", "Fig. 7",
+     "The Fréchet distance falls with N on a log scale as in the paper. The paper's time grows with N; the "
+     "literal dense Algorithm 1, timed across N beside ours in the figure, grows the same way (an N x N dense "
+     "solve and an M x N distance matrix per iteration), ours does not (banded solve, local E-step). Measured "
+     "times are in timings/n_sweep.md."),
     ("init_weight_table.py", [], "table1.md", "Table I",
      "With the published-code conventions (the 2022 jerk stencil for the 'Jerk' weighting and the total-jerk "
      "metric, the published initialisation rules) every metric cell matches to within 0.005. With the "
      "paper's printed jerk formula the 'Jerk' rows change completely (the printed stencil is a third "
-     "difference, the code's is about 8 x speed), which shows the table was made with the code's stencil."),
-    ("rail_generalization.py", [], "rail_generalization.md", "Fig. 9",
-     "Qualitative in the paper; we add the constraint residuals: hard via-points are met exactly, the "
-     "paper's soft ones only approximately."),
-    ("dmp_comparison.py", [], "table2.md", "Table II, Figs. 10-11",
-     "The paper's writing demonstration was not published, so Table II is computed on our writing data; "
-     "the unconstrained half follows the paper's ordering on most files, the constrained half depends on "
-     "the file (all ten files are reported). Stiff DMPs keep the box corners as well, contrary to the "
-     "paper's claim; elastic maps can keep or round them by lambda, mu."),
-    ("multi_demo_comparison.py", [], "table3.md", "Table III, Fig. 12",
-     "Our three UR5e pushing demonstrations are not the paper's; the pattern matches (elastic maps worst on "
-     "Fréchet, best on angular dissimilarity, highest jerk), cells differ by up to 0.15."),
+     "difference, the code's is about 8 x speed), which shows the table was made with the code's stencil. "
+     "The time cells are in timings/table1.md."),
+    ("rail_generalization.py", ["--format", "{format}"], "rail_generalization.md", "Fig. 9",
+     "At the stated settings the paper's soft constraints collapse the map to a straight segment and, without "
+     "constraints, the map winds between the users' demonstrations; the authors' own 2022 EM gives the same "
+     "numbers on the same scenarios (table in the section). A labelled variant with lambda, mu chosen from the "
+     "demonstrations follows them."),
+    ("dmp_comparison.py", ["--format", "{format}"], "table2.md", "Table II, Figs. 10-11",
+     "Table II on eel.h5 (the authors' writing demo, most likely the paper's) with the paper's DMP (Pastor 2009, "
+     "20 LWR kernels, K = 50, D = K/4, our implementation) at its native 1000 points: the unconstrained raw cells "
+     "agree with the authors' own code to 0.3 %. The constrained scenario is ours (the paper's was not "
+     "published). With the paper's DMP the box corners stay rounded at every K from 25 to 5000, as the paper "
+     "says; movement_primitives' DMP (a second, labelled row) reaches them when stiff."),
+    ("multi_demo_comparison.py", ["--format", "{format}"], "table3.md", "Table III, Fig. 12",
+     "The three recordings are the paper's; its lambda, mu, baseline implementations and settings were not "
+     "published. The pattern matches (elastic maps worst on Fréchet, best on angular dissimilarity, highest "
+     "jerk); cells differ by up to 0.15, and by 0.11 at the grid setting closest to the paper (a labelled "
+     "sensitivity study)."),
     ("solver_comparison.py", [], "solver_comparison.md", "(new) M-step backends",
      "Not in the paper: every M-step backend on the same constrained LASA task."),
-    ("pressing_ur5e.py", [], "pressing_ur5e.md", "Fig. 1 / Sec. V-D (pressing on the UR5e)",
-     "The paper executes the pressing reproduction with a low-level controller; we produce and check the "
-     "time-parameterised joint trajectory. Soft via-points (the paper's way) miss by about a millimetre, "
-     "hard ones not at all."),
+    ("pressing_ur5e.py", ["--format", "{format}"], "pressing_ur5e.md", "Fig. 1 / Sec. V-D (pressing on the UR5e)",
+     "The authors' pressing settings (soft points 5 mm below two recorded presses, lambda = 1e-7, mu = 1e-6) "
+     "beside ours (hard start, presses and end at the stated lambda = mu = 0.01), both planned on the UR5e. The "
+     "authors' soft points miss by 1e-5 mm at their settings and by 0.44 mm at the stated ones (where the map "
+     "also collapses); hard via-points are exact."),
+]
+
+#: the verdict table: (experiment, the paper's claim, ours, verdict, why, backed by a measurement)
+VERDICTS = [
+    ("Fig. 6 (LASA)", "one or several demos reproduced accurately; the constrained reproduction adheres to "
+     "initial, final and via-point constraints (lambda = 0.1, mu = 0.01 stated)",
+     "1 demo: mean Fréchet 1.92 mm; 7 demos: 5.00 mm; the authors' x1.3 constraints: soft residual < 1e-4 mm at "
+     "their lambda = mu = 1e-5, hard residual 0 at 0.1 / 0.01",
+     "partly: matches with the authors' lambda = mu = 1e-5, not with the stated 0.1 / 0.01 for soft points",
+     "the soft points hold all but 7e-5 to 3e-4 of b (measured per shape), so the data term shrinks by that "
+     "factor; at 0.1 / 0.01 the soft map collapses onto the via-points"),
+    ("Fig. 7 (N sweep)", "time grows with N, dissimilarity falls (log scale)",
+     "Fréchet 27.4 mm (N = 1) to 0.29 mm (N = 300); the literal dense Algorithm 1 grows about 70 x from N = 2 to "
+     "300, ours stays within a few ms",
+     "matches (dissimilarity, and the time trend of the published algorithm); our own time is flat by design",
+     "measured side by side in the figure: O(N^3) dense solve + O(MN) distances per iteration in Algorithm 1, "
+     "banded solve and local E-step in ours (timings/n_sweep.md)"),
+    ("Table I", "distance init + curvature weights best overall; 27 metric cells as printed",
+     "all 27 metric cells within 0.005 (published conventions); times 19-113 x below the published",
+     "matches", "the 2022 code's jerk stencil and initialisation rules reproduce the cells; the printed stencil "
+     "changes the Jerk rows by up to 0.21 (table1.md)"),
+    ("Fig. 9 (RAIL)", "pushing and reaching reproduced from novel initial points at lambda = 0.01, mu = 0.1",
+     "at those settings the soft map is a straight line (within 0.05 mm), the unconstrained map winds (path "
+     "1.14-2.16 x the mean demo's); hard constraints meet the new starts exactly but wind (1.15-2.24 x)",
+     "differs", "the authors' own 2022 EM gives the same path ratios (2.155 / 1.141 / 1.605 / 2.122) and the same "
+     "collapse on the same scenarios; a labelled variant with lambda, mu from the demos stays 1.02-1.31 x"),
+    ("Table II (DMP)", "unconstrained: map better than DMP in Fréchet (0.15 vs 0.46), angular (0.03 vs 0.20), "
+     "jerk (0.95 vs 0.97); constrained: map better except angular",
+     "eel.h5, the paper's DMP at 1000 points: unconstrained 0.11 vs 0.31, 0.04 vs 0.81, 0.93 vs 0.93 (raw jerk "
+     "12.05 vs 12.03); constrained (our scenario) Fréchet tie 1.00 / 1.00, angular 0.53 vs 1.00, jerk 1.00 vs 0.88",
+     "partly: unconstrained Fréchet and angular match in order, jerk ties; the constrained half differs",
+     "the unconstrained raw values equal the authors' code's on eel.h5 to 0.3 % (0.0122 / 0.0097 / 12.05 and "
+     "0.0336 / 0.2152 / 12.03); the constrained scenario was not published, ours is a guess"),
+    ("Figs. 10-11 (corners)", "no DMP tuning keeps the box corners; elastic maps can keep or round them",
+     "the paper's DMP: mean corner distance 0.017-0.023 at K = 25..5000 (7-10 x the small-lambda map's 0.0023); "
+     "movement_primitives' DMP: 0.0014 at K = 1600, D = 80",
+     "matches with the paper's DMP; the library DMP, a different formulation, does not",
+     "stiff, the paper's DMP tracks its 20-kernel regression of the drawing (corner distance does not fall with "
+     "K), the library's global least-squares weights follow the slow pen through the corners"),
+    ("Table III (pushing)", "cells as printed; the map worst on Fréchet, best on angular, highest jerk",
+     "same pattern; largest cell difference 0.15 (0.11 at the closest setting of a 189-combination grid, "
+     "labelled as tuned)", "partly",
+     "same recordings (byte-identical); lambda, mu, baselines and their sampling were not published; the "
+     "angular advantage flips with arc-length sampling of the baselines (table3.md)"),
+    ("Fig. 1 (pressing)", "the reproduction satisfies the via-point constraints at lambda = mu = 0.01",
+     "hard via-points: error 0, TOPP-RA plan passes the checks; the authors' soft points: 1.4e-5 mm at lambda = "
+     "1e-7, mu = 1e-6, 0.44 mm at 0.01 / 0.01 where the map also collapses (Fréchet 579 mm, no plan)",
+     "partly: holds with hard via-points or the authors' unstated settings, not with soft points at the stated ones",
+     "the two soft points hold all but 9e-6 of b (measured), so lambda, mu must shrink by that factor"),
+    ("M-step backends (new)", "-", "every backend on the same constrained task (solver_comparison.md)", "-", "-"),
 ]
 
 
-def run_all(jobs: int, skip: set[str], out: Path) -> dict[str, float]:
+def verdict_table() -> list[str]:
+    lines = ["## Verdicts", "",
+             "One row per experiment: the paper's claim, what we measured, the verdict, and the measurement that "
+             "explains a difference (details in each section below).", "",
+             "| experiment | the paper's claim | ours | verdict | why (measured) |", "|---|---|---|---|---|"]
+    for row in VERDICTS:
+        lines.append("| " + " | ".join(x.replace("|", "/") for x in row) + " |")
+    return lines + [""]
+
+
+def run_all(jobs: int, skip: set[str], out: Path, formats: str = "pdf,png") -> dict[str, float]:
     seconds = {}
     for script, extra, *_ in EXPERIMENTS:
         name = script.removesuffix(".py")
         if name in skip:
             continue
-        args = [a.format(jobs=jobs) for a in extra]
+        args = [a.format(jobs=jobs, format=formats) for a in extra]
         cmd = [sys.executable, f"experiments/{script}", "--out", str(out), *args]
         print(f"== {' '.join(cmd[1:])}", flush=True)
         t0 = time.perf_counter()
@@ -92,6 +158,10 @@ def build_report(out: Path, seconds: dict[str, float], command: str) -> Path:
     for script, _, md, paper, _ in EXPERIMENTS:
         lines.append(f"| `experiments/{script}` | {paper} | [{md}]({md}) |")
     lines.append("")
+    lines += verdict_table()
+    lines += ["Figures are written as vector PDF and PNG (>= 200 dpi) beside each report (`--format`); each "
+              "report and figure records the command, git commit and library versions that made it; measured "
+              "times are kept in `timings/` so the tables do not change when only timings do.", ""]
     for script, _, md, paper, why in EXPERIMENTS:
         path = out / md
         lines += [f"## {paper}: `experiments/{script}`", "", f"**Where and why we differ.** {why}", ""]
@@ -112,11 +182,17 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--skip", default="", help="comma-separated experiment names to skip")
     ap.add_argument("--report-only", action="store_true", help="only rebuild README.md from existing outputs")
     ap.add_argument("--out", default="paper_figures", help="output folder, relative to the project root")
+    ap.add_argument("--format", default="pdf,png", help="figure formats passed to the experiments (default pdf,png)")
     args = ap.parse_args(argv)
     out = Path(args.out) if Path(args.out).is_absolute() else ROOT / args.out
     out.mkdir(parents=True, exist_ok=True)
     skip = {s for s in args.skip.split(",") if s}
-    seconds = {} if args.report_only else run_all(args.jobs, skip, Path(args.out))
+    seconds = {} if args.report_only else run_all(args.jobs, skip, Path(args.out), args.format)
+    if seconds:
+        from elmap_cvx.paper import timings
+
+        timings.write(out, "reproduce_all", {**seconds, "total": sum(seconds.values())},
+                      "python experiments/reproduce_all.py")
     command = "python experiments/reproduce_all.py" + (" --report-only" if args.report_only else "")
     print(f"report written to {build_report(out, seconds, command)}")
 
