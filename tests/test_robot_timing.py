@@ -269,3 +269,24 @@ def test_checks_catch_violations(pressing, arm):
     q[5, 2] = 3.3
     out = JointTrajectory(traj.t, q, traj.qd, traj.qdd, traj.duration, traj.joint_names)
     assert any("leave their limits" in f for f in check_trajectory(out, arm).failures)
+
+
+def test_bunched_nodes_fall_back_to_chord_knots(shared_data, arm):
+    """A map whose last nodes bunch up (steps ~1e-6 rad, no end constraint): TOPP-RA fails on centripetal
+    knots (path speeds q'(s) ~ 1e-3); the fallback to chord knots plans it, and the checks pass."""
+    import elmap_cvx as em
+    from elmap_cvx.robot.jerk import jerk_limited
+
+    demo = datasets.ur5e(shared_data / "ur5e" / "pressing.h5")[0]
+    X = demo.positions
+    vias = [em.ViaPoint(X[s] - [0, 0, 0.005], node=k, soft=True) for s, k in ((1580, 33), (3060, 66))]
+    rep = em.fit(demo, n_nodes=100, constraints=vias, lam=0.01, mu=0.01)
+    ik = arm.ik(rep.nodes, orientations_from_demonstration(rep.nodes, demo), demo.extras["joint_positions"][0])
+    assert np.sort(np.abs(np.diff(ik.q, axis=0)).max(axis=1))[5] < 1e-5  # the bunched tail
+    with pytest.raises(TimeParameterizationError, match="not controllable"):
+        time_parameterize(ik.q, arm, knots_fallback=False)
+    traj = time_parameterize(ik.q, arm)
+    assert traj.info["knots"] == "chord" and "centripetal knots failed" in traj.info["knots_fallback"]
+    assert check_trajectory(traj, arm, rep.nodes).ok
+    smooth = jerk_limited(ik.q, arm)
+    assert smooth.info["knots"] == "chord" and check_trajectory(smooth, arm, rep.nodes).ok

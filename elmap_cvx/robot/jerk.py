@@ -162,9 +162,10 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
 
     best = None
     dt_fine = 1.0 / (_FINE * float(sample_rate))
-    path = joint_spline(Q, knots)[0]
     reference = time_parameterize(Q, limits, velocity_scale=vs, acceleration_scale=acs, sample_rate=sample_rate,
                                   knots=knots, max_samples=max_samples, joint_names=joint_names, **toppra_options)
+    knots = reference.info["knots"]  # chord when centripetal knots failed (time_parameterize's fallback)
+    path = joint_spline(Q, knots)[0]
     # the third derivative is constant on each spline piece: |d3_j| sd^3 <= share j_j caps the path speed
     d3 = np.abs(6.0 * path.cspl.c[0])                                  # (pieces, n)
     with np.errstate(divide="ignore"):
@@ -178,8 +179,9 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
 
     for f in factors:
         topp = time_parameterize(Q, limits, velocity_scale=vs, acceleration_scale=acs * f, sample_rate=sample_rate,
-                                 knots=knots, max_samples=max_samples, joint_names=joint_names,
-                                 path_speed_limit=speed_cap if jerk_share > 0 else None, **toppra_options)
+                                 knots=knots, knots_fallback=False, max_samples=max_samples,
+                                 joint_names=joint_names, path_speed_limit=speed_cap if jerk_share > 0 else None,
+                                 **toppra_options)
         profile = _Profile(topp.info["grid"], topp.info["path_velocity"])
         for wf in windows:
             w = wf * w0

@@ -415,7 +415,28 @@ def _split(grid: np.ndarray, wp_grid: np.ndarray, pieces: np.ndarray) -> tuple[n
     new = np.sort(np.concatenate([grid] + extra))
     return new, np.searchsorted(new, grid[wp_grid])
 
-def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
+def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *, knots: str = "centripetal",
+                      knots_fallback: bool = True, **options) -> JointTrajectory:
+    """Fastest trajectory through joint waypoints (N, n) [rad] within the joint limits (TOPP-RA); see
+    :func:`_time_parameterize` for the options. knots_fallback: when TOPP-RA fails on the default
+    centripetal knots, try chord-length knots before giving up (``info["knots"]`` says which were used).
+    Centripetal knots turn a map whose last nodes bunch up (steps of ~1e-6 rad, e.g. a fit without an
+    end constraint) into path speeds q'(s) ~ 1e-3, on which TOPP-RA's LPs fail; chord knots do not."""
+    try:
+        return _time_parameterize(q_waypoints, limits, knots=knots, **options)
+    except TimeParameterizationError as first:
+        if knots != "centripetal" or not knots_fallback or "outside its position limits" in str(first) \
+                or "max_samples" in str(first) or "no length" in str(first):
+            raise
+        try:
+            traj = _time_parameterize(q_waypoints, limits, knots="chord", **options)
+        except TimeParameterizationError:
+            raise first from None
+        traj.info["knots_fallback"] = f"centripetal knots failed ({first}); chord knots used"
+        return traj
+
+
+def _time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
                       velocity_scale: float = 1.0, acceleration_scale: float = 1.0,
                       start_at_rest: bool = True, end_at_rest: bool = True,
                       sample_rate: float = SAMPLE_RATE, knots: str = "centripetal",
