@@ -181,7 +181,7 @@ def test_report_lists_every_experiment_and_keeps_the_last_timing(tmp_path):
     assert "## Number of nodes" in text                     # the section's heading, demoted
     assert "## Verdicts" in text and text.count("| Fig. ") >= 4
     for row in ra.VERDICTS:
-        assert row[0] in text and row[3].split(":")[0] in ("matches", "partly", "differs", "-")
+        assert row[0] in text and row[3].split(":")[0].split(" ")[0] in ("matches", "partly", "differs", "-")
     for script, _, md, *_ in ra.EXPERIMENTS:
         assert f"`experiments/{script}`" in text
     assert "*(not run: `python experiments/init_weight_table.py` writes table1.md)*" in text
