@@ -7,8 +7,7 @@ import yaml
 
 from elmap_cvx import robot
 from elmap_cvx.robot.approach import joint_move
-from elmap_cvx.robot.export import (read_joint_trajectory_yaml, read_urscript, save_trajectory,
-                                    to_joint_trajectory_yaml, to_urscript)
+from elmap_cvx.robot.export import (read_joint_trajectory_yaml, read_urscript, save_trajectory, to_urscript)
 
 
 @pytest.fixture(scope="module")

@@ -191,7 +191,6 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
         path_traj = jerk_limited(ik.q, model, jerk_limit=jerk_limit, jerk_scale=jerk_scale, **common, **t_kw)
         reference = float(path_traj.info["toppra_duration"])
         move_kw = dict(common, jerk_limit=jerk_limit, jerk_scale=jerk_scale)
-    parts = [path_traj]
     approach = retreat_traj = None
     if q_start is not None:
         qs = model.check_q(q_start, "q_start")

@@ -1,5 +1,6 @@
 """The robot step of a task: the model (built-in UR5e or a URDF), the seed joints, the orientation
-argument, and the reach of every via-point, checked before anything is fitted.
+argument, and the reach of every via-point, checked before anything is fitted; and the parsing of the
+[robot] keys for timing, approach/retreat, guards and collisions (used by ``schema``).
 """
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ import numpy as np
 from ..constraints import ViaPoint
 from ..core.demonstration import Demonstration
 from .errors import MissingFileError, RobotModelError, TaskError, UnreachableError
+from .values import _boolean, _check_keys, _join, _number, _number_or_vector, _string, _table, _vector
+
+ROBOT_TIMINGS = ("jerk-limited", "toppra")
 
 if TYPE_CHECKING:
     from .task import Task
@@ -88,3 +92,62 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
                 raise UnreachableError(label, f"{np.round(obj.position, 4).tolist()} m is {dist:.3f} m from the "
                                               f"arm's first joint, beyond its reach of {reach:.3f} m")
     return model, q_seed, orientation
+
+
+def _off_or_number(t: dict, name: str, key: str, default, **limits):
+    """A number, or false to switch the guard off (None)."""
+    v = t.get(name, default)
+    if v is False:
+        return None
+    return _number(v, _join(key, name), **limits)
+
+
+def _parse_robot_motion(t: dict, key: str, d) -> dict:
+    """The [robot] keys of timing, approach/retreat, guards and collisions (issue 13)."""
+    out: dict = {}
+    out["timing"] = _string(t.get("timing", d.timing), _join(key, "timing"), ROBOT_TIMINGS)
+    out["jerk_limit"] = _number_or_vector(t.get("jerk_limit", d.jerk_limit), _join(key, "jerk_limit"),
+                                          minimum=0, open_min=True)
+    out["jerk_scale"] = _number(t.get("jerk_scale", 1.0), _join(key, "jerk_scale"), minimum=0, maximum=1,
+                                open_min=True)
+    if out["timing"] == "toppra":
+        for name in ("jerk_limit", "jerk_scale"):
+            if name in t:
+                raise TaskError(_join(key, name), 'applies to timing = "jerk-limited" only')
+    fj = t.get("from_joints", d.from_joints)
+    if isinstance(fj, str):
+        out["from_joints"] = _string(fj, _join(key, "from_joints"), ("demonstration", "none"))
+    else:
+        out["from_joints"] = _vector(fj, _join(key, "from_joints"))
+    out["retreat"] = _boolean(t.get("retreat", False), _join(key, "retreat"))
+    if out["retreat"] and out["from_joints"] == "none":
+        raise TaskError(_join(key, "retreat"), 'moves back to from_joints, which is "none"')
+    out["max_node_step"] = _off_or_number(t, "max_node_step", key, d.max_node_step, minimum=0, open_min=True)
+    out["path_tolerance"] = _off_or_number(t, "path_tolerance", key, d.path_tolerance, minimum=0, open_min=True)
+    out["collision_check"] = (_boolean(t["collision_check"], _join(key, "collision_check"))
+                              if "collision_check" in t else None)
+    if out["collision_check"] is False:
+        for name in ("table_z", "obstacles", "tool_length"):
+            if name in t:
+                raise TaskError(_join(key, name), "needs collision_check = true")
+    out["table_z"] = _off_or_number(t, "table_z", key, d.table_z)
+    out["tool_length"] = _number(t.get("tool_length", 0.0), _join(key, "tool_length"), minimum=0)
+    obstacles = t.get("obstacles", [])
+    if not isinstance(obstacles, list):
+        raise TaskError(_join(key, "obstacles"), f"must be an array of tables {{lower = [x, y, z], upper = "
+                                                 f"[x, y, z]}}, got {type(obstacles).__name__}")
+    boxes = []
+    for i, ob in enumerate(obstacles):
+        k = f"{_join(key, 'obstacles')}[{i}]"
+        ot = _table(ob, k)
+        _check_keys(ot, k, ("lower", "upper", "name"), ("lower", "upper"))
+        lo = _vector(ot["lower"], _join(k, "lower"), length=3)
+        hi = _vector(ot["upper"], _join(k, "upper"), length=3)
+        bad = [j for j in range(3) if hi[j] <= lo[j]]
+        if bad:
+            raise TaskError(_join(k, "upper"), f"must exceed lower in every coordinate, got upper {list(hi)} "
+                                               f"and lower {list(lo)}")
+        name = _string(ot.get("name", f"obstacles[{i}]"), _join(k, "name"))
+        boxes.append((lo, hi, name))
+    out["obstacles"] = tuple(boxes)
+    return out

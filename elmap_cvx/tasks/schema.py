@@ -24,6 +24,7 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any, Mapping, Optional, Union
 
 from .errors import ConstraintConflict, TaskError
+from .robot_setup import _parse_robot_motion
 from .values import (
     _boolean,
     _check_keys,
@@ -434,7 +435,6 @@ _ROBOT_KEYS = ("enabled", "model", "urdf", "base_frame", "tool_frame", "accelera
                "acceleration_scale", "q_seed", "orientation", "match", "quaternion_xyzw", "check", "timing",
                "jerk_limit", "jerk_scale", "from_joints", "retreat", "max_node_step", "path_tolerance",
                "collision_check", "table_z", "obstacles", "tool_length")
-ROBOT_TIMINGS = ("jerk-limited", "toppra")
 
 
 def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
@@ -489,64 +489,6 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
     return RobotSpec(enabled, model, urdf, base_frame, tool_frame, acc, vs, acs, q_seed, orientation, match,
                      quat, check, **_parse_robot_motion(t, key, d))
 
-
-def _off_or_number(t: dict, name: str, key: str, default, **limits):
-    """A number, or false to switch the guard off (None)."""
-    v = t.get(name, default)
-    if v is False:
-        return None
-    return _number(v, _join(key, name), **limits)
-
-
-def _parse_robot_motion(t: dict, key: str, d: RobotSpec) -> dict:
-    """The [robot] keys of timing, approach/retreat, guards and collisions (issue 13)."""
-    out: dict = {}
-    out["timing"] = _string(t.get("timing", d.timing), _join(key, "timing"), ROBOT_TIMINGS)
-    out["jerk_limit"] = _number_or_vector(t.get("jerk_limit", d.jerk_limit), _join(key, "jerk_limit"),
-                                          minimum=0, open_min=True)
-    out["jerk_scale"] = _number(t.get("jerk_scale", 1.0), _join(key, "jerk_scale"), minimum=0, maximum=1,
-                                open_min=True)
-    if out["timing"] == "toppra":
-        for name in ("jerk_limit", "jerk_scale"):
-            if name in t:
-                raise TaskError(_join(key, name), 'applies to timing = "jerk-limited" only')
-    fj = t.get("from_joints", d.from_joints)
-    if isinstance(fj, str):
-        out["from_joints"] = _string(fj, _join(key, "from_joints"), ("demonstration", "none"))
-    else:
-        out["from_joints"] = _vector(fj, _join(key, "from_joints"))
-    out["retreat"] = _boolean(t.get("retreat", False), _join(key, "retreat"))
-    if out["retreat"] and out["from_joints"] == "none":
-        raise TaskError(_join(key, "retreat"), 'moves back to from_joints, which is "none"')
-    out["max_node_step"] = _off_or_number(t, "max_node_step", key, d.max_node_step, minimum=0, open_min=True)
-    out["path_tolerance"] = _off_or_number(t, "path_tolerance", key, d.path_tolerance, minimum=0, open_min=True)
-    out["collision_check"] = (_boolean(t["collision_check"], _join(key, "collision_check"))
-                              if "collision_check" in t else None)
-    if out["collision_check"] is False:
-        for name in ("table_z", "obstacles", "tool_length"):
-            if name in t:
-                raise TaskError(_join(key, name), "needs collision_check = true")
-    out["table_z"] = _off_or_number(t, "table_z", key, d.table_z)
-    out["tool_length"] = _number(t.get("tool_length", 0.0), _join(key, "tool_length"), minimum=0)
-    obstacles = t.get("obstacles", [])
-    if not isinstance(obstacles, list):
-        raise TaskError(_join(key, "obstacles"), f"must be an array of tables {{lower = [x, y, z], upper = "
-                                                 f"[x, y, z]}}, got {type(obstacles).__name__}")
-    boxes = []
-    for i, ob in enumerate(obstacles):
-        k = f"{_join(key, 'obstacles')}[{i}]"
-        ot = _table(ob, k)
-        _check_keys(ot, k, ("lower", "upper", "name"), ("lower", "upper"))
-        lo = _vector(ot["lower"], _join(k, "lower"), length=3)
-        hi = _vector(ot["upper"], _join(k, "upper"), length=3)
-        bad = [j for j in range(3) if hi[j] <= lo[j]]
-        if bad:
-            raise TaskError(_join(k, "upper"), f"must exceed lower in every coordinate, got upper {list(hi)} "
-                                               f"and lower {list(lo)}")
-        name = _string(ot.get("name", f"obstacles[{i}]"), _join(k, "name"))
-        boxes.append((lo, hi, name))
-    out["obstacles"] = tuple(boxes)
-    return out
 
 
 _OUTPUT_SUFFIXES = {
