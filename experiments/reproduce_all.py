@@ -72,13 +72,16 @@ VERDICTS = [
      "the soft points hold all but 7e-5 to 3e-4 of b (measured per shape), so the data term shrinks by that "
      "factor; at 0.1 / 0.01 the soft map collapses onto the via-points"),
     ("Fig. 7 (N sweep)", "time grows with N, dissimilarity falls (log scale)",
-     "Fréchet 27.4 mm (N = 1) to 0.29 mm (N = 300); the literal dense Algorithm 1 grows about 70 x from N = 2 to "
-     "300, ours stays within a few ms",
+     "Fréchet 27.4 mm (N = 1) to 0.29 mm (N = 300); the literal dense Algorithm 1 grows by about two orders of "
+     "magnitude from N = 2 to 300 (1-2 ms to about 140 ms per fit), ours stays between 1 and 10 ms",
      "matches (dissimilarity, and the time trend of the published algorithm); our own time is flat by design",
      "measured side by side in the figure: O(N^3) dense solve + O(MN) distances per iteration in Algorithm 1, "
-     "banded solve and local E-step in ours (timings/n_sweep.md)"),
+     "banded solve and local E-step in ours (timings/n_sweep.md). Our per-fit time rose 2.7 x with commit c8a3887 "
+     "(certified M-steps: 0.88 -> 2.39 ms on LASA Angle, N = 100, median of 30), so the sweep's speed-up over the "
+     "published-equivalent code is now below the 20 x target (timings/n_sweep.md)"),
     ("Table I", "distance init + curvature weights best overall; 27 metric cells as printed",
-     "all 27 metric cells within 0.005 (published conventions); times 19-113 x below the published",
+     "all 27 metric cells within 0.005 (published conventions); times about 20-120 x below the published "
+     "(timings/table1.md)",
      "matches", "the 2022 code's jerk stencil and initialisation rules reproduce the cells; the printed stencil "
      "changes the Jerk rows by up to 0.21 (table1.md)"),
     ("Fig. 9 (RAIL)", "pushing and reaching reproduced from novel initial points at lambda = 0.01, mu = 0.1",
