@@ -75,6 +75,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="largest joint change between consecutive nodes [rad] before it is a branch flip (default 0.5)")
     x.add_argument("--path-tolerance", type=float, default=0.01,
                    help="largest distance [m] of the tool from the node polyline (default 0.01)")
+    x.add_argument("--tool-down-within", type=float, default=None, metavar="DEG",
+                   help="keep the tool axis within DEG degrees of straight down on the path (node orientations "
+                        "moved into the cone, every sample checked)")
+    x.add_argument("--fixed-orientation", default=None, metavar="QX,QY,QZ,QW",
+                   help="one tool orientation (quaternion xyzw, base frame) for every node, instead of --orientation")
     x.add_argument("--tcp", default=None, metavar="X,Y,Z,RX,RY,RZ",
                    help="tool centre point for set_tcp in a .script export [m, rad]")
     x.add_argument("--payload", type=float, default=None, help="payload [kg] for set_payload in a .script export")
@@ -225,8 +230,18 @@ def _cmd_execute(args: argparse.Namespace) -> int:
             collision = CollisionChecker(model or robot.UR5e(), collision, tool_length=args.tool_length)
     elif args.obstacle or args.table_z is not None:
         raise ValueError("--obstacle/--table-z need the collision check (remove --no-collision-check)")
-    plan = robot.plan_demonstration(rep, demo, model,
-                                    orientation=None if args.orientation == "position-only" else args.orientation,
+    orientation = None if args.orientation == "position-only" else args.orientation
+    if args.fixed_orientation is not None:
+        quat = np.array(_floats(args.fixed_orientation, 4, "--fixed-orientation"))
+        if np.linalg.norm(quat) < 1e-9:
+            raise ValueError("--fixed-orientation must not be the zero quaternion")
+        orientation = quat / np.linalg.norm(quat)
+    limit = None
+    if args.tool_down_within is not None:
+        from .robot.orientation_limits import ToolAxisCone
+
+        limit = ToolAxisCone(args.tool_down_within)
+    plan = robot.plan_demonstration(rep, demo, model, orientation=orientation, orientation_limit=limit,
                                     velocity_scale=args.velocity_scale, acceleration_scale=args.acceleration_scale,
                                     timing=args.timing, jerk_limit=args.jerk_limit, jerk_scale=args.jerk_scale,
                                     q_start=q_start, retreat=True if args.retreat else None,

@@ -68,3 +68,16 @@ def test_execute_errors_name_their_cause(pushing, tmp_path, capsys, argv, messag
     err = capsys.readouterr().err
     assert re.search(message, err), err
     assert not (tmp_path / "t.csv").exists()
+
+
+def test_execute_tool_down_within_and_fixed_orientation(pushing, tmp_path):
+    out = tmp_path / "d.npz"
+    assert main(["execute", str(pushing), "--out", str(out), "--tool-down-within", "20"]) == 0
+    traj = JointTrajectory.load(out)
+    from elmap_cvx.robot import UR5e
+    Rs, _ = UR5e().rotations_batch(traj.q[-200:])  # the end of the path (no retreat): inside the cone
+    assert np.degrees(np.arccos(np.clip(-Rs[:, 2, 2], -1, 1))).max() <= 20.5
+    demo = datasets.ur5e(pushing)[0]
+    q = ",".join(str(v) for v in demo.extras["quaternion_xyzw"][0])
+    assert main(["execute", str(pushing), "--out", str(tmp_path / "f.csv"), f"--fixed-orientation={q}", "--no-collision-check"]) == 0  # (with it: the forearm hits the table)
+    assert main(["execute", str(pushing), "--out", str(tmp_path / "g.csv"), "--fixed-orientation", "0,0,0,0"]) == 2

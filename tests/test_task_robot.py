@@ -99,3 +99,13 @@ def test_from_joints_with_the_wrong_length(shared_data, tmp_path):
     p = _task(tmp_path, "from_joints = [0.0, 1.0]", shared=shared_data)
     with pytest.raises(TaskError, match=r"^robot.from_joints: has 2 entries but the model has 6 joints"):
         Task.from_file(p).run(tmp_path / "out")
+
+
+def test_tool_down_within_key(shared_data, tmp_path):
+    p = _task(tmp_path, "tool_down_within = 30.0\nfrom_joints = \"none\"", shared=shared_data)
+    result = Task.from_file(p).run(tmp_path / "out")
+    Rs, _ = result.checked.model.rotations_batch(result.plan.trajectory.q)
+    assert np.degrees(np.arccos(np.clip(-Rs[:, 2, 2], -1, 1))).max() <= 30.5
+    bad = _task(tmp_path, "tool_down_within = 190", shared=shared_data)
+    with pytest.raises(TaskError, match=r"^robot.tool_down_within: must be a number in \[0, 180\)"):
+        Task.from_file(bad)

@@ -14,6 +14,8 @@ Steps, one module each:
 * :mod:`~elmap_cvx.robot.approach`: the joint-space approach / retreat move and joining trajectories.
 * :mod:`~elmap_cvx.robot.guards`: joint step between nodes, path tolerance, singularity warning, errors
   naming the via-point.
+* :mod:`~elmap_cvx.robot.orientation_limits`: "tool pointing down within N degrees" (a cone on the tool axis).
+* :mod:`~elmap_cvx.robot.export`: URScript, ROS 2 JointTrajectory (YAML, MCAP), by extension.
 * :mod:`~elmap_cvx.robot.collision`: self-collision and table/box checks (Pinocchio geometry + coal).
 * :mod:`~elmap_cvx.robot.checks`: limits, sample jumps, finite-difference jerk and FK-vs-nodes checks.
 * :mod:`~elmap_cvx.robot.pipeline`: :func:`plan` / :func:`plan_demonstration`, all of the above.
@@ -34,6 +36,7 @@ from .orientation import (MATCH_METHODS, NodeOrientations, fixed_orientation, ma
 from .approach import concatenate, joint_move
 from .guards import SingularityWarning
 from .jerk import DEFAULT_JERK_LIMIT, jerk_limited
+from .orientation_limits import OrientationLimitError, ToolAxisCone
 from .pipeline import TIMINGS, Plan, plan, plan_demonstration
 from .timing import MAX_SAMPLES, SAMPLE_RATE, JointTrajectory, TimeParameterizationError, time_parameterize
 
@@ -46,4 +49,5 @@ __all__ = [
     "check_trajectory", "TrajectoryReport", "TrajectoryCheckError", "polyline_distance",
     "plan", "plan_demonstration", "Plan", "TIMINGS",
     "jerk_limited", "DEFAULT_JERK_LIMIT", "joint_move", "concatenate", "SingularityWarning", "MAX_SAMPLES",
+    "ToolAxisCone", "OrientationLimitError",
 ]

@@ -116,7 +116,7 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
          jerk_limit=None, jerk_scale: float = 1.0, q_start: np.ndarray | None = None, retreat=None,
          via_points=None, max_node_step: float | None = MAX_NODE_STEP,
          path_tolerance: float | None = PATH_TOLERANCE, min_singular_value: float | None = MIN_SINGULAR_VALUE,
-         collision=None, max_samples: int = MAX_SAMPLES) -> Plan:
+         collision=None, max_samples: int = MAX_SAMPLES, orientation_limit=None) -> Plan:
     """IK along the nodes, time parameterisation, and the checks; a failed check raises
     :class:`~elmap_cvx.robot.checks.TrajectoryCheckError` (``check=False`` skips them).
 
@@ -137,7 +137,11 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
     :class:`~elmap_cvx.robot.guards.SingularityWarning` below it). collision: a
     :class:`~elmap_cvx.robot.collision.CollisionChecker` (or an environment for one) to check every sample
     against; a collision raises :class:`~elmap_cvx.robot.collision.CollisionError`. max_samples: cap on
-    the samples (a longer trajectory is an error before it is sampled).
+    the samples (a longer trajectory is an error before it is sampled). orientation_limit: a
+    :class:`~elmap_cvx.robot.orientation_limits.ToolAxisCone` ("the tool points down within N degrees"):
+    node orientations are moved into the cone before IK (with orientations=None: the seed's orientation,
+    moved into the cone, for every node) and every sample of the path is checked against it (the
+    approach starts wherever the arm is).
     """
     Y = _nodes_of(nodes)
     model = UR5e() if model is None else model
@@ -156,6 +160,13 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
             node_ori = NodeOrientations(continuous_quaternions(Rotation.from_matrix(R).as_quat()))
         if len(node_ori) != Y.shape[0]:
             raise ValueError(f"{len(node_ori)} orientations for {Y.shape[0]} nodes")
+    if orientation_limit is not None:
+        if node_ori is None:
+            R_all = np.repeat(model.pose(model.check_q(q_seed, "q_seed"))[0][None], Y.shape[0], axis=0)
+        else:
+            R_all = as_rotation_matrices(node_ori, Y.shape[0])
+        R_in = orientation_limit.project(R_all)
+        node_ori = NodeOrientations(continuous_quaternions(Rotation.from_matrix(R_in).as_quat()))
     ik_kw = dict(ik_options or {})
     ik_kw.setdefault("max_node_step", max_node_step)
     try:
@@ -229,6 +240,8 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
                     report.path_deviation > path_tolerance and refs:
                 hint = " (fitted to " + "; ".join(r.describe() for r in refs) + ")"
             report.raise_if_failed() if not hint else _raise_with(report, hint)
+    if orientation_limit is not None and check:
+        orientation_limit.check(traj, model, window=(path_start, path_start + path_traj.t[-1]))
     collisions = None
     if collision is not None:
         from .collision import CollisionChecker

@@ -150,4 +150,7 @@ def _parse_robot_motion(t: dict, key: str, d) -> dict:
         name = _string(ot.get("name", f"obstacles[{i}]"), _join(k, "name"))
         boxes.append((lo, hi, name))
     out["obstacles"] = tuple(boxes)
+    out["tool_down_within"] = (None if "tool_down_within" not in t else
+                               _number(t["tool_down_within"], _join(key, "tool_down_within"), minimum=0,
+                                       maximum=180, open_max=True))
     return out

@@ -74,6 +74,7 @@ def _fit(task: Task, checked: CheckedTask) -> Reproduction:
 def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
     from .. import robot as robot_pkg
     from ..robot.collision import CollisionChecker, CollisionError, Environment, ObstacleBox
+    from ..robot.orientation_limits import ToolAxisCone
 
     spec = task.robot
     ref = checked.reference
@@ -106,7 +107,8 @@ def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
             velocity_scale=spec.velocity_scale, acceleration_scale=spec.acceleration_scale, check=spec.check,
             timing=spec.timing, jerk_limit=jerk, jerk_scale=spec.jerk_scale, q_start=q_start,
             retreat=True if spec.retreat else None, via_points=vias, max_node_step=spec.max_node_step,
-            path_tolerance=spec.path_tolerance, collision=collision)
+            path_tolerance=spec.path_tolerance, collision=collision,
+            orientation_limit=None if spec.tool_down_within is None else ToolAxisCone(spec.tool_down_within))
     except robot_pkg.UnreachablePoseError as exc:
         key = "robot"
         via = getattr(exc, "via_point", None)

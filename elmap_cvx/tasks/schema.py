@@ -178,6 +178,7 @@ class RobotSpec:
     table_z: Optional[float] = -0.05
     obstacles: tuple = ()
     tool_length: float = 0.0
+    tool_down_within: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -434,7 +435,7 @@ def _parse_solver(value: Any) -> SolverSpec:
 _ROBOT_KEYS = ("enabled", "model", "urdf", "base_frame", "tool_frame", "acceleration_limit", "velocity_scale",
                "acceleration_scale", "q_seed", "orientation", "match", "quaternion_xyzw", "check", "timing",
                "jerk_limit", "jerk_scale", "from_joints", "retreat", "max_node_step", "path_tolerance",
-               "collision_check", "table_z", "obstacles", "tool_length")
+               "collision_check", "table_z", "obstacles", "tool_length", "tool_down_within")
 
 
 def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
