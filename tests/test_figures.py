@@ -49,6 +49,7 @@ def test_timings_round_trip(tmp_path):
     path = timings.write(tmp_path, "exp", {"fit": 1.23456789}, command="python exp.py")
     rec = json.loads(path.read_text())
     assert rec["seconds"] == {"fit": 1.234568} and rec["command"] == "python exp.py"
+    assert "numpy" in rec["provenance"] and "git commit" in rec["provenance"]
     assert timings.read(tmp_path, "exp")["cores"] >= 1
     assert "fit 1.23 s" in timings.markdown(tmp_path, "exp")
     assert timings.read(tmp_path, "missing") == {} and timings.markdown(tmp_path, "missing") == ""

@@ -33,3 +33,13 @@ def test_printed_jerk_changes_only_the_jerk_row():
     assert not np.allclose(t.raw["frechet"][:, 2], p.raw["frechet"][:, 2])
     with pytest.raises(ValueError, match="conventions"):
         table1(shapes=["Angle"], conventions="paper")
+
+
+def test_markdown_can_leave_out_the_time_cells():
+    """table1.md holds the metric cells only (the times go to timings/table1.md, so the table does not churn)."""
+    from elmap_cvx.paper.tables import METRICS, table1
+
+    t = table1(shapes=["Angle", "Worm"])
+    md = t.markdown(metrics=METRICS[1:])
+    assert "| time |" not in md and "| frechet |" in md and md.count("\n") == 1 + 9
+    assert "| time |" in t.markdown(metrics=("time",)) and "| time |" in t.markdown()

@@ -36,6 +36,12 @@ Because the stiff limit (K large) makes x follow :math:`g - (g - x_0) s + f(s)`,
 20-kernel regression of the demonstration, not the demonstration: corners that the kernels smooth stay
 rounded however large K is.
 
+Checked against the authors' own DMP (their unlicensed code, run outside this repository): on the writing
+demo ``eel.h5`` #0 both give Fréchet 0.0335 / 0.0336, angular dissimilarity 0.2152 / 0.2152 and total jerk
+12.03 / 12.03 against the demonstration; the rollouts differ by at most 0.001 there (0.007 on ``box.h5``,
+which starts moving fast), what remains being the authors' one-step phase lag and time step 1/T instead
+of 1/(T-1).
+
 Conditions: start :math:`x_0` and goal g; no via-points. Given several demonstrations it fits their
 sample-wise mean (``mean_demo_``), as :class:`~elmap_cvx.baselines.dmp.DMP` does.
 

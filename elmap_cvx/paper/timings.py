@@ -27,8 +27,11 @@ def write(out: str | Path, experiment: str, seconds: dict[str, float], command: 
         load = [round(x, 2) for x in os.getloadavg()]
     except OSError:  # pragma: no cover - not on every platform
         load = []
+    from .provenance import provenance
+
     record = {"command": command, "cores": os.cpu_count(), "load_average": load,
-              "seconds": {k: round(float(v), 6) for k, v in seconds.items()}, **(notes or {})}
+              "seconds": {k: round(float(v), 6) for k, v in seconds.items()}, **(notes or {}),
+              "provenance": provenance()}
     path.write_text(json.dumps(record, indent=1) + "\n")
     return path
 
