@@ -113,7 +113,10 @@ def make_figure(out_dir: str | Path = "paper_figures", shapes: Sequence[str] | N
     save_figure(fig, png, ("png",), command=command, title="Fig. 6: elastic maps on LASA")
     plt.close(fig)
 
-    lines = ["# LASA reproductions (paper Fig. 6)", "", f"Made by `{command}` in {elapsed:.1f} s.", "",
+    lines = ["# LASA reproductions (paper Fig. 6)", "",
+             f"Made by `{command}` ({elapsed:.0f} s). Constrained column: the authors' via-points (G[0] and G[M/2] "
+             f"x {AUTHORS_SCALE:g}, G[M-1]) as soft points at lambda = mu = 1e-5; `experiments/lasa_reproductions.py` "
+             "adds the same points as hard constraints.", "",
              "| shape | EM iterations (1 / 7 / 7+c) | converged | max soft via-point residual [mm] |",
              "|---|---|---|---|"]
     for r in results:
