@@ -16,7 +16,6 @@ between the via-points. The authors' published constraint runs used lambda = mu 
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -86,9 +85,7 @@ def make_figure(out_dir: str | Path = "paper_figures", shapes: Sequence[str] | N
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     shapes = list(shapes) if shapes else datasets.lasa_shapes()
-    t0 = time.perf_counter()
     results = [fit_shape(s) for s in tqdm(shapes, desc="LASA Fig. 6", unit="shape", disable=not progress)]
-    elapsed = time.perf_counter() - t0
 
     plt = _pyplot()
     per_row = 2 if len(results) > 4 else 1
@@ -114,7 +111,7 @@ def make_figure(out_dir: str | Path = "paper_figures", shapes: Sequence[str] | N
     plt.close(fig)
 
     lines = ["# LASA reproductions (paper Fig. 6)", "",
-             f"Made by `{command}` ({elapsed:.0f} s). Constrained column: the authors' via-points (G[0] and G[M/2] "
+             f"Made by `{command}`. Constrained column: the authors' via-points (G[0] and G[M/2] "
              f"x {AUTHORS_SCALE:g}, G[M-1]) as soft points at lambda = mu = 1e-5; `experiments/lasa_reproductions.py` "
              "adds the same points as hard constraints.", "",
              "| shape | EM iterations (1 / 7 / 7+c) | converged | max soft via-point residual [mm] |",
