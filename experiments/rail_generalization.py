@@ -71,7 +71,6 @@ def plot(results, stem: Path, command: str, settings: dict, formats=DEFAULT_FORM
         ax.lines[-1].set_label(f"hard (kkt), shifted start, λ={settings['lam']:g}, μ={settings['mu']:g}")
         ax.plot(*shifted.soft.nodes.T, color="tab:blue", lw=1.2, ls="--", label="soft (paper), shifted start")
         if res.variant_runs:
-            v = res.variant_settings
             ax.plot(*res.variant_runs[0][1].nodes.T, color="tab:green", lw=1.3,
                     label="variant: hard, λ, μ from the demos")
         ax.plot(*res.held_out.positions.T, color="0.25", lw=0.8, ls=":", label="held-out user's demo")
