@@ -28,6 +28,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
+from elmap_cvx.core import compiled
 from elmap_cvx.paper import comparisons as cmp
 from elmap_cvx.paper import provenance, timings
 from elmap_cvx.paper.figures import DEFAULT_FORMATS, check_formats, save_figure, style
@@ -182,6 +183,7 @@ def main(argv: list[str] | None = None) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     seconds = {}
+    compiled.warm_up()  # the timed fits must not include loading the compiled kernels
     with threadpool_limits(limits=1):
         t0 = time.perf_counter()
         t = cmp.table2(args.demo_file, args.demo, **_settings(args))

@@ -26,9 +26,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 import elmap_cvx as em
 from elmap_cvx import robot
+from elmap_cvx.core import compiled
 from elmap_cvx.core.keypoints import press_points, via_points_at_samples
 from elmap_cvx.paper import provenance, timings
 from elmap_cvx.paper.figures import DEFAULT_FORMATS, check_formats, save_figure, style
@@ -123,17 +125,19 @@ def main(argv: list[str] | None = None) -> None:
     cmd = "python experiments/pressing_ur5e.py" + (" " + shlex.join(argv) if argv else "")
     demo = em.datasets.ur5e(args.data)[0]
     seconds = {}
-    t0 = time.perf_counter()
-    presses = press_points(demo)
-    ours_vias = via_points_at_samples(demo, presses, args.nodes)
-    ours = em.fit(demo, constraints=ours_vias, solver="kkt", n_nodes=args.nodes, **STATED_SETTINGS, **COMMON)
-    auth_vias = authors_via_points(demo, args.nodes)
-    auth = em.fit(demo, constraints=auth_vias, n_nodes=args.nodes, **AUTHORS_SETTINGS, **COMMON)
-    auth_stated = em.fit(demo, constraints=auth_vias, n_nodes=args.nodes, **STATED_SETTINGS, **COMMON)
-    seconds["fits"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    plans = {k: try_plan(r, demo) for k, r in (("ours", ours), ("authors", auth), ("authors-stated", auth_stated))}
-    seconds["robot plans"] = time.perf_counter() - t0
+    compiled.warm_up()  # the timed fits must not include loading the compiled kernels
+    with threadpool_limits(limits=1):
+        t0 = time.perf_counter()
+        presses = press_points(demo)
+        ours_vias = via_points_at_samples(demo, presses, args.nodes)
+        ours = em.fit(demo, constraints=ours_vias, solver="kkt", n_nodes=args.nodes, **STATED_SETTINGS, **COMMON)
+        auth_vias = authors_via_points(demo, args.nodes)
+        auth = em.fit(demo, constraints=auth_vias, n_nodes=args.nodes, **AUTHORS_SETTINGS, **COMMON)
+        auth_stated = em.fit(demo, constraints=auth_vias, n_nodes=args.nodes, **STATED_SETTINGS, **COMMON)
+        seconds["fits"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        plans = {k: try_plan(r, demo) for k, r in (("ours", ours), ("authors", auth), ("authors-stated", auth_stated))}
+        seconds["robot plans"] = time.perf_counter() - t0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     fits = {"ours": ("ours: hard start/presses/end, λ = μ = 0.01", ours, ours_vias),

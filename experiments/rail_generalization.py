@@ -24,8 +24,10 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
+from elmap_cvx.core import compiled
 from elmap_cvx.paper import provenance, timings
 from elmap_cvx.paper.figures import DEFAULT_FORMATS, check_formats, save_figure, style
 from elmap_cvx.paper.rail_experiment import (DEFAULT_DATA, HELD_OUT_USER, PAPER_SETTINGS, SHIFT, TRAIN_USERS,
@@ -218,10 +220,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     command = "python experiments/rail_generalization.py" + (" " + shlex.join(argv) if argv else "")
     settings = {**PAPER_SETTINGS, "n_nodes": args.nodes, "lam": args.lam, "mu": args.mu}
     scenarios = parse_scenarios(args.scenarios, _ints(args.users), args.held_out_user)
-    t0 = time.perf_counter()
     formats = check_formats(args.format)
-    results = [run_scenario(s, args.data, shift=args.shift, variant=not args.no_variant, **settings)
-               for s in tqdm(scenarios, desc="RAIL scenarios", unit="scenario", disable=args.quiet)]
+    compiled.warm_up()  # the timed fits must not include loading the compiled kernels
+    t0 = time.perf_counter()
+    with threadpool_limits(limits=1):
+        results = [run_scenario(s, args.data, shift=args.shift, variant=not args.no_variant, **settings)
+                   for s in tqdm(scenarios, desc="RAIL scenarios", unit="scenario", disable=args.quiet)]
     elapsed = time.perf_counter() - t0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
