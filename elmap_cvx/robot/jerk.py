@@ -25,6 +25,17 @@ Melchiorri's FIR trajectory filters):
    After sampling at 500 Hz the finite differences are measured; should any exceed its limit, c grows
    by that ratio and the samples are redone.
 
+4. Local slow-downs (``local_iterations``, default 3): where the smoothed motion still exceeds the
+   limits (per-sample ratio r > 0.995 in time-scale units, max(r_v, r_a^(1/2), r_j^(1/3))), the path
+   speed is capped at 0.995 / r of its value there, the cap spread over +-w (a running minimum: the
+   moving average reaches that far), and TOPP-RA is solved again; a result is kept only if shorter.
+   On the four recordings (N = 100 maps) this gains 0-4 %.
+
+The speed cap of step 1: the spline's third derivative d3 is constant on each piece, and even at
+constant path speed the jerk is d3 s'^3, so the path speed on a piece is capped at
+(``jerk_share`` j / |d3|)^(1/3) (share 0.5 leaves the other half of the jerk budget to the terms in s''
+and s''').
+
 Several (k_a, w) pairs are tried (k_a in ``acceleration_factors``, w in ``window_factors`` times
 w_0 = max_j a_j / j_j, the time a joint needs to ramp to full acceleration) and the shortest result
 is kept. ``info["toppra_duration"]`` holds the duration of the time-optimal TOPP-RA trajectory (no
@@ -41,6 +52,7 @@ import math
 from typing import Sequence
 
 import numpy as np
+from scipy.ndimage import minimum_filter1d
 
 from .model import JointLimits, RobotModel
 from .timing import (MAX_SAMPLES, SAMPLE_RATE, JointTrajectory, TimeParameterizationError, check_samples,
@@ -120,6 +132,12 @@ def _ratios(qd, qdd, qddd, vmax, amax, jmax) -> tuple[float, float, float]:
             float((np.abs(qddd) / jmax).max()))
 
 
+def _sample_ratios(qd, qdd, qddd, vmax, amax, jmax) -> np.ndarray:
+    """Per sample, the largest ratio over the joints in time-scale units: max(v, sqrt(a), cbrt(j))."""
+    return np.maximum.reduce([(np.abs(qd) / vmax).max(axis=1), np.sqrt((np.abs(qdd) / amax).max(axis=1)),
+                              np.cbrt((np.abs(qddd) / jmax).max(axis=1))])
+
+
 def _scale_for(rv: float, ra: float, rj: float) -> float:
     return max(rv, math.sqrt(ra), rj ** (1.0 / 3.0))
 
@@ -130,7 +148,7 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
                  knots: str = "centripetal", acceleration_factors: Sequence[float] = (1.0, 0.7, 0.5),
                  window_factors: Sequence[float] = (1.0, 1.5, 2.0, 3.0), max_samples: int = MAX_SAMPLES,
                  joint_names: Sequence[str] | None = None, jerk_share: float = 0.5,
-                 **toppra_options) -> JointTrajectory:
+                 local_iterations: int = 3, **toppra_options) -> JointTrajectory:
     """Rest-to-rest trajectory through joint waypoints (N, n) [rad] within velocity, acceleration and jerk
     limits, with continuous acceleration (see the module docstring).
 
@@ -194,6 +212,47 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
                 best = (c * span, c, w, f, path, profile, topp)
     assert best is not None and reference is not None
     _, c, w, f, path, profile, topp = best
+
+    # local slow-downs: where the smoothed motion is over the limits (ratio r > target in time-scale
+    # units), cap the path speed at target / r of what it was, spread over +-w (the moving average
+    # reaches that far), and solve again; keep the shortest
+    local_s = local_cap = None
+    for _ in range(int(local_iterations)):
+        span = profile.T + w
+        theta = np.linspace(0.0, span, max(int(math.ceil(span / dt_fine)), 2) + 1)
+        s, v, a, j = _smoothed(profile, w, theta)
+        r = _sample_ratios(*_joint_derivatives(path, s, v, a, j), vmax, amax, jmax)
+        fac = np.minimum(1.0, _TARGET / np.maximum(r, 1e-300))
+        if fac.min() >= 1.0:
+            break
+        fac = minimum_filter1d(fac, size=2 * int(math.ceil(w / (theta[1] - theta[0]))) + 1, mode="nearest")
+        cap_here = np.where(fac < 1.0, v * fac, np.inf)
+        cap_here = np.maximum(cap_here, 1e-6)
+        if local_s is None:
+            local_s, local_cap = s, cap_here
+        else:
+            local_cap = np.minimum(np.interp(s, local_s, local_cap), cap_here)
+            local_s = s
+        ls, lc = local_s.copy(), local_cap.copy()
+
+        def capped(x: np.ndarray, ls=ls, lc=lc) -> np.ndarray:
+            return np.minimum(speed_cap(x), np.interp(x, ls, lc))
+
+        try:
+            t2 = time_parameterize(Q, limits, velocity_scale=vs, acceleration_scale=acs * f,
+                                   sample_rate=sample_rate, knots=knots, knots_fallback=False,
+                                   max_samples=max_samples, joint_names=joint_names, path_speed_limit=capped,
+                                   **toppra_options)
+        except TimeParameterizationError:
+            break
+        p2 = _Profile(t2.info["grid"], t2.info["path_velocity"])
+        span2 = p2.T + w
+        theta2 = np.linspace(0.0, span2, max(int(math.ceil(span2 / dt_fine)), 2) + 1)
+        c2 = _scale_for(*_ratios(*_joint_derivatives(path, *_smoothed(p2, w, theta2)), vmax, amax, jmax)) / _TARGET
+        if c2 * span2 < c * span:
+            c, profile, topp = c2, p2, t2
+        else:
+            break
 
     dt = 1.0 / float(sample_rate)
     for attempt in range(_RETRIES + 1):

@@ -1,4 +1,5 @@
-"""Figures of a planned robot motion: the 3-D path and q, qd, qdd against the joint limits."""
+"""Figures of a planned robot motion: the 3-D path and q, qd, qdd (and the jerk of a jerk-limited
+trajectory) against the joint limits, with the approach and retreat moves shaded."""
 
 from __future__ import annotations
 
@@ -19,8 +20,10 @@ def save_plan_figure(path: str, plan: Plan, demo_positions: np.ndarray | None = 
     import matplotlib.pyplot as plt
 
     traj = plan.trajectory
-    fig = plt.figure(figsize=(13, 8))
-    ax = fig.add_subplot(2, 2, 1, projection="3d")
+    jerk = traj.qddd is not None
+    rows, cols = (2, 3) if jerk else (2, 2)
+    fig = plt.figure(figsize=(18 if jerk else 13, 8))
+    ax = fig.add_subplot(rows, cols, 1, projection="3d")
     if demo_positions is not None:
         ax.plot(*np.asarray(demo_positions).T, color="0.6", lw=1, label="demonstration")
     ax.plot(*plan.nodes.T, color="tab:red", lw=1.5, label="elastic map")
@@ -34,8 +37,15 @@ def save_plan_figure(path: str, plan: Plan, demo_positions: np.ndarray | None = 
     names = traj.joint_names or tuple(f"q{j}" for j in range(traj.n_joints))
     panels = [(traj.q, None, "q [rad]"), (traj.qd, traj.velocity_limit, "qd [rad/s]"),
               (traj.qdd, traj.acceleration_limit, "qdd [rad/s^2]")]
+    if jerk:
+        panels.append((traj.qddd, traj.jerk_limit, "jerk [rad/s^3]"))
+    path_end = plan.path_end if plan.path_end is not None else traj.duration
     for k, (data, limit, label) in enumerate(panels, start=2):
-        a = fig.add_subplot(2, 2, k)
+        a = fig.add_subplot(rows, cols, k)
+        if plan.path_start > 0:
+            a.axvspan(0.0, plan.path_start, color="0.9", lw=0, label="approach" if k == 2 else None)
+        if path_end < traj.t[-1] - 1e-9:
+            a.axvspan(path_end, traj.t[-1], color="0.9", lw=0)
         for j in range(data.shape[1]):
             line, = a.plot(traj.t, data[:, j], lw=1, label=names[j])
             if limit is not None:
