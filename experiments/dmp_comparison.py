@@ -151,6 +151,52 @@ def survey(files: list[Path], args: argparse.Namespace) -> tuple[list, np.ndarra
     return out, agree
 
 
+#: constrained scenarios tried (labelled): (name, start offset, goal offset, middle via-point) x bounding-box diagonal
+SCENARIOS = tuple((f"start and goal moved {100 * f:g} %" + (" + middle via-point" if via else ""), (-f, f), (f, -f), via)
+                  for f in (0.02, 0.05, 0.1, 0.2) for via in (True, False)) + (
+    ("goal moved 10 % + middle via-point", (0.0, 0.0), (0.1, -0.1), True),
+    ("start moved 10 % + middle via-point", (-0.1, 0.1), (0.0, 0.0), True))
+
+
+def scenario_sweep(args: argparse.Namespace) -> list:
+    """The constrained half of Table II under each scenario of SCENARIOS, the DMP native and resampled."""
+    out = []
+    for name, so, go, via in SCENARIOS:
+        for sampling in ("native", "time"):
+            opts = {**_settings(args), "start_offset": so, "goal_offset": go, "via": via, "sampling": sampling}
+            out.append((name, sampling, cmp.table2(args.demo_file, args.demo, **opts)))
+    return out
+
+
+def scenario_markdown(scen: list, name: str) -> list[str]:
+    pub = PUBLISHED_EM_BETTER[:, 1]
+    lines = [f"## The constrained half under other scenarios (labelled exploration, `{name}`)", "",
+             "The paper's constrained environment is unknown, so the constrained half was recomputed for a family of "
+             "scenarios (end points moved by a fraction of the bounding-box diagonal, with or without the middle "
+             "via-point, or only one end moved), with the DMP at its native rollout and resampled to N = 100. Raw "
+             "values, elastic map / DMP; last column: how many of the three orderings (map smaller?) agree with the "
+             "published ones (Fréchet: map smaller, angular: DMP smaller, jerk: map smaller).", "",
+             "| scenario | DMP sampling | Fréchet | Angular | Jerk | orderings as published |", "|---|---|---|---|---|---|"]
+    best = 0
+    for sc_name, sampling, t in scen:
+        better = t.raw[:, 2] < t.raw[:, 3]
+        agree = int((better == pub).sum())
+        best = max(best, agree)
+        lines.append(f"| {sc_name} | {sampling} | " + " | ".join(f"{t.raw[i, 2]:.4g} / {t.raw[i, 3]:.4g}" for i in range(3))
+                     + f" | {agree} / 3 |")
+    n = len(scen)
+    jerk_em = sum(t.raw[2, 2] > t.raw[2, 3] for *_, t in scen)
+    ang_dmp = sum(t.raw[1, 3] > t.raw[1, 2] for *_, t in scen)
+    fr_tie = sum(np.isclose(t.raw[0, 2], t.raw[0, 3], rtol=1e-6) for *_, t in scen)
+    lines += ["", f"At most {best} of the 3 published orderings hold in any of these {n} cases. The map's jerk sum is "
+              f"the larger in {jerk_em} of {n} (it bends sharply to reach the moved end points, the DMP spreads the "
+              f"change), the DMP's angular dissimilarity the larger in {ang_dmp} of {n} (published: the map's jerk "
+              "smaller, the DMP's angular smaller), and the two Fréchet distances are equal, set by the end-point "
+              f"shift, in {fr_tie} of {n}. The published constrained column is not reproduced by any scenario of this "
+              "family.", ""]
+    return lines
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter)
@@ -192,6 +238,7 @@ def main(argv: list[str] | None = None) -> None:
         t_lib = cmp.table2(args.demo_file, args.demo, dmp="dmp", **_settings(args))
         t_alt = cmp.table2(args.second_file, args.demo, **_settings(args))
         t_alt_lib = cmp.table2(args.second_file, args.demo, dmp="dmp", **_settings(args))
+        scen = scenario_sweep(args)
         seconds["Table II variants"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         files = sorted(Path(args.demo_file).parent.glob("*.h5"))
@@ -204,6 +251,7 @@ def main(argv: list[str] | None = None) -> None:
     plot_table2(t, t_lib, out / "dmp_comparison", command, formats)
     plot_box_grid(g, out / "box_tunings", command, formats)
     text = table2_markdown(t, t_res, t_lib, t_alt, t_alt_lib, rows, agree, args, command)
+    text += scenario_markdown(scen, Path(args.demo_file).name)
     text += box_markdown(g, args)
     text.append(provenance.markdown(command))
     (out / "table2.md").write_text("\n".join(text))

@@ -95,7 +95,9 @@ VERDICTS = [
      "12.05 vs 12.03); constrained (our scenario) Fréchet tie 1.00 / 1.00, angular 0.53 vs 1.00, jerk 1.00 vs 0.88",
      "partly: unconstrained Fréchet and angular match in order, jerk ties; the constrained half differs",
      "the unconstrained raw values equal the authors' code's on eel.h5 to 0.3 % (0.0122 / 0.0097 / 12.05 and "
-     "0.0336 / 0.2152 / 12.03); the constrained scenario was not published, ours is a guess"),
+     "0.0336 / 0.2152 / 12.03); the constrained scenario was not published: of 20 scenarios tried (end points "
+     "moved 2-20 %, with or without a middle via-point, one end only; DMP native or resampled) none gives more "
+     "than 2 of the 3 published constrained orderings, the map's jerk being the larger in all 20"),
     ("Figs. 10-11 (corners)", "no DMP tuning keeps the box corners; elastic maps can keep or round them",
      "the paper's DMP: mean corner distance 0.017-0.023 at K = 25..5000 (7-10 x the small-lambda map's 0.0023); "
      "movement_primitives' DMP: 0.0014 at K = 1600, D = 80",
