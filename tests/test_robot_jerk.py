@@ -160,3 +160,14 @@ def test_inputs_are_not_modified(arm):
     Q0 = Q.copy()
     jerk_limited(Q, arm)
     np.testing.assert_array_equal(Q, Q0)
+
+
+def test_sample_cap_counts_approach_path_and_retreat(arm):
+    q0 = np.array([0.3, -1.4, 1.5, -1.7, -1.5, 0.2])
+    p0, quat = arm.fk(q0)
+    nodes = np.vstack([p0, p0 + [0.05, 0.0, 0.0], p0 + [0.1, 0.0, 0.0]])
+    home = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
+    one = robot.plan(nodes, quat, q0, arm, timing="jerk-limited", q_start=home, retreat=True)
+    n = one.trajectory.n_samples
+    with pytest.raises(robot.TimeParameterizationError, match=r"approach, path and retreat need \d+ samples"):
+        robot.plan(nodes, quat, q0, arm, timing="jerk-limited", q_start=home, retreat=True, max_samples=n - 10)

@@ -50,15 +50,17 @@ def joint_move(q_from: np.ndarray, q_to: np.ndarray, limits, *, timing: str = "j
     raise ValueError(f"unknown timing {timing!r}; expected 'jerk-limited' or 'toppra'")
 
 
-def concatenate(parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9) -> tuple[JointTrajectory, list]:
+def concatenate(parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9,
+                main: int | None = None) -> tuple[JointTrajectory, list]:
     """One trajectory from parts played one after the other (None parts skipped); returns it and the
     start time [s] of every part (None for skipped ones) in it.
 
     Each part must end at rest where the next starts at rest (zero velocity; and zero acceleration for
     jerk-limited parts), in the same configuration (within
     ``join_tol`` [rad]), at the same sample rate. The first sample of each later part (equal to the last
-    of the one before) is dropped. Waypoint times, limits and info are those of the longest part
-    (usually the path), its waypoint times shifted; limits are the elementwise minimum over the parts.
+    of the one before) is dropped. Waypoint times and info are those of part ``main`` (an index into
+    ``parts``; default the longest), its waypoint times shifted; limits are the elementwise minimum over
+    the parts.
     """
     kept = [p for p in parts if p is not None]
     if not kept:
@@ -93,19 +95,24 @@ def concatenate(parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9)
             jerks.append(p.qddd[sl])
         starts.append(offset)
         offset += p.t[-1] - p.t[0]
-    main_k = int(np.argmax([p.duration for p in kept]))
-    main = kept[main_k]
+    if main is None:
+        main_k = int(np.argmax([p.duration for p in kept]))
+    else:
+        if not 0 <= main < len(parts) or parts[main] is None:
+            raise ValueError(f"concatenate: main = {main} is not one of the given parts")
+        main_k = sum(1 for p in parts[:main] if p is not None)
+    main_part = kept[main_k]
 
     def lim(name):
         vals = [getattr(p, name) for p in kept]
         return None if any(v is None for v in vals) else np.minimum.reduce(vals)
 
-    wt = None if main.waypoint_times is None else main.waypoint_times + starts[main_k]
-    info = dict(main.info)
+    wt = None if main_part.waypoint_times is None else main_part.waypoint_times + starts[main_k]
+    info = dict(main_part.info)
     info["part_start_times"] = starts
     it = iter(starts)
     out = JointTrajectory(np.concatenate(ts), np.vstack(qs), np.vstack(qds), np.vstack(qdds),
-                          starts[-1] + kept[-1].duration, main.joint_names, wt, lim("velocity_limit"),
+                          starts[-1] + kept[-1].duration, main_part.joint_names, wt, lim("velocity_limit"),
                           lim("acceleration_limit"), info, lim("jerk_limit"),
                           np.vstack(jerks) if has_jerk else None)
     return out, [next(it) if p is not None else None for p in parts]

@@ -224,12 +224,13 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
             raise ValueError("a retreat move needs end_at_rest=True")
         _within_limits(model, qr, "retreat")
         retreat_traj = joint_move(ik.q[-1], qr, model, timing=timing, **move_kw)
-    traj, starts = concatenate([approach, path_traj, retreat_traj])
+    total = sum(p.n_samples for p in (approach, path_traj, retreat_traj) if p is not None)
+    if total > max_samples:  # before the parts are joined into one (large) array
+        raise TimeParameterizationError(f"approach, path and retreat need {total} samples together, more than "
+                                        f"max_samples = {max_samples}")
+    traj, starts = concatenate([approach, path_traj, retreat_traj], main=1)
     path_start = starts[1]
     path_end = path_start + path_traj.duration
-    if traj.n_samples > max_samples:
-        raise TimeParameterizationError(f"the trajectory has {traj.n_samples} samples, more than max_samples = "
-                                        f"{max_samples}")
     report = None
     if check:
         report = check_trajectory(traj, model, Y, node_ori, path_tolerance=path_tolerance,
