@@ -111,3 +111,23 @@ def test_planned_recordings_pass_the_collision_check(shared_data, arm, name):
     assert p.collisions is not None and p.collisions.samples == p.trajectory.n_samples
     assert p.collisions.min_distance > 0
     assert "none in" in p.summary()
+
+
+def test_a_urdf_with_collision_geometry_is_used():
+    from elmap_cvx.robot import RobotModel, ur5e_urdf
+
+    col = ('<link name="{n}"><collision><origin xyz="{x}" rpy="0 0 0"/><geometry><sphere radius="0.05"/>'
+           '</geometry></collision></link>')
+    u = ur5e_urdf()
+    for link, xyz in (("forearm_link", "-0.2 0 0"), ("wrist_3_link", "0 0 0"), ("shoulder_link", "0 0 0")):
+        u = u.replace(f'<link name="{link}"/>', col.format(n=link, x=xyz))
+    arm = RobotModel(u)
+    cc = CollisionChecker(arm, Environment(table_z=0.0))
+    assert set(cc.bodies) == {"shoulder_link_0", "forearm_link_0", "wrist_3_link_0"}
+    q = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
+    assert cc.colliding_pair(q) is None
+    # the wrist sphere (radius 5 cm at the flange) against the table: distance = flange z - 0.05
+    p = arm.fk(q)[0]
+    assert cc.distances(q)[("wrist_3_link_0", "table")] == pytest.approx(p[2] - 0.05, abs=1e-9)
+    with pytest.raises(ValueError, match="no <collision> geometry"):
+        CollisionChecker(RobotModel(ur5e_urdf()))
