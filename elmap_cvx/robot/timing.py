@@ -291,6 +291,31 @@ def check_samples(duration: float, sample_rate: float, max_samples: int, what: s
     return K
 
 
+def _speed_capped_velocity(constraint, vel: np.ndarray, path_speed_limit):
+    """toppra's varying joint-velocity constraint with the limits of all grid points computed at once:
+    |q'_j(s) sd| <= v_j, and for the joint with the largest |q'_j(s)| also <= |q'_j(s)| cap(s), i.e.
+    sd <= cap(s). (toppra's own class calls a Python function per grid point.)"""
+    from toppra._CythonUtils import _create_velocity_constraint_varying
+
+    class SpeedCapped(constraint.JointVelocityConstraintVarying):
+        def compute_constraint_params(self, path, gridpoints):
+            g = np.asarray(gridpoints, dtype=float)
+            qs = path(g, 1)
+            cap = np.asarray(path_speed_limit(g), dtype=float).reshape(-1)
+            d = np.abs(qs)
+            j = np.argmax(d, axis=1)
+            rows = np.arange(g.size)
+            lim = np.repeat(vel[None, :], g.size, axis=0)
+            lim[rows, j] = np.minimum(lim[rows, j], np.maximum(d[rows, j] * cap, 1e-9))
+            _, _, xb = _create_velocity_constraint_varying(qs, np.stack([-lim, lim], axis=2))
+            xbound = np.array(xb)
+            xbound[:, 0] = xb[:, 1]
+            xbound[:, 1] = -xb[:, 0]
+            return None, None, None, None, None, None, xbound
+
+    return SpeedCapped(lambda s: np.column_stack([-vel, vel]))
+
+
 def joint_spline(Q: np.ndarray, knots: str):
     """The cubic path q(s) through the waypoints (repeats within 1e-12 rad merged): (spline, knot
     parameters ss of the kept waypoints, keep mask (N,))."""
@@ -502,17 +527,7 @@ def _time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits
     grid, wp_grid = _grid(ss, ss[-1] / grid_points)
     pc_vel = constraint.JointVelocityConstraint(scaled.velocity)
     if path_speed_limit is not None:
-        vel = scaled.velocity
-
-        def vlim(s_: float) -> np.ndarray:
-            d = np.abs(path(np.array([s_]), 1)[0])
-            cap = float(np.asarray(path_speed_limit(np.array([s_])), dtype=float).reshape(-1)[0])
-            out = vel.copy()
-            j = int(np.argmax(d))
-            out[j] = min(out[j], max(d[j] * cap, 1e-9))
-            return np.column_stack([-out, out])
-
-        pc_vel = constraint.JointVelocityConstraintVarying(vlim)
+        pc_vel = _speed_capped_velocity(constraint, scaled.velocity, path_speed_limit)
     pc_acc = constraint.JointAccelerationConstraint(
         scaled.acceleration, discretization_scheme=constraint.DiscretizationType.Interpolation)
 
