@@ -224,7 +224,10 @@ def _cmd_execute(args: argparse.Namespace) -> int:
             boxes.append(ObstacleBox(v[:3], v[3:], f"obstacle {k}"))
         table = None if args.no_table else (DEFAULT_TABLE_Z if args.table_z is None else args.table_z)
         collision = Environment(table, tuple(boxes))
-        if model is not None or args.tool_length:
+        if model is not None and "<collision" not in model.urdf:
+            print(f"collision check skipped: {args.urdf} has no <collision> geometry")
+            collision = None
+        elif model is not None or args.tool_length:
             from .robot.collision import CollisionChecker
 
             collision = CollisionChecker(model or robot.UR5e(), collision, tool_length=args.tool_length)

@@ -10,7 +10,7 @@ import pytest
 
 from elmap_cvx.robot import JointTrajectory
 from elmap_cvx.tasks import Task
-from elmap_cvx.tasks.errors import RobotError, TaskError
+from elmap_cvx.tasks.errors import ConstraintConflict, RobotError, TaskError
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "pushing_table.toml"
@@ -63,14 +63,30 @@ def test_without_the_half_space_the_arm_hits_the_table(shared_data, tmp_path):
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
-def test_a_via_point_below_the_table_is_named_by_its_key(shared_data, tmp_path):
+def test_a_via_point_below_the_table_is_refused_by_check(shared_data, tmp_path):
     below = """[[constraints]]
 type = "via-point"
 position = [0.0, -0.6, -0.25]
 """
     p = _task(tmp_path, 'timing = "toppra"', below, shared=shared_data)
-    with pytest.raises(RobotError, match=r"^constraints\[1\]: collision at .*caused by constraints\[1\] at "
-                                         r"\[0.0, -0.6, -0.25\] m .* hits table"):
+    with pytest.raises(ConstraintConflict, match=r"^constraints\[1\]\.position: \[0.0, -0.6, -0.25\] m lies below "
+                                                 r"the table plane z = -0.05 m \(robot.table_z\)"):
+        Task.from_file(p).check()
+    boxed = _task(tmp_path, "obstacles = [{ lower = [-0.1, -0.7, -0.3], upper = [0.1, -0.5, 0.0], name = 'bin' }]",
+                  below.replace("-0.25", "-0.02"), shared=shared_data)
+    with pytest.raises(ConstraintConflict, match=r"inside obstacle 'bin' \(robot.obstacles\[0\]\)"):
+        Task.from_file(boxed).check()
+
+
+def test_a_collision_near_a_via_point_is_named_by_its_key(shared_data, tmp_path):
+    """Above the table plane, but the wrist housing (45 mm) reaches into it: refused while running."""
+    low = """[[constraints]]
+type = "via-point"
+position = [0.0, -0.6, -0.03]
+"""
+    p = _task(tmp_path, 'timing = "toppra"', low, shared=shared_data)
+    with pytest.raises(RobotError, match=r"^constraints\[1\]: collision at t = .* caused by constraints\[1\] at "
+                                         r"\[0.0, -0.6, -0.03\] m \(node \d+\): \w+ hits table"):
         Task.from_file(p).run(tmp_path / "out")
 
 

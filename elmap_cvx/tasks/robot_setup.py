@@ -14,7 +14,7 @@ import numpy as np
 
 from ..constraints import ViaPoint
 from ..core.demonstration import Demonstration
-from .errors import MissingFileError, RobotModelError, TaskError, UnreachableError
+from .errors import ConstraintConflict, MissingFileError, RobotModelError, TaskError, UnreachableError
 from .values import _boolean, _check_keys, _join, _number, _number_or_vector, _string, _table, _vector
 
 ROBOT_TIMINGS = ("jerk-limited", "toppra")
@@ -91,6 +91,20 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
                 label = key if "(press" in key else f"{key}.position"
                 raise UnreachableError(label, f"{np.round(obj.position, 4).tolist()} m is {dist:.3f} m from the "
                                               f"arm's first joint, beyond its reach of {reach:.3f} m")
+    # a hard via-point inside the table or an obstacle: the tool would have to be there (cheap, before fitting)
+    if spec.collision_check is not False:
+        for obj, key in zip(objs, keys):
+            if not isinstance(obj, ViaPoint) or obj.soft:
+                continue
+            p = np.asarray(obj.position, dtype=float)
+            label = key if "(press" in key else f"{key}.position"
+            if spec.table_z is not None and p[2] + obj.radius < spec.table_z:
+                raise ConstraintConflict(label, f"{np.round(p, 4).tolist()} m lies below the table plane z = "
+                                                f"{spec.table_z:g} m (robot.table_z): the tool would be inside the table")
+            for i, (lo, hi, name) in enumerate(spec.obstacles):
+                if obj.radius == 0 and np.all(p >= np.asarray(lo)) and np.all(p <= np.asarray(hi)):
+                    raise ConstraintConflict(label, f"{np.round(p, 4).tolist()} m lies inside obstacle {name!r} "
+                                                    f"(robot.obstacles[{i}])")
     return model, q_seed, orientation
 
 
