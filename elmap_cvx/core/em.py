@@ -105,7 +105,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         tol: float = 1e-9,
         max_iter: int = 1000,
         init_options: dict | None = None,
-        solver_options: dict | None = None) -> Reproduction:
+        solver_options: dict | None = None,
+        callback: Callable | None = None) -> Reproduction:
     """Fit an elastic map of ``n_nodes`` nodes to one or more demonstrations (Algorithm 1).
 
     demos: a Demonstration, a (T, d) array or a list of them (different lengths are resampled to the
@@ -118,7 +119,11 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     soft via-points are inserted as heavy data points, hard constraints go to the M-step ``solver``
     (a name from :func:`elmap_cvx.solvers.available`, with ``solver_options`` for it; ``"auto"``, the
     default, takes the cheapest installed backend that enforces them all, see
-    :func:`elmap_cvx.solvers.choose`). Every M-step answer is certified (:mod:`elmap_cvx.solvers.certified`). bending: "eq3" (S = mu D2^T D2) or "printed" (mu/4). See the module docstring for ``stop``.
+    :func:`elmap_cvx.solvers.choose`). Every M-step answer is certified (:mod:`elmap_cvx.solvers.certified`).
+    bending: "eq3" (S = mu D2^T D2) or "printed" (mu/4). See the module docstring for ``stop``.
+    callback: called after every M-step as ``callback(iteration, v, c, y_prev, nodes)`` with the
+    M-step's data (cluster shares v (N,), weighted centres c (N, d) [data units], the nodes before and
+    after), e.g. to record M-step instances.
     """
     t_start = time.perf_counter()
     demo_list = common_length(as_demonstrations(demos))
@@ -187,6 +192,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         V, C = cluster_sums(G, w, assignment, n_nodes, wG)
         Y_new = m_solver.solve(V / b, C / b, Y)   # certified: a wrong answer raises SolverError
         timings["m_step"] += time.perf_counter() - t0
+        if callback is not None:
+            callback(iterations + 1, V / b, C / b, Y, Y_new)
         iterations += 1
         if stop == "movement":
             moved = float(np.sqrt(np.max(np.sum((Y_new - Y) ** 2, axis=1))))

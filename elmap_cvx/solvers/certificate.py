@@ -114,103 +114,138 @@ def _rows(cs: ConstraintSet, Z: np.ndarray):
     return out
 
 
+class Prepared:
+    """What a certificate needs of a constraint set that does not change during a fit (masks, pin
+    indices and positions, the non-pinned rows of the band), computed once."""
+
+    def __init__(self, cs: ConstraintSet) -> None:
+        self.cs = cs
+        self.lo_fin = np.isfinite(cs.lower)
+        self.hi_fin = np.isfinite(cs.upper)
+        self.lower = np.where(self.lo_fin, cs.lower, 0.0)
+        self.upper = np.where(self.hi_fin, cs.upper, 0.0)
+        self.pins = np.array(sorted(cs.pins), dtype=int)
+        self.pin_pos = np.array([cs.pins[k] for k in sorted(cs.pins)], dtype=float).reshape(-1, cs.dim)
+        self.keep = np.ones(cs.n_nodes, dtype=bool)
+        self.keep[self.pins] = False
+        self.has_rows = bool(cs.halfspaces or cs.balls or cs.tubes)
+        self.checkable = bool(cs.kinds() - {"custom"})
+
+
 def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
-            tol: Tolerances = DEFAULT_TOLERANCES) -> Certificate:
+            tol: Tolerances = DEFAULT_TOLERANCES, prepared: Prepared | None = None) -> Certificate:
     """The certificate of nodes Z (N, d) for the M-step (band, v, c) under constraints ``cs``, all
-    in the unit-free frame (module docstring)."""
+    in the unit-free frame (module docstring). ``prepared``: :class:`Prepared` of ``cs``, to reuse
+    over many calls."""
+    pr = prepared if prepared is not None and prepared.cs is cs else Prepared(cs)
     Z = np.asarray(Z, dtype=float)
     N, d = Z.shape
     KZ = band_matvec(band, Z)
     VZ = v[:, None] * Z
-    grad = 2.0 * (KZ + VZ - c)
-    scale = float(np.abs(2.0 * c).max() + np.abs(2.0 * VZ).max() + np.abs(2.0 * KZ).max()) or 1.0
-    energy_scale = float(np.sum(Z * (KZ + VZ)) + 2.0 * np.abs(np.sum(c * Z))) or 1.0
-    primal = cs.violation(Z) if cs.kinds() - {"custom"} else 0.0
-    s = grad.copy()                    # stationarity residual, built up below
+    grad = KZ + VZ
+    energy_scale = float((Z * grad).sum())
+    grad -= c
+    grad *= 2.0
+    scale = 2.0 * float(np.abs(c).max() + np.abs(VZ).max() + np.abs(KZ).max()) or 1.0
+    energy_scale = energy_scale + 2.0 * abs(float((c * Z).sum())) or 1.0
+    # bounds: slacks (0 where a side is open), violation, multipliers coordinate-wise in closed form
+    lo_slack = np.where(pr.lo_fin, Z - pr.lower, 0.0)
+    hi_slack = np.where(pr.hi_fin, pr.upper - Z, 0.0)
+    primal = max(0.0, -float(lo_slack.min()), -float(hi_slack.min()))
+    if pr.pins.size:
+        primal = max(primal, float(np.sqrt(((Z[pr.pins] - pr.pin_pos) ** 2).sum(axis=1).max())))
+    at_lo = pr.lo_fin & (lo_slack <= tol.active)
+    at_hi = pr.hi_fin & (hi_slack <= tol.active) & ~at_lo
+    bound_mult = np.where(at_hi, np.maximum(-grad, 0.0), 0.0)    # r + lambda e = 0 at an upper bound
+    bound_mult -= np.where(at_lo, np.maximum(grad, 0.0), 0.0)    # r - lambda e = 0 at a lower bound
+    s = grad + bound_mult              # stationarity residual
     comp = 0.0
     lam_sum = 0.0                      # sum_j lambda_j (-g_j), the complementarity part of the gap
-    diag_extra = np.zeros(N)           # D/2: the cones' lambda / (2 r), per node
-    pin_mult = np.zeros((N, d))
-    bound_mult = np.zeros((N, d))
-    # bounds, coordinate-wise closed form (nodes with other active inequalities are redone below)
-    # slacks of the bounds (0 where a side is open: no multiplier there, and no inf * 0)
-    lo_slack = np.where(np.isfinite(cs.lower), Z - cs.lower, 0.0)
-    hi_slack = np.where(np.isfinite(cs.upper), cs.upper - Z, 0.0)
-    at_lo = np.isfinite(cs.lower) & (lo_slack <= tol.active)
-    at_hi = np.isfinite(cs.upper) & (hi_slack <= tol.active) & ~at_lo
-    lam_hi = np.where(at_hi, np.maximum(-grad, 0.0), 0.0)    # r + lambda e = 0 at an upper bound
-    lam_lo = np.where(at_lo, np.maximum(grad, 0.0), 0.0)     # r - lambda e = 0 at a lower bound
-    s += lam_hi - lam_lo
-    bound_mult = lam_hi - lam_lo
-    rows = _rows(cs, Z)
-    active_rows = [r for r in rows if r[2] >= -tol.active]
+    diag_extra = None                  # D/2: the cones' lambda / (2 r), per node
     row_mult: dict = {}
-    by_node: dict[int, list] = {}
-    for r in active_rows:
-        by_node.setdefault(r[0], []).append(r)
-    for i, node_rows in by_node.items():
-        if i in cs.pins:
-            continue
-        # columns: the active rows' gradients and this node's active bounds (+e_k upper, -e_k lower)
-        cols = [r[1] for r in node_rows]
-        bk = [(k, +1.0) for k in np.flatnonzero(at_hi[i])] + [(k, -1.0) for k in np.flatnonzero(at_lo[i])]
-        for k, sign in bk:
-            e = np.zeros(d)
-            e[k] = sign
-            cols.append(e)
-        B = np.column_stack(cols)
-        lam, _ = nnls(B, -grad[i])
-        s[i] = grad[i] + B @ lam
-        for j, r in enumerate(node_rows):
-            row_mult[(r[3], r[4])] = lam[j]
-            if r[3] != "halfspace" and lam[j] > 0:
-                diag_extra[i] += lam[j] / (2.0 * r[5])
-        bound_mult[i] = 0.0
-        for j, (k, sign) in enumerate(bk):
-            bound_mult[i, k] += sign * lam[len(node_rows) + j]
-    for r in active_rows:
-        lam = row_mult.get((r[3], r[4]), 0.0)
-        comp = max(comp, lam * abs(r[2]))
-        lam_sum += lam * (-r[2])
-    gl = np.where(bound_mult < 0, -bound_mult * np.abs(lo_slack), 0.0)
-    gu = np.where(bound_mult > 0, bound_mult * np.abs(hi_slack), 0.0)
-    comp = max(comp, float(np.max(gl, initial=0.0)), float(np.max(gu, initial=0.0)))
-    lam_sum += float(np.sum(np.where(bound_mult < 0, -bound_mult * lo_slack, 0.0)))
-    lam_sum += float(np.sum(np.where(bound_mult > 0, bound_mult * hi_slack, 0.0)))
-    for k in cs.pins:                  # a pin's multiplier takes the whole residual of its node
-        pin_mult[k] = -grad[k]
-        s[k] = 0.0
-        bound_mult[k] = 0.0
+    if pr.has_rows:
+        rows = _rows(cs, Z)
+        primal = max(primal, max((r[2] for r in rows), default=0.0))
+        active_rows = [r for r in rows if r[2] >= -tol.active]
+        by_node: dict[int, list] = {}
+        for r in active_rows:
+            by_node.setdefault(r[0], []).append(r)
+        diag_extra = np.zeros(N)
+        for i, node_rows in by_node.items():
+            if i in cs.pins:
+                continue
+            # columns: the active rows' gradients and this node's active bounds (+e_k upper, -e_k lower)
+            cols = [r[1] for r in node_rows]
+            bk = [(k, +1.0) for k in np.flatnonzero(at_hi[i])] + [(k, -1.0) for k in np.flatnonzero(at_lo[i])]
+            for k, sign in bk:
+                e = np.zeros(d)
+                e[k] = sign
+                cols.append(e)
+            B = np.column_stack(cols)
+            lam, _ = nnls(B, -grad[i])
+            s[i] = grad[i] + B @ lam
+            for j, r in enumerate(node_rows):
+                row_mult[(r[3], r[4])] = lam[j]
+                if r[3] != "halfspace" and lam[j] > 0:
+                    diag_extra[i] += lam[j] / (2.0 * r[5])
+            bound_mult[i] = 0.0
+            for j, (k, sign) in enumerate(bk):
+                bound_mult[i, k] += sign * lam[len(node_rows) + j]
+        for r in active_rows:
+            lam = row_mult.get((r[3], r[4]), 0.0)
+            comp = max(comp, lam * abs(r[2]))
+            lam_sum += lam * (-r[2])
+    # a bound's complementarity: lambda times its slack (on the side it acts)
+    side_slack = np.where(bound_mult < 0, lo_slack, hi_slack)
+    prod = np.abs(bound_mult) * side_slack
+    comp = max(comp, float(np.abs(prod).max()))
+    lam_sum += float(prod.sum())
+    pin_mult = np.zeros((N, d))
+    if pr.pins.size:                   # a pin's multiplier takes the whole residual of its node
+        pin_mult[pr.pins] = -grad[pr.pins]
+        s[pr.pins] = 0.0
+        bound_mult[pr.pins] = 0.0
     stationarity = float(np.abs(s).max())
-    gap = lam_sum + _stationarity_gap(band, v + diag_extra, s, cs)
-    partial = bool(cs.custom)
+    gap = lam_sum + _stationarity_gap(band, v if diag_extra is None else v + diag_extra, s, pr,
+                                      1e-3 * tol.gap * energy_scale)
+    primal = primal if pr.checkable else 0.0
     ok = (primal <= tol.primal and stationarity <= tol.dual * scale and comp <= tol.dual * scale
           and abs(gap) <= tol.gap * energy_scale)
     mult = {"pins": pin_mult, "bounds": bound_mult, "rows": row_mult}
-    return Certificate(primal, stationarity, comp, gap, scale, energy_scale, bool(ok), partial, mult)
+    return Certificate(primal, stationarity, comp, gap, scale, energy_scale, bool(ok), bool(cs.custom), mult)
 
 
-def _stationarity_gap(band: np.ndarray, diag: np.ndarray, s: np.ndarray, cs: ConstraintSet) -> float:
-    """(1/4) s^T (A + D/2)^-1 s, with pinned nodes removed (their multipliers absorb s there)."""
-    if not np.any(s):
+def _stationarity_gap(band: np.ndarray, diag: np.ndarray, s: np.ndarray, pr: Prepared,
+                      negligible: float = 0.0) -> float:
+    """(1/4) s^T (A + D/2)^-1 s, with pinned nodes removed (their multipliers absorb s there).
+
+    When every kept node has data (v_i > 0), A + D/2 >= diag(v) (E, S, D are PSD), so the term is at
+    most |s|^2 / (4 min v): returned as it is when that bound is below 1e-16 (the exact backends'
+    residuals), which spares the banded solve; the gap stays an upper bound."""
+    if not pr.keep.any():
         return 0.0
+    vk = diag[pr.keep] if pr.pins.size else diag
+    sk = s[pr.keep] if pr.pins.size else s
+    vmin = float(vk.min())
+    if vmin > 0:
+        bound = 0.25 * float((sk * sk).sum()) / vmin
+        if bound <= negligible:
+            return bound
     ab = band.copy()
     ab[2] += diag
-    keep = np.ones(band.shape[1], dtype=bool)
-    keep[list(cs.pins)] = False
-    if not keep.any():
-        return 0.0
-    from .banded import submatrix_band
+    if pr.pins.size:
+        from .banded import submatrix_band
 
-    sub = submatrix_band(ab, keep)
-    rhs = s[keep]
+        ab = submatrix_band(ab, pr.keep)
+        s = s[pr.keep]
     try:
-        x = banded_solve(sub, rhs)
+        x = banded_solve(ab, s)
     except LinAlgError:
-        x = np.linalg.lstsq(band_to_dense(sub), rhs, rcond=None)[0]
-        if np.abs(band_to_dense(sub) @ x - rhs).max() > 1e-9 * (np.abs(rhs).max() + 1e-300):
+        A = band_to_dense(ab)
+        x = np.linalg.lstsq(A, s, rcond=None)[0]
+        if np.abs(A @ x - s).max() > 1e-9 * (np.abs(s).max() + 1e-300):
             return np.inf  # the Lagrangian is unbounded below: no dual bound at these multipliers
-    return 0.25 * float(np.sum(rhs * x))
+    return 0.25 * float((s * x).sum())
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..constraints import Box, HalfSpace, InfeasibleConstraints, Tube, ViaPoint
 from .base import MStepProblem, SolverError
-from .certificate import DEFAULT_TOLERANCES, Certificate, Tolerances, certify, polish
+from .certificate import DEFAULT_TOLERANCES, Certificate, Prepared, Tolerances, certify, polish
 from .frame import Frame, scaled_constraints
 
 __all__ = ["CertifiedMStep", "MStepDiagnostics", "EXACT_BACKENDS"]
@@ -69,6 +69,7 @@ class CertifiedMStep:
         self.problem = problem
         self.tolerances = tolerances
         self.unit_constraints = scaled_constraints(problem.constraints, frame)
+        self._prepared = Prepared(self.unit_constraints)
         self.in_data_units = name in EXACT_BACKENDS
         t0 = time.perf_counter()
         if self.in_data_units:
@@ -99,7 +100,7 @@ class CertifiedMStep:
             raise SolverError(f"solver {self.name!r} returned "
                               f"{'non-finite nodes' if Z.shape == c_unit.shape else 'shape ' + str(Z.shape)}"
                               f" at EM iteration {len(self.diagnostics) + 1}")
-        cert = certify(cs, self._band, v, c_unit, Z, self.tolerances)
+        cert = certify(cs, self._band, v, c_unit, Z, self.tolerances, self._prepared)
         t2 = time.perf_counter()
         polished = False
         if not cert.ok:
