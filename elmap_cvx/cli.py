@@ -83,6 +83,9 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--tcp", default=None, metavar="X,Y,Z,RX,RY,RZ",
                    help="tool centre point for set_tcp in a .script export [m, rad]")
     x.add_argument("--payload", type=float, default=None, help="payload [kg] for set_payload in a .script export")
+    x.add_argument("--script-mode", default=None, choices=["servoj", "movej"],
+                   help="a .script export: servoj stream at 500 Hz (default) or a coarse movej program "
+                        "(every 50th sample, 1 cm blend)")
     x.add_argument("--urdf", default=None, help="a robot URDF instead of the built-in UR5e (frames base, tool0)")
     x.add_argument("--out", default="trajectory.csv",
                    help="trajectory file; the extension picks the format: .csv, .npz (with the limits), .script "
@@ -177,9 +180,11 @@ def _cmd_execute(args: argparse.Namespace) -> int:
     if suffix not in EXPORT_FORMATS:
         raise ValueError(f"--out {args.out}: unknown extension {suffix!r}; use one of {', '.join(EXPORT_FORMATS)}")
     export_options = {}
-    if args.tcp is not None or args.payload is not None:
+    if args.tcp is not None or args.payload is not None or args.script_mode is not None:
         if suffix != ".script":
-            raise ValueError("--tcp and --payload go into a URScript export: use --out FILE.script")
+            raise ValueError("--tcp, --payload and --script-mode go into a URScript export: use --out FILE.script")
+        if args.script_mode is not None:
+            export_options["mode"] = args.script_mode
         if args.tcp is not None:
             export_options["tcp"] = _floats(args.tcp, 6, "--tcp")
         if args.payload is not None:

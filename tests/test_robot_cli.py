@@ -55,7 +55,7 @@ def test_execute_mcap_and_toppra(pushing, tmp_path):
     (["--acceleration-scale", "0"], "--acceleration-scale must be a number"),
     (["--jerk-scale", "2"], "--jerk-scale must be"),
     (["--out", "x.txt"], "unknown extension '.txt'"),
-    (["--tcp", "0,0,0.1,0,0,0"], "--tcp and --payload go into a URScript export"),
+    (["--tcp", "0,0,0.1,0,0,0"], "--tcp, --payload and --script-mode go into a URScript export"),
     (["--from-joints", "0,0,0"], "--from-joints must have 6 numbers"),
     (["--via", "0.0,-0.6,-0.25"], r"collision at t = .* caused by --via 0 \(0.0,-0.6,-0.25\) at \[0.0, -0.6, -0.25\] m"),
     (["--via", "0.0,-1.3,0.3"], r"--via 0 \(0.0,-1.3,0.3\) at \[0.0, -1.3, 0.3\] m \(node \d+\): node \d+: target"),
@@ -81,3 +81,10 @@ def test_execute_tool_down_within_and_fixed_orientation(pushing, tmp_path):
     q = ",".join(str(v) for v in demo.extras["quaternion_xyzw"][0])
     assert main(["execute", str(pushing), "--out", str(tmp_path / "f.csv"), f"--fixed-orientation={q}", "--no-collision-check"]) == 0  # (with it: the forearm hits the table)
     assert main(["execute", str(pushing), "--out", str(tmp_path / "g.csv"), "--fixed-orientation", "0,0,0,0"]) == 2
+
+
+def test_execute_movej_program(pushing, tmp_path):
+    out = tmp_path / "m.script"
+    assert main(["execute", str(pushing), "--out", str(out), "--script-mode", "movej"]) == 0
+    text = out.read_text()
+    assert "servoj(" not in text and text.count("movej(") > 10 and ", r=0.01)" in text
