@@ -87,9 +87,3 @@ def test_mcap_round_trip(traj, tmp_path):
     np.testing.assert_array_equal(back.qd, traj.qd)
     np.testing.assert_array_equal(back.qdd, traj.qdd)
 
-
-def test_joint_trajectory_save_exports_by_extension(traj, tmp_path):
-    t, q = read_urscript(traj.save(tmp_path / "s.script").read_text())
-    np.testing.assert_allclose(q, traj.q, atol=1e-10)
-    back = read_joint_trajectory_yaml(traj.save(tmp_path / "s.yaml").read_text())
-    np.testing.assert_array_equal(back.q, traj.q)

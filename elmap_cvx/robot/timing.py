@@ -168,19 +168,16 @@ class JointTrajectory:
 
     # ------------------------------------------------------------------------------------------
     def save(self, path: PathLike) -> Path:
-        """Write to ``.csv`` or ``.npz``, or export to ``.script`` / ``.yaml`` / ``.mcap``
-        (:func:`elmap_cvx.robot.export.save_trajectory`), by extension; returns the path."""
+        """Write to ``.csv`` or ``.npz`` (by extension); returns the path. URScript, ROS 2 YAML and MCAP:
+        :func:`elmap_cvx.robot.export.save_trajectory`, which takes every extension."""
         p = Path(path)
         suffix = p.suffix.lower()
         if suffix == ".csv":
             return self.save_csv(p)
         if suffix == ".npz":
             return self.save_npz(p)
-        if suffix in (".script", ".yaml", ".yml", ".mcap"):
-            from .export import save_trajectory  # export builds on this module
-
-            return save_trajectory(self, p)
-        raise ValueError(f"{p}: unknown extension {p.suffix!r}; use .csv, .npz, .script, .yaml or .mcap")
+        raise ValueError(f"{p}: unknown extension {p.suffix!r}; use .csv or .npz (or "
+                         f"elmap_cvx.robot.export.save_trajectory for .script, .yaml, .mcap)")
 
     def save_csv(self, path: PathLike) -> Path:
         """CSV, one sample a row: t, q_<joint>..., qd_<joint>..., qdd_<joint>... (full double precision).
