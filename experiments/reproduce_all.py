@@ -177,6 +177,9 @@ def build_report(out: Path, seconds: dict[str, float], command: str) -> Path:
         else:
             lines.append(f"*(not run: `python experiments/{script}` writes {md})*")
         lines.append("")
+    from elmap_cvx.paper import provenance
+
+    lines.append(provenance.markdown(command))
     report.write_text("\n".join(lines))
     return report
 
