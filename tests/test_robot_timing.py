@@ -290,3 +290,12 @@ def test_bunched_nodes_fall_back_to_chord_knots(shared_data, arm):
     assert check_trajectory(traj, arm, rep.nodes).ok
     smooth = jerk_limited(ik.q, arm)
     assert smooth.info["knots"] == "chord" and check_trajectory(smooth, arm, rep.nodes).ok
+
+
+def test_refinement_stops_at_the_grid_cap(pressing, arm):
+    """max_gridpoints bounds TOPP-RA's refined grid; the profile is then slowed uniformly and still passes."""
+    _, _, ik, free = pressing
+    capped = time_parameterize(ik.q, arm, grid_points=50, max_gridpoints=140)  # the first grid: 129 points
+    assert capped.info["gridpoints"] <= 140 < free.info["gridpoints"]
+    assert check_trajectory(capped, arm).ok
+    assert capped.duration >= free.duration * 0.999
