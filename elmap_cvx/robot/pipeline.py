@@ -151,6 +151,7 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
                     ("jerk_scale", jerk_scale)):
         check_scale(name, v)
     refs = via_point_refs(via_points, Y.shape[0])
+    qs, qr = _approach_ends(model, q_start, retreat, start_at_rest, end_at_rest)
     node_ori = None
     if orientations is not None:
         if isinstance(orientations, NodeOrientations):
@@ -203,26 +204,9 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
         reference = float(path_traj.info["toppra_duration"])
         move_kw = dict(common, jerk_limit=jerk_limit, jerk_scale=jerk_scale)
     approach = retreat_traj = None
-    if q_start is not None:
-        qs = model.check_q(q_start, "q_start")
-        if qs.shape != (model.n_joints,):
-            raise ValueError(f"q_start must have shape ({model.n_joints},), got {qs.shape}")
-        if not start_at_rest:
-            raise ValueError("an approach move needs start_at_rest=True")
-        _within_limits(model, qs, "q_start")
+    if qs is not None:
         approach = joint_move(qs, ik.q[0], model, timing=timing, **move_kw)
-    if retreat is not None and retreat is not False:
-        if retreat is True:
-            if q_start is None:
-                raise ValueError("retreat=True moves back to q_start, and no q_start was given")
-            qr = np.array(q_start, dtype=float)
-        else:
-            qr = model.check_q(retreat, "retreat")
-        if qr.shape != (model.n_joints,):
-            raise ValueError(f"retreat must be True or have shape ({model.n_joints},), got {qr.shape}")
-        if not end_at_rest:
-            raise ValueError("a retreat move needs end_at_rest=True")
-        _within_limits(model, qr, "retreat")
+    if qr is not None:
         retreat_traj = joint_move(ik.q[-1], qr, model, timing=timing, **move_kw)
     total = sum(p.n_samples for p in (approach, path_traj, retreat_traj) if p is not None)
     if total > max_samples:  # before the parts are joined into one (large) array
@@ -253,6 +237,31 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
     return Plan(traj, ik, Y, node_ori, report, timing, reference, path_start, path_end,
                 0.0 if approach is None else approach.duration,
                 0.0 if retreat_traj is None else retreat_traj.duration, sv, collisions)
+
+
+def _approach_ends(model: RobotModel, q_start, retreat, start_at_rest: bool, end_at_rest: bool):
+    """The checked joints (n,) to approach from and to retreat to (None: no such move)."""
+    qs = qr = None
+    if q_start is not None:
+        qs = model.check_q(q_start, "q_start")
+        if qs.shape != (model.n_joints,):
+            raise ValueError(f"q_start must have shape ({model.n_joints},), got {qs.shape}")
+        if not start_at_rest:
+            raise ValueError("an approach move needs start_at_rest=True")
+        _within_limits(model, qs, "q_start")
+    if retreat is not None and retreat is not False:
+        if retreat is True:
+            if qs is None:
+                raise ValueError("retreat=True moves back to q_start, and no q_start was given")
+            qr = qs.copy()
+        else:
+            qr = model.check_q(retreat, "retreat")
+        if qr.shape != (model.n_joints,):
+            raise ValueError(f"retreat must be True or have shape ({model.n_joints},), got {qr.shape}")
+        if not end_at_rest:
+            raise ValueError("a retreat move needs end_at_rest=True")
+        _within_limits(model, qr, "retreat")
+    return qs, qr
 
 
 def _within_limits(model: RobotModel, q: np.ndarray, what: str) -> None:
