@@ -33,8 +33,9 @@ Melchiorri's FIR trajectory filters):
 
 The speed cap of step 1: the spline's third derivative d3 is constant on each piece, and even at
 constant path speed the jerk is d3 s'^3, so the path speed on a piece is capped at
-(``jerk_share`` j / |d3|)^(1/3) (share 0.5 leaves the other half of the jerk budget to the terms in s''
-and s''').
+(``jerk_share`` j / |d3|)^(1/3); the default share 0.7 leaves 30 % of the jerk budget to the terms in
+s'' and s''' (on the four recordings, N = 100 maps and 100 recorded samples: 0.7 gives 1.42-1.94x
+TOPP-RA's duration, 0.5 gives 1.56-1.99x, 1.0 gives 1.46-1.95x).
 
 Several (k_a, w) pairs are tried (k_a in ``acceleration_factors``, w in ``window_factors`` times
 w_0 = max_j a_j / j_j, the time a joint needs to ramp to full acceleration) and the shortest result
@@ -147,7 +148,7 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
                  acceleration_scale: float = 1.0, jerk_scale: float = 1.0, sample_rate: float = SAMPLE_RATE,
                  knots: str = "centripetal", acceleration_factors: Sequence[float] = (1.0, 0.7, 0.5),
                  window_factors: Sequence[float] = (1.0, 1.5, 2.0, 3.0), max_samples: int = MAX_SAMPLES,
-                 joint_names: Sequence[str] | None = None, jerk_share: float = 0.5,
+                 joint_names: Sequence[str] | None = None, jerk_share: float = 0.7,
                  local_iterations: int = 3, **toppra_options) -> JointTrajectory:
     """Rest-to-rest trajectory through joint waypoints (N, n) [rad] within velocity, acceleration and jerk
     limits, with continuous acceleration (see the module docstring).
