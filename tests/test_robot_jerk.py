@@ -171,3 +171,24 @@ def test_sample_cap_counts_approach_path_and_retreat(arm):
     n = one.trajectory.n_samples
     with pytest.raises(robot.TimeParameterizationError, match=r"approach, path and retreat need \d+ samples"):
         robot.plan(nodes, quat, q0, arm, timing="jerk-limited", q_start=home, retreat=True, max_samples=n - 10)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_jerk_limited_on_random_joint_paths(arm, seed):
+    """Random smooth-ish joint paths (5-40 waypoints, random scales and jerk limits): the finite differences
+    stay within 1.02x of every limit, the acceleration is continuous and both ends are at rest."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 40))
+    steps = rng.normal(0, rng.uniform(0.01, 0.2), (n - 1, 6))
+    Q = np.clip(np.array([0.0, -1.5, 1.4, -1.4, -1.5, 0.0]) + np.vstack([np.zeros(6), np.cumsum(steps, axis=0)]),
+                -3.0, 3.0)
+    kw = dict(velocity_scale=float(rng.uniform(0.2, 1.0)), acceleration_scale=float(rng.uniform(0.2, 1.0)),
+              jerk_limit=float(rng.uniform(10, 200)))
+    tr = jerk_limited(Q, arm, **kw)
+    rv, ra, rj, step = _fd_ratios(tr)
+    assert max(rv, ra, rj) <= 1.02 and step <= 1.05, (rv, ra, rj, step)
+    assert np.abs(tr.qd[[0, -1]]).max() <= 1e-9 and np.abs(tr.qdd[[0, -1]]).max() <= 1e-9
+    np.testing.assert_allclose(tr.q[[0, -1]], Q[[0, -1]], atol=1e-12)
+    # passes every waypoint at its waypoint time (second-order state at that time)
+    qw = tr.state_at(tr.waypoint_times)[0]
+    assert np.abs(qw - Q).max() < 1e-6
