@@ -446,3 +446,31 @@ def test_property_certified_or_named_error(case):
         c_unit = (c - v[:, None] * t) / s
         ref = reference_mstep(v, c_unit, 0.01, 0.001, cons, d)
         assert np.abs((rep.nodes - t) / s - ref).max() <= 1e-6 * extent(X)
+
+
+def test_compiled_certificate_terms_equal_the_numpy_ones():
+    """The one-pass kernels (numerics/residual.py) against the NumPy certificate on the same answers."""
+    from elmap_cvx.numerics.residual import stationarity_terms, stationarity_terms_numpy
+    from elmap_cvx.solvers.certificate import Prepared
+
+    rng = np.random.default_rng(5)
+    N, d = 30, 3
+    band = ElasticMap.create(N, 0.05, 0.01).stiffness_band()
+    v = rng.random(N)
+    v /= v.sum()
+    c = v[:, None] * rng.standard_normal((N, d))
+    Y = rng.standard_normal((N, d))
+    np.testing.assert_allclose(stationarity_terms(band, v, c, Y), stationarity_terms_numpy(band, v, c, Y),
+                               rtol=1e-12)
+    Y[0] = 0.5 * (Y.min(0) + Y.max(0))      # the pinned node inside the box
+    cs = compile_constraints([em.ViaPoint(Y[0], node=0), em.Box(Y.min(0) + 0.3, Y.max(0) - 0.3)], N, d)
+    Z = np.clip(Y, cs.lower, cs.upper)
+    Z[0] = Y[0]
+    fast = certify(cs, band, v, c, Z, prepared=Prepared(cs))
+    slow_prep = Prepared(cs)
+    slow_prep.has_rows = True          # forces the general (row-by-row NumPy) path
+    slow = certify(cs, band, v, c, Z, prepared=slow_prep)
+    for field in ("primal", "stationarity", "complementarity", "gap", "scale", "energy_scale", "ok"):
+        assert getattr(fast, field) == pytest.approx(getattr(slow, field), rel=1e-10, abs=1e-300), field
+    np.testing.assert_allclose(fast.multipliers["bounds"], slow.multipliers["bounds"], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(fast.multipliers["pins"], slow.multipliers["pins"], rtol=1e-12, atol=0)

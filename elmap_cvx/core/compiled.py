@@ -395,6 +395,10 @@ def warm_up() -> None:
     cluster_sums(G, np.ones(len(G)), a, len(Y))
     internal_energy(Y, np.ones(3), np.ones(2))
     frechet(G[:3], Y)
+    from ..numerics.residual import bound_terms, stationarity_terms   # the M-step certificates
+
+    stationarity_terms(np.ones((3, 4)), np.ones(4), Y, Y)
+    bound_terms(np.ones((3, 4)), np.ones(4), Y, Y, Y - 1, Y + 1, Y, np.array([True, False, False, False]), 1e-9)
 
 
 @_njit

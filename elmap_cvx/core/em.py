@@ -162,7 +162,7 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     problem = solver_registry.MStepProblem(emap.stiffness_band(), dim, hard_set, dict(solver_options or {}))
     if solver == "auto":
         solver = solver_registry.choose(problem)
-    m_solver = CertifiedMStep(solver, solver_registry.get(solver), problem, frame_of(G))
+    m_solver = CertifiedMStep(solver, solver_registry.get(solver), problem, lambda: frame_of(G))
     e_step = nearest_nodes(G)
     timings = {"setup": time.perf_counter() - t_start, "solver_setup": m_solver.setup_seconds,
                "e_step": 0.0, "m_step": 0.0}

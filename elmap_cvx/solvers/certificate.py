@@ -44,6 +44,7 @@ from scipy.sparse.linalg import splu
 
 from ..constraints import ConstraintSet
 from ..numerics.bands import band_matvec, band_to_dense
+from ..numerics.residual import bound_terms
 from .banded import banded_solve
 
 __all__ = ["Certificate", "Tolerances", "certify", "polish", "objective"]
@@ -130,6 +131,9 @@ class Prepared:
         self.keep[self.pins] = False
         self.has_rows = bool(cs.halfspaces or cs.balls or cs.tubes)
         self.checkable = bool(cs.kinds() - {"custom"})
+        self.pinned = ~self.keep
+        self.pin_grid = np.zeros((cs.n_nodes, cs.dim))
+        self.pin_grid[self.pins] = self.pin_pos
 
 
 def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
@@ -140,6 +144,8 @@ def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z
     pr = prepared if prepared is not None and prepared.cs is cs else Prepared(cs)
     Z = np.asarray(Z, dtype=float)
     N, d = Z.shape
+    if not pr.has_rows:
+        return _certify_bounds(cs, band, v, c, Z, tol, pr)
     KZ = band_matvec(band, Z)
     VZ = v[:, None] * Z
     grad = KZ + VZ
@@ -213,6 +219,28 @@ def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z
           and abs(gap) <= tol.gap * energy_scale)
     mult = {"pins": pin_mult, "bounds": bound_mult, "rows": row_mult}
     return Certificate(primal, stationarity, comp, gap, scale, energy_scale, bool(ok), bool(cs.custom), mult)
+
+
+def _certify_bounds(cs, band, v, c, Z, tol, pr) -> Certificate:
+    """:func:`certify` for pins and bounds only, in one compiled pass (:func:`~elmap_cvx.numerics.residual.bound_terms`)."""
+    (primal, stat, comp, lam_sum, scale, energy_scale, ssq, vmin), grad, bound_mult = bound_terms(
+        band, v, c, Z, cs.lower, cs.upper, pr.pin_grid, pr.pinned, tol.active)
+    scale, energy_scale = scale or 1.0, energy_scale or 1.0
+    negligible = 1e-3 * tol.gap * energy_scale
+    if vmin > 0 and 0.25 * ssq / vmin <= negligible:
+        stat_gap = 0.25 * ssq / vmin
+    else:
+        s = grad + bound_mult
+        s[pr.pins] = 0.0
+        stat_gap = _stationarity_gap(band, v, s, pr, negligible)
+    gap = lam_sum + stat_gap
+    primal = primal if pr.checkable else 0.0
+    ok = (primal <= tol.primal and stat <= tol.dual * scale and comp <= tol.dual * scale
+          and abs(gap) <= tol.gap * energy_scale)
+    pin_mult = np.zeros((cs.n_nodes, cs.dim))
+    pin_mult[pr.pins] = -grad[pr.pins]
+    mult = {"pins": pin_mult, "bounds": bound_mult, "rows": {}}
+    return Certificate(primal, stat, comp, gap, scale, energy_scale, bool(ok), bool(cs.custom), mult)
 
 
 def _stationarity_gap(band: np.ndarray, diag: np.ndarray, s: np.ndarray, pr: Prepared,

@@ -25,11 +25,12 @@ the certificate's residuals, whether it was polished, and solve / certificate / 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from typing import Callable, NamedTuple, Union
 
 import numpy as np
 
 from ..constraints import Box, HalfSpace, InfeasibleConstraints, Tube, ViaPoint
+from ..numerics.residual import stationarity_terms
 from .base import MStepProblem, SolverError
 from .certificate import DEFAULT_TOLERANCES, Certificate, Prepared, Tolerances, certify, polish
 from .frame import Frame, scaled_constraints
@@ -40,8 +41,7 @@ __all__ = ["CertifiedMStep", "MStepDiagnostics", "EXACT_BACKENDS"]
 EXACT_BACKENDS = frozenset({"closed-form", "kkt", "active-set"})
 
 
-@dataclass(frozen=True)
-class MStepDiagnostics:
+class MStepDiagnostics(NamedTuple):
     """One M-step: EM ``iteration``, the backend's ``status`` and ``iterations`` (None when it does
     not say), the certificate's residuals, ``polished``, and seconds spent solving, certifying, polishing."""
 
@@ -62,15 +62,14 @@ class CertifiedMStep:
     """Backend ``name`` (a registered M-step solver class ``cls``) on the M-step ``problem`` (data
     units), posed in ``frame``; :meth:`solve` has the signature of :meth:`MStepSolver.solve`."""
 
-    def __init__(self, name: str, cls: type, problem: MStepProblem, frame: Frame,
+    def __init__(self, name: str, cls: type, problem: MStepProblem, frame: Union[Frame, Callable[[], Frame]],
                  tolerances: Tolerances = DEFAULT_TOLERANCES) -> None:
         self.name = name
-        self.frame = frame
+        self._frame = frame          # a Frame, or a function that makes it when first needed
         self.problem = problem
         self.tolerances = tolerances
-        self.unit_constraints = scaled_constraints(problem.constraints, frame)
-        self._prepared = Prepared(self.unit_constraints)
         self.in_data_units = name in EXACT_BACKENDS
+        self._unit: tuple | None = None          # (constraints in the frame, their Prepared), when needed
         t0 = time.perf_counter()
         if self.in_data_units:
             self.backend = cls(problem)
@@ -83,8 +82,32 @@ class CertifiedMStep:
         self.last_certificate: Certificate | None = None
         self._last_Z: np.ndarray | None = None
         self._band = np.asarray(problem.stiffness_band, dtype=float)
+        # no hard constraints and an exact backend: the certificate is the stationarity residual alone
+        self._unconstrained = self.in_data_units and not problem.constraints.kinds()
+
+    @property
+    def frame(self) -> Frame:
+        """The unit-free frame of the fit (made on first use when given as a function)."""
+        if not isinstance(self._frame, Frame):
+            self._frame = self._frame()
+        return self._frame
+
+    @property
+    def unit_constraints(self):
+        """The hard constraints in the unit-free frame (built on first use)."""
+        if self._unit is None:
+            cs = scaled_constraints(self.problem.constraints, self.frame)
+            self._unit = (cs, Prepared(cs))
+        return self._unit[0]
+
+    @property
+    def _prepared(self) -> Prepared:
+        self.unit_constraints
+        return self._unit[1]
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        if self._unconstrained:
+            return self._solve_unconstrained(np.asarray(v, dtype=float), c, y_prev)
         f, cs = self.frame, self.unit_constraints
         v = np.asarray(v, dtype=float)
         c_unit = f.centres(v, c)
@@ -117,6 +140,58 @@ class CertifiedMStep:
             cert.stationarity, cert.complementarity, cert.gap, polished, t1 - t0, t2 - t1, t3 - t2))
         self.last_certificate = cert
         self._last_Z = Z
+        return Y
+
+    def _solve_unconstrained(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """The certificate without constraints, in data units (it is unit-free: residual and gap are
+        relative): s = 2 (A Y - c), gap = (1/4) s^T A^-1 s, bounded by |s|^2 / (4 min v) when every
+        cluster has data; the full certificate (and polish) when that bound does not settle it."""
+        t0 = time.perf_counter()
+        Y = np.asarray(self.backend.solve(v, c, y_prev), dtype=float)
+        t1 = time.perf_counter()
+        if Y.shape != c.shape:
+            raise SolverError(f"solver {self.name!r} returned shape {Y.shape} at EM iteration "
+                              f"{len(self.diagnostics) + 1}")
+        # (non-finite nodes give a non-finite residual: the general path below refuses them)
+        stationarity, ssq, scale, energy_scale, vmin = stationarity_terms(self._band, v, c, Y)
+        scale, energy_scale = scale or 1.0, energy_scale or 1.0
+        gap = 0.25 * ssq / vmin if vmin > 0 else np.inf
+        tol = self.tolerances
+        if not (stationarity <= tol.dual * scale and gap <= 1e-3 * tol.gap * energy_scale):
+            # empty clusters or a large residual: the general certificate decides, in the unit frame
+            self._unconstrained = False
+            try:
+                return self._finish_general(v, c, Y, t0, t1)
+            finally:
+                self._unconstrained = True
+        self.diagnostics.append(MStepDiagnostics(len(self.diagnostics) + 1, None, None, 0.0, stationarity,
+                                                 0.0, gap, False, t1 - t0, time.perf_counter() - t1, 0.0))
+        self._last_Z = None
+        self.last_certificate = None    # no constraints: no multipliers
+        return Y
+
+    def _finish_general(self, v, c, Y, t0, t1) -> np.ndarray:
+        """Certify (and polish) an answer Y in data units with the general certificate."""
+        if not np.isfinite(Y).all():
+            raise SolverError(f"solver {self.name!r} returned non-finite nodes at EM iteration "
+                              f"{len(self.diagnostics) + 1}")
+        f, cs = self.frame, self.unit_constraints
+        c_unit = f.centres(v, c)
+        Z = f.to_unit(Y)
+        cert = certify(cs, self._band, v, c_unit, Z, self.tolerances, self._prepared)
+        t2 = time.perf_counter()
+        polished = False
+        if not cert.ok:
+            Z, cert = polish(cs, self._band, v, c_unit, Z, self.tolerances)
+            polished = True
+            if not cert.ok:
+                self._refuse(cert)
+            Y = self._to_data_units(Z)
+        t3 = time.perf_counter()
+        self.diagnostics.append(MStepDiagnostics(len(self.diagnostics) + 1, None, None, cert.primal,
+                                                 cert.stationarity, cert.complementarity, cert.gap, polished,
+                                                 t1 - t0, t2 - t1, t3 - t2))
+        self.last_certificate, self._last_Z = cert, Z
         return Y
 
     def _to_data_units(self, Z: np.ndarray) -> np.ndarray:

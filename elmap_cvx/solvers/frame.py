@@ -59,7 +59,10 @@ def frame_of(points: np.ndarray) -> Frame:
     """The frame of a point set (M, d): o the centre of its bounding box, L the power of two nearest
     its largest half extent (1 for a single point at the origin; |o| rounded for a single point)."""
     P = np.asarray(points, dtype=float)
-    P = P[np.isfinite(P).all(axis=1)] if P.ndim == 2 else P.reshape(0, 1)
+    if P.ndim != 2:
+        P = P.reshape(0, 1)
+    elif not np.isfinite(P).all():
+        P = P[np.isfinite(P).all(axis=1)]
     if P.size == 0:
         return Frame(np.zeros(P.shape[1] if P.ndim == 2 else 1), 1.0)
     lo, hi = P.min(axis=0), P.max(axis=0)
