@@ -1,0 +1,274 @@
+"""Tests that fail when the code is wrong (issue 18): one test per hand-made mutation that survived the
+suite or was caught only indirectly, each checked against that mutation applied by hand in a scratch
+copy of the package (see tests/MUTANTS.md). Each docstring names the mutation it kills.
+
+Every test asserts a property of the code as documented (not the code's own output), so a mutation
+that breaks the property fails the test directly, without relying on an end-to-end example.
+"""
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+import pytest
+
+import elmap_cvx as em
+from elmap_cvx import solvers
+from elmap_cvx.constraints import Box, HalfSpace, InfeasibleConstraints, Tube, ViaPoint, compile_constraints
+from elmap_cvx.core.model import ElasticMap
+from elmap_cvx.solvers.base import MStepProblem
+
+# ------------------------------------------------------------------------------------------------
+# active-set: a positive-normal half-space merged into a tighter box bound
+
+
+def _pulled_up_mstep(constraints, N=12, target_y=8.0):
+    """An M-step whose unconstrained minimiser has every node at y = target_y (data units)."""
+    band = ElasticMap.create(N, 0.01, 0.001).stiffness_band()
+    v = np.ones(N)
+    c = np.column_stack([np.linspace(0.0, 1.0, N), np.full(N, target_y)])   # c = v * g, g at y = 8
+    problem = MStepProblem(band, 2, compile_constraints(constraints, N, 2))
+    return problem, v, c, np.zeros((N, 2))
+
+
+def test_active_set_keeps_the_tighter_box_bound_under_a_looser_positive_half_space():
+    """Kills: active_set.py ``upper[nodes, k] = np.minimum(upper[nodes, k], bound)`` replaced by
+    ``upper[nodes, k] = bound`` (the half-space y <= 10 then overwrites the box's y <= 5; the mutated
+    solver returns nodes above y = 5)."""
+    cons = [Box([-100.0, -100.0], [100.0, 5.0]), HalfSpace([0.0, 1.0], 10.0)]
+    problem, v, c, y0 = _pulled_up_mstep(cons)
+    solver = solvers.get("active-set")(problem)
+    np.testing.assert_array_equal(solver.upper[:, 1], 5.0)
+    Y = solver.solve(v, c, y0)
+    assert Y[:, 1].max() <= 5.0 + 1e-9
+    np.testing.assert_allclose(Y[:, 1], 5.0, atol=1e-9)   # the data pull every node above the bound
+    # and the order does not matter: a half-space tighter than the box wins
+    cons = [Box([-100.0, -100.0], [100.0, 10.0]), HalfSpace([0.0, 2.0], 10.0)]   # 2 y <= 10
+    problem, v, c, y0 = _pulled_up_mstep(cons)
+    Y = solvers.get("active-set")(problem).solve(v, c, y0)
+    np.testing.assert_allclose(Y[:, 1], 5.0, atol=1e-9)
+
+
+def test_active_set_fit_with_a_positive_half_space_and_a_tighter_box_stays_in_the_box():
+    """Kills the same active-set mutation end to end. The certificate (solvers/certificate.py) repairs the
+    mutated solver's infeasible answers by its polish, so the nodes alone stay in the box under the
+    mutation; what shows it is that an exact backend's answers needed polishing. The unmutated active-set
+    solves these M-steps exactly (no polish)."""
+    s = np.linspace(0.0, 1.0, 100)
+    X = np.column_stack([s, 8.0 * np.sin(np.pi * s)])   # up to y = 8
+    cons = [Box([-1.0, -1.0], [2.0, 5.0]), HalfSpace([0.0, 1.0], 10.0)]
+    rep = em.fit(X, n_nodes=20, constraints=cons, solver="active-set")
+    assert rep.nodes[:, 1].max() <= 5.0 + 1e-9
+    assert rep.nodes[:, 1].max() >= 5.0 - 1e-6   # the bound is active
+    assert rep.m_steps and not any(m.polished for m in rep.m_steps)
+
+
+# ------------------------------------------------------------------------------------------------
+# the infeasibility pre-check's tolerance (constraints._check_cheap_infeasibility, tol = 1e-12)
+
+_OUT = 1e-6   # [data units] how far outside: far above the 1e-12 tolerance, far below a loosened 1e-3
+
+
+def _tube_reference(N=10):
+    return np.column_stack([np.linspace(0.0, 1.0, N), np.zeros(N)])
+
+
+PRECHECK_CASES = {
+    "pin outside a box": [ViaPoint([0.5, 1.0 + _OUT], node=3), Box([0.0, 0.0], [1.0, 1.0])],
+    "pin outside a half-space": [ViaPoint([0.5, 1.0 + _OUT], node=3), HalfSpace([0.0, 1.0], 1.0)],
+    "pin outside a tube": [ViaPoint([1 / 3, 0.2 + _OUT], node=3), Tube(_tube_reference(), 0.2)],
+    "via-point ball not meeting a box": [ViaPoint([0.5, 1.1 + _OUT], node=3, radius=0.1),
+                                         Box([0.0, 0.0], [1.0, 1.0])],
+    "two via-points on one node": [ViaPoint([0.0, 0.0], node=3, radius=0.1),
+                                   ViaPoint([0.0, 0.3 + _OUT], node=3, radius=0.2)],
+}
+
+
+@pytest.mark.parametrize("case", sorted(PRECHECK_CASES))
+def test_precheck_rejects_a_via_point_just_outside(case):
+    """Kills: constraints.py ``_check_cheap_infeasibility`` with ``tol = 1e-12`` loosened to 1e-3 (or any
+    tolerance >= 1e-6): a via-point 1e-6 outside a box, a half-space, a tube, a ball 1e-6 from a box or two
+    via-point balls 1e-6 apart must be reported as InfeasibleConstraints when compiled."""
+    with pytest.raises(InfeasibleConstraints):
+        compile_constraints(PRECHECK_CASES[case], 10, 2)
+
+
+@pytest.mark.parametrize("case", sorted(PRECHECK_CASES))
+def test_precheck_accepts_the_same_via_point_just_inside(case):
+    """The control of the test above (kills a tolerance made negative, or a flipped comparison): the same
+    constraints with the via-point moved 1e-6 inside compile without error."""
+    inside = []
+    for c in PRECHECK_CASES[case]:
+        if isinstance(c, ViaPoint) and c.position[1] > 0:
+            c = ViaPoint(c.position - [0.0, 2 * _OUT], node=c.node, radius=c.radius)
+        inside.append(c)
+    compile_constraints(inside, 10, 2)
+
+
+# ------------------------------------------------------------------------------------------------
+# the movement stopping rule (core/em.py): the largest node movement, not the mean
+
+
+def _movements(X, n_nodes, **kw):
+    """Fit with stop="movement", tol=0 and record the largest and mean node movement of each M-step."""
+    largest, mean = [], []
+
+    def record(k, V, C, Y, Y_new):
+        d = np.sqrt(np.sum((Y_new - Y) ** 2, axis=1))
+        largest.append(d.max())
+        mean.append(d.mean())
+
+    rep = em.fit(X, n_nodes=n_nodes, stop="movement", tol=0.0, callback=record, **kw)
+    return rep, np.array(largest), np.array(mean)
+
+
+def test_movement_rule_uses_the_largest_node_movement(curve2d):
+    """Kills: core/em.py ``moved = sqrt(max(sum((Y_new - Y)^2, axis=1)))`` with ``np.max`` replaced by
+    ``np.mean`` (or by np.min / np.median): with tol between the first step's mean and largest node
+    movement, the fit must not stop on "movement" after that step."""
+    rep0, largest, mean = _movements(curve2d, 40, init="douglas-peucker")
+    assert rep0.iterations >= 3 and largest[0] > 2.0 * mean[0]
+    tol = 0.5 * (mean[0] + largest[0])
+    rep = em.fit(curve2d, n_nodes=40, init="douglas-peucker", stop="movement", tol=tol)
+    # the rule: stop after the first M-step whose largest movement is <= tol
+    expected = int(np.flatnonzero(largest <= tol)[0]) + 1
+    assert expected > 1
+    assert rep.iterations == min(expected, rep0.iterations)
+    if rep.stop_reason == "movement":
+        assert largest[rep.iterations - 1] <= tol
+
+
+# ------------------------------------------------------------------------------------------------
+# the trajectory check's joint-position tolerance (robot/checks.py, 1e-9 rad)
+
+
+@pytest.fixture(scope="module")
+def arm():
+    from elmap_cvx.robot import UR5e
+
+    return UR5e()
+
+
+def _resting(arm, q):
+    """A trajectory that holds q for 1 s at 500 Hz (no velocity, no acceleration)."""
+    from elmap_cvx.robot import JointTrajectory
+
+    t = np.arange(501) / 500.0
+    Q = np.tile(q, (t.size, 1))
+    return JointTrajectory(t, Q, np.zeros_like(Q), np.zeros_like(Q), 1.0)
+
+
+@pytest.mark.parametrize("excess", [1e-3, 1e-6])
+def test_trajectory_check_rejects_a_joint_just_outside_its_limit(arm, excess):
+    """Kills: robot/checks.py ``if pos_violation > 1e-9`` loosened to 1e-2 rad (1e-3 rad outside is then
+    accepted) or to 1e-5 (1e-6 rad outside): a trajectory that rests with a joint ``excess`` rad above its
+    upper limit fails the check, and the same trajectory at the limit passes."""
+    from elmap_cvx.robot import check_trajectory
+
+    q = 0.5 * (arm.limits.lower + arm.limits.upper)
+    q[2] = arm.limits.upper[2]
+    assert check_trajectory(_resting(arm, q), arm).ok
+    q[2] += excess
+    report = check_trajectory(_resting(arm, q), arm)
+    assert not report.ok
+    assert any("leave their limits" in f for f in report.failures)
+    q[2] = arm.limits.lower[2] - excess
+    assert not check_trajectory(_resting(arm, q), arm).ok
+
+
+# ------------------------------------------------------------------------------------------------
+# IK: the sign of the damping in the damped least-squares step (robot/ik.py)
+
+
+@pytest.mark.parametrize("damping", [0.3, 1.0])
+def test_ik_with_strong_damping_still_converges(arm, damping):
+    """Kills: robot/ik.py ``A = J @ J.T + lam2 * eye_r`` with the damping's sign flipped
+    (``- lam2 * eye_r``): J J^T - lambda^2 I is then indefinite, the step climbs the error along the
+    Jacobian's small singular directions and IK fails to reach a target 3.5 cm away in 300 iterations.
+    The damped least-squares step with lambda^2 > 0 is always a descent step: it converges, only slower
+    for a larger damping."""
+    from elmap_cvx.robot import solve_path
+
+    q0 = np.array([0.3, -1.2, 1.4, -1.6, 1.2, 0.4])
+    R0, p0 = arm.pose(q0)
+    target = p0 + np.array([0.02, -0.02, 0.02])
+    res = solve_path(arm, target, R0, q0, damping=damping, max_iter=300)
+    assert res.max_position_error <= 1e-6
+    R, p = arm.pose(res.q[0])
+    assert np.linalg.norm(p - target) <= 1e-6
+    light = solve_path(arm, target, R0, q0, damping=1e-3, max_iter=300)
+    assert res.iterations[0] >= light.iterations[0]   # damping shortens the steps, never lengthens them
+
+
+# ------------------------------------------------------------------------------------------------
+# TOPP-RA: the acceleration limit it plans with, and the cap on the grid refinement (robot/timing.py)
+
+
+def _joint_path(arm, n=30):
+    """A smooth joint path inside the limits (rad)."""
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    q0 = np.array([0.3, -1.2, 1.4, -1.6, 1.2, 0.4])
+    return q0 + np.array([1.0, 0.6, -0.8, 0.9, -0.7, 1.2]) * np.sin(np.pi * s) ** 2 \
+        + np.array([0.4, 0.0, 0.3, 0.0, 0.5, 0.0]) * s
+
+
+def test_toppra_plans_with_the_scaled_acceleration_limit(arm):
+    """Kills: robot/timing.py ``JointAccelerationConstraint(scaled.acceleration, ...)`` given a limit 1.5x
+    too large: TOPP-RA's profile then breaks the limit everywhere it accelerates, refinement cannot repair
+    that, and the profile ends slowed uniformly (or the refinement runs to its cap). A time-optimal profile
+    at the true limit reaches it (ratio close to 1), is not slowed and needs few refinements."""
+    from elmap_cvx.robot import check_trajectory, time_parameterize
+
+    Q = _joint_path(arm)
+    traj = time_parameterize(Q, arm, acceleration_scale=0.5, max_gridpoints=5000)
+    a_ratio = (np.abs(traj.qdd) / traj.acceleration_limit).max()
+    np.testing.assert_allclose(traj.acceleration_limit, 0.5 * arm.limits.acceleration)
+    assert 0.97 <= a_ratio <= 1.01
+    assert not traj.info["slowed_uniformly"]
+    assert traj.info["max_interior_ratio"] <= 1.0 + 0.005
+    assert traj.info["gridpoints"] < 5000
+    assert check_trajectory(traj, arm).ok
+
+
+def test_grid_refinement_is_bounded_by_max_gridpoints(arm):
+    """The bounded-resource guard, tested directly. Kills: the ``gs.size + ... > max_gridpoints`` condition
+    dropped from the refinement loop (or MAX_GRIDPOINTS raised without bound, or max_gridpoints no longer
+    the default): with a refine_tol no grid meets, the loop must stop at the cap, not at max_refinements."""
+    from elmap_cvx.robot import check_trajectory, time_parameterize
+    from elmap_cvx.robot.timing import MAX_GRIDPOINTS, _time_parameterize
+
+    assert inspect.signature(_time_parameterize).parameters["max_gridpoints"].default == MAX_GRIDPOINTS
+    assert 1_000 <= MAX_GRIDPOINTS <= 1_000_000
+    Q = _joint_path(arm)
+    traj = time_parameterize(Q, arm, grid_points=50, refine_tol=1e-9, max_refinements=6, max_gridpoints=300)
+    assert traj.info["gridpoints"] <= 300
+    assert traj.info["refinements"] < 6
+    assert check_trajectory(traj, arm).ok
+
+
+# ------------------------------------------------------------------------------------------------
+# the task schema: unknown top-level keys (tasks/schema.py)
+
+
+def test_task_schema_rejects_an_unknown_top_level_key(tmp_path):
+    """Kills: tasks/schema.py ``_check_keys(top, "", TOP_KEYS, ...)`` removed from parse_task, or an
+    extra name accepted in TOP_KEYS: a top-level key "maps" is a TaskError naming it (with the hint)
+    and a task without [demonstrations] is a TaskError, not a KeyError."""
+    from elmap_cvx.tasks.errors import TaskError
+    from elmap_cvx.tasks.schema import TOP_KEYS, parse_task
+
+    assert set(TOP_KEYS) == {"name", "description", "demonstrations", "map", "constraints", "solver",
+                             "robot", "outputs"}
+    demos = {"files": ["lasa:Angle"]}
+    spec = parse_task({"demonstrations": demos, "map": {"n_nodes": 10}}, tmp_path)
+    assert spec.map.n_nodes == 10
+    for key in ("maps", "robots", "constraint", "extra"):
+        with pytest.raises(TaskError) as info:
+            parse_task({"demonstrations": demos, key: {}}, tmp_path)
+        assert info.value.key == key and "unknown key" in info.value.problem
+    with pytest.raises(TaskError) as info:
+        parse_task({"demonstrations": demos, "maps": {"n_nodes": 10}}, tmp_path)
+    assert 'did you mean "map"' in info.value.problem
+    with pytest.raises(TaskError) as info:
+        parse_task({"map": {"n_nodes": 10}}, tmp_path)
+    assert info.value.key == "demonstrations"
