@@ -8,9 +8,17 @@ M-step: the nodes minimising the energy (1)-(3) for that assignment, by a plugga
 
 Stopping rules: ``stop="assignment"`` (the published rule) ends when the assignment of every data
 point is unchanged from the previous iteration; ``stop="movement"`` also ends when no node moved more
-than ``tol`` [data units] in the last M-step. Either way ``max_iter`` M-steps at most; a return to an
+than ``tol`` [data units] in the last M-step; ``stop="energy"`` also ends when the energy fell by no more
+than ``energy_tol`` (relative) over the last ``energy_window`` iterations (for large noisy data, where
+EM crawls). Either way ``max_iter`` M-steps at most; a return to an
 assignment seen earlier (not the last one) is reported as ``"cycle"``. ``energies[t]`` is the total
 energy of the nodes after t M-steps with their nearest-node assignment; EM never increases it.
+
+``accelerate=True`` runs the safeguarded Anderson acceleration of :mod:`elmap_cvx.core.acceleration`:
+the energy of every accepted iterate is no higher than the last one, every accepted iterate meets the
+hard constraints, and with ``stop="assignment"`` the result is a fixed point of Algorithm 1 (possibly a
+different local optimum from the plain iteration's). ``accelerate=False`` (the default) is the
+published iteration, bit for bit.
 
 With hard constraints the initial map is first moved into the feasible set (pins copied in, boxes
 clipped, half-spaces, balls and tubes by cyclic projection, node by node); if that fails (custom CVXPY
@@ -34,8 +42,9 @@ from .demonstration import DemoLike, as_demonstrations, common_length, interleav
 from .initialisation import initial_nodes
 from .model import ElasticMap, EnergyTerms, cluster_sums
 from .weights import data_weights
+from . import acceleration as _acc
 
-STOP_RULES = ("assignment", "movement")
+STOP_RULES = ("assignment", "movement", "energy")
 
 
 @dataclass
@@ -46,7 +55,8 @@ class Reproduction:
     constraint points appended last. assignment (M',): node index of each data row. iterations: number of
     M-steps. energies (iterations + 1,): total energy after each M-step (index 0: the initial map).
     converged: a stopping rule fired (not ``max_iter``). stop_reason: "assignment", "movement",
-    "cycle" or "max_iter". constraint_residuals: ||y_k - c|| per via-point [data units].
+    "energy", "cycle" or "max_iter". acceleration: counts of an accelerated fit (candidates proposed,
+    accepted, rejected, infeasible; E-steps), empty without. constraint_residuals: ||y_k - c|| per via-point [data units].
     timings: seconds spent in "setup", "e_step", "m_step" and "total".
     """
 
@@ -68,6 +78,7 @@ class Reproduction:
     timings: dict = field(default_factory=dict)
     multipliers: tuple = ()
     m_steps: list = field(default_factory=list)
+    acceleration: dict = field(default_factory=dict)
 
     @property
     def n_nodes(self) -> int:
@@ -106,7 +117,11 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         max_iter: int = 1000,
         init_options: dict | None = None,
         solver_options: dict | None = None,
-        callback: Callable | None = None) -> Reproduction:
+        callback: Callable | None = None,
+        accelerate: bool = False,
+        acceleration_options: dict | None = None,
+        energy_tol: float = 1e-9,
+        energy_window: int = 10) -> Reproduction:
     """Fit an elastic map of ``n_nodes`` nodes to one or more demonstrations (Algorithm 1).
 
     demos: a Demonstration, a (T, d) array or a list of them (different lengths are resampled to the
@@ -124,6 +139,9 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     callback: called after every M-step as ``callback(iteration, v, c, y_prev, nodes)`` with the
     M-step's data (cluster shares v (N,), weighted centres c (N, d) [data units], the nodes before and
     after), e.g. to record M-step instances.
+    accelerate: safeguarded Anderson acceleration (:mod:`elmap_cvx.core.acceleration`, options
+    ``acceleration_options``: window, regularisation, restart_on_reject). energy_tol, energy_window:
+    the ``stop="energy"`` rule.
     """
     t_start = time.perf_counter()
     demo_list = common_length(as_demonstrations(demos))
@@ -136,6 +154,12 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     max_iter = _check_int(max_iter, "max_iter", 1)
     if isinstance(tol, (str, bytes)) or not np.isfinite(tol) or tol < 0:
         raise ValueError(f"tol must be a non-negative number, got {tol!r}")
+    if isinstance(energy_tol, (str, bytes)) or not np.isfinite(energy_tol) or energy_tol < 0:
+        raise ValueError(f"energy_tol must be a non-negative number, got {energy_tol!r}")
+    energy_window = _check_int(energy_window, "energy_window", 1)
+    if not isinstance(accelerate, (bool, np.bool_)):
+        raise ValueError(f"accelerate must be True or False, got {accelerate!r}")
+    acc_opts = _acc.options(acceleration_options)
     if n_nodes is not None:
         n_nodes = _check_int(n_nodes, "n_nodes", 2)
         if n_nodes > M:
@@ -187,7 +211,36 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     energies = [total_energy(Y, dist) if initial_feasible else np.nan]
     seen = {assignment.tobytes()}
     stop_reason, iterations = "max_iter", 0
-    while iterations < max_iter:
+    acc_stats = {}
+    if accelerate:
+        origin = (w @ G) / b
+        const = float(np.dot(w, np.sum((G - origin) ** 2, axis=1)))
+
+        def m_step(a, Y_prev):
+            t0 = time.perf_counter()
+            V, C = cluster_sums(G, w, a, n_nodes, wG)
+            Y_new = m_solver.solve(V / b, C / b, Y_prev)   # certified
+            timings["m_step"] += time.perf_counter() - t0
+            if callback is not None:
+                callback(m_step.calls + 1, V / b, C / b, Y_prev, Y_new)
+            m_step.calls += 1
+            return Y_new, V, C
+        m_step.calls = 0
+        e_step_plain = nearest_nodes(G)
+
+        def timed_e_step_plain(Y):
+            t0 = time.perf_counter()
+            out = e_step_plain(Y)
+            timings["e_step"] += time.perf_counter() - t0
+            return out
+
+        Y, assignment, dist, energies, iterations, stop_reason, stats = _acc.accelerated_em(
+            Y, assignment, dist, energies[0], m_step=m_step, e_step=timed_e_step, e_step_plain=timed_e_step_plain, total_energy=total_energy,
+            bound=lambda Yp, V, C: _acc.assigned_energy(Yp, V, C, const, origin, b, emap.internal_energy),
+            project=hard_set.make_feasible, stop=stop, tol=tol, energy_tol=energy_tol,
+            energy_window=energy_window, max_iter=max_iter, opts=acc_opts)
+        acc_stats = stats.as_dict()
+    while not accelerate and iterations < max_iter:
         t0 = time.perf_counter()
         V, C = cluster_sums(G, w, assignment, n_nodes, wG)
         Y_new = m_solver.solve(V / b, C / b, Y)   # certified: a wrong answer raises SolverError
@@ -208,6 +261,10 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
             stop_reason = "movement"
             assignment = new_assignment
             break
+        if stop == "energy" and _acc.energy_stalled(energies, energy_tol, energy_window):
+            stop_reason = "energy"
+            assignment = new_assignment
+            break
         key = new_assignment.tobytes()
         assignment = new_assignment
         if key in seen:
@@ -224,4 +281,5 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         data=G, weights=w, initial_nodes=Y0,
         elastic_map=emap, solver=solver, constraints=constraints,
         constraint_residuals=via_point_residuals(Y, constraints), hard_constraints=hard_set,
-        timings=timings, multipliers=m_solver.multipliers(constraints), m_steps=m_solver.diagnostics)
+        timings=timings, multipliers=m_solver.multipliers(constraints), m_steps=m_solver.diagnostics,
+        acceleration=acc_stats)

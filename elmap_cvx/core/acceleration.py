@@ -1,0 +1,273 @@
+"""Safeguarded Anderson acceleration of the EM iteration (``fit(..., accelerate=True)``).
+
+Why this method
+---------------
+EM for an elastic map is a fixed-point iteration Y <- F(Y) = M-step(E-step(Y)) on the node positions,
+exactly like Lloyd's algorithm for k-means (which it becomes at lam = mu = 0). Where it crawls (many
+points per node, heavy constraints, nodes sliding along a curve: the slow mode of principal-curve EM)
+F is close to linear with a contraction factor near 1, which is the case the literature accelerates:
+
+* **Anderson acceleration (AA)** of a fixed-point map (Anderson 1965; Walker & Ni 2011) mixes the last
+  m iterates so that the linearised residual F(Y) - Y is minimised. Zhang, Yao, Peng, Yu & Deng, *Fast
+  K-Means Clustering with Anderson Acceleration* (arXiv:1805.10638, 2018), apply it to Lloyd's
+  algorithm with an energy check (fall back to the Lloyd step when the accelerated iterate has higher
+  energy) and report 2-10x fewer iterations; Henderson & Varadhan, *Damped Anderson Acceleration with
+  Restarts and Monotonicity Control for Accelerating EM-like Algorithms* (JCGS 2019) do the same for EM.
+* **SQUAREM** (Varadhan & Roland, Scand. J. Stat. 2008) extrapolates with two F evaluations per step;
+  it needs two M-steps and two E-steps for one extrapolation, which doubles the cost of a step where the
+  E-step dominates (M = 1e5 points).
+* **Over-relaxation** (Salakhutdinov & Roweis, ICML 2003) is the one-dimensional special case of AA
+  and needs a step length schedule.
+
+AA costs one M-step and one E-step per accepted iterate (the same as plain EM) plus a least-squares
+problem of m columns, uses every M-step answer (each one certified by
+:mod:`elmap_cvx.solvers.certified`), and its safeguard is cheap here, so it is the one chosen.
+
+The iteration (one M-step per step)
+-----------------------------------
+With the accepted iterate Y_k and its nearest-node assignment a_k:
+
+1. plain step: Y_p = M-step(a_k) (certified, feasible). Its energy *for the assignment a_k*,
+   E(Y_p | a_k), is an upper bound on its energy after the next E-step; it costs O(N d) from the
+   cluster sums (:func:`assigned_energy`), no pass over the data.
+2. candidate: Y_c = the AA mix of the stored pairs (Y_i, F(Y_i)), moved into the hard constraints'
+   feasible set (pins copied in, boxes clipped, half-spaces/balls/tubes projected:
+   ``ConstraintSet.make_feasible``). If it cannot be made feasible (custom CVXPY constraints) or is not
+   finite, there is no candidate.
+3. accept Y_c when its energy E(Y_c) (after its own E-step) is no higher than both E(Y_p | a_k) and
+   E(Y_k); otherwise accept Y_p (one more E-step). So the energy of accepted iterates never increases,
+   and never falls by less than one plain M-step guarantees.
+4. The end is always the published rule on a plain step: when the candidate's assignment equals a_k, or
+   the plain step is accepted, the E-step of Y_p is compared with a_k; equal means Y_p is a fixed point
+   of Algorithm 1 (one more E-step and M-step return it unchanged), and Y_p is returned.
+
+``stop="energy"`` (also without acceleration) ends when the energy fell by no more than ``energy_tol``
+(relative) over the last ``energy_window`` accepted iterates; the result is then not necessarily a
+fixed point and ``stop_reason`` says "energy".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["AndersonMixer", "AccelerationStats", "accelerated_em", "assigned_energy", "energy_stalled",
+           "DEFAULTS", "options"]
+
+#: Options of ``fit(accelerate=True, acceleration_options=...)``.
+DEFAULTS = dict(method="overrelax", growth=2.0, max_step=16.0, window=5, regularisation=1e-10,
+                restart_on_reject=False)
+METHODS = ("overrelax", "anderson")
+
+
+def options(given: dict | None) -> dict:
+    """DEFAULTS updated with ``given``; unknown keys are errors."""
+    opts = dict(DEFAULTS)
+    for key, value in (given or {}).items():
+        if key not in DEFAULTS:
+            raise ValueError(f"acceleration_options: unknown key {key!r} (known: {sorted(DEFAULTS)})")
+        opts[key] = value
+    if opts["method"] not in METHODS:
+        raise ValueError(f"acceleration_options['method'] must be one of {METHODS}, got {opts['method']!r}")
+    if not (np.isfinite(opts["growth"]) and opts["growth"] > 1.0):
+        raise ValueError(f"acceleration_options['growth'] must be a number > 1, got {opts['growth']!r}")
+    if not (np.isfinite(opts["max_step"]) and opts["max_step"] >= opts["growth"]):
+        raise ValueError("acceleration_options['max_step'] must be a number >= growth")
+    if isinstance(opts["window"], bool) or not isinstance(opts["window"], (int, np.integer)) or opts["window"] < 1:
+        raise ValueError(f"acceleration_options['window'] must be an integer >= 1, got {opts['window']!r}")
+    if not np.isfinite(opts["regularisation"]) or opts["regularisation"] < 0:
+        raise ValueError("acceleration_options['regularisation'] must be a non-negative number")
+    return opts
+
+
+@dataclass
+class AccelerationStats:
+    """Counts of one accelerated fit: candidates proposed, accepted, rejected (energy), infeasible
+    (could not be projected), and E-steps run."""
+
+    proposed: int = 0
+    accepted: int = 0
+    rejected: int = 0
+    infeasible: int = 0
+    e_steps: int = 0
+
+    def as_dict(self) -> dict:
+        return dict(proposed=self.proposed, accepted=self.accepted, rejected=self.rejected,
+                    infeasible=self.infeasible, e_steps=self.e_steps)
+
+
+@dataclass
+class OverRelaxation:
+    """Adaptive over-relaxation (Salakhutdinov & Roweis 2003): x_k + eta (F(x_k) - x_k); eta grows by
+    ``growth`` after an accepted step and returns to 1 (the plain step) after a rejected one."""
+
+    growth: float = 2.0
+    max_step: float = 16.0
+    eta: float = 0.0
+    x: np.ndarray | None = None
+    f: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self.eta = self.growth
+
+    def push(self, x, fx) -> None:
+        self.x, self.f = np.asarray(x, dtype=float).ravel(), np.asarray(fx, dtype=float).ravel()
+
+    def accepted(self, ok: bool) -> None:
+        self.eta = min(self.eta * self.growth, self.max_step) if ok else self.growth
+
+    def propose(self):
+        if self.eta <= 0.0:
+            self.eta = self.growth
+        return self.x + self.eta * (self.f - self.x)
+
+
+@dataclass
+class AndersonMixer:
+    """Type-II Anderson mixing (Walker & Ni 2011) of a fixed-point map on flattened node positions.
+
+    :meth:`push` stores one pair (x, F(x)); :meth:`propose` returns the mix
+    F(x_k) - dF gamma, gamma = argmin ||g_k - dG gamma||^2 + reg ||gamma||^2 (g = F(x) - x, dG, dF the
+    differences of consecutive g and F over the last ``window`` pairs), or None with fewer than 2 pairs."""
+
+    window: int = 5
+    regularisation: float = 1e-10
+    xs: list = field(default_factory=list)
+    fs: list = field(default_factory=list)
+
+    def reset(self) -> None:
+        self.xs.clear()
+        self.fs.clear()
+
+    def push(self, x: np.ndarray, fx: np.ndarray) -> None:
+        self.xs.append(np.array(x, dtype=float).ravel())
+        self.fs.append(np.array(fx, dtype=float).ravel())
+        if len(self.xs) > self.window + 1:
+            del self.xs[0], self.fs[0]
+
+    def propose(self) -> np.ndarray | None:
+        if len(self.xs) < 2:
+            return None
+        F = np.array(self.fs)
+        Gr = F - np.array(self.xs)
+        dG = np.diff(Gr, axis=0).T           # (n, m)
+        dF = np.diff(F, axis=0).T
+        g = Gr[-1]
+        scale = np.sqrt(np.sum(dG * dG, axis=0))
+        keep = scale > 0
+        if not keep.any():
+            return None
+        dG, dF, scale = dG[:, keep], dF[:, keep], scale[keep]
+        A = dG / scale
+        H = A.T @ A
+        H[np.diag_indices_from(H)] += self.regularisation
+        try:
+            gamma = np.linalg.solve(H, A.T @ g) / scale
+        except np.linalg.LinAlgError:
+            return None
+        out = F[-1] - dF @ gamma
+        return out if np.isfinite(out).all() else None
+
+
+def assigned_energy(Y: np.ndarray, V: np.ndarray, C: np.ndarray, const: float, origin: np.ndarray,
+                    b: float, internal: Callable[[np.ndarray], float]) -> float:
+    """Total energy of nodes Y (N, d) for a fixed assignment with cluster sums V (N,), C (N, d):
+    U_Y = (sum_j w_j |g_j - o|^2 - 2 sum_i <C_i - V_i o, y_i - o> + sum_i V_i |y_i - o|^2) / b plus the
+    internal energy; ``const`` = sum_j w_j |g_j - o|^2 about the weighted mean ``origin`` o (which keeps
+    the cancellation small). O(N d): no pass over the data."""
+    Z = Y - origin
+    Cc = C - V[:, None] * origin
+    u = const - 2.0 * float(np.sum(Cc * Z)) + float(np.dot(V, np.einsum("ij,ij->i", Z, Z)))
+    return max(u, 0.0) / b + internal(Y)
+
+
+def energy_stalled(energies: list, tol: float, window: int) -> bool:
+    """``stop="energy"``: the energy fell by no more than ``tol`` (relative to the last one) over the
+    last ``window`` iterates (False while fewer than window + 1 are known or an energy is NaN)."""
+    if len(energies) <= window:
+        return False
+    old, new = energies[-1 - window], energies[-1]
+    return bool(old - new <= tol * max(abs(new), np.finfo(float).tiny))
+
+
+def accelerated_em(Y: np.ndarray, assignment: np.ndarray, dist: np.ndarray, energy0: float, *,
+                   m_step: Callable, e_step: Callable, e_step_plain: Callable, total_energy: Callable, bound: Callable,
+                   project: Callable, stop: str, tol: float, energy_tol: float, energy_window: int,
+                   max_iter: int, opts: dict):
+    """The safeguarded AA loop of the module docstring.
+
+    m_step(assignment, Y_prev) -> (Y_p, V, C) (certified, counted as an iteration); e_step(Y) ->
+    (assignment, dist) for candidates, e_step_plain the same for plain steps (two E-step objects: each
+    keeps its bounds for maps that move little between its calls); total_energy(Y, dist); bound(Y_p, V, C) = E(Y_p | assignment);
+    project(Y) -> (Z, feasible). Returns (Y, assignment, dist, energies, iterations, stop_reason, stats)
+    with energies[t] the energy of the accepted iterate after t M-steps."""
+    stats = AccelerationStats()
+    if opts["method"] == "anderson":
+        mixer = AndersonMixer(int(opts["window"]), float(opts["regularisation"]))
+    else:
+        mixer = OverRelaxation(float(opts["growth"]), float(opts["max_step"]))
+    shape = Y.shape
+    energies = [energy0]
+    E = energy0
+    seen = {assignment.tobytes()}
+    stop_reason, iterations = "max_iter", 0
+    while iterations < max_iter:
+        Y_p, V, C = m_step(assignment, Y)
+        iterations += 1
+        upper = bound(Y_p, V, C)
+        mixer.push(Y, Y_p)
+        cand = mixer.propose()
+        new = None                       # (Y, assignment, dist, energy) of the accepted iterate
+        check_plain = True
+        if cand is not None:
+            stats.proposed += 1
+            Z, feasible = project(cand.reshape(shape))
+            if not feasible or not np.isfinite(Z).all():
+                stats.infeasible += 1
+            else:
+                a_c, d_c = e_step(Z)
+                stats.e_steps += 1
+                E_c = total_energy(Z, d_c)
+                limit = upper if not np.isfinite(E) else min(upper, E)
+                if E_c <= limit and not np.array_equal(a_c, assignment):
+                    new = (Z, a_c, d_c, E_c)
+                    check_plain = False
+                    stats.accepted += 1
+                else:
+                    stats.rejected += 1
+                if hasattr(mixer, "accepted"):
+                    mixer.accepted(new is not None)
+        if check_plain:
+            # the plain step, and the published rule on it
+            a_p, d_p = e_step_plain(Y_p)
+            stats.e_steps += 1
+            E_p = total_energy(Y_p, d_p)
+            if np.array_equal(a_p, assignment):
+                Y, dist = Y_p, d_p
+                energies.append(E_p)
+                stop_reason = "assignment"
+                break
+            new = (Y_p, a_p, d_p, E_p)
+            if cand is not None and opts["restart_on_reject"]:
+                mixer.reset()
+        Z, a_new, d_new, E_new = new
+        moved = float(np.sqrt(np.max(np.sum((Z - Y) ** 2, axis=1))))
+        Y, dist, E = Z, d_new, E_new
+        energies.append(E)
+        if stop == "movement" and moved <= tol:
+            assignment = a_new
+            stop_reason = "movement"
+            break
+        if stop == "energy" and energy_stalled(energies, energy_tol, energy_window):
+            assignment = a_new
+            stop_reason = "energy"
+            break
+        key = a_new.tobytes()
+        assignment = a_new
+        if key in seen:
+            stop_reason = "cycle"
+            break
+        seen.add(key)
+    return Y, assignment, dist, energies, iterations, stop_reason, stats
