@@ -474,3 +474,18 @@ def test_compiled_certificate_terms_equal_the_numpy_ones():
         assert getattr(fast, field) == pytest.approx(getattr(slow, field), rel=1e-10, abs=1e-300), field
     np.testing.assert_allclose(fast.multipliers["bounds"], slow.multipliers["bounds"], rtol=1e-12, atol=0)
     np.testing.assert_allclose(fast.multipliers["pins"], slow.multipliers["pins"], rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("name", ["cvxpy:HIGHS", "cvxpy:OSQP"])
+def test_cvxpy_backends_are_quiet(name):
+    """cvxpy:HIGHS used to print its banner (once per process: hence a fresh interpreter) and cvxpy:OSQP
+    'Polishing not needed' on every M-step (an inactive box) although verbose=False."""
+    import subprocess
+    import sys
+
+    need(name)
+    code = ("import numpy as np, elmap_cvx as em\n"
+            "X = np.column_stack([np.linspace(0, 1, 200), 0.3 * np.sin(np.linspace(0, 6.3, 200))])\n"
+            f"em.fit(X, n_nodes=20, constraints=[em.Box([-5, -5], [5, 5])], solver={name!r})\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout == ""

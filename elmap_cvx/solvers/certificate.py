@@ -57,7 +57,7 @@ class Tolerances:
     scale; constraints with slack <= ``active`` get a multiplier."""
 
     primal: float = 1e-9
-    dual: float = 1e-8
+    dual: float = 1e-7
     gap: float = 1e-9
     active: float = 1e-9
 

@@ -106,92 +106,68 @@ class CertifiedMStep:
         return self._unit[1]
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
-        if self._unconstrained:
-            return self._solve_unconstrained(np.asarray(v, dtype=float), c, y_prev)
-        f, cs = self.frame, self.unit_constraints
         v = np.asarray(v, dtype=float)
-        c_unit = f.centres(v, c)
+        c = np.asarray(c, dtype=float)
+        if self._unconstrained:
+            return self._solve_unconstrained(v, c, y_prev)
         t0 = time.perf_counter()
         if self.in_data_units:
-            Y = np.asarray(self.backend.solve(v, c, y_prev), dtype=float)
-            Z = f.to_unit(Y)
+            Y, Z = np.asarray(self.backend.solve(v, c, y_prev), dtype=float), None
         else:
-            Y = None
-            Z = np.asarray(self.backend.solve(v, c_unit, f.to_unit(y_prev)), dtype=float)
-        t1 = time.perf_counter()
-        if Z.shape != c_unit.shape or not np.isfinite(Z).all():
+            f = self.frame
+            Y, Z = None, np.asarray(self.backend.solve(v, f.centres(v, c), f.to_unit(y_prev)), dtype=float)
+        return self._certified(v, c, Y, Z, t0, time.perf_counter())
+
+    def _certified(self, v: np.ndarray, c: np.ndarray, Y: np.ndarray | None, Z: np.ndarray | None,
+                   t0: float, t1: float) -> np.ndarray:
+        """Certify a backend's answer (Y in data units, or Z in the frame), polish or refuse it, record
+        the diagnostics; returns the nodes in data units."""
+        f, cs = self.frame, self.unit_constraints
+        answer = Y if Z is None else Z
+        if answer.shape != c.shape or not np.isfinite(answer).all():
             raise SolverError(f"solver {self.name!r} returned "
-                              f"{'non-finite nodes' if Z.shape == c_unit.shape else 'shape ' + str(Z.shape)}"
+                              f"{'non-finite nodes' if answer.shape == c.shape else 'shape ' + str(answer.shape)}"
                               f" at EM iteration {len(self.diagnostics) + 1}")
+        c_unit = f.centres(v, c)
+        if Z is None:
+            Z = f.to_unit(Y)
         cert = certify(cs, self._band, v, c_unit, Z, self.tolerances, self._prepared)
         t2 = time.perf_counter()
-        polished = False
-        if not cert.ok:
+        polished = not cert.ok
+        if polished:
             Z, cert = polish(cs, self._band, v, c_unit, Z, self.tolerances)
-            polished, Y = True, None
             if not cert.ok:
                 self._refuse(cert)
         t3 = time.perf_counter()
-        if Y is None:
+        if Y is None or polished:
             Y = self._to_data_units(Z)
         info = getattr(self.backend, "last_info", None) or {}
         self.diagnostics.append(MStepDiagnostics(
             len(self.diagnostics) + 1, info.get("status"), info.get("iterations"), cert.primal,
             cert.stationarity, cert.complementarity, cert.gap, polished, t1 - t0, t2 - t1, t3 - t2))
-        self.last_certificate = cert
-        self._last_Z = Z
+        self.last_certificate, self._last_Z = cert, Z
         return Y
 
     def _solve_unconstrained(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
         """The certificate without constraints, in data units (it is unit-free: residual and gap are
         relative): s = 2 (A Y - c), gap = (1/4) s^T A^-1 s, bounded by |s|^2 / (4 min v) when every
-        cluster has data; the full certificate (and polish) when that bound does not settle it."""
+        cluster has data; the general certificate (and polish) when that bound does not settle it."""
         t0 = time.perf_counter()
         Y = np.asarray(self.backend.solve(v, c, y_prev), dtype=float)
         t1 = time.perf_counter()
         if Y.shape != c.shape:
             raise SolverError(f"solver {self.name!r} returned shape {Y.shape} at EM iteration "
                               f"{len(self.diagnostics) + 1}")
-        # (non-finite nodes give a non-finite residual: the general path below refuses them)
+        # (non-finite nodes give a non-finite residual: the general path refuses them)
         stationarity, ssq, scale, energy_scale, vmin = stationarity_terms(self._band, v, c, Y)
         scale, energy_scale = scale or 1.0, energy_scale or 1.0
         gap = 0.25 * ssq / vmin if vmin > 0 else np.inf
         tol = self.tolerances
         if not (stationarity <= tol.dual * scale and gap <= 1e-3 * tol.gap * energy_scale):
-            # empty clusters or a large residual: the general certificate decides, in the unit frame
-            self._unconstrained = False
-            try:
-                return self._finish_general(v, c, Y, t0, t1)
-            finally:
-                self._unconstrained = True
+            return self._certified(v, c, Y, None, t0, t1)   # empty clusters or a large residual
         self.diagnostics.append(MStepDiagnostics(len(self.diagnostics) + 1, None, None, 0.0, stationarity,
                                                  0.0, gap, False, t1 - t0, time.perf_counter() - t1, 0.0))
-        self._last_Z = None
-        self.last_certificate = None    # no constraints: no multipliers
-        return Y
-
-    def _finish_general(self, v, c, Y, t0, t1) -> np.ndarray:
-        """Certify (and polish) an answer Y in data units with the general certificate."""
-        if not np.isfinite(Y).all():
-            raise SolverError(f"solver {self.name!r} returned non-finite nodes at EM iteration "
-                              f"{len(self.diagnostics) + 1}")
-        f, cs = self.frame, self.unit_constraints
-        c_unit = f.centres(v, c)
-        Z = f.to_unit(Y)
-        cert = certify(cs, self._band, v, c_unit, Z, self.tolerances, self._prepared)
-        t2 = time.perf_counter()
-        polished = False
-        if not cert.ok:
-            Z, cert = polish(cs, self._band, v, c_unit, Z, self.tolerances)
-            polished = True
-            if not cert.ok:
-                self._refuse(cert)
-            Y = self._to_data_units(Z)
-        t3 = time.perf_counter()
-        self.diagnostics.append(MStepDiagnostics(len(self.diagnostics) + 1, None, None, cert.primal,
-                                                 cert.stationarity, cert.complementarity, cert.gap, polished,
-                                                 t1 - t0, t2 - t1, t3 - t2))
-        self.last_certificate, self._last_Z = cert, Z
+        self.last_certificate, self._last_Z = None, None    # no constraints: no multipliers
         return Y
 
     def _to_data_units(self, Z: np.ndarray) -> np.ndarray:

@@ -26,13 +26,9 @@ if TYPE_CHECKING:
     from .task import Task
 
 
-#: Order in which ``solver.name = "auto"`` tries the installed M-step solvers: the cheapest exact one
-#: that enforces every hard constraint wins (closed-form without hard constraints, kkt for via-points
-#: only, active-set for via-points, boxes and axis-aligned half-spaces, then the general QP backends;
-#: any other installed solver, e.g. a conic one for tubes and balls, after these).
-SOLVER_PREFERENCE = ("closed-form", "kkt", "active-set", "osqp", "piqp", "qpsolvers:clarabel",
-                     "qpsolvers:quadprog", "qpsolvers:proxqp", "qpsolvers:daqp", "qpsolvers:highs",
-                     "qpsolvers:piqp", "qpsolvers:osqp", "qpsolvers:scs")
+#: Order in which ``solver.name = "auto"`` tries the installed M-step solvers: the one ``fit(solver="auto")``
+#: uses (:data:`elmap_cvx.solvers.PREFERENCE`), then any other installed solver.
+SOLVER_PREFERENCE = solver_registry.PREFERENCE
 
 
 def _solver_order() -> list:
