@@ -53,8 +53,10 @@ EXPERIMENTS = [
      "published. The pattern matches (elastic maps worst on Fréchet, best on angular dissimilarity, highest "
      "jerk); cells differ by up to 0.15, and by 0.11 at the grid setting closest to the paper (a labelled "
      "sensitivity study)."),
-    ("solver_comparison.py", [], "solver_comparison.md", "(new) M-step backends",
-     "Not in the paper: every M-step backend on the same constrained LASA task."),
+    ("solver_comparison.py", ["--format", "{format}"], "solver_comparison.md", "(new) M-step backends",
+     "Not in the paper: every M-step backend on the same fixed M-step QPs recorded from LASA, RAIL and UR5e "
+     "fits (qpbenchmark's success rates, shifted geometric mean of runtime, residuals, at three accuracy "
+     "settings), and on whole constrained LASA fits, where every answer is certified."),
     ("pressing_ur5e.py", ["--format", "{format}"], "pressing_ur5e.md", "Fig. 1 / Sec. V-D (pressing on the UR5e)",
      "The authors' pressing settings (soft points 5 mm below two recorded presses, lambda = 1e-7, mu = 1e-6) "
      "beside ours (hard start, presses and end at the stated lambda = mu = 0.01), both planned on the UR5e. The "
@@ -76,9 +78,9 @@ VERDICTS = [
      "magnitude from N = 2 to 300 (1-2 ms to about 140 ms per fit), ours stays between 1 and 10 ms",
      "matches (dissimilarity, and the time trend of the published algorithm); our own time is flat by design",
      "measured side by side in the figure: O(N^3) dense solve + O(MN) distances per iteration in Algorithm 1, "
-     "banded solve and local E-step in ours (timings/n_sweep.md). Our per-fit time rose 2.7 x with commit c8a3887 "
-     "(certified M-steps: 0.88 -> 2.39 ms on LASA Angle, N = 100, median of 30), so the sweep's speed-up over the "
-     "published-equivalent code is now below the 20 x target (timings/n_sweep.md)"),
+     "banded solve and local E-step in ours (timings/n_sweep.md). The certified M-steps (c8a3887) first made a "
+     "fit 2.7 x slower; certifying in one compiled pass (00a7e6e) brought it back within 5 % (0.85 vs 0.82 ms "
+     "per fit, median of the 26 shapes, same run); the sweep's speed-up is in timings/n_sweep.md"),
     ("Table I", "distance init + curvature weights best overall; 27 metric cells as printed",
      "all 27 metric cells within 0.005 (published conventions); times about 20-120 x below the published "
      "(timings/table1.md)",
@@ -114,7 +116,8 @@ VERDICTS = [
      "1e-7, mu = 1e-6, 0.44 mm at 0.01 / 0.01 where the map also collapses (Fréchet 579 mm, no plan)",
      "partly: holds with hard via-points or the authors' unstated settings, not with soft points at the stated ones",
      "the two soft points hold all but 9e-6 of b (measured), so lambda, mu must shrink by that factor"),
-    ("M-step backends (new)", "-", "every backend on the same constrained task (solver_comparison.md)", "-", "-"),
+    ("M-step backends (new)", "-", "every backend on the same fixed M-step QPs and on whole constrained fits, "
+     "every answer certified (solver_comparison.md)", "-", "-"),
 ]
 
 

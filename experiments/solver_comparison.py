@@ -1,7 +1,14 @@
-"""Every M-step backend on the 26 LASA shapes with hard via-points and a workspace box (issue 3).
+"""Every M-step backend on fixed QP instances (issue 11) and on whole fits of the 26 LASA shapes (issue 3).
 
-    python experiments/solver_comparison.py [--shapes Angle,CShape] [--solvers active-set,osqp] [--out paper_figures]
+    python experiments/solver_comparison.py [--record] [--instances benchmarks/qp_instances]
+        [--shapes Angle,CShape] [--solvers active-set,osqp] [--out paper_figures] [--format pdf,png]
 
+Part 1, fixed instances (elmap_cvx.paper.qp_instances / solver_benchmark): real M-step QPs recorded once
+from LASA, RAIL and UR5e fits (``--record`` re-records them into ``--instances``), each solved once,
+cold, by every backend that supports it at three accuracy settings; qpbenchmark's success rate,
+shifted geometric mean of runtime and residuals.
+
+Part 2, whole fits:
 Task (elmap_cvx.paper.solver_comparison.lasa_task): first demonstration, N = 100, lambda = 0.01, mu = 0.001,
 distance init, curvature weights; hard via-points at start, middle and end, and a box cutting 15 % into
 the demonstration. Each backend fits every shape; the paper's soft via-points (closed form, box not
@@ -20,8 +27,17 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 import elmap_cvx as em
+from elmap_cvx.core import compiled
+from elmap_cvx.paper import provenance, qp_instances, solver_benchmark
+from elmap_cvx.paper.figures import check_formats, save_figure
 from elmap_cvx.paper.solver_comparison import lasa_task, run
 from elmap_cvx.solvers import SolverError, UnsupportedConstraint
+
+ROOT = Path(__file__).resolve().parents[1]
+#: qpbenchmark's "known solver timeouts": measured on ur5e-pressing N = 1000 (3000 variables), one cold
+#: solve takes 16-56 s (HiGHS 55 s, DAQP 16-42 s, quadprog 18 s) against the 10 s time limit; such runs
+#: on instances with more than 1000 variables are skipped and counted as failures charged the limit
+KNOWN_TIMEOUTS = ("qpsolvers:quadprog", "qpsolvers:daqp", "cvxpy:DAQP", "qpsolvers:highs", "cvxpy:HIGHS")
 
 SOFT = "soft via-points (paper)"
 
@@ -90,6 +106,47 @@ def unconstrained_table(tasks, runs) -> list[str]:
     return lines
 
 
+def instance_benchmark(instances, backends) -> list:
+    jobs = [(i, b, st) for i in instances for b in backends if solver_benchmark.supports(b, i)
+            for st in solver_benchmark.SETTINGS]
+    results = []
+    for inst, backend, setting in tqdm(jobs, desc="fixed instances", unit="solve"):
+        if backend in KNOWN_TIMEOUTS and inst.n_nodes * inst.dim > 1000:
+            results.append(solver_benchmark.Result(inst.name, backend, setting, False, solver_benchmark.TIME_LIMIT,
+                                                   np.inf, np.inf, np.inf, np.inf, False,
+                                                   "skipped: a known timeout (> 10 s) at this size"))
+            continue
+        results.append(solver_benchmark.run_instance(inst, backend, setting))
+    return results
+
+
+def instance_tables(instances, results) -> list[str]:
+    lines = ["| instance | source | N | d | constraints | variables | pins | bounds | half-spaces | cones |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for i in instances:
+        cs = i.constraints
+        nb = int(np.isfinite(cs.lower).sum() + np.isfinite(cs.upper).sum())
+        lines.append(f"| {i.name} | {i.source} | {i.n_nodes} | {i.dim} | {i.kinds} | {i.n_nodes * i.dim} | "
+                     f"{len(cs.pins)} | {nb} | {cs.halfspace_rows()[0].size} | {len(cs.balls) + sum(len(t[0]) for t in cs.tubes)} |")
+    for setting in solver_benchmark.SETTINGS:
+        tol = solver_benchmark.TOLERANCES[setting]
+        rows = solver_benchmark.summarise(results, setting)
+        lines += ["", f"### Setting `{setting}` (success: primal, dual residual and gap below {tol:g})", "",
+                  "| backend | instances | success | certified as returned | runtime shm (x best) | median ms | "
+                  "worst primal | worst dual | worst gap | worst error to reference |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for name, r in sorted(rows.items(), key=lambda kv: (-kv[1]["success"], kv[1]["shm_ratio"])):
+            lines.append(f"| {name} | {r['n']} | {r['success']:.0f} % | {r['certified']:.0f} % | "
+                         f"{r['shm_ratio']:.2f} | {r['median_ms']:.2f} | {r['primal']:.1e} | {r['dual']:.1e} | "
+                         f"{r['gap']:.1e} | {r['error']:.1e} |")
+    fails = [r for r in results if not r.success and r.setting == "high_accuracy"]
+    if fails:
+        lines += ["", "Failures at `high_accuracy` (first 12):", ""]
+        lines += [f"- {r.backend} on {r.instance}: " + (r.note or f"primal {r.primal:.1e}, dual {r.dual:.1e}, "
+                                                         f"gap {r.gap:.1e}") for r in fails[:12]]
+    return lines
+
+
 def plot(summary: dict, path: Path) -> None:
     import matplotlib
 
@@ -107,11 +164,9 @@ def plot(summary: dict, path: Path) -> None:
     axes[1].set_xlabel("worst constraint violation [mm] (1e-16 = exact)")
     axes[0].set_yticks(y, names, fontsize=8)
     axes[0].invert_yaxis()
-    fig.suptitle("M-step backends on 26 LASA shapes, 3 hard via-points + box "
-                 "(made by `python experiments/solver_comparison.py`)", fontsize=9)
+    fig.suptitle("M-step backends on 26 LASA shapes, 3 hard via-points + box (whole fits)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 def main() -> None:
@@ -119,11 +174,26 @@ def main() -> None:
     ap.add_argument("--shapes", default=None)
     ap.add_argument("--solvers", default=None, help="comma-separated backends (default: all available)")
     ap.add_argument("--out", default="paper_figures")
+    ap.add_argument("--format", default="pdf,png", help="figure formats (pdf, png, svg)")
+    ap.add_argument("--instances", default=str(ROOT / "benchmarks" / "qp_instances"),
+                    help="folder of recorded M-step instances (.npz)")
+    ap.add_argument("--record", action="store_true", help="record the instances anew from ../shared/data")
+    ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
     args = ap.parse_args()
+    formats = check_formats(args.format)
     shapes = args.shapes.split(",") if args.shapes else em.datasets.lasa_shapes()
     solvers = args.solvers.split(",") if args.solvers else em.solvers.available()
     tasks = [lasa_task(s) for s in shapes]
+    inst_dir = Path(args.instances)
+    if args.record or not any(inst_dir.glob("*.npz")):
+        recorded = []
+        for rec in tqdm(qp_instances.default_recordings(Path(args.data)), desc="recording", unit="fit"):
+            recorded += qp_instances.record(rec)
+        qp_instances.save_all(recorded, inst_dir)
+    instances = qp_instances.load_all(inst_dir)
     with threadpool_limits(limits=1):
+        compiled.warm_up()
+        inst_results = instance_benchmark(instances, [s for s in solvers if s != "closed-form"])
         hard_runs, hard_fail = _fit_all(tasks, [s for s in solvers if s != "closed-form"] + [SOFT], True)
         free_runs, _ = _fit_all(tasks, sorted(set(solvers) | {"closed-form"}), False)
     lines, summary = constrained_table(tasks, hard_runs, hard_fail)
@@ -132,18 +202,40 @@ def main() -> None:
     cmd = "python experiments/solver_comparison.py" + (f" --shapes {args.shapes}" if args.shapes else "") \
         + (f" --solvers {args.solvers}" if args.solvers else "")
     text = ["# M-step backends compared", "", f"Made by `{cmd}` (BLAS pinned to one thread, this 2-core machine).",
-            "", f"{len(tasks)} LASA shapes, first demonstration, N = 100, lambda = 0.01, mu = 0.001, distance init, "
+            "", provenance.markdown(cmd), "",
+            "## 1. Fixed M-step instances (the same QPs for every backend)", "",
+            f"{len(instances)} M-step QPs recorded from real fits (`elmap_cvx/paper/qp_instances.py`; files in "
+            f"`{Path(args.instances).relative_to(ROOT) if Path(args.instances).is_relative_to(ROOT) else args.instances}`): the first, middle "
+            "and last M-step of each fit, in the unit-free frame (unit half extent), with a certified reference "
+            "solution. Each backend solves each instance once, cold, from the previous nodes; its raw answer (no "
+            "polish) is measured: primal residual (largest violation), dual residual (stationarity with multipliers "
+            "recovered from the answer) and duality gap (to the Lagrangian dual bound), absolute as in qpbenchmark; "
+            "success needs all three below the setting's tolerance. `certified as returned`: the answer passes the "
+            "package's relative certificate without polishing (in a fit, the others are polished or refused). "
+            "Runtime shm: shifted geometric mean with qpbenchmark's shift of 10 s, failures charged its 10 s time "
+            "limit, divided by the best backend's: with millisecond solves this is close to an arithmetic mean and "
+            "any failure dominates it. HiGHS, DAQP and quadprog take 16-56 s per cold solve at 3000 variables "
+            "(measured), beyond the 10 s limit: on instances of more than 1000 variables they are skipped and "
+            "counted as failures, as qpbenchmark's known timeouts are. The instances are also a qpbenchmark test set: "
+            "`benchmarks/qpbenchmark/elmap_msteps.py` (dense) and `elmap_msteps_sparse.py`.", "",
+            *instance_tables(instances, inst_results), "",
+            "## 2. Whole fits", "",
+            f"{len(tasks)} LASA shapes, first demonstration, N = 100, lambda = 0.01, mu = 0.001, distance init, "
             "curvature weights. Hard constraints: via-points at start, middle (phase 0.5) and end, and a box 15 % "
             "into the demonstration. Medians over shapes. Violation: the largest over shapes of the worst "
             "via-point distance or box excess. Energy gap: final energy minus the lowest any hard backend reached "
             "on that shape (EM paths may end in different local optima when M-steps differ slightly).", "",
-            "## With constraints", "", *lines, "",
+            "### With constraints", "", *lines, "",
             "The soft row is the paper's method: via-points as heavy data points (closed form); it cannot "
             "express the box, so its violation includes how far the map leaves the box.", "",
-            "## Without constraints (every backend must agree with closed-form)", "",
+            "### Without constraints (every backend must agree with closed-form)", "",
             *unconstrained_table(tasks, free_runs), "", "![backends](solver_comparison.png)", ""]
     (out / "solver_comparison.md").write_text("\n".join(text))
-    plot(summary, out / "solver_comparison.png")
+    import matplotlib.pyplot as plt
+
+    fig = plot(summary, out / "solver_comparison.png")
+    save_figure(fig, out / "solver_comparison", formats, command=cmd, title="M-step backends")
+    plt.close(fig)
     print("\n".join(text))
 
 
