@@ -36,6 +36,25 @@ def stationarity_terms_numpy(band: np.ndarray, v: np.ndarray, c: np.ndarray, Y: 
             float((Y * AY).sum()) + 2.0 * abs(float((c * Y).sum())), float(v.min()))
 
 
+def _band_row(band, Y, i, k):
+    """(K Y)[i, k] for the symmetric pentadiagonal K in upper banded storage."""
+    N = Y.shape[0]
+    out = band[2, i] * Y[i, k]
+    if i + 1 < N:
+        out += band[1, i + 1] * Y[i + 1, k]
+    if i + 2 < N:
+        out += band[0, i + 2] * Y[i + 2, k]
+    if i >= 1:
+        out += band[1, i] * Y[i - 1, k]
+    if i >= 2:
+        out += band[0, i] * Y[i - 2, k]
+    return out
+
+
+if numba is not None:   # inlined into the kernels below (a call per entry would cost more than the work)
+    _band_row = numba.njit(inline="always", cache=True)(_band_row)
+
+
 def _terms(band, v, c, Y):
     N, d = Y.shape
     s_inf = 0.0
@@ -50,15 +69,7 @@ def _terms(band, v, c, Y):
         if v[i] < vmin:
             vmin = v[i]
         for k in range(d):
-            ky = band[2, i] * Y[i, k]
-            if i + 1 < N:
-                ky += band[1, i + 1] * Y[i + 1, k]
-            if i + 2 < N:
-                ky += band[0, i + 2] * Y[i + 2, k]
-            if i >= 1:
-                ky += band[1, i] * Y[i - 1, k]
-            if i >= 2:
-                ky += band[0, i] * Y[i - 2, k]
+            ky = _band_row(band, Y, i, k)
             vy = v[i] * Y[i, k]
             ay = ky + vy
             s = 2.0 * (ay - c[i, k])
@@ -104,15 +115,7 @@ def _bound_terms(band, v, c, Z, lower, upper, pin_pos, pinned, active, grad, bou
             vmin = v[i]
         for k in range(d):
             z = Z[i, k]
-            ky = band[2, i] * z
-            if i + 1 < N:
-                ky += band[1, i + 1] * Z[i + 1, k]
-            if i + 2 < N:
-                ky += band[0, i + 2] * Z[i + 2, k]
-            if i >= 1:
-                ky += band[1, i] * Z[i - 1, k]
-            if i >= 2:
-                ky += band[0, i] * Z[i - 2, k]
+            ky = _band_row(band, Z, i, k)
             vy = v[i] * z
             ay = ky + vy
             g = 2.0 * (ay - c[i, k])
