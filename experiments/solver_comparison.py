@@ -106,6 +106,22 @@ def unconstrained_table(tasks, runs) -> list[str]:
     return lines
 
 
+def cpu() -> str:
+    """The processor model and core count, for the report."""
+    import os
+    import platform
+
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores"
+
+
 def instance_benchmark(instances, backends) -> list:
     jobs = [(i, b, st) for i in instances for b in backends if solver_benchmark.supports(b, i)
             for st in solver_benchmark.SETTINGS]
@@ -202,7 +218,7 @@ def main() -> None:
     cmd = "python experiments/solver_comparison.py" + (f" --shapes {args.shapes}" if args.shapes else "") \
         + (f" --solvers {args.solvers}" if args.solvers else "")
     text = ["# M-step backends compared", "", f"Made by `{cmd}` (BLAS pinned to one thread, this 2-core machine).",
-            "", provenance.markdown(cmd), "",
+            "", provenance.markdown(cmd), "", f"CPU: {cpu()}; BLAS pinned to one thread.", "",
             "## 1. Fixed M-step instances (the same QPs for every backend)", "",
             f"{len(instances)} M-step QPs recorded from real fits (`elmap_cvx/paper/qp_instances.py`; files in "
             f"`{Path(args.instances).relative_to(ROOT) if Path(args.instances).is_relative_to(ROOT) else args.instances}`): the first, middle "

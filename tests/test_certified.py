@@ -102,6 +102,22 @@ def test_fit_does_not_depend_on_the_data_scale(name, s, sine_box_reference):
     assert err <= 1e-6 * extent(SINE), err
 
 
+@pytest.mark.parametrize("name", ["piqp", "qpsolvers:piqp", "osqp", "qpsolvers:osqp", "qpsolvers:clarabel",
+                                  "qpsolvers:quadprog", "cvxpy:CLARABEL", "cvxpy:SCS", "active-set"])
+def test_same_nodes_at_every_scale_and_translation(name):
+    """Item 1 of the issue: one backend's fit at scales 1e-9 ... 1e9 and translated by 1e6 gives the same
+    nodes as at scale 1, relative 1e-8 of the extent (measured: ~1e-16 scaled, ~2e-10 translated, where
+    the data themselves keep only ~1e-10 of their extent)."""
+    need(name)
+    base = em.fit(SINE, n_nodes=20, weights="uniform", constraints=SINE_BOX, solver=name).nodes
+    for s in (1e-9, 1e-3, 1e3, 1e9):
+        rep = em.fit(s * SINE, n_nodes=20, weights="uniform", constraints=scaled(SINE_BOX, s), solver=name)
+        assert np.abs(rep.nodes / s - base).max() <= 1e-8 * extent(SINE), s
+    t = np.array([1e6, -1e6])
+    rep = em.fit(SINE + t, n_nodes=20, weights="uniform", constraints=scaled(SINE_BOX, 1.0, t), solver=name)
+    assert np.abs(rep.nodes - t - base).max() <= 1e-8 * extent(SINE)
+
+
 @pytest.mark.parametrize("name", ["piqp", "osqp", "qpsolvers:clarabel", "active-set", "cvxpy:CLARABEL"])
 def test_fit_does_not_depend_on_a_translation(name, sine_box_reference):
     need(name)
