@@ -103,8 +103,35 @@ def _loadmat(path: Path, variable_names: Sequence[str] | None = None) -> dict:
                                 variable_names=variable_names)
     except NotImplementedError as exc:  # MATLAB v7.3 files are HDF5
         raise ValueError(f"{path}: unsupported MATLAB file version ({exc})") from None
-    except (ValueError, TypeError, OSError) as exc:
-        raise ValueError(f"{path}: not a readable MATLAB .mat file ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - scipy raises MatReadError, IndexError, ... on bad files
+        raise ValueError(f"{path}: not a readable MATLAB .mat file ({_reason(exc)})") from None
+
+
+def _reason(exc: BaseException) -> str:
+    """A short cause for a file a library could not read (numpy's pickle advice is misleading here)."""
+    text = str(exc).strip() or type(exc).__name__
+    if "pickled" in text or "allow_pickle" in text:
+        return "no NumPy header: the file is not what its extension says"
+    return f"{type(exc).__name__}: {text}" if type(exc).__name__ not in text else text
+
+
+def _named_errors(kind: str):
+    """Loader decorator: any exception a reading library raises on a garbage, empty or truncated file
+    (scipy's MatReadError, h5py's OSError/KeyError, zipfile's BadZipFile, IndexError, ...) becomes a
+    ValueError that names the file; ValueError, TypeError and FileNotFoundError pass unchanged."""
+    import functools
+
+    def wrap(fn):
+        @functools.wraps(fn)
+        def inner(path, *args, **kwargs):
+            try:
+                return fn(path, *args, **kwargs)
+            except (ValueError, TypeError, FileNotFoundError, ImportError):
+                raise
+            except Exception as exc:  # noqa: BLE001 - translated, named
+                raise ValueError(f"{path}: not a readable {kind} file ({_reason(exc)})") from None
+        return inner
+    return wrap
 
 
 def _struct_list(value: Any) -> list:
@@ -199,6 +226,7 @@ def _existing_file(path: PathLike) -> Path:
     return p
 
 
+@_named_errors('RAIL .mat')
 def rail(path: PathLike) -> list[Demonstration]:
     """All demonstrations in one RAIL ``.mat`` file (one user of one skill).
 
@@ -248,8 +276,8 @@ def _open_h5(p: Path):
 
     try:
         return h5py.File(p, "r")
-    except OSError as exc:
-        raise ValueError(f"{p}: not a readable HDF5 file ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - OSError, or worse from a damaged file
+        raise ValueError(f"{p}: not a readable HDF5 file ({_reason(exc)})") from None
 
 
 def _h5_array(group, key: str, p: Path) -> np.ndarray:
@@ -269,6 +297,7 @@ def _ur5e_groups(h5) -> list[str]:
     return sorted(names, key=lambda n: int(_DEMO_GROUP.fullmatch(n).group(1)))
 
 
+@_named_errors('UR5e HDF5')
 def ur5e(path: PathLike) -> list[Demonstration]:
     """All ``demoN`` groups (N ascending) of a UR5e HDF5 recording.
 
@@ -323,6 +352,7 @@ def ur5e(path: PathLike) -> list[Demonstration]:
     return out
 
 
+@_named_errors('HDF5')
 def writing(path: PathLike, kind: str = "normalized", demo: int | None = None) -> list[Demonstration]:
     """Demonstrations of a 2-D writing HDF5 file, group ``<kind>/<k>/{t, x, y}``.
 
@@ -388,6 +418,7 @@ def _split(line: str, delimiter: str | None) -> list[str]:
     return [f.strip() for f in (line.split(delimiter) if delimiter else line.split())]
 
 
+@_named_errors('CSV')
 def _load_csv(p: Path) -> list[Demonstration]:
     """One demonstration from a text table: one sample a row, one coordinate a column.
 
@@ -446,12 +477,13 @@ def _npy_array(p: Path, arr: np.ndarray, what: str) -> np.ndarray:
     return arr.astype(float)
 
 
+@_named_errors('.npy')
 def _load_npy(p: Path) -> list[Demonstration]:
     """A (T, d) array is one demonstration, an (m, T, d) array is m of them."""
     try:
         arr = np.load(p, allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
-        raise ValueError(f"{p}: not a readable .npy array ({exc})") from None
+        raise ValueError(f"{p}: not a readable .npy array ({_reason(exc)})") from None
     if not isinstance(arr, np.ndarray):
         arr.close()
         raise ValueError(f"{p}: holds an .npz archive, not a single .npy array")
@@ -463,19 +495,20 @@ def _load_npy(p: Path) -> list[Demonstration]:
     raise ValueError(f"{p}: expected an array of shape (T, d) or (m, T, d), got shape {arr.shape}")
 
 
+@_named_errors('.npz')
 def _load_npz(p: Path) -> list[Demonstration]:
     """Each (T, d) array is one demonstration (keys in natural order); ``t``/``times`` are times."""
     try:
         archive = np.load(p, allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
-        raise ValueError(f"{p}: not a readable .npz archive ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - BadZipFile, EOFError, ...
+        raise ValueError(f"{p}: not a readable .npz archive ({_reason(exc)})") from None
     if not isinstance(archive, np.lib.npyio.NpzFile):
         raise ValueError(f"{p}: not an .npz archive (holds a single array)")
     with archive:
         try:
             arrays = {k: archive[k] for k in archive.files}
-        except (ValueError, OSError, EOFError) as exc:
-            raise ValueError(f"{p}: cannot read an array of the archive ({exc})") from None
+        except Exception as exc:  # noqa: BLE001 - a truncated member: BadZipFile, zlib.error, EOFError
+            raise ValueError(f"{p}: cannot read an array of the archive ({_reason(exc)})") from None
     time_keys = [k for k in arrays if k in ("t", "times")]
     if len(time_keys) > 1:
         raise ValueError(f"{p}: has both 't' and 'times'; keep only one")
@@ -534,8 +567,8 @@ def load(source: PathLike, **kwargs: Any) -> list[Demonstration]:
 
         try:
             names = {entry[0] for entry in scipy.io.whosmat(str(p))}
-        except (ValueError, TypeError, OSError, NotImplementedError) as exc:
-            raise ValueError(f"{p}: not a readable MATLAB .mat file ({exc})") from None
+        except Exception as exc:  # noqa: BLE001 - MatReadError, IndexError, NotImplementedError (v7.3)
+            raise ValueError(f"{p}: not a readable MATLAB .mat file ({_reason(exc)})") from None
         if "dataset" in names:
             return rail(p, **kwargs)
         if "demos" in names:
@@ -545,8 +578,11 @@ def load(source: PathLike, **kwargs: Any) -> list[Demonstration]:
                          f"variables: {sorted(names)}")
     if suffix in (".h5", ".hdf5"):
         with _open_h5(p) as h5:
-            keys = set(h5.keys())
-            is_ur5e = any("tf_info" in h5[g] for g in _ur5e_groups(h5))
+            try:
+                keys = set(h5.keys())
+                is_ur5e = any("tf_info" in h5[g] for g in _ur5e_groups(h5))
+            except Exception as exc:  # noqa: BLE001 - a truncated or damaged HDF5 file
+                raise ValueError(f"{p}: not a readable HDF5 file ({_reason(exc)})") from None
         if is_ur5e:
             return ur5e(p, **kwargs)
         if keys & set(_WRITING_KINDS):
