@@ -75,7 +75,7 @@ import scipy.sparse as sp
 from ..constraints import InfeasibleConstraints, ViaPoint
 from ..numerics.bands import band_matvec
 from .base import MStepProblem, MStepSolver, SolverError, SolverNotFound, UnsupportedConstraint
-from .qpsolvers_backend import _quiet_stdout
+from .qpsolvers_backend import _quiet_stdout, _refused, check_settings
 
 #: CVXPY solver name -> (Python module, pip package, "conic" if it takes second-order cones
 #: together with a quadratic objective, "qp" if only linear constraints). LP-only solvers (SCIPY,
@@ -208,6 +208,10 @@ class CvxpyMStep(MStepSolver):
         opts = self.settings
         if not isinstance(opts["settings"], dict):
             raise ValueError(f"solver_options['settings'] must be a dict, got {opts['settings']!r}")
+        package = {"CLARABEL": "clarabel", "OSQP": "osqp", "PIQP": "piqp"}.get(self.cvxpy_solver)
+        # keys CVXPY itself takes from solver_opts before the rest reach the solver
+        check_settings(opts["settings"], self.name, package, extra=("use_quad_obj", "accept_unknown", "backend",
+                                                                     "polish"))
         self.solver_settings = {**DEFAULT_SETTINGS.get(self.cvxpy_solver, {}), **opts["settings"]}
         n = problem.n_nodes
         scale = float(n) if opts["scale"] is None else opts["scale"]
@@ -415,6 +419,9 @@ class CvxpyMStep(MStepSolver):
         except cp.error.SolverError as exc:
             self.last_status = "solver_error"
             raise SolverError(f"solver {self.name!r} failed: {exc}") from exc
+        except (TypeError, ValueError, AttributeError) as exc:  # a setting the solver refused
+            self.last_status = "solver_error"
+            raise _refused(self.name, exc, self.settings["settings"]) from exc
         status = self.last_status = self.cvx_problem.status
         stats = self.cvx_problem.solver_stats
         self.last_info = {"status": status, "iterations": getattr(stats, "num_iters", None)}

@@ -55,6 +55,8 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import difflib
+import functools
 import os
 import sys
 import warnings
@@ -174,11 +176,74 @@ def _objective_scale(value: Any, n_nodes: int) -> float:
     return float(value)
 
 
-def _user_settings(value: Any, solver: str) -> dict:
+def _user_settings(value: Any, solver: str, package: str | None = None) -> dict:
     if not isinstance(value, dict):
         raise ValueError(f"solver {solver!r}: solver_options['settings'] must be a dict of solver "
                          f"settings, got {value!r}")
+    check_settings(value, solver, package)
     return dict(value)
+
+
+class UnknownSetting(ValueError, TypeError):
+    """A solver setting the solver package does not know (a ValueError like every bad input; also the
+    TypeError an unexpected keyword argument is in Python, which is what the solvers raised before)."""
+
+
+@functools.lru_cache(maxsize=None)
+def known_settings(package: str) -> frozenset | None:
+    """The setting names a solver package takes, read from the package itself (osqp, clarabel, piqp);
+    None when they cannot be listed (the solver then checks them itself)."""
+    try:
+        if package == "osqp":
+            import osqp
+            names = dir(osqp.OSQP().ext.OSQPSettings())
+        elif package == "clarabel":
+            import clarabel
+            names = [k for k in dir(clarabel.DefaultSettings()) if k != "default"]
+        elif package == "piqp":
+            import piqp
+            names = dir(piqp.SparseSolver().settings)
+        else:
+            return None
+    except Exception:  # noqa: BLE001 - package missing or its API changed: no list, no check
+        return None
+    return frozenset(k for k in names if not k.startswith("_"))
+
+
+def _is_tolerance(name: str) -> bool:
+    n = name.lower()
+    return n.startswith(("eps", "tol_", "reduced_tol")) or n.endswith(("_tol", "tolerance", "abstol", "reltol",
+                                                                      "feastol"))
+
+
+def check_settings(settings: dict, solver: str, package: str | None, extra: tuple = ()) -> None:
+    """Refuse, before any solve, a setting the package does not know (with a did-you-mean) and a
+    tolerance or iteration cap that is not a non-negative / positive number; the message names the
+    option as ``solver_options['settings']['<name>']``."""
+    known = known_settings(package) if package else None
+    for name, value in settings.items():
+        where = f"solver {solver!r}: solver_options['settings'][{name!r}]"
+        if not isinstance(name, str):
+            raise ValueError(f"{where}: setting names must be strings")
+        if known is not None and name not in known and name not in extra:
+            close = difflib.get_close_matches(name, sorted(known | set(extra)), n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"known: {', '.join(sorted(known))}"
+            raise UnknownSetting(f"{where}: unrecognized {package} setting ({hint})")
+        number = isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
+        if _is_tolerance(name) and not (number and np.isfinite(value) and value >= 0):
+            raise ValueError(f"{where}: a tolerance must be a non-negative number, got {value!r}")
+        if name.lower() in ("max_iter", "max_iters", "maxiter") and not (
+                number and float(value).is_integer() and value >= 1):
+            raise ValueError(f"{where}: an iteration cap must be a positive integer, got {value!r}")
+
+
+def _refused(solver: str, exc: Exception, user: Any) -> SolverError:
+    """A solver exception, with the user's settings named when there are any (they are the usual cause)."""
+    text = f"solver {solver!r} raised {type(exc).__name__}: {exc}"
+    if isinstance(user, dict) and user:
+        text += (f"; check solver_options['settings'] ({', '.join(f'{k}={v!r}' for k, v in user.items())}): "
+                 f"the solver refused one of them")
+    return SolverError(text)
 
 
 def _hard_objects(problem: MStepProblem) -> str:
@@ -269,7 +334,9 @@ class QpsolversSolver(_QPBackend):
     def __init__(self, problem: MStepProblem) -> None:
         super().__init__(problem)
         s = self.qp_solver
-        self.solver_settings = {**DEFAULT_SETTINGS.get(s, {}), **_user_settings(self.settings["settings"], self.name)}
+        self.solver_settings = {**DEFAULT_SETTINGS.get(s, {}),
+                                **_user_settings(self.settings["settings"], self.name,
+                                                 s if s in ("osqp", "clarabel", "piqp") else None)}
         if s == "highs":
             # HiGHS's QP solver refuses problems with a null space larger than this (default 4000)
             self.solver_settings.setdefault("qp_nullspace_limit", max(4000, self.form.n + 1))
@@ -301,7 +368,7 @@ class QpsolversSolver(_QPBackend):
                 sol = qpsolvers.solve_problem(qp, solver=self.qp_solver, initvals=initvals,
                                               verbose=self.verbose, **self.solver_settings)
             except Exception as exc:  # the solvers raise all sorts (ValueError, ProblemError, panics)
-                raise SolverError(f"solver {self.name!r} raised {type(exc).__name__}: {exc}") from exc
+                raise _refused(self.name, exc, self.settings["settings"]) from exc
         status = _solution_status(sol)
         self.last_info = {"status": status, "iterations": _solution_iterations(sol)}
         if not sol.found or sol.x is None:
@@ -354,7 +421,7 @@ class OSQPSolver(_QPBackend):
         f = self.form
         self.solver_settings = {**DEFAULT_SETTINGS["osqp"], "verbose": self.verbose,
                                 "warm_starting": self.warm,
-                                **_user_settings(self.settings["settings"], self.name)}
+                                **_user_settings(self.settings["settings"], self.name, "osqp")}
         # l <= C x <= u: pins (l = u), half-spaces (l = -inf) and one identity row per bounded coordinate
         blocks, lower, upper = [], [], []
         if f.A is not None:
@@ -401,7 +468,7 @@ class OSQPSolver(_QPBackend):
                     self._solver.warm_start(x=start)
                 res = self._solver.solve(raise_error=False)
             except Exception as exc:
-                raise SolverError(f"solver {self.name!r} raised {type(exc).__name__}: {exc}") from exc
+                raise _refused(self.name, exc, self.settings["settings"]) from exc
         self.last_info = {"status": str(res.info.status), "iterations": int(res.info.iter)}
         if res.info.status_val != _OSQPStatus.OSQP_SOLVED:
             code = next((m.name for m in _OSQPStatus if m.value == res.info.status_val), res.info.status_val)
@@ -422,7 +489,7 @@ class PIQPSolver(_QPBackend):
     def __init__(self, problem: MStepProblem) -> None:
         super().__init__(problem)
         self.solver_settings = {**DEFAULT_SETTINGS["piqp"], "verbose": self.verbose,
-                                **_user_settings(self.settings["settings"], self.name)}
+                                **_user_settings(self.settings["settings"], self.name, "piqp")}
         unknown = [k for k in self.solver_settings if not hasattr(_piqp.SparseSolver().settings, k)]
         if unknown:
             raise ValueError(f"solver {self.name!r}: unknown PIQP settings {unknown}")
