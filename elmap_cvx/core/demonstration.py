@@ -119,7 +119,7 @@ def as_demonstrations(data: DemoLike | Iterable[DemoLike], name: str = "demos") 
             return [x if isinstance(x, Demonstration) else Demonstration(x, name=f"{name}[{k}]")
                     for k, x in enumerate(data)]
         # a nested list of numbers is one demonstration
-        return [Demonstration(np.asarray(data, dtype=float))]
+        return [Demonstration(as_points(data, name, min_rows=0, row="sample", letter="T", allow_1d=True))]
     raise ValueError(f"{name}: expected a Demonstration, a (T, d) array or a list of them, "
                      f"got {type(data).__name__}")
 

@@ -42,6 +42,9 @@ def _stencil_norm(X: np.ndarray, coefficients: Sequence[float]) -> np.ndarray:
     """||sum_r c_r x_{j - h + r}|| for the interior samples j = h..T-1-h, h = len(c) // 2."""
     n = len(coefficients)
     T = X.shape[0]
+    # the coefficients sum to zero, so centring changes nothing but the rounding: far from the origin
+    # (X + 1e9) the differences of centred samples keep the digits that uncentred ones lose
+    X = X - X.mean(axis=0)
     acc = np.zeros((T - n + 1, X.shape[1]))
     for r, c in enumerate(coefficients):
         if c != 0.0:
@@ -241,8 +244,19 @@ def data_weights(method: WeightMethod, demos: Any, M: int | None = None) -> np.n
         w = interleave([WEIGHTINGS[key](X) for X in arrays]).astype(float)
         # On a straight, uniformly sampled demo the stencils give rounding noise, not exact zeros;
         # such weights would be arbitrary, so they count as zero.
-        zero_level = 0.0 if key == "uniform" else _ROUNDING_LEVEL * max(np.abs(X).max() for X in arrays)
-        return _check_weights(w, m, _ZERO_HINT.get(key), f"weights {key!r}", zero_level)
+        # (relative to each demonstration's extent about its mean, and at least the stencil of the
+        # rounding of the samples themselves, which grows with their distance from the origin)
+        if key == "uniform":
+            return _check_weights(w, m, None, f"weights {key!r}", 0.0)
+        extent = max(np.abs(X - X.mean(axis=0)).max() for X in arrays)
+        offset = max(np.abs(X).max() for X in arrays)
+        input_rounding = 16.0 * np.finfo(float).eps * offset
+        hint = _ZERO_HINT.get(key)
+        if input_rounding > _ROUNDING_LEVEL * extent and not (w.size and w.max() > input_rounding):
+            hint = (f"{hint}, or the demonstration is too far from the origin for its size (|x| up to "
+                    f"{offset:.3g}, extent {extent:.3g}): rounding of the samples hides its shape; subtract an "
+                    f"offset first")
+        return _check_weights(w, m, hint, f"weights {key!r}", max(_ROUNDING_LEVEL * extent, input_rounding))
 
     if callable(method):
         label = f"weights {getattr(method, '__name__', type(method).__name__)!s}"

@@ -21,6 +21,10 @@ def as_points(x: object, name: str, *, min_rows: int = 1, row: str = "point", le
     try:
         arr = np.array(x, copy=True) if copy else np.asarray(x)
     except (TypeError, ValueError) as exc:
+        if "inhomogeneous" in str(exc) or "sequence" in str(exc):
+            lengths = _row_lengths(x)
+            raise ValueError(f"{name}: rows of different lengths {lengths} (a ragged nested list); need a "
+                             f"rectangular numeric ({letter}, d) array") from None
         raise ValueError(f"{name}: must be a numeric ({letter}, d) array ({exc})") from None
     if arr.dtype.kind == "c":
         raise ValueError(f"{name}: must be real-valued, got complex dtype {arr.dtype}")
@@ -43,3 +47,12 @@ def as_points(x: object, name: str, *, min_rows: int = 1, row: str = "point", le
         bad = int(np.argwhere(~finite)[0, 0])
         raise ValueError(f"{name}: contains NaN or inf (first at {row} {bad})")
     return arr
+
+
+def _row_lengths(x: object) -> str:
+    """The distinct row lengths of a ragged nested sequence, for the message (at most five)."""
+    try:
+        lengths = sorted({len(r) if hasattr(r, "__len__") else 1 for r in x})  # type: ignore[union-attr]
+    except TypeError:
+        return "(unknown)"
+    return ", ".join(map(str, lengths[:5])) + (", ..." if len(lengths) > 5 else "")
