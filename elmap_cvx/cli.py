@@ -1,7 +1,12 @@
 """The ``elmap-cvx`` command line: ``fit`` one input, ``execute`` a UR5e recording as a joint trajectory,
 ``run`` / ``check`` a task file, ``demo`` the LASA figure of ``make demo``.
 
-Errors print one line, ``elmap-cvx: error: ...``, and exit with status 2; no traceback.
+Exit codes (every subcommand): 0 success; 2 bad input or an infeasible task, with one
+``elmap-cvx: error: ...`` line; 1 an internal error, one line with a hint to report it; 130 / 143
+interrupted by SIGINT / SIGTERM, one line saying what was written. ``--debug`` shows the traceback
+instead. Every output path and format is checked before anything is computed, and the outputs of a
+command are written as one set (:class:`~elmap_cvx.tasks.atomic.AtomicBatch`): on an error or an
+interrupt the previous files stay as they were and no temporary file is left.
 """
 
 from __future__ import annotations
@@ -17,13 +22,27 @@ from . import datasets
 from .core.em import fit
 from .core.initialisation import INITIALISERS
 from .core.weights import WEIGHTINGS
+from .tasks.atomic import AtomicBatch
+from .tasks.outputs import check_distinct, check_output, guarded
+
+NODE_FORMATS = (".csv", ".npy", ".npz")
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="elmap-cvx", description="Elastic maps for robot learning from demonstration.")
+    p = argparse.ArgumentParser(prog="elmap-cvx", description="Elastic maps for robot learning from demonstration.",
+                                epilog="exit status: 0 ok, 2 bad input or infeasible, 1 internal error, "
+                                       "130/143 interrupted (SIGINT/SIGTERM)")
+    p.add_argument("--debug", action="store_true", default=False, help="show Python tracebacks of errors")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show Python tracebacks of errors")
     sub = p.add_subparsers(dest="command", required=True)
 
-    f = sub.add_parser("fit", help="fit an elastic map to demonstrations in a file or a LASA shape")
+    def add(name, **kwargs):
+        return sub.add_parser(name, parents=[common], **kwargs)
+
+    f = add("fit", help="fit an elastic map to demonstrations in a file or a LASA shape")
     f.add_argument("input", help="a .csv/.npy/.npz/.mat/.h5 file, or lasa:SHAPE (e.g. lasa:Angle)")
     f.add_argument("--nodes", type=int, default=100, help="number of nodes N (default 100)")
     f.add_argument("--lam", type=float, default=0.01, help="stretching stiffness lambda (default 0.01)")
@@ -33,10 +52,10 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--demos", default=None,
                    help="which demonstrations of the input to use, e.g. '0' or '0,2,3' (default: all)")
     f.add_argument("--max-iter", type=int, default=1000, help="EM iteration cap (default 1000)")
-    f.add_argument("--out", default=None, help="write the nodes to this .csv (or .npy)")
-    f.add_argument("--plot", default=None, help="write a figure of demos and map to this .png")
+    f.add_argument("--out", default=None, help="write the nodes to this file: .csv (header x,y[,z]), .npy or .npz (array 'nodes')")
+    f.add_argument("--plot", default=None, help="write a figure of demos and map to this .png (.pdf, .svg)")
 
-    x = sub.add_parser("execute", help="fit a UR5e recording, then IK + TOPP-RA into a 500 Hz joint trajectory")
+    x = add("execute", help="fit a UR5e recording, then IK + TOPP-RA into a 500 Hz joint trajectory")
     x.add_argument("input", help="a UR5e .h5 recording (format of ../shared/data/ur5e)")
     x.add_argument("--via", action="append", default=[], metavar="X,Y,Z",
                    help="a hard via-point [m] on the nearest node of the initial map (repeatable)")
@@ -91,15 +110,15 @@ def _parser() -> argparse.ArgumentParser:
                    help="trajectory file; the extension picks the format: .csv, .npz (with the limits), .script "
                         "(URScript: movej + servoj at 500 Hz), .yaml (ROS 2 JointTrajectory), .mcap (the same as "
                         "an MCAP bag) (default trajectory.csv)")
-    x.add_argument("--plot", default=None, help="figure of the path and q, qd, qdd against the limits (.png)")
+    x.add_argument("--plot", default=None, help="figure of the path and q, qd, qdd against the limits (.png, .pdf, .svg)")
 
-    r = sub.add_parser("run", help="run a task file (fit, optional IK + TOPP-RA) and write its outputs")
+    r = add("run", help="run a task file (fit, optional IK + TOPP-RA) and write its outputs")
     r.add_argument("task", help="a TOML task file (schema: examples/README.md)")
     r.add_argument("--out", default=None, help="output folder (default: the task's outputs.dir)")
-    c = sub.add_parser("check", help="validate a task file without running it")
+    c = add("check", help="validate a task file without running it")
     c.add_argument("task", help="a TOML task file")
 
-    d = sub.add_parser("demo", help="fit the 26 LASA shapes as in the paper's Fig. 6 and write the figure")
+    d = add("demo", help="fit the 26 LASA shapes as in the paper's Fig. 6 and write the figure")
     d.add_argument("--out", default="paper_figures", help="output folder (default paper_figures)")
     d.add_argument("--shapes", default=None, help="comma-separated LASA shapes (default: all 26)")
     d.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -119,29 +138,47 @@ def _select(demos: list, which: str | None) -> list:
     return [demos[k] for k in idx]
 
 
-def _write_nodes(path: str, nodes: np.ndarray) -> None:
-    p = Path(path)
-    if p.suffix == ".npy":
-        np.save(p, nodes)
-        return
-    header = ",".join("xyz"[k] if nodes.shape[1] <= 3 else f"x{k}" for k in range(nodes.shape[1]))
-    np.savetxt(p, nodes, delimiter=",", header=header, comments="")
+def _write_nodes(tmp: Path, nodes: np.ndarray) -> None:
+    """Nodes in the format of the extension (.csv, .npy or .npz) of ``tmp`` (a batch's temporary file)."""
+    suffix = tmp.suffix.lower()
+    if suffix == ".npy":
+        np.save(tmp, nodes)
+    elif suffix == ".npz":
+        np.savez(tmp, nodes=nodes)
+    else:
+        header = ",".join("xyz"[k] if nodes.shape[1] <= 3 else f"x{k}" for k in range(nodes.shape[1]))
+        np.savetxt(tmp, nodes, delimiter=",", header=header, comments="", fmt="%.17g")
+
+
+def _check_outputs(args: argparse.Namespace, out_formats: Sequence[str]) -> None:
+    """Every output path and format, before anything is loaded or computed."""
+    if args.out is not None:
+        check_output(args.out, out_formats, "--out")
+    if args.plot is not None:
+        check_output(args.plot, FIGURE_FORMATS, "--plot")
+    check_distinct([("--out", args.out), ("--plot", args.plot)])
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
+    _check_outputs(args, NODE_FORMATS)
     demos = _select(datasets.load(args.input), args.demos)
     rep = fit(demos, n_nodes=args.nodes, lam=args.lam, mu=args.mu, init=args.init, weights=args.weights,
               max_iter=args.max_iter)
     print(f"{len(demos)} demonstration(s), M={rep.data.shape[0]} points, N={rep.n_nodes} nodes: "
           f"{rep.iterations} EM iterations ({rep.stop_reason}), energy {rep.energies[-1]:.6g}, "
           f"{1e3 * rep.timings['total']:.1f} ms")
+    if not (args.out or args.plot):
+        return 0
+    with AtomicBatch() as batch:
+        if args.out:
+            _write_nodes(batch.path(args.out), rep.nodes)
+        if args.plot:
+            from .plotting import save_reproduction
+
+            save_reproduction(batch.path(args.plot), demos, rep.nodes, title=f"{args.input}, N={rep.n_nodes}")
     if args.out:
-        _write_nodes(args.out, rep.nodes)
         print(f"nodes written to {args.out}")
     if args.plot:
-        from .plotting import save_reproduction
-
-        save_reproduction(args.plot, demos, rep.nodes, title=f"{args.input}, N={rep.n_nodes}")
         print(f"figure written to {args.plot}")
     return 0
 
@@ -176,9 +213,8 @@ def _cmd_execute(args: argparse.Namespace) -> int:
 
     for name in ("velocity_scale", "acceleration_scale", "jerk_scale"):
         check_scale("--" + name.replace("_", "-"), getattr(args, name))
+    _check_outputs(args, EXPORT_FORMATS)
     suffix = Path(args.out).suffix.lower()
-    if suffix not in EXPORT_FORMATS:
-        raise ValueError(f"--out {args.out}: unknown extension {suffix!r}; use one of {', '.join(EXPORT_FORMATS)}")
     export_options = {}
     if args.tcp is not None or args.payload is not None or args.script_mode is not None:
         if suffix != ".script":
@@ -256,10 +292,13 @@ def _cmd_execute(args: argparse.Namespace) -> int:
                                     via_points=list(zip(labels, vias)), max_node_step=args.max_node_step,
                                     path_tolerance=args.path_tolerance, collision=collision)
     print(plan.summary())
-    path = save_trajectory(plan.trajectory, args.out, **export_options)
-    print(f"trajectory written to {path}")
+    with AtomicBatch() as batch:
+        save_trajectory(plan.trajectory, batch.path(args.out), **export_options)
+        if args.plot:
+            save_plan_figure(batch.path(args.plot), plan, demo.positions, vias,
+                             f"{args.input}: {plan.trajectory.duration:.2f} s")
+    print(f"trajectory written to {args.out}")
     if args.plot:
-        save_plan_figure(args.plot, plan, demo.positions, vias, f"{args.input}: {plan.trajectory.duration:.2f} s")
         print(f"figure written to {args.plot}")
     return 0
 
@@ -273,17 +312,21 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    try:
-        if args.command in ("run", "check"):
-            from .tasks import commands
+def _dispatch(args: argparse.Namespace) -> int:
+    if args.command in ("run", "check"):
+        from .tasks import commands
 
-            return commands.cli_run(args.task, args.out) if args.command == "run" else commands.cli_check(args.task)
-        return {"fit": _cmd_fit, "execute": _cmd_execute, "demo": _cmd_demo}[args.command](args)
-    except (ValueError, FileNotFoundError, ImportError, OSError, RuntimeError) as exc:
-        print(f"elmap-cvx: error: {exc}", file=sys.stderr)
-        return 2
+        return commands.cli_run(args.task, args.out) if args.command == "run" else commands.cli_check(args.task)
+    return {"fit": _cmd_fit, "execute": _cmd_execute, "demo": _cmd_demo}[args.command](args)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The ``elmap-cvx`` command; returns the exit status (see the module docstring)."""
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # argparse: usage error (2) or --help (0), already printed
+        return exc.code if isinstance(exc.code, int) else 2
+    return guarded(lambda: _dispatch(args), debug=args.debug)
 
 
 if __name__ == "__main__":

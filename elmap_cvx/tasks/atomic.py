@@ -24,12 +24,36 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import stat
 import tempfile
 from pathlib import Path
 from typing import IO, Iterator, Union
 
-__all__ = ["atomic_write", "atomic_path", "atomic_open", "AtomicBatch"]
+from .outputs import COMMITTED as _COMMITTED
+from .outputs import test_hook
+
+__all__ = ["atomic_write", "atomic_path", "atomic_open", "AtomicBatch", "committed_paths"]
+
+
+def committed_paths() -> list:
+    """The targets the batches of this process have replaced so far."""
+    return list(_COMMITTED)
+
+
+@contextlib.contextmanager
+def _signals_blocked() -> Iterator[None]:
+    """SIGINT and SIGTERM wait while the block runs (POSIX, main thread); delivered at its end."""
+    mask = {signal.SIGINT, signal.SIGTERM}
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, mask)
+    except (AttributeError, ValueError, OSError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -130,8 +154,9 @@ class AtomicBatch:
     ``with`` block ends normally every target is replaced (in the order they were asked for), and on an
     exception every temporary file is deleted and no target changes.
 
-    The replacement of several files is not one atomic operation (a crash between two renames leaves
-    some new and some old files), but each file on its own is always complete."""
+    SIGINT and SIGTERM are blocked while the targets are replaced, so an interrupt leaves the complete
+    previous set or the complete new set. A crash (power, SIGKILL) between two renames can still leave
+    some new and some old files, but each file on its own is always complete."""
 
     def __init__(self) -> None:
         self._pending: list[tuple[Path, Path]] = []
@@ -161,16 +186,23 @@ class AtomicBatch:
             for target, tmp in self._pending:
                 if not tmp.exists():
                     raise FileNotFoundError(f"the writer for {target} did not write its temporary file {tmp}")
-            while self._pending:
-                target, tmp = self._pending[0]
-                _finish(tmp, target)
-                self._pending.pop(0)
-                self.committed.append(target)
+            test_hook("staged")
+            with _signals_blocked():
+                while self._pending:
+                    target, tmp = self._pending[0]
+                    _finish(tmp, target)
+                    self._pending.pop(0)
+                    self.committed.append(target)
+                    _COMMITTED.append(target)
+                    if len(self.committed) == 1:
+                        test_hook("commit")
         finally:
             self.discard()
+        test_hook("after-write")
         return list(self.committed)
 
     def __enter__(self) -> "AtomicBatch":
+        test_hook("before-write")
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

@@ -1,5 +1,6 @@
 """``elmap-cvx run`` / ``elmap-cvx check`` (and ``python -m elmap_cvx.tasks``): print, and return the exit
-status, 0 or 2 with one ``elmap-cvx: error: ...`` line.
+status, 0 or 2 with one ``elmap-cvx: error: ...`` line (interrupts and internal errors: see
+:func:`elmap_cvx.tasks.outputs.guarded`).
 """
 
 from __future__ import annotations
@@ -67,8 +68,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     r.add_argument("--out", default=None, help="output folder (default: outputs.dir, else out/<name>)")
     c = sub.add_parser("check", help="validate a task file without fitting")
     c.add_argument("task", help="a TOML task file")
-    args = ap.parse_args(argv)
-    if args.command == "run":
-        return cli_run(args.task, args.out)
-    return cli_check(args.task)
+    ap.add_argument("--debug", action="store_true", help="show Python tracebacks of errors")
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 2
+    from .outputs import guarded
+
+    return guarded(lambda: cli_run(args.task, args.out) if args.command == "run" else cli_check(args.task),
+                   debug=args.debug)
 

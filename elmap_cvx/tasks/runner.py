@@ -246,11 +246,26 @@ def _nodes_bytes(nodes: np.ndarray, suffix: str) -> bytes:
     return text.getvalue().encode()
 
 
+def _check_targets(out: Path, names: dict) -> None:
+    """Before fitting: no output leaves the output folder through a symlink, none is a folder."""
+    from .outputs import inside_folder
+
+    for name, fname in names.items():
+        key = f"outputs.{name}"
+        try:
+            inside_folder(out, fname, key)
+        except ValueError as exc:
+            raise TaskError(key, str(exc).split(": ", 1)[1]) from None
+        if (out / fname).is_dir():
+            raise TaskError(key, f"{out / fname} is a folder, not a file")
+
+
 def _run(task: Task, out_dir) -> TaskResult:
     checked = task.check()
     out = task.output_dir(out_dir)
     if out.exists() and not out.is_dir():
         raise TaskError("outputs.dir", f"{out} exists and is not a folder")
+    _check_targets(out, task.outputs.files())
     rep = _fit(task, checked)
     plan = _plan(task, checked, rep) if task.robot is not None else None
     names = task.outputs.files()

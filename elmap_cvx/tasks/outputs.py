@@ -1,0 +1,178 @@
+"""What every ``elmap-cvx`` command shares about outputs, interrupts and exit codes.
+
+* :func:`check_output` validates one output path (extension, existing folder, not a folder itself)
+  before anything is computed; :func:`check_distinct` refuses two outputs on one file.
+* :func:`inside_folder` is the symlink rule of task outputs: an output must resolve to a file inside
+  the output folder; a subfolder that is a symlink leading out of it is refused. (The output folder
+  itself may be a symlink: its resolved path is the folder.)
+* :func:`guarded` runs a command: SIGTERM becomes :class:`Interrupted` like SIGINT's
+  KeyboardInterrupt; bad input prints one ``elmap-cvx: error: ...`` line and exits 2, an internal error
+  one line with a hint and exits 1, an interrupt one line and exits 130 (SIGINT) or 143 (SIGTERM).
+  ``debug=True`` re-raises, so the traceback shows.
+
+Exit codes: 0 success, 2 bad input or infeasible task (argparse's usage errors too), 1 internal error,
+130 / 143 interrupted. Outputs are written through :class:`~elmap_cvx.tasks.atomic.AtomicBatch`, so an
+interrupt leaves the complete previous set or the complete new set, and no temporary file.
+
+Test hook: with ``ELMAP_CVX_TEST_PAUSE=<point>`` in the environment the process prints
+``elmap-cvx-test-hook: <point>`` on stderr when it reaches that point of writing its outputs and waits
+there (up to ``ELMAP_CVX_TEST_PAUSE_SECONDS``, default 60 s) until a signal arrives. Points:
+``before-write`` (everything computed, nothing staged), ``staged`` (every temporary file written,
+nothing replaced), ``commit`` (the first file replaced; SIGINT and SIGTERM are blocked until the set is
+complete), ``after-write`` (the whole set replaced). Only tests set it (``tests/test_interrupts.py``).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Callable, Iterable, Optional, Sequence, TextIO
+
+__all__ = ["Interrupted", "check_output", "check_distinct", "inside_folder", "guarded", "test_hook",
+           "BAD_INPUT", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
+
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
+
+#: Exceptions that mean bad input (or an infeasible task, a missing package, an unreadable file).
+BAD_INPUT = (ValueError, FileNotFoundError, OSError, ImportError, RuntimeError)
+
+#: Errors that are never bad input even though they are RuntimeErrors.
+_INTERNAL = (NotImplementedError, RecursionError)
+
+PAUSE_ENV, PAUSE_SECONDS_ENV = "ELMAP_CVX_TEST_PAUSE", "ELMAP_CVX_TEST_PAUSE_SECONDS"
+HOOK_POINTS = ("before-write", "staged", "commit", "after-write")
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM (or SIGINT) received; ``signum`` says which."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def test_hook(point: str) -> None:
+    """Pause at ``point`` when ``ELMAP_CVX_TEST_PAUSE`` names it (see the module docstring)."""
+    wanted = os.environ.get(PAUSE_ENV)
+    if not wanted or point not in wanted.split(","):
+        return
+    print(f"elmap-cvx-test-hook: {point}", file=sys.stderr, flush=True)
+    deadline = time.monotonic() + float(os.environ.get(PAUSE_SECONDS_ENV, "60"))
+    while time.monotonic() < deadline:
+        if hasattr(signal, "sigpending") and ({signal.SIGINT, signal.SIGTERM} & signal.sigpending()):
+            return  # blocked (during a commit): it is delivered when the set is complete
+        time.sleep(0.01)  # a handled signal interrupts the sleep and raises here
+
+
+def check_output(path: str, suffixes: Sequence[str], option: str) -> Path:
+    """Validate an output path before anything is computed: a known extension, an existing folder, not
+    an existing folder itself. Returns the path; raises ValueError naming ``option``."""
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix not in suffixes:
+        got = f"extension {p.suffix!r}" if p.suffix else "no extension"
+        raise ValueError(f"{option} {path}: {got}; the format comes from the extension: use "
+                         f"{', '.join(suffixes)}")
+    if p.is_dir():
+        raise ValueError(f"{option} {path}: is a folder, not a file")
+    folder = p.parent
+    if not folder.exists():
+        raise ValueError(f"{option} {path}: folder {folder} does not exist")
+    if not folder.is_dir():
+        raise ValueError(f"{option} {path}: {folder} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"{option} {path}: folder {folder} is not writable")
+    return p
+
+
+def check_distinct(paths: Iterable[tuple]) -> None:
+    """``(option, path)`` pairs: refuse two outputs that are one file."""
+    seen: dict = {}
+    for option, p in paths:
+        if p is None:
+            continue
+        key = os.path.normcase(os.path.abspath(p))
+        if key in seen:
+            raise ValueError(f"{option} {p}: the same file as {seen[key]}; give each output its own file")
+        seen[key] = option
+
+
+def inside_folder(folder: Path, name: str, key: str) -> None:
+    """Refuse an output ``folder / name`` whose existing part resolves outside ``folder`` (a symlinked
+    subfolder or a symlink in place of the file leading elsewhere). Raises ValueError naming ``key``."""
+    root = folder.resolve()
+    target = folder / name
+    probe = target
+    while not os.path.lexists(probe) and probe != folder:
+        probe = probe.parent
+    real = probe.resolve()
+    if probe != target and os.path.lexists(target):
+        real = target.resolve()
+    if real != root and root not in real.parents:
+        raise ValueError(f"{key}: {name} leads out of the output folder {folder} (through the symlink to "
+                         f"{real}); outputs must stay inside it")
+    if os.path.islink(target):
+        raise ValueError(f"{key}: {target} is a symlink; outputs replace files, not links: remove it")
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Interrupted(signum)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+#: Every target an AtomicBatch of this process has replaced (what an interrupt message reports).
+COMMITTED: list = []
+
+
+def _written() -> list:
+    return list(COMMITTED)
+
+
+def guarded(command: Callable[[], int], *, debug: bool = False, stderr: Optional[TextIO] = None,
+            prog: str = "elmap-cvx") -> int:
+    """Run ``command()`` with the exit-code rules of the module docstring; returns the exit status."""
+    stderr = stderr or sys.stderr
+    previous = None
+    try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread: signals stay as they are
+        pass
+    try:
+        return command()
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        if debug:
+            raise
+        done = _written()
+        what = "nothing written" if not done else \
+            f"the outputs were already written ({', '.join(str(p) for p in done)})"
+        print(f"{prog}: interrupted by {signal.Signals(signum).name}; {what}", file=stderr)
+        return 128 + int(signum)
+    except _INTERNAL as exc:
+        if debug:
+            raise
+        return _internal(exc, stderr, prog)
+    except BAD_INPUT as exc:
+        if debug:
+            raise
+        print(f"{prog}: error: {_one_line(exc)}", file=stderr)
+        return EXIT_BAD_INPUT
+    except Exception as exc:  # noqa: BLE001 - the last line of defence: one line, exit 1
+        if debug:
+            raise
+        return _internal(exc, stderr, prog)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _internal(exc: BaseException, stderr: TextIO, prog: str) -> int:
+    print(f"{prog}: internal error: {type(exc).__name__}: {_one_line(exc)} (a bug: rerun with --debug for the "
+          f"traceback and report it with the command line)", file=stderr)
+    return EXIT_INTERNAL
