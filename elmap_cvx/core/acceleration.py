@@ -1,4 +1,5 @@
-"""Safeguarded Anderson acceleration of the EM iteration (``fit(..., accelerate=True)``).
+"""Safeguarded acceleration of the EM iteration (``fit(..., accelerate=True)``): adaptive over-relaxation
+or Anderson acceleration, energy-checked, projected onto the hard constraints, ending on the published rule.
 
 Why this method
 ---------------
@@ -19,9 +20,23 @@ F is close to linear with a contraction factor near 1, which is the case the lit
 * **Over-relaxation** (Salakhutdinov & Roweis, ICML 2003) is the one-dimensional special case of AA
   and needs a step length schedule.
 
-AA costs one M-step and one E-step per accepted iterate (the same as plain EM) plus a least-squares
-problem of m columns, uses every M-step answer (each one certified by
-:mod:`elmap_cvx.solvers.certified`), and its safeguard is cheap here, so it is the one chosen.
+Both AA and adaptive over-relaxation cost one M-step and one E-step per accepted iterate (the same
+as plain EM; a rejected candidate costs one more E-step), use every M-step answer (each one certified
+by :mod:`elmap_cvx.solvers.certified`), and share the same cheap safeguard, so both are implemented
+(``acceleration_options={"method": "overrelax" | "anderson"}``). The default is **adaptive
+over-relaxation** (eta = 2, doubled after every accepted step up to 16, back to 2 after a rejected
+one) because it removed more iterations in the measurements (benchmarks/bench_acceleration.py and the
+tuning runs behind it, medians over the 26 LASA shapes): 7 demonstrations 1.9x fewer iterations
+(AA, window 5: 1.16x), hard constraints 1.5x (AA: 1.3x). SQUAREM was not implemented (two M-steps and
+two E-steps per extrapolation).
+
+What it does not do (measured, see benchmarks/results_acceleration.md and results_scaling.md): it
+rarely saves *time*. EM's iterations end when the discrete assignment stops changing, and the map
+F(Y) = M-step(E-step(Y)) is piecewise constant in Y, so extrapolation removes at most ~2x of the
+iterations; and the E-step (:mod:`elmap_cvx.core.estep`) is cheap because its Hamerly bounds skip
+points whose nodes moved little since its last call, which an extrapolated step (larger moves, and
+rejected candidates) defeats: an accelerated iteration costs 2-4x a plain one. That is why
+``accelerate=False`` stays the default of :func:`elmap_cvx.core.em.fit`.
 
 The iteration (one M-step per step)
 -----------------------------------
@@ -30,7 +45,8 @@ With the accepted iterate Y_k and its nearest-node assignment a_k:
 1. plain step: Y_p = M-step(a_k) (certified, feasible). Its energy *for the assignment a_k*,
    E(Y_p | a_k), is an upper bound on its energy after the next E-step; it costs O(N d) from the
    cluster sums (:func:`assigned_energy`), no pass over the data.
-2. candidate: Y_c = the AA mix of the stored pairs (Y_i, F(Y_i)), moved into the hard constraints'
+2. candidate: Y_c = Y_k + eta (Y_p - Y_k) (over-relaxation) or the AA mix of the stored pairs
+   (Y_i, F(Y_i)), moved into the hard constraints'
    feasible set (pins copied in, boxes clipped, half-spaces/balls/tubes projected:
    ``ConstraintSet.make_feasible``). If it cannot be made feasible (custom CVXPY constraints) or is not
    finite, there is no candidate.

@@ -14,11 +14,11 @@ EM crawls). Either way ``max_iter`` M-steps at most; a return to an
 assignment seen earlier (not the last one) is reported as ``"cycle"``. ``energies[t]`` is the total
 energy of the nodes after t M-steps with their nearest-node assignment; EM never increases it.
 
-``accelerate=True`` runs the safeguarded Anderson acceleration of :mod:`elmap_cvx.core.acceleration`:
-the energy of every accepted iterate is no higher than the last one, every accepted iterate meets the
-hard constraints, and with ``stop="assignment"`` the result is a fixed point of Algorithm 1 (possibly a
-different local optimum from the plain iteration's). ``accelerate=False`` (the default) is the
-published iteration, bit for bit.
+``accelerate=True`` runs the safeguarded over-relaxation (or Anderson acceleration) of
+:mod:`elmap_cvx.core.acceleration`: the energy of every accepted iterate is no higher than the last
+one, every accepted iterate meets the hard constraints, and with ``stop="assignment"`` the result is a
+fixed point of Algorithm 1 (possibly a different local optimum from the plain iteration's).
+``accelerate=False`` (the default) is the published iteration, bit for bit.
 
 With hard constraints the initial map is first moved into the feasible set (pins copied in, boxes
 clipped, half-spaces, balls and tubes by cyclic projection, node by node); if that fails (custom CVXPY
@@ -139,8 +139,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     callback: called after every M-step as ``callback(iteration, v, c, y_prev, nodes)`` with the
     M-step's data (cluster shares v (N,), weighted centres c (N, d) [data units], the nodes before and
     after), e.g. to record M-step instances.
-    accelerate: safeguarded Anderson acceleration (:mod:`elmap_cvx.core.acceleration`, options
-    ``acceleration_options``: window, regularisation, restart_on_reject). energy_tol, energy_window:
+    accelerate: safeguarded acceleration (:mod:`elmap_cvx.core.acceleration`; ``acceleration_options``:
+    method "overrelax" (default: growth, max_step) or "anderson" (window, regularisation, restart_on_reject)). energy_tol, energy_window:
     the ``stop="energy"`` rule.
     """
     t_start = time.perf_counter()

@@ -1,0 +1,192 @@
+"""Plain against accelerated EM (issue 14), side by side in one run.
+
+Workloads (N = 100, lambda = 0.01, mu = 0.001, distance initialisation, curvature weights unless said):
+
+A. the hard-constrained LASA tasks of :func:`elmap_cvx.paper.solver_comparison.lasa_task` (3 via-points
+   and a box, active-set): fit time against the unconstrained fit of the same demonstration, for Angle
+   and as the median over the 26 shapes; constraint residuals and final energies;
+B. all 7 demonstrations of each of the 26 LASA shapes (M = 7,000): iterations and time;
+C. 100,000 noisy 3-D points along a helix, shuffled (an unordered cloud, uniform weights), N = 100 and
+   N = 1000: plain EM (published rule, ``--max-iter``), plain EM with ``stop="energy"`` and the
+   accelerated fit with both rules;
+D. single LASA fits (first demonstration, M = 1,000): time.
+
+Every time is the median of ``--repeats`` runs (C: one run); BLAS is pinned to one thread
+(threadpoolctl), as in bench_fit.py. The accelerated fit uses the defaults of
+``elmap_cvx.core.acceleration.DEFAULTS`` unless ``--method`` says otherwise.
+
+    python benchmarks/bench_acceleration.py [--repeats 3] [--max-iter 1000] [--skip-large]
+        [--out benchmarks/results_acceleration.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+import elmap_cvx as em
+from elmap_cvx.core import compiled
+from elmap_cvx.core.acceleration import DEFAULTS
+from elmap_cvx.paper.provenance import markdown as provenance_markdown
+from elmap_cvx.paper.solver_comparison import lasa_task
+
+SETTINGS = dict(n_nodes=100, lam=0.01, mu=0.001, init="distance", weights="curvature")
+
+
+def timed(fn, repeats):
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def noisy_helix(M=100_000, noise=0.05, turns=2, seed=0):
+    """M points along a 3-D helix of radius 1 and height 2 with Gaussian noise, in random order."""
+    rng = np.random.default_rng(seed)
+    s = np.sort(rng.uniform(0.0, 1.0, M))
+    X = np.c_[np.cos(2 * turns * np.pi * s), np.sin(2 * turns * np.pi * s), 2 * s]
+    X = X + noise * rng.standard_normal(X.shape)
+    return X[rng.permutation(M)]
+
+
+def rel(a, b):
+    return (a - b) / abs(b)
+
+
+def bench_lasa(repeats, acc):
+    rows = []
+    for shape in em.datasets.lasa_shapes():
+        task = lasa_task(shape)
+        demos = [d.positions for d in em.datasets.lasa(shape)]
+        hard = dict(constraints=task.hard, solver="active-set")
+        r = dict(shape=shape)
+        for key, kw in (("single", dict(demos=task.demo)), ("hard", dict(demos=task.demo, **hard)),
+                        ("seven", dict(demos=demos))):
+            tp, rp = timed(lambda: em.fit(**kw, **SETTINGS), repeats)
+            ta, ra = timed(lambda: em.fit(**kw, **SETTINGS, accelerate=True, acceleration_options=acc), repeats)
+            r[key] = dict(tp=tp, ta=ta, ip=rp.iterations, ia=ra.iterations, Ep=rp.energies[-1], Ea=ra.energies[-1],
+                          res_p=rp.max_constraint_error, res_a=ra.max_constraint_error,
+                          viol_p=rp.max_constraint_violation, viol_a=ra.max_constraint_violation,
+                          stop_a=ra.stop_reason)
+        rows.append(r)
+        print(shape, {k: (round(1e3 * v["tp"], 2), round(1e3 * v["ta"], 2), v["ip"], v["ia"]) for k, v in r.items()
+                      if k != "shape"}, flush=True)
+    return rows
+
+
+def bench_large(max_iter, acc, sizes):
+    X = noisy_helix()
+    out = []
+    for N in sizes:
+        runs = {}
+        for name, kw in (("plain", dict(max_iter=max_iter)),
+                         ("plain, stop=energy", dict(max_iter=max_iter, stop="energy")),
+                         ("accelerated", dict(max_iter=max_iter, accelerate=True, acceleration_options=acc)),
+                         ("accelerated, stop=energy", dict(max_iter=max_iter, stop="energy", accelerate=True,
+                                                           acceleration_options=acc))):
+            t0 = time.perf_counter()
+            rep = em.fit(X, n_nodes=N, weights="uniform", **kw)
+            runs[name] = dict(t=time.perf_counter() - t0, it=rep.iterations, E=rep.energies[-1],
+                              stop=rep.stop_reason, stats=rep.acceleration)
+            print(N, name, runs[name], flush=True)
+        out.append((N, runs))
+    return out
+
+
+def med(rows, key, f):
+    return statistics.median(f(r[key]) for r in rows)
+
+
+def report(rows, large, args, acc) -> str:
+    lines = ["# Plain against accelerated EM (issue 14)", "",
+             f"Command: `python benchmarks/bench_acceleration.py --repeats {args.repeats} --max-iter {args.max_iter}"
+             f"{' --skip-large' if args.skip_large else ''}`; accelerated with "
+             f"`acceleration_options={acc or {}}` over the defaults "
+             f"`{DEFAULTS}`. BLAS pinned to one thread; "
+             f"{platform.processor() or platform.machine()}, Python {platform.python_version()}; medians of "
+             f"{args.repeats} runs per fit. Ratios are plain / accelerated (> 1: the accelerated fit is faster)"
+             " unless said.", "", provenance_markdown("python benchmarks/bench_acceleration.py"), ""]
+    angle = next(r for r in rows if r["shape"] == "Angle")
+    lines += ["## A. Hard constraints (3 via-points + box, active-set) against the unconstrained fit", "",
+              "| | plain | accelerated |", "|---|---|---|",
+              f"| Angle: iterations (unconstrained {angle['single']['ip']}) | {angle['hard']['ip']} | {angle['hard']['ia']} |",
+              f"| Angle: fit time [ms] (unconstrained {1e3 * angle['single']['tp']:.2f}) | {1e3 * angle['hard']['tp']:.2f} | "
+              f"{1e3 * angle['hard']['ta']:.2f} |",
+              f"| Angle: hard / unconstrained time | {angle['hard']['tp'] / angle['single']['tp']:.1f}x | "
+              f"{angle['hard']['ta'] / angle['single']['tp']:.1f}x |",
+              f"| Angle: largest via-point residual | {angle['hard']['res_p']:.1e} | {angle['hard']['res_a']:.1e} |",
+              f"| Angle: final energy (accelerated relative to plain) | {angle['hard']['Ep']:.8g} | "
+              f"{rel(angle['hard']['Ea'], angle['hard']['Ep']):+.2e} |",
+              f"| 26 shapes, median hard / unconstrained time | {med(rows, 'hard', lambda v: v['tp']) / med(rows, 'single', lambda v: v['tp']):.1f}x "
+              f"(median of ratios {statistics.median(r['hard']['tp'] / r['single']['tp'] for r in rows):.1f}x) | "
+              f"{statistics.median(r['hard']['ta'] / r['single']['tp'] for r in rows):.1f}x (median of ratios) |",
+              f"| 26 shapes, median iterations | {med(rows, 'hard', lambda v: v['ip'])} | {med(rows, 'hard', lambda v: v['ia'])} |",
+              f"| 26 shapes, largest constraint violation | {max(r['hard']['viol_p'] for r in rows):.1e} | "
+              f"{max(r['hard']['viol_a'] for r in rows):.1e} |",
+              f"| 26 shapes, accelerated final energy relative to plain: median / worst | | "
+              f"{med(rows, 'hard', lambda v: rel(v['Ea'], v['Ep'])):+.2e} / {max(rel(r['hard']['Ea'], r['hard']['Ep']) for r in rows):+.2e} |",
+              ""]
+    lines += ["## B, D. Iterations and time over the 26 LASA shapes (medians of per-shape ratios)", "",
+              "| workload | plain iterations | accelerated iterations | iteration ratio | time ratio | "
+              "energy accel. vs plain (median / worst / best) | accelerated ended by |", "|---|---|---|---|---|---|---|"]
+    for key, label in (("single", "single demonstration (M = 1,000)"), ("seven", "7 demonstrations (M = 7,000)"),
+                       ("hard", "single, hard constraints")):
+        ratios_i = [r[key]["ip"] / r[key]["ia"] for r in rows]
+        ratios_t = [r[key]["tp"] / r[key]["ta"] for r in rows]
+        dE = [rel(r[key]["Ea"], r[key]["Ep"]) for r in rows]
+        stops = sorted({r[key]["stop_a"] for r in rows})
+        lines.append(f"| {label} | {med(rows, key, lambda v: v['ip'])} | {med(rows, key, lambda v: v['ia'])} | "
+                     f"{statistics.median(ratios_i):.2f}x | {statistics.median(ratios_t):.2f}x | "
+                     f"{statistics.median(dE):+.1e} / {max(dE):+.1e} / {min(dE):+.1e} | {', '.join(stops)} |")
+    lines += ["", "Per shape (ms; iterations in brackets):", "",
+              "| shape | single plain | single accel. | 7 demos plain | 7 demos accel. | hard plain | hard accel. |",
+              "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        cells = []
+        for key in ("single", "seven", "hard"):
+            v = r[key]
+            cells += [f"{1e3 * v['tp']:.2f} ({v['ip']})", f"{1e3 * v['ta']:.2f} ({v['ia']})"]
+        lines.append(f"| {r['shape']} | " + " | ".join(cells) + " |")
+    if large:
+        lines += ["", "## C. 100,000 noisy 3-D points along a helix (shuffled, uniform weights)", "",
+                  f"max_iter = {args.max_iter}; `stop=\"energy\"` with the defaults energy_tol = 1e-9, energy_window = 10. "
+                  "Energy relative to plain EM's final energy at the same N.", "",
+                  "| N | run | iterations | ended by | time [s] | s / iteration | energy rel. to plain | accel. counts |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for N, runs in large:
+            E0 = runs["plain"]["E"]
+            for name, v in runs.items():
+                lines.append(f"| {N} | {name} | {v['it']} | {v['stop']} | {v['t']:.2f} | {v['t'] / max(v['it'], 1):.4f} | "
+                             f"{rel(v['E'], E0):+.2e} | {v['stats'] or ''} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--max-iter", type=int, default=1000)
+    ap.add_argument("--sizes", default="100,1000", help="N for workload C")
+    ap.add_argument("--method", default=None, help="acceleration method (overrelax, anderson)")
+    ap.add_argument("--skip-large", action="store_true")
+    ap.add_argument("--out", default=str(Path(__file__).with_name("results_acceleration.md")))
+    args = ap.parse_args()
+    acc = dict(method=args.method) if args.method else None
+    compiled.warm_up()
+    with threadpool_limits(1):
+        rows = bench_lasa(args.repeats, acc)
+        large = [] if args.skip_large else bench_large(args.max_iter, acc, [int(s) for s in args.sizes.split(",")])
+    text = report(rows, large, args, acc)
+    Path(args.out).write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
