@@ -16,7 +16,9 @@ NAMES = sorted(BASELINES)
 #: GMR approximates the curve piecewise-linearly in the phase with 10 components, hence looser
 SINGLE_RMSE = {"dmp": 0.01, "promp": 0.01, "corrdmp": 0.01, "gmr": 0.04,
                # 20 LWR kernels (local slopes in the phase) approximate the 2.5-wave test curve coarsely
-               "pastor-dmp": 0.04}
+               "pastor-dmp": 0.04,
+               # 100 nodes smoothed by lambda = 0.01, mu = 0.001 (the paper's Table I settings): ~1-2 %
+               "elmap": 0.02}
 
 
 def rest_curve(T: int = 150, d: int = 2, shift: float = 0.0, duration: float | None = None):
@@ -47,7 +49,7 @@ def rel(value: float, X: np.ndarray) -> float:
 
 
 def test_registry_and_make():
-    assert set(BASELINES) == {"dmp", "pastor-dmp", "corrdmp", "promp", "gmr"}
+    assert set(BASELINES) == {"elmap", "dmp", "pastor-dmp", "corrdmp", "promp", "gmr"}
     assert BASELINES["dmp"] is DMP and BASELINES["corrdmp"] is CorrDMP
     assert BASELINES["promp"] is ProMP and BASELINES["gmr"] is GMR
     m = make("dmp", K=80.0)

@@ -7,6 +7,8 @@
 ==========  ==========================================================  ======  =====  =====
 name        method                                                      start   goal   via
 ==========  ==========================================================  ======  =====  =====
+elmap       elastic maps, Hertel et al. IROS 2022 (this package; the    yes     yes    yes
+            conditions are hard constraints, met exactly)
 pastor-dmp  the paper's DMP: Pastor et al. 2009 [1], LWR forcing term,   yes     yes    no
             20 kernels, K = 50, D = K/4 (our implementation)
 dmp         DMP, Pastor et al. 2009 [1] (movement_primitives; a second,  yes     yes    no
@@ -33,15 +35,16 @@ from __future__ import annotations
 from .base import Baseline
 from .corrdmp import CorrDMP
 from .dmp import DMP
+from .elmap import ElasticMapModel
 from .gmr import GMR
 from .pastor_dmp import PastorDMP
 from .promp import ProMP
 
-__all__ = ["BASELINES", "Baseline", "CorrDMP", "DMP", "GMR", "PastorDMP", "ProMP", "make"]
+__all__ = ["BASELINES", "Baseline", "CorrDMP", "DMP", "ElasticMapModel", "GMR", "PastorDMP", "ProMP", "make"]
 
 #: name -> class of every baseline
-BASELINES: dict[str, type[Baseline]] = {"dmp": DMP, "pastor-dmp": PastorDMP, "corrdmp": CorrDMP,
-                                        "promp": ProMP, "gmr": GMR}
+BASELINES: dict[str, type[Baseline]] = {"elmap": ElasticMapModel, "dmp": DMP, "pastor-dmp": PastorDMP,
+                                        "corrdmp": CorrDMP, "promp": ProMP, "gmr": GMR}
 
 
 def make(name: str, **params) -> Baseline:
