@@ -27,6 +27,10 @@ def _cases():
     yield "hard", dict(demos=task.demo, constraints=task.hard, solver="active-set", **SETTINGS)
     t2 = lasa_task("Line")
     yield "hard-line", dict(demos=t2.demo, constraints=t2.hard, solver="active-set", **SETTINGS)
+    X = em.datasets.lasa("Sshape")[0].positions
+    cut = float(X[:, 0].max() - 0.2 * np.ptp(X[:, 0]))
+    yield "halfspace", dict(demos=X, constraints=[em.HalfSpace(normal=[1.0, 0.0], offset=cut),
+                                                  em.ViaPoint(X[len(X) // 2], phase=0.5)], **SETTINGS)
     yield "3d", dict(demos=wavy_curve(600, 3, seed=4), n_nodes=40, lam=0.05, mu=0.01, init="naive")
 
 
