@@ -505,3 +505,37 @@ def test_cvxpy_backends_are_quiet(name):
             f"em.fit(X, n_nodes=20, constraints=[em.Box([-5, -5], [5, 5])], solver={name!r})\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout == ""
+
+
+def test_auto_falls_back_to_the_next_backend_when_one_fails(monkeypatch):
+    """solver="auto": a backend that raises SolverError mid-fit hands over to the next candidate, and
+    the switch is recorded (a real case: cvxpy:CLARABEL fails on Sshape with a half-space and a ball)."""
+    calls = []
+
+    class Flaky(solvers.MStepSolver):
+        name = "test:flaky"
+        supports = frozenset({"pins", "bounds", "halfspaces"})
+
+        def solve(self, v, c, y_prev):
+            calls.append(1)
+            if len(calls) >= 3:
+                raise SolverError("test:flaky gave up")
+            return solvers.get("active-set")(self.problem).solve(v, c, y_prev)
+
+    solvers.register("test:flaky", Flaky)
+    monkeypatch.setattr(solvers, "candidates", lambda problem: ["test:flaky", "active-set"])
+    try:
+        rep = em.fit(SINE, n_nodes=20, weights="uniform", constraints=SINE_BOX)
+        ref = em.fit(SINE, n_nodes=20, weights="uniform", constraints=SINE_BOX, solver="active-set")
+    finally:
+        solvers._REGISTRY.pop("test:flaky", None)
+    assert rep.solver == "active-set"
+    assert [s[:3] for s in rep.solver_switches] == [(3, "test:flaky", "active-set")]
+    assert np.abs(rep.nodes - ref.nodes).max() <= 1e-6 * extent(SINE)
+    with pytest.raises(SolverError):   # a named solver does not fall back
+        solvers.register("test:flaky", Flaky)
+        calls.clear()
+        try:
+            em.fit(SINE, n_nodes=20, weights="uniform", constraints=SINE_BOX, solver="test:flaky")
+        finally:
+            solvers._REGISTRY.pop("test:flaky", None)

@@ -78,6 +78,7 @@ class Reproduction:
     timings: dict = field(default_factory=dict)
     multipliers: tuple = ()
     m_steps: list = field(default_factory=list)
+    solver_switches: list = field(default_factory=list)
     acceleration: dict = field(default_factory=dict)
 
     @property
@@ -184,9 +185,12 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     b = float(np.sum(w))
 
     problem = solver_registry.MStepProblem(emap.stiffness_band(), dim, hard_set, dict(solver_options or {}))
-    if solver == "auto":
-        solver = solver_registry.choose(problem)
-    m_solver = CertifiedMStep(solver, solver_registry.get(solver), problem, lambda: frame_of(G))
+    fallbacks: tuple = ()
+    if solver == "auto":   # the cheapest backend that enforces the constraints; the others if it fails
+        solver, *rest = solver_registry.candidates(problem)
+        fallbacks = tuple(rest)
+    m_solver = CertifiedMStep(solver, solver_registry.get(solver), problem, lambda: frame_of(G),
+                              fallbacks=fallbacks)
     e_step = nearest_nodes(G)
     timings = {"setup": time.perf_counter() - t_start, "solver_setup": m_solver.setup_seconds,
                "e_step": 0.0, "m_step": 0.0}
@@ -279,7 +283,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         # assignment is the nearest-node one of Y, so its distances are the last E-step's
         energy=EnergyTerms(approximation_energy(dist), emap.stretching_energy(Y), emap.bending_energy(Y)),
         data=G, weights=w, initial_nodes=Y0,
-        elastic_map=emap, solver=solver, constraints=constraints,
+        elastic_map=emap, solver=m_solver.name, constraints=constraints,
         constraint_residuals=via_point_residuals(Y, constraints), hard_constraints=hard_set,
         timings=timings, multipliers=m_solver.multipliers(constraints), m_steps=m_solver.diagnostics,
+        solver_switches=m_solver.switches,
         acceleration=acc_stats)

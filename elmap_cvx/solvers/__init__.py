@@ -50,12 +50,13 @@ PREFERENCE = ("closed-form", "kkt", "active-set", "osqp", "piqp", "qpsolvers:cla
               "qpsolvers:scs", "cvxpy:CLARABEL", "cvxpy:SCS", "cvxpy:ECOS", "cvxpy:MOSEK")
 
 
-def choose(problem: MStepProblem) -> str:
-    """The first backend of :data:`PREFERENCE` (then any other installed one) that is installed and
-    enforces every hard constraint of ``problem``; raises :class:`UnsupportedConstraint` naming the
-    constraint kinds when none does."""
+def candidates(problem: MStepProblem) -> list[str]:
+    """Every installed backend that enforces all hard constraints of ``problem``, in the order of
+    :data:`PREFERENCE` (then any other installed one); raises :class:`UnsupportedConstraint` naming
+    the constraint kinds when there is none."""
     kinds = problem.constraints.kinds()
     names = [n for n in PREFERENCE if n in _REGISTRY] + sorted(set(_REGISTRY) - set(PREFERENCE))
+    out = []
     for name in names:
         cls = _REGISTRY[name]
         if not kinds <= set(cls.supports):
@@ -63,9 +64,16 @@ def choose(problem: MStepProblem) -> str:
         if name == "active-set" and problem.constraints.halfspaces:
             if any(np.count_nonzero(normal) != 1 for _, normal, _ in problem.constraints.halfspaces):
                 continue   # active-set takes axis-aligned half-spaces only
-        return name
-    raise UnsupportedConstraint(f"no installed M-step solver enforces these constraint kinds together: "
-                                f"{', '.join(sorted(kinds))}; installed: {', '.join(available())}")
+        out.append(name)
+    if not out:
+        raise UnsupportedConstraint(f"no installed M-step solver enforces these constraint kinds together: "
+                                    f"{', '.join(sorted(kinds))}; installed: {', '.join(available())}")
+    return out
+
+
+def choose(problem: MStepProblem) -> str:
+    """The first of :func:`candidates`: what ``solver="auto"`` starts with."""
+    return candidates(problem)[0]
 
 
 def get(name: str) -> type[MStepSolver]:
@@ -80,4 +88,4 @@ def get(name: str) -> type[MStepSolver]:
 _discover()
 
 __all__ = ["MStepProblem", "MStepSolver", "SolverError", "SolverNotFound", "UnsupportedConstraint",
-           "PREFERENCE", "available", "choose", "get", "register"]
+           "PREFERENCE", "available", "candidates", "choose", "get", "register"]

@@ -63,20 +63,18 @@ class CertifiedMStep:
     units), posed in ``frame``; :meth:`solve` has the signature of :meth:`MStepSolver.solve`."""
 
     def __init__(self, name: str, cls: type, problem: MStepProblem, frame: Union[Frame, Callable[[], Frame]],
-                 tolerances: Tolerances = DEFAULT_TOLERANCES) -> None:
+                 tolerances: Tolerances = DEFAULT_TOLERANCES, fallbacks: tuple = ()) -> None:
         self.name = name
+        #: registered backend names to switch to, in order, when this one raises SolverError
+        #: (``solver="auto"``); each switch is recorded in ``switches`` as (EM iteration, from, to, why)
+        self.fallbacks = list(fallbacks)
+        self.switches: list[tuple] = []
         self._frame = frame          # a Frame, or a function that makes it when first needed
         self.problem = problem
         self.tolerances = tolerances
-        self.in_data_units = name in EXACT_BACKENDS
         self._unit: tuple | None = None          # (constraints in the frame, their Prepared), when needed
         t0 = time.perf_counter()
-        if self.in_data_units:
-            self.backend = cls(problem)
-        else:
-            self.backend = cls(MStepProblem(problem.stiffness_band, problem.dim, self.unit_constraints,
-                                            dict(problem.options)))
-        self.backend.accept_inexact = True
+        self._build(name, cls)
         self.setup_seconds = time.perf_counter() - t0
         self.diagnostics: list[MStepDiagnostics] = []
         self.last_certificate: Certificate | None = None
@@ -84,6 +82,16 @@ class CertifiedMStep:
         self._band = np.asarray(problem.stiffness_band, dtype=float)
         # no hard constraints and an exact backend: the certificate is the stationarity residual alone
         self._unconstrained = self.in_data_units and not problem.constraints.kinds()
+
+    def _build(self, name: str, cls: type) -> None:
+        self.name = name
+        self.in_data_units = name in EXACT_BACKENDS
+        if self.in_data_units:
+            self.backend = cls(self.problem)
+        else:
+            self.backend = cls(MStepProblem(self.problem.stiffness_band, self.problem.dim, self.unit_constraints,
+                                            dict(self.problem.options)))
+        self.backend.accept_inexact = True
 
     @property
     def frame(self) -> Frame:
@@ -106,6 +114,20 @@ class CertifiedMStep:
         return self._unit[1]
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        while True:
+            try:
+                return self._solve_once(v, c, y_prev)
+            except SolverError as exc:
+                if not self.fallbacks:
+                    raise
+                from . import get
+
+                old, new = self.name, self.fallbacks.pop(0)
+                self.switches.append((len(self.diagnostics) + 1, old, new, str(exc)))
+                self._build(new, get(new))
+                self._unconstrained = self.in_data_units and not self.problem.constraints.kinds()
+
+    def _solve_once(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
         v = np.asarray(v, dtype=float)
         c = np.asarray(c, dtype=float)
         if self._unconstrained:
