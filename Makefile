@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MPLBACKEND := Agg
 
-.PHONY: install demo test bench figures clean
+.PHONY: install demo test bench figures clean mutants
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,27 @@ bench: $(STAMP)
 
 figures: $(STAMP)
 	$(BIN)/python experiments/reproduce_all.py
+
+# Mutation testing (issue 18, tests/MUTANTS.md); not part of `make test`. mutmut 3 (configured in
+# setup.cfg) mutates a copy of the committed HEAD in MUTANTS_DIR (never this work tree), beside this
+# checkout's shared/ data. MUTANTS: which mutants, as mutmut name patterns (default: all 7387 mutants of the
+# selected modules: hours on 2 cores, so run a few modules at a time), e.g.
+#   make mutants MUTANTS="elmap_cvx.metrics.* elmap_cvx.constraints.*"
+MUTANTS_DIR ?= /tmp/elmap_cvx-mutants
+MUTANTS ?=
+MUTANTS_JOBS ?= 2
+mutants: $(STAMP)
+	$(BIN)/python -m pip install --quiet "mutmut>=3.10,<4"
+	@case "$(abspath $(MUTANTS_DIR))/" in "$(CURDIR)/"*) echo "MUTANTS_DIR must lie outside this checkout"; exit 1;; esac
+	rm -rf $(MUTANTS_DIR) && mkdir -p $(MUTANTS_DIR)
+	git archive HEAD | tar -x -C $(MUTANTS_DIR)
+	if [ -d ../shared ]; then ln -s $(abspath ../shared) $(MUTANTS_DIR)/shared; fi
+	cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut run --max-children $(MUTANTS_JOBS) $(foreach m,$(MUTANTS),'$(m)')
+	@echo "mutants per module and status (killed / survived / not checked ...):"
+	@cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut results --all true | \
+		awk -F': ' '{n = $$1; sub(/^ +/, "", n); sub(/\.x(ǁ|_).*/, "", n); c[n ": " $$2]++} \
+		END {for (k in c) print "  " k, c[k]}' | sort
+	@echo "survivors: cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut results; mutmut show NAME for the diff"
 
 clean:
 	rm -rf $(VENV) build *.egg-info

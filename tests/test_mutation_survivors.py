@@ -272,3 +272,131 @@ def test_task_schema_rejects_an_unknown_top_level_key(tmp_path):
     with pytest.raises(TaskError) as info:
         parse_task({"map": {"n_nodes": 10}}, tmp_path)
     assert info.value.key == "demonstrations"
+
+
+# ------------------------------------------------------------------------------------------------
+# mutmut survivors in elmap_cvx/metrics.py (tests/MUTANTS.md, run of 2026-12-15); mutmut's names
+
+
+def test_metric_messages_name_the_argument_and_its_points():
+    """Kills mutmut's metrics mutants x__as_curve__mutmut_12/13 (row="point" or letter="n" dropped),
+    x_frechet_curvature__mutmut_9, x_resample_arclength__mutmut_8, x_resample_index__mutmut_8,
+    x_rmse__mutmut_43/48/49 (the name "n_samples" in the message changed), x_total_jerk__mutmut_8 (the list
+    of stencils joined with another separator), x_max_constraint_error__mutmut_13/18/19/39/69 (the name
+    "points", the node_indices message, the index of the first bad entry)."""
+    from elmap_cvx import metrics as M
+
+    with pytest.raises(ValueError, match=r"^curve: needs at least 3 points, got n=2$"):
+        M.curvature(np.zeros((2, 2)))
+    for call in (lambda: M.frechet_curvature(np.eye(3, 2), np.eye(3, 2), 2),
+                 lambda: M.resample_arclength(np.eye(3, 2), 1), lambda: M.resample_index(np.eye(3, 2), 1),
+                 lambda: M.rmse(np.eye(3, 2), np.eye(3, 2), 1)):
+        with pytest.raises(ValueError, match=r"^n_samples must be an integer >= \d, got"):
+            call()
+    with pytest.raises(ValueError, match=r"^stencil must be one of 'published', 'printed', 'third-difference'; "):
+        M.total_jerk(np.zeros((9, 2)), "x")
+    nodes = np.zeros((3, 2))
+    with pytest.raises(ValueError, match=r"^points\b"):
+        M.max_constraint_error(nodes, np.full((1, 2), np.nan), [0])
+    with pytest.raises(ValueError, match=r"^node_indices must be a 1-D integer array \("):
+        M.max_constraint_error(nodes, np.zeros((2, 2)), [[0, 1], [2]])
+    with pytest.raises(ValueError, match=r"entry 1 is 5$"):
+        M.max_constraint_error(nodes, np.zeros((2, 2)), [0, 5])
+
+
+def test_metric_counts_accept_their_minimum():
+    """Kills x__as_count__mutmut_6 (``value < minimum`` -> ``<=``), x_frechet_curvature__mutmut_11,
+    x_resample_arclength__mutmut_10, x_resample_index__mutmut_10, x_rmse__mutmut_50 (minimum raised by
+    one), x_curvature__mutmut_7 (curvature of 2 points accepted) and x_max_constraint_error__mutmut_10
+    (a single node rejected): each documented minimum is accepted, one below is rejected."""
+    from elmap_cvx import metrics as M
+
+    line = np.column_stack([np.linspace(0, 1, 5), np.zeros(5)])
+    np.testing.assert_allclose(M.resample_arclength(line, 2), line[[0, -1]])
+    np.testing.assert_allclose(M.resample_index(line, 2), line[[0, -1]])
+    assert M.rmse(line, line + [0.0, 0.5], 2) == pytest.approx(0.5)
+    assert M.frechet_curvature(line, line, 3) == 0.0
+    assert M.curvature(line[:3]).shape == (1,)
+    with pytest.raises(ValueError):
+        M.curvature(line[:2])
+    assert M.max_constraint_error(np.array([[1.0, 2.0]]), np.array([[1.0, 5.0]]), [0]) == pytest.approx(3.0)
+
+
+def test_resample_index_of_one_and_two_points():
+    """Kills x_resample_index__mutmut_24 (``if n == 1`` -> ``n == 2``): one point gives copies of it,
+    two points their linear interpolation."""
+    from elmap_cvx import metrics as M
+
+    np.testing.assert_array_equal(M.resample_index(np.array([[1.0, 2.0]]), 4), np.tile([1.0, 2.0], (4, 1)))
+    two = np.array([[0.0, 0.0], [3.0, 6.0]])
+    np.testing.assert_allclose(M.resample_index(two, 4), [[0, 0], [1, 2], [2, 4], [3, 6]])
+
+
+def test_rmse_default_samples_is_the_longer_curve():
+    """Kills x_rmse__mutmut_39/40 (``max(a.shape[0], b.shape[0])`` with a shape[1]): the default
+    n_samples is the number of points of the longer curve, not the dimension."""
+    from elmap_cvx import metrics as M
+
+    rng = np.random.default_rng(3)
+    a, b = rng.standard_normal((7, 2)), rng.standard_normal((11, 2))
+    assert M.rmse(a, b) == M.rmse(a, b, 11) != M.rmse(a, b, 2)
+    assert M.rmse(b, a) == M.rmse(b, a, 11)
+
+
+def test_frechet_curvature_default_and_sample_positions():
+    """Kills x_frechet_curvature__mutmut_1 (default n_samples 200 -> 201) and _56/_57 (the arc-length
+    coordinate ``linspace(0, 1)`` of the curvature profile changed): the value is the docstring's steps
+    1-4 done here with the public functions (resample_arclength, curvature, frechet), 200 samples by
+    default, for two curves whose curvature peaks at different arc lengths."""
+    from elmap_cvx import metrics as M
+
+    s = np.linspace(0.0, 1.0, 400)
+    P = np.column_stack([s, np.exp(-((s - 0.3) / 0.05) ** 2) * 0.05])   # a bump at s = 0.3
+    Q = np.column_stack([s, np.exp(-((s - 0.7) / 0.05) ** 2) * 0.05])   # the same bump at s = 0.7
+
+    def by_hand(n):
+        t = np.arange(1, n - 1) / (n - 1)
+        profile = [np.column_stack([t, M.curvature(M.resample_arclength(c, n))]) for c in (P, Q)]
+        return M.frechet(*profile)
+
+    assert M.frechet_curvature(P, Q) == pytest.approx(by_hand(200), rel=1e-12)
+    assert M.frechet_curvature(P, Q, 57) == pytest.approx(by_hand(57), rel=1e-12)
+    assert by_hand(200) != pytest.approx(by_hand(201), rel=1e-9)
+    assert M.frechet_curvature(P, P) == 0.0
+
+
+def test_frechet_numpy_recurrence_matches_the_brute_force():
+    """Kills x__frechet_from_distances__mutmut_83 (the anti-diagonal slice end ``k*m - lo*step + 1`` with
+    ``+``): the NumPy recurrence (used when Numba is off or the input is out of the compiled kernel's
+    range) on distance matrices with n > m, so that diagonals start below row 0, equals the brute force."""
+    from scipy.spatial.distance import cdist
+
+    from elmap_cvx import metrics as M
+
+    rng = np.random.default_rng(5)
+    for n, m in ((6, 2), (9, 4), (13, 13), (20, 7)):
+        P, Q = rng.standard_normal((n, 2)), rng.standard_normal((m, 2))
+        D = np.ascontiguousarray(cdist(P, Q))
+        assert M._frechet_from_distances(D) == M.frechet_bruteforce(P, Q)
+
+
+def test_angular_dissimilarity_three_points_and_antiparallel_round_off():
+    """Kills x_angular_dissimilarity__mutmut_57 (``if n > 2`` -> ``n > 3``: the interior point of a 3-point
+    reproduction is then never matched) and _129/_135 (the clip of the cosine's lower end removed or moved
+    to -2: antiparallel segments whose computed cosine is -1 - 2e-16 then give NaN), and _107/_109
+    (``invalid="ignore"`` dropped: a zero-length segment then warns)."""
+    import warnings
+
+    from elmap_cvx import metrics as M
+
+    demo = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0], [3.0, 0.0]])
+    repro = np.array([[0.0, 0.0], [1.0, 1.0], [3.0, 0.0]])
+    # R_1 = (1, 1) matches D_1; segments (1,1)/(1,1) and (2,-1)/(2,-1): both parallel
+    assert M.angular_dissimilarity(demo, repro) <= 1e-7
+    r, e = np.array([1.493, -1.259]), np.array([-0.6569200000000001, 0.55396])
+    assert (r @ e) / (np.linalg.norm(r) * np.linalg.norm(e)) < -1.0   # the round-off this case needs
+    assert M.angular_dissimilarity(np.array([[0.0, 0.0], e]), np.array([[0.0, 0.0], r])) == 0.5
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        zero = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]])
+        assert M.angular_dissimilarity(zero, zero) == 0.0
