@@ -306,7 +306,21 @@ def _cmd_execute(args: argparse.Namespace) -> int:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from .paper.lasa_figure import make_figure
 
-    shapes = args.shapes.split(",") if args.shapes else None
+    shapes = [s.strip() for s in args.shapes.split(",")] if args.shapes is not None else None
+    if shapes is not None:
+        known = datasets.lasa_shapes()
+        bad = [s for s in shapes if s not in known]
+        if bad or not shapes:
+            import difflib
+
+            close = difflib.get_close_matches(bad[0], known, n=1) if bad else []
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(f"--shapes: unknown LASA shape {bad[0] if bad else ''!r}{hint}; valid shapes: "
+                             f"{', '.join(known)}")
+    if not args.out.strip():
+        raise ValueError("--out: give an output folder")
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out}: exists and is not a folder")
     png = make_figure(args.out, shapes, progress=not args.quiet)
     print(f"figure written to {png}")
     return 0
