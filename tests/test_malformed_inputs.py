@@ -263,6 +263,31 @@ CASES = [
          "solver.options.tolerance", r"not accepted by solver 'kkt' \(accepted: none\)"),
     Case("solver options with name = auto", _set("solver", options={"max_active_set_iter": 5}), TaskError,
          "solver.options", r"need an explicit solver\.name"),
+    # --- solver settings the backend does not know, or values it refuses (issue 15, class 5)
+    Case("osqp setting typo", _both(_set("solver", name="osqp", options={"settings": {"eps_abss": 1e-6}}),
+                                    _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
+         TaskError, "solver.options", r"'eps_abss'.*did you mean 'eps_abs'"),
+    Case("osqp negative tolerance", _both(_set("solver", name="osqp", options={"settings": {"eps_abs": -1}}),
+                                          _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
+         TaskError, "solver.options", r"'eps_abs'.*non-negative number, got -1"),
+    Case("osqp iteration cap zero", _both(_set("solver", name="osqp", options={"settings": {"max_iter": 0}}),
+                                          _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
+         TaskError, "solver.options", r"'max_iter'.*positive integer"),
+    Case("cvxpy CLARABEL setting typo", _both(
+        _set("solver", name="cvxpy:CLARABEL", options={"settings": {"max_iterr": 5}}),
+        _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
+         TaskError, "solver.options", r"'max_iterr'.*did you mean 'max_iter'"),
+    Case("qpsolvers clarabel setting typo", _both(
+        _set("solver", name="qpsolvers:clarabel", options={"settings": {"tol_feass": 1e-9}}),
+        _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
+         TaskError, "solver.options", r"'tol_feass'.*did you mean 'tol_feas'"),
+    Case("piqp setting typo", _both(_set("solver", name="piqp", options={"settings": {"eps_abz": 1e-9}}),
+                                    _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
+         TaskError, "solver.options", r"'eps_abz'.*did you mean 'eps_abs'"),
+    Case("solver settings not a table", _both(_set("solver", name="osqp", options={"settings": [1, 2]}),
+                                              _constraints({"type": "via-point", "node": 0,
+                                                            "position": [0.3, -0.3, 0.3]})),
+         TaskError, "solver.options", r"must be a dict"),
     Case("solver given as a string", lambda d, r: d.update(solver="kkt"), TaskError, "solver",
          r'must be a table; write \[solver\] name = "kkt"'),
     # --- robot
@@ -466,3 +491,430 @@ def test_duplicate_consecutive_points_are_accepted(tmp_path, init, weights):
     for key in ("energy_final", "frechet_to_reference", "path_length", "max_constraint_violation"):
         assert m[key] is not None and np.isfinite(m[key]), key
     assert m["max_via_point_residual"] == 0.0
+
+
+# =====================================================================================================
+# Issue 15: files under every loader, the API, the command line. Each case names the expected error.
+# =====================================================================================================
+
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+
+from elmap_cvx import datasets  # noqa: E402
+from elmap_cvx.cli import main as cli_main  # noqa: E402
+
+
+def _good_bytes(ext: str, root: Path) -> bytes:
+    """A valid file of each format (for its truncated and appended-to variants)."""
+    import h5py
+    import scipy.io
+
+    p = root / f"good{ext}"
+    if ext == ".npy":
+        np.save(p, CURVE3)
+    elif ext == ".npz":
+        np.savez(p, a=CURVE3, b=CURVE3 + 0.01)
+    elif ext == ".csv":
+        np.savetxt(p, CURVE3, delimiter=",", header="x,y,z", comments="")
+    elif ext == ".mat":
+        scipy.io.savemat(p, {"demos": np.array([{"pos": CURVE3[:, :2].T, "t": S}], dtype=object)})
+    elif ext in (".h5", ".hdf5"):
+        with h5py.File(p, "w") as f:
+            f["normalized/0/t"] = S
+            f["normalized/0/x"] = CURVE3[:, 0]
+            f["normalized/0/y"] = CURVE3[:, 1]
+    elif ext == ".toml":
+        p.write_text(to_toml(base_task()))
+    return p.read_bytes()
+
+
+BAD_CONTENTS = {
+    "garbage": lambda good: bytes(range(256)) * 3,
+    "empty": lambda good: b"",
+    "truncated": lambda good: good[: len(good) // 2],
+    "head-only": lambda good: good[:16],
+    "text": lambda good: b"hello, world\nthis is not data\n",
+    "zeros": lambda good: b"\0" * 512,
+}
+LOADER_EXTS = (".mat", ".h5", ".hdf5", ".csv", ".npy", ".npz")
+FILE_CASES = [(ext, kind) for ext in LOADER_EXTS for kind in BAD_CONTENTS
+              if not (ext == ".csv" and kind == "truncated")]  # half a CSV can be a valid shorter CSV
+
+
+def _bad_file(root: Path, ext: str, kind: str) -> Path:
+    good = _good_bytes(ext, root)
+    p = root / f"{kind}{ext}"
+    p.write_bytes(BAD_CONTENTS[kind](good))
+    return p
+
+
+def test_the_good_files_load(tmp_path):
+    """The truncated cases start from files that do load (else they would test nothing)."""
+    for ext in LOADER_EXTS:
+        assert datasets.load(_good_bytes(ext, tmp_path) and tmp_path / f"good{ext}")
+
+
+@pytest.mark.parametrize("ext, kind", FILE_CASES, ids=[f"{k}{e}" for e, k in FILE_CASES])
+def test_bad_file_is_a_named_value_error(tmp_path, ext, kind):
+    p = _bad_file(tmp_path, ext, kind)
+    with pytest.raises(Exception) as info:
+        datasets.load(p)
+    assert type(info.value) is ValueError, f"{type(info.value).__module__}.{type(info.value).__name__}: {info.value}"
+    assert str(p) in str(info.value)
+
+
+@pytest.mark.parametrize("ext, kind", FILE_CASES, ids=[f"{k}{e}" for e, k in FILE_CASES])
+def test_bad_file_on_the_command_line_is_one_line_exit_2(tmp_path, ext, kind, capsys):
+    p = _bad_file(tmp_path, ext, kind)
+    out = tmp_path / "nodes.csv"
+    assert cli_main(["fit", str(p), "--nodes", "10", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("elmap-cvx: error: ") and str(p) in err and "\n" not in err and "Traceback" not in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("kind", sorted(BAD_CONTENTS))
+def test_bad_task_file_is_a_task_file_error(tmp_path, kind, capsys):
+    good = _good_bytes(".toml", tmp_path)
+    p = tmp_path / f"{kind}.toml"
+    p.write_bytes(BAD_CONTENTS[kind](good))
+    with pytest.raises(TaskError) as info:
+        Task.from_file(p).check()
+    assert str(p) in str(info.value)
+    for cmd in (["check", str(p)], ["run", str(p), "--out", str(tmp_path / "o")]):
+        assert cli_main(cmd) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("elmap-cvx: error: ") and "\n" not in err
+    assert not (tmp_path / "o").exists()
+
+
+# --- the API: arguments named, inputs never modified ------------------------------------------------
+
+def _fit(data, **kw):
+    from elmap_cvx import fit
+
+    return fit(data, **{"n_nodes": 10, **kw})
+
+
+X2 = CURVE3[:, :2].copy()
+API_CASES = [
+    ("ragged nested list", lambda: _fit([[1, 2], [3]]), r"^demos: rows of different lengths"),
+    ("ragged rows deeper", lambda: _fit([[1, 2], [3, 4], [5, 6, 7]]), r"^demos: rows of different lengths"),
+    ("strings in a list", lambda: _fit([[1, 2], [3, "a"], [5, 6]]), r"^demos: must be a numeric"),
+    ("a dict", lambda: _fit({"x": 1}), r"^demos: expected a Demonstration"),
+    ("None", lambda: _fit(None), r"^demos: expected a Demonstration"),
+    ("empty list", lambda: _fit([]), r"^demos: no demonstrations given"),
+    ("complex data", lambda: _fit(X2 * 1j), r"complex"),
+    ("NaN data", lambda: _fit(np.where(np.arange(X2.size).reshape(X2.shape) == 9, np.nan, X2)), r"NaN or inf"),
+    ("inf data", lambda: _fit(np.where(np.arange(X2.size).reshape(X2.shape) == 9, np.inf, X2)), r"NaN or inf"),
+    ("4-D array", lambda: _fit(np.zeros((2, 2, 2, 2))), r"must be a 1-D .* or 2-D"),
+    ("no coordinates", lambda: _fit(np.zeros((10, 0))), r"no coordinates"),
+    ("two samples", lambda: _fit(X2[:2]), r"at least 3 samples"),
+    ("n_nodes 1", lambda: _fit(X2, n_nodes=1), r"n_nodes"),
+    ("n_nodes float", lambda: _fit(X2, n_nodes=2.5), r"n_nodes"),
+    ("n_nodes string", lambda: _fit(X2, n_nodes="10"), r"n_nodes"),
+    ("n_nodes above M", lambda: _fit(X2, n_nodes=10_000), r"n_nodes"),
+    ("lam negative", lambda: _fit(X2, lam=-1.0), r"lam"),
+    ("lam NaN", lambda: _fit(X2, lam=float("nan")), r"lam"),
+    ("lam string", lambda: _fit(X2, lam="0.1"), r"lam"),
+    ("mu negative", lambda: _fit(X2, mu=-1e-3), r"mu"),
+    ("mu inf", lambda: _fit(X2, mu=float("inf")), r"mu"),
+    ("unknown init", lambda: _fit(X2, init="random"), r"init"),
+    ("unknown weights", lambda: _fit(X2, weights="curvy"), r"weight"),
+    ("weights of wrong length", lambda: _fit(X2, weights=np.ones(5)), r"weight"),
+    ("negative weights", lambda: _fit(X2, weights=-np.ones(len(X2))), r"non-negative"),
+    ("unknown solver", lambda: _fit(X2, solver="gurobi"), r"gurobi"),
+    ("solver option not accepted", lambda: _fit(X2, solver="kkt", solver_options={"tolerance": 1}),
+     r"not accepted by solver 'kkt'"),
+    ("osqp setting typo", lambda: _fit(X2, solver="osqp", solver_options={"settings": {"eps_abss": 1e-6}}),
+     r"did you mean 'eps_abs'"),
+    ("osqp negative eps", lambda: _fit(X2, solver="osqp", solver_options={"settings": {"eps_abs": -1}}),
+     r"\['eps_abs'\]: a tolerance must be a non-negative number"),
+    ("osqp string tolerance", lambda: _fit(X2, solver="osqp", solver_options={"settings": {"eps_rel": "x"}}),
+     r"\['eps_rel'\]: a tolerance"),
+    ("osqp max_iter float", lambda: _fit(X2, solver="osqp", solver_options={"settings": {"max_iter": 2.5}}),
+     r"\['max_iter'\]: an iteration cap"),
+    ("clarabel typo via cvxpy", lambda: _fit(X2, solver="cvxpy:CLARABEL",
+                                             solver_options={"settings": {"max_iterr": 5}}),
+     r"did you mean 'max_iter'"),
+    ("clarabel negative tol via cvxpy", lambda: _fit(X2, solver="cvxpy:CLARABEL",
+                                                     solver_options={"settings": {"tol_gap_abs": -1e-9}}),
+     r"\['tol_gap_abs'\]: a tolerance"),
+    ("clarabel typo via qpsolvers", lambda: _fit(X2, solver="qpsolvers:clarabel",
+                                                 solver_options={"settings": {"tol_feass": 1e-9}}),
+     r"did you mean 'tol_feas'"),
+    ("piqp typo", lambda: _fit(X2, solver="piqp", solver_options={"settings": {"eps_abz": 1e-9}}),
+     r"did you mean 'eps_abs'"),
+    ("settings not a dict", lambda: _fit(X2, solver="osqp", solver_options={"settings": 3}), r"must be a dict"),
+    ("unknown stop rule", lambda: _fit(X2, stop="never"), r"stop"),
+    ("curvature weights far from the origin", lambda: _fit(X2 + 1e13),
+     r"too far from the origin for its size"),
+]
+
+
+@pytest.mark.parametrize("name, call, pattern", API_CASES, ids=[c[0] for c in API_CASES])
+def test_api_bad_input_is_a_value_error_naming_the_cause(name, call, pattern):
+    if "osqp" in name and not {"osqp"} & set(solvers.available()):
+        pytest.skip("osqp not installed")
+    with pytest.raises(ValueError, match=pattern):
+        call()
+
+
+def test_api_solver_refusing_a_value_names_the_settings():
+    with pytest.raises(solvers.SolverError, match=r"rho=-1.*refused"):
+        from elmap_cvx.constraints import ViaPoint
+
+        _fit(X2, solver="osqp", constraints=[ViaPoint(X2[0], 0)], solver_options={"settings": {"rho": -1.0}})
+
+
+def test_api_far_from_the_origin_fits_the_shape():
+    """fit(X + 1e9) with curvature weights: the weights come from centred data (issue 15, class 7)."""
+    t = np.linspace(0.0, 3.0, 200)
+    X = np.column_stack([t, np.sin(t)])
+    ref = _fit(X, n_nodes=20)
+    far = _fit(X + 1e9, n_nodes=20)
+    assert np.abs(far.nodes - 1e9 - ref.nodes).max() < 1e-4
+
+
+NO_WRITE_KWARGS = [{"n_nodes": 1}, {"lam": -1.0}, {"mu": float("nan")}, {"init": "random"}, {"weights": "curvy"},
+                   {"weights": np.ones(3)}, {"solver": "gurobi"}, {"stop": "never"},
+                   {"solver": "kkt", "solver_options": {"tolerance": 1}},
+                   {"solver": "osqp", "solver_options": {"settings": {"eps_abss": 1}}},
+                   {"n_nodes": 10_000}, {"max_iter": 0}]
+
+
+@pytest.mark.parametrize("kwargs", NO_WRITE_KWARGS, ids=[repr(k) for k in NO_WRITE_KWARGS])
+def test_api_failure_modifies_no_input(kwargs):
+    data = X2.copy()
+    data.setflags(write=False)  # a write in place would raise instead of the ValueError
+    with pytest.raises(ValueError):
+        _fit(data, **kwargs)
+    assert np.array_equal(data, X2)
+
+
+# --- the command line: outputs checked before anything is written, formats real ---------------------
+
+def _demo_csv(root: Path) -> Path:
+    p = root / "demo.csv"
+    np.savetxt(p, X2, delimiter=",")
+    return p
+
+
+CLI_OUTPUT_CASES = [
+    # (id, extra args (with {d} the folder), expected message fragment)
+    ("plot format xyz", ["--out", "{d}/po.csv", "--plot", "{d}/po.xyz"], r"--plot .*po\.xyz: extension '\.xyz'"),
+    ("plot into a missing folder", ["--out", "{d}/keep.csv", "--plot", "{d}/nodir/p.png"],
+     r"--plot .*folder .*nodir does not exist"),
+    ("nodes as .txt", ["--out", "{d}/nodes.txt"], r"--out .*extension '\.txt'.*\.csv, \.npy, \.npz"),
+    ("nodes without extension", ["--out", "{d}/nodes"], r"--out .*no extension"),
+    ("nodes as .json", ["--out", "{d}/nodes.json"], r"extension '\.json'"),
+    ("nodes into a missing folder", ["--out", "{d}/missing/n.csv"], r"folder .*missing does not exist"),
+    ("nodes onto a folder", ["--out", "{d}/sub.csv"], r"is a folder, not a file"),
+    ("nodes below a file", ["--out", "{d}/keep.csv/n.csv"], r"is not a folder"),
+    ("plot as .jpg", ["--plot", "{d}/p.jpg"], r"--plot .*extension '\.jpg'"),
+    ("plot as .csv", ["--plot", "{d}/p.csv"], r"--plot .*extension '\.csv'"),
+    ("out and plot one file", ["--out", "{d}/same.csv", "--plot", "{d}/same.csv"], r"extension '\.csv'"),
+    ("plot over an existing folder", ["--plot", "{d}/sub.csv"], r"extension '\.csv'"),
+]
+
+
+@pytest.mark.parametrize("case_id, extra, pattern", CLI_OUTPUT_CASES, ids=[c[0] for c in CLI_OUTPUT_CASES])
+def test_cli_fit_checks_every_output_before_writing(tmp_path, capsys, case_id, extra, pattern):
+    src = _demo_csv(tmp_path)
+    (tmp_path / "keep.csv").write_text("keep\n")
+    (tmp_path / "sub.csv").mkdir()
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    argv = ["fit", str(src), "--nodes", "10"] + [a.format(d=tmp_path) for a in extra]
+    assert cli_main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert re.search(pattern, err), err
+    assert err.startswith("elmap-cvx: error: ") and "\n" not in err
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before, "a file was written or removed"
+    assert (tmp_path / "keep.csv").read_text() == "keep\n"
+
+
+EXECUTE_OUTPUT_CASES = [
+    ("trajectory with plot xyz", ["--out", "{d}/ex2.csv", "--plot", "{d}/ex2.xyz"], r"--plot .*extension"),
+    ("trajectory as .txt", ["--out", "{d}/t.txt"], r"--out .*extension '\.txt'"),
+    ("trajectory into a missing folder", ["--out", "{d}/none/t.csv"], r"does not exist"),
+    ("plot into a missing folder", ["--out", "{d}/t.csv", "--plot", "{d}/none/p.png"], r"does not exist"),
+    ("trajectory and plot one file", ["--out", "{d}/t.png", "--plot", "{d}/t.png"], r"--out .*extension"),
+    ("script options on a csv", ["--out", "{d}/t.csv", "--payload", "1.0"], r"URScript export"),
+]
+
+
+@pytest.mark.parametrize("case_id, extra, pattern", EXECUTE_OUTPUT_CASES, ids=[c[0] for c in EXECUTE_OUTPUT_CASES])
+def test_cli_execute_checks_every_output_before_loading(tmp_path, capsys, case_id, extra, pattern):
+    """The outputs are checked first: the recording (here garbage) is not even read."""
+    src = tmp_path / "rec.h5"
+    src.write_bytes(b"not read")
+    argv = ["execute", str(src)] + [a.format(d=tmp_path) for a in extra]
+    assert cli_main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert re.search(pattern, err), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rec.h5"]
+
+
+@pytest.mark.parametrize("ext", [".csv", ".npy", ".npz"])
+def test_cli_fit_writes_the_format_of_the_extension(tmp_path, ext):
+    src, out = _demo_csv(tmp_path), tmp_path / f"nodes{ext}"
+    assert cli_main(["fit", str(src), "--nodes", "12", "--weights", "uniform", "--out", str(out)]) == 0
+    if ext == ".csv":
+        nodes = np.loadtxt(out, delimiter=",", skiprows=1)
+    elif ext == ".npy":
+        nodes = np.load(out)
+    else:
+        with np.load(out) as z:
+            assert z.files == ["nodes"]
+            nodes = z["nodes"]
+    assert nodes.shape == (12, 2)
+    assert [p.name for p in tmp_path.iterdir() if ".tmp" in p.name] == []
+
+
+def test_cli_failed_plot_keeps_the_previous_nodes(tmp_path, capsys, monkeypatch):
+    """The plot fails while drawing: the nodes written in the same batch do not replace the old file."""
+    import elmap_cvx.plotting as plotting
+
+    src, out, png = _demo_csv(tmp_path), tmp_path / "nodes.csv", tmp_path / "p.png"
+    out.write_text("old\n")
+    monkeypatch.setattr(plotting, "save_reproduction", lambda *a, **k: (_ for _ in ()).throw(OSError("disk full")))
+    assert cli_main(["fit", str(src), "--nodes", "10", "--out", str(out), "--plot", str(png)]) == 2
+    assert out.read_text() == "old\n" and not png.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo.csv", "nodes.csv"]
+    assert "disk full" in capsys.readouterr().err
+
+
+# --- task outputs through a symlink (issue 15, class 4) ---------------------------------------------
+
+def test_task_output_through_a_symlinked_subfolder_is_refused(tmp_path):
+    np.save(tmp_path / "demo3.npy", CURVE3)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "sub").symlink_to(elsewhere)
+    d = base_task()
+    d["outputs"] = {"nodes": "sub/nodes.csv", "figure": False, "summary": False}
+    (tmp_path / "task.toml").write_text(to_toml(d))
+    with pytest.raises(TaskError, match=r"^outputs\.nodes: sub/nodes\.csv leads out of the output folder"):
+        Task.from_file(tmp_path / "task.toml").run(out)
+    assert list(elsewhere.iterdir()) == [] and sorted(p.name for p in out.iterdir()) == ["sub"]
+
+
+def test_task_output_that_is_a_symlink_is_refused(tmp_path):
+    np.save(tmp_path / "demo3.npy", CURVE3)
+    victim = tmp_path / "victim.csv"
+    victim.write_text("mine\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "nodes.csv").symlink_to(victim)
+    d = base_task()
+    d["outputs"] = {"figure": False, "summary": False}
+    (tmp_path / "task.toml").write_text(to_toml(d))
+    with pytest.raises(TaskError, match=r"^outputs\.nodes: .*(leads out of the output folder|is a symlink)"):
+        Task.from_file(tmp_path / "task.toml").run(out)
+    assert victim.read_text() == "mine\n"
+
+
+def test_task_output_folder_may_itself_be_a_symlink(tmp_path):
+    np.save(tmp_path / "demo3.npy", CURVE3)
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "link").symlink_to(real)
+    d = base_task()
+    d["outputs"] = {"figure": False, "summary": False, "nodes": "sub/n.csv"}
+    (tmp_path / "task.toml").write_text(to_toml(d))
+    Task.from_file(tmp_path / "task.toml").run(tmp_path / "link")
+    assert (real / "sub" / "n.csv").exists()
+
+
+# --- exit codes, the same for every subcommand (issue 15, class 8) ----------------------------------
+
+EXIT_CASES = [
+    ("no subcommand", [], 2),
+    ("unknown subcommand", ["frobnicate"], 2),
+    ("fit without input", ["fit"], 2),
+    ("fit with a non-integer --nodes", ["fit", "lasa:Angle", "--nodes", "ten"], 2),
+    ("fit unknown option", ["fit", "lasa:Angle", "--nodez", "3"], 2),
+    ("fit missing file", ["fit", "{d}/missing.csv"], 2),
+    ("fit unknown extension", ["fit", "{d}/demo.xyz"], 2),
+    ("fit folder as input", ["fit", "{d}"], 2),
+    ("fit unknown LASA shape", ["fit", "lasa:Nope"], 2),
+    ("fit --demos garbage", ["fit", "{d}/demo.csv", "--demos", "a,b"], 2),
+    ("fit --max-iter 0", ["fit", "{d}/demo.csv", "--max-iter", "0"], 2),
+    ("execute missing file", ["execute", "{d}/missing.h5"], 2),
+    ("execute garbage recording", ["execute", "{d}/demo.xyz"], 2),
+    ("execute bad --via", ["execute", "{d}/demo.xyz", "--via", "1,2"], 2),
+    ("execute velocity scale 0", ["execute", "{d}/demo.xyz", "--velocity-scale", "0"], 2),
+    ("execute bad --timing", ["execute", "{d}/demo.xyz", "--timing", "fast"], 2),
+    ("run missing task", ["run", "{d}/missing.toml"], 2),
+    ("run task that is a folder", ["run", "{d}"], 2),
+    ("check missing task", ["check", "{d}/missing.toml"], 2),
+    ("check garbage task", ["check", "{d}/demo.xyz"], 2),
+    ("demo unknown shape", ["demo", "--out", "{d}/o", "--shapes", "Nope", "--quiet"], 2),
+    ("help", ["--help"], 0),
+    ("fit help", ["fit", "--help"], 0),
+]
+
+
+@pytest.mark.parametrize("case_id, argv, code", EXIT_CASES, ids=[c[0] for c in EXIT_CASES])
+def test_cli_exit_codes(tmp_path, capsys, case_id, argv, code):
+    _demo_csv(tmp_path)
+    (tmp_path / "demo.xyz").write_bytes(b"\x00garbage")
+    assert cli_main([a.format(d=tmp_path) for a in argv]) == code
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    if code == 2 and argv and argv[0] in ("run", "check", "fit", "execute", "demo") and "--help" not in argv:
+        assert err.strip().splitlines()[-1].startswith(("elmap-cvx: error: ", "elmap-cvx "))
+
+
+def test_cli_internal_error_is_exit_1_with_a_hint(monkeypatch, capsys):
+    import elmap_cvx.cli as cli
+
+    monkeypatch.setattr(cli, "fit", lambda *a, **k: (_ for _ in ()).throw(TypeError("a bug")))
+    assert cli_main(["fit", "lasa:Angle", "--demos", "0"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("elmap-cvx: internal error: TypeError: a bug") and "--debug" in err and "report" in err
+    assert "\n" not in err
+
+
+def test_cli_debug_shows_the_traceback(monkeypatch):
+    import elmap_cvx.cli as cli
+
+    monkeypatch.setattr(cli, "fit", lambda *a, **k: (_ for _ in ()).throw(TypeError("a bug")))
+    with pytest.raises(TypeError, match="a bug"):
+        cli_main(["--debug", "fit", "lasa:Angle"])
+    with pytest.raises(ValueError, match="NoSuchShape"):
+        cli_main(["fit", "lasa:NoSuchShape", "--debug"])
+
+
+def test_cli_debug_in_a_subprocess_prints_a_traceback():
+    r = subprocess.run([sys.executable, "-m", "elmap_cvx.cli", "fit", "lasa:Nope", "--debug"], capture_output=True,
+                       text=True)
+    assert r.returncode == 1 and "Traceback" in r.stderr and "Nope" in r.stderr
+
+
+def test_tasks_module_entry_point_has_the_same_codes(tmp_path, capsys):
+    from elmap_cvx.tasks import main as tasks_main
+
+    assert tasks_main(["check", str(tmp_path / "missing.toml")]) == 2
+    assert tasks_main([]) == 2
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_check_reports_a_solver_setting_typo(tmp_path, capsys):
+    np.save(tmp_path / "demo3.npy", CURVE3)
+    d = base_task()
+    d["solver"] = {"name": "cvxpy:CLARABEL", "options": {"settings": {"max_iterr": 5}}}
+    d["constraints"] = [{"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]}]
+    (tmp_path / "t.toml").write_text(to_toml(d))
+    assert cli_main(["check", str(tmp_path / "t.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "solver.options" in err and "did you mean 'max_iter'" in err and "Traceback" not in err
+
+
+def test_issue15_catalogue_size():
+    """At least 200 malformed-input cases over the API, files, the CLI and task files."""
+    n = (len(CASES) + len(NO_CONIC_SOLVER) + 2 * len(FILE_CASES) + len(BAD_CONTENTS) + len(API_CASES)
+         + len(CLI_OUTPUT_CASES) + len(EXECUTE_OUTPUT_CASES) + len(EXIT_CASES) + 3 + len(NO_WRITE_KWARGS))
+    assert n >= 200, n
