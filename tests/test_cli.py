@@ -87,3 +87,84 @@ def test_run_and_check_task_files(shared_data, tmp_path, capsys):
     assert main(["check", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert err.startswith("elmap-cvx: error:") and "Traceback" not in err
+
+
+# --- fuzz: no argument combination prints a traceback without --debug (issue 15) --------------------
+
+import contextlib  # noqa: E402
+import io  # noqa: E402
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+NASTY = ["", "-", "--", "0", "-1", "1", "3", "2.5", "nan", "inf", "-inf", "1e309", "abc", "1,2", "1,2,3",
+         "0,0,0,1,1,1", "none", "x.png", "nodir/x.png", "a.xyz", "a.csv", "a.npz", "a.script", "{d}", "{d}/o.csv",
+         "{d}/o.png", "\x00", "é", " 1 ", "1;2;3"]
+INPUTS = ["{d}/demo.csv", "{d}/missing.csv", "{d}/garbage.mat", "{d}/garbage.h5", "{d}/garbage.npz",
+          "{d}/empty.npy", "{d}/garbage.toml", "{d}/demo.xyz", "{d}", "lasa:Nope", "", "-"]
+OPTIONS = {
+    "fit": ["--nodes", "--lam", "--mu", "--init", "--weights", "--demos", "--max-iter", "--out", "--plot"],
+    "execute": ["--via", "--via-file", "--nodes", "--lam", "--mu", "--solver", "--orientation", "--velocity-scale",
+                "--acceleration-scale", "--timing", "--jerk-limit", "--jerk-scale", "--from-joints", "--table-z",
+                "--obstacle", "--tool-length", "--max-node-step", "--path-tolerance", "--tool-down-within",
+                "--fixed-orientation", "--tcp", "--payload", "--script-mode", "--urdf", "--out", "--plot"],
+    "run": ["--out"],
+    "check": [],
+    "demo": ["--out", "--shapes"],
+}
+FLAGS = {"fit": [], "execute": ["--presses", "--no-ends", "--retreat", "--no-table", "--no-collision-check"],
+         "run": [], "check": [], "demo": ["--quiet"]}
+
+
+@pytest.fixture(scope="module")
+def fuzz_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("fuzz")
+    np.savetxt(d / "demo.csv", wavy_curve(30, 2), delimiter=",")
+    for name in ("garbage.mat", "garbage.h5", "garbage.npz", "garbage.toml", "demo.xyz"):
+        (d / name).write_bytes(bytes(range(256)))
+    (d / "empty.npy").write_bytes(b"")
+    return d
+
+
+@st.composite
+def argvs(draw):
+    cmd = draw(st.sampled_from(sorted(OPTIONS)))
+    argv = [cmd]
+    if cmd in ("fit", "execute", "run", "check"):
+        src = draw(st.sampled_from(INPUTS))
+        if cmd == "execute" and src.endswith("demo.csv"):
+            src = "{d}/garbage.h5"  # a real recording would run IK and timing: slow, and not the point
+        argv.append(src)
+    for opt in draw(st.lists(st.sampled_from(OPTIONS[cmd]), max_size=4)) if OPTIONS[cmd] else []:
+        value = draw(st.sampled_from(NASTY))
+        if opt == "--shapes" and value in ("1", "3", "abc"):
+            value = "Nope"
+        if opt in ("--nodes", "--max-iter") and value not in ("0", "-1", "1", "abc", "nan", ""):
+            value = "5"
+        argv += [opt, value]
+    if cmd == "demo":  # never the whole LASA figure (15 s), never into the default folder
+        argv += ["--shapes", draw(st.sampled_from(["Nope", "", ",", "Angle,,", "angle", " "])), "--out", "{d}/demo"]
+    argv += draw(st.lists(st.sampled_from(FLAGS[cmd]), max_size=2, unique=True)) if FLAGS[cmd] else []
+    if draw(st.integers(0, 5)) == 0:
+        argv.append(draw(st.sampled_from(["--bogus", "extra", "-x"])))
+    return argv
+
+
+@settings(max_examples=200, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(argv=argvs())
+def test_fuzz_no_traceback_without_debug(fuzz_dir, argv, monkeypatch):
+    monkeypatch.chdir(fuzz_dir)  # relative outputs ("x.png", "-") land in the scratch folder
+    argv = [a.replace("{d}", str(fuzz_dir)) for a in argv]
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        code = main(argv)
+    text = err.getvalue()
+    assert "Traceback" not in text, (argv, text)
+    assert code in (0, 2), (argv, code, text)  # 1 would be an internal error: a bug the fuzzer found
+    if code == 2:
+        last = text.strip().splitlines()[-1]
+        assert last.startswith(("elmap-cvx: error: ", "elmap-cvx fit: error:", "elmap-cvx execute: error:",
+                                "elmap-cvx run: error:", "elmap-cvx check: error:", "elmap-cvx demo: error:",
+                                "elmap-cvx: interrupted")), (argv, text)
+    assert not [p.name for p in fuzz_dir.rglob("*") if ".tmp" in p.name]
