@@ -25,6 +25,10 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_fit.py
 	$(BIN)/python benchmarks/bench_components.py
 	$(BIN)/python benchmarks/bench_constrained.py
+	$(BIN)/python benchmarks/bench_certificate.py
+	$(BIN)/python benchmarks/bench_replanning.py
+	$(BIN)/python benchmarks/bench_robot.py
+	$(BIN)/python benchmarks/bench_acceleration.py
 
 figures: $(STAMP)
 	$(BIN)/python experiments/reproduce_all.py
