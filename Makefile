@@ -28,7 +28,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_certificate.py
 	$(BIN)/python benchmarks/bench_replanning.py
 	$(BIN)/python benchmarks/bench_robot.py
-	$(BIN)/python benchmarks/bench_acceleration.py --skip-large
+	$(BIN)/python benchmarks/bench_acceleration.py --skip-large --out benchmarks/results_acceleration_small.md
 
 figures: $(STAMP)
 	$(BIN)/python experiments/reproduce_all.py
