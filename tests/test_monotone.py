@@ -76,3 +76,21 @@ def test_bad_input_is_named():
         monotone_assignment(np.zeros((3, 2)), np.zeros((2, 2)), np.ones(2))
     with pytest.raises(ValueError, match="interleaved"):
         MonotoneAssignment(np.zeros((7, 2)), np.ones(7), 3)
+
+
+def test_fit_with_the_monotone_assignment():
+    """fit(assignment="monotone"): every demonstration's assignment is non-decreasing, EM's energy
+    never rises, and the map ends where the plain E-step would leave the same assignment's M-step."""
+    import elmap_cvx as em
+
+    demos = em.datasets.lasa("Sshape")[:3]
+    rep = em.fit(demos, n_nodes=60, lam=0.1, mu=0.01, assignment="monotone")
+    m, T = 3, demos[0].n_samples
+    for k in range(m):
+        assert (np.diff(rep.assignment[k:T * m:m]) >= 0).all()
+    assert (np.diff(rep.energies) <= 1e-12 * np.abs(rep.energies).max()).all()
+    assert rep.stop_reason == "assignment"
+    with pytest.raises(ValueError, match="assignment"):
+        em.fit(demos, n_nodes=60, assignment="sorted")
+    with pytest.raises(ValueError, match="accelerate"):
+        em.fit(demos, n_nodes=60, assignment="monotone", accelerate=True)

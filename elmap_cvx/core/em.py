@@ -122,8 +122,14 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         accelerate: bool = False,
         acceleration_options: dict | None = None,
         energy_tol: float = 1e-9,
-        energy_window: int = 10) -> Reproduction:
+        energy_window: int = 10,
+        assignment: str = "nearest") -> Reproduction:
     """Fit an elastic map of ``n_nodes`` nodes to one or more demonstrations (Algorithm 1).
+
+    assignment: "nearest" (the paper's E-step: every point to its nearest node) or "monotone" (each
+    demonstration's points to non-decreasing node indices, the nearest such assignment, by dynamic
+    programming: :mod:`elmap_cvx.core.monotone`; keeps several spread-out demonstrations from pulling
+    on the nodes out of order; not with ``accelerate``).
 
     demos: a Demonstration, a (T, d) array or a list of them (different lengths are resampled to the
     longest, see :mod:`elmap_cvx.core.demonstration`). lam, mu: stretching and bending stiffness, scalars
@@ -191,7 +197,16 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         fallbacks = tuple(rest)
     m_solver = CertifiedMStep(solver, solver_registry.get(solver), problem, lambda: frame_of(G),
                               fallbacks=fallbacks)
-    e_step = nearest_nodes(G)
+    if assignment not in ("nearest", "monotone"):
+        raise ValueError(f"assignment must be 'nearest' or 'monotone', got {assignment!r}")
+    if assignment == "monotone":
+        if accelerate:
+            raise ValueError("assignment='monotone' does not combine with accelerate=True")
+        from .monotone import MonotoneAssignment
+
+        e_step = MonotoneAssignment(G, w, n_demos=len(demo_list), n_extra=len(soft))
+    else:
+        e_step = nearest_nodes(G)
     timings = {"setup": time.perf_counter() - t_start, "solver_setup": m_solver.setup_seconds,
                "e_step": 0.0, "m_step": 0.0}
 
