@@ -702,7 +702,7 @@ def _demo_csv(root: Path) -> Path:
 
 CLI_OUTPUT_CASES = [
     # (id, extra args (with {d} the folder), expected message fragment)
-    ("plot format xyz", ["--out", "{d}/po.csv", "--plot", "{d}/po.xyz"], r"--plot .*po\.xyz: extension '\.xyz'"),
+    ("plot format xyz", ["--out", "{d}/po.csv", "--plot", "{d}/po.xyz"], r"--plot .*po\.xyz: unknown extension '\.xyz'"),
     ("plot into a missing folder", ["--out", "{d}/keep.csv", "--plot", "{d}/nodir/p.png"],
      r"--plot .*folder .*nodir does not exist"),
     ("nodes as .txt", ["--out", "{d}/nodes.txt"], r"--out .*extension '\.txt'.*\.csv, \.npy, \.npz"),
@@ -713,8 +713,9 @@ CLI_OUTPUT_CASES = [
     ("nodes below a file", ["--out", "{d}/keep.csv/n.csv"], r"is not a folder"),
     ("plot as .jpg", ["--plot", "{d}/p.jpg"], r"--plot .*extension '\.jpg'"),
     ("plot as .csv", ["--plot", "{d}/p.csv"], r"--plot .*extension '\.csv'"),
-    ("out and plot one file", ["--out", "{d}/same.csv", "--plot", "{d}/same.csv"], r"extension '\.csv'"),
-    ("plot over an existing folder", ["--plot", "{d}/sub.csv"], r"extension '\.csv'"),
+    ("out and plot one file (refused by the plot's format)", ["--out", "{d}/same.csv", "--plot", "{d}/same.csv"],
+     r"--plot .*extension '\.csv'"),
+    ("plot over an existing folder", ["--plot", "{d}/subp.png"], r"--plot .*subp\.png: is a folder, not a file"),
 ]
 
 
@@ -723,6 +724,7 @@ def test_cli_fit_checks_every_output_before_writing(tmp_path, capsys, case_id, e
     src = _demo_csv(tmp_path)
     (tmp_path / "keep.csv").write_text("keep\n")
     (tmp_path / "sub.csv").mkdir()
+    (tmp_path / "subp.png").mkdir()
     before = sorted(p.name for p in tmp_path.rglob("*"))
     argv = ["fit", str(src), "--nodes", "10"] + [a.format(d=tmp_path) for a in extra]
     assert cli_main(argv) == 2

@@ -18,20 +18,21 @@ Test hook: with ``ELMAP_CVX_TEST_PAUSE=<point>`` in the environment the process 
 ``elmap-cvx-test-hook: <point>`` on stderr when it reaches that point of writing its outputs and waits
 there (up to ``ELMAP_CVX_TEST_PAUSE_SECONDS``, default 60 s) until a signal arrives. Points:
 ``before-write`` (everything computed, nothing staged), ``staged`` (every temporary file written,
-nothing replaced), ``commit`` (the first file replaced; SIGINT and SIGTERM are blocked until the set is
-complete), ``after-write`` (the whole set replaced). Only tests set it (``tests/test_interrupts.py``).
+nothing replaced), ``commit`` (the first file replaced; SIGINT and SIGTERM are deferred until the set
+is complete), ``after-write`` (the whole set replaced). Only tests set it (``tests/test_interrupts.py``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
 import time
 from pathlib import Path
-from typing import Callable, Iterable, Optional, Sequence, TextIO
+from typing import Callable, Iterable, Iterator, Optional, Sequence, TextIO
 
-__all__ = ["Interrupted", "check_output", "check_distinct", "inside_folder", "guarded", "test_hook",
+__all__ = ["Interrupted", "signals_deferred", "check_output", "check_distinct", "inside_folder", "guarded", "test_hook",
            "BAD_INPUT", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
@@ -62,9 +63,39 @@ def test_hook(point: str) -> None:
     print(f"elmap-cvx-test-hook: {point}", file=sys.stderr, flush=True)
     deadline = time.monotonic() + float(os.environ.get(PAUSE_SECONDS_ENV, "60"))
     while time.monotonic() < deadline:
-        if hasattr(signal, "sigpending") and ({signal.SIGINT, signal.SIGTERM} & signal.sigpending()):
-            return  # blocked (during a commit): it is delivered when the set is complete
+        if _DEFERRED:
+            return  # received during a commit: it is acted on when the set is complete
         time.sleep(0.01)  # a handled signal interrupts the sleep and raises here
+
+
+#: Signals received while :func:`signals_deferred` runs.
+_DEFERRED: list = []
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM received during the block are recorded, and acted on when it ends (their
+    previous handlers run then: KeyboardInterrupt, :class:`Interrupted`, or the default action).
+    Python-level handlers, because a process-directed signal reaches any thread that does not block
+    it (BLAS threads, ...), so blocking it in the main thread alone does not defer it. Outside the main
+    thread the block runs as it is."""
+    def record(signum, frame):
+        _DEFERRED.append(signum)
+
+    try:
+        old = {s: signal.signal(s, record) for s in (signal.SIGINT, signal.SIGTERM)}
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+        if _DEFERRED:
+            signum = _DEFERRED[0]
+            _DEFERRED.clear()
+            signal.raise_signal(signum)
 
 
 def check_output(path: str, suffixes: Sequence[str], option: str) -> Path:
@@ -73,7 +104,7 @@ def check_output(path: str, suffixes: Sequence[str], option: str) -> Path:
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in suffixes:
-        got = f"extension {p.suffix!r}" if p.suffix else "no extension"
+        got = f"unknown extension {p.suffix!r}" if p.suffix else "no extension"
         raise ValueError(f"{option} {path}: {got}; the format comes from the extension: use "
                          f"{', '.join(suffixes)}")
     if p.is_dir():
@@ -138,6 +169,7 @@ def guarded(command: Callable[[], int], *, debug: bool = False, stderr: Optional
             prog: str = "elmap-cvx") -> int:
     """Run ``command()`` with the exit-code rules of the module docstring; returns the exit status."""
     stderr = stderr or sys.stderr
+    COMMITTED.clear()  # what this command writes
     previous = None
     try:
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
