@@ -24,14 +24,13 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import stat
 import tempfile
 from pathlib import Path
 from typing import IO, Iterator, Union
 
 from .outputs import COMMITTED as _COMMITTED
-from .outputs import test_hook
+from .outputs import signals_deferred, test_hook
 
 __all__ = ["atomic_write", "atomic_path", "atomic_open", "AtomicBatch", "committed_paths"]
 
@@ -40,20 +39,6 @@ def committed_paths() -> list:
     """The targets the batches of this process have replaced so far."""
     return list(_COMMITTED)
 
-
-@contextlib.contextmanager
-def _signals_blocked() -> Iterator[None]:
-    """SIGINT and SIGTERM wait while the block runs (POSIX, main thread); delivered at its end."""
-    mask = {signal.SIGINT, signal.SIGTERM}
-    try:
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, mask)
-    except (AttributeError, ValueError, OSError):
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -154,7 +139,7 @@ class AtomicBatch:
     ``with`` block ends normally every target is replaced (in the order they were asked for), and on an
     exception every temporary file is deleted and no target changes.
 
-    SIGINT and SIGTERM are blocked while the targets are replaced, so an interrupt leaves the complete
+    SIGINT and SIGTERM are deferred while the targets are replaced, so an interrupt leaves the complete
     previous set or the complete new set. A crash (power, SIGKILL) between two renames can still leave
     some new and some old files, but each file on its own is always complete."""
 
@@ -187,7 +172,7 @@ class AtomicBatch:
                 if not tmp.exists():
                     raise FileNotFoundError(f"the writer for {target} did not write its temporary file {tmp}")
             test_hook("staged")
-            with _signals_blocked():
+            with signals_deferred():
                 while self._pending:
                     target, tmp = self._pending[0]
                     _finish(tmp, target)
