@@ -279,8 +279,7 @@ def test_task_schema_rejects_an_unknown_top_level_key(tmp_path):
 
 
 def test_metric_messages_name_the_argument_and_its_points():
-    """Kills mutmut's metrics mutants x__as_curve__mutmut_12/13 (row="point" or letter="n" dropped),
-    x_frechet_curvature__mutmut_9, x_resample_arclength__mutmut_8, x_resample_index__mutmut_8,
+    """Kills mutmut's metrics mutants x_frechet_curvature__mutmut_9, x_resample_arclength__mutmut_8, x_resample_index__mutmut_8,
     x_rmse__mutmut_43/48/49 (the name "n_samples" in the message changed), x_total_jerk__mutmut_8 (the list
     of stencils joined with another separator), x_max_constraint_error__mutmut_13/18/19/39/69 (the name
     "points", the node_indices message, the index of the first bad entry)."""
@@ -400,3 +399,99 @@ def test_angular_dissimilarity_three_points_and_antiparallel_round_off():
         warnings.simplefilter("error")
         zero = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]])
         assert M.angular_dissimilarity(zero, zero) == 0.0
+
+
+# ------------------------------------------------------------------------------------------------
+# mutmut survivors in elmap_cvx/constraints.py (tests/MUTANTS.md, partial run of 2026-12-15)
+
+
+def test_constraint_reprs():
+    """Kills mutmut's constraints mutants xǁViaPointǁ__repr____mutmut_1..19 (node/phase, radius, soft and
+    the 6-digit rounding), xǁTubeǁ__repr____mutmut_1/2, xǁCvxpyConstraintǁ__repr____mutmut_1..11 and
+    x__conflict__mutmut_4/5 (" and " between the conflicting objects): the reprs name the constraints in
+    every error message, so they are part of the interface."""
+    from elmap_cvx.constraints import CvxpyConstraint
+
+    assert repr(ViaPoint([1, 2], node=3)) == "ViaPoint([1.0, 2.0], node=3)"
+    assert repr(ViaPoint([1, 2], node=3, radius=0.25)) == "ViaPoint([1.0, 2.0], node=3, radius=0.25)"
+    assert repr(ViaPoint([1.23456789, 0], phase=0.5, soft=True)) == "ViaPoint([1.234568, 0.0], phase=0.5, soft)"
+    ref = np.column_stack([np.linspace(0, 1, 5), np.zeros(5)])
+    assert repr(Tube(ref, 0.1, nodes=[1, 2])) == "Tube(reference of 5 points, radius=0.1, nodes=[1, 2])"
+
+    def keep_out(Y):
+        return []
+
+    class Callable:
+        def __call__(self, Y):
+            return []
+
+    assert repr(CvxpyConstraint(keep_out)) == "CvxpyConstraint(keep_out)"
+    assert repr(CvxpyConstraint(keep_out, name="n")) == "CvxpyConstraint(n)"
+    assert repr(CvxpyConstraint(Callable())) == "CvxpyConstraint(function)"
+    with pytest.raises(ValueError):
+        CvxpyConstraint("not callable")
+    with pytest.raises(InfeasibleConstraints, match=r"^via-point on node 3 lies outside the box: "
+                       r"ViaPoint\(\[0\.5, 2\.0\], node=3\) and Box\(\[0\.0, 0\.0\], \[1\.0, 1\.0\]\)$"):
+        compile_constraints([ViaPoint([0.5, 2.0], node=3), Box([0.0, 0.0], [1.0, 1.0])], 10, 2)
+
+
+def test_tube_normalises_and_protects_its_reference():
+    """Kills xǁTubeǁ__post_init____mutmut_2/8/9 (a Demonstration's positions not taken), _12/_15 (float
+    dtype), _13/_17 (the copy), _18-_21 (the message), _27/_28 (two reference points rejected), _32/_33 (the
+    read-only flag), _40/_41 (reference not stored), _48/_49 (radius not stored as float), _56/_57 (the
+    radius message), _62/_66/_67/_68 (nodes dropped or left as given) and _69/_72-_74 (the nodes message), and
+    xǁTubeǁnode_indices__mutmut_1/3/7 (the node selection and its error naming the tube)."""
+    src = np.array([[0, 0], [1, 0], [2, 1]])                  # integers
+    tube = Tube(src, 1)
+    assert tube.reference.dtype == float and tube.reference.shape == (3, 2)
+    assert isinstance(tube.radius, float) and tube.radius == 1.0
+    assert not tube.reference.flags.writeable
+    floats = src.astype(float)
+    tube = Tube(floats, 0.5)
+    floats[0, 0] = 9.0
+    assert tube.reference[0, 0] == 0.0                        # its own copy
+    demo = em.Demonstration(np.column_stack([np.linspace(0, 1, 4), np.zeros(4)]))
+    np.testing.assert_array_equal(Tube(demo, 0.1).reference, demo.positions)
+    assert Tube([[0.0, 0.0], [1.0, 0.0]], 0.1).reference.shape == (2, 2)
+    with pytest.raises(ValueError, match=r"^Tube: reference must be an \(R, d\) array of points$"):
+        Tube([[0.0, 0.0], [1.0]], 0.1)
+    with pytest.raises(ValueError, match=r"^Tube: radius must be"):
+        Tube(src, -1.0)
+    with pytest.raises(ValueError, match=r"^Tube: nodes must be"):
+        Tube(src, 0.1, nodes="bad")
+    np.testing.assert_array_equal(Tube(src, 0.1, nodes=[2, 3]).node_indices(10), [2, 3])
+    # the node list is stored normalised (an integer array), like a Box's
+    assert isinstance(Tube(src, 0.1, nodes=[2, 3]).nodes, np.ndarray)
+    assert type(Tube(src, 0.1, nodes=[2, 3]).nodes) is type(Box([0, 0], [1, 1], nodes=[2, 3]).nodes)
+    np.testing.assert_array_equal(Tube(src, 0.1).node_indices(4), [0, 1, 2, 3])
+    with pytest.raises(ValueError, match=r"^Tube\(reference of 3 points, radius=0\.1, nodes=\[20\]\): node 20"):
+        Tube(src, 0.1, nodes=[20]).node_indices(10)
+
+
+def test_tube_centres_of_a_reference_that_starts_or_ends_still():
+    """Kills xǁTubeǁcentres__mutmut_19/20 (the zero-length test ``s[-1] == 0`` on another entry) and
+    _25/_28/_29 (the repeated point of a zero-length reference: axis, rows): a reference whose first
+    segment has zero length still spreads the centres along it; an all-equal one gives (N, d) copies."""
+    tube = Tube([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]], 0.1)
+    c = tube.centres(5)
+    assert c.shape == (5, 2)
+    np.testing.assert_allclose(c[[0, -1]], [[0.0, 0.0], [1.0, 0.0]])
+    assert np.all(np.diff(c[:, 0]) > 0)
+    still = Tube([[0.5, 2.0], [0.5, 2.0]], 0.1).centres(4)
+    np.testing.assert_array_equal(still, np.tile([0.5, 2.0], (4, 1)))
+
+
+def test_halfspace_rows_of_no_half_space_are_empty_integer_indices():
+    """Kills xǁConstraintSetǁhalfspace_rows__mutmut_3/5 (float node indices) and _8/_10 (a row too many)."""
+    nodes, normals, offsets = compile_constraints([], 10, 3).halfspace_rows()
+    assert nodes.dtype.kind == "i" and nodes.shape == (0,)
+    assert normals.shape == (0, 3) and offsets.shape == (0,)
+
+
+def test_box_messages_name_the_bound():
+    """Kills xǁBoxǁ__post_init____mutmut_8/9 and _14 (the names "Box: lower" and "Box: upper" in the
+    messages of bad bounds)."""
+    with pytest.raises(ValueError, match=r"^Box: lower\b"):
+        Box(["a", 0.0], [1.0, 1.0])
+    with pytest.raises(ValueError, match=r"^Box: upper\b"):
+        Box([0.0, 0.0], [1.0, "x"])
