@@ -125,6 +125,12 @@ def frechet(P: np.ndarray, Q: np.ndarray) -> float:
     _check_same_dim(P, "P", Q, "Q")
     if P.shape[0] < Q.shape[0]:
         P, Q = Q, P  # δ_dF is symmetric; keep the short curve along the diagonals
+    big = max(float(np.abs(P).max()), float(np.abs(Q).max()))
+    if big > 1e150:
+        # squared differences overflow above ~1e154: δ_dF(sP, sQ) = s δ_dF(P, Q), and a power of two
+        # scales exactly
+        scale = 2.0 ** -np.ceil(np.log2(big))
+        return frechet(P * scale, Q * scale) / scale
     from .core import compiled
     if compiled.ENABLED and compiled._safe(P) and compiled._safe(Q):
         return compiled.frechet(P, Q)    # the same recurrence, compiled, no n x m matrix (10-20x faster)

@@ -542,3 +542,16 @@ def test_inputs_not_modified():
     out = resample_index(repro, 40)
     assert not np.shares_memory(out, repro)
     assert not np.shares_memory(curvature(repro), repro)
+
+
+def test_frechet_of_huge_coordinates_does_not_overflow():
+    """Squares overflow above ~1e154: found by mutation testing (issue 18); the distance scales exactly."""
+    from elmap_cvx.metrics import frechet
+
+    a = np.array([[0.0, 0.0], [1.0, 0.0]])
+    b = np.array([[0.0, 1.0], [1.0, 1.0]])
+    for s in (1e154, 1e160, 1e300):
+        assert frechet(s * a, s * b) == pytest.approx(s, rel=1e-15)
+    rng = np.random.default_rng(0)
+    P, Q = rng.standard_normal((20, 3)), rng.standard_normal((15, 3))
+    assert frechet(1e200 * P, 1e200 * Q) == pytest.approx(1e200 * frechet(P, Q), rel=1e-14)
