@@ -171,3 +171,10 @@ def test_all_26_lasa_shapes_converge_with_the_paper_settings():
             rep = em.fit(X, n_nodes=100, lam=lam, mu=mu, init="distance", weights="curvature")
             assert rep.converged and rep.stop_reason == "assignment", (shape, lam, rep.stop_reason)
             assert np.all(np.diff(rep.energies) <= 1e-12 * rep.energies[0]), shape
+
+
+def test_repr_is_one_short_line(curve2d):
+    rep = em.fit(curve2d, n_nodes=20)
+    text = repr(rep)
+    assert text.startswith("Reproduction(n_nodes=20, dim=2") and "\n" not in text and len(text) < 200
+    assert f"iterations={rep.iterations}" in text and "stop_reason='assignment'" in text

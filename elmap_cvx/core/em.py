@@ -47,7 +47,7 @@ from . import acceleration as _acc
 STOP_RULES = ("assignment", "movement", "energy")
 
 
-@dataclass
+@dataclass(repr=False)
 class Reproduction:
     """The result of :func:`fit`.
 
@@ -94,6 +94,13 @@ class Reproduction:
     def max_constraint_violation(self) -> float:
         """Largest violation of any hard constraint (pins, balls, boxes, half-spaces, tubes) [data units]."""
         return self.hard_constraints.violation(self.nodes) if self.hard_constraints is not None else 0.0
+
+    def __repr__(self) -> str:
+        """One line: the map's size and how the fit ended (the arrays are attributes, not shown)."""
+        energy = f"{self.energies[-1]:.6g}" if len(self.energies) else "nan"
+        return (f"Reproduction(n_nodes={self.n_nodes}, dim={self.nodes.shape[1]}, data={self.data.shape[0]}, "
+                f"iterations={self.iterations}, stop_reason={self.stop_reason!r}, energy={energy}, "
+                f"solver={self.solver!r}, constraints={len(self.constraints)})")
 
 
 def _check_int(value: object, name: str, minimum: int) -> int:
