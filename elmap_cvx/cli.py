@@ -29,11 +29,24 @@ NODE_FORMATS = (".csv", ".npy", ".npz")
 FIGURE_FORMATS = (".png", ".pdf", ".svg")
 
 
+def _version() -> str:
+    """The installed package's version (the source tree's when it is not installed)."""
+    try:
+        from importlib.metadata import version
+
+        return version("elmap_cvx")
+    except Exception:   # not installed (run from a source tree)
+        from . import __version__
+
+        return __version__
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="elmap-cvx", description="Elastic maps for robot learning from demonstration.",
                                 epilog="exit status: 0 ok, 2 bad input or infeasible, 1 internal error, "
                                        "130/143 interrupted (SIGINT/SIGTERM)")
     p.add_argument("--debug", action="store_true", default=False, help="show Python tracebacks of errors")
+    p.add_argument("--version", action="version", version=f"elmap-cvx {_version()}")
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show Python tracebacks of errors")

@@ -168,3 +168,15 @@ def test_fuzz_no_traceback_without_debug(fuzz_dir, argv, monkeypatch):
                                 "elmap-cvx run: error:", "elmap-cvx check: error:", "elmap-cvx demo: error:",
                                 "elmap-cvx: interrupted")), (argv, text)
     assert not [p.name for p in fuzz_dir.rglob("*") if ".tmp" in p.name]
+
+
+def test_version(capsys):
+    from elmap_cvx import __version__
+    from elmap_cvx.cli import main
+
+    try:
+        code = main(["--version"])
+    except SystemExit as exc:      # argparse's version action exits
+        code = exc.code
+    assert code == 0
+    assert capsys.readouterr().out.strip() == f"elmap-cvx {__version__}"
