@@ -69,7 +69,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["AndersonMixer", "AccelerationStats", "accelerated_em", "assigned_energy", "energy_stalled",
+__all__ = ["AndersonMixer", "AccelerationStats", "accelerated_em", "assigned_energy", "energy_stalled", "later_stop",
            "DEFAULTS", "options"]
 
 #: Options of ``fit(accelerate=True, acceleration_options=...)``.
@@ -208,6 +208,22 @@ def energy_stalled(energies: list, tol: float, window: int) -> bool:
     return bool(old - new <= tol * max(abs(new), np.finfo(float).tiny))
 
 
+def later_stop(stop: str, moved: float | None, tol: float, energies: list, energy_tol: float,
+               energy_window: int, new_assignment: np.ndarray, seen: set) -> str | None:
+    """The stopping rules checked after the published one (an unchanged assignment), shared by the
+    plain and the accelerated loop: "movement" (no node moved more than ``tol``), "energy"
+    (:func:`energy_stalled`), "cycle" (an assignment seen before, which ``seen`` records), or None."""
+    if stop == "movement" and moved <= tol:
+        return "movement"
+    if stop == "energy" and energy_stalled(energies, energy_tol, energy_window):
+        return "energy"
+    key = new_assignment.tobytes()
+    if key in seen:
+        return "cycle"
+    seen.add(key)
+    return None
+
+
 def accelerated_em(Y: np.ndarray, assignment: np.ndarray, dist: np.ndarray, energy0: float, *,
                    m_step: Callable, e_step: Callable, e_step_plain: Callable, total_energy: Callable, bound: Callable,
                    project: Callable, stop: str, tol: float, energy_tol: float, energy_window: int,
@@ -272,18 +288,9 @@ def accelerated_em(Y: np.ndarray, assignment: np.ndarray, dist: np.ndarray, ener
         moved = float(np.sqrt(np.max(np.sum((Z - Y) ** 2, axis=1))))
         Y, dist, E = Z, d_new, E_new
         energies.append(E)
-        if stop == "movement" and moved <= tol:
-            assignment = a_new
-            stop_reason = "movement"
-            break
-        if stop == "energy" and energy_stalled(energies, energy_tol, energy_window):
-            assignment = a_new
-            stop_reason = "energy"
-            break
-        key = a_new.tobytes()
         assignment = a_new
-        if key in seen:
-            stop_reason = "cycle"
+        reason = later_stop(stop, moved, tol, energies, energy_tol, energy_window, a_new, seen)
+        if reason is not None:
+            stop_reason = reason
             break
-        seen.add(key)
     return Y, assignment, dist, energies, iterations, stop_reason, stats

@@ -274,8 +274,7 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         if callback is not None:
             callback(iterations + 1, V / b, C / b, Y, Y_new)
         iterations += 1
-        if stop == "movement":
-            moved = float(np.sqrt(np.max(np.sum((Y_new - Y) ** 2, axis=1))))
+        moved = float(np.sqrt(np.max(np.sum((Y_new - Y) ** 2, axis=1)))) if stop == "movement" else None
         Y = Y_new
         new_assignment, dist = timed_e_step(Y)
         energies.append(total_energy(Y, dist))
@@ -283,20 +282,11 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
             # a fixed point: the next M-step would return the same nodes, whatever the rule
             stop_reason = "assignment"
             break
-        if stop == "movement" and moved <= tol:
-            stop_reason = "movement"
-            assignment = new_assignment
-            break
-        if stop == "energy" and _acc.energy_stalled(energies, energy_tol, energy_window):
-            stop_reason = "energy"
-            assignment = new_assignment
-            break
-        key = new_assignment.tobytes()
         assignment = new_assignment
-        if key in seen:
-            stop_reason = "cycle"
+        reason = _acc.later_stop(stop, moved, tol, energies, energy_tol, energy_window, new_assignment, seen)
+        if reason is not None:
+            stop_reason = reason
             break
-        seen.add(key)
 
     timings["total"] = time.perf_counter() - t_start
     return Reproduction(
