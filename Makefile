@@ -5,12 +5,27 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MPLBACKEND := Agg
 
-.PHONY: install demo test bench figures clean mutants
+# The versions that made paper_figures/ (CPython 3.11 on x86_64 Linux), refreshed by `make lock`; on another
+# Python or platform, or with `make install LOCK=`, pip resolves pyproject.toml's loose ranges instead.
+LOCK ?= requirements/lock-py311-linux.txt
+LOCK_PYTHON := 3.11
+# the patch release the lock is resolved for (some pins, e.g. pymdown-extensions 14, need 3.11.5+)
+LOCK_PYTHON_RESOLVE := 3.11.7
+EXTRAS := baselines,solvers,distributed,docs,test,lint
+comma := ,
 
-$(STAMP): pyproject.toml
+.PHONY: install demo test docs lint lock bench figures clean mutants
+
+$(STAMP): pyproject.toml $(LOCK)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[solvers,distributed,test]"
+	@if [ -n "$(LOCK)" ] && $(BIN)/python -c "import sys, platform; sys.exit(not (sys.version.startswith('$(LOCK_PYTHON).') and sys.platform == 'linux' and platform.machine() == 'x86_64'))"; then \
+		echo "installing the pinned versions of $(LOCK)"; \
+		$(BIN)/python -m pip install --quiet -c $(LOCK) -e ".[$(EXTRAS)]"; \
+	else \
+		echo "no lock for this Python/platform (LOCK=$(LOCK) is for CPython $(LOCK_PYTHON), x86_64 Linux): resolving pyproject.toml's ranges"; \
+		$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS)]"; \
+	fi
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -20,6 +35,25 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# the documentation site (docs/, mkdocs.yml) into site/; any warning is an error
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict --site-dir site
+
+# ruff check, ruff format --check and mypy (configured in pyproject.toml) on the package
+lint: $(STAMP)
+	$(BIN)/ruff check elmap_cvx tests
+	$(BIN)/ruff format --check elmap_cvx tests
+	$(BIN)/mypy elmap_cvx
+
+# refresh the lock from pyproject.toml's ranges, keeping the pinned versions that still satisfy them
+# (uv pip compile; `make lock UPGRADE=--upgrade` moves every package to its newest allowed version)
+UPGRADE ?=
+lock: $(STAMP)
+	$(BIN)/python -m pip install --quiet "uv>=0.5"
+	$(BIN)/uv pip compile pyproject.toml $(foreach e,$(subst $(comma), ,$(EXTRAS)),--extra $(e)) $(UPGRADE) \
+		--python-version $(LOCK_PYTHON_RESOLVE) --python-platform x86_64-manylinux_2_28 --no-emit-package elmap_cvx \
+		--custom-compile-command "make lock" --quiet -o $(LOCK)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_fit.py
@@ -55,4 +89,4 @@ mutants: $(STAMP)
 	@echo "survivors: cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut results; mutmut show NAME for the diff"
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build site *.egg-info

@@ -77,8 +77,8 @@ def _import_library_dmp():
     try:
         from movement_primitives.dmp import DMP as LibraryDMP  # needs pytransform3d
     except ImportError as exc:  # pragma: no cover - environment problem
-        raise ImportError("the DMP baseline needs the packages movement_primitives and pytransform3d "
-                          f"({exc})") from exc
+        raise ImportError("the DMP baseline needs the packages movement_primitives and pytransform3d: "
+                          f"pip install 'elmap_cvx[baselines]' ({exc})") from exc
     return LibraryDMP
 
 

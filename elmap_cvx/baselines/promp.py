@@ -70,7 +70,8 @@ def _import_library_promp():
     try:
         from movement_primitives.promp import ProMP as LibraryProMP
     except ImportError as exc:  # pragma: no cover - environment problem
-        raise ImportError(f"the ProMP baseline needs the package movement_primitives ({exc})") from exc
+        raise ImportError("the ProMP baseline needs the package movement_primitives: "
+                          f"pip install 'elmap_cvx[baselines]' ({exc})") from exc
     return LibraryProMP
 
 
