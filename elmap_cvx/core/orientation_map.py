@@ -1,0 +1,551 @@
+"""Orientation elastic maps (beyond the paper, issue 17 item 2): each node carries a position y_i [m]
+and an orientation R_i in SO(3), fitted together by EM.
+
+Energy (one length scale s [m/rad] turns radians into metres: the map is a 6-D elastic map of
+z_i = (y_i, s * rotation)):
+
+    U = U_pos(Y) + s^2 U_rot(R)
+    U_pos = (1/b) sum_j w_j ||g_j - y_a(j)||^2 + sum_i lam_i ||y_{i+1} - y_i||^2
+            + sum_i mu_i ||y_i - 2 y_{i+1} + y_{i+2}||^2                               eqs. (1)-(3)
+    U_rot = (1/b) sum_j w_j theta(Q_j, R_a(j))^2 + sum_i lam_i |d_i|^2 + sum_i mu_i |d_{i+1} - d_i|^2
+
+with Q_j the recorded orientations, theta(A, B) = |log(A B^T)| the geodesic angle [rad] and
+d_i = log(R_{i+1} R_i^T) (N-1, 3) the spatial rotation vector from node i to node i+1 [rad]. Every term
+is invariant to a global rotation of the data (positions and orientations rotated together), and only
+rotation matrices enter, so a quaternion and its negative give bit-identical fits.
+
+E-step (``estep``): ``"combined"`` (default) assigns g_j to the node minimising
+||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2, the data term of U, so EM never increases U;
+``"position"`` is the paper's E-step (nearest node by position alone; the positions are then exactly
+those of :func:`elmap_cvx.fit`, and s plays no part).
+
+M-step: positions by the M-step of :func:`elmap_cvx.fit` (the same certified solvers and hard
+constraints). Orientations in the tangent chart at the current nodes (Riemannian EM, re-centred every
+iteration): R_i = exp(w_i) Rbar_i, with the unrolled chart coordinates z_i = a_i + w_i,
+a_0 = 0, a_{i+1} = a_i + log(Rbar_{i+1} Rbar_i^T), and data u_j = a_a(j) + log(Q_j Rbar_a(j)^T). Then
+stretching ||z_{i+1} - z_i||^2, bending ||z_i - 2 z_{i+1} + z_{i+2}||^2 and data ||u_j - z_a(j)||^2 equal the
+terms of U_rot exactly at w = 0 and to first order near it, and the chart problem is the ordinary
+elastic-map M-step in 3-D, solved by the same backends. A step t w (t = 1, 1/2, 1/4, ...) is accepted
+only if U_rot (exact, for the fixed assignment) does not increase and every orientation constraint
+holds exactly; so every accepted iterate is feasible and U never increases.
+
+Orientation constraints: :class:`OrientationViaPoint` (R_k = R, a pinned chart node: exact, bit for
+bit); :class:`ToolAxisWithin` ("tool axis within theta of a direction", a non-convex cone) by
+sequential convex programming: at the current orientation (axis abar = Rbar_k t at angle phibar from the
+direction) the cone becomes the half-space phibar - n . w_k <= theta - margin (n = abar x dir / |.|) inside
+a trust box |w_k|_inf <= trust [rad]; far inside (phibar < theta / 2) only the box
+|w_k|_inf <= (theta - phibar) / sqrt(3), an inner approximation (the axis moves by at most |w_k|).
+The true angle of every accepted iterate is checked.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Sequence, Union
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation, Slerp
+
+from .. import solvers as solver_registry
+from ..constraints import Box, HalfSpace, ViaPoint, compile_constraints, via_point_residuals
+from ..solvers.certified import CertifiedMStep
+from ..solvers.frame import frame_of
+from .demonstration import DemoLike, as_demonstrations, common_length, interleave
+from .estep import nearest_nodes
+from .initialisation import initial_nodes
+from .model import ElasticMap, cluster_sums
+from .weights import data_weights
+
+__all__ = ["OrientationViaPoint", "ToolAxisWithin", "OrientationReproduction", "OrientationMapError",
+           "fit_orientation_map", "rotation_matrices", "geodesic_angles", "rotation_energy", "ESTEPS"]
+
+ESTEPS = ("combined", "position")
+_HALVINGS = 40
+_CHUNK = 2_000_000   # E-step: at most this many (node, point) pairs at once
+
+
+class OrientationMapError(RuntimeError):
+    """An orientation constraint does not hold on a result (never returned, always raised)."""
+
+
+def rotation_matrices(orientations, what: str = "orientations") -> np.ndarray:
+    """Quaternions xyzw (T, 4) (either sign), rotation matrices (T, 3, 3) or a ``Rotation`` as
+    validated rotation matrices (T, 3, 3) (a new array)."""
+    if isinstance(orientations, Rotation):
+        return orientations.as_matrix().reshape(-1, 3, 3)
+    try:
+        arr = np.array(orientations, dtype=float, copy=True)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be quaternions (T, 4) or rotation matrices (T, 3, 3)") from None
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{what} contain NaN or inf (first at {tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])})")
+    if arr.shape == (4,) or (arr.ndim == 2 and arr.shape[1] == 4):
+        q = arr.reshape(-1, 4)
+        norms = np.linalg.norm(q, axis=1)
+        if np.any(norms < 1e-9):
+            raise ValueError(f"{what}: quaternion {int(np.argmin(norms))} has zero norm")
+        return Rotation.from_quat(q).as_matrix()
+    if arr.shape == (3, 3) or (arr.ndim == 3 and arr.shape[1:] == (3, 3)):
+        R = arr.reshape(-1, 3, 3)
+        err = np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3)).max(axis=(1, 2))
+        bad = np.flatnonzero((err > 1e-6) | (np.linalg.det(R) < 0))
+        if bad.size:
+            raise ValueError(f"{what}: matrix {int(bad[0])} is not a rotation (R R^T - I up to {err[bad[0]]:.2g})")
+        return R
+    raise ValueError(f"{what} must be quaternions xyzw (T, 4) or rotation matrices (T, 3, 3), got shape {arr.shape}")
+
+
+def _log(R: np.ndarray) -> np.ndarray:
+    """Rotation vectors (n, 3) [rad] of rotation matrices (n, 3, 3) (angle in [0, pi])."""
+    return Rotation.from_matrix(R).as_rotvec().reshape(-1, 3)
+
+
+def _exp(w: np.ndarray) -> np.ndarray:
+    return Rotation.from_rotvec(np.asarray(w).reshape(-1, 3)).as_matrix()
+
+
+def geodesic_angles(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """theta(A_n, B_n) = |log(A_n B_n^T)| [rad] for rotation matrices (n, 3, 3) (accurate near 0)."""
+    return Rotation.from_matrix(np.einsum("nij,nkj->nik", A, B)).magnitude()
+
+
+def _steps(R: np.ndarray) -> np.ndarray:
+    """d_i = log(R_{i+1} R_i^T) (N-1, 3) [rad]."""
+    return _log(np.einsum("nij,nkj->nik", R[1:], R[:-1])) if R.shape[0] > 1 else np.zeros((0, 3))
+
+
+def rotation_energy(emap: ElasticMap, R: np.ndarray, Q: np.ndarray, w: np.ndarray,
+                    assignment: np.ndarray) -> tuple[float, float, float]:
+    """The three terms of U_rot [rad^2] (data, stretching, bending) for node orientations R (N, 3, 3),
+    data orientations Q (M, 3, 3), weights w (M,) and the assignment (M,)."""
+    theta = geodesic_angles(Q, R[assignment])
+    d = _steps(R)
+    data = float(np.dot(w, theta * theta) / np.sum(w))
+    stretch = float(np.dot(emap.lam, np.einsum("ij,ij->i", d, d)))
+    bend = 0.0
+    if emap.n_nodes >= 3:
+        dd = d[1:] - d[:-1]
+        bend = float(np.dot(emap.mu, np.einsum("ij,ij->i", dd, dd)))
+    return data, stretch, bend
+
+
+@dataclass(frozen=True)
+class OrientationViaPoint:
+    """Node ``node`` has exactly the orientation ``rotation`` (quaternion xyzw (4,) or matrix (3, 3))."""
+
+    rotation: np.ndarray
+    node: int
+
+    def __post_init__(self) -> None:
+        R = rotation_matrices(self.rotation, "OrientationViaPoint: rotation")
+        if R.shape[0] != 1:
+            raise ValueError("OrientationViaPoint: give one rotation")
+        R = R[0]
+        R.setflags(write=False)
+        object.__setattr__(self, "rotation", R)
+        if isinstance(self.node, bool) or not isinstance(self.node, (int, np.integer)):
+            raise ValueError(f"OrientationViaPoint: node must be an integer index, got {self.node!r}")
+
+    def node_index(self, n_nodes: int) -> int:
+        if not -n_nodes <= int(self.node) < n_nodes:
+            raise ValueError(f"OrientationViaPoint: node {self.node} is out of range for {n_nodes} nodes")
+        return int(self.node) % n_nodes
+
+
+@dataclass(frozen=True)
+class ToolAxisWithin:
+    """The tool axis R_k t (t = ``tool_axis`` in the tool frame) within ``max_angle`` [deg] of
+    ``direction`` (base frame) at the nodes ``nodes`` (indices; None: all nodes)."""
+
+    max_angle: float
+    direction: tuple = (0.0, 0.0, -1.0)
+    tool_axis: tuple = (0.0, 0.0, 1.0)
+    nodes: tuple | None = None
+
+    def __post_init__(self) -> None:
+        if isinstance(self.max_angle, bool) or not isinstance(self.max_angle, (int, float, np.floating)) \
+                or not 0.0 < float(self.max_angle) < 180.0:
+            raise ValueError(f"ToolAxisWithin: max_angle must be in (0, 180) degrees, got {self.max_angle!r}")
+        object.__setattr__(self, "max_angle", float(self.max_angle))
+        for name in ("direction", "tool_axis"):
+            v = np.asarray(getattr(self, name), dtype=float).reshape(-1)
+            if v.shape != (3,) or not np.isfinite(v).all() or np.linalg.norm(v) < 1e-12:
+                raise ValueError(f"ToolAxisWithin: {name} must be a non-zero 3-vector, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, tuple((v / np.linalg.norm(v)).tolist()))
+        if self.nodes is not None:
+            idx = np.asarray(self.nodes).reshape(-1)
+            if idx.size == 0 or not np.issubdtype(idx.dtype, np.integer):
+                raise ValueError(f"ToolAxisWithin: nodes must be integer indices or None, got {self.nodes!r}")
+            object.__setattr__(self, "nodes", tuple(int(i) for i in idx))
+
+    def node_indices(self, n_nodes: int) -> np.ndarray:
+        if self.nodes is None:
+            return np.arange(n_nodes)
+        idx = np.asarray(self.nodes)
+        if np.any((idx < -n_nodes) | (idx >= n_nodes)):
+            raise ValueError(f"ToolAxisWithin: node indices {list(self.nodes)} out of range for {n_nodes} nodes")
+        return np.unique(idx % n_nodes)
+
+    def angles(self, R: np.ndarray) -> np.ndarray:
+        """Angle [rad] between the tool axis and the direction for rotations R (n, 3, 3)."""
+        a = np.asarray(R).reshape(-1, 3, 3) @ np.asarray(self.tool_axis)
+        d = np.asarray(self.direction)
+        # atan2 of |a x d| and a . d: accurate at 0 and pi
+        return np.arctan2(np.linalg.norm(np.cross(a, d), axis=1), a @ d)
+
+
+@dataclass(repr=False)
+class OrientationReproduction:
+    """The result of :func:`fit_orientation_map`.
+
+    nodes (N, 3) [m]; rotations (N, 3, 3); length_scale s [m/rad]; assignment (M,); energies
+    (iterations + 1,): U = U_pos + s^2 U_rot after each iteration [m^2] (never increasing with
+    estep="combined"); energy: the terms (position data/stretching/bending [m^2], rotation
+    data/stretching/bending [rad^2]); data (M, 3), data_rotations (M, 3, 3), weights (M,);
+    stop_reason "assignment" (assignment unchanged and no orientation step above ``rot_tol``) or
+    "max_iter"; line_search: counts of step halvings and of iterations where no step was accepted;
+    cone_angles: per ToolAxisWithin, the achieved angles [deg] at its nodes; timings [s].
+    """
+
+    nodes: np.ndarray
+    rotations: np.ndarray
+    length_scale: float
+    assignment: np.ndarray
+    iterations: int
+    energies: np.ndarray
+    converged: bool
+    stop_reason: str
+    energy: dict
+    data: np.ndarray
+    data_rotations: np.ndarray
+    weights: np.ndarray
+    elastic_map: ElasticMap
+    estep: str
+    solver: str
+    constraints: tuple = ()
+    orientation_constraints: tuple = ()
+    constraint_residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    cone_angles: tuple = ()
+    line_search: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def n_nodes(self) -> int:
+        return self.nodes.shape[0]
+
+    @property
+    def quaternions_xyzw(self) -> np.ndarray:
+        """Node orientations as sign-continuous unit quaternions xyzw (N, 4) (first w >= 0)."""
+        q = Rotation.from_matrix(self.rotations).as_quat().reshape(-1, 4)
+        if q[0, 3] < 0:
+            q[0] = -q[0]
+        signs = np.cumprod(np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0, -1.0, 1.0))
+        q[1:] *= signs[:, None]
+        return q
+
+    def __repr__(self) -> str:
+        return (f"OrientationReproduction(n_nodes={self.n_nodes}, data={self.data.shape[0]}, "
+                f"length_scale={self.length_scale:g} m/rad, estep={self.estep!r}, iterations={self.iterations}, "
+                f"stop_reason={self.stop_reason!r}, energy={self.energies[-1]:.6g})")
+
+
+def _demo_rotations(demo_list, orientations, key: str, T: int) -> list[np.ndarray]:
+    """Per demonstration, its orientations as matrices (T, 3, 3) at the common length T (Slerp in phase)."""
+    if orientations is None:
+        orientations = []
+        for d in demo_list:
+            if key not in d.extras:
+                raise ValueError(f"demonstration {d.name!r} has no {key!r} in extras; pass orientations=")
+            orientations.append(d.extras[key])
+    elif len(demo_list) == 1 and not isinstance(orientations, (list, tuple)):
+        orientations = [orientations]
+    if len(orientations) != len(demo_list):
+        raise ValueError(f"{len(orientations)} orientation arrays for {len(demo_list)} demonstrations")
+    out = []
+    for k, (d, ori) in enumerate(zip(demo_list, orientations)):
+        R = rotation_matrices(ori, f"orientations of demonstration {k}")
+        if R.shape[0] != d.n_samples:
+            raise ValueError(f"demonstration {k}: {R.shape[0]} orientations for {d.n_samples} positions")
+        if d.n_samples != T:   # the positions are resampled in phase; so are the orientations
+            s = d.phase()
+            keep = np.concatenate([[True], np.diff(s) > 0])
+            R = Slerp(s[keep], Rotation.from_matrix(R[keep]))(np.linspace(0.0, 1.0, T)).as_matrix()
+        out.append(R)
+    return out
+
+
+def _chordal_means(Q: np.ndarray, w: np.ndarray, assignment: np.ndarray, n: int, fallback: np.ndarray) -> np.ndarray:
+    """argmin_R sum_j w_j ||R - Q_j||_F^2 over SO(3) per cluster (SVD projection); empty: ``fallback``."""
+    S = np.zeros((n, 3, 3))
+    np.add.at(S, assignment, Q * w[:, None, None])
+    R = fallback.copy()
+    full = np.bincount(assignment, minlength=n) > 0
+    U, _, Vt = np.linalg.svd(S[full])
+    D = np.ones((U.shape[0], 3))
+    D[:, 2] = np.sign(np.linalg.det(U @ Vt))
+    R[full] = (U * D[:, None, :]) @ Vt
+    return R
+
+
+def _rotate_towards(R: np.ndarray, cone: ToolAxisWithin, target: float) -> np.ndarray:
+    """R (3, 3) rotated by the smallest rotation that puts its tool axis at most ``target`` [rad] from
+    the cone's direction (unchanged if already there)."""
+    a = R @ np.asarray(cone.tool_axis)
+    d = np.asarray(cone.direction)
+    phi = float(cone.angles(R)[0])
+    if phi <= target:
+        return R
+    n = np.cross(a, d)
+    if np.linalg.norm(n) < 1e-12:      # pointing opposite: any perpendicular axis
+        n = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
+    return _exp(n / np.linalg.norm(n) * (phi - target))[0] @ R
+
+
+class _Chart:
+    """The unrolled tangent chart at the node orientations Rbar (N, 3, 3): offsets a (N, 3)."""
+
+    def __init__(self, Rbar: np.ndarray) -> None:
+        self.Rbar = Rbar
+        self.a = np.vstack([np.zeros((1, 3)), np.cumsum(_steps(Rbar), axis=0)])
+
+    def data(self, Q: np.ndarray, assignment: np.ndarray) -> np.ndarray:
+        """u_j = a_a(j) + log(Q_j Rbar_a(j)^T) (M, 3)."""
+        return self.a[assignment] + _log(np.einsum("nij,nkj->nik", Q, self.Rbar[assignment]))
+
+    def constraints(self, vias: dict, cones: Sequence[ToolAxisWithin], trust: float, margin: float) -> list:
+        """The orientation constraints as convex constraints on the chart coordinates z (N, 3)."""
+        out = [ViaPoint(self.a[k] + _log((R @ self.Rbar[k].T)[None])[0], node=k) for k, R in vias.items()]
+        for cone in cones:
+            theta = math.radians(cone.max_angle)
+            for k in cone.node_indices(self.a.shape[0]):
+                if k in vias:
+                    continue
+                phi = float(cone.angles(self.Rbar[k])[0])
+                if phi < theta / 2:   # inner ball (as a box): the axis moves by at most |w|
+                    r = (theta - phi) / math.sqrt(3.0)
+                    out.append(Box(self.a[k] - r, self.a[k] + r, nodes=[int(k)]))
+                    continue
+                abar = self.Rbar[k] @ np.asarray(cone.tool_axis)
+                n = np.cross(abar, np.asarray(cone.direction))
+                n /= np.linalg.norm(n)
+                # phi - n . (z_k - a_k) <= theta - margin
+                out.append(HalfSpace(-n, theta - margin - phi - float(n @ self.a[k]), nodes=[int(k)]))
+                out.append(Box(self.a[k] - trust, self.a[k] + trust, nodes=[int(k)]))
+        return out
+
+
+def _combined_estep(G, Q, Y, R, s2: float, previous: np.ndarray | None):
+    """argmin_i ||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2 for every j, and that distance (exact).
+
+    Candidates come from cos theta = (tr(R_i^T Q_j) - 1) / 2; the exact distance of the candidate and
+    of the previous node decides, so the data term never increases (ties keep the previous node)."""
+    M, N = G.shape[0], Y.shape[0]
+    Rf = R.reshape(N, 9)
+    Qf = Q.reshape(M, 9)
+    cand = np.empty(M, dtype=np.int64)
+    step = max(1, _CHUNK // N)
+    for s in range(0, M, step):
+        g, q = G[s:s + step], Qf[s:s + step]
+        d2 = ((g[:, None, :] - Y[None, :, :]) ** 2).sum(-1)
+        c = np.clip((q @ Rf.T - 1.0) / 2.0, -1.0, 1.0)
+        cand[s:s + step] = np.argmin(d2 + s2 * np.arccos(c) ** 2, axis=1)
+
+    def exact(a):
+        return np.sum((G - Y[a]) ** 2, axis=1) + s2 * geodesic_angles(Q, R[a]) ** 2
+
+    dist = exact(cand)
+    if previous is not None:
+        dp = exact(previous)
+        keep = dp <= dist
+        cand = np.where(keep, previous, cand)
+        dist = np.where(keep, dp, dist)
+    return cand, dist
+
+
+def _as_solver(name: str, problem, G):
+    fallbacks: tuple = ()
+    if name == "auto":
+        name, *rest = solver_registry.candidates(problem)
+        fallbacks = tuple(rest)
+    return CertifiedMStep(name, solver_registry.get(name), problem, lambda: frame_of(G), fallbacks=fallbacks)
+
+
+def _check_number(value, name: str, positive: bool = True) -> float:
+    if isinstance(value, (bool, str, bytes)) or not isinstance(value, (int, float, np.floating, np.integer)) \
+            or not np.isfinite(value) or (value <= 0 if positive else value < 0):
+        raise ValueError(f"{name} must be a {'positive' if positive else 'non-negative'} number, got {value!r}")
+    return float(value)
+
+
+def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations=None, n_nodes: int = 100,
+                        lam=0.01, mu=0.001, length_scale: float = 0.1, estep: str = "combined",
+                        init: str = "distance", weights="curvature", constraints: Sequence[object] = (),
+                        orientation_constraints: Sequence[object] = (), solver: str = "auto",
+                        max_iter: int = 300, rot_tol: float = 1e-9, trust: float = 0.2,
+                        margin: float = 1e-3, key: str = "quaternion_xyzw") -> OrientationReproduction:
+    """Fit positions and orientations of an elastic map of ``n_nodes`` nodes (see the module docstring).
+
+    demos: Demonstration(s) or (T, 3) arrays [m]; orientations: per demonstration quaternions xyzw
+    (T, 4) (either sign) or matrices (T, 3, 3), default each demonstration's ``extras[key]``.
+    lam, mu: stiffness of positions and (times s^2) of orientations; length_scale s [m/rad]: 1 rad of
+    orientation counts as s metres; estep: "combined" or "position". init, weights, constraints
+    (position constraints: ViaPoint, Box, HalfSpace, ...), solver: as in :func:`elmap_cvx.fit`.
+    orientation_constraints: :class:`OrientationViaPoint`, :class:`ToolAxisWithin`. max_iter: EM
+    iterations; rot_tol [rad]: an orientation step below it counts as none; trust [rad]: the SCP trust
+    box; margin [rad]: the linearised cone is tightened by it.
+    """
+    t_start = time.perf_counter()
+    demo_list = common_length(as_demonstrations(demos))
+    if demo_list[0].dim != 3:
+        raise ValueError(f"orientation maps need 3-D positions, got d={demo_list[0].dim}")
+    s = _check_number(length_scale, "length_scale")
+    rot_tol = _check_number(rot_tol, "rot_tol", positive=False)
+    trust = _check_number(trust, "trust")
+    margin = _check_number(margin, "margin", positive=False)
+    if estep not in ESTEPS:
+        raise ValueError(f"estep must be one of {ESTEPS}, got {estep!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
+    T = demo_list[0].n_samples
+    rots = _demo_rotations(demo_list, orientations, key, T)
+    positions = [d.positions for d in demo_list]
+    G = interleave(positions)
+    Q = interleave(rots)
+    M = G.shape[0]
+    if not isinstance(n_nodes, (int, np.integer)) or isinstance(n_nodes, bool) or not 2 <= n_nodes <= M:
+        raise ValueError(f"n_nodes must be an integer in [2, {M}], got {n_nodes!r}")
+    w = data_weights(weights, positions)
+    b = float(np.sum(w))
+    Y = np.array(initial_nodes(init, G, n_nodes), dtype=float)
+    emap = ElasticMap.create(n_nodes, lam, mu)
+    constraints = tuple(constraints)
+    if any(getattr(c, "soft", False) for c in constraints):
+        raise ValueError("fit_orientation_map takes hard position constraints only (no soft via-points)")
+    hard = compile_constraints(constraints, n_nodes, 3)
+    Y, feasible = hard.make_feasible(Y)
+    vias: dict = {}
+    cones: list = []
+    for c in orientation_constraints:
+        if isinstance(c, OrientationViaPoint):
+            k = c.node_index(n_nodes)
+            if k in vias and geodesic_angles(vias[k][None], c.rotation[None])[0] > 1e-12:
+                raise ValueError(f"two OrientationViaPoints fix node {k} to different orientations")
+            vias[k] = c.rotation
+        elif isinstance(c, ToolAxisWithin):
+            c.node_indices(n_nodes)
+            cones.append(c)
+        else:
+            raise ValueError(f"orientation_constraints: expected OrientationViaPoint or ToolAxisWithin, "
+                             f"got {type(c).__name__}")
+    for cone in cones:   # a pinned orientation outside a cone on its node: no feasible map
+        for k in set(cone.node_indices(n_nodes)) & set(vias):
+            phi = float(cone.angles(vias[k])[0])
+            if phi > math.radians(cone.max_angle) + 1e-12:
+                raise ValueError(f"OrientationViaPoint on node {k} has its tool axis {math.degrees(phi):.3f} deg "
+                                 f"from the direction, outside ToolAxisWithin({cone.max_angle:g} deg)")
+    pos_solver = _as_solver(solver, solver_registry.MStepProblem(emap.stiffness_band(), 3, hard, {}), G)
+
+    # initial orientations: chordal means of the position clusters, then the constraints put in
+    a0, _ = nearest_nodes(G)(Y)
+    nearest_rot = Q[cKDTree(G).query(Y)[1]]   # for empty clusters: the nearest sample's
+    R = _chordal_means(Q, w, a0, n_nodes, nearest_rot)
+    for k, Rv in vias.items():
+        R[k] = Rv
+    for cone in cones:
+        target = math.radians(cone.max_angle) - margin
+        for k in cone.node_indices(n_nodes):
+            if k not in vias:
+                R[k] = _rotate_towards(R[k], cone, max(target, 0.0))
+
+    s2 = s * s
+    timings = {"setup": time.perf_counter() - t_start, "e_step": 0.0, "m_step_positions": 0.0,
+               "m_step_orientations": 0.0}
+
+    def e_step(Y, R, prev):
+        t0 = time.perf_counter()
+        if estep == "combined":
+            a, _ = _combined_estep(G, Q, Y, R, s2, prev)
+        else:
+            a, _ = pos_estep(Y)
+        timings["e_step"] += time.perf_counter() - t0
+        return a
+
+    pos_estep = nearest_nodes(G)
+
+    def energy(Y, R, a):
+        pos = np.sum((G - Y[a]) ** 2, axis=1)
+        rot = rotation_energy(emap, R, Q, w, a)
+        return float(np.dot(w, pos) / b) + emap.internal_energy(Y) + s2 * sum(rot), rot
+
+    assignment = e_step(Y, R, None)
+    energies = [energy(Y, R, assignment)[0] if feasible else np.nan]
+    stop_reason, iterations = "max_iter", 0
+    ls = {"halvings": 0, "rejected_iterations": 0}
+    while iterations < max_iter:
+        t0 = time.perf_counter()
+        V, C = cluster_sums(G, w, assignment, n_nodes)
+        Y = pos_solver.solve(V / b, C / b, Y)
+        t1 = time.perf_counter()
+        timings["m_step_positions"] += t1 - t0
+        R, step = _orientation_step(emap, R, Q, w, b, assignment, vias, cones, trust, margin, solver, ls)
+        timings["m_step_orientations"] += time.perf_counter() - t1
+        iterations += 1
+        new = e_step(Y, R, assignment)
+        energies.append(energy(Y, R, new)[0])
+        if np.array_equal(new, assignment) and step <= rot_tol:
+            stop_reason = "assignment"
+            break
+        assignment = new
+    _, rot = energy(Y, R, assignment)
+    cone_angles = []
+    for cone in cones:
+        ang = cone.angles(R[cone.node_indices(n_nodes)])
+        if np.any(ang > math.radians(cone.max_angle) + 1e-9):
+            raise OrientationMapError(f"tool axis {math.degrees(ang.max()):.6f} deg from the direction, above "
+                                      f"ToolAxisWithin({cone.max_angle:g} deg)")
+        cone_angles.append(np.degrees(ang))
+    for k, Rv in vias.items():
+        if not np.array_equal(R[k], Rv):
+            raise OrientationMapError(f"node {k} lost its OrientationViaPoint")
+    timings["total"] = time.perf_counter() - t_start
+    return OrientationReproduction(
+        nodes=Y, rotations=R, length_scale=s, assignment=assignment, iterations=iterations,
+        energies=np.array(energies), converged=stop_reason == "assignment", stop_reason=stop_reason,
+        energy={"position_data": float(np.dot(w, np.sum((G - Y[assignment]) ** 2, axis=1)) / b),
+                "position_stretching": emap.stretching_energy(Y), "position_bending": emap.bending_energy(Y),
+                "rotation_data": rot[0], "rotation_stretching": rot[1], "rotation_bending": rot[2]},
+        data=G, data_rotations=Q, weights=w, elastic_map=emap, estep=estep, solver=pos_solver.name,
+        constraints=constraints, orientation_constraints=tuple(orientation_constraints),
+        constraint_residuals=via_point_residuals(Y, constraints), cone_angles=tuple(cone_angles),
+        line_search=ls, timings=timings)
+
+
+def _orientation_step(emap, R, Q, w, b, assignment, vias, cones, trust, margin, solver, ls):
+    """One chart M-step with backtracking; returns the accepted orientations and the largest rotation
+    of a node in the step [rad] (0 if no step was accepted)."""
+    n = R.shape[0]
+    chart = _Chart(R)
+    U = chart.data(Q, assignment)
+    V, C = cluster_sums(U, w, assignment, n)
+    cs = compile_constraints(chart.constraints(vias, cones, trust, margin), n, 3)
+    m_step = _as_solver(solver, solver_registry.MStepProblem(emap.stiffness_band(), 3, cs, {}), U)
+    Z = m_step.solve(V / b, C / b, chart.a)
+    W = Z - chart.a
+    for k in vias:
+        W[k] = 0.0
+    before = sum(rotation_energy(emap, R, Q, w, assignment))
+    t = 1.0
+    for _ in range(_HALVINGS):
+        cand = np.einsum("nij,njk->nik", _exp(t * W), R)
+        for k, Rv in vias.items():
+            cand[k] = Rv
+        ok = all(np.all(c.angles(cand[c.node_indices(n)]) <= math.radians(c.max_angle)) for c in cones)
+        if ok and sum(rotation_energy(emap, cand, Q, w, assignment)) <= before:
+            return cand, float(t * np.max(np.linalg.norm(W, axis=1)))
+        t *= 0.5
+        ls["halvings"] += 1
+    ls["rejected_iterations"] += 1
+    return R, 0.0
