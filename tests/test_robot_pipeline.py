@@ -103,3 +103,20 @@ def test_failed_checks_stop_the_plan(pressing, arm):
         idx = np.linspace(0, demo.n_samples - 1, 100).round().astype(int)
         robot.plan_demonstration(demo.positions[idx], demo, arm,
                                  timing_options=dict(grid_points=20, max_refinements=0, refine_tol=10.0))
+
+
+def test_plan_demonstration_uses_the_orientation_map(pressing, arm):
+    """orientation="map": the orientation elastic map's node orientations go to IK as they are (the
+    executed tool orientation at each node equals the map's), Slerp stays the default."""
+    from elmap_cvx.core.orientation_map import fit_orientation_map
+
+    demo, rep = pressing
+    omap = fit_orientation_map(demo, n_nodes=60)
+    result = robot.plan_demonstration(omap, demo, arm, orientation="map")
+    assert result.report.ok and result.orientations.method == "map"
+    R_exec = np.array([arm.pose(q)[0] for q in result.ik.q])
+    err = (Rotation.from_matrix(R_exec).inv() * Rotation.from_matrix(omap.rotations)).magnitude()
+    assert np.degrees(err).max() < 0.1
+    assert robot.plan_demonstration(rep, demo, arm, check=False).orientations.method == "monotone"
+    with pytest.raises(ValueError, match='orientation="map" needs nodes from fit_orientation_map'):
+        robot.plan_demonstration(rep, demo, arm, orientation="map")

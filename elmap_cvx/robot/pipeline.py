@@ -11,7 +11,8 @@
 
 :func:`plan` takes the nodes (N, 3) [m], their orientations (or None for position-only IK) and a seed
 configuration; :func:`plan_demonstration` takes them from a UR5e demonstration (seed = its first
-recorded joint angles, orientations = its recorded quaternions Slerp-ed at the nodes' matched times).
+recorded joint angles, orientations = its recorded quaternions Slerp-ed at the nodes' matched times, or
+with ``orientation="map"`` those of an orientation elastic map, beyond the paper).
 """
 
 from __future__ import annotations
@@ -283,8 +284,10 @@ def plan_demonstration(nodes, demo: Demonstration, model: RobotModel | None = No
                        q_seed: np.ndarray | None = None, q_start="demonstration", **kwargs) -> Plan:
     """:func:`plan` for nodes reproducing a UR5e demonstration (from :func:`elmap_cvx.datasets.ur5e`).
 
-    orientation: ``"monotone"``, ``"nearest"`` or ``"phase"`` (recorded quaternions Slerp-ed at the
-    matched times, see :mod:`elmap_cvx.robot.orientation`), a fixed orientation (quaternion xyzw,
+    orientation: ``"monotone"`` (default, the paper's method), ``"nearest"`` or ``"phase"`` (recorded
+    quaternions Slerp-ed at the matched times, see :mod:`elmap_cvx.robot.orientation`), ``"map"`` (the
+    node orientations of an orientation elastic map, ``nodes`` from
+    :func:`elmap_cvx.core.orientation_map.fit_orientation_map`), a fixed orientation (quaternion xyzw,
     rotation matrix, ``Rotation``) or per-node orientations, or None (position-only IK).
     q_seed: default the demonstration's first recorded joint angles ``extras["joint_positions"][0]``.
     q_start: the robot's current joints for the approach move: ``"demonstration"`` (default: the
@@ -301,10 +304,16 @@ def plan_demonstration(nodes, demo: Demonstration, model: RobotModel | None = No
             raise ValueError(f'q_start must be "demonstration", joint angles or None, got {q_start!r}')
         q_start = (np.asarray(demo.extras["joint_positions"][0], dtype=float)
                    if "joint_positions" in demo.extras else None)
-    if isinstance(orientation, str):
+    if isinstance(orientation, str) and orientation == "map":
+        quats = getattr(nodes, "quaternions_xyzw", None)
+        if quats is None:
+            raise ValueError('orientation="map" needs nodes from fit_orientation_map (a map with orientations); '
+                             f"got {type(nodes).__name__}")
+        ori = NodeOrientations(continuous_quaternions(np.asarray(quats, dtype=float)), method="map")
+    elif isinstance(orientation, str):
         if orientation not in MATCH_METHODS:
-            raise ValueError(f"orientation {orientation!r}: expected one of {', '.join(MATCH_METHODS)}, an "
-                             f"orientation array or None")
+            raise ValueError(f"orientation {orientation!r}: expected one of {', '.join(MATCH_METHODS)}, \"map\", "
+                             f"an orientation array or None")
         ori = orientations_from_demonstration(Y, demo, orientation)
     else:
         ori = orientation  # None (position only), one orientation or one per node: plan() handles them
