@@ -8,10 +8,13 @@
 from . import datasets, metrics, solvers
 from .core import initialisation, weights
 from .constraints import Box, CvxpyConstraint, HalfSpace, InfeasibleConstraints, Tube, ViaPoint
+from .constraints import Capsule, KeepOut, Sphere
+from .core.keepout import KeepOutError
 from .core.demonstration import Demonstration, stack
 from .core.em import Reproduction, fit
 from .core.model import ElasticMap
 
 __all__ = ["Box", "CvxpyConstraint", "HalfSpace", "InfeasibleConstraints", "Tube", "Demonstration", "ElasticMap", "Reproduction", "ViaPoint", "datasets", "fit",
            "initialisation", "metrics", "solvers", "stack", "weights"]
+__all__ += ["Capsule", "KeepOut", "KeepOutError", "Sphere"]
 __version__ = "0.1.0"

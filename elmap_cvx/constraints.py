@@ -12,6 +12,9 @@ Every constraint works in any dimension d and names the nodes it acts on:
 - :class:`Tube` ``(reference, radius, nodes=None)``: ||y_i - p_i|| <= radius, p_i the reference polyline
   resampled to N points uniformly in arc length (a convex, node-wise tube; the distance to a whole
   polyline is not convex).
+- :class:`KeepOut` ``(region, margin=0)``: every node and every segment between nodes stays outside
+  ``region`` (a :class:`Sphere`, :class:`Capsule` or a bounded :class:`Box`) by ``margin``; not convex,
+  so EM replaces it by tangent half-spaces before every M-step (:mod:`elmap_cvx.core.keepout`).
 - :class:`CvxpyConstraint` ``(function)``: ``function(Y)`` receives the (N, d) CVXPY expression of the
   nodes (an affine function of the backend's unit-free Variable, used like a Variable) and returns a
   list of CVXPY constraints (only the ``cvxpy:*`` solvers take it).
@@ -262,8 +265,99 @@ class CvxpyConstraint:
         return f"CvxpyConstraint({self.name or getattr(self.function, '__name__', 'function')})"
 
 
-Constraint = Union[ViaPoint, Box, HalfSpace, Tube, CvxpyConstraint]
-CONSTRAINT_TYPES = (ViaPoint, Box, HalfSpace, Tube, CvxpyConstraint)
+@dataclass(frozen=True, repr=False)
+class Sphere:
+    """The ball ||x - centre|| <= radius (centre (d,), radius > 0 [data units]); a disc in 2-D."""
+
+    centre: np.ndarray
+    radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centre", _vector(self.centre, "Sphere: centre"))
+        object.__setattr__(self, "radius", _number(self.radius, "Sphere: radius", strict=True))
+
+    @property
+    def dim(self) -> int:
+        return self.centre.shape[0]
+
+    def signed_distance(self, X: np.ndarray) -> np.ndarray:
+        """||x - centre|| - radius for points X (k, d): > 0 outside, < 0 inside [data units]."""
+        return np.linalg.norm(np.atleast_2d(X) - self.centre, axis=1) - self.radius
+
+    def __repr__(self) -> str:
+        return f"Sphere({np.round(self.centre, 6).tolist()}, {self.radius:g})"
+
+
+@dataclass(frozen=True, repr=False)
+class Capsule:
+    """Points within ``radius`` > 0 of the segment [a, b] (a, b (d,) [data units]): a rod, an arm link."""
+
+    a: np.ndarray
+    b: np.ndarray
+    radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "a", _vector(self.a, "Capsule: a"))
+        object.__setattr__(self, "b", _vector(self.b, "Capsule: b"))
+        if self.a.shape != self.b.shape:
+            raise ValueError(f"Capsule: a and b have different lengths ({self.a.size} and {self.b.size})")
+        object.__setattr__(self, "radius", _number(self.radius, "Capsule: radius", strict=True))
+
+    @property
+    def dim(self) -> int:
+        return self.a.shape[0]
+
+    def axis_points(self, X: np.ndarray) -> np.ndarray:
+        """The nearest point of the segment [a, b] to each point of X (k, d)."""
+        X, ab = np.atleast_2d(X), self.b - self.a
+        t = np.clip((X - self.a) @ ab / ab.dot(ab), 0.0, 1.0) if ab.any() else np.zeros(X.shape[0])
+        return self.a + t[:, None] * ab
+
+    def signed_distance(self, X: np.ndarray) -> np.ndarray:
+        """dist(x, [a, b]) - radius for points X (k, d) [data units]."""
+        return np.linalg.norm(np.atleast_2d(X) - self.axis_points(X), axis=1) - self.radius
+
+    def __repr__(self) -> str:
+        return f"Capsule({np.round(self.a, 6).tolist()}, {np.round(self.b, 6).tolist()}, {self.radius:g})"
+
+
+@dataclass(frozen=True, repr=False)
+class KeepOut:
+    """Every node and every segment of the map stays at least ``margin`` >= 0 [data units] outside
+    ``region`` (a :class:`Sphere`, :class:`Capsule` or bounded :class:`Box` without ``nodes``)."""
+
+    region: Union[Sphere, Capsule, Box]
+    margin: float = 0.0
+
+    def __post_init__(self) -> None:
+        r = self.region
+        if not isinstance(r, (Sphere, Capsule, Box)):
+            raise ValueError(f"KeepOut: region must be a Sphere, Capsule or Box, got {type(r).__name__}")
+        if isinstance(r, Box) and (r.nodes is not None or not (np.isfinite(r.lower).all()
+                                                              and np.isfinite(r.upper).all())
+                                   or np.any(r.lower == r.upper)):
+            raise ValueError(f"KeepOut: a Box region must be bounded with lower < upper and no nodes, got {r!r}")
+        object.__setattr__(self, "margin", _number(self.margin, "KeepOut: margin"))
+
+    @property
+    def dim(self) -> int:
+        return self.region.dim
+
+    def clearance(self, X: np.ndarray) -> np.ndarray:
+        """Signed distance of points X (k, d) to the region minus the margin: >= 0 where allowed [data
+        units]. For a box, q = |x - centre| - half: ||max(q, 0)|| outside, max_k q_k (< 0) inside."""
+        r = self.region
+        if not isinstance(r, Box):
+            return r.signed_distance(X) - self.margin
+        q = np.abs(np.atleast_2d(X) - 0.5 * (r.lower + r.upper)) - 0.5 * (r.upper - r.lower)
+        return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0) - self.margin
+
+    def __repr__(self) -> str:
+        return f"KeepOut({self.region!r}, margin={self.margin:g})"
+
+
+Constraint = Union[ViaPoint, Box, HalfSpace, Tube, KeepOut, CvxpyConstraint]
+CONSTRAINT_TYPES = (ViaPoint, Box, HalfSpace, Tube, KeepOut, CvxpyConstraint)
 
 
 def _nodes_repr(nodes: NodeSelection) -> str:
@@ -285,7 +379,8 @@ class ConstraintSet:
     pins: node -> exact position (d,) (via-points with radius 0, merged when two pin the same node to
     the same place). balls: (node, centre (d,), radius). lower, upper (N, d): intersection of all boxes
     (+-inf where free). halfspaces: (nodes (n,), normal (d,), offset). tubes: (nodes (n,), centres (n, d),
-    radius). custom: CvxpyConstraint objects. sources: for each kind, the user's constraint objects.
+    radius). custom: CvxpyConstraint objects. keep_outs: KeepOut objects (EM turns them into half-spaces,
+    so they count as "halfspaces" in :meth:`kinds`). objects: the user's constraint objects.
     """
 
     n_nodes: int
@@ -297,6 +392,7 @@ class ConstraintSet:
     halfspaces: list = field(default_factory=list)
     tubes: list = field(default_factory=list)
     custom: list = field(default_factory=list)
+    keep_outs: list = field(default_factory=list)
     objects: tuple = ()
 
     def __post_init__(self) -> None:
@@ -313,6 +409,7 @@ class ConstraintSet:
         """Which kinds are present: "pins", "bounds", "halfspaces", "balls", "tubes", "custom"."""
         present = {"pins": bool(self.pins), "bounds": self.has_bounds, "halfspaces": bool(self.halfspaces),
                    "balls": bool(self.balls), "tubes": bool(self.tubes), "custom": bool(self.custom)}
+        present["halfspaces"] |= bool(self.keep_outs)
         return {k for k, v in present.items() if v}
 
     @property
@@ -356,14 +453,17 @@ class ConstraintSet:
                     far = gap > r
                     Z[nodes[far]] = centres[far] + diff[far] * (r / gap[far])[:, None]
                 Z = np.clip(Z, self.lower, self.upper)
-                if self.violation(Z) <= 1e-12 * (1.0 + np.abs(Z).max()):
+                if self.violation(Z, keep_out=False) <= 1e-12 * (1.0 + np.abs(Z).max()):
                     break
         scale = 1.0 + float(np.abs(Z).max())
-        return Z, not self.custom and self.violation(Z) <= 1e-9 * scale
+        return Z, not self.custom and self.violation(Z, keep_out=False) <= 1e-9 * scale
 
-    def violation(self, Y: np.ndarray) -> float:
-        """Largest violation of any hard constraint by nodes Y (N, d) [data units]; 0 when all hold."""
+    def violation(self, Y: np.ndarray, keep_out: bool = True) -> float:
+        """Largest violation of any hard constraint by nodes Y (N, d) [data units]; 0 when all hold.
+        Keep-out regions count their nodes only (segments: :func:`elmap_cvx.core.keepout.clearances`)."""
         worst = 0.0
+        for k in self.keep_outs if keep_out else ():
+            worst = max(worst, -float(k.clearance(Y).min()))
         for k, p in self.pins.items():
             worst = max(worst, float(np.linalg.norm(Y[k] - p)))
         for k, c, r in self.balls:
@@ -391,7 +491,7 @@ def compile_constraints(constraints: Sequence[object], n_nodes: int, dim: int) -
     box_source: list[tuple[Box, np.ndarray]] = []
     for c in constraints:
         if not isinstance(c, CONSTRAINT_TYPES):
-            raise ValueError(f"constraints: expected ViaPoint, Box, HalfSpace, Tube or CvxpyConstraint, "
+            raise ValueError(f"constraints: expected ViaPoint, Box, HalfSpace, Tube, KeepOut or CvxpyConstraint, "
                              f"got {type(c).__name__}")
         if c.dim is not None and c.dim != dim:
             raise ValueError(f"constraints: {c!r} has dimension {c.dim} but the data has d={dim}")
@@ -416,6 +516,8 @@ def compile_constraints(constraints: Sequence[object], n_nodes: int, dim: int) -
         elif isinstance(c, Tube):
             idx = c.node_indices(n_nodes)
             cs.tubes.append((idx, c.centres(n_nodes)[idx], c.radius))
+        elif isinstance(c, KeepOut):
+            cs.keep_outs.append(c)
         else:
             cs.custom.append(c)
     _check_cheap_infeasibility(cs, pin_source, box_source, constraints)
@@ -436,6 +538,9 @@ def _check_cheap_infeasibility(cs: ConstraintSet, pin_source, box_source, constr
                 raise _conflict(f"via-point on node {k} lies outside the box", src, b)
     vias = [(c.node_index(cs.n_nodes), c) for c in constraints if isinstance(c, ViaPoint) and not c.soft]
     for k, v in vias:
+        for other in cs.keep_outs:   # a ball via-point inside the region by more than its radius cannot hold
+            if other.clearance(v.position)[0] < -v.radius - tol * (1.0 + np.abs(v.position).max()):
+                raise _conflict(f"via-point on node {k} lies inside the keep-out region", v, other)
         for other in constraints:
             if isinstance(other, HalfSpace) and k in other.node_indices(cs.n_nodes):
                 gap = (other.normal @ v.position - other.offset) / np.linalg.norm(other.normal)

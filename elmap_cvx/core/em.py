@@ -57,6 +57,8 @@ class Reproduction:
     converged: a stopping rule fired (not ``max_iter``). stop_reason: "assignment", "movement",
     "energy", "cycle" or "max_iter". acceleration: counts of an accelerated fit (candidates proposed,
     accepted, rejected, infeasible; E-steps), empty without. constraint_residuals: ||y_k - c|| per via-point [data units].
+    keep_out: with KeepOut constraints, the least node and segment clearance [data units] and the SCP
+    counts (M-steps, re-solves, segment planes; :mod:`elmap_cvx.core.keepout`), empty without.
     timings: seconds spent in "setup", "e_step", "m_step" and "total".
     """
 
@@ -80,6 +82,7 @@ class Reproduction:
     m_steps: list = field(default_factory=list)
     solver_switches: list = field(default_factory=list)
     acceleration: dict = field(default_factory=dict)
+    keep_out: dict = field(default_factory=dict)
 
     @property
     def n_nodes(self) -> int:
@@ -144,7 +147,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     "douglas-peucker", an (N, d) array or a callable (G, N) -> (N, d); n_nodes may be None for an
     array, or for "douglas-peucker" with ``init_options={"epsilon": tol}`` (the classic tolerance rule).
     weights: "uniform", "curvature", "jerk", "jerk-published", an array over G or a callable per demo.
-    constraints: ViaPoint, Box, HalfSpace, Tube, CvxpyConstraint objects (:mod:`elmap_cvx.constraints`);
+    constraints: ViaPoint, Box, HalfSpace, Tube, KeepOut, CvxpyConstraint objects (:mod:`elmap_cvx.constraints`;
+    KeepOut regions by sequential convex programming, :mod:`elmap_cvx.core.keepout`, not with ``accelerate``);
     soft via-points are inserted as heavy data points, hard constraints go to the M-step ``solver``
     (a name from :func:`elmap_cvx.solvers.available`, with ``solver_options`` for it; ``"auto"``, the
     default, takes the cheapest installed backend that enforces them all, see
@@ -199,11 +203,20 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
 
     problem = solver_registry.MStepProblem(emap.stiffness_band(), dim, hard_set, dict(solver_options or {}))
     fallbacks: tuple = ()
-    if solver == "auto":   # the cheapest backend that enforces the constraints; the others if it fails
-        solver, *rest = solver_registry.candidates(problem)
-        fallbacks = tuple(rest)
-    m_solver = CertifiedMStep(solver, solver_registry.get(solver), problem, lambda: frame_of(G),
-                              fallbacks=fallbacks)
+    keep_out = bool(hard_set.keep_outs)
+    if keep_out:   # keep-out regions: sequential convex programming (core/keepout.py)
+        if accelerate:
+            raise ValueError("KeepOut constraints do not combine with accelerate=True")
+        from .keepout import KeepOutMStep
+
+        m_solver = KeepOutMStep(solver, problem, frame_of(G))
+        Y0 = m_solver.initial_map(Y0)
+    else:
+        if solver == "auto":   # the cheapest backend that enforces the constraints; the others if it fails
+            solver, *rest = solver_registry.candidates(problem)
+            fallbacks = tuple(rest)
+        m_solver = CertifiedMStep(solver, solver_registry.get(solver), problem, lambda: frame_of(G),
+                                  fallbacks=fallbacks)
     if assignment not in ("nearest", "monotone"):
         raise ValueError(f"assignment must be 'nearest' or 'monotone', got {assignment!r}")
     if assignment == "monotone":
@@ -275,18 +288,27 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
             callback(iterations + 1, V / b, C / b, Y, Y_new)
         iterations += 1
         moved = float(np.sqrt(np.max(np.sum((Y_new - Y) ** 2, axis=1)))) if stop == "movement" else None
+        settled = m_solver.settled(Y, Y_new) if keep_out else True
         Y = Y_new
         new_assignment, dist = timed_e_step(Y)
         energies.append(total_energy(Y, dist))
-        if np.array_equal(new_assignment, assignment):
+        if settled and np.array_equal(new_assignment, assignment):
             # a fixed point: the next M-step would return the same nodes, whatever the rule
             stop_reason = "assignment"
             break
         assignment = new_assignment
-        reason = _acc.later_stop(stop, moved, tol, energies, energy_tol, energy_window, new_assignment, seen)
+        # with keep-outs a repeated assignment is no cycle (the planes move): a fresh set skips that rule
+        reason = _acc.later_stop(stop, moved, tol, energies, energy_tol, energy_window, new_assignment,
+                                 set() if keep_out else seen)
         if reason is not None:
             stop_reason = reason
             break
+    if keep_out and stop_reason == "max_iter":
+        from .keepout import KeepOutError
+
+        raise KeepOutError(f"keep-out: EM did not settle within max_iter={max_iter} M-steps (the map still "
+                           "slides along a region); .nodes holds the last feasible iterate", Y, iterations,
+                           energies[-1])
 
     timings["total"] = time.perf_counter() - t_start
     return Reproduction(
@@ -299,4 +321,4 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         constraint_residuals=via_point_residuals(Y, constraints), hard_constraints=hard_set,
         timings=timings, multipliers=m_solver.multipliers(constraints), m_steps=m_solver.diagnostics,
         solver_switches=m_solver.switches,
-        acceleration=acc_stats)
+        acceleration=acc_stats, keep_out=m_solver.report(Y) if keep_out else {})

@@ -1,0 +1,375 @@
+"""Keep-out regions by sequential convex programming inside EM.
+
+A :class:`~elmap_cvx.constraints.KeepOut` ``(region, margin)`` asks every node y_i and every segment
+[y_i, y_{i+1}] of the map to stay at least ``margin`` outside a convex region K (a
+:class:`~elmap_cvx.constraints.Sphere`, :class:`~elmap_cvx.constraints.Capsule` or bounded
+:class:`~elmap_cvx.constraints.Box`). The free space {y : dist(y, K) >= margin} is not convex, so
+before every M-step each region is replaced by half-spaces built at the current map Y_t:
+
+* **node planes**: for node i, p_i the nearest point of K to y_i^t and n_i the outward unit normal there,
+
+      n_i . (y_i - p_i) >= m_i,   m_i = clip(n_i . (y_i^t - p_i), margin, margin + delta);
+
+* **segment planes**, added only where the M-step's answer has a segment cutting K_margin: for the
+  previous (clean) segment [y_i^t, y_{i+1}^t], q its point nearest to K, p the nearest point of K to q
+  and n = (q - p) / |q - p|, both nodes i and i+1 get  n . (y - p) >= m  (m as above), and the M-step is
+  solved again (at most once per segment and region, so the repair ends).
+
+Each plane supports K at p (n . (k - p) <= 0 for every k in K), so any y on its side has
+dist(y, K) >= n . (y - p) >= m >= margin: the half-spaces are an **inner approximation** of the free
+space, and the M-step, the exact energy (1)-(3) of the fixed assignment over a convex polyhedron, is
+a convex QP for any backend that takes general half-spaces. The previous map Y_t satisfies every
+plane: node planes pass at its own clearance (clipped above), and a segment plane separates the whole
+previous segment from K (q minimises the convex distance along the segment, so n . (x - q) >= 0 for
+every x of it). Hence Y_t is feasible for the QP, the QP's answer has assigned energy no higher than
+Y_t's, and the E-step lowers it further.
+
+**Guarantee**: every accepted iterate (the initial map included) has all nodes and all segments at
+distance >= margin from every region (checked after every M-step; up to 1e-9 of the data's half
+extent L for rounding, and anything worse raises :class:`KeepOutError`), the hard convex constraints
+hold as for any certified M-step, and the energy never increases between accepted iterates (up to the
+certified M-step's primal tolerance). No trust region is needed for either property: only the
+constraints are linearised, conservatively, never the energy. delta = 1e-6 L keeps the planes a hair
+beyond the margin so rounding never lands a node inside.
+
+The initial map is first routed around each region (:func:`route_around`); a hard via-point inside a
+region (by more than its radius) is refused up front with
+:class:`~elmap_cvx.constraints.InfeasibleConstraints` by :func:`~elmap_cvx.constraints.compile_constraints`.
+EM stops when the assignment is unchanged *and* no node moved more than ``SETTLE`` L in the last M-step
+(the planes re-linearised at an unchanged map give the same map); the other stopping rules apply as
+usual, except "cycle" (a repeated assignment is not a fixed point when the planes moved). A fit that
+does not settle within ``max_iter`` raises :class:`KeepOutError` carrying the last (lowest-energy)
+feasible iterate.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Sequence
+
+import numpy as np
+
+from .. import solvers as solver_registry
+from ..constraints import Box, Capsule, ConstraintSet, KeepOut, Sphere
+from ..solvers.certified import CertifiedMStep
+from ..solvers.frame import Frame
+
+__all__ = ["KeepOut", "Sphere", "Capsule", "KeepOutError", "KeepOutMStep", "clearances", "route_around",
+           "SETTLE", "DELTA"]
+
+#: relative (to the frame's half extent L) extra clearance of every plane
+DELTA = 1e-6
+#: relative movement below which an unchanged assignment ends EM
+SETTLE = 1e-6
+#: relative rounding accepted in the clearance checks
+CHECK = 1e-9
+_GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
+
+
+class KeepOutError(RuntimeError):
+    """Keep-out regions could not be honoured (no initial map around them, a wrong M-step, or EM did not
+    settle within max_iter). ``nodes`` (N, d) is the closest iterate: the last feasible one (or the
+    routed initial map), ``iteration`` its EM iteration, ``energy`` its energy (NaN when unknown)."""
+
+    def __init__(self, message: str, nodes: np.ndarray, iteration: int = 0, energy: float = np.nan) -> None:
+        super().__init__(message)
+        self.nodes, self.iteration, self.energy = np.array(nodes, dtype=float), iteration, energy
+
+
+# ------------------------------------------------------------------------------------------------
+# geometry
+
+
+def support(region: object, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest points P (k, d) of ``region`` to points X (k, d) outside or on it, and the outward unit
+    normals n (k, d) there: the plane n . (y - p) = 0 supports the region at p."""
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    if isinstance(region, Sphere):
+        diff = X - region.centre
+        n = diff / np.linalg.norm(diff, axis=1)[:, None]
+        return region.centre + region.radius * n, n
+    if isinstance(region, Capsule):
+        s = region.axis_points(X)
+        diff = X - s
+        n = diff / np.linalg.norm(diff, axis=1)[:, None]
+        return s + region.radius * n, n
+    if isinstance(region, Box):
+        P = np.clip(X, region.lower, region.upper)
+        diff = X - P
+        gap = np.linalg.norm(diff, axis=1)
+        n = np.zeros_like(X)
+        out = gap > 0
+        n[out] = diff[out] / gap[out, None]
+        if (~out).any():   # on the surface: the normal of the face it lies on
+            centre, half = 0.5 * (region.lower + region.upper), 0.5 * (region.upper - region.lower)
+            q = (X[~out] - centre) / half
+            k = np.argmax(np.abs(q), axis=1)
+            rows = np.flatnonzero(~out)
+            n[rows, k] = np.sign(q[np.arange(rows.size), k])
+        return P, n
+    raise ValueError(f"keep-out: unknown region {region!r}")
+
+
+def segment_nearest(keep: KeepOut, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For segments [A_s, B_s] (A, B (s, d)): the parameter t (s,) in [0, 1] of the point nearest the
+    region, and the clearance there (s,) (the least clearance along the segment [data units]).
+
+    The signed distance to a convex set is convex along a segment: exact for a sphere (projection of
+    the centre), golden-section search to 1e-16 in t for capsules and boxes, both ends compared."""
+    A, B = np.atleast_2d(A), np.atleast_2d(B)
+    D = B - A
+    if isinstance(keep.region, Sphere):
+        dd = np.einsum("ij,ij->i", D, D)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.where(dd > 0, np.einsum("ij,ij->i", keep.region.centre - A, D) / dd, 0.0)
+        t = np.clip(t, 0.0, 1.0)
+        return t, keep.clearance(A + t[:, None] * D)
+
+    def f(t):
+        return keep.clearance(A + t[:, None] * D)
+
+    lo, hi = np.zeros(A.shape[0]), np.ones(A.shape[0])
+    c, d = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
+    fc, fd = f(c), f(d)
+    for _ in range(80):
+        left = fc < fd
+        hi, lo = np.where(left, d, hi), np.where(left, lo, c)
+        c_new, d_new = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
+        # one of the two interior points carries over; recomputing both keeps the code short
+        c, d, fc, fd = c_new, d_new, f(c_new), f(d_new)
+    t = 0.5 * (lo + hi)
+    cand = np.column_stack([np.zeros_like(t), t, np.ones_like(t)])
+    vals = np.column_stack([f(cand[:, 0]), f(t), f(cand[:, 2])])
+    best = np.argmin(vals, axis=1)
+    rows = np.arange(t.size)
+    return cand[rows, best], vals[rows, best]
+
+
+def clearances(nodes: np.ndarray, keep_outs: Sequence[KeepOut]) -> tuple[np.ndarray, np.ndarray]:
+    """Least clearance over all regions of every node (N,) and of every segment (N-1,) [data units]:
+    dist(., K) - margin, >= 0 when the keep-outs hold (negative: how deep inside)."""
+    Y = np.asarray(nodes, dtype=float)
+    node = np.full(Y.shape[0], np.inf)
+    seg = np.full(max(Y.shape[0] - 1, 0), np.inf)
+    for k in keep_outs:
+        node = np.minimum(node, k.clearance(Y))
+        if seg.size:
+            seg = np.minimum(seg, segment_nearest(k, Y[:-1], Y[1:])[1])
+    return node, seg
+
+
+# ------------------------------------------------------------------------------------------------
+# the initial map
+
+
+def _bounding_ball(region: object) -> tuple[np.ndarray, float]:
+    if isinstance(region, Sphere):
+        return region.centre, region.radius
+    if isinstance(region, Capsule):
+        return 0.5 * (region.a + region.b), 0.5 * float(np.linalg.norm(region.b - region.a)) + region.radius
+    return 0.5 * (region.lower + region.upper), 0.5 * float(np.linalg.norm(region.upper - region.lower))
+
+
+def route_around(Y: np.ndarray, keep_outs: Sequence[KeepOut], pinned: Sequence[int], length: float) -> np.ndarray:
+    """A copy of the initial map Y (N, d) with every stretch that enters a region (a node or a
+    segment closer than the margin) moved onto a detour around the region's bounding ball B(c, R)
+    (R = 1.01 (radius + margin)): the stretch's nodes go on a circular arc in the plane of c and the
+    two clean nodes at its ends, at radius R / cos(pi / 12), at most pi / 6 apart, so every new segment
+    keeps distance >= R from c (a chord between points at radii >= R / cos(D / 2), D apart, does).
+    Stretches are widened until their end nodes lie beyond that radius. Raises KeepOutError when a
+    stretch holds a pinned node or the whole map, when d = 1, or when the routed map still cuts a region."""
+    Y = np.array(Y, dtype=float, copy=True)
+    N, dim = Y.shape
+    pinned = set(int(k) for k in pinned)
+    step = np.pi / 6
+    for keep in keep_outs:
+        node_c, seg_c = clearances(Y, [keep])
+        bad = node_c < DELTA * length
+        bad[:-1] |= seg_c < DELTA * length
+        bad[1:] |= seg_c < DELTA * length
+        if not bad.any():
+            continue
+        if dim < 2:
+            raise KeepOutError(f"keep-out: a 1-D map cannot pass {keep!r}", Y)
+        centre, rho = _bounding_ball(keep.region)
+        R = 1.01 * (rho + keep.margin) + DELTA * length
+        R_arc = R / np.cos(step / 2)
+        i = 0
+        while i < N:
+            if not bad[i]:
+                i += 1
+                continue
+            j = i
+            while j + 1 < N and bad[j + 1]:
+                j += 1
+            i, j = _widen(Y, i, j, centre, R_arc, step)
+            if any(i <= k <= j for k in pinned):
+                raise KeepOutError(f"keep-out: cannot route the initial map around {keep!r} without moving a "
+                                   f"pinned node (nodes {i}..{j}); give init= a map outside the region", Y)
+            if i == 0 and j == N - 1:
+                raise KeepOutError(f"keep-out: the whole initial map lies in {keep!r}; give init= a map "
+                                   "outside the region", Y)
+            Y[i:j + 1] = _arc(Y, i, j, centre, R_arc)
+            bad[i:j + 1] = False
+            i = j + 1
+    node_c, seg_c = clearances(Y, keep_outs)
+    if min(node_c.min(), seg_c.min(initial=np.inf)) < 0:
+        raise KeepOutError("keep-out: the initial map routed around the regions still cuts one (regions "
+                           "too close to each other?); give init= a map outside them", Y)
+    return Y
+
+
+def _widen(Y, i, j, centre, R_arc, step):
+    """Widen the stretch i..j until its outside neighbours lie beyond R_arc and the arc between them
+    needs steps of at most ``step``."""
+    N = Y.shape[0]
+    while True:
+        grow = False
+        if i > 0 and np.linalg.norm(Y[i - 1] - centre) < R_arc * (1 + 1e-9):
+            i, grow = i - 1, True
+        if j < N - 1 and np.linalg.norm(Y[j + 1] - centre) < R_arc * (1 + 1e-9):
+            j, grow = j + 1, True
+        if not grow:
+            n_steps = (j - i + 2) - (i == 0) - (j == N - 1)
+            if n_steps * step >= np.pi or (i == 0 and j == N - 1):
+                return i, j
+            i, j = max(i - 1, 0), min(j + 1, N - 1)
+
+
+def _arc(Y, i, j, centre, R_arc):
+    """Nodes i..j on the arc of radius R_arc from the direction of node i-1 (or node i) to that of
+    node j+1 (or node j), in their plane through the centre."""
+    N, dim = Y.shape
+    start = Y[i - 1] if i > 0 else Y[i]
+    end = Y[j + 1] if j < N - 1 else Y[j]
+    u1 = _unit(start - centre, dim)
+    w = (end - centre) - ((end - centre) @ u1) * u1
+    if np.linalg.norm(w) < 1e-9 * np.linalg.norm(end - centre):   # opposite sides: the stretch's side
+        w = np.mean(Y[i:j + 1] - centre, axis=0)
+        w = w - (w @ u1) * u1
+        if np.linalg.norm(w) < 1e-9 * R_arc:
+            w = np.eye(dim)[int(np.argmin(np.abs(u1)))]
+            w = w - (w @ u1) * u1
+    u2 = w / np.linalg.norm(w)
+    phi = float(np.arctan2((end - centre) @ u2, (end - centre) @ u1))
+    k = j - i + 1
+    first = 1 if i > 0 else 0
+    n_steps = k + (i > 0) + (j < N - 1) - 1
+    theta = phi * (np.arange(k) + first) / n_steps
+    return centre + R_arc * (np.cos(theta)[:, None] * u1 + np.sin(theta)[:, None] * u2)
+
+
+def _unit(v, dim):
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else np.eye(dim)[0]
+
+
+# ------------------------------------------------------------------------------------------------
+# the M-step
+
+
+class KeepOutMStep:
+    """The M-step of a fit with keep-out regions (module docstring): linearise at the current map, solve
+    the convex QP by a certified backend (``solver``, or for ``"auto"`` the cheapest that takes the
+    half-spaces, :func:`elmap_cvx.solvers.candidates`), repair cut segments, check, return. Has the
+    interface of :class:`~elmap_cvx.solvers.certified.CertifiedMStep` that :func:`~elmap_cvx.core.em.fit` uses."""
+
+    def __init__(self, solver: str, problem: solver_registry.MStepProblem, frame: Frame) -> None:
+        t0 = time.perf_counter()
+        self.base, self.frame, self.requested = problem.constraints, frame, solver
+        self.problem = problem
+        self.keep_outs = list(problem.constraints.keep_outs)
+        self.length = frame.length
+        self.name = solver
+        self.diagnostics: list = []
+        self.switches: list = []
+        self.stats = {"m_steps": 0, "re_solves": 0, "segment_planes": 0}
+        self._last: CertifiedMStep | None = None
+        self.setup_seconds = time.perf_counter() - t0
+
+    def initial_map(self, Y0: np.ndarray) -> np.ndarray:
+        """Y0 routed around the regions (:func:`route_around`)."""
+        return route_around(Y0, self.keep_outs, list(self.base.pins), self.length)
+
+    def _planes(self, keep: KeepOut, P: np.ndarray, n: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """Offsets m = clip(current clearance, margin, margin + delta) of planes n . (y - p) >= m."""
+        return np.clip(current, keep.margin, keep.margin + DELTA * self.length)
+
+    def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        Yt = np.asarray(y_prev, dtype=float)
+        rows: list = []            # (node, normal n, offset m, point p):  n . (y - p) >= m
+        for keep in self.keep_outs:
+            P, n = support(keep.region, Yt)
+            m = self._planes(keep, P, n, np.einsum("ij,ij->i", n, Yt - P))
+            rows += [(i, n[i], m[i], P[i]) for i in range(Yt.shape[0])]
+        done: set = set()
+        self.stats["m_steps"] += 1
+        for _ in range(len(self.keep_outs) * max(Yt.shape[0] - 1, 1) + 1):
+            Y = self._solve_with(rows, v, c, Yt)
+            cut = self._cut_segments(Y)
+            if not cut:
+                return self._checked(Y)
+            self.stats["re_solves"] += 1
+            for r, s in cut:
+                if (r, s) in done:
+                    raise KeepOutError(f"keep-out: segment {s} still cuts {self.keep_outs[r]!r} after its "
+                                       "separating plane was added (a wrong M-step answer)", Yt)
+                done.add((r, s))
+                keep = self.keep_outs[r]
+                t, _ = segment_nearest(keep, Yt[s:s + 1], Yt[s + 1:s + 2])
+                q = Yt[s] + t[0] * (Yt[s + 1] - Yt[s])
+                P, n = support(keep.region, q[None])
+                ends = (Yt[s:s + 2] - P[0]) @ n[0]
+                m = self._planes(keep, P, n, np.array([min(ends.min(), float(n[0] @ (q - P[0])))]))[0]
+                rows += [(s, n[0], m, P[0]), (s + 1, n[0], m, P[0])]
+                self.stats["segment_planes"] += 1
+        raise KeepOutError("keep-out: the segment repair did not end", Yt)
+
+    def _solve_with(self, rows: list, v: np.ndarray, c: np.ndarray, Yt: np.ndarray) -> np.ndarray:
+        b = self.base
+        cs = ConstraintSet(b.n_nodes, b.dim, pins=b.pins, balls=b.balls, lower=b.lower, upper=b.upper,
+                           halfspaces=list(b.halfspaces), tubes=b.tubes, custom=b.custom, objects=b.objects)
+        # n . (y - p) >= m  <=>  (-n) . y <= -(n . p + m)
+        cs.halfspaces += [(np.array([i]), -n, -float(n @ p + m)) for i, n, m, p in rows]
+        problem = solver_registry.MStepProblem(self.problem.stiffness_band, b.dim, cs, self.problem.options)
+        if self.requested == "auto":
+            name, *fallbacks = solver_registry.candidates(problem)
+        else:
+            name, fallbacks = self.requested, []
+        step = CertifiedMStep(name, solver_registry.get(name), problem, self.frame, fallbacks=tuple(fallbacks))
+        Y = step.solve(v, c, Yt)
+        self.name, self._last = step.name, step
+        self.diagnostics += step.diagnostics
+        self.switches += step.switches
+        return Y
+
+    def _cut_segments(self, Y: np.ndarray) -> list[tuple[int, int]]:
+        out = []
+        for r, keep in enumerate(self.keep_outs):
+            _, seg = segment_nearest(keep, Y[:-1], Y[1:])
+            out += [(r, int(s)) for s in np.flatnonzero(seg < -CHECK * self.length)]
+        return out
+
+    def _checked(self, Y: np.ndarray) -> np.ndarray:
+        node, seg = clearances(Y, self.keep_outs)
+        worst = min(float(node.min()), float(seg.min(initial=np.inf)))
+        if worst < -CHECK * self.length:
+            raise KeepOutError(f"keep-out: the M-step answer lies {-worst:.3g} inside a region's margin "
+                               "(a wrong M-step answer)", Y)
+        return Y
+
+    def settled(self, Y_prev: np.ndarray, Y: np.ndarray) -> bool:
+        """No node moved more than SETTLE L in the last M-step."""
+        return float(np.sqrt(np.max(np.sum((Y - Y_prev) ** 2, axis=1)))) <= SETTLE * self.length
+
+    def multipliers(self, constraints: tuple) -> tuple:
+        """The last M-step's multipliers of the user's constraints (None for keep-outs)."""
+        if self._last is None:
+            return tuple(None for _ in constraints)
+        return self._last.multipliers(constraints)
+
+    def report(self, Y: np.ndarray) -> dict:
+        """Least node and segment clearance [data units] and the SCP counts, for Reproduction.keep_out."""
+        node, seg = clearances(Y, self.keep_outs)
+        return {"node_clearance": float(node.min()), "segment_clearance": float(seg.min(initial=np.inf)),
+                **self.stats}
