@@ -22,10 +22,15 @@ from . import datasets
 from .core.em import fit
 from .core.initialisation import INITIALISERS
 from .core.weights import WEIGHTINGS
+from .constraints import ViaPoint
 from .tasks.atomic import AtomicBatch
 from .tasks.outputs import check_distinct, check_output, guarded
 
 NODE_FORMATS = (".csv", ".npy", ".npz")
+#: the map zig-zags when its length exceeds the demonstrations' mean length by this factor: on the 26 LASA
+#: shapes the 1-demo maps at the paper's (0.01, 0.001) reach at most 0.99, the 7-demo maps at (0.1, 0.01) at
+#: most 1.29 (Line, visibly wavy) and 12 of 26 exceed it at (0.01, 0.001) (Angle 1.32: the zig-zag of issue 16)
+ZIGZAG_FACTOR = 1.2
 FIGURE_FORMATS = (".png", ".pdf", ".svg")
 
 
@@ -55,11 +60,24 @@ def _parser() -> argparse.ArgumentParser:
     def add(name, **kwargs):
         return sub.add_parser(name, parents=[common], **kwargs)
 
-    f = add("fit", help="fit an elastic map to demonstrations in a file or a LASA shape")
+    f = add("fit", help="fit an elastic map to demonstrations in a file or a LASA shape",
+            description="Fit an elastic map (Algorithm 1) to the demonstrations of INPUT. The default stiffness "
+                        "depends on the number D of demonstrations used: lambda = 0.01, mu = 0.001 for D = 1 (the "
+                        "paper's values), lambda = 0.1, mu = 0.01 for D >= 2 (softer maps zig-zag between the "
+                        "demonstrations). A warning suggests stiffer settings when the map is more than "
+                        f"{ZIGZAG_FACTOR:g} times as long as the demonstrations on average.")
     f.add_argument("input", help="a .csv/.npy/.npz/.mat/.h5 file, or lasa:SHAPE (e.g. lasa:Angle)")
     f.add_argument("--nodes", type=int, default=100, help="number of nodes N (default 100)")
-    f.add_argument("--lam", type=float, default=0.01, help="stretching stiffness lambda (default 0.01)")
-    f.add_argument("--mu", type=float, default=0.001, help="bending stiffness mu (default 0.001)")
+    f.add_argument("--lam", type=float, default=None,
+                   help="stretching stiffness lambda (default: 0.01 for one demonstration, 0.1 for two or more)")
+    f.add_argument("--mu", type=float, default=None,
+                   help="bending stiffness mu (default: 0.001 for one demonstration, 0.01 for two or more)")
+    f.add_argument("--via", action="append", default=[], metavar="NODE:X,Y[,Z]",
+                   help="a hard via-point: node NODE (0 the first, N-1 or -1 the last; write --via=-1:X,Y for a "
+                        "negative one) passes exactly through the point X,Y[,Z] [data units] (repeatable)")
+    f.add_argument("--solver", default="auto",
+                   help="M-step solver, a name of elmap_cvx.solvers.available() (default auto: the cheapest "
+                        "that enforces the via-points)")
     f.add_argument("--init", default="distance", choices=sorted(INITIALISERS), help="initialisation")
     f.add_argument("--weights", default="curvature", choices=sorted(WEIGHTINGS), help="data weighting")
     f.add_argument("--demos", default=None,
@@ -172,14 +190,107 @@ def _check_outputs(args: argparse.Namespace, out_formats: Sequence[str]) -> None
     check_distinct([("--out", args.out), ("--plot", args.plot)])
 
 
+def default_stiffness(n_demos: int) -> tuple[float, float]:
+    """(lambda, mu) for a fit of ``n_demos`` demonstrations: the paper's (0.01, 0.001) for one, (0.1, 0.01) for more.
+
+    Measured on the 26 LASA shapes (100 nodes, curvature weights): one demonstration at (0.01, 0.001) gives
+    maps 0.98 (median) of the demonstration's length; two to seven at (0.1, 0.01) give 0.94-0.95 (median,
+    at most 1.29), where (0.01, 0.001) gives 1.17 for seven (at most 2.31: the map hops between demos).
+
+    Parameters
+    ----------
+    n_demos : int
+        Number D >= 1 of demonstrations in the fit.
+
+    Returns
+    -------
+    tuple of float
+        (lambda, mu), the stretching and bending stiffness of eqs. (2)-(3).
+    """
+    if n_demos < 1:
+        raise ValueError(f"n_demos must be at least 1, got {n_demos}")
+    return (0.01, 0.001) if n_demos == 1 else (0.1, 0.01)
+
+
+def length_ratio(nodes: np.ndarray, demos: Sequence) -> float:
+    """Polyline length of the map over the demonstrations' mean polyline length: sum_i |y_{i+1} - y_i| / mean L_d.
+
+    Parameters
+    ----------
+    nodes : (N, d) array
+        The map's nodes [data units].
+    demos : sequence of Demonstration
+        The demonstrations it was fitted to.
+
+    Returns
+    -------
+    float
+        The ratio (dimensionless); above :data:`ZIGZAG_FACTOR` the map zig-zags.
+    """
+    def length(x: np.ndarray) -> float:
+        return float(np.linalg.norm(np.diff(x, axis=0), axis=1).sum())
+
+    mean = float(np.mean([length(np.asarray(d.positions)) for d in demos]))
+    return length(np.asarray(nodes)) / mean if mean > 0 else float("inf")
+
+
+def _parse_via(text: str, n_nodes: int, dim: int) -> ViaPoint:
+    """``NODE:X,Y[,Z]`` -> ViaPoint(position, node=NODE), checked against N nodes in d dimensions."""
+    node_text, sep, point_text = text.partition(":")
+    if not sep:
+        raise ValueError(f"--via must be NODE:X,Y[,Z] (node index, then the point), got {text!r}")
+    try:
+        node = int(node_text)
+    except ValueError:
+        raise ValueError(f"--via {text!r}: the node {node_text!r} is not an integer index") from None
+    if not -n_nodes <= node < n_nodes:
+        raise ValueError(f"--via {text!r}: node {node} out of range for --nodes {n_nodes} "
+                         f"(0..{n_nodes - 1}, or -{n_nodes}..-1 from the end)")
+    point = _floats(point_text, dim, f"--via {text!r}: the point (the demonstrations have d={dim} coordinates)")
+    if not np.isfinite(point).all():
+        raise ValueError(f"--via {text!r}: the point must be finite")
+    return ViaPoint(np.array(point), node=node % n_nodes)
+
+
+def _check_solver(name: str) -> None:
+    from .solvers import available
+
+    known = ["auto", *available()]
+    if name not in known:
+        import difflib
+
+        close = difflib.get_close_matches(name, known, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ValueError(f"--solver: unknown solver {name!r}{hint}; installed: {', '.join(known)}")
+
+
 def _cmd_fit(args: argparse.Namespace) -> int:
     _check_outputs(args, NODE_FORMATS)
+    if args.nodes < 2:
+        raise ValueError(f"--nodes: n_nodes must be at least 2, got {args.nodes}")
+    for flag in ("lam", "mu"):
+        value = getattr(args, flag)
+        if value is not None and not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"--{flag} must be a finite number >= 0, got {value}")
+    _check_solver(args.solver)
     demos = _select(datasets.load(args.input), args.demos)
-    rep = fit(demos, n_nodes=args.nodes, lam=args.lam, mu=args.mu, init=args.init, weights=args.weights,
-              max_iter=args.max_iter)
-    print(f"{len(demos)} demonstration(s), M={rep.data.shape[0]} points, N={rep.n_nodes} nodes: "
-          f"{rep.iterations} EM iterations ({rep.stop_reason}), energy {rep.energies[-1]:.6g}, "
-          f"{1e3 * rep.timings['total']:.1f} ms")
+    dim = int(np.asarray(demos[0].positions).shape[1])
+    vias = [_parse_via(text, args.nodes, dim) for text in args.via]
+    lam0, mu0 = default_stiffness(len(demos))
+    lam = lam0 if args.lam is None else args.lam
+    mu = mu0 if args.mu is None else args.mu
+    rep = fit(demos, n_nodes=args.nodes, lam=lam, mu=mu, init=args.init, weights=args.weights,
+              max_iter=args.max_iter, constraints=vias, solver=args.solver)
+    print(f"{len(demos)} demonstration(s), M={rep.data.shape[0]} points, N={rep.n_nodes} nodes, "
+          f"lambda={lam:g}, mu={mu:g}: {rep.iterations} EM iterations ({rep.stop_reason}), "
+          f"energy {rep.energies[-1]:.6g}, {1e3 * rep.timings['total']:.1f} ms")
+    if vias:
+        print(f"{len(vias)} via-point(s), solver {rep.solver}, largest via-point error {rep.max_constraint_error:.2e}")
+    ratio = length_ratio(rep.nodes, demos)
+    if ratio > ZIGZAG_FACTOR:
+        print(f"elmap-cvx: warning: the map is {ratio:.2f} times as long as the demonstrations on average "
+              f"(more than {ZIGZAG_FACTOR:g}): it zig-zags; try stiffer settings, e.g. --lam {3 * lam:.3g} "
+              f"--mu {3 * mu:.3g}", file=sys.stderr)
     if not (args.out or args.plot):
         return 0
     with AtomicBatch() as batch:

@@ -37,6 +37,14 @@ def test_fit_csv_matches_the_api(tmp_path):
     (["fit", "lasa:Angle", "--nodes", "1"], "n_nodes"),
     (["fit", "lasa:Angle", "--lam", "-1"], "lam"),
     (["fit", "lasa:Angle", "--demos", "9"], "--demos"),
+    (["fit", "lasa:Angle", "--mu", "nan"], "--mu"),
+    (["fit", "lasa:Angle", "--via", "1,2"], "NODE:X,Y"),
+    (["fit", "lasa:Angle", "--via", "a:1,2"], "not an integer"),
+    (["fit", "lasa:Angle", "--via", "100:1,2"], "out of range"),
+    (["fit", "lasa:Angle", "--via=-101:1,2"], "out of range"),
+    (["fit", "lasa:Angle", "--via", "3:1,2,3"], "d=2"),
+    (["fit", "lasa:Angle", "--via", "3:1,inf"], "finite"),
+    (["fit", "lasa:Angle", "--solver", "kktt"], "did you mean 'kkt'"),
 ])
 def test_errors_are_one_line_without_traceback(argv, needle, capsys):
     assert main(argv) == 2
@@ -99,11 +107,12 @@ from hypothesis import strategies as st  # noqa: E402
 
 NASTY = ["", "-", "--", "0", "-1", "1", "3", "2.5", "nan", "inf", "-inf", "1e309", "abc", "1,2", "1,2,3",
          "0,0,0,1,1,1", "none", "x.png", "nodir/x.png", "a.xyz", "a.csv", "a.npz", "a.script", "{d}", "{d}/o.csv",
-         "{d}/o.png", "\x00", "é", " 1 ", "1;2;3"]
+         "{d}/o.png", "\x00", "é", " 1 ", "1;2;3", "0:1,2", "-1:1,2", "4:0,0,0", "1:", ":1,2", "kkt", "cvxpy:OSQP"]
 INPUTS = ["{d}/demo.csv", "{d}/missing.csv", "{d}/garbage.mat", "{d}/garbage.h5", "{d}/garbage.npz",
           "{d}/empty.npy", "{d}/garbage.toml", "{d}/demo.xyz", "{d}", "lasa:Nope", "", "-"]
 OPTIONS = {
-    "fit": ["--nodes", "--lam", "--mu", "--init", "--weights", "--demos", "--max-iter", "--out", "--plot"],
+    "fit": ["--nodes", "--lam", "--mu", "--via", "--solver", "--init", "--weights", "--demos", "--max-iter", "--out",
+            "--plot"],
     "execute": ["--via", "--via-file", "--nodes", "--lam", "--mu", "--solver", "--orientation", "--velocity-scale",
                 "--acceleration-scale", "--timing", "--jerk-limit", "--jerk-scale", "--from-joints", "--table-z",
                 "--obstacle", "--tool-length", "--max-node-step", "--path-tolerance", "--tool-down-within",
@@ -180,3 +189,73 @@ def test_version(capsys):
         code = exc.code
     assert code == 0
     assert capsys.readouterr().out.strip() == f"elmap-cvx {__version__}"
+
+
+def _length(x):
+    return float(np.sum(np.sqrt(np.sum(np.diff(np.asarray(x), axis=0) ** 2, axis=1))))
+
+
+def test_fit_defaults_depend_on_the_number_of_demonstrations(tmp_path, capsys):
+    import elmap_cvx as em
+    demos = em.datasets.lasa("Angle")
+    for which, lam, mu in (("0", 0.01, 0.001), ("0,1,2,3,4,5,6", 0.1, 0.01)):
+        out = tmp_path / f"n{len(which)}.npy"
+        assert main(["fit", "lasa:Angle", "--demos", which, "--nodes", "40", "--out", str(out)]) == 0
+        chosen = [demos[int(k)] for k in which.split(",")]
+        ref = em.fit(chosen, n_nodes=40, lam=lam, mu=mu)
+        np.testing.assert_allclose(np.load(out), ref.nodes, atol=1e-12)
+        assert f"lambda={lam:g}, mu={mu:g}" in capsys.readouterr().out
+
+
+def test_fit_help_documents_the_defaults_and_the_via_format(capsys):
+    assert main(["fit", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for needle in ("0.01 for one demonstration", "0.1 for two or more", "NODE:X,Y[,Z]", "--via=-1:X,Y",
+                   "1.2 times as long"):
+        assert needle in text, needle
+
+
+def test_zigzag_warning_with_soft_settings_on_seven_demos(capsys):
+    import elmap_cvx as em
+    from elmap_cvx.cli import ZIGZAG_FACTOR
+    demos = em.datasets.lasa("Angle")
+    soft = em.fit(demos, lam=0.01, mu=0.001)
+    ratio = _length(soft.nodes) / np.mean([_length(d.positions) for d in demos])
+    assert ratio > ZIGZAG_FACTOR  # the map of issue 16 (1.32): the warning must fire
+    assert main(["fit", "lasa:Angle", "--lam", "0.01", "--mu", "0.001"]) == 0
+    err = capsys.readouterr().err
+    assert "warning" in err and "zig-zag" in err and f"{ratio:.2f} times" in err
+    assert "--lam 0.03 --mu 0.003" in err  # stiffer than the given settings
+    assert main(["fit", "lasa:Angle"]) == 0  # the 7-demo defaults: a smooth map, no warning
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_no_zigzag_warning_for_one_demonstration(capsys):
+    for shape in ("Angle", "Sshape", "Worm"):
+        assert main(["fit", f"lasa:{shape}", "--demos", "0"]) == 0
+        assert "warning" not in capsys.readouterr().err, shape
+
+
+def test_fit_via_points_are_met_exactly_and_match_the_api(tmp_path, capsys):
+    import elmap_cvx as em
+    demo = em.datasets.lasa("Sshape")[0]
+    p_mid, p_end = demo.positions[500] + np.array([2.0, -1.5]), np.array([1.0, 1.0])
+    out = tmp_path / "nodes.npy"
+    assert main(["fit", "lasa:Sshape", "--demos", "0", "--nodes", "60", "--via", f"20:{float(p_mid[0])!r},{float(p_mid[1])!r}",
+                 "--via=-1:1,1", "--out", str(out)]) == 0
+    nodes = np.load(out)
+    assert np.abs(nodes[20] - p_mid).max() <= 1e-6 and np.abs(nodes[59] - p_end).max() <= 1e-6
+    ref = em.fit(demo, n_nodes=60, constraints=[em.ViaPoint(p_mid, node=20), em.ViaPoint(p_end, node=59)])
+    np.testing.assert_allclose(nodes, ref.nodes, atol=1e-9)
+    assert "2 via-point(s)" in capsys.readouterr().out
+
+
+def test_fit_solver_choice_gives_the_same_map(tmp_path):
+    outs = []
+    for solver in ("kkt", "cvxpy:CLARABEL"):
+        out = tmp_path / f"{solver.replace(':', '_')}.npy"
+        assert main(["fit", "lasa:Angle", "--demos", "0", "--nodes", "30", "--via", "10:-30,20",
+                     "--solver", solver, "--out", str(out)]) == 0
+        outs.append(np.load(out))
+    np.testing.assert_allclose(outs[0], outs[1], atol=1e-6)
+    assert np.abs(outs[0][10] - [-30.0, 20.0]).max() <= 1e-6
