@@ -18,6 +18,13 @@ guesses the coordinate is solved by bounded-variable least squares on the Choles
 
 After each solve ``multipliers`` (N, d) holds lambda = c - A Y: 0 on free coordinates, >= 0 at upper,
 <= 0 at lower bounds, any sign on pinned nodes (the KKT conditions of the M-step).
+
+Where Numba is installed the whole active-set loop of every coordinate runs compiled
+(:func:`_active_set_kernel`: the same guesses and the same update rule, the free block's banded
+Cholesky factor written out for bandwidth 2); a coordinate it cannot finish (a singular free block, or
+no settled guess) is handed to the NumPy method above, which is also the reference the tests compare it
+with. The NumPy loop spends ~0.1 ms per coordinate in call overhead at N = 100, longer than the
+E-step, which made a hard-constrained EM iteration 3-4x the cost of an unconstrained one.
 """
 
 from __future__ import annotations
@@ -30,6 +37,14 @@ from ..constraints import InfeasibleConstraints
 from ..numerics.bands import band_matvec
 from .banded import solve_with_fixed, submatrix_band
 from .base import MStepProblem, MStepSolver, SolverError, UnsupportedConstraint
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - exercised only where numba is not installed
+    numba = None
+
+#: run the compiled loop where Numba is installed (tests switch it off to compare with the NumPy loop)
+COMPILED = numba is not None
 
 
 class ActiveSet(MStepSolver):
@@ -78,7 +93,15 @@ class ActiveSet(MStepSolver):
         ab = self.problem.stiffness_band.copy()
         ab[2] += v
         Y = np.empty_like(c, dtype=float)
-        for k in range(c.shape[1]):
+        todo = range(c.shape[1])
+        if COMPILED:
+            f = np.ascontiguousarray(c, dtype=float)
+            status = np.zeros(c.shape[1], dtype=np.int64)
+            self.guesses += int(_active_set_kernel(ab, f, self.lower, self.upper, self._held, self._at_lower,
+                                                   self._at_upper, int(self.settings["max_active_set_iter"]),
+                                                   Y, status))
+            todo = np.flatnonzero(status).tolist()   # singular or unsettled: the NumPy method below
+        for k in todo:
             Y[:, k] = self._solve_coordinate(ab, c[:, k], k, v <= 0, y_prev[:, k])
         self.multipliers = c - band_matvec(ab, Y)
         free = ~(self._held | self._at_lower | self._at_upper)
@@ -127,6 +150,125 @@ class ActiveSet(MStepSolver):
             raise SolverError(f"solver 'active-set': bounded least squares failed ({res.message})")
         y[free] = res.x
         return y
+
+
+def _active_set_kernel(ab, f, lower, upper, held, at_lower, at_upper, max_iter, Y, status):
+    """Compiled :meth:`ActiveSet._solve_coordinate` for every column of f (N, d): Y (N, d) and the
+    guesses at_lower / at_upper (the warm start, updated in place) for the settled columns; status[k] = 1
+    where column k needs the NumPy method (free block not positive definite: the minimum-norm step; or
+    no settled guess after max_iter: bounded least squares). Returns the number of guesses made."""
+    N, d = f.shape
+    idx = np.empty(N, dtype=np.int64)
+    r = np.empty(N)
+    u0 = np.empty(N)     # U[j-2, j] of the free block's upper Cholesky factor U (A_FF = U^T U)
+    u1 = np.empty(N)     # U[j-1, j]
+    u2 = np.empty(N)     # U[j, j]
+    y = np.empty(N)
+    at_lo = np.empty(N, dtype=np.bool_)
+    at_hi = np.empty(N, dtype=np.bool_)
+    scale = 0.0
+    for i in range(N):
+        scale += ab[2, i]
+    scale /= N
+    guesses = 0
+    for k in range(d):
+        for i in range(N):
+            at_lo[i] = at_lower[i, k]
+            at_hi[i] = at_upper[i, k]
+        settled = False
+        for _ in range(max_iter):
+            guesses += 1
+            n = 0
+            for i in range(N):
+                if held[i, k] or at_lo[i] or at_hi[i]:
+                    y[i] = upper[i, k] if at_hi[i] else lower[i, k]
+                else:
+                    y[i] = 0.0
+                    idx[n] = i
+                    n += 1
+            # reduced right-hand side r_F = f_F - A_F,fixed y_fixed (y is 0 on the free rows)
+            for j in range(n):
+                r[j] = f[idx[j], k] - _band_row(ab, y, idx[j])
+            ok = True
+            for j in range(n):               # banded Cholesky of A_FF, bandwidth 2
+                i = idx[j]
+                a0 = 0.0
+                a1 = 0.0
+                if j >= 2 and i - idx[j - 2] <= 2:
+                    a0 = ab[2 - (i - idx[j - 2]), i]
+                if j >= 1 and i - idx[j - 1] <= 2:
+                    a1 = ab[2 - (i - idx[j - 1]), i]
+                t0 = a0 / u2[j - 2] if j >= 2 else 0.0
+                t1 = (a1 - (u1[j - 1] * t0 if j >= 2 else 0.0)) / u2[j - 1] if j >= 1 else 0.0
+                diag = ab[2, i] - t0 * t0 - t1 * t1
+                if not diag > 0.0:
+                    ok = False
+                    break
+                u0[j], u1[j], u2[j] = t0, t1, np.sqrt(diag)
+            if not ok:
+                break
+            for j in range(n):               # U^T z = r
+                z = r[j]
+                if j >= 1:
+                    z -= u1[j] * r[j - 1]
+                if j >= 2:
+                    z -= u0[j] * r[j - 2]
+                r[j] = z / u2[j]
+            for j in range(n - 1, -1, -1):   # U y_F = z
+                z = r[j]
+                if j + 1 < n:
+                    z -= u1[j + 1] * r[j + 1]
+                if j + 2 < n:
+                    z -= u0[j + 2] * r[j + 2]
+                r[j] = z / u2[j]
+            for j in range(n):
+                y[idx[j]] = r[j]
+            same = True
+            for i in range(N):
+                new_hi = False
+                new_lo = False
+                if not held[i, k]:
+                    lam = 0.0
+                    if at_lo[i] or at_hi[i]:
+                        lam = f[i, k] - _band_row(ab, y, i)
+                    new_hi = lam + scale * (y[i] - upper[i, k]) > 0.0
+                    new_lo = lam + scale * (y[i] - lower[i, k]) < 0.0
+                if new_hi != at_hi[i] or new_lo != at_lo[i]:
+                    same = False
+                at_hi[i] = new_hi
+                at_lo[i] = new_lo
+            if same:
+                settled = True
+                break
+        if settled:
+            for i in range(N):
+                Y[i, k] = y[i]
+                at_lower[i, k] = at_lo[i]
+                at_upper[i, k] = at_hi[i]
+        else:
+            status[k] = 1
+    return guesses
+
+
+def _band_row_1d(ab, y, i):
+    """(A y)[i] for the symmetric pentadiagonal A in upper banded storage and a vector y (N,)."""
+    N = y.shape[0]
+    out = ab[2, i] * y[i]
+    if i + 1 < N:
+        out += ab[1, i + 1] * y[i + 1]
+    if i + 2 < N:
+        out += ab[0, i + 2] * y[i + 2]
+    if i >= 1:
+        out += ab[1, i] * y[i - 1]
+    if i >= 2:
+        out += ab[0, i] * y[i - 2]
+    return out
+
+
+_band_row = _band_row_1d
+if numba is not None:
+    _band_row = numba.njit(inline="always", cache=True)(_band_row_1d)
+    _active_set_kernel = numba.njit(cache=True)(_active_set_kernel)
 
 
 SOLVERS = {"active-set": ActiveSet}
