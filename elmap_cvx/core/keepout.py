@@ -10,15 +10,21 @@ before every M-step each region is replaced by half-spaces built at the current 
 
       n_i . (y_i - p_i) >= m_i,   m_i = clip(n_i . (y_i^t - p_i), margin, margin + delta);
 
-* **segment planes**, added only where the M-step's answer has a segment cutting K_margin: for the
-  previous (clean) segment [y_i^t, y_{i+1}^t], q its point nearest to K, p the nearest point of K to q
-  and n = (q - p) / |q - p|, both nodes i and i+1 get  n . (y - p) >= m  (m as above), and the M-step is
-  solved again (at most once per segment and region, so the repair ends).
+* **segment planes**: for the previous (clean) segment [y_i^t, y_{i+1}^t], q its point nearest to K,
+  p the nearest point of K to q and n = (q - p) / |q - p|, both nodes i and i+1 get  n . (y - p) >= m
+  (m as above), so the whole new segment stays on the plane's side.
+
+Planes are imposed on the nodes and segments whose previous clearance is below the region's bounding
+radius (the others are far); where the M-step's answer still has a node or segment inside (a far
+node that jumped, a segment between two nodes with different node planes), that node's or segment's
+plane is added and the M-step solved again (at most once per node, segment and region, so the repair
+ends).
 
 Each plane supports K at p (n . (k - p) <= 0 for every k in K), so any y on its side has
 dist(y, K) >= n . (y - p) >= m >= margin: the half-spaces are an **inner approximation** of the free
 space, and the M-step, the exact energy (1)-(3) of the fixed assignment over a convex polyhedron, is
-a convex QP for any backend that takes general half-spaces. The previous map Y_t satisfies every
+a convex QP for any backend that takes general half-spaces (``solver="auto"``: :data:`PREFERRED`
+first, then :func:`elmap_cvx.solvers.candidates`; active-set takes axis-aligned planes only). The previous map Y_t satisfies every
 plane: node planes pass at its own clearance (clipped above), and a segment plane separates the whole
 previous segment from K (q minimises the convex distance along the segment, so n . (x - q) >= 0 for
 every x of it). Hence Y_t is feasible for the QP, the QP's answer has assigned energy no higher than
@@ -64,6 +70,9 @@ SETTLE = 1e-6
 #: relative rounding accepted in the clearance checks
 CHECK = 1e-9
 _GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
+#: backends ``solver="auto"`` tries first on the linearised M-steps (exact dense active-set methods,
+#: 4-5 x faster than osqp here: benchmarks/results_keepout.md), then the order of solvers.candidates
+PREFERRED = ("qpsolvers:daqp", "qpsolvers:quadprog")
 
 
 class KeepOutError(RuntimeError):
@@ -296,34 +305,51 @@ class KeepOutMStep:
         return np.clip(current, keep.margin, keep.margin + DELTA * self.length)
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """Planes at y_prev for the nodes and segments near a region (previous clearance below the
+        region's bounding radius; the planes of the others would not bind), solve, and where a node
+        or segment of the answer lies inside, add its plane from y_prev and solve again."""
         Yt = np.asarray(y_prev, dtype=float)
         rows: list = []            # (node, normal n, offset m, point p):  n . (y - p) >= m
-        for keep in self.keep_outs:
-            P, n = support(keep.region, Yt)
-            m = self._planes(keep, P, n, np.einsum("ij,ij->i", n, Yt - P))
-            rows += [(i, n[i], m[i], P[i]) for i in range(Yt.shape[0])]
         done: set = set()
+        for r, keep in enumerate(self.keep_outs):
+            near = _bounding_ball(keep.region)[1] + keep.margin
+            node, seg = clearances(Yt, [keep])
+            for i in np.flatnonzero(node < near):
+                rows.append(self._node_plane(r, Yt, int(i)))
+                done.add((r, "node", int(i)))
+            for s in np.flatnonzero(seg < near):
+                rows += self._segment_planes(r, Yt, int(s))
+                done.add((r, "segment", int(s)))
         self.stats["m_steps"] += 1
-        for _ in range(len(self.keep_outs) * max(Yt.shape[0] - 1, 1) + 1):
+        for _ in range(len(self.keep_outs) * (2 * Yt.shape[0] - 1) + 1):
             Y = self._solve_with(rows, v, c, Yt)
-            cut = self._cut_segments(Y)
-            if not cut:
+            bad = self._inside(Y)
+            if not bad:
                 return self._checked(Y)
             self.stats["re_solves"] += 1
-            for r, s in cut:
-                if (r, s) in done:
-                    raise KeepOutError(f"keep-out: segment {s} still cuts {self.keep_outs[r]!r} after its "
-                                       "separating plane was added (a wrong M-step answer)", Yt)
-                done.add((r, s))
-                keep = self.keep_outs[r]
-                t, _ = segment_nearest(keep, Yt[s:s + 1], Yt[s + 1:s + 2])
-                q = Yt[s] + t[0] * (Yt[s + 1] - Yt[s])
-                P, n = support(keep.region, q[None])
-                ends = (Yt[s:s + 2] - P[0]) @ n[0]
-                m = self._planes(keep, P, n, np.array([min(ends.min(), float(n[0] @ (q - P[0])))]))[0]
-                rows += [(s, n[0], m, P[0]), (s + 1, n[0], m, P[0])]
-                self.stats["segment_planes"] += 1
-        raise KeepOutError("keep-out: the segment repair did not end", Yt)
+            for r, kind, i in bad:
+                if (r, kind, i) in done:
+                    raise KeepOutError(f"keep-out: {kind} {i} is inside {self.keep_outs[r]!r} although its "
+                                       "plane was imposed (a wrong M-step answer)", Yt)
+                done.add((r, kind, i))
+                rows += [self._node_plane(r, Yt, i)] if kind == "node" else self._segment_planes(r, Yt, i)
+        raise KeepOutError("keep-out: the plane repair did not end", Yt)
+
+    def _node_plane(self, r: int, Yt: np.ndarray, i: int) -> tuple:
+        keep = self.keep_outs[r]
+        P, n = support(keep.region, Yt[i:i + 1])
+        return i, n[0], self._planes(keep, P, n, np.array([float(n[0] @ (Yt[i] - P[0]))]))[0], P[0]
+
+    def _segment_planes(self, r: int, Yt: np.ndarray, s: int) -> list:
+        """The plane separating the previous segment [y_s, y_s+1] from region r, on both its nodes."""
+        keep = self.keep_outs[r]
+        t, _ = segment_nearest(keep, Yt[s:s + 1], Yt[s + 1:s + 2])
+        q = Yt[s] + t[0] * (Yt[s + 1] - Yt[s])
+        P, n = support(keep.region, q[None])
+        ends = (Yt[s:s + 2] - P[0]) @ n[0]
+        m = self._planes(keep, P, n, np.array([min(ends.min(), float(n[0] @ (q - P[0])))]))[0]
+        self.stats["segment_planes"] += 1
+        return [(s, n[0], m, P[0]), (s + 1, n[0], m, P[0])]
 
     def _solve_with(self, rows: list, v: np.ndarray, c: np.ndarray, Yt: np.ndarray) -> np.ndarray:
         b = self.base
@@ -333,7 +359,9 @@ class KeepOutMStep:
         cs.halfspaces += [(np.array([i]), -n, -float(n @ p + m)) for i, n, m, p in rows]
         problem = solver_registry.MStepProblem(self.problem.stiffness_band, b.dim, cs, self.problem.options)
         if self.requested == "auto":
-            name, *fallbacks = solver_registry.candidates(problem)
+            found = solver_registry.candidates(problem)
+            found.sort(key=lambda n: PREFERRED.index(n) if n in PREFERRED else len(PREFERRED))
+            name, *fallbacks = found
         else:
             name, fallbacks = self.requested, []
         step = CertifiedMStep(name, solver_registry.get(name), problem, self.frame, fallbacks=tuple(fallbacks))
@@ -343,11 +371,13 @@ class KeepOutMStep:
         self.switches += step.switches
         return Y
 
-    def _cut_segments(self, Y: np.ndarray) -> list[tuple[int, int]]:
+    def _inside(self, Y: np.ndarray) -> list[tuple[int, str, int]]:
+        """(region, "node" | "segment", index) of every node and segment of Y inside a region's margin."""
         out = []
         for r, keep in enumerate(self.keep_outs):
-            _, seg = segment_nearest(keep, Y[:-1], Y[1:])
-            out += [(r, int(s)) for s in np.flatnonzero(seg < -CHECK * self.length)]
+            node, seg = clearances(Y, [keep])
+            out += [(r, "node", int(i)) for i in np.flatnonzero(node < -CHECK * self.length)]
+            out += [(r, "segment", int(s)) for s in np.flatnonzero(seg < -CHECK * self.length)]
         return out
 
     def _checked(self, Y: np.ndarray) -> np.ndarray:
