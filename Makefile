@@ -36,9 +36,9 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
-# the documentation site (docs/, mkdocs.yml) into site/; any warning is an error
+# the documentation site (docs/, mkdocs.yml) into build/site/; any warning is an error
 docs: $(STAMP)
-	$(BIN)/mkdocs build --strict --site-dir site
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir build/site
 
 # ruff check, ruff format --check and mypy (configured in pyproject.toml) on the package
 lint: $(STAMP)
@@ -89,4 +89,4 @@ mutants: $(STAMP)
 	@echo "survivors: cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut results; mutmut show NAME for the diff"
 
 clean:
-	rm -rf $(VENV) build site *.egg-info
+	rm -rf $(VENV) build *.egg-info

@@ -4,7 +4,7 @@
 
 * velocity ratio   max_k,j |qd_kj| / v_max_j                 (passes at <= ``ratio_tol`` = 1.01)
 * acceleration ratio max_k,j |qdd_kj| / a_max_j              (passes at <= ``ratio_tol``)
-* position violation max_k,j distance of q_kj outside [q_min_j, q_max_j] [rad]   (passes at 0)
+* position violation max_k,j distance of q_kj outside the interval (q_min_j, q_max_j) [rad]   (passes at 0)
 * sample-step ratio max_k,j |q_{k+1,j} - q_kj| / (v_max_j (t_{k+1} - t_k))      (passes at <= ``ratio_tol``):
   no jump between samples larger than the velocity limit allows
 * at the nodes (when task-space nodes are given): ||FK(q(t_i)) - y_i|| [m] (passes at <= 1 mm) and the

@@ -93,7 +93,7 @@ class JointLimits:
                        acceleration=self.acceleration * acceleration_scale)
 
     def violation(self, q: np.ndarray) -> np.ndarray:
-        """How far each q (..., n) lies outside [lower, upper] [rad], 0 inside."""
+        """How far each q (..., n) lies outside the interval (lower, upper) [rad], 0 inside."""
         q = np.asarray(q, dtype=float)
         return np.maximum(np.maximum(self.lower - q, q - self.upper), 0.0)
 
