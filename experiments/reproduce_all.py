@@ -62,6 +62,7 @@ EXPERIMENTS = [
      "beside ours (hard start, presses and end at the stated lambda = mu = 0.01), both planned on the UR5e. The "
      "authors' soft points miss by 1e-5 mm at their settings and by 0.44 mm at the stated ones (where the map "
      "also collapses); hard via-points are exact."),
+    ("keepout.py", ["--format", "{format}"], "keepout.md", "(beyond the paper) keep-out regions", "Not in the paper: a disc on the middle of each LASA demo and a sphere on a UR5e path, kept out by sequential convex programming (nodes and segments outside by the margin, via-points exact, energy monotone)."),
 ]
 
 #: the verdict table: (experiment, the paper's claim, ours, verdict, why, backed by a measurement)

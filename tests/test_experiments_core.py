@@ -214,3 +214,26 @@ def test_pressing_authors_via_points_are_the_lowered_samples(shared_data):
     rep = em.fit(demo, constraints=vias, n_nodes=100, **pr.AUTHORS_SETTINGS, **pr.COMMON)
     err = pr.via_errors(rep, vias)
     assert err["node"] < 1e-6  # the authors' tiny lambda, mu make the soft points nearly exact (1e-5 mm)
+
+
+# ------------------------------------------------------------------------------------------------ keep-out
+
+
+def test_keepout_experiment_core_on_two_shapes_and_the_ur5e(shared_data):
+    """Beyond the paper (issue 17): the disc on the middle of two LASA demos and a sphere on the UR5e
+    pushing path; every node and segment outside by the margin, via-points exact, energy monotone, and
+    the map without the keep-out does cut the region (so the test can fail)."""
+    from elmap_cvx.core.keepout import clearances
+    from elmap_cvx.paper import keepout_experiment as ko
+
+    cases = ko.lasa_cases(["Angle", "Sine"], progress=False)
+    cases.append(ko.ur5e_case(shared_data / "ur5e" / "pushing_1.h5"))
+    for case in cases:
+        node, seg = clearances(case.fit.nodes, [case.keep_out])
+        assert node.min() >= 0 and seg.min() >= 0, case.name
+        np.testing.assert_array_equal(case.fit.nodes[[0, -1]], case.demo[[0, -1]])
+        assert np.all(np.diff(case.fit.energies) <= 1e-9 * case.fit.energies[0])
+        assert case.row["free_segment_clearance"] < 0 and ko.holds(case.row)
+        assert case.keep_out.region.radius == (0.03 if case.name.startswith("ur5e") else
+                                               0.1 * np.max(np.ptp(case.demo, axis=0)))
+    assert "| Angle |" in "\n".join(ko.markdown_table([c.row for c in cases]))

@@ -184,3 +184,14 @@ def test_inputs_not_modified():
     em.fit(X, n_nodes=30, constraints=[keep])
     np.testing.assert_array_equal(X, X0)
     np.testing.assert_array_equal(centre, [5.0, 0.4])
+
+
+def test_a_solver_without_oblique_half_spaces_is_refused_up_front():
+    X = wavy_curve(200, 2, seed=1)
+    keep = em.KeepOut(em.Sphere([5.0, 0.4], 1.0))
+    with pytest.raises(em.solvers.UnsupportedConstraint, match="tangent half-spaces"):
+        em.fit(X, n_nodes=20, constraints=[keep], solver="active-set")
+    with pytest.raises(em.solvers.SolverNotFound):
+        em.fit(X, n_nodes=20, constraints=[keep], solver="no-such-solver")
+    rep = em.fit(X, n_nodes=20, constraints=[keep], solver="piqp")
+    assert rep.solver == "piqp" and rep.keep_out["segment_clearance"] >= 0

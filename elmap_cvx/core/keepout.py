@@ -61,6 +61,7 @@ from ..solvers.certified import CertifiedMStep
 from ..solvers.frame import Frame
 
 __all__ = ["KeepOut", "Sphere", "Capsule", "KeepOutError", "KeepOutMStep", "clearances", "route_around",
+           "linearised_solvers",
            "SETTLE", "DELTA"]
 
 #: relative (to the frame's half extent L) extra clearance of every plane
@@ -277,6 +278,17 @@ def _unit(v, dim):
 # the M-step
 
 
+def linearised_solvers(problem: solver_registry.MStepProblem) -> list[str]:
+    """The installed backends that take the linearised M-steps of ``problem`` (its hard constraints plus
+    oblique half-spaces), :data:`PREFERRED` first: what ``solver="auto"`` tries, in order."""
+    b = problem.constraints
+    probe = ConstraintSet(b.n_nodes, b.dim, pins=b.pins, balls=b.balls, lower=b.lower, upper=b.upper,
+                          halfspaces=list(b.halfspaces) + [(np.array([0]), np.ones(b.dim), np.inf)],
+                          tubes=b.tubes, custom=b.custom, objects=b.objects)
+    found = solver_registry.candidates(solver_registry.MStepProblem(problem.stiffness_band, b.dim, probe))
+    return sorted(found, key=lambda n: PREFERRED.index(n) if n in PREFERRED else len(PREFERRED))
+
+
 class KeepOutMStep:
     """The M-step of a fit with keep-out regions (module docstring): linearise at the current map, solve
     the convex QP by a certified backend (``solver``, or for ``"auto"`` the cheapest that takes the
@@ -293,6 +305,12 @@ class KeepOutMStep:
         self.diagnostics: list = []
         self.switches: list = []
         self.stats = {"m_steps": 0, "re_solves": 0, "segment_planes": 0}
+        able = linearised_solvers(problem)
+        if solver != "auto" and solver not in able:
+            solver_registry.get(solver)   # an unknown name: SolverNotFound
+            raise solver_registry.UnsupportedConstraint(
+                f"solver {solver!r} cannot enforce the tangent half-spaces of KeepOut constraints (oblique "
+                f"normals); installed solvers that can: {', '.join(able)}")
         self._last: CertifiedMStep | None = None
         self.setup_seconds = time.perf_counter() - t0
 
@@ -359,9 +377,7 @@ class KeepOutMStep:
         cs.halfspaces += [(np.array([i]), -n, -float(n @ p + m)) for i, n, m, p in rows]
         problem = solver_registry.MStepProblem(self.problem.stiffness_band, b.dim, cs, self.problem.options)
         if self.requested == "auto":
-            found = solver_registry.candidates(problem)
-            found.sort(key=lambda n: PREFERRED.index(n) if n in PREFERRED else len(PREFERRED))
-            name, *fallbacks = found
+            name, *fallbacks = linearised_solvers(problem)
         else:
             name, fallbacks = self.requested, []
         step = CertifiedMStep(name, solver_registry.get(name), problem, self.frame, fallbacks=tuple(fallbacks))
