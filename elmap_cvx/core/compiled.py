@@ -399,6 +399,13 @@ def warm_up() -> None:
 
     stationarity_terms(np.ones((3, 4)), np.ones(4), Y, Y)
     bound_terms(np.ones((3, 4)), np.ones(4), Y, Y, Y - 1, Y + 1, Y, np.array([True, False, False, False]), 1e-9)
+    from ..solvers import active_set   # the compiled active-set M-step
+
+    if active_set.COMPILED:
+        band = np.array([[0.0, 0.0, 0.1, 0.1], [0.0, -0.2, -0.2, -0.2], [1.1, 1.3, 1.3, 1.1]])
+        held = np.zeros((4, 2), dtype=bool)
+        active_set._active_set_kernel(band, Y, Y - 0.5, Y + 0.5, held, held.copy(), held.copy(), 5,
+                                      np.empty((4, 2)), np.zeros(2, dtype=np.int64))
 
 
 @_njit
