@@ -107,19 +107,19 @@ def test_tool_axis_cone_holds_on_the_result_and_is_active(pressing_subset):
 
 def test_energy_is_monotone_and_recomputed_independently(pressing_subset):
     X, Q = pressing_subset
-    rep = fit_orientation_map(X, Q, n_nodes=40, length_scale=0.05)
+    rep = fit_orientation_map(X, Q, n_nodes=40, length_scale=0.05, lam_rot=0.05, mu_rot=0.02)
     assert np.all(np.diff(rep.energies) <= 1e-12 * rep.energies[0])
     # the final energy from scratch: squared distances and rotation angles by quaternion products
     s2 = rep.length_scale ** 2
     qn = Rotation.from_matrix(rep.rotations).as_quat()[rep.assignment]
     qd = Rotation.from_matrix(rep.data_rotations).as_quat()
     ang = 2 * np.arccos(np.clip(np.abs(np.sum(qn * qd, axis=1)), 0, 1))
-    e = rep.elastic_map
+    e, er = rep.elastic_map, rep.rotation_map
     Y = rep.nodes
     data = np.dot(rep.weights, np.sum((rep.data - Y[rep.assignment]) ** 2, 1) + s2 * ang ** 2) / rep.weights.sum()
     d = Rotation.from_matrix(rep.rotations[1:] @ np.transpose(rep.rotations[:-1], (0, 2, 1))).as_rotvec()
-    internal = e.stretching_energy(Y) + e.bending_energy(Y) + s2 * (np.dot(e.lam, np.sum(d ** 2, 1))
-                                                                   + np.dot(e.mu, np.sum(np.diff(d, axis=0) ** 2, 1)))
+    internal = e.stretching_energy(Y) + e.bending_energy(Y) + s2 * (np.dot(er.lam, np.sum(d ** 2, 1))
+                                                                   + np.dot(er.mu, np.sum(np.diff(d, axis=0) ** 2, 1)))
     assert rep.energies[-1] == pytest.approx(data + internal, rel=1e-6)
     # the E-step: every point on the node of least combined distance (brute force)
     Rn = Rotation.from_matrix(rep.rotations)
@@ -139,7 +139,7 @@ def test_position_estep_gives_the_positions_of_fit(pressing_subset):
 def test_rotation_energy_terms_match_a_direct_sum():
     X, Q = _curve(60)
     rep = fit_orientation_map(X, Q, n_nodes=10)
-    data, stretch, bend = rotation_energy(rep.elastic_map, rep.rotations, rep.data_rotations, rep.weights,
+    data, stretch, bend = rotation_energy(rep.rotation_map, rep.rotations, rep.data_rotations, rep.weights,
                                           rep.assignment)
     R = Rotation.from_matrix(rep.rotations)
     steps = [(R[i + 1] * R[i].inv()).as_rotvec() for i in range(9)]
@@ -168,3 +168,39 @@ def test_bad_inputs_are_named():
     fit_orientation_map(X, Qc, n_nodes=10)
     np.testing.assert_array_equal(Qc, Q)   # nothing the user gave is modified
 
+
+
+def test_the_result_is_nearly_stationary_for_the_exact_energy(pressing_subset):
+    """The fixed point of the chart iteration is a stationary point of the exact U_rot (the bending
+    correction makes the chart exact to first order): a finite-difference gradient step lowers U_rot by
+    < 1e-12 relative (without the correction: ~1e-6)."""
+    X, Q = pressing_subset
+    rep = fit_orientation_map(X, Q, n_nodes=30)
+    R, N, h = rep.rotations, rep.n_nodes, 1e-6
+
+    def U(Rs):
+        return sum(rotation_energy(rep.rotation_map, Rs, rep.data_rotations, rep.weights, rep.assignment))
+
+    g = np.zeros((N, 3))
+    for i in range(N):
+        for k in range(3):
+            e = np.zeros(3)
+            e[k] = h
+            Rp, Rm = R.copy(), R.copy()
+            Rp[i] = Rotation.from_rotvec(e).as_matrix() @ R[i]
+            Rm[i] = Rotation.from_rotvec(-e).as_matrix() @ R[i]
+            g[i, k] = (U(Rp) - U(Rm)) / (2 * h)
+    u0 = U(R)
+    best = min(U(np.einsum("nij,njk->nik", Rotation.from_rotvec(-t * g).as_matrix(), R))
+               for t in np.logspace(-3, 3, 25))
+    assert u0 - best < 1e-12 * u0
+
+
+def test_quaternion_log_matches_scipy_also_near_identity():
+    from elmap_cvx.core.orientation_map import _qlog, _qrel
+
+    a, b = Rotation.random(200, random_state=1), Rotation.random(200, random_state=2)
+    tiny = Rotation.from_rotvec(np.random.default_rng(0).standard_normal((200, 3)) * 1e-10) * b
+    for x in (a, tiny):
+        np.testing.assert_allclose(_qlog(_qrel(x.as_quat(), -b.as_quat())), (x * b.inv()).as_rotvec(),
+                                   rtol=1e-9, atol=1e-15)

@@ -24,8 +24,10 @@ constraints). Orientations in the tangent chart at the current nodes (Riemannian
 iteration): R_i = exp(w_i) Rbar_i, with the unrolled chart coordinates z_i = a_i + w_i,
 a_0 = 0, a_{i+1} = a_i + log(Rbar_{i+1} Rbar_i^T), and data u_j = a_a(j) + log(Q_j Rbar_a(j)^T). Then
 stretching ||z_{i+1} - z_i||^2, bending ||z_i - 2 z_{i+1} + z_{i+2}||^2 and data ||u_j - z_a(j)||^2 equal the
-terms of U_rot exactly at w = 0 and to first order near it, and the chart problem is the ordinary
-elastic-map M-step in 3-D, solved by the same backends. A step t w (t = 1, 1/2, 1/4, ...) is accepted
+terms of U_rot exactly at w = 0, and the chart problem is the ordinary elastic-map M-step in 3-D,
+solved by the same backends. Data and stretching are also exact to first order; bending is made so by
+a linear term (the exact gradient through the Jacobians of log, minus the chart's), so a chart step of
+zero means a stationary point of U_rot (KKT point with constraints). A step t w (t = 1, 1/2, 1/4, ...) is accepted
 only if U_rot (exact, for the fixed assignment) does not increase and every orientation constraint
 holds exactly; so every accepted iterate is feasible and U never increases.
 
@@ -35,7 +37,9 @@ sequential convex programming: at the current orientation (axis abar = Rbar_k t 
 direction) the cone becomes the half-space phibar - n . w_k <= theta - margin (n = abar x dir / |.|) inside
 a trust box |w_k|_inf <= trust [rad]; far inside (phibar < theta / 2) only the box
 |w_k|_inf <= (theta - phibar) / sqrt(3), an inner approximation (the axis moves by at most |w_k|).
-The true angle of every accepted iterate is checked.
+The half-space is exact to first order only: a node that the step leaves outside the cone by the
+second-order excess is turned back to theta - margin by the smallest rotation (restoration), and then
+the step must pass the energy test. The true angle of every accepted iterate is checked.
 """
 
 from __future__ import annotations
@@ -60,7 +64,7 @@ from .model import ElasticMap, cluster_sums
 from .weights import data_weights
 
 __all__ = ["OrientationViaPoint", "ToolAxisWithin", "OrientationReproduction", "OrientationMapError",
-           "fit_orientation_map", "rotation_matrices", "geodesic_angles", "rotation_energy", "ESTEPS"]
+           "fit_orientation_map", "rotation_matrices", "unrolled_rotation_vectors", "rotate_into_cone", "geodesic_angles", "rotation_energy", "ESTEPS"]
 
 ESTEPS = ("combined", "position")
 _HALVINGS = 40
@@ -107,22 +111,57 @@ def _exp(w: np.ndarray) -> np.ndarray:
     return Rotation.from_rotvec(np.asarray(w).reshape(-1, 3)).as_matrix()
 
 
+def _quat(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions xyzw (n, 4) of rotation matrices (n, 3, 3)."""
+    return Rotation.from_matrix(R).as_quat().reshape(-1, 4)
+
+
+def _qrel(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    """The quaternion of A B^T (n, 4) from those of A and B (xyzw): qa (x) conj(qb)."""
+    va, sa, vb, sb = qa[:, :3], qa[:, 3:], qb[:, :3], qb[:, 3:]
+    return np.hstack([sb * va - sa * vb - np.cross(va, vb), sa * sb + np.sum(va * vb, axis=1, keepdims=True)])
+
+
+def _qangle(q: np.ndarray) -> np.ndarray:
+    """Rotation angle in [0, pi] of quaternions (n, 4), either sign: 2 atan2(|v|, |s|) (accurate near 0)."""
+    return 2.0 * np.arctan2(np.linalg.norm(q[:, :3], axis=1), np.abs(q[:, 3]))
+
+
+def _qlog(q: np.ndarray) -> np.ndarray:
+    """Rotation vectors (n, 3) [rad] of quaternions (n, 4), either sign (angle in [0, pi])."""
+    q = np.where(q[:, 3:] < 0, -q, q)
+    vn = np.linalg.norm(q[:, :3], axis=1)
+    angle = 2.0 * np.arctan2(vn, q[:, 3])
+    small = vn < 1e-8
+    # angle / sin(angle / 2), with its series 2 (1 + angle^2 / 24) / |q| near 0
+    scale = np.where(small, 2.0 / np.linalg.norm(q, axis=1) * (1.0 + angle ** 2 / 24.0),
+                     angle / np.where(small, 1.0, vn))
+    return q[:, :3] * scale[:, None]
+
+
 def geodesic_angles(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """theta(A_n, B_n) = |log(A_n B_n^T)| [rad] for rotation matrices (n, 3, 3) (accurate near 0)."""
-    return Rotation.from_matrix(np.einsum("nij,nkj->nik", A, B)).magnitude()
+    return _qangle(_qrel(_quat(A), _quat(B)))
 
 
-def _steps(R: np.ndarray) -> np.ndarray:
+def _steps(R: np.ndarray, qR: np.ndarray | None = None) -> np.ndarray:
     """d_i = log(R_{i+1} R_i^T) (N-1, 3) [rad]."""
-    return _log(np.einsum("nij,nkj->nik", R[1:], R[:-1])) if R.shape[0] > 1 else np.zeros((0, 3))
+    if R.shape[0] < 2:
+        return np.zeros((0, 3))
+    q = _quat(R) if qR is None else qR
+    return _qlog(_qrel(q[1:], q[:-1]))
 
 
 def rotation_energy(emap: ElasticMap, R: np.ndarray, Q: np.ndarray, w: np.ndarray,
                     assignment: np.ndarray) -> tuple[float, float, float]:
     """The three terms of U_rot [rad^2] (data, stretching, bending) for node orientations R (N, 3, 3),
     data orientations Q (M, 3, 3), weights w (M,) and the assignment (M,)."""
-    theta = geodesic_angles(Q, R[assignment])
-    d = _steps(R)
+    return _rotation_energy(emap, R, _quat(R), _quat(Q), w, assignment)
+
+
+def _rotation_energy(emap, R, qR, qQ, w, assignment) -> tuple[float, float, float]:
+    theta = _qangle(_qrel(qQ, qR[assignment]))
+    d = _steps(R, qR)
     data = float(np.dot(w, theta * theta) / np.sum(w))
     stretch = float(np.dot(emap.lam, np.einsum("ij,ij->i", d, d)))
     bend = 0.0
@@ -204,7 +243,8 @@ class OrientationReproduction:
     nodes (N, 3) [m]; rotations (N, 3, 3); length_scale s [m/rad]; assignment (M,); energies
     (iterations + 1,): U = U_pos + s^2 U_rot after each iteration [m^2] (never increasing with
     estep="combined"); energy: the terms (position data/stretching/bending [m^2], rotation
-    data/stretching/bending [rad^2]); data (M, 3), data_rotations (M, 3, 3), weights (M,);
+    data/stretching/bending [rad^2]); elastic_map, rotation_map: the stiffnesses of positions and of
+    orientations; data (M, 3), data_rotations (M, 3, 3), weights (M,);
     stop_reason "assignment" (assignment unchanged and no orientation step above ``rot_tol``) or
     "max_iter"; line_search: counts of step halvings and of iterations where no step was accepted;
     cone_angles: per ToolAxisWithin, the achieved angles [deg] at its nodes; timings [s].
@@ -223,6 +263,7 @@ class OrientationReproduction:
     data_rotations: np.ndarray
     weights: np.ndarray
     elastic_map: ElasticMap
+    rotation_map: ElasticMap
     estep: str
     solver: str
     constraints: tuple = ()
@@ -290,6 +331,20 @@ def _chordal_means(Q: np.ndarray, w: np.ndarray, assignment: np.ndarray, n: int,
     return R
 
 
+def unrolled_rotation_vectors(R: np.ndarray) -> np.ndarray:
+    """a (N, 3) [rad]: a_0 = 0, a_{i+1} = a_i + log(R_{i+1} R_i^T), the orientation path unrolled into
+    one tangent space (the chart's offsets; a rotation about a fixed axis becomes a straight line)."""
+    R = rotation_matrices(R, "R")
+    return np.vstack([np.zeros((1, 3)), np.cumsum(_steps(R), axis=0)])
+
+
+def rotate_into_cone(R: np.ndarray, cone: ToolAxisWithin) -> np.ndarray:
+    """Rotations R (n, 3, 3) each turned by the smallest rotation that brings its tool axis into the
+    cone (about abar x direction; unchanged if inside): the naive per-node fix, for comparisons."""
+    R = rotation_matrices(R, "R")
+    return np.array([_rotate_towards(r, cone, math.radians(cone.max_angle)) for r in R])
+
+
 def _rotate_towards(R: np.ndarray, cone: ToolAxisWithin, target: float) -> np.ndarray:
     """R (3, 3) rotated by the smallest rotation that puts its tool axis at most ``target`` [rad] from
     the cone's direction (unchanged if already there)."""
@@ -307,13 +362,14 @@ def _rotate_towards(R: np.ndarray, cone: ToolAxisWithin, target: float) -> np.nd
 class _Chart:
     """The unrolled tangent chart at the node orientations Rbar (N, 3, 3): offsets a (N, 3)."""
 
-    def __init__(self, Rbar: np.ndarray) -> None:
+    def __init__(self, Rbar: np.ndarray, qbar: np.ndarray) -> None:
         self.Rbar = Rbar
-        self.a = np.vstack([np.zeros((1, 3)), np.cumsum(_steps(Rbar), axis=0)])
+        self.qbar = qbar
+        self.a = np.vstack([np.zeros((1, 3)), np.cumsum(_steps(Rbar, qbar), axis=0)])
 
-    def data(self, Q: np.ndarray, assignment: np.ndarray) -> np.ndarray:
-        """u_j = a_a(j) + log(Q_j Rbar_a(j)^T) (M, 3)."""
-        return self.a[assignment] + _log(np.einsum("nij,nkj->nik", Q, self.Rbar[assignment]))
+    def data(self, qQ: np.ndarray, assignment: np.ndarray) -> np.ndarray:
+        """u_j = a_a(j) + log(Q_j Rbar_a(j)^T) (M, 3) (from quaternions qQ (M, 4))."""
+        return self.a[assignment] + _qlog(_qrel(qQ, self.qbar[assignment]))
 
     def constraints(self, vias: dict, cones: Sequence[ToolAxisWithin], trust: float, margin: float) -> list:
         """The orientation constraints as convex constraints on the chart coordinates z (N, 3)."""
@@ -337,7 +393,43 @@ class _Chart:
         return out
 
 
-def _combined_estep(G, Q, Y, R, s2: float, previous: np.ndarray | None):
+def _skew(v: np.ndarray) -> np.ndarray:
+    K = np.zeros(v.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    return K - np.swapaxes(K, -1, -2)
+
+
+def _inverse_left_jacobians(phi: np.ndarray) -> np.ndarray:
+    """J_l^{-1}(phi) (n, 3, 3) = I - [phi]/2 + (1/t^2 - (1 + cos t)/(2 t sin t)) [phi]^2, t = |phi|:
+    log(exp(a) exp(phi)) = phi + J_l^{-1}(phi) a + O(|a|^2)."""
+    t = np.linalg.norm(phi, axis=1)
+    safe = np.where(t < 1e-4, 1.0, t)
+    c = np.where(t < 1e-4, 1.0 / 12.0 + t ** 2 / 720.0,
+                 1.0 / safe ** 2 - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe)))
+    K = _skew(phi)
+    return np.eye(3) - 0.5 * K + c[:, None, None] * (K @ K)
+
+
+def _bending_correction(rmap: ElasticMap, d: np.ndarray) -> np.ndarray:
+    """l (N, 3): the exact gradient of the bending sum_i mu_i |d_{i+1} - d_i|^2 with respect to the chart
+    perturbations w at w = 0, minus the chart's own (identity Jacobians). Data and stretching need none:
+    J^T phi = phi makes their chart gradients exact. With C/b - l/2 in the M-step the chart model is
+    exact to first order, so its fixed point (no step) is a stationary point of U_rot."""
+    n = d.shape[0] + 1
+    out = np.zeros((n, 3))
+    if n < 3:
+        return out
+    r = d[1:] - d[:-1]
+    q = np.zeros_like(d)                      # dB / d d_i
+    q[1:] += 2.0 * rmap.mu[:, None] * r
+    q[:-1] -= 2.0 * rmap.mu[:, None] * r
+    J = _inverse_left_jacobians(d)            # d d_i / d w_{i+1} = J_i, d d_i / d w_i = -J_i^T
+    out[1:] += np.einsum("nji,nj->ni", J, q) - q
+    out[:-1] += -np.einsum("nij,nj->ni", J, q) + q
+    return out
+
+
+def _combined_estep(G, Q, qQ, Y, R, s2: float, previous: np.ndarray | None):
     """argmin_i ||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2 for every j, and that distance (exact).
 
     Candidates come from cos theta = (tr(R_i^T Q_j) - 1) / 2; the exact distance of the candidate and
@@ -346,15 +438,18 @@ def _combined_estep(G, Q, Y, R, s2: float, previous: np.ndarray | None):
     Rf = R.reshape(N, 9)
     Qf = Q.reshape(M, 9)
     cand = np.empty(M, dtype=np.int64)
+    yy = np.einsum("ij,ij->i", Y, Y)
     step = max(1, _CHUNK // N)
     for s in range(0, M, step):
         g, q = G[s:s + step], Qf[s:s + step]
-        d2 = ((g[:, None, :] - Y[None, :, :]) ** 2).sum(-1)
+        d2 = np.einsum("ij,ij->i", g, g)[:, None] + yy[None, :] - 2.0 * (g @ Y.T)   # candidates only
         c = np.clip((q @ Rf.T - 1.0) / 2.0, -1.0, 1.0)
         cand[s:s + step] = np.argmin(d2 + s2 * np.arccos(c) ** 2, axis=1)
 
     def exact(a):
-        return np.sum((G - Y[a]) ** 2, axis=1) + s2 * geodesic_angles(Q, R[a]) ** 2
+        return np.sum((G - Y[a]) ** 2, axis=1) + s2 * _qangle(_qrel(qQ, qR[a])) ** 2
+
+    qR = _quat(R)
 
     dist = exact(cand)
     if previous is not None:
@@ -381,7 +476,7 @@ def _check_number(value, name: str, positive: bool = True) -> float:
 
 
 def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations=None, n_nodes: int = 100,
-                        lam=0.01, mu=0.001, length_scale: float = 0.1, estep: str = "combined",
+                        lam=0.01, mu=0.001, length_scale: float = 0.1, lam_rot=None, mu_rot=None, estep: str = "combined",
                         init: str = "distance", weights="curvature", constraints: Sequence[object] = (),
                         orientation_constraints: Sequence[object] = (), solver: str = "auto",
                         max_iter: int = 300, rot_tol: float = 1e-9, trust: float = 0.2,
@@ -390,8 +485,8 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
 
     demos: Demonstration(s) or (T, 3) arrays [m]; orientations: per demonstration quaternions xyzw
     (T, 4) (either sign) or matrices (T, 3, 3), default each demonstration's ``extras[key]``.
-    lam, mu: stiffness of positions and (times s^2) of orientations; length_scale s [m/rad]: 1 rad of
-    orientation counts as s metres; estep: "combined" or "position". init, weights, constraints
+    lam, mu: stiffness of positions; lam_rot, mu_rot: of orientations (times s^2 in U; default lam,
+    mu: one 6-D map); length_scale s [m/rad]: 1 rad of orientation counts as s metres; estep: "combined" or "position". init, weights, constraints
     (position constraints: ViaPoint, Box, HalfSpace, ...), solver: as in :func:`elmap_cvx.fit`.
     orientation_constraints: :class:`OrientationViaPoint`, :class:`ToolAxisWithin`. max_iter: EM
     iterations; rot_tol [rad]: an orientation step below it counts as none; trust [rad]: the SCP trust
@@ -414,6 +509,7 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     positions = [d.positions for d in demo_list]
     G = interleave(positions)
     Q = interleave(rots)
+    qQ = _quat(Q)   # from the matrices: a quaternion's sign never enters
     M = G.shape[0]
     if not isinstance(n_nodes, (int, np.integer)) or isinstance(n_nodes, bool) or not 2 <= n_nodes <= M:
         raise ValueError(f"n_nodes must be an integer in [2, {M}], got {n_nodes!r}")
@@ -421,6 +517,7 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     b = float(np.sum(w))
     Y = np.array(initial_nodes(init, G, n_nodes), dtype=float)
     emap = ElasticMap.create(n_nodes, lam, mu)
+    rmap = ElasticMap.create(n_nodes, lam if lam_rot is None else lam_rot, mu if mu_rot is None else mu_rot)
     constraints = tuple(constraints)
     if any(getattr(c, "soft", False) for c in constraints):
         raise ValueError("fit_orientation_map takes hard position constraints only (no soft via-points)")
@@ -449,7 +546,8 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     pos_solver = _as_solver(solver, solver_registry.MStepProblem(emap.stiffness_band(), 3, hard, {}), G)
 
     # initial orientations: chordal means of the position clusters, then the constraints put in
-    a0, _ = nearest_nodes(G)(Y)
+    pos_estep = nearest_nodes(G)
+    a0, _ = pos_estep(Y)
     nearest_rot = Q[cKDTree(G).query(Y)[1]]   # for empty clusters: the nearest sample's
     R = _chordal_means(Q, w, a0, n_nodes, nearest_rot)
     for k, Rv in vias.items():
@@ -467,17 +565,15 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     def e_step(Y, R, prev):
         t0 = time.perf_counter()
         if estep == "combined":
-            a, _ = _combined_estep(G, Q, Y, R, s2, prev)
+            a, _ = _combined_estep(G, Q, qQ, Y, R, s2, prev)
         else:
             a, _ = pos_estep(Y)
         timings["e_step"] += time.perf_counter() - t0
         return a
 
-    pos_estep = nearest_nodes(G)
-
     def energy(Y, R, a):
         pos = np.sum((G - Y[a]) ** 2, axis=1)
-        rot = rotation_energy(emap, R, Q, w, a)
+        rot = _rotation_energy(rmap, R, _quat(R), qQ, w, a)
         return float(np.dot(w, pos) / b) + emap.internal_energy(Y) + s2 * sum(rot), rot
 
     assignment = e_step(Y, R, None)
@@ -490,7 +586,7 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
         Y = pos_solver.solve(V / b, C / b, Y)
         t1 = time.perf_counter()
         timings["m_step_positions"] += t1 - t0
-        R, step = _orientation_step(emap, R, Q, w, b, assignment, vias, cones, trust, margin, solver, ls)
+        R, step = _orientation_step(rmap, R, qQ, w, b, assignment, vias, cones, trust, margin, solver, ls)
         timings["m_step_orientations"] += time.perf_counter() - t1
         iterations += 1
         new = e_step(Y, R, assignment)
@@ -517,33 +613,39 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
         energy={"position_data": float(np.dot(w, np.sum((G - Y[assignment]) ** 2, axis=1)) / b),
                 "position_stretching": emap.stretching_energy(Y), "position_bending": emap.bending_energy(Y),
                 "rotation_data": rot[0], "rotation_stretching": rot[1], "rotation_bending": rot[2]},
-        data=G, data_rotations=Q, weights=w, elastic_map=emap, estep=estep, solver=pos_solver.name,
+        data=G, data_rotations=Q, weights=w, elastic_map=emap, rotation_map=rmap, estep=estep, solver=pos_solver.name,
         constraints=constraints, orientation_constraints=tuple(orientation_constraints),
         constraint_residuals=via_point_residuals(Y, constraints), cone_angles=tuple(cone_angles),
         line_search=ls, timings=timings)
 
 
-def _orientation_step(emap, R, Q, w, b, assignment, vias, cones, trust, margin, solver, ls):
+def _orientation_step(emap, R, qQ, w, b, assignment, vias, cones, trust, margin, solver, ls):
     """One chart M-step with backtracking; returns the accepted orientations and the largest rotation
     of a node in the step [rad] (0 if no step was accepted)."""
     n = R.shape[0]
-    chart = _Chart(R)
-    U = chart.data(Q, assignment)
+    qR = _quat(R)
+    chart = _Chart(R, qR)
+    U = chart.data(qQ, assignment)
     V, C = cluster_sums(U, w, assignment, n)
     cs = compile_constraints(chart.constraints(vias, cones, trust, margin), n, 3)
     m_step = _as_solver(solver, solver_registry.MStepProblem(emap.stiffness_band(), 3, cs, {}), U)
-    Z = m_step.solve(V / b, C / b, chart.a)
+    Z = m_step.solve(V / b, C / b - 0.5 * _bending_correction(emap, np.diff(chart.a, axis=0)), chart.a)
     W = Z - chart.a
     for k in vias:
         W[k] = 0.0
-    before = sum(rotation_energy(emap, R, Q, w, assignment))
+    before = sum(_rotation_energy(emap, R, qR, qQ, w, assignment))
     t = 1.0
     for _ in range(_HALVINGS):
         cand = np.einsum("nij,njk->nik", _exp(t * W), R)
         for k, Rv in vias.items():
             cand[k] = Rv
+        for c in cones:   # restoration: the linearisation's second-order excess turned back into the cone
+            target = max(math.radians(c.max_angle) - margin, 0.0)
+            for k in c.node_indices(n):
+                if k not in vias:
+                    cand[k] = _rotate_towards(cand[k], c, target)
         ok = all(np.all(c.angles(cand[c.node_indices(n)]) <= math.radians(c.max_angle)) for c in cones)
-        if ok and sum(rotation_energy(emap, cand, Q, w, assignment)) <= before:
+        if ok and sum(_rotation_energy(emap, cand, _quat(cand), qQ, w, assignment)) <= before:
             return cand, float(t * np.max(np.linalg.norm(W, axis=1)))
         t *= 0.5
         ls["halvings"] += 1
