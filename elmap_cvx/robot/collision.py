@@ -25,7 +25,9 @@ wrist_1 - wrist_3, 9.7 mm apart in every configuration: wrist_2 turns the one ab
 environment (in the DH base frame, like all poses): a table plane z = table_z (default
 :data:`DEFAULT_TABLE_Z` = -0.05 m: the pushing recordings put the wrist housing 32 mm below the base
 plane, so the arm stands on a mounting plate above the work surface; the solid is z <= table_z; the base and the shoulder, which stand on it, are not checked
-against it) and axis-aligned boxes (obstacles, checked against every body but the base).
+against it), axis-aligned boxes (obstacles, checked against every body but the base) and the keep-out
+regions of a fit (``Environment(regions=...)``: spheres, capsules, boxes; the same objects as
+:class:`~elmap_cvx.constraints.KeepOut`).
 
 A collision is a :class:`CollisionError` naming the time, the node (whose waypoint time is nearest),
 the via-point that caused it if any, and the two bodies.
@@ -79,14 +81,25 @@ class ObstacleBox:
 
 @dataclass(frozen=True)
 class Environment:
-    """The robot's surroundings: table_z [m] (None: no table), obstacle boxes; base-frame coordinates."""
+    """The robot's surroundings: table_z [m] (None: no table), obstacle boxes, and ``regions``: the
+    3-D keep-out regions of a fit (:class:`~elmap_cvx.constraints.KeepOut` of a Sphere, Capsule or Box,
+    or the bare region), checked as solids against the arm's links (the region itself: the KeepOut
+    margin is the tool path's; the checker's ``margin`` is the arm's); base-frame coordinates."""
 
     table_z: float | None = DEFAULT_TABLE_Z
     boxes: tuple = ()
+    regions: tuple = ()
 
     def __post_init__(self) -> None:
         if self.table_z is not None and not np.isfinite(float(self.table_z)):
             raise ValueError(f"table_z must be finite or None, got {self.table_z!r}")
+        from ..constraints import Box, Capsule, KeepOut, Sphere
+
+        regions = tuple(r.region if isinstance(r, KeepOut) else r for r in self.regions)
+        for r in regions:
+            if not isinstance(r, (Sphere, Capsule, Box)) or r.dim != 3:
+                raise ValueError(f"regions: expected 3-D KeepOut, Sphere, Capsule or Box objects [m], got {r!r}")
+        object.__setattr__(self, "regions", regions)
         boxes = tuple(b if isinstance(b, ObstacleBox) else ObstacleBox(*b) for b in self.boxes)
         names = [b.name for b in boxes]
         if len(set(names)) != len(names):
@@ -130,6 +143,28 @@ def _segment_placement(a, b) -> pin.SE3:
     x = np.cross(helper, z)
     x /= np.linalg.norm(x)
     return pin.SE3(np.column_stack([x, np.cross(z, x), z]), 0.5 * (a + b))
+
+
+def _region_solids(regions, R_ob, p_bo) -> list:
+    """(name, coal shape, placement in the URDF root) of each keep-out region (base frame [m])."""
+    import coal
+
+    from ..constraints import Capsule, Sphere
+
+    out = []
+    for i, r in enumerate(regions):
+        name = f"keep-out[{i}]"
+        if isinstance(r, Sphere):
+            out.append((name, coal.Sphere(r.radius), pin.SE3(np.eye(3), R_ob @ (r.centre - p_bo))))
+        elif isinstance(r, Capsule):
+            a, b = R_ob @ (r.a - p_bo), R_ob @ (r.b - p_bo)
+            length = float(np.linalg.norm(b - a))
+            placement = _segment_placement(a, b) if length > 0 else pin.SE3(np.eye(3), a)
+            out.append((name, coal.Capsule(r.radius, length), placement))
+        else:
+            lo, hi = np.asarray(r.lower), np.asarray(r.upper)
+            out.append((name, coal.Box(*(hi - lo)), pin.SE3(R_ob, R_ob @ (0.5 * (lo + hi) - p_bo))))
+    return out
 
 
 class CollisionChecker:
@@ -201,6 +236,9 @@ class CollisionChecker:
             centre_o = R_ob @ (0.5 * (lo + hi) - p_bo)
             gm.addGeometryObject(pin.GeometryObject(box.name, 0, pin.SE3(R_ob, centre_o), coal.Box(*(hi - lo))))
             env_bodies.append(box.name)
+        for i, (name, shape, placement) in enumerate(_region_solids(env.regions, R_ob, p_bo)):
+            gm.addGeometryObject(pin.GeometryObject(name, 0, placement, shape))
+            env_bodies.append(name)
         ids = {g.name: k for k, g in enumerate(gm.geometryObjects)}
         pairs = []
         for i, a in enumerate(robot_bodies):
@@ -243,6 +281,11 @@ class CollisionChecker:
         for b in env.boxes:
             if np.all(p >= np.asarray(b.lower)) and np.all(p <= np.asarray(b.upper)):
                 return b.name
+        from ..constraints import KeepOut
+
+        for i, r in enumerate(env.regions):
+            if KeepOut(r).clearance(p)[0] < 0:
+                return f"keep-out[{i}]"
         return None
 
     def distances(self, q: np.ndarray) -> dict:

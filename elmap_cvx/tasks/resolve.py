@@ -18,8 +18,11 @@ import numpy as np
 from .. import datasets
 from ..constraints import (
     Box,
+    Capsule,
     ConstraintSet,
     HalfSpace,
+    KeepOut,
+    Sphere,
     Tube,
     ViaPoint,
 )
@@ -29,9 +32,9 @@ from ..core.model import ElasticMap
 from ..core.weights import data_weights
 from .conflicts import _compile
 from .data import _LOAD_ERRORS, _load_demos
-from .errors import DataError, MissingFileError, TaskError
+from .errors import DataError, MissingFileError, SolverUnsupported, TaskError
 from .robot_setup import _build_robot
-from .schema import BoxSpec, HalfSpaceSpec, PressesSpec, TubeSpec, ViaPointSpec
+from .schema import BoxSpec, HalfSpaceSpec, KeepOutSpec, PressesSpec, TubeSpec, ViaPointSpec
 from .solver_choice import _choose_solver
 from .values import _coeff, _describe, _fmt_coeff, node_slice, show
 
@@ -189,6 +192,9 @@ def _resolve_constraints(task: Task, ref: Demonstration, dim: int, Y0: np.ndarra
             except ValueError as exc:
                 raise DataError(f"{k}.reference", str(exc)) from None
             keys.append(k)
+        elif isinstance(c, KeepOutSpec):
+            objs.append(_keep_out(c, dim))
+            keys.append(k)
         else:  # pragma: no cover - parse_task only makes the types above
             raise TaskError(k, f"unknown constraint {c!r}")
     for slot, label, pos, c in pending:
@@ -199,6 +205,16 @@ def _resolve_constraints(task: Task, ref: Demonstration, dim: int, Y0: np.ndarra
         used.add(node)
         objs[slot] = ViaPoint(pos, node=node, radius=c.radius, soft=c.soft, weight=c.weight)
     return tuple(objs), tuple(keys), presses
+
+
+def _keep_out(c: KeepOutSpec, dim: int) -> KeepOut:
+    """The KeepOut object of a ``type = "keep-out"`` entry, its vectors checked against the data's d."""
+    names = {"sphere": ("centre",), "capsule": ("a", "b"), "box": ("lower", "upper")}[c.shape]
+    for n in names:
+        _check_dim(getattr(c, n), f"{c.key}.{n}", dim, "entries")
+    region = {"sphere": lambda: Sphere(c.centre, c.radius), "capsule": lambda: Capsule(c.a, c.b, c.radius),
+              "box": lambda: Box(c.lower, c.upper)}[c.shape]()
+    return KeepOut(region, c.margin)
 
 
 def _tube_reference(task: Task, c: TubeSpec) -> np.ndarray:
@@ -243,6 +259,16 @@ def _check(task: Task) -> CheckedTask:
     objs, keys, presses = _resolve_constraints(task, ref, dim, Y0)
     hard = _compile(objs, keys, N, dim)
     solver, auto = _choose_solver(task, objs, keys, hard, emap.stiffness_band(), dim)
+    if hard.keep_outs:   # the M-steps get oblique tangent half-spaces: a solver that takes them
+        from ..core.keepout import linearised_solvers
+        from ..solvers.base import MStepProblem
+
+        able = linearised_solvers(MStepProblem(emap.stiffness_band(), dim, hard))
+        if auto:
+            solver = able[0]
+        elif solver not in able:
+            raise SolverUnsupported("solver.name", f"solver {solver!r} cannot enforce the tangent half-spaces of "
+                                                   f"keep-out constraints; installed solvers that can: {', '.join(able)}")
     model = q_seed = orientation = None
     if task.robot is not None:
         model, q_seed, orientation = _build_robot(task, ref, dim, objs, keys)

@@ -47,7 +47,8 @@ INIT_METHODS = ("distance", "distance-interpolated", "naive", "douglas-peucker")
 WEIGHT_METHODS = ("curvature", "uniform", "jerk", "jerk-published")
 BENDING = ("eq3", "printed")
 STOP_RULES = ("assignment", "movement")
-CONSTRAINT_TYPES = ("via-point", "presses", "box", "half-space", "tube")
+CONSTRAINT_TYPES = ("via-point", "presses", "box", "half-space", "tube", "keep-out")
+KEEP_OUT_SHAPES = {"sphere": ("centre", "radius"), "capsule": ("a", "b", "radius"), "box": ("lower", "upper")}
 ROBOT_MODELS = ("ur5e", "urdf")
 ORIENTATIONS = ("slerp", "fixed", "position-only")
 MATCH_METHODS = ("monotone", "nearest", "phase")
@@ -142,6 +143,23 @@ class TubeSpec:
     reference_demo: int = 0
     nodes: Union[None, tuple, str] = None
     type: str = "tube"
+
+
+@dataclass(frozen=True)
+class KeepOutSpec:
+    """``type = "keep-out"``: nodes and segments stay ``margin`` outside a ``shape`` = "sphere" (centre,
+    radius), "capsule" (a, b, radius) or "box" (lower, upper, finite), in data units."""
+
+    key: str
+    shape: str
+    centre: Optional[tuple] = None
+    radius: Optional[float] = None
+    a: Optional[tuple] = None
+    b: Optional[tuple] = None
+    lower: Optional[tuple] = None
+    upper: Optional[tuple] = None
+    margin: float = 0.0
+    type: str = "keep-out"
 
 
 @dataclass(frozen=True)
@@ -312,6 +330,7 @@ _CONSTRAINT_KEYS = {
     "box": ("type", "lower", "upper", "nodes"),
     "half-space": ("type", "normal", "offset", "nodes"),
     "tube": ("type", "reference", "reference_demo", "radius", "nodes"),
+    "keep-out": ("type", "shape", "centre", "radius", "a", "b", "lower", "upper", "margin"),
 }
 
 
@@ -396,6 +415,22 @@ def _parse_constraint(value: Any, key: str, base_dir: Path):
         offset = _number(t["offset"], _join(key, "offset"))
         nodes = _nodes(t["nodes"], _join(key, "nodes")) if "nodes" in t else None
         return HalfSpaceSpec(key, normal, offset, nodes)
+    if ctype == "keep-out":
+        if "shape" not in t:
+            raise TaskError(_join(key, "shape"), f"required key is missing (one of {', '.join(KEEP_OUT_SHAPES)})")
+        shape = _string(t["shape"], _join(key, "shape"), tuple(KEEP_OUT_SHAPES))
+        needed = KEEP_OUT_SHAPES[shape]
+        _check_keys(t, key, ("type", "shape", "margin") + needed, required=needed)
+        vec = {n: _vector(t[n], _join(key, n)) for n in needed if n != "radius"}
+        if len(set(len(v) for v in vec.values())) > 1:
+            raise TaskError(_join(key, needed[1]), f"has {len(vec[needed[1]])} entries but {needed[0]} has "
+                                                   f"{len(vec[needed[0]])}")
+        if shape == "box" and any(lo >= hi for lo, hi in zip(vec["lower"], vec["upper"])):
+            raise TaskError(_join(key, "upper"), "must exceed lower in every coordinate (a keep-out box has volume)")
+        radius = (_number(t["radius"], _join(key, "radius"), minimum=0, open_min=True) if "radius" in needed
+                  else None)
+        margin = _number(t.get("margin", 0.0), _join(key, "margin"), minimum=0)
+        return KeepOutSpec(key, shape, radius=radius, margin=margin, **vec)
     # tube
     _check_keys(t, key, allowed, required=("reference", "radius"))
     ref_v = t["reference"]
