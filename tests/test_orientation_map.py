@@ -4,14 +4,13 @@ via-points, the tool-axis cone on the result, monotone energy, and the position 
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 import elmap_cvx as em
-from elmap_cvx.core.orientation_map import (OrientationMapError, OrientationViaPoint, ToolAxisWithin,
+from elmap_cvx.core.orientation_map import (OrientationViaPoint, ToolAxisWithin,
                                             fit_orientation_map, geodesic_angles, rotation_energy)
 
 

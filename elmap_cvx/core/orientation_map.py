@@ -62,9 +62,13 @@ from .estep import nearest_nodes
 from .initialisation import initial_nodes
 from .model import ElasticMap, cluster_sums
 from .weights import data_weights
+from .so3 import (exp_vectors as _exp, geodesic_angles, inverse_left_jacobians as _inverse_left_jacobians,
+                  log_matrices as _log, qangle as _qangle, qlog as _qlog, qrel as _qrel, quat as _quat,
+                  rotation_matrices, steps as _steps, unrolled_rotation_vectors)
 
 __all__ = ["OrientationViaPoint", "ToolAxisWithin", "OrientationReproduction", "OrientationMapError",
-           "fit_orientation_map", "rotation_matrices", "unrolled_rotation_vectors", "rotate_into_cone", "geodesic_angles", "rotation_energy", "ESTEPS"]
+           "fit_orientation_map", "rotation_matrices", "unrolled_rotation_vectors", "rotate_into_cone",
+           "geodesic_angles", "rotation_energy", "ESTEPS"]
 
 ESTEPS = ("combined", "position")
 _HALVINGS = 40
@@ -73,83 +77,6 @@ _CHUNK = 2_000_000   # E-step: at most this many (node, point) pairs at once
 
 class OrientationMapError(RuntimeError):
     """An orientation constraint does not hold on a result (never returned, always raised)."""
-
-
-def rotation_matrices(orientations, what: str = "orientations") -> np.ndarray:
-    """Quaternions xyzw (T, 4) (either sign), rotation matrices (T, 3, 3) or a ``Rotation`` as
-    validated rotation matrices (T, 3, 3) (a new array)."""
-    if isinstance(orientations, Rotation):
-        return orientations.as_matrix().reshape(-1, 3, 3)
-    try:
-        arr = np.array(orientations, dtype=float, copy=True)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} must be quaternions (T, 4) or rotation matrices (T, 3, 3)") from None
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{what} contain NaN or inf (first at {tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])})")
-    if arr.shape == (4,) or (arr.ndim == 2 and arr.shape[1] == 4):
-        q = arr.reshape(-1, 4)
-        norms = np.linalg.norm(q, axis=1)
-        if np.any(norms < 1e-9):
-            raise ValueError(f"{what}: quaternion {int(np.argmin(norms))} has zero norm")
-        return Rotation.from_quat(q).as_matrix()
-    if arr.shape == (3, 3) or (arr.ndim == 3 and arr.shape[1:] == (3, 3)):
-        R = arr.reshape(-1, 3, 3)
-        err = np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3)).max(axis=(1, 2))
-        bad = np.flatnonzero((err > 1e-6) | (np.linalg.det(R) < 0))
-        if bad.size:
-            raise ValueError(f"{what}: matrix {int(bad[0])} is not a rotation (R R^T - I up to {err[bad[0]]:.2g})")
-        return R
-    raise ValueError(f"{what} must be quaternions xyzw (T, 4) or rotation matrices (T, 3, 3), got shape {arr.shape}")
-
-
-def _log(R: np.ndarray) -> np.ndarray:
-    """Rotation vectors (n, 3) [rad] of rotation matrices (n, 3, 3) (angle in [0, pi])."""
-    return Rotation.from_matrix(R).as_rotvec().reshape(-1, 3)
-
-
-def _exp(w: np.ndarray) -> np.ndarray:
-    return Rotation.from_rotvec(np.asarray(w).reshape(-1, 3)).as_matrix()
-
-
-def _quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions xyzw (n, 4) of rotation matrices (n, 3, 3)."""
-    return Rotation.from_matrix(R).as_quat().reshape(-1, 4)
-
-
-def _qrel(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
-    """The quaternion of A B^T (n, 4) from those of A and B (xyzw): qa (x) conj(qb)."""
-    va, sa, vb, sb = qa[:, :3], qa[:, 3:], qb[:, :3], qb[:, 3:]
-    return np.hstack([sb * va - sa * vb - np.cross(va, vb), sa * sb + np.sum(va * vb, axis=1, keepdims=True)])
-
-
-def _qangle(q: np.ndarray) -> np.ndarray:
-    """Rotation angle in [0, pi] of quaternions (n, 4), either sign: 2 atan2(|v|, |s|) (accurate near 0)."""
-    return 2.0 * np.arctan2(np.linalg.norm(q[:, :3], axis=1), np.abs(q[:, 3]))
-
-
-def _qlog(q: np.ndarray) -> np.ndarray:
-    """Rotation vectors (n, 3) [rad] of quaternions (n, 4), either sign (angle in [0, pi])."""
-    q = np.where(q[:, 3:] < 0, -q, q)
-    vn = np.linalg.norm(q[:, :3], axis=1)
-    angle = 2.0 * np.arctan2(vn, q[:, 3])
-    small = vn < 1e-8
-    # angle / sin(angle / 2), with its series 2 (1 + angle^2 / 24) / |q| near 0
-    scale = np.where(small, 2.0 / np.linalg.norm(q, axis=1) * (1.0 + angle ** 2 / 24.0),
-                     angle / np.where(small, 1.0, vn))
-    return q[:, :3] * scale[:, None]
-
-
-def geodesic_angles(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """theta(A_n, B_n) = |log(A_n B_n^T)| [rad] for rotation matrices (n, 3, 3) (accurate near 0)."""
-    return _qangle(_qrel(_quat(A), _quat(B)))
-
-
-def _steps(R: np.ndarray, qR: np.ndarray | None = None) -> np.ndarray:
-    """d_i = log(R_{i+1} R_i^T) (N-1, 3) [rad]."""
-    if R.shape[0] < 2:
-        return np.zeros((0, 3))
-    q = _quat(R) if qR is None else qR
-    return _qlog(_qrel(q[1:], q[:-1]))
 
 
 def rotation_energy(emap: ElasticMap, R: np.ndarray, Q: np.ndarray, w: np.ndarray,
@@ -331,13 +258,6 @@ def _chordal_means(Q: np.ndarray, w: np.ndarray, assignment: np.ndarray, n: int,
     return R
 
 
-def unrolled_rotation_vectors(R: np.ndarray) -> np.ndarray:
-    """a (N, 3) [rad]: a_0 = 0, a_{i+1} = a_i + log(R_{i+1} R_i^T), the orientation path unrolled into
-    one tangent space (the chart's offsets; a rotation about a fixed axis becomes a straight line)."""
-    R = rotation_matrices(R, "R")
-    return np.vstack([np.zeros((1, 3)), np.cumsum(_steps(R), axis=0)])
-
-
 def rotate_into_cone(R: np.ndarray, cone: ToolAxisWithin) -> np.ndarray:
     """Rotations R (n, 3, 3) each turned by the smallest rotation that brings its tool axis into the
     cone (about abar x direction; unchanged if inside): the naive per-node fix, for comparisons."""
@@ -391,23 +311,6 @@ class _Chart:
                 out.append(HalfSpace(-n, theta - margin - phi - float(n @ self.a[k]), nodes=[int(k)]))
                 out.append(Box(self.a[k] - trust, self.a[k] + trust, nodes=[int(k)]))
         return out
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    K = np.zeros(v.shape[:-1] + (3, 3))
-    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
-    return K - np.swapaxes(K, -1, -2)
-
-
-def _inverse_left_jacobians(phi: np.ndarray) -> np.ndarray:
-    """J_l^{-1}(phi) (n, 3, 3) = I - [phi]/2 + (1/t^2 - (1 + cos t)/(2 t sin t)) [phi]^2, t = |phi|:
-    log(exp(a) exp(phi)) = phi + J_l^{-1}(phi) a + O(|a|^2)."""
-    t = np.linalg.norm(phi, axis=1)
-    safe = np.where(t < 1e-4, 1.0, t)
-    c = np.where(t < 1e-4, 1.0 / 12.0 + t ** 2 / 720.0,
-                 1.0 / safe ** 2 - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe)))
-    K = _skew(phi)
-    return np.eye(3) - 0.5 * K + c[:, None, None] * (K @ K)
 
 
 def _bending_correction(rmap: ElasticMap, d: np.ndarray) -> np.ndarray:
@@ -476,7 +379,8 @@ def _check_number(value, name: str, positive: bool = True) -> float:
 
 
 def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations=None, n_nodes: int = 100,
-                        lam=0.01, mu=0.001, length_scale: float = 0.1, lam_rot=None, mu_rot=None, estep: str = "combined",
+                        lam=0.01, mu=0.001, length_scale: float = 0.1, lam_rot=None, mu_rot=None,
+                        estep: str = "combined",
                         init: str = "distance", weights="curvature", constraints: Sequence[object] = (),
                         orientation_constraints: Sequence[object] = (), solver: str = "auto",
                         max_iter: int = 300, rot_tol: float = 1e-9, trust: float = 0.2,
@@ -486,8 +390,9 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     demos: Demonstration(s) or (T, 3) arrays [m]; orientations: per demonstration quaternions xyzw
     (T, 4) (either sign) or matrices (T, 3, 3), default each demonstration's ``extras[key]``.
     lam, mu: stiffness of positions; lam_rot, mu_rot: of orientations (times s^2 in U; default lam,
-    mu: one 6-D map); length_scale s [m/rad]: 1 rad of orientation counts as s metres; estep: "combined" or "position". init, weights, constraints
-    (position constraints: ViaPoint, Box, HalfSpace, ...), solver: as in :func:`elmap_cvx.fit`.
+    mu: one 6-D map); length_scale s [m/rad]: 1 rad of orientation counts as s metres; estep:
+    "combined" or "position". init, weights, constraints (position constraints: ViaPoint, Box,
+    HalfSpace, ...), solver: as in :func:`elmap_cvx.fit`.
     orientation_constraints: :class:`OrientationViaPoint`, :class:`ToolAxisWithin`. max_iter: EM
     iterations; rot_tol [rad]: an orientation step below it counts as none; trust [rad]: the SCP trust
     box; margin [rad]: the linearised cone is tightened by it.

@@ -1,0 +1,118 @@
+"""Rotation arithmetic of the orientation elastic map (:mod:`elmap_cvx.core.orientation_map`).
+
+Quaternions are xyzw; a quaternion and its negative are the same rotation and every function here gives
+the same answer for either. log: SO(3) -> rotation vectors (angle in [0, pi]); the geodesic angle
+theta(A, B) = |log(A B^T)| = 2 atan2(|v|, |s|) of the quaternion (v, s) of A B^T (accurate near 0, where
+arccos of the trace is not); J_l^{-1}: the inverse left Jacobian of exp.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+__all__ = ["rotation_matrices", "geodesic_angles", "unrolled_rotation_vectors"]
+
+
+def rotation_matrices(orientations, what: str = "orientations") -> np.ndarray:
+    """Quaternions xyzw (T, 4) (either sign), rotation matrices (T, 3, 3) or a ``Rotation`` as
+    validated rotation matrices (T, 3, 3) (a new array)."""
+    if isinstance(orientations, Rotation):
+        return orientations.as_matrix().reshape(-1, 3, 3)
+    try:
+        arr = np.array(orientations, dtype=float, copy=True)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be quaternions (T, 4) or rotation matrices (T, 3, 3)") from None
+    if not np.isfinite(arr).all():
+        first = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
+        raise ValueError(f"{what} contain NaN or inf (first at {first})")
+    if arr.shape == (4,) or (arr.ndim == 2 and arr.shape[1] == 4):
+        q = arr.reshape(-1, 4)
+        norms = np.linalg.norm(q, axis=1)
+        if np.any(norms < 1e-9):
+            raise ValueError(f"{what}: quaternion {int(np.argmin(norms))} has zero norm")
+        return Rotation.from_quat(q).as_matrix()
+    if arr.shape == (3, 3) or (arr.ndim == 3 and arr.shape[1:] == (3, 3)):
+        R = arr.reshape(-1, 3, 3)
+        err = np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3)).max(axis=(1, 2))
+        bad = np.flatnonzero((err > 1e-6) | (np.linalg.det(R) < 0))
+        if bad.size:
+            raise ValueError(f"{what}: matrix {int(bad[0])} is not a rotation (R R^T - I up to {err[bad[0]]:.2g})")
+        return R
+    raise ValueError(f"{what} must be quaternions xyzw (T, 4) or rotation matrices (T, 3, 3), got shape {arr.shape}")
+
+
+def log_matrices(R: np.ndarray) -> np.ndarray:
+    """Rotation vectors (n, 3) [rad] of rotation matrices (n, 3, 3) (angle in [0, pi])."""
+    return Rotation.from_matrix(R).as_rotvec().reshape(-1, 3)
+
+
+def exp_vectors(w: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) of rotation vectors (n, 3) [rad]."""
+    return Rotation.from_rotvec(np.asarray(w).reshape(-1, 3)).as_matrix()
+
+
+def quat(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions xyzw (n, 4) of rotation matrices (n, 3, 3)."""
+    return Rotation.from_matrix(R).as_quat().reshape(-1, 4)
+
+
+def qrel(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    """The quaternion of A B^T (n, 4) from those of A and B (xyzw): qa (x) conj(qb)."""
+    va, sa, vb, sb = qa[:, :3], qa[:, 3:], qb[:, :3], qb[:, 3:]
+    return np.hstack([sb * va - sa * vb - np.cross(va, vb), sa * sb + np.sum(va * vb, axis=1, keepdims=True)])
+
+
+def qangle(q: np.ndarray) -> np.ndarray:
+    """Rotation angle in [0, pi] of quaternions (n, 4), either sign: 2 atan2(|v|, |s|) (accurate near 0)."""
+    return 2.0 * np.arctan2(np.linalg.norm(q[:, :3], axis=1), np.abs(q[:, 3]))
+
+
+def qlog(q: np.ndarray) -> np.ndarray:
+    """Rotation vectors (n, 3) [rad] of quaternions (n, 4), either sign (angle in [0, pi])."""
+    q = np.where(q[:, 3:] < 0, -q, q)
+    vn = np.linalg.norm(q[:, :3], axis=1)
+    angle = 2.0 * np.arctan2(vn, q[:, 3])
+    small = vn < 1e-8
+    # angle / sin(angle / 2), with its series 2 (1 + angle^2 / 24) / |q| near 0
+    scale = np.where(small, 2.0 / np.linalg.norm(q, axis=1) * (1.0 + angle ** 2 / 24.0),
+                     angle / np.where(small, 1.0, vn))
+    return q[:, :3] * scale[:, None]
+
+
+def geodesic_angles(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """theta(A_n, B_n) = |log(A_n B_n^T)| [rad] for rotation matrices (n, 3, 3) (accurate near 0)."""
+    return qangle(qrel(quat(A), quat(B)))
+
+
+def steps(R: np.ndarray, qR: np.ndarray | None = None) -> np.ndarray:
+    """d_i = log(R_{i+1} R_i^T) (N-1, 3) [rad]."""
+    if R.shape[0] < 2:
+        return np.zeros((0, 3))
+    q = quat(R) if qR is None else qR
+    return qlog(qrel(q[1:], q[:-1]))
+
+
+def unrolled_rotation_vectors(R: np.ndarray) -> np.ndarray:
+    """a (N, 3) [rad]: a_0 = 0, a_{i+1} = a_i + log(R_{i+1} R_i^T), the orientation path unrolled into
+    one tangent space (the chart's offsets; a rotation about a fixed axis becomes a straight line)."""
+    R = rotation_matrices(R, "R")
+    return np.vstack([np.zeros((1, 3)), np.cumsum(steps(R), axis=0)])
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """[v]_x (..., 3, 3): the matrix with [v]_x u = v x u."""
+    K = np.zeros(v.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    return K - np.swapaxes(K, -1, -2)
+
+
+def inverse_left_jacobians(phi: np.ndarray) -> np.ndarray:
+    """J_l^{-1}(phi) (n, 3, 3) = I - [phi]/2 + (1/t^2 - (1 + cos t)/(2 t sin t)) [phi]^2, t = |phi|:
+    log(exp(a) exp(phi)) = phi + J_l^{-1}(phi) a + O(|a|^2)."""
+    t = np.linalg.norm(phi, axis=1)
+    safe = np.where(t < 1e-4, 1.0, t)
+    c = np.where(t < 1e-4, 1.0 / 12.0 + t ** 2 / 720.0,
+                 1.0 / safe ** 2 - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe)))
+    K = skew(phi)
+    return np.eye(3) - 0.5 * K + c[:, None, None] * (K @ K)
