@@ -237,3 +237,21 @@ def test_keepout_experiment_core_on_two_shapes_and_the_ur5e(shared_data):
         assert case.keep_out.region.radius == (0.03 if case.name.startswith("ur5e") else
                                                0.1 * np.max(np.ptp(case.demo, axis=0)))
     assert "| Angle |" in "\n".join(ko.markdown_table([c.row for c in cases]))
+
+
+# ------------------------------------------------------------------------------------ orientation map (beyond)
+
+
+def test_orientation_map_experiment_on_a_pressing_subset(shared_data):
+    """Every 10th sample of pressing.h5, 30 nodes, no robot: the cone holds at the press nodes (where the
+    recording is 42 and 16 deg off vertical), the map's orientations are smoother than Slerp's."""
+    from elmap_cvx.paper.orientation_experiment import compare_recording
+
+    rows = {r["method"]: r for r in compare_recording(shared_data / "ur5e" / "pressing.h5", n_nodes=30,
+                                                      robot=False, every=10)}
+    assert set(rows) == {"slerp", "map", "map-6d", "slerp+project", "map+cone"}
+    assert max(rows["map+cone"]["press_angle_deg"]) <= 3.0 + 1e-9
+    assert max(rows["slerp"]["press_angle_deg"]) > 10.0
+    assert rows["map"]["angular_jerk_rad"] < rows["slerp"]["angular_jerk_rad"]
+    assert rows["map+cone"]["angular_jerk_rad"] < rows["slerp+project"]["angular_jerk_rad"]
+    assert 0.0 < rows["slerp"]["angular_error_mean_deg"] < rows["map"]["angular_error_mean_deg"] < 10.0

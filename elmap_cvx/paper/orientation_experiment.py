@@ -6,7 +6,8 @@ Per recording and method:
 * ``slerp``: the paper's method, :func:`elmap_cvx.fit` positions, recorded quaternions Slerp-ed at the
   nodes' monotone-matched times (:mod:`elmap_cvx.robot.orientation`);
 * ``map``: :func:`~elmap_cvx.core.orientation_map.fit_orientation_map`, positions and orientations
-  fitted together (combined E-step, length scale ``length_scale`` [m/rad]);
+  fitted together (combined E-step, length scale ``length_scale`` [m/rad]), orientation stiffness
+  :data:`ROTATION_SETTINGS`; ``map-6d``: the same with the positions' stiffness (one 6-D map);
 * pressing only, "tool vertical at the presses": the tool axis (the tool-frame axis that points most
   nearly down over the recording, :func:`down_axis`) within ``max_angle`` [deg] of straight down at the
   press nodes (start, presses and end hard position via-points in every pressing fit): ``slerp+project``
@@ -91,7 +92,8 @@ def _execute(rep, demo, quats, model=None):
 def compare_recording(path: Path, n_nodes: int = SETTINGS["n_nodes"], length_scale: float = LENGTH_SCALE,
                       max_angle: float = MAX_ANGLE, robot: bool = True, every: int = 1,
                       rotation_settings: dict | None = None) -> list[dict]:
-    """Rows (one per method) for one recording; ``every`` > 1 keeps every n-th sample (for tests)."""
+    """Rows (one per method) for one recording; ``every`` > 1 keeps every n-th sample (for tests).
+    Each row also holds the node orientations ``curve`` (N, 3, 3) and positions ``nodes`` (N, 3) [m]."""
     demo = datasets.ur5e(path)[0]
     if every > 1:
         from ..core.demonstration import Demonstration
@@ -117,6 +119,9 @@ def compare_recording(path: Path, n_nodes: int = SETTINGS["n_nodes"], length_sca
     t0 = time.perf_counter()
     omap = fit_orientation_map(demo, constraints=vias, length_scale=length_scale, **rkw, **kw)
     fits.append(("map", omap, omap.rotations, time.perf_counter() - t0))
+    t0 = time.perf_counter()
+    o6 = fit_orientation_map(demo, constraints=vias, length_scale=length_scale, **kw)
+    fits.append(("map-6d", o6, o6.rotations, time.perf_counter() - t0))
     if cone is not None:
         R_proj = Rotation.from_quat(slerp).as_matrix()
         idx = list(cone.node_indices(n_nodes))
@@ -129,9 +134,11 @@ def compare_recording(path: Path, n_nodes: int = SETTINGS["n_nodes"], length_sca
     for method, rep, R, seconds in fits:
         mean, p95 = angular_error(demo, rep.nodes, R)
         row = {"recording": Path(path).name, "method": method, "fit_seconds": seconds, "iterations": rep.iterations,
+               "curve": R, "nodes": rep.nodes,
                "angular_error_mean_deg": mean, "angular_error_p95_deg": p95, "angular_jerk_rad": angular_jerk(R)}
         if cone is not None:
-            row["press_angle_deg"] = np.degrees(cone.angles(R[list(cone.node_indices(n_nodes))])).tolist()
+            row["press_nodes"] = [int(k) for k in cone.node_indices(n_nodes)]
+            row["press_angle_deg"] = np.degrees(cone.angles(R[row["press_nodes"]])).tolist()
         if robot:
             quats = Rotation.from_matrix(R).as_quat()
             info, plan = _execute(rep, demo, quats)
