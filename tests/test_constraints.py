@@ -93,3 +93,41 @@ def test_constraint_arrays_are_copies():
     assert v.position[0] == 1.0
     with pytest.raises(ValueError):
         v.position[0] = 5.0
+
+
+# ------------------------------------------------------------------------------------------------ keep-out
+
+
+def test_keep_out_regions_signed_distances_against_closed_forms():
+    """Sphere: |x - c| - r; capsule: distance to the axis segment - r (a point beyond an end: distance to
+    that end); box: outside the Euclidean distance to the clamp, inside minus the depth to the nearest face."""
+    s = em.KeepOut(em.Sphere([1.0, 2.0, 0.0], 0.5), margin=0.1)
+    np.testing.assert_allclose(s.clearance([[1.0, 2.0, 2.0], [1.0, 2.0, 0.0]]), [2.0 - 0.6, -0.6])
+    c = em.KeepOut(em.Capsule([0.0, 0.0], [4.0, 0.0], 1.0))
+    np.testing.assert_allclose(c.clearance([[2.0, 3.0], [7.0, 4.0], [2.0, 0.5]]), [2.0, 4.0, -0.5])
+    b = em.KeepOut(em.Box([0.0, 0.0], [2.0, 1.0]), margin=0.25)
+    np.testing.assert_allclose(b.clearance([[3.0, 2.0], [1.0, -0.5], [1.0, 0.75]]),
+                               [np.sqrt(2.0) - 0.25, 0.5 - 0.25, -0.25 - 0.25])
+
+
+def test_keep_out_compiles_as_half_spaces_and_counts_in_the_violation():
+    keep = em.KeepOut(em.Sphere([0.0, 0.0], 1.0), margin=0.5)
+    cs = compile_constraints([keep, em.ViaPoint([3.0, 0.0], node=0)], 5, 2)
+    assert cs.keep_outs == [keep] and cs.halfspaces == [] and cs.kinds() == {"halfspaces", "pins"}
+    Y = np.array([[3.0, 0.0], [1.2, 0.0], [0.0, 2.0], [0.0, 3.0], [5.0, 5.0]])
+    assert cs.violation(Y) == pytest.approx(0.3)                  # node 1: 1.2 from the centre, 1.5 needed
+    assert cs.violation(Y, keep_out=False) == 0.0
+    Z, ok = cs.make_feasible(Y)                                   # the convex part only: keep-outs untouched
+    assert ok and np.array_equal(Z, Y)
+
+
+def test_keep_out_reprs_and_read_only_copies():
+    centre = np.array([1.0, 2.0])
+    s = em.Sphere(centre, 0.5)
+    centre[0] = 99.0
+    assert s.centre[0] == 1.0
+    with pytest.raises(ValueError):
+        s.centre[0] = 5.0
+    assert repr(em.KeepOut(s, 0.1)) == "KeepOut(Sphere([1.0, 2.0], 0.5), margin=0.1)"
+    assert repr(em.Capsule([0, 0], [1, 0], 0.2)) == "Capsule([0.0, 0.0], [1.0, 0.0], 0.2)"
+    assert repr(em.KeepOut(em.Box([0, 0], [1, 1]))) == "KeepOut(Box([0.0, 0.0], [1.0, 1.0]), margin=0)"

@@ -71,9 +71,10 @@ SETTLE = 1e-6
 #: relative rounding accepted in the clearance checks
 CHECK = 1e-9
 _GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
-#: backends ``solver="auto"`` tries first on the linearised M-steps (exact dense active-set methods,
-#: 4-5 x faster than osqp here: benchmarks/results_keepout.md), then the order of solvers.candidates
-PREFERRED = ("qpsolvers:daqp", "qpsolvers:quadprog")
+#: the backend ``solver="auto"`` tries first on the linearised M-steps (the fastest on them: 1.3 x
+#: faster than osqp and 1.5 x than qpsolvers:daqp per LASA fit, benchmarks/results_keepout.md), then
+#: the order of solvers.candidates
+PREFERRED = ("piqp",)
 
 
 class KeepOutError(RuntimeError):
@@ -332,12 +333,9 @@ class KeepOutMStep:
         for r, keep in enumerate(self.keep_outs):
             near = _bounding_ball(keep.region)[1] + keep.margin
             node, seg = clearances(Yt, [keep])
-            for i in np.flatnonzero(node < near):
-                rows.append(self._node_plane(r, Yt, int(i)))
-                done.add((r, "node", int(i)))
-            for s in np.flatnonzero(seg < near):
-                rows += self._segment_planes(r, Yt, int(s))
-                done.add((r, "segment", int(s)))
+            idx, sdx = np.flatnonzero(node < near), np.flatnonzero(seg < near)
+            rows += self._node_planes(r, Yt, idx) + self._segment_planes(r, Yt, sdx)
+            done |= {(r, "node", int(i)) for i in idx} | {(r, "segment", int(i)) for i in sdx}
         self.stats["m_steps"] += 1
         for _ in range(len(self.keep_outs) * (2 * Yt.shape[0] - 1) + 1):
             Y = self._solve_with(rows, v, c, Yt)
@@ -350,24 +348,37 @@ class KeepOutMStep:
                     raise KeepOutError(f"keep-out: {kind} {i} is inside {self.keep_outs[r]!r} although its "
                                        "plane was imposed (a wrong M-step answer)", Yt)
                 done.add((r, kind, i))
-                rows += [self._node_plane(r, Yt, i)] if kind == "node" else self._segment_planes(r, Yt, i)
+                pick = np.array([i])
+                rows += self._node_planes(r, Yt, pick) if kind == "node" else self._segment_planes(r, Yt, pick)
         raise KeepOutError("keep-out: the plane repair did not end", Yt)
 
-    def _node_plane(self, r: int, Yt: np.ndarray, i: int) -> tuple:
+    def _node_planes(self, r: int, Yt: np.ndarray, idx: np.ndarray) -> list:
+        """The tangent planes of region r at the previous nodes idx."""
+        if idx.size == 0:
+            return []
         keep = self.keep_outs[r]
-        P, n = support(keep.region, Yt[i:i + 1])
-        return i, n[0], self._planes(keep, P, n, np.array([float(n[0] @ (Yt[i] - P[0]))]))[0], P[0]
+        P, n = support(keep.region, Yt[idx])
+        m = self._planes(keep, P, n, np.einsum("ij,ij->i", n, Yt[idx] - P))
+        return [(int(i), n[k], m[k], P[k]) for k, i in enumerate(idx)]
 
-    def _segment_planes(self, r: int, Yt: np.ndarray, s: int) -> list:
-        """The plane separating the previous segment [y_s, y_s+1] from region r, on both its nodes."""
+    def _segment_planes(self, r: int, Yt: np.ndarray, sdx: np.ndarray) -> list:
+        """The planes separating the previous segments [y_s, y_s+1] (s in sdx) from region r, each on
+        both nodes of its segment."""
+        if sdx.size == 0:
+            return []
         keep = self.keep_outs[r]
-        t, _ = segment_nearest(keep, Yt[s:s + 1], Yt[s + 1:s + 2])
-        q = Yt[s] + t[0] * (Yt[s + 1] - Yt[s])
-        P, n = support(keep.region, q[None])
-        ends = (Yt[s:s + 2] - P[0]) @ n[0]
-        m = self._planes(keep, P, n, np.array([min(ends.min(), float(n[0] @ (q - P[0])))]))[0]
-        self.stats["segment_planes"] += 1
-        return [(s, n[0], m, P[0]), (s + 1, n[0], m, P[0])]
+        A, B = Yt[sdx], Yt[sdx + 1]
+        t, _ = segment_nearest(keep, A, B)
+        q = A + t[:, None] * (B - A)
+        P, n = support(keep.region, q)
+        at = np.minimum(np.minimum(np.einsum("ij,ij->i", n, A - P), np.einsum("ij,ij->i", n, B - P)),
+                        np.einsum("ij,ij->i", n, q - P))
+        m = self._planes(keep, P, n, at)
+        self.stats["segment_planes"] += int(sdx.size)
+        out = []
+        for k, s in enumerate(sdx):
+            out += [(int(s), n[k], m[k], P[k]), (int(s) + 1, n[k], m[k], P[k])]
+        return out
 
     def _solve_with(self, rows: list, v: np.ndarray, c: np.ndarray, Yt: np.ndarray) -> np.ndarray:
         b = self.base
