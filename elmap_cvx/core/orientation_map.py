@@ -335,32 +335,41 @@ def _bending_correction(rmap: ElasticMap, d: np.ndarray) -> np.ndarray:
 def _combined_estep(G, Q, qQ, Y, R, s2: float, previous: np.ndarray | None):
     """argmin_i ||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2 for every j, and that distance (exact).
 
-    Candidates come from cos theta = (tr(R_i^T Q_j) - 1) / 2; the exact distance of the candidate and
-    of the previous node decides, so the data term never increases (ties keep the previous node)."""
+    The combined distance of a reference node (the previous one, else the nearest by position) bounds
+    the answer, so only nodes no farther than that by position are candidates; among them the angle from
+    cos theta = (tr(R_i^T Q_j) - 1) / 2 picks one. The exact distance of the pick and of the reference
+    decides, so the data term never increases (ties keep the reference)."""
     M, N = G.shape[0], Y.shape[0]
     Rf = R.reshape(N, 9)
     Qf = Q.reshape(M, 9)
+    qR = _quat(R)
+
+    def exact(a, rows=slice(None)):
+        return np.sum((G[rows] - Y[a]) ** 2, axis=1) + s2 * _qangle(_qrel(qQ[rows], qR[a])) ** 2
+
     cand = np.empty(M, dtype=np.int64)
+    ref = np.empty(M, dtype=np.int64)
+    dr = np.empty(M)
     yy = np.einsum("ij,ij->i", Y, Y)
     step = max(1, _CHUNK // N)
     for s in range(0, M, step):
         g, q = G[s:s + step], Qf[s:s + step]
-        d2 = np.einsum("ij,ij->i", g, g)[:, None] + yy[None, :] - 2.0 * (g @ Y.T)   # candidates only
-        c = np.clip((q @ Rf.T - 1.0) / 2.0, -1.0, 1.0)
-        cand[s:s + step] = np.argmin(d2 + s2 * np.arccos(c) ** 2, axis=1)
-
-    def exact(a):
-        return np.sum((G - Y[a]) ** 2, axis=1) + s2 * _qangle(_qrel(qQ, qR[a])) ** 2
-
-    qR = _quat(R)
-
+        m = g.shape[0]
+        d2 = np.einsum("ij,ij->i", g, g)[:, None] + yy[None, :] - 2.0 * (g @ Y.T)
+        r = np.argmin(d2, axis=1) if previous is None else previous[s:s + step]
+        ub = dr[s:s + step] = exact(r, slice(s, s + step))
+        mask = d2 <= ub[:, None] * (1.0 + 1e-9) + 1e-300
+        mask[np.arange(m), r] = True
+        rows, cols = np.nonzero(mask)
+        c = np.clip((np.einsum("ij,ij->i", q[rows], Rf[cols]) - 1.0) / 2.0, -1.0, 1.0)
+        val = d2[rows, cols] + s2 * np.arccos(c) ** 2
+        order = np.lexsort((val, rows))
+        first = np.unique(rows[order], return_index=True)[1]
+        cand[s:s + step] = cols[order[first]]
+        ref[s:s + step] = r
     dist = exact(cand)
-    if previous is not None:
-        dp = exact(previous)
-        keep = dp <= dist
-        cand = np.where(keep, previous, cand)
-        dist = np.where(keep, dp, dist)
-    return cand, dist
+    keep = dr <= dist
+    return np.where(keep, ref, cand), np.where(keep, dr, dist)
 
 
 def _as_solver(name: str, problem, G):

@@ -59,8 +59,15 @@ def quat(R: np.ndarray) -> np.ndarray:
 
 def qrel(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
     """The quaternion of A B^T (n, 4) from those of A and B (xyzw): qa (x) conj(qb)."""
-    va, sa, vb, sb = qa[:, :3], qa[:, 3:], qb[:, :3], qb[:, 3:]
-    return np.hstack([sb * va - sa * vb - np.cross(va, vb), sa * sb + np.sum(va * vb, axis=1, keepdims=True)])
+    ax, ay, az, aw = qa[:, 0], qa[:, 1], qa[:, 2], qa[:, 3]
+    bx, by, bz, bw = qb[:, 0], qb[:, 1], qb[:, 2], qb[:, 3]
+    out = np.empty((qa.shape[0], 4))
+    # vector part: bw va - aw vb - va x vb; scalar: aw bw + va . vb
+    out[:, 0] = bw * ax - aw * bx - (ay * bz - az * by)
+    out[:, 1] = bw * ay - aw * by - (az * bx - ax * bz)
+    out[:, 2] = bw * az - aw * bz - (ax * by - ay * bx)
+    out[:, 3] = aw * bw + ax * bx + ay * by + az * bz
+    return out
 
 
 def qangle(q: np.ndarray) -> np.ndarray:
