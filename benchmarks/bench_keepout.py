@@ -66,7 +66,8 @@ def main() -> None:
              "hard start and end; with keep-out: a disc of radius 10 % of the extent on the middle of the path, "
              "margin 1 %. Medians over shapes of the per-shape median over repeats; the ratio column is the "
              "median over shapes of (with / without) per shape, both measured in the same run.", "",
-             "| fit | solver used | ms per fit | ms per M-step | EM iterations (median) | x without (per shape, median) |",
+             "| fit | solver used | ms per fit | ms per M-step | EM iterations (median) "
+             "| x without (per shape, median) |",
              "|---|---|---|---|---|---|"]
     for s in per:
         ms = 1e3 * statistics.median(p[0] for p in per[s])

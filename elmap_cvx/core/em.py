@@ -40,6 +40,7 @@ from ..constraints import ConstraintSet, ViaPoint, compile_constraints, insert_s
 from .estep import nearest_nodes
 from .demonstration import DemoLike, as_demonstrations, common_length, interleave
 from .initialisation import initial_nodes
+from .keepout import KeepOutError, KeepOutMStep
 from .model import ElasticMap, EnergyTerms, cluster_sums
 from .weights import data_weights
 from . import acceleration as _acc
@@ -203,14 +204,13 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
 
     problem = solver_registry.MStepProblem(emap.stiffness_band(), dim, hard_set, dict(solver_options or {}))
     fallbacks: tuple = ()
-    keep_out = bool(hard_set.keep_outs)
-    if keep_out:   # keep-out regions: sequential convex programming (core/keepout.py)
+    keep: KeepOutMStep | None = None
+    m_solver: CertifiedMStep | KeepOutMStep
+    if hard_set.keep_outs:   # keep-out regions: sequential convex programming (core/keepout.py)
         if accelerate:
             raise ValueError("KeepOut constraints do not combine with accelerate=True")
-        from .keepout import KeepOutMStep
-
-        m_solver = KeepOutMStep(solver, problem, frame_of(G))
-        Y0 = m_solver.initial_map(Y0)
+        m_solver = keep = KeepOutMStep(solver, problem, frame_of(G))
+        Y0 = keep.initial_map(Y0)
     else:
         if solver == "auto":   # the cheapest backend that enforces the constraints; the others if it fails
             solver, *rest = solver_registry.candidates(problem)
@@ -288,7 +288,7 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
             callback(iterations + 1, V / b, C / b, Y, Y_new)
         iterations += 1
         moved = float(np.sqrt(np.max(np.sum((Y_new - Y) ** 2, axis=1)))) if stop == "movement" else None
-        settled = m_solver.settled(Y, Y_new) if keep_out else True
+        settled = keep.settled(Y, Y_new) if keep is not None else True
         Y = Y_new
         new_assignment, dist = timed_e_step(Y)
         energies.append(total_energy(Y, dist))
@@ -299,13 +299,11 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         assignment = new_assignment
         # with keep-outs a repeated assignment is no cycle (the planes move): a fresh set skips that rule
         reason = _acc.later_stop(stop, moved, tol, energies, energy_tol, energy_window, new_assignment,
-                                 set() if keep_out else seen)
+                                 set() if keep is not None else seen)
         if reason is not None:
             stop_reason = reason
             break
-    if keep_out and stop_reason == "max_iter":
-        from .keepout import KeepOutError
-
+    if keep is not None and stop_reason == "max_iter":
         raise KeepOutError(f"keep-out: EM did not settle within max_iter={max_iter} M-steps (the map still "
                            "slides along a region); .nodes holds the last feasible iterate", Y, iterations,
                            energies[-1])
@@ -321,4 +319,4 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         constraint_residuals=via_point_residuals(Y, constraints), hard_constraints=hard_set,
         timings=timings, multipliers=m_solver.multipliers(constraints), m_steps=m_solver.diagnostics,
         solver_switches=m_solver.switches,
-        acceleration=acc_stats, keep_out=m_solver.report(Y) if keep_out else {})
+        acceleration=acc_stats, keep_out=keep.report(Y) if keep is not None else {})

@@ -24,7 +24,8 @@ Each plane supports K at p (n . (k - p) <= 0 for every k in K), so any y on its 
 dist(y, K) >= n . (y - p) >= m >= margin: the half-spaces are an **inner approximation** of the free
 space, and the M-step, the exact energy (1)-(3) of the fixed assignment over a convex polyhedron, is
 a convex QP for any backend that takes general half-spaces (``solver="auto"``: :data:`PREFERRED`
-first, then :func:`elmap_cvx.solvers.candidates`; active-set takes axis-aligned planes only). The previous map Y_t satisfies every
+first, then :func:`elmap_cvx.solvers.candidates`; active-set takes axis-aligned planes only).
+The previous map Y_t satisfies every
 plane: node planes pass at its own clearance (clipped above), and a segment plane separates the whole
 previous segment from K (q minimises the convex distance along the segment, so n . (x - q) >= 0 for
 every x of it). Hence Y_t is feasible for the QP, the QP's answer has assigned energy no higher than
@@ -173,7 +174,8 @@ def clearances(nodes: np.ndarray, keep_outs: Sequence[KeepOut]) -> tuple[np.ndar
 # the initial map
 
 
-def _bounding_ball(region: object) -> tuple[np.ndarray, float]:
+def _bounding_ball(region: Sphere | Capsule | Box) -> tuple[np.ndarray, float]:
+    """A ball (centre (d,), radius [data units]) holding the region."""
     if isinstance(region, Sphere):
         return region.centre, region.radius
     if isinstance(region, Capsule):
@@ -191,7 +193,7 @@ def route_around(Y: np.ndarray, keep_outs: Sequence[KeepOut], pinned: Sequence[i
     stretch holds a pinned node or the whole map, when d = 1, or when the routed map still cuts a region."""
     Y = np.array(Y, dtype=float, copy=True)
     N, dim = Y.shape
-    pinned = set(int(k) for k in pinned)
+    held = set(int(k) for k in pinned)
     step = np.pi / 6
     for keep in keep_outs:
         node_c, seg_c = clearances(Y, [keep])
@@ -214,7 +216,7 @@ def route_around(Y: np.ndarray, keep_outs: Sequence[KeepOut], pinned: Sequence[i
             while j + 1 < N and bad[j + 1]:
                 j += 1
             i, j = _widen(Y, i, j, centre, R_arc, step)
-            if any(i <= k <= j for k in pinned):
+            if any(i <= k <= j for k in held):
                 raise KeepOutError(f"keep-out: cannot route the initial map around {keep!r} without moving a "
                                    f"pinned node (nodes {i}..{j}); give init= a map outside the region", Y)
             if i == 0 and j == N - 1:

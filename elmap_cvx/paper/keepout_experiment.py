@@ -76,7 +76,7 @@ def run_case(name: str, X: np.ndarray, keep: KeepOut, settings: dict) -> KeepOut
     node, seg = clearances(rep.nodes, [keep])
     free_node, free_seg = clearances(free.nodes, [keep])
     e = rep.energies
-    row = {"case": name, "radius": keep.region.radius, "margin": keep.margin,
+    row = {"case": name, "radius": getattr(keep.region, "radius", np.nan), "margin": keep.margin,
            "node_clearance": float(node.min()), "segment_clearance": float(seg.min()),
            "via_error": float(rep.max_constraint_error),
            "energy_rise": float(np.max(np.diff(e), initial=-np.inf) / e[0]),

@@ -268,7 +268,8 @@ def _check(task: Task) -> CheckedTask:
             solver = able[0]
         elif solver not in able:
             raise SolverUnsupported("solver.name", f"solver {solver!r} cannot enforce the tangent half-spaces of "
-                                                   f"keep-out constraints; installed solvers that can: {', '.join(able)}")
+                                                   "keep-out constraints; installed solvers that can: "
+                                                   + ", ".join(able))
     model = q_seed = orientation = None
     if task.robot is not None:
         model, q_seed, orientation = _build_robot(task, ref, dim, objs, keys)
