@@ -203,3 +203,22 @@ def test_quaternion_log_matches_scipy_also_near_identity():
     for x in (a, tiny):
         np.testing.assert_allclose(_qlog(_qrel(x.as_quat(), -b.as_quat())), (x * b.inv()).as_rotvec(),
                                    rtol=1e-9, atol=1e-15)
+
+
+def test_demonstrations_of_different_lengths_have_their_orientations_resampled_in_phase():
+    """Positions are resampled to the longest demonstration in phase; the orientations follow by Slerp
+    (a constant-rate turn about one axis is Slerp-exact), also when taken from ``extras``."""
+    axis, R0 = np.array([0.0, 0.6, 0.8]), Rotation.from_rotvec([0.3, 0.0, -0.2])
+
+    def demo(T, shift):
+        s = np.linspace(0.0, 1.0, T)
+        X = np.column_stack([s, 0.1 * np.sin(3 * s) + shift, np.zeros(T)])
+        Q = (Rotation.from_rotvec(np.outer(1.2 * s, axis)) * R0).as_quat()
+        return em.Demonstration(X, s * 2.0, f"T{T}", {"quaternion_xyzw": Q})
+
+    rep = fit_orientation_map([demo(300, 0.0), demo(200, 0.01)], n_nodes=20)
+    s = np.linspace(0.0, 1.0, 300)
+    expected = (Rotation.from_rotvec(np.outer(1.2 * s, axis)) * R0).as_matrix()
+    assert geodesic_angles(rep.data_rotations[1::2], expected).max() < 1e-12
+    assert geodesic_angles(rep.data_rotations[0::2], expected).max() < 1e-12
+    assert np.all(np.diff(rep.energies) <= 1e-12 * rep.energies[0])

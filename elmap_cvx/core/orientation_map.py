@@ -407,7 +407,8 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     box; margin [rad]: the linearised cone is tightened by it.
     """
     t_start = time.perf_counter()
-    demo_list = common_length(as_demonstrations(demos))
+    originals = as_demonstrations(demos)
+    demo_list = common_length(originals)   # resampled copies lose their extras: orientations from the originals
     if demo_list[0].dim != 3:
         raise ValueError(f"orientation maps need 3-D positions, got d={demo_list[0].dim}")
     s = _check_number(length_scale, "length_scale")
@@ -419,7 +420,7 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
         raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
     T = demo_list[0].n_samples
-    rots = _demo_rotations(demo_list, orientations, key, T)
+    rots = _demo_rotations(originals, orientations, key, T)
     positions = [d.positions for d in demo_list]
     G = interleave(positions)
     Q = interleave(rots)
