@@ -330,7 +330,7 @@ def _floats(text: str, n: int, what: str) -> list[float]:
 def _cmd_execute(args: argparse.Namespace) -> int:
     from . import robot
     from .core.keypoints import press_points, via_points_at_positions
-    from .robot.collision import DEFAULT_TABLE_Z, Environment, ObstacleBox
+    from .robot.collision import DEFAULT_TABLE_Z, CollisionChecker, Environment, ObstacleBox
     from .robot.export import EXPORT_FORMATS, save_trajectory
     from .robot.plotting import save_plan_figure
     from .robot.timing import check_scale
@@ -370,6 +370,7 @@ def _cmd_execute(args: argparse.Namespace) -> int:
     print(f"fit: {rep.iterations} EM iterations ({rep.stop_reason}), {len(vias)} via-points, "
           f"max via-point error {rep.max_constraint_error:.2e} m")
     model = robot.RobotModel.from_urdf(args.urdf) if args.urdf else None
+    q_start: str | np.ndarray | None
     if args.from_joints is None:
         q_start = "demonstration"
     elif args.from_joints.strip().lower() == "none":
@@ -379,22 +380,20 @@ def _cmd_execute(args: argparse.Namespace) -> int:
         q_start = np.array(_floats(args.from_joints, n, "--from-joints"))
     if args.retreat and q_start is None:
         raise ValueError("--retreat moves back to --from-joints; it cannot be 'none'")
-    collision = None
+    collision: Environment | CollisionChecker | None = None
     if not args.no_collision_check:
         if args.no_table and args.table_z is not None:
             raise ValueError("--no-table and --table-z exclude each other")
         boxes = []
         for k, text in enumerate(args.obstacle):
             v = _floats(text, 6, f"--obstacle {k}")
-            boxes.append(ObstacleBox(v[:3], v[3:], f"obstacle {k}"))
+            boxes.append(ObstacleBox(tuple(v[:3]), tuple(v[3:]), f"obstacle {k}"))
         table = None if args.no_table else (DEFAULT_TABLE_Z if args.table_z is None else args.table_z)
         collision = Environment(table, tuple(boxes))
         if model is not None and "<collision" not in model.urdf:
             print(f"collision check skipped: {args.urdf} has no <collision> geometry")
             collision = None
         elif model is not None or args.tool_length:
-            from .robot.collision import CollisionChecker
-
             collision = CollisionChecker(model or robot.UR5e(), collision, tool_length=args.tool_length)
     elif args.obstacle or args.table_z is not None:
         raise ValueError("--obstacle/--table-z need the collision check (remove --no-collision-check)")

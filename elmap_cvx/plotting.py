@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Sequence
 
 import numpy as np
@@ -48,7 +49,7 @@ def draw_reproduction(ax, demos: Sequence[Demonstration], nodes: np.ndarray,
     ax.tick_params(labelsize=6)
 
 
-def save_reproduction(path: str, demos: Sequence[Demonstration], nodes: np.ndarray,
+def save_reproduction(path: str | os.PathLike[str], demos: Sequence[Demonstration], nodes: np.ndarray,
                       constraints: Sequence[ViaPoint] = (), title: str = "") -> None:
     """One figure with :func:`draw_reproduction`, written to ``path``."""
     plt = _pyplot()

@@ -3,6 +3,7 @@ trajectory) against the joint limits, with the approach and retreat moves shaded
 
 from __future__ import annotations
 
+import os
 from typing import Sequence
 
 import numpy as np
@@ -10,7 +11,7 @@ import numpy as np
 from .pipeline import Plan
 
 
-def save_plan_figure(path: str, plan: Plan, demo_positions: np.ndarray | None = None,
+def save_plan_figure(path: str | os.PathLike[str], plan: Plan, demo_positions: np.ndarray | None = None,
                      via_points: Sequence = (), title: str = "") -> None:
     """Four panels: task-space path (demo grey, nodes red, tool path of the samples blue, via-points
     black), then joint positions, velocities and accelerations over time with their limits dashed."""
@@ -35,12 +36,14 @@ def save_plan_figure(path: str, plan: Plan, demo_positions: np.ndarray | None = 
     ax.set_zlabel("z [m]")
     ax.legend(fontsize=7)
     names = traj.joint_names or tuple(f"q{j}" for j in range(traj.n_joints))
-    panels = [(traj.q, None, "q [rad]"), (traj.qd, traj.velocity_limit, "qd [rad/s]"),
+    panels: list[tuple[np.ndarray | None, np.ndarray | None, str]] = [(traj.q, None, "q [rad]"), (traj.qd, traj.velocity_limit, "qd [rad/s]"),
               (traj.qdd, traj.acceleration_limit, "qdd [rad/s^2]")]
     if jerk:
         panels.append((traj.qddd, traj.jerk_limit, "jerk [rad/s^3]"))
     path_end = plan.path_end if plan.path_end is not None else traj.duration
     for k, (data, limit, label) in enumerate(panels, start=2):
+        if data is None:  # no jerk samples
+            continue
         a = fig.add_subplot(rows, cols, k)
         if plan.path_start > 0:
             a.axvspan(0.0, plan.path_start, color="0.9", lw=0, label="approach" if k == 2 else None)

@@ -100,7 +100,7 @@ def _load_demos(task: Task) -> tuple[list, list]:
         origin = [origin[k] for k in spec.demos]
     dims = {d.dim for d in loaded}
     if len(dims) != 1:
-        by_file = {}
+        by_file: dict[int, int] = {}
         for d, i in zip(loaded, origin):
             by_file.setdefault(d.dim, i)
         detail = ", ".join(f"files[{i}] has d = {dim}" for dim, i in sorted(by_file.items()))

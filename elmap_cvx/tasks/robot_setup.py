@@ -25,17 +25,22 @@ if TYPE_CHECKING:
 
 def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
     spec = task.robot
+    if spec is None:
+        raise TaskError("robot", "the task has no [robot] table")
     if dim != 3:
         raise TaskError("robot", f"the robot step needs 3-D task-space data (x, y, z in metres), the "
                                  f"demonstrations are {dim}-D; remove the [robot] table or set enabled = false")
     from .. import robot as robot_pkg
 
-    acc = np.array(spec.acceleration_limit, dtype=float) if isinstance(spec.acceleration_limit, tuple) \
-        else float(spec.acceleration_limit)
+    acc: float | tuple[float, ...] = (tuple(float(a) for a in spec.acceleration_limit)
+                                      if isinstance(spec.acceleration_limit, tuple) else float(spec.acceleration_limit))
+    model: robot_pkg.RobotModel
     try:
         if spec.model == "ur5e":
             model = robot_pkg.UR5e(acc)
         else:
+            if spec.urdf is None:
+                raise TaskError("robot.urdf", 'give the URDF file of model = "urdf"')
             model = robot_pkg.RobotModel.from_urdf(spec.urdf, spec.base_frame, spec.tool_frame, acc)
     except FileNotFoundError as exc:
         raise MissingFileError("robot.urdf", str(exc)) from None

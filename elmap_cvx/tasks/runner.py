@@ -77,6 +77,8 @@ def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
     from ..robot.orientation_limits import ToolAxisCone
 
     spec = task.robot
+    if spec is None:
+        raise TaskError("robot", "the task has no [robot] table")
     ref = checked.reference
     if spec.from_joints == "none":
         q_start = None
@@ -88,7 +90,7 @@ def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
         if q_start.shape != (checked.model.n_joints,):
             raise TaskError("robot.from_joints", f"has {q_start.size} entries but the model has "
                                                  f"{checked.model.n_joints} joints")
-    collision = None
+    collision: CollisionChecker | None = None
     auto = spec.collision_check is None
     if auto and not isinstance(checked.model, robot_pkg.UR5e) and "<collision" not in checked.model.urdf:
         pass  # a URDF without collision geometry: nothing to check unless asked for (then it is an error)
@@ -100,7 +102,7 @@ def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
             raise TaskError("robot.collision_check", str(exc)) from None
     vias = [(k, obj) for obj, k in zip(checked.constraints, checked.constraint_keys)
             if isinstance(obj, ViaPoint) and not obj.soft]
-    jerk = (np.array(spec.jerk_limit, dtype=float) if isinstance(spec.jerk_limit, tuple) else spec.jerk_limit)
+    jerk = (np.asarray(spec.jerk_limit, dtype=np.float64) if isinstance(spec.jerk_limit, tuple) else spec.jerk_limit)
     try:
         return robot_pkg.plan_demonstration(
             rep, ref, checked.model, orientation=checked.orientation, q_seed=checked.q_seed,
@@ -194,7 +196,7 @@ def _metrics(task: Task, checked: CheckedTask, rep: Reproduction, plan, files: d
         traj, rpt = plan.trajectory, plan.report
         out["robot"] = {
             "model": repr(checked.model),
-            "orientation": task.robot.orientation,
+            "orientation": task.robot.orientation if task.robot is not None else None,
             "duration": traj.duration,
             "samples": traj.n_samples,
             "sample_rate": 1.0 / traj.sample_period,
@@ -291,8 +293,12 @@ def _run(task: Task, out_dir) -> TaskResult:
         elif name == "robot_figure":
             from ..robot.plotting import save_plan_figure
 
+            if plan is None:
+                raise TaskError("outputs.robot_figure", "needs the robot step: add a [robot] table")
+            robot_plan = plan
+
             rtitle = f"{task.name}: IK + TOPP-RA, {plan.trajectory.duration:.2f} s"
-            blobs[name] = _figure_bytes(lambda f: save_plan_figure(f, plan, checked.reference.positions, via, rtitle),
+            blobs[name] = _figure_bytes(lambda f: save_plan_figure(f, robot_plan, checked.reference.positions, via, rtitle),
                                         suffix, "outputs.robot_figure")
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -302,6 +308,8 @@ def _run(task: Task, out_dir) -> TaskResult:
                 target = out / fname
                 target.parent.mkdir(parents=True, exist_ok=True)
                 if name == "trajectory":
+                    if plan is None:
+                        raise TaskError("outputs.trajectory", "needs the robot step: add a [robot] table")
                     plan.trajectory.save(batch.path(target))
                 else:
                     batch.write(target, blobs[name])

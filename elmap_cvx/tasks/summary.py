@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from typing import (
     TYPE_CHECKING,
+    Any,
 )
 
 import numpy as np
@@ -55,11 +56,11 @@ def _draw_halfspace(ax, h: HalfSpace, lo, hi, three_d: bool) -> None:
         ax.plot(*pts.T, color="tab:green", lw=1.2, ls="--")
         return
     k = int(np.argmax(np.abs(n[:3])))
-    o = [i for i in range(3) if i != k]
-    u, v = np.meshgrid(np.linspace(lo[o[0]], hi[o[0]], 2), np.linspace(lo[o[1]], hi[o[1]], 2))
-    w = (c - n[o[0]] * u - n[o[1]] * v) / n[k]
-    grid = [None] * 3
-    grid[o[0]], grid[o[1]], grid[k] = u, v, w
+    rest = [i for i in range(3) if i != k]
+    u, v = np.meshgrid(np.linspace(lo[rest[0]], hi[rest[0]], 2), np.linspace(lo[rest[1]], hi[rest[1]], 2))
+    w = (c - n[rest[0]] * u - n[rest[1]] * v) / n[k]
+    grid: list[Any] = [None] * 3
+    grid[rest[0]], grid[rest[1]], grid[k] = u, v, w
     ax.plot_surface(*grid, **style)
 
 

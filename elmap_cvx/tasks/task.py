@@ -42,9 +42,9 @@ try:  # Python >= 3.11
     import tomllib as _toml
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     try:
-        import tomli as _toml
+        import tomli as _toml  # type: ignore[no-redef]
     except ModuleNotFoundError:
-        _toml = None
+        _toml = None  # type: ignore[assignment]
 
 from .errors import MissingFileError, TaskFileError
 from .resolve import _check
