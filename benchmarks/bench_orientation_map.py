@@ -13,6 +13,7 @@ iterations, and where the orientation map's time goes (E-step, position M-step, 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 from pathlib import Path
@@ -46,6 +47,7 @@ def main() -> None:
     ap.add_argument("--out", default=str(Path(__file__).with_name("results_orientation_map.md")))
     args = ap.parse_args()
     compiled.warm_up()
+    load_before = os.getloadavg()[0]
     lines = []
     with threadpool_limits(limits=1):
         for name in tqdm(args.recordings.split(","), desc="recordings", unit="file"):
@@ -78,7 +80,9 @@ def main() -> None:
             f"{SETTINGS['n_nodes']}, lambda = {SETTINGS['lam']}, mu = {SETTINGS['mu']}; orientation map: "
             f"s = {LENGTH_SCALE} m/rad, lambda_rot = {ROTATION_SETTINGS['lam_rot']}, mu_rot = "
             f"{ROTATION_SETTINGS['mu_rot']}. Pressing: start, presses and end as hard via-points in every fit. "
-            "The last three columns split the orientation map's last run.", "",
+            "The last three columns split the orientation map's last run. Load average (1 min) "
+            f"{load_before:.1f} before and {os.getloadavg()[0]:.1f} after the run on this 2-core machine shared "
+            "by several sessions: absolute times are inflated by the load, the ratios are within one run.", "",
             "| recording | fit | ms per fit | x position-only | EM iterations | ms per iteration | E-step [ms] | "
             "position M-step [ms] | orientation M-step [ms] |", "|---|---|---|---|---|---|---|---|---|"] + lines
     text += ["", "Where the time goes: the combined E-step computes the geodesic angle of every (point, node) pair "
