@@ -38,7 +38,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from tqdm import tqdm
@@ -254,16 +254,16 @@ def table2(demo_file: str | Path, demo_index: int = 0, n_nodes: int = 100, lam: 
     t0 = time.perf_counter()
     demo = datasets.writing(demo_file, kind=kind, demo=demo_index)[0]
     X = demo.positions
-    em_opts = dict(n_nodes=n_nodes, lam=lam, mu=mu, init=init, weights=weights)
+    em_opts: dict[str, Any] = dict(n_nodes=n_nodes, lam=lam, mu=mu, init=init, weights=weights)
     sc = constrained_scenario(X, n_nodes, start_offset, goal_offset, via, init)
     free = fit(demo, **em_opts)
     held = fit(demo, constraints=sc.constraints, solver=solver, **em_opts)
     dmp_name = dmp
-    dmp = make_dmp(dmp_name, n_basis, K, D).fit(demo)
+    dmp_model = make_dmp(dmp_name, n_basis, K, D).fit(demo)
     curves = {("unconstrained", "elastic map"): free.nodes,
-              ("unconstrained", "dmp"): baseline_curve(dmp, n_nodes, sampling),
+              ("unconstrained", "dmp"): baseline_curve(dmp_model, n_nodes, sampling),
               ("constrained", "elastic map"): held.nodes,
-              ("constrained", "dmp"): baseline_curve(dmp, n_nodes, sampling, start=sc.start, goal=sc.goal)}
+              ("constrained", "dmp"): baseline_curve(dmp_model, n_nodes, sampling, start=sc.start, goal=sc.goal)}
     raw = np.column_stack([score(X, curves[c]) for c in TABLE2_COLUMNS])
     groups = [[0, 1], [2, 3]] if scope == "scenario" else None
     dmp_c = curves[("constrained", "dmp")]
@@ -273,13 +273,13 @@ def table2(demo_file: str | Path, demo_index: int = 0, n_nodes: int = 100, lam: 
               "dmp start (constrained)": float(np.linalg.norm(dmp_c[0] - sc.start)),
               "dmp goal (constrained)": float(np.linalg.norm(dmp_c[-1] - sc.goal)),
               "dmp goal (unconstrained)": float(np.linalg.norm(dmp_u[-1] - X[-1])),
-              "dmp goal at 3 tau (constrained)": _dmp_settled_error(dmp, sc.start, sc.goal, 3.0),
+              "dmp goal at 3 tau (constrained)": _dmp_settled_error(dmp_model, sc.start, sc.goal, 3.0),
               "goal shift": float(np.linalg.norm(sc.goal - X[-1])),
               "start shift": float(np.linalg.norm(sc.start - X[0]))}
     settings = dict(demo_file=str(demo_file), demo_index=demo_index, kind=kind, **em_opts, solver=solver,
-                    n_basis=n_basis, K=float(K), D=float(dmp.D), start_offset=tuple(start_offset),
+                    n_basis=n_basis, K=float(K), D=float(dmp_model.D), start_offset=tuple(start_offset),
                     goal_offset=tuple(goal_offset), via=via, sampling=sampling, dmp=dmp_name)
-    return Table2(normalise_rows(raw, groups), raw, demo, curves, sc, {"free": free, "held": held, "dmp": dmp},
+    return Table2(normalise_rows(raw, groups), raw, demo, curves, sc, {"free": free, "held": held, "dmp": dmp_model},
                   errors, settings, scope, time.perf_counter() - t0)
 
 

@@ -22,7 +22,7 @@ from .parallel import parallel_map
 from ..core.reference import algorithm1
 from ..core.weights import curvature
 
-SETTINGS = dict(lam=0.01, mu=0.001, init="distance", weights="curvature")
+SETTINGS: dict[str, Any] = dict(lam=0.01, mu=0.001, init="distance", weights="curvature")
 
 
 @dataclass

@@ -42,7 +42,7 @@ import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NoReturn, Sequence, Union
+from typing import Any, NoReturn, Sequence, Union, overload
 
 import numpy as np
 
@@ -70,7 +70,11 @@ class TimeParameterizationError(ValueError):
     """TOPP-RA found no parameterisation, or the request cannot have one."""
 
 
-def _readonly(arr: np.ndarray | None, dtype=float) -> np.ndarray | None:
+@overload
+def _readonly(arr: None, dtype: Any = ...) -> None: ...
+@overload
+def _readonly(arr: np.ndarray | Sequence[Any], dtype: Any = ...) -> np.ndarray: ...
+def _readonly(arr: np.ndarray | Sequence[Any] | None, dtype: Any = float) -> np.ndarray | None:
     if arr is None:
         return None
     out = np.array(arr, dtype=dtype, copy=True)
@@ -198,7 +202,7 @@ class JointTrajectory:
         """NPZ with t, q, qd, qdd, duration, joint_names and (when known) waypoint_times, the limits it was
         planned under (velocity_limit, acceleration_limit, jerk_limit, per joint) and qddd."""
         p = Path(path)
-        arrays = dict(t=self.t, q=self.q, qd=self.qd, qdd=self.qdd, duration=np.array(self.duration),
+        arrays: dict[str, Any] = dict(t=self.t, q=self.q, qd=self.qd, qdd=self.qdd, duration=np.array(self.duration),
                       joint_names=np.array(self.joint_names))
         for name in ("waypoint_times", "velocity_limit", "acceleration_limit", "jerk_limit", "qddd"):
             v = getattr(self, name)
