@@ -2,9 +2,10 @@
 
 Every backend answers the same question (:class:`~.base.MStepProblem`: given the clusters, return the
 nodes); :func:`elmap_cvx.fit` runs the chosen one through :class:`~.certified.CertifiedMStep`, which
-poses the problem in a unit-free frame and certifies every answer. Each backend is a module of this package that defines ``SOLVERS = {name: class}``; modules are
-discovered at import. A backend whose package is missing defines ``MISSING = {name: install hint}``
-instead, so that asking for it raises :class:`SolverNotFound` with that hint.
+poses the problem in a unit-free frame and certifies every answer. Each backend is a module of this
+package that defines ``SOLVERS = {name: class}``; modules are discovered at import. A backend whose
+package is missing defines ``MISSING = {name: install hint}`` instead, so that asking for it raises
+:class:`SolverNotFound` with that hint.
 """
 
 from __future__ import annotations

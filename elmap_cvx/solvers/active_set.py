@@ -36,12 +36,12 @@ from scipy.optimize import lsq_linear
 from ..constraints import InfeasibleConstraints
 from ..numerics.bands import band_matvec
 from .banded import solve_with_fixed, submatrix_band
-from .base import MStepProblem, MStepSolver, SolverError, UnsupportedConstraint
+from .base import MStepProblem, MStepSolver, SolverError, UnsupportedConstraint, box_bounds
 
 try:
     import numba
 except ImportError:  # pragma: no cover - exercised only where numba is not installed
-    numba = None
+    numba = None  # type: ignore[assignment]
 
 #: run the compiled loop where Numba is installed (tests switch it off to compare with the NumPy loop)
 COMPILED = numba is not None
@@ -55,7 +55,7 @@ class ActiveSet(MStepSolver):
     def __init__(self, problem: MStepProblem) -> None:
         super().__init__(problem)
         cs = problem.constraints
-        lower, upper = cs.lower.copy(), cs.upper.copy()
+        lower, upper = (b.copy() for b in box_bounds(cs))
         for nodes, normal, offset in cs.halfspaces:
             axes = np.flatnonzero(normal)
             if axes.size != 1:
@@ -93,7 +93,7 @@ class ActiveSet(MStepSolver):
         ab = self.problem.stiffness_band.copy()
         ab[2] += v
         Y = np.empty_like(c, dtype=float)
-        todo = range(c.shape[1])
+        todo: list[int] = list(range(c.shape[1]))
         if COMPILED:
             f = np.ascontiguousarray(c, dtype=float)
             status = np.zeros(c.shape[1], dtype=np.int64)
@@ -108,7 +108,8 @@ class ActiveSet(MStepSolver):
         self.multipliers[free] = 0.0
         return Y
 
-    def _solve_coordinate(self, ab, f, k, empty, previous):
+    def _solve_coordinate(self, ab: np.ndarray, f: np.ndarray, k: int, empty: np.ndarray,
+                          previous: np.ndarray) -> np.ndarray:
         lo, hi, held = self.lower[:, k], self.upper[:, k], self._held[:, k]
         at_lo, at_hi = self._at_lower[:, k].copy(), self._at_upper[:, k].copy()
         scale = float(np.mean(ab[2]))  # s in the update rule, in the units of A
@@ -132,7 +133,8 @@ class ActiveSet(MStepSolver):
         return y
 
     @staticmethod
-    def _bounded_least_squares(ab, f, lo, hi, held):
+    def _bounded_least_squares(ab: np.ndarray, f: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                               held: np.ndarray) -> np.ndarray:
         """Fallback: min ||R y - R^-T f||^2 over lo <= y <= hi with A = R^T R (dense BVLS)."""
         y = np.where(held, lo, 0.0)
         free = ~held
@@ -152,7 +154,9 @@ class ActiveSet(MStepSolver):
         return y
 
 
-def _active_set_kernel(ab, f, lower, upper, held, at_lower, at_upper, max_iter, Y, status):
+def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, held: np.ndarray,
+                       at_lower: np.ndarray, at_upper: np.ndarray, max_iter: int, Y: np.ndarray,
+                       status: np.ndarray) -> int:
     """Compiled :meth:`ActiveSet._solve_coordinate` for every column of f (N, d): Y (N, d) and the
     guesses at_lower / at_upper (the warm start, updated in place) for the settled columns; status[k] = 1
     where column k needs the NumPy method (free block not positive definite: the minimum-norm step; or
@@ -250,7 +254,7 @@ def _active_set_kernel(ab, f, lower, upper, held, at_lower, at_upper, max_iter, 
     return guesses
 
 
-def _band_row_1d(ab, y, i):
+def _band_row_1d(ab: np.ndarray, y: np.ndarray, i: int) -> float:
     """(A y)[i] for the symmetric pentadiagonal A in upper banded storage and a vector y (N,)."""
     N = y.shape[0]
     out = ab[2, i] * y[i]

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import Any
+
 import numpy as np
 
 from ..constraints import ConstraintSet
@@ -39,7 +41,7 @@ class MStepProblem:
     stiffness_band: np.ndarray
     dim: int
     constraints: ConstraintSet
-    options: dict = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
 
     @property
     def n_nodes(self) -> int:
@@ -52,8 +54,8 @@ class MStepSolver(ABC):
     their defaults), and implement :meth:`solve`."""
 
     name: str = ""
-    supports: frozenset = frozenset()
-    options: dict = {}
+    supports: frozenset[str] = frozenset()
+    options: dict[str, Any] = {}
 
     def __init__(self, problem: MStepProblem) -> None:
         missing = problem.constraints.kinds() - set(self.supports)
@@ -85,3 +87,10 @@ def _first_of_kind(cs: ConstraintSet, kind: str) -> str:
              "bounds": lambda c: isinstance(c, Box), "halfspaces": lambda c: isinstance(c, HalfSpace),
              "tubes": lambda c: isinstance(c, Tube), "custom": lambda c: isinstance(c, CvxpyConstraint)}[kind]
     return next((repr(c) for c in cs.objects if match(c)), kind)
+
+
+def box_bounds(cs: ConstraintSet) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) (N, d) of ``cs``, +-inf where open; ConstraintSet fills both on construction."""
+    lower, upper = cs.lower, cs.upper
+    assert lower is not None and upper is not None, "ConstraintSet.__post_init__ fills lower and upper"
+    return lower, upper

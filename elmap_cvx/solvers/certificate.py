@@ -35,6 +35,7 @@ primal active-set method started at the backend's active set.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, TypedDict
 
 import numpy as np
 import scipy.sparse as sp
@@ -46,6 +47,7 @@ from ..constraints import ConstraintSet
 from ..numerics.bands import band_matvec, band_to_dense
 from ..numerics.residual import bound_terms
 from .banded import banded_solve
+from .base import box_bounds
 
 __all__ = ["Certificate", "Tolerances", "certify", "polish", "objective"]
 
@@ -63,6 +65,20 @@ class Tolerances:
 
 
 DEFAULT_TOLERANCES = Tolerances()
+
+#: an inequality row's key: (kind "halfspace" | "ball" | "tube", (constraint index, row within it))
+RowKey = tuple[str, tuple[int, int]]
+#: one inequality row: (node, gradient (d,), value g(Z), kind, (constraint index, row), radius or None)
+Row = tuple[int, np.ndarray, float, str, tuple[int, int], float | None]
+#: a held constraint: ("bounds", (node, coordinate)) or ("rows", RowKey)
+HeldKey = tuple[str, Any]
+
+
+class Held(TypedDict):
+    """The working set of :func:`polish`: bounds (node, coordinate) -> side (+1 upper, -1 lower), rows."""
+
+    bounds: dict[tuple[int, int], int]
+    rows: set[RowKey]
 
 
 @dataclass
@@ -93,11 +109,11 @@ def objective(band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray) -> 
     return float(np.sum(Z * AZ) - 2.0 * np.sum(c * Z))
 
 
-def _rows(cs: ConstraintSet, Z: np.ndarray):
+def _rows(cs: ConstraintSet, Z: np.ndarray) -> list[Row]:
     """Every inequality as (node, gradient (d,), value g(Z), kind, key) with g <= 0 feasible.
 
     Bounds are handled separately (closed form); here: half-spaces, balls, tubes."""
-    out = []
+    out: list[Row] = []
     for hi, (nodes, unit, h) in enumerate(cs.halfspaces):
         vals = Z[nodes] @ unit - h
         for j, i in enumerate(nodes):
@@ -121,10 +137,11 @@ class Prepared:
 
     def __init__(self, cs: ConstraintSet) -> None:
         self.cs = cs
-        self.lo_fin = np.isfinite(cs.lower)
-        self.hi_fin = np.isfinite(cs.upper)
-        self.lower = np.where(self.lo_fin, cs.lower, 0.0)
-        self.upper = np.where(self.hi_fin, cs.upper, 0.0)
+        lower, upper = box_bounds(cs)
+        self.lo_fin = np.isfinite(lower)
+        self.hi_fin = np.isfinite(upper)
+        self.lower = np.where(self.lo_fin, lower, 0.0)
+        self.upper = np.where(self.hi_fin, upper, 0.0)
         self.pins = np.array(sorted(cs.pins), dtype=int)
         self.pin_pos = np.array([cs.pins[k] for k in sorted(cs.pins)], dtype=float).reshape(-1, cs.dim)
         self.keep = np.ones(cs.n_nodes, dtype=bool)
@@ -167,13 +184,13 @@ def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z
     s = grad + bound_mult              # stationarity residual
     comp = 0.0
     lam_sum = 0.0                      # sum_j lambda_j (-g_j), the complementarity part of the gap
-    diag_extra = None                  # D/2: the cones' lambda / (2 r), per node
-    row_mult: dict = {}
+    diag_extra: np.ndarray | None = None  # D/2: the cones' lambda / (2 r), per node
+    row_mult: dict[RowKey, float] = {}
     if pr.has_rows:
         rows = _rows(cs, Z)
         primal = max(primal, max((r[2] for r in rows), default=0.0))
         active_rows = [r for r in rows if r[2] >= -tol.active]
-        by_node: dict[int, list] = {}
+        by_node: dict[int, list[Row]] = {}
         for r in active_rows:
             by_node.setdefault(r[0], []).append(r)
         diag_extra = np.zeros(N)
@@ -193,7 +210,9 @@ def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z
             for j, r in enumerate(node_rows):
                 row_mult[(r[3], r[4])] = lam[j]
                 if r[3] != "halfspace" and lam[j] > 0:
-                    diag_extra[i] += lam[j] / (2.0 * r[5])
+                    radius = r[5]
+                    assert radius is not None, "ball and tube rows carry their radius"
+                    diag_extra[i] += lam[j] / (2.0 * radius)
             bound_mult[i] = 0.0
             for j, (k, sign) in enumerate(bk):
                 bound_mult[i, k] += sign * lam[len(node_rows) + j]
@@ -221,10 +240,12 @@ def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z
     return Certificate(primal, stationarity, comp, gap, scale, energy_scale, bool(ok), bool(cs.custom), mult)
 
 
-def _certify_bounds(cs, band, v, c, Z, tol, pr) -> Certificate:
-    """:func:`certify` for pins and bounds only, in one compiled pass (:func:`~elmap_cvx.numerics.residual.bound_terms`)."""
+def _certify_bounds(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
+                    tol: Tolerances, pr: Prepared) -> Certificate:
+    """:func:`certify` for pins and bounds only, in one compiled pass
+    (:func:`~elmap_cvx.numerics.residual.bound_terms`)."""
     (primal, stat, comp, lam_sum, scale, energy_scale, ssq, vmin), grad, bound_mult = bound_terms(
-        band, v, c, Z, cs.lower, cs.upper, pr.pin_grid, pr.pinned, tol.active)
+        band, v, c, Z, *box_bounds(cs), pr.pin_grid, pr.pinned, tol.active)
     scale, energy_scale = scale or 1.0, energy_scale or 1.0
     negligible = 1e-3 * tol.gap * energy_scale
     if vmin > 0 and 0.25 * ssq / vmin <= negligible:
@@ -280,17 +301,26 @@ def _stationarity_gap(band: np.ndarray, diag: np.ndarray, s: np.ndarray, pr: Pre
 # polish
 
 
-def _equality_rows(cs: ConstraintSet, Z: np.ndarray, held: dict) -> tuple[list, list, list, list]:
+def _equality_rows(cs: ConstraintSet, Z: np.ndarray, held: Held
+                   ) -> tuple[list[list[int]], list[list[float]], list[float], list[tuple[HeldKey | None, float]]]:
     """The held constraints as equality rows: (columns, values, right-hand side, key, sign) lists,
     sign such that sign * nu >= 0 is the right sign of the multiplier nu of the row."""
     N, d = Z.shape
-    idx, vals, rhs, keys = [], [], [], []
+    lower, upper = box_bounds(cs)
+    idx: list[list[int]] = []
+    vals: list[list[float]] = []
+    rhs: list[float] = []
+    keys: list[tuple[HeldKey | None, float]] = []
     for k, p in cs.pins.items():
         for j in range(d):
-            idx.append([k * d + j]); vals.append([1.0]); rhs.append(float(p[j])); keys.append((None, 0.0))
+            idx.append([k * d + j])
+            vals.append([1.0])
+            rhs.append(float(p[j]))
+            keys.append((None, 0.0))
     for (i, j), side in held["bounds"].items():
-        idx.append([i * d + j]); vals.append([1.0])
-        rhs.append(float(cs.upper[i, j] if side > 0 else cs.lower[i, j]))
+        idx.append([i * d + j])
+        vals.append([1.0])
+        rhs.append(float(upper[i, j] if side > 0 else lower[i, j]))
         keys.append((("bounds", (i, j)), float(side)))
     for key in sorted(held["rows"]):
         kind, (a, b) = key
@@ -306,7 +336,9 @@ def _equality_rows(cs: ConstraintSet, Z: np.ndarray, held: dict) -> tuple[list, 
             diff = Z[i] - q
             n = diff / (np.linalg.norm(diff) or 1.0)
             e = float(n @ q + r)
-        idx.append(list(i * d + np.arange(d))); vals.append(list(n)); rhs.append(e)
+        idx.append(list(i * d + np.arange(d)))
+        vals.append(list(n))
+        rhs.append(e)
         keys.append((("rows", key), 1.0))
     return idx, vals, rhs, keys
 
@@ -322,7 +354,7 @@ def _hessian(band: np.ndarray, v: np.ndarray, d: int) -> sp.csc_matrix:
 
 
 def _kkt_solve(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
-               held: dict) -> tuple[np.ndarray, dict]:
+               held: Held) -> tuple[np.ndarray, dict[HeldKey, float]]:
     """min f(Z) s.t. the held constraints as equalities (cones linearised at Z), by a sparse KKT
     solve for the step from Z (minimum-norm least squares if the KKT matrix is singular). Returns
     the nodes and the signed multipliers (sign * nu, >= 0 when right) of the held inequalities."""
@@ -351,7 +383,7 @@ def _kkt_solve(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray
     return x[:n].reshape(N, d), signed
 
 
-def _project_cones(cs: ConstraintSet, Z: np.ndarray, held: dict) -> np.ndarray:
+def _project_cones(cs: ConstraintSet, Z: np.ndarray, held: Held) -> np.ndarray:
     """Nodes of held cone constraints moved radially onto their spheres."""
     Z = Z.copy()
     for kind, (a, b) in held["rows"]:
@@ -381,7 +413,8 @@ def polish(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z:
     held = _active_at(cs, Z, threshold)
     has_cones = bool(cs.balls or cs.tubes)
     for _ in range(rounds):
-        W, signed = Z, {}
+        W = Z
+        signed: dict[HeldKey, float] = {}
         for _inner in range(8 if has_cones else 1):    # cones: linearise, solve, project, until settled
             W_new, signed = _kkt_solve(cs, band, v, c, W, held)
             W_new = _project_cones(cs, W_new, held)
@@ -406,27 +439,30 @@ def _badness(cert: Certificate, tol: Tolerances) -> float:
                cert.complementarity / (tol.dual * cert.scale), abs(cert.gap) / (tol.gap * cert.energy_scale))
 
 
-def _active_at(cs: ConstraintSet, Z: np.ndarray, threshold: float) -> dict:
+def _active_at(cs: ConstraintSet, Z: np.ndarray, threshold: float) -> Held:
     """Constraints with slack <= threshold at Z, pinned nodes left out (the pin decides there)."""
     pinned = set(cs.pins)
-    bounds = {}
-    for i, j in np.argwhere(np.isfinite(cs.upper) & (cs.upper - Z <= threshold)):
+    lower, upper = box_bounds(cs)
+    bounds: dict[tuple[int, int], int] = {}
+    for i, j in np.argwhere(np.isfinite(upper) & (upper - Z <= threshold)):
         if int(i) not in pinned:
             bounds[(int(i), int(j))] = +1
-    for i, j in np.argwhere(np.isfinite(cs.lower) & (Z - cs.lower <= threshold)):
+    for i, j in np.argwhere(np.isfinite(lower) & (Z - lower <= threshold)):
         if int(i) not in pinned and (int(i), int(j)) not in bounds:
             bounds[(int(i), int(j))] = -1
     rows = {(r[3], r[4]) for r in _rows(cs, Z) if r[2] >= -threshold and r[0] not in pinned}
     return {"bounds": bounds, "rows": rows}
 
 
-def _update_active(cs: ConstraintSet, Z: np.ndarray, held: dict, signed: dict, cert: Certificate,
+def _update_active(cs: ConstraintSet, Z: np.ndarray, held: Held, signed: dict[HeldKey, float], cert: Certificate,
                    tol: Tolerances) -> bool:
     """One primal active-set update: hold the most violated constraint, else release the held one
     whose multiplier has the most wrong sign. True if the set changed."""
     pinned = set(cs.pins)
-    worst, add = tol.primal, None
-    for bound, side, viol in ((cs.upper, +1, Z - cs.upper), (cs.lower, -1, cs.lower - Z)):
+    lower, upper = box_bounds(cs)
+    worst = tol.primal
+    add: tuple[str, Any, int | None] | None = None    # ("bounds", (node, coordinate), side) or ("rows", RowKey, None)
+    for bound, side, viol in ((upper, +1, Z - upper), (lower, -1, lower - Z)):
         viol = np.where(np.isfinite(bound), viol, -np.inf)
         i, j = (int(x) for x in np.unravel_index(int(np.argmax(viol)), viol.shape))
         if viol[i, j] > worst and (i, j) not in held["bounds"] and i not in pinned:
@@ -436,6 +472,7 @@ def _update_active(cs: ConstraintSet, Z: np.ndarray, held: dict, signed: dict, c
             worst, add = r[2], ("rows", (r[3], r[4]), None)
     if add is not None:
         if add[0] == "bounds":
+            assert add[2] is not None, "a bound is held on a side"
             held["bounds"][add[1]] = add[2]
         else:
             held["rows"].add(add[1])

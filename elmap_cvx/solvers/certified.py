@@ -29,9 +29,9 @@ from typing import Callable, NamedTuple, Union
 
 import numpy as np
 
-from ..constraints import Box, HalfSpace, InfeasibleConstraints, Tube, ViaPoint
+from ..constraints import Box, ConstraintSet, HalfSpace, InfeasibleConstraints, Tube, ViaPoint
 from ..numerics.residual import stationarity_terms
-from .base import MStepProblem, SolverError
+from .base import MStepProblem, SolverError, box_bounds
 from .certificate import DEFAULT_TOLERANCES, Certificate, Prepared, Tolerances, certify, polish
 from .frame import Frame, scaled_constraints
 
@@ -72,7 +72,7 @@ class CertifiedMStep:
         self._frame = frame          # a Frame, or a function that makes it when first needed
         self.problem = problem
         self.tolerances = tolerances
-        self._unit: tuple | None = None          # (constraints in the frame, their Prepared), when needed
+        self._unit: tuple[ConstraintSet, Prepared] | None = None  # (constraints in the frame, their Prepared)
         t0 = time.perf_counter()
         self._build(name, cls)
         self.setup_seconds = time.perf_counter() - t0
@@ -100,18 +100,21 @@ class CertifiedMStep:
             self._frame = self._frame()
         return self._frame
 
-    @property
-    def unit_constraints(self):
-        """The hard constraints in the unit-free frame (built on first use)."""
+    def _unit_pair(self) -> tuple[ConstraintSet, Prepared]:
+        """(the hard constraints in the unit-free frame, their Prepared), built on first use."""
         if self._unit is None:
             cs = scaled_constraints(self.problem.constraints, self.frame)
             self._unit = (cs, Prepared(cs))
-        return self._unit[0]
+        return self._unit
+
+    @property
+    def unit_constraints(self) -> ConstraintSet:
+        """The hard constraints in the unit-free frame (built on first use)."""
+        return self._unit_pair()[0]
 
     @property
     def _prepared(self) -> Prepared:
-        self.unit_constraints
-        return self._unit[1]
+        return self._unit_pair()[1]
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
         while True:
@@ -146,13 +149,14 @@ class CertifiedMStep:
         the diagnostics; returns the nodes in data units."""
         f, cs = self.frame, self.unit_constraints
         answer = Y if Z is None else Z
+        assert answer is not None, "the callers pass the answer in data units (Y) or in the frame (Z)"
         if answer.shape != c.shape or not np.isfinite(answer).all():
             raise SolverError(f"solver {self.name!r} returned "
                               f"{'non-finite nodes' if answer.shape == c.shape else 'shape ' + str(answer.shape)}"
                               f" at EM iteration {len(self.diagnostics) + 1}")
         c_unit = f.centres(v, c)
         if Z is None:
-            Z = f.to_unit(Y)
+            Z = f.to_unit(answer)
         cert = certify(cs, self._band, v, c_unit, Z, self.tolerances, self._prepared)
         t2 = time.perf_counter()
         polished = not cert.ok
@@ -239,6 +243,7 @@ class CertifiedMStep:
         L = self.frame.length
         cs_data, cs_unit = self.problem.constraints, self.unit_constraints
         N = cs_data.n_nodes
+        data_lower, data_upper = box_bounds(cs_data)
         m = cert.multipliers
         rows = m["rows"]
         half = {}   # (node, rounded unit normal) -> (scaled offset, lambda)
@@ -257,8 +262,8 @@ class CertifiedMStep:
             elif isinstance(obj, Box):
                 idx = obj.node_indices(N)
                 bm = m["bounds"][idx]
-                lower_hit = obj.lower == cs_data.lower[idx]
-                upper_hit = obj.upper == cs_data.upper[idx]
+                lower_hit = obj.lower == data_lower[idx]
+                upper_hit = obj.upper == data_upper[idx]
                 out.append({"lower": np.where(lower_hit, L * np.maximum(-bm, 0.0), 0.0),
                             "upper": np.where(upper_hit, -L * np.maximum(bm, 0.0), 0.0)})
             elif isinstance(obj, HalfSpace):
@@ -274,14 +279,14 @@ class CertifiedMStep:
                 out.append(np.array(vals))
             elif isinstance(obj, Tube):
                 idx = obj.node_indices(N)
-                vals = np.zeros(idx.size)
+                tube_vals = np.zeros(idx.size)
                 for (kind, (a, b)), lam in rows.items():
                     if kind == "tube" and cs_unit.tubes[a][2] * L == obj.radius:
                         node = int(cs_unit.tubes[a][0][b])
                         hit = np.flatnonzero(idx == node)
                         if hit.size:
-                            vals[hit[0]] = -L * lam
-                out.append(vals)
+                            tube_vals[hit[0]] = -L * lam
+                out.append(tube_vals)
             else:
                 out.append(None)
         return tuple(out)
@@ -291,8 +296,11 @@ class CertifiedMStep:
         L = self.frame.length
         centre = self.frame.to_unit(obj.position)
         for (kind, (a, _)), lam in rows.items():
-            node, q, _r = self.unit_constraints.balls[a] if kind == "ball" else (None, None, None)
+            if kind != "ball":
+                continue
+            node, q, _r = self.unit_constraints.balls[a]
             if node == k and np.allclose(q, centre, rtol=0, atol=1e-15) and lam > 0:
+                assert self._last_Z is not None, "the certificate with these multipliers came with its nodes"
                 diff = self._last_Z[k] - q
                 return L * lam * diff / np.linalg.norm(diff)
         return np.zeros(obj.dim)

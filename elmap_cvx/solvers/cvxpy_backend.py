@@ -67,15 +67,19 @@ from __future__ import annotations
 
 import importlib.util
 import numbers
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
 
-from ..constraints import InfeasibleConstraints, ViaPoint
+from ..constraints import CvxpyConstraint, InfeasibleConstraints, ViaPoint
 from ..numerics.bands import band_matvec
-from .base import MStepProblem, MStepSolver, SolverError, SolverNotFound, UnsupportedConstraint
+from .base import MStepProblem, MStepSolver, SolverError, SolverNotFound, UnsupportedConstraint, box_bounds
 from .qpsolvers_backend import _quiet_stdout, _refused, check_settings
+
+if TYPE_CHECKING:    # CVXPY is imported when a backend is built (module docstring)
+    import cvxpy
+    from cvxpy.constraints.constraint import Constraint
 
 #: CVXPY solver name -> (Python module, pip package, "conic" if it takes second-order cones
 #: together with a quadratic objective, "qp" if only linear constraints). LP-only solvers (SCIPY,
@@ -215,7 +219,7 @@ class CvxpyMStep(MStepSolver):
         self.solver_settings = {**DEFAULT_SETTINGS.get(self.cvxpy_solver, {}), **opts["settings"]}
         n = problem.n_nodes
         scale = float(n) if opts["scale"] is None else opts["scale"]
-        if isinstance(scale, bool) or not isinstance(scale, numbers.Real) or not 0 < scale < np.inf:
+        if isinstance(scale, bool) or not isinstance(scale, numbers.Real) or not 0 < float(scale) < np.inf:
             raise ValueError(f"solver_options['scale'] must be a positive number, got {opts['scale']!r}")
         self.scale = float(scale)
         self.frame = opts["frame"] or DEFAULT_FRAME.get(self.cvxpy_solver, "centred")
@@ -241,8 +245,8 @@ class CvxpyMStep(MStepSolver):
         self.origin: np.ndarray | None = None    # o (d,) of Y = o + L Z, fixed at the first solve
         self.length: float | None = None         # L
         self.objective_scale: float | None = None
-        self.cvx_problem = None
-        self.node_expression = None              # Y as a CVXPY expression of the Variable
+        self.cvx_problem: cvxpy.Problem | None = None
+        self.node_expression: cvxpy.Expression | None = None   # Y as a CVXPY expression of the Variable
         self.last_status: str | None = None
         self.n_builds = 0
 
@@ -277,7 +281,7 @@ class CvxpyMStep(MStepSolver):
         return linear
 
     @staticmethod
-    def _call_custom(c, Y) -> list:
+    def _call_custom(c: CvxpyConstraint, Y: cvxpy.Expression) -> list[Constraint]:
         from cvxpy.constraints.constraint import Constraint
 
         out = c.function(Y)
@@ -332,6 +336,7 @@ class CvxpyMStep(MStepSolver):
         cs = self.problem.constraints
         n, d = self.problem.n_nodes, self.problem.dim
         o, L = self.origin, self.length
+        assert o is not None and L is not None, "_set_frame runs before the first build"
         # z = vec(Z) column by column: z[k n + i] = Z[i, k]
         z = cp.Variable(n * d, name="z")
         vd = cp.Parameter(n * d, nonneg=True, name="v")
@@ -342,6 +347,7 @@ class CvxpyMStep(MStepSolver):
             # K is PSD: checked in __init__ (recovered lambda, mu >= 0, or its lowest eigenvalue)
             stiff = cp.quad_form(z, cp.psd_wrap(sp.kron(eye, _band_to_sparse(self._band), format="csc")))
         else:
+            assert self._weights is not None, "__init__ allows 'differences' only with lambda, mu recovered"
             lam, mu = self._weights
             ops = [op for op in (_difference_operator(n, (-1.0, 1.0), lam),
                                  _difference_operator(n, (1.0, -2.0, 1.0), mu)) if op is not None]
@@ -357,7 +363,7 @@ class CvxpyMStep(MStepSolver):
             nodes = cs.pinned_nodes
             idx = flat(nodes[None, :], np.arange(d)[:, None]).ravel()
             cons.append(z[idx] == ((cs.pinned_positions() - o) / L).T.ravel())
-        for bound, is_lower in ((cs.lower, True), (cs.upper, False)):
+        for bound, is_lower in zip(box_bounds(cs), (True, False)):
             finite = np.isfinite(bound.T.ravel())
             if finite.any():
                 idx = np.flatnonzero(finite)
@@ -402,6 +408,8 @@ class CvxpyMStep(MStepSolver):
         if self.cvx_problem is None or self.settings["rebuild"]:
             self._build()
         o, L = self.origin, self.length
+        prob, Y = self.cvx_problem, self.node_expression
+        assert o is not None and L is not None and prob is not None and Y is not None, "set by _set_frame, _build"
         G = v[:, None] * o[None, :] - c
         if self._weights is None and o.any():     # difference operators annihilate constants: K o = 0
             G = G + band_matvec(self._band, np.repeat(o[None, :], n, axis=0))
@@ -414,20 +422,20 @@ class CvxpyMStep(MStepSolver):
         try:
             # HiGHS prints its banner and OSQP "Polishing not needed" from C whatever their verbosity
             with _quiet_stdout(not verbose):
-                self.cvx_problem.solve(solver=self.cvxpy_solver, warm_start=bool(self.settings["warm_start"]),
-                                       verbose=verbose, **dict(self.solver_settings))
+                prob.solve(solver=self.cvxpy_solver, warm_start=bool(self.settings["warm_start"]),
+                           verbose=verbose, **dict(self.solver_settings))
         except cp.error.SolverError as exc:
             self.last_status = "solver_error"
             raise SolverError(f"solver {self.name!r} failed: {exc}") from exc
         except (TypeError, ValueError, AttributeError) as exc:  # a setting the solver refused
             self.last_status = "solver_error"
             raise _refused(self.name, exc, self.settings["settings"]) from exc
-        status = self.last_status = self.cvx_problem.status
-        stats = self.cvx_problem.solver_stats
+        status = self.last_status = prob.status
+        stats = prob.solver_stats
         self.last_info = {"status": status, "iterations": getattr(stats, "num_iters", None)}
         inexact_ok = self.settings["accept_inaccurate"] or getattr(self, "accept_inexact", False)
         if status == cp.OPTIMAL or (status == cp.OPTIMAL_INACCURATE and inexact_ok):
-            value = self.node_expression.value
+            value = Y.value
             if value is None or not np.isfinite(value).all():
                 raise SolverError(f"solver {self.name!r} reported status {status!r} "
                                   "but returned no finite nodes")

@@ -23,6 +23,7 @@ are compiled), and repeated half-spaces on one node (same unit normal: the tight
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -77,7 +78,7 @@ def _custom_in_frame(c: CvxpyConstraint, frame: Frame) -> CvxpyConstraint:
     """The user's ``function(Y)`` called on the node expression o + L Z built from Z."""
     origin, length, fn = frame.origin.copy(), frame.length, c.function
 
-    def in_data_units(Z):
+    def in_data_units(Z: Any) -> Any:  # a cvxpy expression (N, d) in, the user's constraint(s) out
         return fn(length * Z + np.tile(origin, (Z.shape[0], 1)))
 
     return CvxpyConstraint(in_data_units, name=c.name or getattr(fn, "__name__", "function"))

@@ -21,10 +21,15 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ..constraints import ConstraintSet
 from .base import MStepProblem
 
 #: Constraint kinds a QP can express exactly.
 QP_KINDS = frozenset({"pins", "bounds", "halfspaces"})
+
+#: (G, h, A, b, lb, ub) of G x <= h, A x = b, lb <= x <= ub, each None when absent (G, A sparse or dense)
+QPConstraints = tuple["sp.spmatrix | np.ndarray | None", "np.ndarray | None", "sp.spmatrix | np.ndarray | None",
+                      "np.ndarray | None", "np.ndarray | None", "np.ndarray | None"]
 
 
 def _stiffness_csc(band: np.ndarray, dim: int, factor: float, upper_only: bool
@@ -74,13 +79,15 @@ class QPForm:
         self._P_dense: np.ndarray | None = None
         self.A, self.b = self._pin_rows(cs)
         self.G, self.h = self._halfspace_rows(cs)
+        self.lb: np.ndarray | None
+        self.ub: np.ndarray | None
         if cs.has_bounds:
             self.lb = np.asarray(cs.lower, dtype=float).reshape(-1).copy()
             self.ub = np.asarray(cs.upper, dtype=float).reshape(-1).copy()
         else:
             self.lb = self.ub = None
 
-    def _pin_rows(self, cs) -> tuple[sp.csc_matrix | None, np.ndarray | None]:
+    def _pin_rows(self, cs: ConstraintSet) -> tuple[sp.csc_matrix | None, np.ndarray | None]:
         """A x = b with one row per pinned coordinate: x[k d + j] = p_j."""
         if not cs.pins:
             return None, None
@@ -90,7 +97,7 @@ class QPForm:
         A = sp.csc_matrix((np.ones(m), (np.arange(m), cols)), shape=(m, self.n))
         return A, cs.pinned_positions().reshape(-1).copy()
 
-    def _halfspace_rows(self, cs) -> tuple[sp.csc_matrix | None, np.ndarray | None]:
+    def _halfspace_rows(self, cs: ConstraintSet) -> tuple[sp.csc_matrix | None, np.ndarray | None]:
         """G x <= h with one row per (node, half-space): normal . y_i <= offset."""
         nodes, normals, offsets = cs.halfspace_rows()
         if nodes.size == 0:
@@ -143,7 +150,7 @@ class QPForm:
         P.flat[::self.n + 1] += self.diagonal(v)
         return P, self.q(c)
 
-    def dense_constraints(self) -> tuple[np.ndarray | None, ...]:
+    def dense_constraints(self) -> QPConstraints:
         """(G, h, A, b, lb, ub) with dense matrices."""
         return (None if self.G is None else self.G.toarray(), self.h,
                 None if self.A is None else self.A.toarray(), self.b, self.lb, self.ub)

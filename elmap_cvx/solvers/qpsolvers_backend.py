@@ -67,12 +67,12 @@ import scipy.sparse as sp
 
 from ..constraints import InfeasibleConstraints, ViaPoint
 from .base import MStepProblem, MStepSolver, SolverError
-from .qp_form import QP_KINDS, QPForm
+from .qp_form import QP_KINDS, QPConstraints, QPForm
 
 try:
     import qpsolvers
 except ImportError:  # the module must import without it: the solvers are then listed as missing
-    qpsolvers = None
+    qpsolvers = None  # type: ignore[assignment]
 
 try:
     import osqp as _osqp
@@ -341,6 +341,7 @@ class QpsolversSolver(_QPBackend):
             # HiGHS's QP solver refuses problems with a null space larger than this (default 4000)
             self.solver_settings.setdefault("qp_nullspace_limit", max(4000, self.form.n + 1))
         f = self.form
+        self._constraints: QPConstraints
         if self.sparse:
             self._constraints = (f.G, f.h, f.A, f.b, f.lb, f.ub)
         else:
@@ -423,15 +424,25 @@ class OSQPSolver(_QPBackend):
                                 "warm_starting": self.warm,
                                 **_user_settings(self.settings["settings"], self.name, "osqp")}
         # l <= C x <= u: pins (l = u), half-spaces (l = -inf) and one identity row per bounded coordinate
-        blocks, lower, upper = [], [], []
-        if f.A is not None:
-            blocks.append(f.A); lower.append(f.b); upper.append(f.b)
-        if f.G is not None:
-            blocks.append(f.G); lower.append(np.full(f.h.shape, -np.inf)); upper.append(f.h)
-        if f.lb is not None:
+        blocks: list[sp.csc_matrix] = []
+        lower: list[np.ndarray] = []
+        upper: list[np.ndarray] = []
+        if f.A is not None and f.b is not None:     # (QPForm sets A and b together, G and h, lb and ub)
+            blocks.append(f.A)
+            lower.append(f.b)
+            upper.append(f.b)
+        if f.G is not None and f.h is not None:
+            blocks.append(f.G)
+            lower.append(np.full(f.h.shape, -np.inf))
+            upper.append(f.h)
+        if f.lb is not None and f.ub is not None:
             rows = np.flatnonzero(np.isfinite(f.lb) | np.isfinite(f.ub))
             blocks.append(sp.csc_matrix((np.ones(rows.size), (np.arange(rows.size), rows)), shape=(rows.size, f.n)))
-            lower.append(f.lb[rows]); upper.append(f.ub[rows])
+            lower.append(f.lb[rows])
+            upper.append(f.ub[rows])
+        self._C: sp.csc_matrix | None
+        self._l: np.ndarray | None
+        self._u: np.ndarray | None
         if blocks:
             self._C = sp.vstack(blocks, format="csc")
             self._l, self._u = np.concatenate(lower), np.concatenate(upper)
@@ -441,7 +452,7 @@ class OSQPSolver(_QPBackend):
             self.solver_settings["polishing"] = False
         self._diag_idx = f.diag_positions(upper=True)
         self._diag_base = f.P_template(upper=True).data[self._diag_idx]
-        self._solver = None
+        self._solver: _osqp.OSQP | None = None
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
         q = self.form.q(c)
@@ -449,7 +460,7 @@ class OSQPSolver(_QPBackend):
         x0 = self._origin(y_prev)
         if x0 is not None:
             q = q + self.form.cost(v, c)[0] @ x0
-            if self._C is not None:
+            if self._C is not None and l is not None and u is not None:
                 Cx0 = self._C @ x0
                 l, u = l - Cx0, u - Cx0
         with _quiet_stdout(not self.verbose and bool(self.solver_settings.get("polishing"))):
@@ -493,7 +504,7 @@ class PIQPSolver(_QPBackend):
         unknown = [k for k in self.solver_settings if not hasattr(_piqp.SparseSolver().settings, k)]
         if unknown:
             raise ValueError(f"solver {self.name!r}: unknown PIQP settings {unknown}")
-        self._solver = None
+        self._solver: _piqp.SparseSolver | None = None
         self._P = self.form.P_template(upper=True)
         self._P_full = self.form.P_template(upper=False)
 
