@@ -30,6 +30,8 @@ brute-force argmin of the exact distances up to exact ties.
 
 from __future__ import annotations
 
+from typing import Literal, overload
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -67,6 +69,7 @@ class NearestNodes:
         self._offs = np.arange(self.K)[:, None]
         self._rel = self._offs - self.W     # window offsets -W .. W
         self._rel3 = np.arange(-1, 2)[:, None]
+        self._g: np.ndarray | None
         if self.d == 2:
             self._g = G.view(complex)[:, 0]
         elif self.d == 1:
@@ -76,10 +79,10 @@ class NearestNodes:
             self._cols = [np.ascontiguousarray(G[:, k]) for k in range(self.d)]
         self._rows = np.arange(self.M)
         self.queried = 0        # points searched in full over the lifetime (for diagnostics)
-        self._shape = None      # shape of the nodes of the last call (None: start afresh)
+        self._shape: tuple[int, ...] | None = None   # shape of the nodes of the last call (None: start afresh)
         self._calls = 0
-        self._reps = None
-        self._tree_cache = None
+        self._reps: np.ndarray | None = None
+        self._tree_cache: cKDTree | None = None
 
     # -- geometry ----------------------------------------------------------------------------------
     def _buffers(self, N: int) -> None:
@@ -110,7 +113,7 @@ class NearestNodes:
             t = Yp.take(idx)
             t -= self._g if rows is None else self._g.take(rows)
             return np.abs(t)
-        acc = None
+        acc: np.ndarray | None = None
         for gk, yk in zip(self._cols, Yp):
             t = yk.take(idx)
             t -= gk if rows is None else gk.take(rows)
@@ -119,6 +122,7 @@ class NearestNodes:
                 acc = t
             else:
                 acc += t
+        assert acc is not None, "d >= 3 here (d <= 2 goes through _g)"
         small = acc < _TINY
         if small.any():
             # squares this small have lost precision (or vanished)
@@ -136,7 +140,16 @@ class NearestNodes:
             self._tree_cache = cKDTree(Y)
         return self._tree_cache
 
-    def _kd(self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None = None, mid: bool = False):
+    @overload
+    def _kd(self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None = None,
+            mid: Literal[False] = False) -> tuple[np.ndarray, np.ndarray, None]: ...
+
+    @overload
+    def _kd(self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None,
+            mid: Literal[True]) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+    def _kd(self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None = None, mid: bool = False
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """k-d tree: nearest node of the rows and a (deflated) lower bound on the distance to the nodes
         outside its window (with ``mid``, also one on the nodes at offsets 2 .. W from it)."""
         N, W = Y.shape[0], self.W
@@ -159,7 +172,7 @@ class NearestNodes:
         near *= _DEFLATE
         return a, far, near
 
-    def _full(self, Y: np.ndarray, Yp: np.ndarray, rows: np.ndarray):
+    def _full(self, Y: np.ndarray, Yp: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """exact search of the rows: nearest node a, (K, f) exact window distances around a and the
         (deflated) bound on the nodes outside the window."""
         N, W, f = Y.shape[0], self.W, rows.size
@@ -208,10 +221,11 @@ class NearestNodes:
         return B
 
     # -- first call ----------------------------------------------------------------------------------
-    def _representatives(self) -> None:
-        """Representative rows for the first search (see :func:`representatives`)."""
-        self._reps, self._rep_of, self._rep_e = representatives(self.G)
-        self._rep_pts = self.G[self._reps]
+    def _representatives(self) -> np.ndarray:
+        """Representative rows for the first search (see :func:`representatives`); returns them."""
+        reps, self._rep_of, self._rep_e = representatives(self.G)
+        self._reps, self._rep_pts = reps, self.G[reps]
+        return reps
 
     def _start(self, Y: np.ndarray, Yp: np.ndarray) -> None:
         """the first search (or one after a change of N): nearest nodes, anchors and bounds."""
@@ -221,17 +235,16 @@ class NearestNodes:
             self.u, self.B = np.zeros(0), np.zeros((2, 0))
             return
         if M >= 4 * _STRIDE and N > self.K:
-            if self._reps is None:
-                self._representatives()
-            if self._reps.size * N <= _DENSE:
-                ra, Dw, rfar = self._full(Y, Yp, self._reps)
+            reps = self._reps if self._reps is not None else self._representatives()
+            if reps.size * N <= _DENSE:
+                ra, Dw, rfar = self._full(Y, Yp, reps)
                 if W > 1:
                     rmid = np.minimum(Dw[:W - 1].min(0), Dw[W + 2:].min(0))
                     rmid *= _DEFLATE
                 else:
                     rmid = np.full(ra.size, _INF)
             else:
-                ra, rfar, rmid = self._kd(Y, self._reps, self._rep_pts, mid=True)
+                ra, rfar, rmid = self._kd(Y, reps, self._rep_pts, mid=True)
             # the window of each row is anchored at its representative's nearest node c; the row's
             # nearest node is searched among c - 1, c, c + 1 and certified by the representative's
             # bounds on the other nodes: ||g - y|| >= ||g_rep - y|| - ||g - g_rep||
@@ -393,12 +406,12 @@ def representatives(G: np.ndarray, stride: int | None = None) -> tuple[np.ndarra
     if d <= 2:
         g = np.ascontiguousarray(G).view(complex)[:, 0] if d == 2 else G[:, 0]
 
-        def rowdist(i, j):          # |complex| is hypot: no overflow or underflow
+        def rowdist(i: np.ndarray, j: np.ndarray) -> np.ndarray:   # |complex| is hypot: no overflow or underflow
             t = g.take(j)
             t -= g.take(i)
             return np.abs(t)
     else:
-        def rowdist(i, j):
+        def rowdist(i: np.ndarray, j: np.ndarray) -> np.ndarray:
             return scaled_norms(G[j] - G[i])
 
     probe = np.arange(0, M - 16, max(1, (M - 16) // 64))

@@ -65,7 +65,7 @@ fixed point and ``stop_reason`` says "energy".
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -73,12 +73,12 @@ __all__ = ["AndersonMixer", "AccelerationStats", "accelerated_em", "assigned_ene
            "DEFAULTS", "options"]
 
 #: Options of ``fit(accelerate=True, acceleration_options=...)``.
-DEFAULTS = dict(method="overrelax", growth=2.0, max_step=16.0, window=5, regularisation=1e-10,
+DEFAULTS: dict[str, Any] = dict(method="overrelax", growth=2.0, max_step=16.0, window=5, regularisation=1e-10,
                 restart_on_reject=False)
 METHODS = ("overrelax", "anderson")
 
 
-def options(given: dict | None) -> dict:
+def options(given: dict[str, Any] | None) -> dict[str, Any]:
     """DEFAULTS updated with ``given``; unknown keys are errors."""
     opts = dict(DEFAULTS)
     for key, value in (given or {}).items():
@@ -109,7 +109,7 @@ class AccelerationStats:
     infeasible: int = 0
     e_steps: int = 0
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, int]:
         return dict(proposed=self.proposed, accepted=self.accepted, rejected=self.rejected,
                     infeasible=self.infeasible, e_steps=self.e_steps)
 
@@ -128,13 +128,16 @@ class OverRelaxation:
     def reset(self) -> None:
         self.eta = self.growth
 
-    def push(self, x, fx) -> None:
+    def push(self, x: np.ndarray, fx: np.ndarray) -> None:
         self.x, self.f = np.asarray(x, dtype=float).ravel(), np.asarray(fx, dtype=float).ravel()
 
     def accepted(self, ok: bool) -> None:
         self.eta = min(self.eta * self.growth, self.max_step) if ok else self.growth
 
-    def propose(self):
+    def propose(self) -> np.ndarray:
+        """x + eta (F(x) - x) of the last :meth:`push`."""
+        if self.x is None or self.f is None:
+            raise RuntimeError("OverRelaxation.propose before push")
         if self.eta <= 0.0:
             self.eta = self.growth
         return self.x + self.eta * (self.f - self.x)
@@ -150,8 +153,8 @@ class AndersonMixer:
 
     window: int = 5
     regularisation: float = 1e-10
-    xs: list = field(default_factory=list)
-    fs: list = field(default_factory=list)
+    xs: list[np.ndarray] = field(default_factory=list)
+    fs: list[np.ndarray] = field(default_factory=list)
 
     def reset(self) -> None:
         self.xs.clear()
@@ -199,7 +202,7 @@ def assigned_energy(Y: np.ndarray, V: np.ndarray, C: np.ndarray, const: float, o
     return max(u, 0.0) / b + internal(Y)
 
 
-def energy_stalled(energies: list, tol: float, window: int) -> bool:
+def energy_stalled(energies: list[float], tol: float, window: int) -> bool:
     """``stop="energy"``: the energy fell by no more than ``tol`` (relative to the last one) over the
     last ``window`` iterates (False while fewer than window + 1 are known or an energy is NaN)."""
     if len(energies) <= window:
@@ -208,13 +211,17 @@ def energy_stalled(energies: list, tol: float, window: int) -> bool:
     return bool(old - new <= tol * max(abs(new), np.finfo(float).tiny))
 
 
-def later_stop(stop: str, moved: float | None, tol: float, energies: list, energy_tol: float,
-               energy_window: int, new_assignment: np.ndarray, seen: set) -> str | None:
+def later_stop(stop: str, moved: float | None, tol: float, energies: list[float], energy_tol: float,
+               energy_window: int, new_assignment: np.ndarray, seen: set[bytes]) -> str | None:
     """The stopping rules checked after the published one (an unchanged assignment), shared by the
     plain and the accelerated loop: "movement" (no node moved more than ``tol``), "energy"
-    (:func:`energy_stalled`), "cycle" (an assignment seen before, which ``seen`` records), or None."""
-    if stop == "movement" and moved <= tol:
-        return "movement"
+    (:func:`energy_stalled`), "cycle" (an assignment seen before, which ``seen`` records), or None.
+    ``moved`` may be None unless ``stop="movement"``."""
+    if stop == "movement":
+        if moved is None:
+            raise ValueError("later_stop: stop='movement' needs the largest node movement, got None")
+        if moved <= tol:
+            return "movement"
     if stop == "energy" and energy_stalled(energies, energy_tol, energy_window):
         return "energy"
     key = new_assignment.tobytes()
@@ -227,15 +234,18 @@ def later_stop(stop: str, moved: float | None, tol: float, energies: list, energ
 def accelerated_em(Y: np.ndarray, assignment: np.ndarray, dist: np.ndarray, energy0: float, *,
                    m_step: Callable, e_step: Callable, e_step_plain: Callable, total_energy: Callable, bound: Callable,
                    project: Callable, stop: str, tol: float, energy_tol: float, energy_window: int,
-                   max_iter: int, opts: dict):
+                   max_iter: int, opts: dict[str, Any]
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float], int, str, AccelerationStats]:
     """The safeguarded AA loop of the module docstring.
 
     m_step(assignment, Y_prev) -> (Y_p, V, C) (certified, counted as an iteration); e_step(Y) ->
     (assignment, dist) for candidates, e_step_plain the same for plain steps (two E-step objects: each
-    keeps its bounds for maps that move little between its calls); total_energy(Y, dist); bound(Y_p, V, C) = E(Y_p | assignment);
+    keeps its bounds for maps that move little between its calls); total_energy(Y, dist);
+    bound(Y_p, V, C) = E(Y_p | assignment);
     project(Y) -> (Z, feasible). Returns (Y, assignment, dist, energies, iterations, stop_reason, stats)
     with energies[t] the energy of the accepted iterate after t M-steps."""
     stats = AccelerationStats()
+    mixer: AndersonMixer | OverRelaxation
     if opts["method"] == "anderson":
         mixer = AndersonMixer(int(opts["window"]), float(opts["regularisation"]))
     else:
@@ -251,7 +261,7 @@ def accelerated_em(Y: np.ndarray, assignment: np.ndarray, dist: np.ndarray, ener
         upper = bound(Y_p, V, C)
         mixer.push(Y, Y_p)
         cand = mixer.propose()
-        new = None                       # (Y, assignment, dist, energy) of the accepted iterate
+        new: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None   # (Y, assignment, dist, energy) accepted
         check_plain = True
         if cand is not None:
             stats.proposed += 1
@@ -284,6 +294,7 @@ def accelerated_em(Y: np.ndarray, assignment: np.ndarray, dist: np.ndarray, ener
             new = (Y_p, a_p, d_p, E_p)
             if cand is not None and opts["restart_on_reject"]:
                 mixer.reset()
+        assert new is not None, "a candidate was accepted, or the plain step taken"
         Z, a_new, d_new, E_new = new
         moved = float(np.sqrt(np.max(np.sum((Z - Y) ** 2, axis=1))))
         Y, dist, E = Z, d_new, E_new

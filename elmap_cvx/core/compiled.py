@@ -41,7 +41,7 @@ that ahead of timed work, and :func:`elmap_cvx.paper.parallel.parallel_map` befo
 from __future__ import annotations
 
 from contextlib import contextmanager
-from typing import Iterator
+from typing import Any, Callable, Iterator, TypeVar, overload
 
 import numpy as np
 
@@ -50,7 +50,7 @@ from ._estep_numpy import NearestNodes, representatives
 try:
     import numba
 except ImportError:  # pragma: no cover - exercised only where numba is not installed
-    numba = None
+    numba = None  # type: ignore[assignment]
 
 AVAILABLE = numba is not None
 #: use the compiled kernels where they apply; False (or ``with disabled():``) runs the NumPy versions
@@ -69,14 +69,24 @@ _SQRT_TINY = 1e-145
 _REFRESH = 1_000_000   # start afresh after this many calls, as the NumPy version
 
 
-def _njit(fn=None, **options):
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+@overload
+def _njit(fn: _F, **options: Any) -> _F: ...
+@overload
+def _njit(fn: None = None, **options: Any) -> Callable[[_F], _F]: ...
+
+
+def _njit(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
+    """numba.njit(cache=True, nogil=True, error_model="numpy", **options) where Numba is installed, else fn."""
     if fn is None:
         return lambda f: _njit(f, **options)
     return numba.njit(cache=True, nogil=True, error_model="numpy", **options)(fn) if AVAILABLE else fn
 
 
 @_njit(inline="always")   # numba would otherwise call it, passing both arrays, per candidate
-def _sqdist(G, j, Y, i):
+def _sqdist(G: np.ndarray, j: int, Y: np.ndarray, i: int) -> float:
     """squared distance ||g_j - y_i||^2 (searches compare these: no square root per candidate)."""
     d = G.shape[1]
     if d == 2:                   # the common cases, unrolled (a loop of unknown length costs 3x)
@@ -93,7 +103,7 @@ def _sqdist(G, j, Y, i):
 
 
 @_njit(inline="always")
-def _scaled_dist(G, j, Y, i):
+def _scaled_dist(G: np.ndarray, j: int, Y: np.ndarray, i: int) -> float:
     """||g_j - y_i|| as m sqrt(sum (t_k / m)^2), m = max |t_k|: no underflow of the squares."""
     m = 0.0
     for k in range(G.shape[1]):
@@ -108,7 +118,7 @@ def _scaled_dist(G, j, Y, i):
 
 
 @_njit(inline="always")
-def _inexact(G, j, Y, i, sq):
+def _inexact(G: np.ndarray, j: int, Y: np.ndarray, i: int, sq: float) -> bool:
     """whether the squared distance sq = ||g_j - y_i||^2 may be wrong: below _TINY and not an exact
     0 of coinciding points (those are common: nodes start on data points)."""
     if sq >= _TINY:
@@ -122,13 +132,13 @@ def _inexact(G, j, Y, i, sq):
 
 
 @_njit
-def _scaled_dist_call(G, j, Y, i):
+def _scaled_dist_call(G: np.ndarray, j: int, Y: np.ndarray, i: int) -> float:
     """_scaled_dist as a called function: the rare path stays out of the hot loops."""
     return _scaled_dist(G, j, Y, i)
 
 
 @_njit(inline="always")
-def _nearest_and_bounds(buf, N, W):
+def _nearest_and_bounds(buf: np.ndarray, N: int, W: int) -> tuple[int, float, float, float]:
     """argmin of buf[:N] (first of ties), and the minima over its window (without it) and outside."""
     best, arg = np.inf, 0
     for i in range(N):
@@ -146,7 +156,8 @@ def _nearest_and_bounds(buf, N, W):
 
 
 @_njit(inline="always")
-def _full(G, j, Y, W, p, u, ln, lf, buf):
+def _full(G: np.ndarray, j: int, Y: np.ndarray, W: int, p: np.ndarray, u: np.ndarray, ln: np.ndarray,
+          lf: np.ndarray, buf: np.ndarray) -> None:
     """all N nodes for row j: nearest node, and both bounds around it."""
     N = Y.shape[0]
     for i in range(N):
@@ -167,7 +178,8 @@ def _full(G, j, Y, W, p, u, ln, lf, buf):
 
 
 @_njit(inline="always")
-def _window(G, j, Y, W, anchor, far, p, u, ln, lf, buf):
+def _window(G: np.ndarray, j: int, Y: np.ndarray, W: int, anchor: int, far: float, p: np.ndarray,
+            u: np.ndarray, ln: np.ndarray, lf: np.ndarray, buf: np.ndarray) -> bool:
     """search the window of ``anchor`` for row j, ``far`` bounding every node outside it; moves the
     window to the best node. Returns False (nothing written) if the best cannot be certified."""
     N = Y.shape[0]
@@ -203,7 +215,8 @@ def _window(G, j, Y, W, anchor, far, p, u, ln, lf, buf):
 
 
 @_njit
-def _start(G, Y, W, rep_row, rep_e, is_rep, p, u, ln, lf, buf):
+def _start(G: np.ndarray, Y: np.ndarray, W: int, rep_row: np.ndarray, rep_e: np.ndarray, is_rep: np.ndarray,
+           p: np.ndarray, u: np.ndarray, ln: np.ndarray, lf: np.ndarray, buf: np.ndarray) -> int:
     """first search; returns the number of rows searched in full."""
     M = G.shape[0]
     full = 0
@@ -222,7 +235,8 @@ def _start(G, Y, W, rep_row, rep_e, is_rep, p, u, ln, lf, buf):
 
 
 @_njit
-def _update(G, Y, Y_old, W, p, u, ln, lf, buf, delta, dwin):
+def _update(G: np.ndarray, Y: np.ndarray, Y_old: np.ndarray, W: int, p: np.ndarray, u: np.ndarray,
+            ln: np.ndarray, lf: np.ndarray, buf: np.ndarray, delta: np.ndarray, dwin: np.ndarray) -> int:
     """one call after the nodes moved from Y_old to Y. Returns the number of full searches, or -1 if
     a movement is not finite (the caller starts afresh)."""
     M, d = G.shape
@@ -270,7 +284,7 @@ def _update(G, Y, Y_old, W, p, u, ln, lf, buf, delta, dwin):
 
 
 @_njit
-def _cluster_sums(G, w, assignment, V, C):
+def _cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray, V: np.ndarray, C: np.ndarray) -> bool:
     """V_i = sum_{j in K_i} w_j, C_i = sum_{j in K_i} w_j g_j; False if an index is out of range."""
     N, d = C.shape
     for j in range(G.shape[0]):
@@ -302,7 +316,7 @@ def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray,
 
 
 @_njit
-def _internal_energy(Y, lam, mu):
+def _internal_energy(Y: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> float:
     """sum_i lam_i ||y_{i+1} - y_i||^2 + sum_i mu_i ||y_{i+2} - 2 y_{i+1} + y_i||^2."""
     N, d = Y.shape
     energy = 0.0
@@ -331,7 +345,7 @@ def internal_energy(Y: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> float:
 
 
 @_njit
-def _frechet_points(P, Q):
+def _frechet_points(P: np.ndarray, Q: np.ndarray) -> float:
     """discrete Fréchet distance of P (n, d) and Q (m, d): ca[i,j] = max(D[i,j], min(ca[i-1,j],
     ca[i-1,j-1], ca[i,j-1])) row by row, D[i, j] = ||P_i - Q_j|| computed a row at a time (no n x m
     matrix). Only min and max act on the distances, so the result is one of them."""
@@ -409,7 +423,7 @@ def warm_up() -> None:
 
 
 @_njit
-def _range_code(A):
+def _range_code(A: np.ndarray) -> int:
     """0 if every entry of the 2-D array A is finite and below 1e100 in magnitude, 1 if one is not
     finite, 2 if one is finite but too large."""
     code = 0
@@ -449,7 +463,7 @@ class CompiledNearestNodes:
         if self.W < 1:
             raise ValueError("window must be at least 1")
         self.queried = 0
-        self._Y = None            # the nodes of the last call (None: start afresh)
+        self._Y: np.ndarray | None = None   # the nodes of the last call (None: start afresh)
         self._calls = 0
         self._p = np.zeros(self.M, dtype=np.intp)
         self._u = np.zeros(self.M)

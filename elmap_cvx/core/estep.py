@@ -8,14 +8,24 @@ cheap across EM iterations) and its Numba-compiled twin
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from ._estep_numpy import _WINDOW, NearestNodes, representatives
 
-__all__ = ["NearestNodes", "nearest_nodes", "representatives"]
+__all__ = ["EStep", "NearestNodes", "nearest_nodes", "representatives"]
 
 
-def nearest_nodes(G: np.ndarray, window: int = _WINDOW, backend: str = "auto"):
+class EStep(Protocol):
+    """What :func:`nearest_nodes` returns (and :class:`~elmap_cvx.core.monotone.MonotoneAssignment` is):
+    called once per EM iteration with the nodes Y (N, d), it returns the assignment (M,) of every data
+    row to a node and the distance (M,) [data units] to it."""
+
+    def __call__(self, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+def nearest_nodes(G: np.ndarray, window: int = _WINDOW, backend: str = "auto") -> EStep:
     """The E-step object for the data G (M, d): ``backend`` "compiled" (:mod:`elmap_cvx.core.compiled`,
     needs Numba), "numpy" (:class:`NearestNodes`) or "auto" (compiled where Numba is installed and
     the data lie within its range, |g| < 1e100, and ``compiled.ENABLED``). Both give the same exact

@@ -31,7 +31,8 @@ from numpy.typing import ArrayLike
 from ..numerics.geometry import row_norms
 from ..numerics.validate import as_points
 
-Initialiser = Callable[[np.ndarray, int], np.ndarray]
+#: a user initialiser (G, n_nodes) -> (N, d); it receives n_nodes as the caller gave it, None included
+Initialiser = Callable[[np.ndarray, Union[int, None]], np.ndarray]
 InitMethod = Union[str, Initialiser, ArrayLike]
 
 # Above this dimension the 2x2-minor form of the line distance (d(d-1)/2 minors per point) is replaced

@@ -9,7 +9,7 @@ demonstrator dwells, as at a press).
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from scipy.signal import find_peaks
@@ -53,7 +53,7 @@ def via_points_at_positions(demo: Demonstration | np.ndarray, positions: np.ndar
 
 
 def via_points_at_samples(demo: Demonstration | np.ndarray, samples: Sequence[int], n_nodes: int,
-                          **options) -> list[ViaPoint]:
+                          **options: Any) -> list[ViaPoint]:
     """:func:`via_points_at_positions` through the demonstration's samples ``samples``."""
     X = np.asarray(getattr(demo, "positions", demo), dtype=float)
     bad = [int(j) for j in samples if not 0 <= int(j) < len(X)]

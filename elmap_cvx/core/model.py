@@ -25,6 +25,7 @@ is non-empty). Matrices are kept in LAPACK's upper banded storage ``ab`` of shap
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Union
 
 import numpy as np
@@ -158,7 +159,7 @@ def energy_terms(emap: ElasticMap, Y: np.ndarray, G: np.ndarray, w: np.ndarray,
                        emap.stretching_energy(Y), emap.bending_energy(Y))
 
 
-def _compiled():
+def _compiled() -> ModuleType | None:
     """:mod:`elmap_cvx.core.compiled` if Numba is installed and the kernels are enabled, else None."""
     global _COMPILED
     if _COMPILED is None:
@@ -167,7 +168,7 @@ def _compiled():
     return _COMPILED if _COMPILED.ENABLED else None
 
 
-_COMPILED = None
+_COMPILED: ModuleType | None = None
 
 
 def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray, n_nodes: int,

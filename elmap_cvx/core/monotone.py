@@ -26,12 +26,12 @@ import numpy as np
 try:
     import numba
 except ImportError:  # pragma: no cover - exercised only where numba is not installed
-    numba = None
+    numba = None  # type: ignore[assignment]
 
 __all__ = ["monotone_assignment", "MonotoneAssignment"]
 
 
-def _dp(X, w, Y, back):
+def _dp(X: np.ndarray, w: np.ndarray, Y: np.ndarray, back: np.ndarray) -> np.ndarray:
     """Fill the back-pointers (T, N) for one demonstration and return its assignment (T,)."""
     T, d = X.shape
     N = Y.shape[0]
