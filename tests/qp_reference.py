@@ -7,11 +7,20 @@ units. Neither uses the package's frame, certificate, banded solvers or QP backe
 """
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import linprog
 
+#: pins [(node, position (d,))], (lower (N, d), upper (N, d)), half-spaces [(node, normal (d,), offset)]
+ConstraintData = tuple[list[tuple[int, np.ndarray]], tuple[np.ndarray, np.ndarray],
+                       list[tuple[int, np.ndarray, float]]]
 
-def solve_qp(H, g, A=None, b=None, C=None, d=None, x0=None, tol=1e-13, max_iter=20_000):
+
+def solve_qp(H: np.ndarray, g: np.ndarray, A: ArrayLike | None = None, b: ArrayLike | None = None,
+             C: ArrayLike | None = None, d: ArrayLike | None = None, x0: ArrayLike | None = None,
+             tol: float = 1e-13, max_iter: int = 20_000) -> np.ndarray:
     """min 1/2 x^T H x + g^T x  s.t.  A x = b,  C x <= d  (H symmetric PSD, definite on the feasible
     directions), from the feasible start x0 (checked here) or one an LP finds. Returns x; raises
     RuntimeError when infeasible or not converged."""
@@ -20,6 +29,7 @@ def solve_qp(H, g, A=None, b=None, C=None, d=None, x0=None, tol=1e-13, max_iter=
     b = np.zeros(0) if b is None else np.asarray(b, dtype=float)
     C = np.zeros((0, n)) if C is None else np.atleast_2d(np.asarray(C, dtype=float))
     d = np.zeros(0) if d is None else np.asarray(d, dtype=float)
+    x: np.ndarray
     if x0 is not None:
         x = np.asarray(x0, dtype=float).reshape(-1)
         scale_x = 1.0 + np.abs(x).max()
@@ -60,7 +70,8 @@ def solve_qp(H, g, A=None, b=None, C=None, d=None, x0=None, tol=1e-13, max_iter=
                 return x + p
             work.pop(int(np.argmin(lam)))
             continue
-        alpha, block = 1.0, None
+        alpha = 1.0
+        block: int | None = None
         for i in range(C.shape[0]):
             if i in work:
                 continue
@@ -75,7 +86,9 @@ def solve_qp(H, g, A=None, b=None, C=None, d=None, x0=None, tol=1e-13, max_iter=
     raise RuntimeError("reference QP: no convergence")
 
 
-def mstep_matrices(v, c, lam, mu, constraints_data):
+def mstep_matrices(v: np.ndarray, c: np.ndarray, lam: float, mu: float, constraints_data: ConstraintData
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None,
+                              np.ndarray | None]:
     """Dense (H, g, A, b, C, d) of the M-step min tr(Y^T (diag v + E + S) Y) - 2 tr(c^T Y), node-major
     x[i d + k] = Y[i, k], with pins [(node, p)], bounds (lower (N, d), upper (N, d)) and half-spaces
     [(node, normal, offset)] given in data units."""
@@ -87,39 +100,52 @@ def mstep_matrices(v, c, lam, mu, constraints_data):
     H = np.kron(Hn, np.eye(dim))
     g = -2.0 * c.reshape(-1)
     pins, (lower, upper), halfspaces = constraints_data
-    A_rows, b_rows = [], []
+    A_rows: list[np.ndarray] = []
+    b_rows: list[float] = []
     for k, p in pins:
         for j in range(dim):
             row = np.zeros(N * dim)
             row[k * dim + j] = 1.0
             A_rows.append(row)
             b_rows.append(p[j])
-    C_rows, d_rows = [], []
+    C_rows: list[np.ndarray] = []
+    d_rows: list[float] = []
     for i in range(N):
         if i in {k for k, _ in pins}:
             continue
         for j in range(dim):
             if np.isfinite(upper[i, j]):
-                row = np.zeros(N * dim); row[i * dim + j] = 1.0
-                C_rows.append(row); d_rows.append(upper[i, j])
+                row = np.zeros(N * dim)
+                row[i * dim + j] = 1.0
+                C_rows.append(row)
+                d_rows.append(upper[i, j])
             if np.isfinite(lower[i, j]):
-                row = np.zeros(N * dim); row[i * dim + j] = -1.0
-                C_rows.append(row); d_rows.append(-lower[i, j])
+                row = np.zeros(N * dim)
+                row[i * dim + j] = -1.0
+                C_rows.append(row)
+                d_rows.append(-lower[i, j])
     for i, normal, offset in halfspaces:
         if i in {k for k, _ in pins}:
             continue
         row = np.zeros(N * dim)
         row[i * dim:(i + 1) * dim] = normal
-        C_rows.append(row); d_rows.append(offset)
-    as_arr = (lambda rows: np.array(rows) if rows else None)
-    return H, g, as_arr(A_rows), as_arr(b_rows), as_arr(C_rows), as_arr(d_rows)
+        C_rows.append(row)
+        d_rows.append(offset)
+    return H, g, _as_array(A_rows), _as_array(b_rows), _as_array(C_rows), _as_array(d_rows)
 
 
-def constraint_data(constraints, N, dim):
+def _as_array(rows: list[np.ndarray] | list[float]) -> np.ndarray | None:
+    """The stacked rows, or None for no rows."""
+    return np.array(rows) if rows else None
+
+
+def constraint_data(constraints: Sequence[object], N: int, dim: int) -> ConstraintData:
     """pins, (lower, upper), half-spaces in data units from ViaPoint / Box / HalfSpace objects."""
     from elmap_cvx import Box, HalfSpace, ViaPoint
 
-    pins, lower, upper, hs = [], np.full((N, dim), -np.inf), np.full((N, dim), np.inf), []
+    pins: list[tuple[int, np.ndarray]] = []
+    hs: list[tuple[int, np.ndarray, float]] = []
+    lower, upper = np.full((N, dim), -np.inf), np.full((N, dim), np.inf)
     for c in constraints:
         if isinstance(c, ViaPoint):
             pins.append((c.node_index(N), np.asarray(c.position, dtype=float)))
@@ -133,7 +159,8 @@ def constraint_data(constraints, N, dim):
     return pins, (lower, upper), hs
 
 
-def reference_mstep(v, c, lam, mu, constraints, dim, start=None):
+def reference_mstep(v: np.ndarray, c: np.ndarray, lam: float, mu: float, constraints: Sequence[object], dim: int,
+                    start: ArrayLike | None = None) -> np.ndarray:
     """The M-step solved by :func:`solve_qp`, from the feasible nodes ``start`` (N, d) if given."""
     N = c.shape[0]
     H, g, A, b, C, d = mstep_matrices(v, c, lam, mu, constraint_data(constraints, N, dim))
@@ -141,7 +168,8 @@ def reference_mstep(v, c, lam, mu, constraints, dim, start=None):
     return solve_qp(H, g, A, b, C, d, x0=x0).reshape(N, dim)
 
 
-def reference_fit(G, w, Y0, lam, mu, constraints, max_iter=500):
+def reference_fit(G: np.ndarray, w: np.ndarray, Y0: ArrayLike, lam: float, mu: float, constraints: Sequence[object],
+                  max_iter: int = 500) -> tuple[np.ndarray, np.ndarray]:
     """Algorithm 1 in data units: brute-force nearest nodes, dense reference QP M-steps, stop when the
     assignment repeats. Y0 must already be feasible."""
     Y = np.array(Y0, dtype=float)
