@@ -294,7 +294,7 @@ def _ur5e_groups(h5) -> list[str]:
     import h5py
 
     names = [n for n in h5.keys() if _DEMO_GROUP.fullmatch(n) and isinstance(h5[n], h5py.Group)]
-    return sorted(names, key=lambda n: int(_DEMO_GROUP.fullmatch(n).group(1)))
+    return sorted(names, key=lambda n: int(n[len("demo"):]))  # every name matched _DEMO_GROUP above
 
 
 @_named_errors('UR5e HDF5')

@@ -164,6 +164,8 @@ class Baseline(ABC):
     name: ClassVar[str] = "baseline"
     supports_start: ClassVar[bool] = False
     supports_goal: ClassVar[bool] = False
+    #: the constructor parameters (set by each subclass's __init__; see get_params)
+    _params: dict[str, Any]
     supports_via_points: ClassVar[bool] = False
 
     def fit(self, demos: DemoLike | Iterable[DemoLike]) -> "Baseline":

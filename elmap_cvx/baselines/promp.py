@@ -56,6 +56,8 @@ References
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 
 from ..core.demonstration import Demonstration
@@ -144,7 +146,7 @@ class ProMP(Baseline):
             mean.copy(), cov.copy())
 
     def _conditioned(self, start: np.ndarray | None = None, goal: np.ndarray | None = None,
-                    via_points: list[tuple[float, np.ndarray]] = ()):
+                    via_points: Sequence[tuple[float, np.ndarray]] = ()):
         """The library ProMP conditioned on start (s = 0), goal (s = 1) and via-points (validated)."""
         promp = self.promp_
         cond_cov = self.condition_std_ ** 2 * np.eye(self.dim_)

@@ -18,7 +18,7 @@ import numpy as np
 try:
     import numba
 except ImportError:  # pragma: no cover - exercised only where numba is not installed
-    numba = None
+    numba = None  # type: ignore[assignment]
 
 __all__ = ["stationarity_terms", "stationarity_terms_numpy"]
 

@@ -52,7 +52,7 @@ def as_points(x: object, name: str, *, min_rows: int = 1, row: str = "point", le
 def _row_lengths(x: object) -> str:
     """The distinct row lengths of a ragged nested sequence, for the message (at most five)."""
     try:
-        lengths = sorted({len(r) if hasattr(r, "__len__") else 1 for r in x})  # type: ignore[union-attr]
+        lengths = sorted({len(r) if hasattr(r, "__len__") else 1 for r in x})  # type: ignore[attr-defined]
     except TypeError:
         return "(unknown)"
     return ", ".join(map(str, lengths[:5])) + (", ..." if len(lengths) > 5 else "")

@@ -91,7 +91,7 @@ def concatenate(parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9,
         qs.append(p.q[sl])
         qds.append(p.qd[sl])
         qdds.append(p.qdd[sl])
-        if has_jerk:
+        if has_jerk and p.qddd is not None:
             jerks.append(p.qddd[sl])
         starts.append(offset)
         offset += p.t[-1] - p.t[0]

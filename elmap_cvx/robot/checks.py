@@ -146,24 +146,25 @@ def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray
         failures.append(f"a joint jumps {step_ratio:.3f}x the distance its velocity limit allows "
                         f"between two samples")
 
-    fd = [None] * 5
+    fd: list[float | None] = [None] * 5
     if traj.jerk_limit is not None and traj.n_samples > 1:
         jmax = traj.jerk_limit
         dt = np.diff(traj.t)[:, None]
         dqd, dqdd = np.diff(traj.qd, axis=0), np.diff(traj.qdd, axis=0)
-        fd = [float((np.abs(np.diff(traj.q, axis=0)) / (vmax * dt)).max()),
+        r5 = [float((np.abs(np.diff(traj.q, axis=0)) / (vmax * dt)).max()),
               float((np.abs(dqd) / (amax * dt)).max()), float((np.abs(dqdd) / (jmax * dt)).max()),
               float((np.abs(dqdd) / (jmax * dt)).max()),
               float(max(np.abs(traj.qd[[0, -1]]).max(), np.abs(traj.qdd[[0, -1]]).max()))]
-        for label, r in (("velocity", fd[0]), ("acceleration", fd[1]), ("jerk", fd[2])):
+        fd = [*r5]
+        for label, r in (("velocity", r5[0]), ("acceleration", r5[1]), ("jerk", r5[2])):
             if r > fd_tol:
                 failures.append(f"finite-difference joint {label} reaches {r:.4f}x its limit (allowed {fd_tol}x)")
-        if fd[3] > step_tol:
+        if r5[3] > step_tol:
             k = int(np.unravel_index(np.argmax(np.abs(dqdd) / (jmax * dt)), dqdd.shape)[0])
-            failures.append(f"the acceleration steps by {fd[3]:.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s "
+            failures.append(f"the acceleration steps by {r5[3]:.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s "
                             f"(allowed {step_tol}x)")
-        if fd[4] > 1e-9:
-            failures.append(f"not at rest at the ends (|qd| or |qdd| = {fd[4]:.3g})")
+        if r5[4] > 1e-9:
+            failures.append(f"not at rest at the ends (|qd| or |qdd| = {r5[4]:.3g})")
 
     node_err = ori_err = deviation = None
     at_times = False

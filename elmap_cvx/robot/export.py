@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import Sequence, Union
+from typing import Any, Sequence, Union
 
 import numpy as np
 
@@ -117,7 +117,8 @@ _MOVEJ = re.compile(r"^\s*movej\(\[([^\]]*)\]")
 def read_urscript(text: str) -> tuple[np.ndarray, np.ndarray]:
     """Parse a servoj program written by :func:`to_urscript`: times (K,) [s] and joints (K, 6) [rad]
     (the first row: the movej target at t = 0; then one row per servoj, each t after the one before)."""
-    qs, ts = [], []
+    qs: list[list[float]] = []
+    ts: list[float] = []
     t = 0.0
     for line in text.splitlines():
         m = _SERVOJ.match(line)
@@ -225,7 +226,7 @@ def read_mcap(path: PathLike, topic: str = MCAP_TOPIC) -> JointTrajectory:
         if not cons:
             raise ValueError(f"{path}: no topic {topic!r}")
         _, _, raw = next(iter(reader.messages(cons)))
-        msg = reader.deserialize(raw, cons[0].msgtype)
+        msg: Any = reader.deserialize(raw, cons[0].msgtype)
     t = np.array([pt.time_from_start.sec + 1e-9 * pt.time_from_start.nanosec for pt in msg.points])
     q = np.array([pt.positions for pt in msg.points])
     qd = np.array([pt.velocities for pt in msg.points])

@@ -60,6 +60,7 @@ class UnreachablePoseError(IKError):
     """The target of a node lies outside the arm's reach; ``nodes``: all nodes out of reach (when known)."""
 
     nodes: np.ndarray | None = None
+    distances: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -162,13 +163,13 @@ def solve_path(model: RobotModel, positions: np.ndarray, orientations: Orientati
     far = np.flatnonzero(dist > model.reach)
     if far.size:
         i = int(far[0])
-        err = UnreachablePoseError(
+        far_err = UnreachablePoseError(
             f"node {i}: target position {np.round(P[i], 4).tolist()} m is {dist[i]:.3f} m from the first "
             f"joint, beyond the arm's reach of {model.reach:.3f} m ({far.size} node(s) out of reach, "
             f"nodes {int(far[0])}-{int(far[-1])})", i)
-        err.nodes = far.copy()  # every node out of reach (a via-point that pulled the path out is among them)
-        err.distances = dist[far].copy()
-        raise err
+        far_err.nodes = far.copy()  # every node out of reach (a via-point that pulled the path out is among them)
+        far_err.distances = dist[far].copy()
+        raise far_err
 
     n = model.n_joints
     damping2 = damping ** 2

@@ -119,7 +119,7 @@ def _smoothed(profile: _Profile, w: float, theta: np.ndarray):
     return s, np.maximum((s1 - s0) / w, 0.0), (v1 - v0) / w, (a1 - a0) / w
 
 
-def _joint_derivatives(path, s, v, a, j):
+def _joint_derivatives(path, s, v, a, j) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     d1, d2 = path(s, 1), path(s, 2)
     d3 = path.cspl(s, 3)
     qd = d1 * v[:, None]
@@ -217,7 +217,8 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
     # local slow-downs: where the smoothed motion is over the limits (ratio r > target in time-scale
     # units), cap the path speed at target / r of what it was, spread over +-w (the moving average
     # reaches that far), and solve again; keep the shortest
-    local_s = local_cap = None
+    local_s: np.ndarray | None = None
+    local_cap: np.ndarray | None = None
     for _ in range(int(local_iterations)):
         span = profile.T + w
         theta = np.linspace(0.0, span, max(int(math.ceil(span / dt_fine)), 2) + 1)
@@ -229,7 +230,7 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
         fac = minimum_filter1d(fac, size=2 * int(math.ceil(w / (theta[1] - theta[0]))) + 1, mode="nearest")
         cap_here = np.where(fac < 1.0, v * fac, np.inf)
         cap_here = np.maximum(cap_here, 1e-6)
-        if local_s is None:
+        if local_s is None or local_cap is None:
             local_s, local_cap = s, cap_here
         else:
             local_cap = np.minimum(np.interp(s, local_s, local_cap), cap_here)

@@ -349,7 +349,7 @@ class RobotModel:
         pin.computeJointJacobians(self.model, self.data)
         return pin.getFrameJacobian(self.model, self.data, self._tool_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
 
-    def _base_to_root(self, R: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _base_to_root(self, R: np.ndarray | None, p: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
         """Poses R (..., 3, 3), p (..., 3) in the base frame -> the URDF root frame."""
         R_ob = self._R_bo.T
         return R_ob @ R if R is not None else None, (p - self._p_bo) @ self._R_bo
