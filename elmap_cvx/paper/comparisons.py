@@ -209,6 +209,7 @@ class Table2:
         return self.cells - PUBLISHED_TABLE2
 
     def markdown(self, with_published: bool = True, raw: bool = False) -> str:
+        """Table II as Markdown: normalised cells (``raw=True``: unnormalised), the paper's beside them."""
         header = ["Metric"] + [f"{m.replace('elastic map', 'Elastic Maps').replace('dmp', 'DMPs')} ({s})"
                                for s, m in TABLE2_COLUMNS]
         rows = []
@@ -303,9 +304,11 @@ class Table3:
     elastic_map: Reproduction | None = None
 
     def difference(self) -> np.ndarray:
+        """Our cells minus the published Table III (3, 4)."""
         return self.cells - PUBLISHED_TABLE3
 
     def markdown(self, with_published: bool = True) -> str:
+        """Table III as Markdown, the paper's value beside each cell when ``with_published``."""
         header = ["Metric"] + [TABLE3_LABELS[m] for m in TABLE3_METHODS]
         rows = []
         for i, m in enumerate(METRICS):
@@ -316,6 +319,7 @@ class Table3:
         return _markdown_table(header, rows)
 
     def raw_markdown(self) -> str:
+        """The unnormalised metric of every demonstration and method, as Markdown."""
         m = len(self.demos)
         header = ["Metric", "demo"] + [TABLE3_LABELS[k] for k in TABLE3_METHODS]
         rows = []
@@ -436,6 +440,7 @@ class Tuning:
 
     @property
     def label(self) -> str:
+        """A short label: DMP gains K, D or the map's lambda, mu."""
         if self.method in DMP_METHODS:
             K, D = self.params["K"], self.params["D"]
             short = "DMP paper" if self.method == "pastor-dmp" else "DMP mp"
@@ -449,6 +454,7 @@ class Tuning:
 
     @property
     def max_corner(self) -> float:
+        """The largest corner distance on demonstration 0 [data units]."""
         return float(np.max(self.corner_distances[0]))
 
     @property
@@ -467,15 +473,18 @@ class BoxGrid:
     settings: dict
 
     def by_method(self, method: str) -> list:
+        """The tunings of one method, in grid order."""
         return [t for t in self.tunings if t.method == method]
 
     def find(self, method: str, **params) -> Tuning:
+        """The tuning of ``method`` whose parameters match ``params`` (KeyError if none)."""
         for t in self.tunings:
             if t.method == method and all(np.isclose(t.params[k], v) for k, v in params.items()):
                 return t
         raise KeyError(f"no {method} tuning with {params}")
 
     def markdown(self) -> str:
+        """One Markdown row per tuning: Fréchet and corner distances [data units]."""
         m = len(self.demos)
         header = ["tuning", "Fréchet (demo 0)", "corner distance mean (demo 0)", "corner distance max (demo 0)",
                   f"corner distance mean ({m} demos)", f"Fréchet mean ({m} demos)"]

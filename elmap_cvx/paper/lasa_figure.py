@@ -36,6 +36,8 @@ COLUMNS = ("1 demonstration", "7 demonstrations", "7 demos + soft via-points\n(a
 
 @dataclass
 class ShapeFits:
+    """One LASA shape of Fig. 6: its demonstrations, soft constraints and the three fits (1 demo, 7, 7 constrained)."""
+
     shape: str
     demos: list
     constraints: list

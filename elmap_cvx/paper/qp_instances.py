@@ -50,19 +50,23 @@ class Instance:
 
     @property
     def n_nodes(self) -> int:
+        """Number of nodes N."""
         return self.c.shape[0]
 
     @property
     def dim(self) -> int:
+        """Dimension d of the data."""
         return self.c.shape[1]
 
     @property
     def is_qp(self) -> bool:
+        """True when the instance has no ball, tube or custom constraint (a QP, not a conic program)."""
         return not (self.constraints.balls or self.constraints.tubes or self.constraints.custom)
 
     # -- files -----------------------------------------------------------------------------------------
 
     def save(self, path: Path) -> None:
+        """Write the instance to ``path`` as a compressed ``.npz`` (no pickles)."""
         cs = self.constraints
         pins = sorted(cs.pins)
         hs_nodes, hs_normals, hs_offsets = cs.halfspace_rows()
@@ -81,6 +85,7 @@ class Instance:
 
     @classmethod
     def load(cls, path: Path) -> "Instance":
+        """Read an instance written by :meth:`save`."""
         with np.load(path, allow_pickle=False) as f:
             N, d = f["c"].shape
             cs = ConstraintSet(N, d, lower=f["lower"].copy(), upper=f["upper"].copy())
@@ -249,6 +254,7 @@ def default_recordings(data_root: Path) -> list[Recording]:
 
 
 def save_all(instances: list[Instance], folder: Path) -> None:
+    """Write every instance to ``folder``/NAME.npz."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for inst in instances:
@@ -256,4 +262,5 @@ def save_all(instances: list[Instance], folder: Path) -> None:
 
 
 def load_all(folder: Path) -> list[Instance]:
+    """Every instance of ``folder``, in file-name order."""
     return [Instance.load(p) for p in sorted(Path(folder).glob("*.npz"))]

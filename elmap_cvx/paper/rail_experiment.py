@@ -95,14 +95,17 @@ class Scenario:
 
     @property
     def object_index(self) -> int:
+        """0 or 1: which of the two objects (A, B) the scenario uses."""
         return self.slot % 2
 
     @property
     def start_region(self) -> int:
+        """Index of the start region of the held-out demonstration."""
         return self.slot // 2
 
     @property
     def label(self) -> str:
+        """A label such as 'pushing, object A, start region 0'."""
         return f"{self.skill}, object {'AB'[self.object_index]}, start region {self.start_region}"
 
 
@@ -141,15 +144,19 @@ class Generalisation:
 
     @property
     def hard_iterations(self) -> int:
+        """EM iterations of the hard-constrained fit."""
         return self.hard.iterations
 
     @property
     def soft_iterations(self) -> int:
+        """EM iterations of the soft-constrained (paper-style) fit."""
         return self.soft.iterations
 
 
 @dataclass
 class ScenarioResult:
+    """One RAIL scenario: the training demonstrations, the held-out one, their mean and the runs."""
+
     scenario: Scenario
     demos: list
     held_out: Demonstration
@@ -161,6 +168,7 @@ class ScenarioResult:
     variant_runs: list = field(default_factory=list)
 
     def run(self, kind: str) -> Generalisation:
+        """The run of ``kind`` (KeyError naming the kinds there are)."""
         for r in self.runs:
             if r.kind == kind:
                 return r

@@ -45,9 +45,11 @@ class Sensitivity:
         return normalise_table3(stack, self.settings["normalisation"])
 
     def default(self) -> dict:
+        """The default parameter of each Table III method (the first value of its grid)."""
         return {m: self.settings["grids"][m][0] for m in TABLE3_METHODS}
 
     def combinations(self):
+        """Every combination of the methods' grid values, as {method: value} dicts."""
         grids = self.settings["grids"]
         for combo in itertools.product(*(grids[m] for m in TABLE3_METHODS)):
             yield dict(zip(TABLE3_METHODS, combo))

@@ -61,6 +61,7 @@ def _eps_settings(backend: str, eps: float) -> dict:
 
 
 def options_for(backend: str, setting: str) -> dict:
+    """The solver options of ``backend`` at tolerance ``setting`` ({} for the exact backends and 'default')."""
     if setting == "default" or backend in ("active-set", "kkt", "closed-form"):
         return {}
     return _eps_settings(backend, TOLERANCES[setting])
@@ -84,11 +85,13 @@ class Result:
 
     @property
     def success(self) -> bool:
+        """The solver found a solution with primal, dual residual and gap below the setting's tolerance."""
         tol = TOLERANCES[self.setting]
         return self.found and self.primal < tol and self.dual < tol and abs(self.gap) < tol
 
 
 def supports(backend: str, inst) -> bool:
+    """Whether ``backend`` can enforce every constraint kind of instance ``inst``."""
     cls = solvers.get(backend)
     kinds = inst.constraints.kinds()
     if not kinds <= set(cls.supports):

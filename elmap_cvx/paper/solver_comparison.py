@@ -24,6 +24,8 @@ CUT = 0.15
 
 @dataclass
 class Task:
+    """One LASA shape with its hard via-points and box for the solver comparison."""
+
     shape: str
     demo: np.ndarray
     via_points: list
@@ -31,6 +33,7 @@ class Task:
 
     @property
     def hard(self) -> list:
+        """The hard constraints: the via-points, then the box."""
         return [*self.via_points, self.box]
 
     def soft(self) -> list:
@@ -70,6 +73,7 @@ class Run:
 
     @property
     def ms_per_m_step(self) -> float:
+        """Mean M-step time of the fit [ms]."""
         return 1e3 * self.rep.timings["m_step"] / max(self.rep.iterations, 1)
 
 

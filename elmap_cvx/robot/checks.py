@@ -64,6 +64,7 @@ class TrajectoryReport:
 
     @property
     def ok(self) -> bool:
+        """True when no check failed."""
         return not self.failures
 
     def raise_if_failed(self) -> "TrajectoryReport":
@@ -73,6 +74,7 @@ class TrajectoryReport:
         return self
 
     def summary(self) -> str:
+        """One line with every measured ratio and error."""
         parts = [f"velocity {self.velocity_ratio:.4f}x", f"acceleration {self.acceleration_ratio:.4f}x",
                  f"position outside limits {self.position_violation:.2g} rad",
                  f"sample step {self.sample_step_ratio:.4f}x of v_max dt"]

@@ -117,6 +117,7 @@ class CollisionReport:
     distances: dict = field(default_factory=dict)
 
     def summary(self) -> str:
+        """One line: samples checked and the closest pair of bodies [mm]."""
         return (f"none in {self.samples} samples; closest: {self.closest_pair[0]} - {self.closest_pair[1]} "
                 f"{self.min_distance * 1e3:.1f} mm")
 

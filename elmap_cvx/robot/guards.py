@@ -43,6 +43,7 @@ class ViaPointRef:
     label: str = ""
 
     def describe(self) -> str:
+        """The via-point's label (or index), position [m] and node, for error messages."""
         name = self.label or f"via-point {self.index}"
         return f"{name} at {[round(float(v), 4) for v in self.position]} m (node {self.node})"
 

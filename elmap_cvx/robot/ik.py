@@ -81,6 +81,7 @@ class IKResult:
 
     @property
     def n_nodes(self) -> int:
+        """Number of nodes N."""
         return self.q.shape[0]
 
     @property
@@ -95,10 +96,12 @@ class IKResult:
 
     @property
     def max_position_error(self) -> float:
+        """Largest tool position error over the nodes [m]."""
         return float(self.position_error.max())
 
     @property
     def max_orientation_error(self) -> float:
+        """Largest tool orientation error over the nodes [rad] (NaN in position-only mode)."""
         return float(np.nanmax(self.orientation_error)) if not self.position_only else float("nan")
 
     def summary(self) -> str:

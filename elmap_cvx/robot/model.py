@@ -81,6 +81,7 @@ class JointLimits:
 
     @property
     def n_joints(self) -> int:
+        """Number of joints n."""
         return self.lower.shape[0]
 
     def scaled(self, velocity_scale: float = 1.0, acceleration_scale: float = 1.0) -> "JointLimits":

@@ -149,10 +149,12 @@ class JointTrajectory:
 
     @property
     def n_samples(self) -> int:
+        """Number of samples K."""
         return self.t.shape[0]
 
     @property
     def n_joints(self) -> int:
+        """Number of joints n."""
         return self.q.shape[1]
 
     @property

@@ -148,6 +148,7 @@ class AtomicBatch:
         self.committed: list[Path] = []
 
     def path(self, target: PathLike) -> Path:
+        """A temporary path (same folder) to write ``target`` to; it replaces ``target`` on commit."""
         target = Path(target)
         if any(t == target for t, _ in self._pending):
             raise ValueError(f"AtomicBatch: {target} is already part of this batch")
@@ -162,11 +163,13 @@ class AtomicBatch:
         return tmp
 
     def discard(self) -> None:
+        """Remove every temporary file of the batch; the targets stay as they were."""
         for _, tmp in self._pending:
             _discard(tmp)
         self._pending.clear()
 
     def commit(self) -> list[Path]:
+        """Replace every target by its temporary file (``os.replace``); returns the targets."""
         try:
             for target, tmp in self._pending:
                 if not tmp.exists():

@@ -53,6 +53,7 @@ class TaskResult:
 
     @property
     def nodes(self) -> np.ndarray:
+        """The fitted nodes (N, d) [data units]."""
         return self.reproduction.nodes
 
 

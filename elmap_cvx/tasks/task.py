@@ -70,30 +70,37 @@ class Task:
     # convenient access to the sections
     @property
     def name(self) -> str:
+        """The task's name."""
         return self.spec.name
 
     @property
     def demonstrations(self):
+        """The ``[demonstrations]`` table, parsed."""
         return self.spec.demonstrations
 
     @property
     def map(self):
+        """The ``[map]`` table, parsed."""
         return self.spec.map
 
     @property
     def constraints(self) -> tuple:
+        """The ``[[constraints]]`` entries, parsed, in file order."""
         return self.spec.constraints
 
     @property
     def solver(self):
+        """The ``[solver]`` table, parsed."""
         return self.spec.solver
 
     @property
     def robot(self) -> Optional[RobotSpec]:
+        """The ``[robot]`` table, parsed (None without one)."""
         return self.spec.robot
 
     @property
     def outputs(self) -> OutputsSpec:
+        """The ``[outputs]`` table, parsed."""
         return self.spec.outputs
 
     # ------------------------------------------------------------------------------------------
