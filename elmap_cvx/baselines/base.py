@@ -23,6 +23,7 @@ fresh copy.
 from __future__ import annotations
 
 import contextlib
+import sys
 from abc import ABC, abstractmethod
 from numbers import Integral, Real
 from typing import Any, ClassVar, Iterable, Sequence, Tuple
@@ -127,17 +128,31 @@ def demo_duration(demos: Sequence[Demonstration]) -> float:
     return float(np.mean(durations)) if durations else DEFAULT_DURATION
 
 
+#: this process's threadpoolctl controller and len(sys.modules) when it was made (see single_threaded_blas)
+_CONTROLLER: list = [None, -1]
+
+
 def single_threaded_blas() -> contextlib.AbstractContextManager:
     """Context limiting BLAS/OpenMP to one thread (threadpoolctl), or a no-op without threadpoolctl.
 
     The baselines work with many tiny matrices (a few rows each), for which multi-threaded BLAS only
     adds synchronisation overhead; on a loaded machine it slowed the GMM fit down by 10-20x.
+    ``threadpool_limits()`` inspects every loaded library on each call (~2 ms, reading
+    /proc/self/maps: as long as a re-plan), so one ``ThreadpoolController`` per process is reused and
+    rebuilt only after new modules (which may bring their own BLAS) were imported.
+
+    Returns
+    -------
+    contextlib.AbstractContextManager
+        Entered, BLAS and OpenMP run on one thread; on exit the previous limits are restored.
     """
     try:
-        from threadpoolctl import threadpool_limits
+        from threadpoolctl import ThreadpoolController
     except ImportError:  # pragma: no cover - optional dependency
         return contextlib.nullcontext()
-    return threadpool_limits(limits=1)
+    if _CONTROLLER[0] is None or _CONTROLLER[1] != len(sys.modules):
+        _CONTROLLER[:] = [ThreadpoolController(), len(sys.modules)]
+    return _CONTROLLER[0].limit(limits=1)
 
 
 def extent(points: np.ndarray) -> float:

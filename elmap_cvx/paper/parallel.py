@@ -10,24 +10,17 @@ Worker processes pin BLAS to one thread, as the benchmarks do.
 
 from __future__ import annotations
 
-import sys
 from typing import Any, Callable, Iterable, Sequence
 
 from tqdm import tqdm
 
-
-_CONTROLLER: list = [None, -1]   # threadpoolctl controller of this process, len(sys.modules) when made
+from ..baselines.base import single_threaded_blas
 
 
 def _one_thread(fn: Callable, item: Any) -> Any:
-    """fn(item) with BLAS pinned to one thread. threadpool_limits() inspects every loaded library
-    (~2 ms, longer than a fit): one controller per process is reused, and rebuilt only after new
-    modules (which may bring their own BLAS) have been imported."""
-    from threadpoolctl import ThreadpoolController
-
-    if _CONTROLLER[0] is None or _CONTROLLER[1] != len(sys.modules):
-        _CONTROLLER[:] = [ThreadpoolController(), len(sys.modules)]
-    with _CONTROLLER[0].limit(limits=1):
+    """fn(item) with BLAS pinned to one thread (:func:`~elmap_cvx.baselines.base.single_threaded_blas`:
+    one threadpoolctl controller per process, reused)."""
+    with single_threaded_blas():
         return fn(item)
 
 
