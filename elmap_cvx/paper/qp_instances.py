@@ -21,6 +21,7 @@ sparse, as qpbenchmark takes it. Files: one compressed ``.npz`` per instance.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,7 @@ import scipy.sparse as sp
 
 from ..constraints import Box, ConstraintSet, HalfSpace, Tube, ViaPoint
 from ..core.em import fit
+from ..solvers.base import box_bounds
 from ..solvers.certificate import certify
 from ..solvers.frame import frame_of, scaled_constraints
 
@@ -75,8 +77,9 @@ class Instance:
         tube_radius = np.concatenate([np.full(len(t[0]), t[2]) for t in cs.tubes]) if cs.tubes else np.zeros(0)
         np.savez_compressed(
             path, name=self.name, source=self.source, kinds=self.kinds, band=self.band, v=self.v, c=self.c,
-            start=self.start, reference=self.reference, lower=cs.lower, upper=cs.upper,
-            pin_nodes=np.array(pins, dtype=int), pin_positions=np.array([cs.pins[k] for k in pins]).reshape(-1, self.dim),
+            start=self.start, reference=self.reference, lower=box_bounds(cs)[0], upper=box_bounds(cs)[1],
+            pin_nodes=np.array(pins, dtype=int),
+            pin_positions=np.array([cs.pins[k] for k in pins]).reshape(-1, self.dim),
             hs_nodes=hs_nodes, hs_normals=hs_normals, hs_offsets=hs_offsets,
             ball_nodes=np.array([b[0] for b in cs.balls], dtype=int),
             ball_centres=np.array([b[1] for b in cs.balls]).reshape(-1, self.dim),
@@ -126,8 +129,10 @@ class Instance:
             cols = (nodes[:, None] * d + np.arange(d)[None, :]).reshape(-1)
             G = sp.csc_matrix((normals.reshape(-1), (rows, cols)), shape=(nodes.size, n))
             h = offsets.astype(float)
-        lb, ub = cs.lower.reshape(-1).copy(), cs.upper.reshape(-1).copy()
-        if not (np.isfinite(lb).any() or np.isfinite(ub).any()):
+        lower, upper = box_bounds(cs)
+        lb: np.ndarray | None = lower.reshape(-1).copy()
+        ub: np.ndarray | None = upper.reshape(-1).copy()
+        if not (np.isfinite(lower).any() or np.isfinite(upper).any()):
             lb = ub = None
         if not sparse:
             P = P.toarray()
@@ -146,7 +151,7 @@ class Recording:
 
     source: str
     kinds: str
-    demos: object
+    demos: Any
     n_nodes: int
     constraints: tuple
     lam: float = 0.01
@@ -163,6 +168,8 @@ def record(rec: Recording, reference_solver: str | None = None) -> list[Instance
     rep = fit(rec.demos, n_nodes=rec.n_nodes, lam=rec.lam, mu=rec.mu, weights="curvature",
               constraints=list(rec.constraints), solver=reference_solver or "auto", callback=keep)
     frame = frame_of(rep.data)
+    if rep.hard_constraints is None:
+        raise ValueError(f"recording {rec.source!r}: the fit has no hard constraints to record")
     cs = scaled_constraints(rep.hard_constraints, frame)
     band = rep.elastic_map.stiffness_band()
     picks = {"first": 0, "middle": len(steps) // 2, "last": len(steps) - 1}
@@ -192,6 +199,8 @@ def _cut_box(X: np.ndarray, keep: np.ndarray, cut: float = 0.15) -> Box:
         for depth, side, bound in ((hi[k] - up, 1, up), (dn - lo[k], 0, dn)):
             if best is None or depth > best[0]:
                 best = (depth, k, side, bound)
+    if best is None:
+        raise ValueError("the demonstration has no coordinate to cut a box into")
     _, k, side, bound = best
     (upper if side else lower)[k] = bound
     return Box(lower, upper)

@@ -175,7 +175,7 @@ class ScenarioResult:
         raise KeyError(f"no run of kind {kind!r}; have {[r.kind for r in self.runs]}")
 
 
-def _user_file(root: Path, skill: str, user: int) -> Path:
+def _user_file(root: str | Path, skill: str, user: int) -> Path:
     return Path(root) / skill / f"{user}.mat"
 
 
@@ -210,7 +210,7 @@ def shifted_start(demos: Sequence[Demonstration], shift: float = SHIFT) -> np.nd
     start = np.mean([d.positions[0] for d in demos], axis=0)
     direction = demonstrated_end(demos) - start
     left = np.array([-direction[1], direction[0], 0.0])
-    norm = np.linalg.norm(left)
+    norm = float(np.linalg.norm(left))
     if norm == 0.0:  # vertical motion: shift along x
         left, norm = np.array([1.0, 0.0, 0.0]), 1.0
     return start + shift * left / norm

@@ -27,6 +27,7 @@ from __future__ import annotations
 import statistics
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -131,7 +132,7 @@ def shifted_geometric_mean(values, shift: float = SHIFT) -> float:
 def summarise(results: list[Result], setting: str) -> dict:
     """Per backend at ``setting``: success %, certified %, shm runtime (relative to the best), median
     ms, worst residuals and error, over the instances it supports."""
-    rows = {}
+    rows: dict[str, dict[str, Any]] = {}
     for backend in sorted({r.backend for r in results}):
         rs = [r for r in results if r.backend == backend and r.setting == setting]
         if not rs:
@@ -145,7 +146,7 @@ def summarise(results: list[Result], setting: str) -> dict:
             primal=max((r.primal for r in found), default=np.inf), dual=max((r.dual for r in found), default=np.inf),
             gap=max((abs(r.gap) for r in found), default=np.inf),
             error=max((r.error for r in found), default=np.inf))
-    best = min((row["shm"] for row in rows.values()), default=1.0) or 1.0
+    best = min((float(row["shm"]) for row in rows.values()), default=1.0) or 1.0
     for row in rows.values():
         row["shm_ratio"] = row["shm"] / best
     return rows

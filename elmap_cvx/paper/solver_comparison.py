@@ -56,6 +56,8 @@ def lasa_task(shape: str) -> Task:
         for depth, side, bound in ((hi[k] - upper_cut, "upper", upper_cut), (lower_cut - lo[k], "lower", lower_cut)):
             if best is None or depth > best[0]:
                 best = (depth, k, side, bound)
+    if best is None:
+        raise ValueError("the demonstration has no coordinate to cut a box into")
     _, k, side, bound = best
     (upper if side == "upper" else lower)[k] = bound
     return Task(shape, X, vias, Box(lower, upper))
