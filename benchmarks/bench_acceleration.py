@@ -7,8 +7,9 @@ A. the hard-constrained LASA tasks of :func:`elmap_cvx.paper.solver_comparison.l
    and as the median over the 26 shapes; constraint residuals and final energies;
 B. all 7 demonstrations of each of the 26 LASA shapes (M = 7,000): iterations and time;
 C. 100,000 noisy 3-D points along a helix, shuffled (an unordered cloud, uniform weights), N = 100 and
-   N = 1000: plain EM (published rule, ``--max-iter``), plain EM with ``stop="energy"`` and the
-   accelerated fit with both rules;
+   N = 1000: plain EM (published rule, ``--max-iter``), plain EM with ``stop="energy"``, the
+   accelerated fit, and both from ``init="cloud"`` (an ordered initial map for unordered clouds) for
+   ``--seeds``;
 D. single LASA fits (first demonstration, M = 1,000): time.
 
 Every time is the median of ``--repeats`` runs (C: one run); BLAS is pinned to one thread
@@ -33,6 +34,7 @@ from threadpoolctl import threadpool_limits
 import elmap_cvx as em
 from elmap_cvx.core import compiled
 from elmap_cvx.core.acceleration import DEFAULTS
+from elmap_cvx.core.cloud_init import cloud_nodes
 from elmap_cvx.paper.provenance import markdown as provenance_markdown
 from elmap_cvx.paper.solver_comparison import lasa_task
 
@@ -82,16 +84,24 @@ def bench_lasa(repeats, acc):
     return rows
 
 
-def bench_large(max_iter, acc, sizes):
+def _cloud_init(seed):
+    """init="cloud" with a given seed (the subsample and k-means seeding of elmap_cvx.core.cloud_init)."""
+    return lambda G, n: cloud_nodes(G, n, seed=seed)
+
+
+def bench_large(max_iter, acc, sizes, seeds):
     X = noisy_helix()
     out = []
     for N in sizes:
         runs = {}
-        for name, kw in (("plain", dict(max_iter=max_iter)),
-                         ("plain, stop=energy", dict(max_iter=max_iter, stop="energy")),
-                         ("accelerated", dict(max_iter=max_iter, accelerate=True, acceleration_options=acc)),
-                         ("accelerated, stop=energy", dict(max_iter=max_iter, stop="energy", accelerate=True,
-                                                           acceleration_options=acc))):
+        cases = [("plain", dict(max_iter=max_iter)),
+                 ("plain, stop=energy", dict(max_iter=max_iter, stop="energy")),
+                 ("accelerated", dict(max_iter=max_iter, accelerate=True, acceleration_options=acc))]
+        for seed in seeds:
+            cases += [(f"cloud init (seed {seed}), plain", dict(max_iter=max_iter, init=_cloud_init(seed))),
+                      (f"cloud init (seed {seed}), accelerated",
+                       dict(max_iter=max_iter, init=_cloud_init(seed), accelerate=True, acceleration_options=acc))]
+        for name, kw in cases:
             t0 = time.perf_counter()
             rep = em.fit(X, n_nodes=N, weights="uniform", **kw)
             runs[name] = dict(t=time.perf_counter() - t0, it=rep.iterations, E=rep.energies[-1],
@@ -158,14 +168,31 @@ def report(rows, large, args, acc) -> str:
     if large:
         lines += ["", "## C. 100,000 noisy 3-D points along a helix (shuffled, uniform weights)", "",
                   f"max_iter = {args.max_iter}; `stop=\"energy\"` with the defaults energy_tol = 1e-9, energy_window = 10. "
-                  "Energy relative to plain EM's final energy at the same N.", "",
+                  "Energy relative to plain EM's final energy at the same N. \"cloud init\": `init=\"cloud\"` "
+                  "(elmap_cvx/core/cloud_init.py: k-means centres along the longest path of their minimum spanning "
+                  "tree) with the seed given, instead of the default \"distance\" init, which walks the rows in "
+                  "their (here shuffled) order. `accelerated, stop=energy` is left out: in the previous run it was "
+                  "identical to `accelerated` (the energy rule did not fire) and took 6 minutes.", "",
                   "| N | run | iterations | ended by | time [s] | s / iteration | energy rel. to plain | accel. counts |",
                   "|---|---|---|---|---|---|---|---|"]
+        summary = ["", "Cloud init over the seeds: median (worst) iterations, iteration ratio plain EM (default "
+                   "init) / this, and energy relative to plain EM.", "",
+                   "| N | run | iterations, median (worst) | plain iterations / median | energy rel. to plain, worst | "
+                   "all ended on the published rule |", "|---|---|---|---|---|---|"]
         for N, runs in large:
             E0 = runs["plain"]["E"]
             for name, v in runs.items():
                 lines.append(f"| {N} | {name} | {v['it']} | {v['stop']} | {v['t']:.2f} | {v['t'] / max(v['it'], 1):.4f} | "
                              f"{rel(v['E'], E0):+.2e} | {v['stats'] or ''} |")
+            for kind in ("plain", "accelerated"):
+                vs = [v for name, v in runs.items() if name.startswith("cloud init") and name.endswith(kind)]
+                if vs:
+                    its = [v["it"] for v in vs]
+                    summary.append(f"| {N} | cloud init, {kind} ({len(vs)} seeds) | {statistics.median(its):.0f} ({max(its)}) | "
+                                   f"{runs['plain']['it'] / statistics.median(its):.1f}x | "
+                                   f"{max(rel(v['E'], E0) for v in vs):+.2e} | "
+                                   f"{all(v['stop'] == 'assignment' for v in vs)} |")
+        lines += summary
     return "\n".join(lines) + "\n"
 
 
@@ -176,13 +203,15 @@ def main() -> None:
     ap.add_argument("--sizes", default="100,1000", help="N for workload C")
     ap.add_argument("--method", default=None, help="acceleration method (overrelax, anderson)")
     ap.add_argument("--skip-large", action="store_true")
+    ap.add_argument("--seeds", default="0,1,2,3,4", help="seeds of the cloud init in workload C")
     ap.add_argument("--out", default=str(Path(__file__).with_name("results_acceleration.md")))
     args = ap.parse_args()
     acc = dict(method=args.method) if args.method else None
     compiled.warm_up()
     with threadpool_limits(1):
         rows = bench_lasa(args.repeats, acc)
-        large = [] if args.skip_large else bench_large(args.max_iter, acc, [int(s) for s in args.sizes.split(",")])
+        large = [] if args.skip_large else bench_large(args.max_iter, acc, [int(s) for s in args.sizes.split(",")],
+                                                         [int(s) for s in args.seeds.split(",")])
     text = report(rows, large, args, acc)
     Path(args.out).write_text(text)
     print(text)
