@@ -232,9 +232,13 @@ def later_stop(stop: str, moved: float | None, tol: float, energies: list[float]
 
 
 def accelerated_em(Y: np.ndarray, assignment: np.ndarray, dist: np.ndarray, energy0: float, *,
-                   m_step: Callable, e_step: Callable, e_step_plain: Callable, total_energy: Callable, bound: Callable,
-                   project: Callable, stop: str, tol: float, energy_tol: float, energy_window: int,
-                   max_iter: int, opts: dict[str, Any]
+                   m_step: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
+                   e_step: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+                   e_step_plain: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+                   total_energy: Callable[[np.ndarray, np.ndarray], float],
+                   bound: Callable[[np.ndarray, np.ndarray, np.ndarray], float],
+                   project: Callable[[np.ndarray], tuple[np.ndarray, bool]], stop: str, tol: float,
+                   energy_tol: float, energy_window: int, max_iter: int, opts: dict[str, Any]
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float], int, str, AccelerationStats]:
     """The safeguarded AA loop of the module docstring.
 

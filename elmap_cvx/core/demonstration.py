@@ -15,7 +15,7 @@ sample index otherwise.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Iterable, Sequence, Union
+from typing import Any, Iterable, Sequence, Union
 
 import numpy as np
 
@@ -37,7 +37,7 @@ class Demonstration:
     positions: np.ndarray
     times: np.ndarray | None = None
     name: str = ""
-    extras: dict = field(default_factory=dict)
+    extras: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         label = f"demonstration {self.name!r}" if self.name else "demonstration"

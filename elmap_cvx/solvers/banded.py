@@ -26,7 +26,7 @@ def banded_solve(ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 
 
 @lru_cache(maxsize=256)
-def _gather(keep_bytes: bytes) -> tuple[np.ndarray, tuple]:
+def _gather(keep_bytes: bytes) -> tuple[np.ndarray, tuple[tuple[int, np.ndarray, np.ndarray, np.ndarray], ...]]:
     """Indices that copy A[keep][:, keep] out of upper banded storage (cached: masks repeat in EM)."""
     idx = np.flatnonzero(np.frombuffer(keep_bytes, dtype=bool))
     moves = []

@@ -56,6 +56,8 @@ class MStepSolver(ABC):
     name: str = ""
     supports: frozenset[str] = frozenset()
     options: dict[str, Any] = {}
+    #: set by CertifiedMStep, which certifies every answer itself: an inexact answer may be returned
+    accept_inexact: bool = False
 
     def __init__(self, problem: MStepProblem) -> None:
         missing = problem.constraints.kinds() - set(self.supports)

@@ -95,7 +95,7 @@ class Certificate:
     partial: bool = False
     #: (N, d) pin multipliers, (N, d) bound multipliers (+ at upper, - at lower), per-row half-space,
     #: ball and tube multipliers, all in the unit-free frame (energy per unit length)
-    multipliers: dict | None = None
+    multipliers: dict[str, Any] | None = None
 
     def describe(self) -> str:
         return (f"primal violation {self.primal:.2e}, stationarity {self.stationarity:.2e}, "

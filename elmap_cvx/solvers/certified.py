@@ -25,14 +25,14 @@ the certificate's residuals, whether it was polished, and solve / certificate / 
 from __future__ import annotations
 
 import time
-from typing import Callable, NamedTuple, Union
+from typing import Callable, NamedTuple, Sequence, Union
 
 import numpy as np
 
 from ..constraints import Box, ConstraintSet, HalfSpace, InfeasibleConstraints, Tube, ViaPoint
 from ..numerics.residual import stationarity_terms
-from .base import MStepProblem, SolverError, box_bounds
-from .certificate import DEFAULT_TOLERANCES, Certificate, Prepared, Tolerances, certify, polish
+from .base import MStepProblem, MStepSolver, SolverError, box_bounds
+from .certificate import DEFAULT_TOLERANCES, Certificate, Prepared, RowKey, Tolerances, certify, polish
 from .frame import Frame, scaled_constraints
 
 __all__ = ["CertifiedMStep", "MStepDiagnostics", "EXACT_BACKENDS"]
@@ -62,13 +62,14 @@ class CertifiedMStep:
     """Backend ``name`` (a registered M-step solver class ``cls``) on the M-step ``problem`` (data
     units), posed in ``frame``; :meth:`solve` has the signature of :meth:`MStepSolver.solve`."""
 
-    def __init__(self, name: str, cls: type, problem: MStepProblem, frame: Union[Frame, Callable[[], Frame]],
-                 tolerances: Tolerances = DEFAULT_TOLERANCES, fallbacks: tuple = ()) -> None:
+    def __init__(self, name: str, cls: type[MStepSolver], problem: MStepProblem,
+                 frame: Union[Frame, Callable[[], Frame]], tolerances: Tolerances = DEFAULT_TOLERANCES,
+                 fallbacks: Sequence[str] = ()) -> None:
         self.name = name
         #: registered backend names to switch to, in order, when this one raises SolverError
         #: (``solver="auto"``); each switch is recorded in ``switches`` as (EM iteration, from, to, why)
         self.fallbacks = list(fallbacks)
-        self.switches: list[tuple] = []
+        self.switches: list[tuple[int, str, str, str]] = []
         self._frame = frame          # a Frame, or a function that makes it when first needed
         self.problem = problem
         self.tolerances = tolerances
@@ -83,7 +84,7 @@ class CertifiedMStep:
         # no hard constraints and an exact backend: the certificate is the stationarity residual alone
         self._unconstrained = self.in_data_units and not problem.constraints.kinds()
 
-    def _build(self, name: str, cls: type) -> None:
+    def _build(self, name: str, cls: type[MStepSolver]) -> None:
         self.name = name
         self.in_data_units = name in EXACT_BACKENDS
         if self.in_data_units:
@@ -225,7 +226,7 @@ class CertifiedMStep:
 
     # -- multipliers in data units -------------------------------------------------------------------
 
-    def multipliers(self, constraints: tuple) -> tuple:
+    def multipliers(self, constraints: Sequence[object]) -> tuple[np.ndarray | dict[str, np.ndarray] | None, ...]:
         """For each object of ``constraints`` (the fit's, soft via-points included), the derivative of
         the final M-step's optimal energy with respect to that constraint's data, in data units
         (energy per data unit; energy in data units^2), for the fixed final assignment:
@@ -291,7 +292,7 @@ class CertifiedMStep:
                 out.append(None)
         return tuple(out)
 
-    def _ball_force(self, k: int, obj: ViaPoint, rows: dict) -> np.ndarray:
+    def _ball_force(self, k: int, obj: ViaPoint, rows: dict[RowKey, float]) -> np.ndarray:
         """dE*/dcentre = L lambda n^ for the ball on node k (n^ the outward unit normal at the node)."""
         L = self.frame.length
         centre = self.frame.to_unit(obj.position)

@@ -176,7 +176,7 @@ def _objective_scale(value: Any, n_nodes: int) -> float:
     return float(value)
 
 
-def _user_settings(value: Any, solver: str, package: str | None = None) -> dict:
+def _user_settings(value: Any, solver: str, package: str | None = None) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise ValueError(f"solver {solver!r}: solver_options['settings'] must be a dict of solver "
                          f"settings, got {value!r}")
@@ -190,7 +190,7 @@ class UnknownSetting(ValueError, TypeError):
 
 
 @functools.lru_cache(maxsize=None)
-def known_settings(package: str) -> frozenset | None:
+def known_settings(package: str) -> frozenset[str] | None:
     """The setting names a solver package takes, read from the package itself (osqp, clarabel, piqp);
     None when they cannot be listed (the solver then checks them itself)."""
     try:
@@ -216,7 +216,7 @@ def _is_tolerance(name: str) -> bool:
                                                                       "feastol"))
 
 
-def check_settings(settings: dict, solver: str, package: str | None, extra: tuple = ()) -> None:
+def check_settings(settings: dict[str, Any], solver: str, package: str | None, extra: tuple[str, ...] = ()) -> None:
     """Refuse, before any solve, a setting the package does not know (with a did-you-mean) and a
     tolerance or iteration cap that is not a non-negative / positive number; the message names the
     option as ``solver_options['settings']['<name>']``."""
