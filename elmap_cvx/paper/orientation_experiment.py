@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -41,24 +41,25 @@ from ..robot.pipeline import plan_demonstration
 
 DEFAULT_DATA = Path(__file__).resolve().parents[3] / "shared" / "data" / "ur5e"
 RECORDINGS = ("pressing.h5", "pushing_1.h5", "pushing_2.h5", "pushing_3.h5")
-SETTINGS = dict(n_nodes=100, lam=0.01, mu=0.001)
+SETTINGS: dict[str, Any] = dict(n_nodes=100, lam=0.01, mu=0.001)
 LENGTH_SCALE = 0.1    # [m/rad]: 1 rad of orientation error weighs like 10 cm of position error
 MAX_ANGLE = 3.0       # [deg] "tool vertical at the presses"
 #: orientation stiffness of the map rows: stiffer than the positions' (0.01, 0.001), so that a turn the
 #: cone forces at a press spreads over the neighbouring nodes instead of one or two (IK joint steps)
-ROTATION_SETTINGS = dict(lam_rot=0.1, mu_rot=1.0)
+ROTATION_SETTINGS: dict[str, Any] = dict(lam_rot=0.1, mu_rot=1.0)
 DOWN = (0.0, 0.0, -1.0)
 
 
 def down_axis(quaternions_xyzw: np.ndarray) -> tuple:
     """The tool-frame axis (+-x, +-y, +-z) with the smallest median angle to straight down."""
     R = Rotation.from_quat(quaternions_xyzw).as_matrix()
-    best = None
+    best: tuple[float, tuple[float, ...]] | None = None
     for k in range(3):
         for sign in (1.0, -1.0):
             ang = np.median(np.arccos(np.clip(-sign * R[:, 2, k], -1.0, 1.0)))
             if best is None or ang < best[0]:
-                best = (ang, tuple(float(sign) if j == k else 0.0 for j in range(3)))
+                best = (float(ang), tuple(float(sign) if j == k else 0.0 for j in range(3)))
+    assert best is not None  # three axes, two signs: always set
     return best[1]
 
 
@@ -101,13 +102,13 @@ def compare_recording(path: Path, n_nodes: int = SETTINGS["n_nodes"], length_sca
         demo = Demonstration(demo.positions[::every], demo.times[::every], demo.name,
                              {k: np.asarray(v)[::every] for k, v in demo.extras.items()})
     Q = demo.extras["quaternion_xyzw"]
-    kw = dict(SETTINGS, n_nodes=n_nodes)
-    rkw = dict(ROTATION_SETTINGS if rotation_settings is None else rotation_settings)
+    kw: dict[str, Any] = dict(SETTINGS, n_nodes=n_nodes)
+    rkw: dict[str, Any] = dict(ROTATION_SETTINGS if rotation_settings is None else rotation_settings)
     pressing = Path(path).name.startswith("pressing")
     vias, cone = [], None
     if pressing:
         presses = press_points(demo)
-        vias = via_points_at_samples(demo, presses, n_nodes)
+        vias = via_points_at_samples(demo, [int(k) for k in presses], n_nodes)
         press_nodes = tuple(v.node_index(n_nodes) for v in vias[1:-1])
         cone = ToolAxisWithin(max_angle, DOWN, down_axis(Q), nodes=press_nodes)
     rows = []
@@ -115,7 +116,7 @@ def compare_recording(path: Path, n_nodes: int = SETTINGS["n_nodes"], length_sca
     pos = fit(demo, constraints=vias, **kw)
     t_pos = time.perf_counter() - t0
     slerp = orientations_from_demonstration(pos.nodes, demo).quaternions_xyzw
-    fits = [("slerp", pos, Rotation.from_quat(slerp).as_matrix(), t_pos)]
+    fits: list[tuple[str, Any, np.ndarray, float]] = [("slerp", pos, Rotation.from_quat(slerp).as_matrix(), t_pos)]
     t0 = time.perf_counter()
     omap = fit_orientation_map(demo, constraints=vias, length_scale=length_scale, **rkw, **kw)
     fits.append(("map", omap, omap.rotations, time.perf_counter() - t0))
