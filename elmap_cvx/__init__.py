@@ -15,8 +15,8 @@ from .core.em import Reproduction, fit
 from .core.model import ElasticMap
 from .core.orientation_map import OrientationReproduction, OrientationViaPoint, ToolAxisWithin, fit_orientation_map
 
-__all__ = ["Box", "CvxpyConstraint", "HalfSpace", "InfeasibleConstraints", "Tube", "Demonstration", "ElasticMap", "Reproduction", "ViaPoint", "datasets", "fit",
-           "initialisation", "metrics", "solvers", "stack", "weights"]
+__all__ = ["Box", "CvxpyConstraint", "HalfSpace", "InfeasibleConstraints", "Tube", "Demonstration", "ElasticMap",
+           "Reproduction", "ViaPoint", "datasets", "fit", "initialisation", "metrics", "solvers", "stack", "weights"]
 __all__ += ["Capsule", "KeepOut", "KeepOutError", "Sphere"]
 __all__ += ["OrientationReproduction", "OrientationViaPoint", "ToolAxisWithin", "fit_orientation_map"]
 __version__ = "0.1.0"

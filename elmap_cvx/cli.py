@@ -83,7 +83,8 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--demos", default=None,
                    help="which demonstrations of the input to use, e.g. '0' or '0,2,3' (default: all)")
     f.add_argument("--max-iter", type=int, default=1000, help="EM iteration cap (default 1000)")
-    f.add_argument("--out", default=None, help="write the nodes to this file: .csv (header x,y[,z]), .npy or .npz (array 'nodes')")
+    f.add_argument("--out", default=None,
+                   help="write the nodes to this file: .csv (header x,y[,z]), .npy or .npz (array 'nodes')")
     f.add_argument("--plot", default=None, help="write a figure of demos and map to this .png (.pdf, .svg)")
 
     x = add("execute", help="fit a UR5e recording, then IK + TOPP-RA into a 500 Hz joint trajectory")
@@ -141,7 +142,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="trajectory file; the extension picks the format: .csv, .npz (with the limits), .script "
                         "(URScript: movej + servoj at 500 Hz), .yaml (ROS 2 JointTrajectory), .mcap (the same as "
                         "an MCAP bag) (default trajectory.csv)")
-    x.add_argument("--plot", default=None, help="figure of the path and q, qd, qdd against the limits (.png, .pdf, .svg)")
+    x.add_argument("--plot", default=None,
+                   help="figure of the path and q, qd, qdd against the limits (.png, .pdf, .svg)")
 
     r = add("run", help="run a task file (fit, optional IK + TOPP-RA) and write its outputs")
     r.add_argument("task", help="a TOML task file (schema: examples/README.md)")

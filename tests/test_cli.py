@@ -241,8 +241,9 @@ def test_fit_via_points_are_met_exactly_and_match_the_api(tmp_path, capsys):
     demo = em.datasets.lasa("Sshape")[0]
     p_mid, p_end = demo.positions[500] + np.array([2.0, -1.5]), np.array([1.0, 1.0])
     out = tmp_path / "nodes.npy"
-    assert main(["fit", "lasa:Sshape", "--demos", "0", "--nodes", "60", "--via", f"20:{float(p_mid[0])!r},{float(p_mid[1])!r}",
-                 "--via=-1:1,1", "--out", str(out)]) == 0
+    via_mid = f"20:{float(p_mid[0])!r},{float(p_mid[1])!r}"
+    assert main(["fit", "lasa:Sshape", "--demos", "0", "--nodes", "60", "--via", via_mid, "--via=-1:1,1",
+                 "--out", str(out)]) == 0
     nodes = np.load(out)
     assert np.abs(nodes[20] - p_mid).max() <= 1e-6 and np.abs(nodes[59] - p_end).max() <= 1e-6
     ref = em.fit(demo, n_nodes=60, constraints=[em.ViaPoint(p_mid, node=20), em.ViaPoint(p_end, node=59)])

@@ -34,7 +34,8 @@ EXTRAS_PACKAGES = {"movement-primitives", "pytransform3d", "gmr", "dask", "piqp"
 
 
 def _requirements(extra: str | None = None) -> list[Requirement]:
-    lines = PYPROJECT["project"]["dependencies"] if extra is None else PYPROJECT["project"]["optional-dependencies"][extra]
+    project = PYPROJECT["project"]
+    lines = project["dependencies"] if extra is None else project["optional-dependencies"][extra]
     return [Requirement(line) for line in lines]
 
 
@@ -89,7 +90,8 @@ def test_core_dependencies_leave_the_extras_out() -> None:
     extras = PYPROJECT["project"]["optional-dependencies"]
     for extra in ("baselines", "solvers", "distributed", "docs", "test", "lint"):
         assert extra in extras, f"extra [{extra}] missing"
-    assert {"movement-primitives", "pytransform3d", "gmr"} <= {canonicalize_name(r.name) for r in _requirements("baselines")}
+    baselines = {canonicalize_name(r.name) for r in _requirements("baselines")}
+    assert {"movement-primitives", "pytransform3d", "gmr"} <= baselines
 
 
 def test_the_blocked_modules_include_every_extra() -> None:

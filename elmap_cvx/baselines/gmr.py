@@ -68,7 +68,8 @@ def _import_gmm():
     try:
         from gmr import GMM
     except ImportError as exc:  # pragma: no cover - environment problem
-        raise ImportError(f"the GMR baseline needs the package gmr: pip install 'elmap_cvx[baselines]' ({exc})") from exc
+        raise ImportError("the GMR baseline needs the package gmr: "
+                          f"pip install 'elmap_cvx[baselines]' ({exc})") from exc
     return GMM
 
 

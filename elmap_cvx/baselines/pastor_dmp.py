@@ -23,8 +23,8 @@ learning
     the target along the demonstration (sample k at :math:`t_k = k \tau / (T - 1)`, :math:`s_k = s(t_k)`)
     is :math:`f_k = (\tau^2 \ddot x_k + D \tau \dot x_k) / K - (g - x_k) + (g - x_0) s_k`, i.e. the
     transformation system solved for f; derivatives by 5-point central differences on the recording extended
-    at rest (end samples held), so a demonstration that starts moving is learnt as coming from rest. Each kernel's slope is the weighted
-    least-squares fit of :math:`f \approx w_i s` with weights :math:`\psi_i(s_k)`:
+    at rest (end samples held), so a demonstration that starts moving is learnt as coming from rest.
+    Each kernel's slope is the weighted least-squares fit of :math:`f \approx w_i s` with weights :math:`\psi_i(s_k)`:
     :math:`w_i = \sum_k \psi_i(s_k) s_k f_k / (\sum_k \psi_i(s_k) s_k^2 + r)` (r = 1e-10).
 rollout
     forward Euler with step :math:`\Delta t = \tau / (T - 1)`, T the demonstration's sample count:

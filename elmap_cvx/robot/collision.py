@@ -24,10 +24,10 @@ joint by construction (and base - upper_arm, which meet at the shoulder in this 
 wrist_1 - wrist_3, 9.7 mm apart in every configuration: wrist_2 turns the one about a line through the other). The
 environment (in the DH base frame, like all poses): a table plane z = table_z (default
 :data:`DEFAULT_TABLE_Z` = -0.05 m: the pushing recordings put the wrist housing 32 mm below the base
-plane, so the arm stands on a mounting plate above the work surface; the solid is z <= table_z; the base and the shoulder, which stand on it, are not checked
-against it), axis-aligned boxes (obstacles, checked against every body but the base) and the keep-out
-regions of a fit (``Environment(regions=...)``: spheres, capsules, boxes; the same objects as
-:class:`~elmap_cvx.constraints.KeepOut`).
+plane, so the arm stands on a mounting plate above the work surface; the solid is z <= table_z; the base
+and the shoulder, which stand on it, are not checked against it), axis-aligned boxes (obstacles, checked
+against every body but the base) and the keep-out regions of a fit (``Environment(regions=...)``:
+spheres, capsules, boxes; the same objects as :class:`~elmap_cvx.constraints.KeepOut`).
 
 A collision is a :class:`CollisionError` naming the time, the node (whose waypoint time is nearest),
 the via-point that caused it if any, and the two bodies.
@@ -173,8 +173,8 @@ class CollisionChecker:
 
     model: the :class:`~elmap_cvx.robot.model.RobotModel` (built-in UR5e: the solids of the module
     docstring; another model: its URDF collision geometry). environment: an :class:`Environment`
-    (default: the table plane z = :data:`DEFAULT_TABLE_Z`). tool_length / tool_radius [m]: a cylinder along the tool frame's z
-    (a gripper; 0: none). margin [m]: bodies closer than this count as colliding.
+    (default: the table plane z = :data:`DEFAULT_TABLE_Z`). tool_length / tool_radius [m]: a cylinder along
+    the tool frame's z (a gripper; 0: none). margin [m]: bodies closer than this count as colliding.
     """
 
     def __init__(self, model, environment: Environment | None = None, *, tool_length: float = 0.0,
@@ -196,7 +196,8 @@ class CollisionChecker:
         if isinstance(model, UR5e):
             for name, link, joint, kind, a, b, r in _UR5E_BODIES:
                 length = float(np.linalg.norm(np.subtract(b, a)))
-                shape = coal.Capsule(r, length) if kind == "capsule" else coal.Cylinder(r, length)  # (radius, full length)
+                # (radius, full length)
+                shape = coal.Capsule(r, length) if kind == "capsule" else coal.Cylinder(r, length)
                 gm.addGeometryObject(pin.GeometryObject(name, joint, _segment_placement(a, b), shape))
                 links[name] = link
             last_link = 5

@@ -293,6 +293,7 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
     waypoint_times[0] = 0.0
     info = {"method": "TOPP-RA + moving average + time scale", "window": w, "time_scale": c,
             "toppra_acceleration_factor": f, "toppra_duration": reference.duration,
-            "duration_ratio": T / reference.duration, "ratios": dict(zip(("velocity", "acceleration", "jerk"), analytic)),
+            "duration_ratio": T / reference.duration,
+            "ratios": dict(zip(("velocity", "acceleration", "jerk"), analytic)),
             "grid": topp.info["grid"], "path_velocity": topp.info["path_velocity"], "knots": knots}
     return JointTrajectory(t, q, qd, qdd, T, topp.joint_names, waypoint_times, vmax, amax, info, jmax, qddd)

@@ -36,8 +36,9 @@ def save_plan_figure(path: str | os.PathLike[str], plan: Plan, demo_positions: n
     ax.set_zlabel("z [m]")
     ax.legend(fontsize=7)
     names = traj.joint_names or tuple(f"q{j}" for j in range(traj.n_joints))
-    panels: list[tuple[np.ndarray | None, np.ndarray | None, str]] = [(traj.q, None, "q [rad]"), (traj.qd, traj.velocity_limit, "qd [rad/s]"),
-              (traj.qdd, traj.acceleration_limit, "qdd [rad/s^2]")]
+    panels: list[tuple[np.ndarray | None, np.ndarray | None, str]] = [
+        (traj.q, None, "q [rad]"), (traj.qd, traj.velocity_limit, "qd [rad/s]"),
+        (traj.qdd, traj.acceleration_limit, "qdd [rad/s^2]")]
     if jerk:
         panels.append((traj.qddd, traj.jerk_limit, "jerk [rad/s^3]"))
     path_end = plan.path_end if plan.path_end is not None else traj.duration

@@ -292,7 +292,8 @@ def duration_lower_bound(Q: np.ndarray, velocity: np.ndarray, acceleration: np.n
 
 def check_samples(duration: float, sample_rate: float, max_samples: int, what: str = "the trajectory") -> int:
     """K + 1 samples for a duration [s] at sample_rate [Hz]; more than ``max_samples`` is an error."""
-    K = int(math.ceil(duration / (1.0 / sample_rate) - 1e-9)) if math.isfinite(duration) and duration < 1e15 else max_samples + 1
+    finite = math.isfinite(duration) and duration < 1e15
+    K = int(math.ceil(duration / (1.0 / sample_rate) - 1e-9)) if finite else max_samples + 1
     if K + 1 > max_samples:
         _fail(f"{what} would last {duration:.6g} s, {K + 1} samples at {sample_rate:g} Hz, more than "
               f"max_samples = {max_samples}: raise the velocity/acceleration scales or max_samples")
@@ -553,7 +554,8 @@ def _time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits
             continue
         ts, us = _const_accel_times(gs, sd)
         pieces, worst = _refinement(path, gs, sd, us, scaled, refine_tol)
-        if not (pieces > 1).any() or refinements >= max_refinements or gs.size + int((pieces - 1).sum()) > max_gridpoints:
+        too_many = gs.size + int((pieces - 1).sum()) > max_gridpoints
+        if not (pieces > 1).any() or refinements >= max_refinements or too_many:
             break
         grid, wp_grid = _split(gs, wp_grid, pieces)
         refinements += 1

@@ -51,7 +51,8 @@ def _load_source(task: Task, i: int) -> list:
     if p.is_dir():
         raise DataError(key, f"{p} is a folder, not a data file")
     if fmt != "auto" and p.suffix.lower() not in _SUFFIXES[fmt]:
-        raise DataError(key, f'{p}: format "{fmt}" needs a {" or ".join(_SUFFIXES[fmt])} file, got {p.suffix or "no extension"!r}')
+        raise DataError(key, f'{p}: format "{fmt}" needs a {" or ".join(_SUFFIXES[fmt])} file, '
+                             f'got {p.suffix or "no extension"!r}')
     try:
         if fmt == "ur5e":
             demos = datasets.ur5e(p)

@@ -105,7 +105,8 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
             label = key if "(press" in key else f"{key}.position"
             if spec.table_z is not None and p[2] + obj.radius < spec.table_z:
                 raise ConstraintConflict(label, f"{np.round(p, 4).tolist()} m lies below the table plane z = "
-                                                f"{spec.table_z:g} m (robot.table_z): the tool would be inside the table")
+                                                f"{spec.table_z:g} m (robot.table_z): the tool would be inside "
+                                                f"the table")
             for i, (lo, hi, name) in enumerate(spec.obstacles):
                 if obj.radius == 0 and np.all(p >= np.asarray(lo)) and np.all(p <= np.asarray(hi)):
                     raise ConstraintConflict(label, f"{np.round(p, 4).tolist()} m lies inside obstacle {name!r} "

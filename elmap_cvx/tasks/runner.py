@@ -299,8 +299,9 @@ def _run(task: Task, out_dir) -> TaskResult:
             robot_plan = plan
 
             rtitle = f"{task.name}: IK + TOPP-RA, {plan.trajectory.duration:.2f} s"
-            blobs[name] = _figure_bytes(lambda f: save_plan_figure(f, robot_plan, checked.reference.positions, via, rtitle),
-                                        suffix, "outputs.robot_figure")
+            blobs[name] = _figure_bytes(
+                lambda f: save_plan_figure(f, robot_plan, checked.reference.positions, via, rtitle),
+                suffix, "outputs.robot_figure")
     try:
         out.mkdir(parents=True, exist_ok=True)
         files = {}
