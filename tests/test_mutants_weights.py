@@ -158,3 +158,11 @@ def test_callable_and_array_weights_are_float_and_named_in_messages():
         with pytest.raises(ValueError) as info:
             data_weights(func, [X])
         assert str(info.value).startswith(message), str(info.value)
+
+
+def test_a_resting_demonstration_at_the_origin_is_not_called_far_from_it():
+    with pytest.raises(ValueError) as info:
+        data_weights("curvature", [np.zeros((5, 2))])
+    msg = str(info.value)
+    assert msg.startswith("weights 'curvature': all weights are zero: curvature weights vanish")
+    assert "too far from the origin" not in msg
