@@ -200,6 +200,16 @@ def lasa(shape: str) -> list[Demonstration]:
     ``extras`` hold ``vel`` (mm/s) and ``acc`` (mm/s^2), names are ``"lasa:<shape>#<k>"``.
     ``shape`` is one of :data:`LASA_SHAPES` or ``Multi_Models_1`` .. ``Multi_Models_4``.
     Parsed files are cached; every call returns a new list.
+
+    Parameters
+    ----------
+    shape : str
+        A LASA shape name, e.g. ``"Angle"`` (:func:`lasa_shapes`).
+
+    Returns
+    -------
+    list of Demonstration
+        The 7 demonstrations, positions (1000, 2) [mm], times [s].
     """
     if not isinstance(shape, str) or shape not in LASA_SHAPES + LASA_MULTI_MODELS:
         hint = ""
@@ -234,6 +244,16 @@ def rail(path: PathLike) -> list[Demonstration]:
     ``vel`` (m/s) and ``acc`` (m/s^2). ``obj`` (object poses, K x 7 with K != T) is not kept.
     Names are ``"rail:<skill>/<user>#<k>"`` with skill = parent folder, user = file stem.
     A ``dataset`` that is a single struct (not an array) gives a one-element list.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A RAIL ``.mat`` file, ``<skill>/<user>.mat``.
+
+    Returns
+    -------
+    list of Demonstration
+        Every demonstration of the file, positions (T, 3) [m], times [s].
     """
     p = _existing_file(path)
     mat = _loadmat(p, ["dataset"])
@@ -309,6 +329,17 @@ def ur5e(path: PathLike) -> list[Demonstration]:
     ``extras``: ``quaternion_xyzw`` (T, 4), ``joint_positions`` (T, 6) rad, and when present
     ``joint_effort`` (T, 6) N m, ``force`` (T, 3) N, ``torque`` (T, 3) N m.
     Names are ``"ur5e:<stem>/<group>"``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A UR5e ``.h5`` recording.
+
+    Returns
+    -------
+    list of Demonstration
+        One demonstration per ``demoN`` group, **always a list** (a one-demo file gives one element):
+        positions (T, 3) [m], times [s].
     """
     p = _existing_file(path)
     out = []
@@ -361,6 +392,20 @@ def writing(path: PathLike, kind: str = "normalized", demo: int | None = None) -
     stored (screen coordinates). ``times`` are seconds from the first stamp; the raw stamps
     (milliseconds) are kept in ``extras["time_ms"]``. Demos come sorted numerically by ``k``;
     ``demo=k`` returns only that one (in a one-element list). Names are ``"writing:<stem>/<kind>#<k>"``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A writing ``.h5`` file.
+    kind : {'normalized', 'smoothed', 'unsmoothed'}
+        Which group to read.
+    demo : int, optional
+        Only demonstration k (default: all).
+
+    Returns
+    -------
+    list of Demonstration
+        The demonstrations, positions (T, 2) in the group's unit, times [s].
     """
     import h5py
 
@@ -551,6 +596,18 @@ def load(source: PathLike, **kwargs: Any) -> list[Demonstration]:
 
     A missing file is a FileNotFoundError; an empty or malformed file or an unknown extension is a
     ValueError naming the file.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        ``"lasa:<shape>"`` or a file path (the extension picks the loader).
+    **kwargs
+        Passed to the ``.h5`` loader (:func:`writing`'s ``kind``, ``demo``).
+
+    Returns
+    -------
+    list of Demonstration
+        The demonstrations of ``source``.
     """
     if isinstance(source, str) and source.startswith("lasa:"):
         if kwargs:

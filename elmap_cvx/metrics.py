@@ -119,6 +119,18 @@ def frechet(P: np.ndarray, Q: np.ndarray) -> float:
     ``δ_dF(P, Q) = min over monotone couplings C of max_{(i, j) in C} ||P_i - Q_j||``, computed with
     the Eiter & Mannila (1994) recurrence (see :func:`frechet_bruteforce`) vectorised along
     anti-diagonals: O(nm) time, O(nm) memory for the distance matrix. Same unit as the inputs.
+
+    Parameters
+    ----------
+    P : (n, d) array_like
+        First polyline [any length unit].
+    Q : (m, d) array_like
+        Second polyline, same d and unit.
+
+    Returns
+    -------
+    float
+        The discrete Fréchet distance, in the inputs' unit.
     """
     P = _as_curve(P, "P", 1)
     Q = _as_curve(Q, "Q", 1)
@@ -149,6 +161,18 @@ def frechet_bruteforce(P: np.ndarray, Q: np.ndarray) -> float:
     ``ca[0,0] = d_00``, ``ca[i,0] = max(d_i0, ca[i-1,0])``, ``ca[0,j] = max(d_0j, ca[0,j-1])``,
     ``ca[i,j] = max(d_ij, min(ca[i-1,j], ca[i-1,j-1], ca[i,j-1]))`` with ``d_ij = ||P_i - Q_j||``;
     returns ``ca[n-1, m-1]``. Slow (pure Python); use :func:`frechet` for real work.
+
+    Parameters
+    ----------
+    P : (n, d) array_like
+        First polyline.
+    Q : (m, d) array_like
+        Second polyline, same d.
+
+    Returns
+    -------
+    float
+        The same distance as :func:`frechet`, by the plain O(nm) recurrence (the reference for tests).
     """
     P = _as_curve(P, "P", 1)
     Q = _as_curve(Q, "Q", 1)
@@ -199,6 +223,18 @@ def angular_dissimilarity(demo: np.ndarray, repro: np.ndarray) -> float:
     Dimensionless. The clip only guards against round-off pushing a cosine just outside [-1, 1]
     (where arccos would give NaN); otherwise it matches the authors' code, including its round-off:
     arccos is ill-conditioned near cos = 1, so parallel segments contribute up to ~1e-8 instead of 0.
+
+    Parameters
+    ----------
+    demo : (N, d) array_like
+        The demonstration, N >= n points.
+    repro : (n, d) array_like
+        The reproduction (for example the map's nodes).
+
+    Returns
+    -------
+    float
+        The dissimilarity in [0, (n-1)/n), dimensionless; 0 for identical curves.
     """
     D = _as_curve(demo, "demo", 2)
     R = _as_curve(repro, "repro", 2)
@@ -250,6 +286,18 @@ def total_jerk(curve: np.ndarray, stencil: str = "published") -> float:
       (= h^3 ||x'''||). Needs n >= 4.
 
     No division by time steps: the sum is in the curve's length unit.
+
+    Parameters
+    ----------
+    curve : (n, d) array_like
+        The curve (a reproduction) [length unit].
+    stencil : {'published', 'printed', 'third-difference'}
+        Which finite-difference stencil (see above).
+
+    Returns
+    -------
+    float
+        The sum of the stencil's norms, in the curve's length unit.
     """
     if not isinstance(stencil, str) or stencil not in JERK_STENCILS:
         raise ValueError(f"stencil must be one of {', '.join(map(repr, JERK_STENCILS))}; got {stencil!r}")
@@ -292,6 +340,16 @@ def curvature(curve: np.ndarray) -> np.ndarray:
     ``theta_i`` in [0, pi] is the angle between ``x_i - x_{i-1}`` and ``x_{i+1} - x_i`` (turning
     angle); ``kappa_i = 0`` if either segment has zero length. Unit: radians per length unit
     (a circle of radius r sampled finely gives about 1/r). Unsigned, so defined in any d >= 2.
+
+    Parameters
+    ----------
+    curve : (n, d) array_like
+        A polyline with n >= 3 points in d >= 2 dimensions.
+
+    Returns
+    -------
+    (n-2,) ndarray
+        The unsigned curvature at each interior vertex [rad per length unit].
     """
     x = _as_curve(curve, "curve", 3)
     if x.shape[1] < 2:
@@ -315,6 +373,20 @@ def frechet_curvature(P: np.ndarray, Q: np.ndarray, n_samples: int = 200) -> flo
     The s-coordinate (dimensionless) and kappa (radians per length unit) are combined unscaled,
     so the value depends on the length unit; it is 0 iff the curvature profiles coincide.
     Both curves need d >= 2 and the same d; ``n_samples >= 3``.
+
+    Parameters
+    ----------
+    P : (n, d) array_like
+        First curve, d >= 2.
+    Q : (m, d) array_like
+        Second curve, same d.
+    n_samples : int, default 200
+        Arc-length samples per curve, >= 3.
+
+    Returns
+    -------
+    float
+        The Fréchet distance between the two curvature profiles (mixed units, see above).
     """
     n_samples = _as_count(n_samples, "n_samples", 3)
     Pc = _as_curve(P, "P", 2)
@@ -360,6 +432,18 @@ def resample_arclength(curve: np.ndarray, n_samples: int) -> np.ndarray:
     ``L = sum_i ||x_{i+1} - x_i||``, by linear interpolation along the polyline; the first and last
     points are kept exactly. A zero-length curve (all points equal) gives n_samples copies of its
     point. Returns a new (n_samples, d) array in the curve's unit; ``n_samples >= 2``.
+
+    Parameters
+    ----------
+    curve : (n, d) array_like
+        The polyline.
+    n_samples : int
+        Number of output points, >= 2.
+
+    Returns
+    -------
+    (n_samples, d) ndarray
+        Points equally spaced in arc length, in the curve's unit (a new array).
     """
     n_samples = _as_count(n_samples, "n_samples", 2)
     x = _as_curve(curve, "curve", 1)
@@ -372,6 +456,18 @@ def resample_index(curve: np.ndarray, n_samples: int) -> np.ndarray:
     Evaluates the linear interpolant of ``i -> x_i`` at ``t_k = k (n - 1) / (n_samples - 1)``
     (uniform in normalised time), end points kept exactly. A single-point curve gives n_samples
     copies. Returns a new (n_samples, d) array; ``n_samples >= 2``.
+
+    Parameters
+    ----------
+    curve : (n, d) array_like
+        The polyline.
+    n_samples : int
+        Number of output points, >= 2.
+
+    Returns
+    -------
+    (n_samples, d) ndarray
+        Points equally spaced in sample index (a new array).
     """
     n_samples = _as_count(n_samples, "n_samples", 2)
     x = _as_curve(curve, "curve", 1)
@@ -392,6 +488,20 @@ def rmse(demo: np.ndarray, repro: np.ndarray, n_samples: Optional[int] = None) -
     Both curves are resampled by :func:`resample_arclength` to ``N`` points (default
     ``N = max(len(demo), len(repro))``) and ``RMSE = sqrt((1/N) sum_k ||a_k - b_k||^2)``.
     Same unit as the inputs. Each curve needs at least 2 points; ``n_samples >= 2``.
+
+    Parameters
+    ----------
+    demo : (N, d) array_like
+        First curve, >= 2 points.
+    repro : (n, d) array_like
+        Second curve, same d.
+    n_samples : int, optional
+        Arc-length samples (default max(N, n)), >= 2.
+
+    Returns
+    -------
+    float
+        The root mean squared distance, in the inputs' unit.
     """
     a = _as_curve(demo, "demo", 2)
     b = _as_curve(repro, "repro", 2)
@@ -404,7 +514,18 @@ def rmse(demo: np.ndarray, repro: np.ndarray, n_samples: Optional[int] = None) -
 
 
 def path_length(curve: np.ndarray) -> float:
-    """Polyline length ``L = sum_{i=0}^{n-2} ||x_{i+1} - x_i||`` (curve's unit; 0 for one point)."""
+    """Polyline length ``L = sum_{i=0}^{n-2} ||x_{i+1} - x_i||`` (curve's unit; 0 for one point).
+
+    Parameters
+    ----------
+    curve : (n, d) array_like
+        The polyline.
+
+    Returns
+    -------
+    float
+        Its length L, in the curve's unit.
+    """
     x = _as_curve(curve, "curve", 1)
     return float(np.linalg.norm(np.diff(x, axis=0), axis=1).sum())
 
@@ -415,6 +536,20 @@ def max_constraint_error(nodes: np.ndarray, points: np.ndarray, node_indices: np
     ``nodes`` (N, d) are the map nodes, ``points`` (K, d) the constraint positions and
     ``node_indices`` (K,) integers in [0, N) (negative indices are rejected, not wrapped).
     Same unit as the inputs; 0.0 when there are no constraints (K = 0).
+
+    Parameters
+    ----------
+    nodes : (N, d) array_like
+        The map's nodes.
+    points : (K, d) array_like
+        The constraint positions, same unit.
+    node_indices : (K,) array_like of int
+        The node of each point, in [0, N).
+
+    Returns
+    -------
+    float
+        max_k ||nodes[node_indices[k]] - points[k]||, in the inputs' unit; 0.0 for K = 0.
     """
     X = _as_curve(nodes, "nodes", 1)
     C = _as_curve(points, "points", 0)

@@ -26,7 +26,21 @@ def draw_reproduction(ax, demos: Sequence[Demonstration], nodes: np.ndarray,
     """Demonstrations (grey), the map's nodes (red polyline) and via-points (black dots), 2-D or 3-D.
 
     ``ax`` must be a 3-D axis for 3-D data. For d > 3 only the first two coordinates are drawn; 1-D data
-    is drawn against normalised time (the nodes and via-points at their node index / (N - 1))."""
+    is drawn against normalised time (the nodes and via-points at their node index / (N - 1)).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        The axis to draw on (a 3-D axis for 3-D data).
+    demos : sequence of Demonstration
+        Drawn grey.
+    nodes : (N, d) array_like
+        The map's nodes, drawn as a red polyline [data units].
+    constraints : sequence of ViaPoint
+        Via-points, drawn as black dots.
+    title : str
+        Axis title.
+    """
     dims = 3 if getattr(ax, "name", "") == "3d" else 2
     one_d = nodes.shape[1] == 1
 
@@ -51,7 +65,21 @@ def draw_reproduction(ax, demos: Sequence[Demonstration], nodes: np.ndarray,
 
 def save_reproduction(path: str | os.PathLike[str], demos: Sequence[Demonstration], nodes: np.ndarray,
                       constraints: Sequence[ViaPoint] = (), title: str = "") -> None:
-    """One figure with :func:`draw_reproduction`, written to ``path``."""
+    """One figure with :func:`draw_reproduction`, written to ``path``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output file; the extension (.png, .pdf, .svg) picks the format.
+    demos : sequence of Demonstration
+        Drawn grey.
+    nodes : (N, d) array_like
+        The map's nodes [data units].
+    constraints : sequence of ViaPoint
+        Via-points, black dots.
+    title : str
+        Figure title.
+    """
     plt = _pyplot()
     three_d = demos[0].dim >= 3
     fig = plt.figure(figsize=(5, 4.5))
