@@ -48,7 +48,20 @@ BASELINES: dict[str, type[Baseline]] = {"elmap": ElasticMapModel, "dmp": DMP, "p
 
 
 def make(name: str, **params) -> Baseline:
-    """An unfitted baseline by registry ``name`` (see :data:`BASELINES`) with constructor ``params``."""
+    """An unfitted baseline by registry ``name`` (see :data:`BASELINES`) with constructor ``params``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BASELINES` (case-insensitive): elmap, pastor-dmp, dmp, corrdmp, promp, gmr.
+    **params
+        Constructor parameters of that class (an unknown one is a ValueError).
+
+    Returns
+    -------
+    Baseline
+        The unfitted model; ``.fit(demos)`` then ``.reproduce(...)``.
+    """
     if not isinstance(name, str) or name.lower() not in BASELINES:
         raise ValueError(f"name must be one of {sorted(BASELINES)}, got {name!r}")
     cls = BASELINES[name.lower()]

@@ -184,7 +184,18 @@ class Baseline(ABC):
     supports_via_points: ClassVar[bool] = False
 
     def fit(self, demos: DemoLike | Iterable[DemoLike]) -> "Baseline":
-        """Learn from one or several demonstrations (see the module docstring); returns ``self``."""
+        """Learn from one or several demonstrations (see the module docstring); returns ``self``.
+
+        Parameters
+        ----------
+        demos : Demonstration, array_like or a sequence of them
+            One or several demonstrations (T, d) [data units]; several must have one length T.
+
+        Returns
+        -------
+        Baseline
+            ``self``, fitted (learned state in attributes ending in ``_``); on an error nothing is half-fitted.
+        """
         demo_list = prepare_demos(demos)
         before = set(vars(self))
         try:
@@ -210,6 +221,22 @@ class Baseline(ABC):
         ``start``/``goal``: positions (d,) the reproduction should begin/end at; ``via_points``:
         (s, position) pairs it should pass through at phase s. NotImplementedError if this method
         cannot honour a given condition.
+
+        Parameters
+        ----------
+        n_samples : int, optional
+            Number of positions n (default T, the demonstrations' length).
+        start : (d,) array_like, optional
+            Position the reproduction begins at [data units].
+        goal : (d,) array_like, optional
+            Position it ends at [data units].
+        via_points : sequence of (float, (d,) array_like)
+            (phase s in [0, 1], position) pairs to pass through.
+
+        Returns
+        -------
+        (n, d) ndarray
+            The reproduction at phases s = linspace(0, 1, n) [data units].
         """
         n, start_v, goal_v, vias = self._check_conditions(n_samples, start, goal, via_points)
         with single_threaded_blas():

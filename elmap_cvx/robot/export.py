@@ -236,7 +236,22 @@ def read_mcap(path: PathLike, topic: str = MCAP_TOPIC) -> JointTrajectory:
 
 def save_trajectory(traj: JointTrajectory, path: PathLike, **options) -> Path:
     """Write by extension: .csv, .npz (:meth:`JointTrajectory.save`), .script (URScript, ``options`` go
-    to :func:`to_urscript`), .yaml (ROS 2 JointTrajectory), .mcap (the same in an MCAP file). Returns the path."""
+    to :func:`to_urscript`), .yaml (ROS 2 JointTrajectory), .mcap (the same in an MCAP file). Returns the path.
+
+    Parameters
+    ----------
+    traj : JointTrajectory
+        The trajectory to write.
+    path : str or os.PathLike
+        Output file; its extension picks the format.
+    **options
+        URScript options (:func:`to_urscript`) for a ``.script`` file.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix in (".csv", ".npz"):

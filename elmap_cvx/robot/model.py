@@ -236,7 +236,24 @@ class RobotModel:
     @classmethod
     def from_urdf(cls, path: PathLike, base_frame: str = "base", tool_frame: str = "tool0",
                   acceleration_limits: float | Sequence[float] = UR5E_ACCELERATION_LIMIT) -> "RobotModel":
-        """Model from a URDF file; limits from its ``<limit>`` tags, acceleration limits [rad/s^2] given."""
+        """Model from a URDF file; limits from its ``<limit>`` tags, acceleration limits [rad/s^2] given.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A URDF file.
+        base_frame : str
+            Frame the task-space poses are given in.
+        tool_frame : str
+            Frame whose pose the IK tracks.
+        acceleration_limits : float or sequence of float
+            Joint acceleration limits [rad/s^2] (URDFs carry none).
+
+        Returns
+        -------
+        RobotModel
+            The model; a missing file is FileNotFoundError, a missing frame or limit a ValueError.
+        """
         p = Path(path)
         if not p.is_file():
             raise FileNotFoundError(f"no such URDF file: {p}")
@@ -363,7 +380,18 @@ class RobotModel:
         return self._pose_jacobian(q)[2]
 
     def fk(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Forward kinematics of the tool in the base frame: position (3,) [m], quaternion (x, y, z, w) (4,)."""
+        """Forward kinematics of the tool in the base frame: position (3,) [m], quaternion (x, y, z, w) (4,).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint angles [rad].
+
+        Returns
+        -------
+        tuple of ndarray
+            Tool position (3,) [m] and quaternion (x, y, z, w) (4,) in the base frame.
+        """
         R, p = self.pose(q)
         return p, Rotation.from_matrix(R).as_quat()
 

@@ -455,7 +455,27 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
     :func:`_time_parameterize` for the options. knots_fallback: when TOPP-RA fails on the default
     centripetal knots, try chord-length knots before giving up (``info["knots"]`` says which were used).
     Centripetal knots turn a map whose last nodes bunch up (steps of ~1e-6 rad, e.g. a fit without an
-    end constraint) into path speeds q'(s) ~ 1e-3, on which TOPP-RA's LPs fail; chord knots do not."""
+    end constraint) into path speeds q'(s) ~ 1e-3, on which TOPP-RA's LPs fail; chord knots do not.
+
+    Parameters
+    ----------
+    q_waypoints : (N, n) array_like
+        Joint waypoints [rad], e.g. the IK of a map's nodes.
+    limits : RobotModel or JointLimits
+        Joint position, velocity [rad/s] and acceleration [rad/s^2] limits.
+    knots : {'centripetal', 'chord'}
+        Spline knots of the joint path.
+    knots_fallback : bool
+        Retry with chord knots when TOPP-RA fails on centripetal ones.
+    **options
+        velocity_scale, acceleration_scale (0 < s <= 1), sample_rate [Hz], grid_points, refine_tol,
+        max_samples, ... (:func:`_time_parameterize`).
+
+    Returns
+    -------
+    JointTrajectory
+        t [s], q [rad], qd [rad/s], qdd [rad/s^2] sampled at ``sample_rate`` (default 500 Hz).
+    """
     try:
         return _time_parameterize(q_waypoints, limits, knots=knots, **options)
     except TimeParameterizationError as first:

@@ -106,7 +106,18 @@ class Task:
     # ------------------------------------------------------------------------------------------
     @classmethod
     def from_file(cls, path: Union[str, Path]) -> "Task":
-        """Read and validate a TOML task file; relative paths in it are relative to its folder."""
+        """Read and validate a TOML task file; relative paths in it are relative to its folder.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A TOML task file (schema: examples/README.md).
+
+        Returns
+        -------
+        Task
+            The validated task; a wrong key or value is a TaskError naming its key path.
+        """
         p = Path(path)
         label = str(path)
         if not p.exists():
@@ -135,7 +146,24 @@ class Task:
     def from_dict(cls, data: Mapping[str, Any], base_dir: Union[str, Path, None] = None, *,
                   name: Optional[str] = None, source: Optional[Path] = None) -> "Task":
         """Validate a task given as a dict (the TOML table); relative paths are resolved against
-        ``base_dir`` (default: the current folder). ``name`` is the default task name ("task")."""
+        ``base_dir`` (default: the current folder). ``name`` is the default task name ("task").
+
+        Parameters
+        ----------
+        data : Mapping
+            The task as the TOML table would give it.
+        base_dir : str or os.PathLike, optional
+            Folder relative paths are resolved against (default: the current folder).
+        name : str
+            Default task name.
+        source : str, optional
+            Where the table came from, for messages.
+
+        Returns
+        -------
+        Task
+            The validated task.
+        """
         base = Path(base_dir).resolve() if base_dir is not None else Path.cwd()
         spec = parse_task(data, base, default_name=name or "task")
         return cls(spec, base, source)
@@ -158,10 +186,28 @@ class Task:
         resolves the constraints (dimensions, node indices, presses found, nearest nodes of the
         initial map) and compiles them (cheap infeasibility), picks or checks the M-step solver
         (it must enforce every hard constraint and accept the options), and builds the robot model
-        (URDF loads and has the frames, seed within the limits, via-points within reach)."""
+        (URDF loads and has the frames, seed within the limits, via-points within reach).
+
+        Returns
+        -------
+        CheckedTask
+            Loaded demonstrations, compiled constraints, the chosen solver and robot set-up; a problem is a
+        TaskError naming its key.
+        """
         return _check(self)
 
     def run(self, out_dir: Union[str, Path, None] = None) -> "TaskResult":
         """:meth:`check`, fit, the robot step if any, then write the outputs (all or none) to
-        :meth:`output_dir`. Returns a :class:`TaskResult`."""
+        :meth:`output_dir`. Returns a :class:`TaskResult`.
+
+        Parameters
+        ----------
+        out_dir : str or os.PathLike, optional
+            Output folder (default: the task's ``outputs.dir``).
+
+        Returns
+        -------
+        TaskResult
+            The reproduction, the plan (with a robot step), the metrics and the files written.
+        """
         return _run(self, out_dir)
