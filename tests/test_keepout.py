@@ -195,3 +195,76 @@ def test_a_solver_without_oblique_half_spaces_is_refused_up_front():
         em.fit(X, n_nodes=20, constraints=[keep], solver="no-such-solver")
     rep = em.fit(X, n_nodes=20, constraints=[keep], solver="piqp")
     assert rep.solver == "piqp" and rep.keep_out["segment_clearance"] >= 0
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_regions_either_hold_or_raise_a_named_error(seed):
+    """Random curves, regions and margins in 2-D and 3-D: the fit meets the guarantee (nodes and segments
+    outside, via-points exact, energy monotone) or ends with KeepOutError; never a wrong map."""
+    rng = np.random.default_rng(100 + seed)
+    d = 2 + seed % 2
+    X = wavy_curve(250, d, seed=seed)
+    mid = X[rng.integers(80, 170)] + 0.3 * rng.standard_normal(d)
+    kind = seed % 3
+    region = (em.Sphere(mid, rng.uniform(0.5, 1.5)) if kind == 0 else
+              em.Capsule(mid, mid + rng.standard_normal(d), rng.uniform(0.3, 0.8)) if kind == 1 else
+              em.Box(mid - rng.uniform(0.3, 1.0, d), mid + rng.uniform(0.3, 1.0, d)))
+    keep = em.KeepOut(region, margin=rng.choice([0.0, rng.uniform(0.0, 0.2)]))
+    vias = [em.ViaPoint(X[0], node=0), em.ViaPoint(X[-1], node=-1)]
+    if min(keep.clearance(X[[0, -1]])) < 0:
+        with pytest.raises(em.InfeasibleConstraints):
+            em.fit(X, n_nodes=40, constraints=vias + [keep])
+        return
+    try:
+        rep = em.fit(X, n_nodes=40, constraints=vias + [keep], assignment="monotone" if seed % 4 == 0 else "nearest")
+    except KeepOutError as exc:
+        node, seg = clearances(exc.nodes, [keep])
+        assert exc.iteration == 0 or (node.min() >= 0 and seg.min() >= 0)
+        return
+    node, seg = clearances(rep.nodes, [keep])
+    assert node.min() >= 0 and seg.min() >= 0
+    assert rep.max_constraint_error == 0.0
+    assert np.all(np.diff(rep.energies) <= 1e-9 * rep.energies[0])
+
+
+def test_planes_added_only_after_the_fact_still_hold_the_guarantee(monkeypatch):
+    """With no planes up front (near = 0) every node or segment that lands inside is repaired from the
+    previous map's planes and the M-step solved again: the same guarantee, with re-solves."""
+    from elmap_cvx.core.keepout import KeepOutMStep
+
+    monkeypatch.setattr(KeepOutMStep, "near", 0.0)
+    X = wavy_curve(300, 2, seed=5)
+    keep = em.KeepOut(em.Sphere([5.0, 0.4], 1.2), margin=0.1)
+    rep = em.fit(X, n_nodes=60, constraints=[em.ViaPoint(X[0], node=0), em.ViaPoint(X[-1], node=-1), keep])
+    assert rep.keep_out["re_solves"] > 0 and rep.keep_out["segment_planes"] > 0
+    node, seg = clearances(rep.nodes, [keep])
+    assert node.min() >= 0 and seg.min() >= 0
+    assert np.all(np.diff(rep.energies) <= 1e-9 * rep.energies[0])
+
+
+def test_two_regions():
+    """A disc and a margin-0 box (regression: a segment touching the box's corner gave a plane that cut
+    the previous map, and the energy rose by 5e-3 relative)."""
+    X = wavy_curve(300, 2, seed=5)
+    keeps = [em.KeepOut(em.Sphere(X[90], 0.6), margin=0.05), em.KeepOut(em.Box(X[210] - 0.4, X[210] + 0.4))]
+    rep = em.fit(X, n_nodes=60, constraints=[em.ViaPoint(X[0], node=0), em.ViaPoint(X[-1], node=-1), *keeps])
+    node, seg = clearances(rep.nodes, keeps)
+    assert node.min() >= 0 and seg.min() >= 0
+    assert np.all(np.diff(rep.energies) <= 1e-9 * rep.energies[0])
+
+
+def test_an_oscillation_is_a_named_error():
+    """settled() sees a map come back to where it was two M-steps before: KeepOutError with that map."""
+    from elmap_cvx.core.keepout import KeepOutMStep
+    from elmap_cvx.solvers import MStepProblem
+    from elmap_cvx.solvers.frame import Frame
+
+    cs = compile_constraints([em.KeepOut(em.Sphere([0.0, 0.0], 1.0))], 3, 2)
+    step = KeepOutMStep("auto", MStepProblem(np.zeros((3, 3)), 2, cs), Frame(np.zeros(2), 1.0))
+    A = np.array([[2.0, 0.0], [2.0, 1.0], [2.0, 2.0]])
+    B = A + [0.1, 0.0]
+    assert not step.settled(A, B)
+    with pytest.raises(KeepOutError, match="oscillates") as info:
+        step.settled(B, A + [1e-7, 0.0])
+    np.testing.assert_array_equal(info.value.nodes, A + [1e-7, 0.0])
+    assert step.settled(A, A + [1e-7, 0.0]) is True        # a small step is settled, not an oscillation

@@ -15,7 +15,7 @@ before every M-step each region is replaced by half-spaces built at the current 
   (m as above), so the whole new segment stays on the plane's side.
 
 Planes are imposed on the nodes and segments whose previous clearance is below the region's bounding
-radius (the others are far); where the M-step's answer still has a node or segment inside (a far
+radius (the others are far, :attr:`KeepOutMStep.near`); where the M-step's answer still has a node or segment inside (a far
 node that jumped, a segment between two nodes with different node planes), that node's or segment's
 plane is added and the M-step solved again (at most once per node, segment and region, so the repair
 ends).
@@ -37,16 +37,23 @@ extent L for rounding, and anything worse raises :class:`KeepOutError`), the har
 hold as for any certified M-step, and the energy never increases between accepted iterates (up to the
 certified M-step's primal tolerance). No trust region is needed for either property: only the
 constraints are linearised, conservatively, never the energy. delta = 1e-6 L keeps the planes a hair
-beyond the margin so rounding never lands a node inside.
+beyond the margin so rounding never lands a node inside, and margins below delta L are linearised as
+delta L: a segment that touched a region (margin 0) would leave the separating plane's normal undefined
+(at a box corner the face normal does not separate it, and the energy rose by 5e-3 relative in a test
+before this rule).
 
 The initial map is first routed around each region (:func:`route_around`); a hard via-point inside a
 region (by more than its radius) is refused up front with
 :class:`~elmap_cvx.constraints.InfeasibleConstraints` by :func:`~elmap_cvx.constraints.compile_constraints`.
-EM stops when the assignment is unchanged *and* no node moved more than ``SETTLE`` L in the last M-step
-(the planes re-linearised at an unchanged map give the same map); the other stopping rules apply as
-usual, except "cycle" (a repeated assignment is not a fixed point when the planes moved). A fit that
-does not settle within ``max_iter`` raises :class:`KeepOutError` carrying the last (lowest-energy)
-feasible iterate.
+EM stops when the assignment is unchanged *and* no node moved more than ``SETTLE`` L = 10 delta in the
+last M-step (the planes re-linearised at an unchanged map give the same map; below 10 delta the planes'
+own clipping moves nodes); the other stopping rules apply as usual, except "cycle" (a repeated
+assignment is not a fixed point when the planes moved). Maps pressed against a region slide along it
+slowly when the data pull straight into it (the tangential pull is small): hundreds of M-steps with the
+energy flat to 1e-6 after a few dozen; ``stop="energy"`` ends such fits earlier. A fit whose map returns
+to the one of two M-steps before (to 1e-3 of the step) while moving more than SETTLE L in between (an
+oscillation; the energy, never rising, is then constant) or that does not settle within ``max_iter`` raises :class:`KeepOutError`
+carrying the last feasible iterate (the lowest energy seen).
 """
 
 from __future__ import annotations
@@ -67,8 +74,8 @@ __all__ = ["KeepOut", "Sphere", "Capsule", "KeepOutError", "KeepOutMStep", "clea
 
 #: relative (to the frame's half extent L) extra clearance of every plane
 DELTA = 1e-6
-#: relative movement below which an unchanged assignment ends EM
-SETTLE = 1e-6
+#: relative movement below which an unchanged assignment ends EM (10 DELTA)
+SETTLE = 1e-5
 #: relative rounding accepted in the clearance checks
 CHECK = 1e-9
 _GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
@@ -296,14 +303,22 @@ class KeepOutMStep:
     """The M-step of a fit with keep-out regions (module docstring): linearise at the current map, solve
     the convex QP by a certified backend (``solver``, or for ``"auto"`` the cheapest that takes the
     half-spaces, :func:`elmap_cvx.solvers.candidates`), repair cut segments, check, return. Has the
-    interface of :class:`~elmap_cvx.solvers.certified.CertifiedMStep` that :func:`~elmap_cvx.core.em.fit` uses."""
+    interface of :class:`~elmap_cvx.solvers.certified.CertifiedMStep` that :func:`~elmap_cvx.core.em.fit` uses.
+
+    ``near``: planes go up front on the nodes and segments whose clearance is below ``near`` times the
+    region's bounding radius; any other that lands inside is repaired (tests set it to 0)."""
+
+    near: float = 1.0
 
     def __init__(self, solver: str, problem: solver_registry.MStepProblem, frame: Frame) -> None:
         t0 = time.perf_counter()
         self.base, self.frame, self.requested = problem.constraints, frame, solver
         self.problem = problem
-        self.keep_outs = list(problem.constraints.keep_outs)
         self.length = frame.length
+        self.user_keep_outs = list(problem.constraints.keep_outs)
+        #: the regions as linearised: margins of at least delta L, so that a previous segment never
+        #: touches a region and every plane's normal is well defined (a user's margin 0 included)
+        self.keep_outs = [KeepOut(k.region, max(k.margin, DELTA * frame.length)) for k in self.user_keep_outs]
         self.name = solver
         self.diagnostics: list = []
         self.switches: list = []
@@ -315,11 +330,12 @@ class KeepOutMStep:
                 f"solver {solver!r} cannot enforce the tangent half-spaces of KeepOut constraints (oblique "
                 f"normals); installed solvers that can: {', '.join(able)}")
         self._last: CertifiedMStep | None = None
+        self._before: np.ndarray | None = None   # the map before the last M-step's start (oscillation test)
         self.setup_seconds = time.perf_counter() - t0
 
     def initial_map(self, Y0: np.ndarray) -> np.ndarray:
         """Y0 routed around the regions (:func:`route_around`)."""
-        return route_around(Y0, self.keep_outs, list(self.base.pins), self.length)
+        return route_around(Y0, self.user_keep_outs, list(self.base.pins), self.length)
 
     def _planes(self, keep: KeepOut, P: np.ndarray, n: np.ndarray, current: np.ndarray) -> np.ndarray:
         """Offsets m = clip(current clearance, margin, margin + delta) of planes n . (y - p) >= m."""
@@ -333,7 +349,7 @@ class KeepOutMStep:
         rows: list = []            # (node, normal n, offset m, point p):  n . (y - p) >= m
         done: set = set()
         for r, keep in enumerate(self.keep_outs):
-            near = _bounding_ball(keep.region)[1] + keep.margin
+            near = self.near * _bounding_ball(keep.region)[1]
             node, seg = clearances(Yt, [keep])
             idx, sdx = np.flatnonzero(node < near), np.flatnonzero(seg < near)
             rows += self._node_planes(r, Yt, idx) + self._segment_planes(r, Yt, sdx)
@@ -347,7 +363,7 @@ class KeepOutMStep:
             self.stats["re_solves"] += 1
             for r, kind, i in bad:
                 if (r, kind, i) in done:
-                    raise KeepOutError(f"keep-out: {kind} {i} is inside {self.keep_outs[r]!r} although its "
+                    raise KeepOutError(f"keep-out: {kind} {i} is inside {self.user_keep_outs[r]!r} although its "
                                        "plane was imposed (a wrong M-step answer)", Yt)
                 done.add((r, kind, i))
                 pick = np.array([i])
@@ -410,7 +426,7 @@ class KeepOutMStep:
         return out
 
     def _checked(self, Y: np.ndarray) -> np.ndarray:
-        node, seg = clearances(Y, self.keep_outs)
+        node, seg = clearances(Y, self.user_keep_outs)
         worst = min(float(node.min()), float(seg.min(initial=np.inf)))
         if worst < -CHECK * self.length:
             raise KeepOutError(f"keep-out: the M-step answer lies {-worst:.3g} inside a region's margin "
@@ -418,8 +434,20 @@ class KeepOutMStep:
         return Y
 
     def settled(self, Y_prev: np.ndarray, Y: np.ndarray) -> bool:
-        """No node moved more than SETTLE L in the last M-step."""
-        return float(np.sqrt(np.max(np.sum((Y - Y_prev) ** 2, axis=1)))) <= SETTLE * self.length
+        """No node moved more than SETTLE L in the last M-step (Y_prev -> Y); raises KeepOutError when Y
+        moved more than that yet is back within 1e-3 of that step of the map before Y_prev (an
+        oscillation, not a damped one)."""
+        def moved(A: np.ndarray, B: np.ndarray) -> float:
+            return float(np.sqrt(np.max(np.sum((A - B) ** 2, axis=1))))
+
+        tol = SETTLE * self.length
+        step = moved(Y, Y_prev)
+        before, self._before = self._before, np.array(Y_prev, dtype=float)
+        if step > tol and before is not None and moved(Y, before) <= 1e-3 * step:
+            raise KeepOutError(f"keep-out: the map oscillates between two maps {step:.3g} apart (every node "
+                               f"back within {moved(Y, before):.3g} of where it was two M-steps before); "
+                               ".nodes holds the last one", Y, self.stats["m_steps"])
+        return step <= tol
 
     def multipliers(self, constraints: tuple) -> tuple:
         """The last M-step's multipliers of the user's constraints (None for keep-outs)."""
@@ -429,6 +457,6 @@ class KeepOutMStep:
 
     def report(self, Y: np.ndarray) -> dict:
         """Least node and segment clearance [data units] and the SCP counts, for Reproduction.keep_out."""
-        node, seg = clearances(Y, self.keep_outs)
+        node, seg = clearances(Y, self.user_keep_outs)
         return {"node_clearance": float(node.min()), "segment_clearance": float(seg.min(initial=np.inf)),
                 **self.stats}
