@@ -3,9 +3,14 @@
 One function serves the demonstrations, the stacked data G, the weightings and the metrics, so that
 every entry point rejects the same things with the same words: not numeric, complex, the wrong number
 of dimensions, no coordinates, too few points, NaN or inf (with the index of the first bad row).
+The file helpers at the end give the loaders the same: a missing file, or one a reading library chokes
+on, is an error that names the file.
 """
 
 from __future__ import annotations
+
+import functools
+from pathlib import Path
 
 import numpy as np
 
@@ -56,3 +61,40 @@ def _row_lengths(x: object) -> str:
     except TypeError:
         return "(unknown)"
     return ", ".join(map(str, lengths[:5])) + (", ..." if len(lengths) > 5 else "")
+
+
+# --- files: errors that name the file (the loaders of elmap_cvx.datasets) ---------------------------
+
+def existing_file(path: str | Path) -> Path:
+    """``path`` as a Path; FileNotFoundError if absent, ValueError if it is not a regular file."""
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"no such file: {p}")
+    if not p.is_file():
+        raise ValueError(f"{p}: not a regular file")
+    return p
+
+
+def read_error_reason(exc: BaseException) -> str:
+    """A short cause for a file a library could not read (numpy's pickle advice is misleading here)."""
+    text = str(exc).strip() or type(exc).__name__
+    if "pickled" in text or "allow_pickle" in text:
+        return "no NumPy header: the file is not what its extension says"
+    return f"{type(exc).__name__}: {text}" if type(exc).__name__ not in text else text
+
+
+def named_read_errors(kind: str):
+    """Loader decorator: any exception a reading library raises on a garbage, empty or truncated file
+    (scipy's MatReadError, h5py's OSError/KeyError, zipfile's BadZipFile, IndexError, ...) becomes a
+    ValueError that names the file; ValueError, TypeError and FileNotFoundError pass unchanged."""
+    def wrap(fn):
+        @functools.wraps(fn)
+        def inner(path, *args, **kwargs):
+            try:
+                return fn(path, *args, **kwargs)
+            except (ValueError, TypeError, FileNotFoundError, ImportError):
+                raise
+            except Exception as exc:  # noqa: BLE001 - translated, named
+                raise ValueError(f"{path}: not a readable {kind} file ({read_error_reason(exc)})") from None
+        return inner
+    return wrap

@@ -42,7 +42,7 @@ import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NoReturn, Sequence, Union, overload
+from typing import Any, NoReturn, Sequence, Union
 
 import numpy as np
 
@@ -70,13 +70,8 @@ class TimeParameterizationError(ValueError):
     """TOPP-RA found no parameterisation, or the request cannot have one."""
 
 
-@overload
-def _readonly(arr: None, dtype: Any = ...) -> None: ...
-@overload
-def _readonly(arr: np.ndarray | Sequence[Any], dtype: Any = ...) -> np.ndarray: ...
-def _readonly(arr: np.ndarray | Sequence[Any] | None, dtype: Any = float) -> np.ndarray | None:
-    if arr is None:
-        return None
+def _readonly(arr: np.ndarray | Sequence[Any], dtype: Any = float) -> np.ndarray:
+    """A read-only copy of ``arr`` as ``dtype``."""
     out = np.array(arr, dtype=dtype, copy=True)
     out.setflags(write=False)
     return out
@@ -88,10 +83,9 @@ class JointTrajectory:
 
     t (K,) [s]; q (K, n) [rad]; qd (K, n) [rad/s]; qdd (K, n) [rad/s^2]. duration: T [s], the end of
     the parameterisation (t[-1] is the first sample time >= T). joint_names: n names.
-    waypoint_times (N,) [s]: when the trajectory passes each input waypoint (None if unknown, e.g. after
-    loading a CSV). velocity_limit, acceleration_limit (n,): the (scaled) limits it was planned with.
-    info: how it was made (TOPP-RA grid size, refinements, ``grid`` and ``path_velocity`` sd on it ...;
-    not saved). Arrays are copies and read-only.
+    waypoint_times (N,) [s]: when it passes each input waypoint (None if unknown, e.g. from a CSV).
+    velocity_limit, acceleration_limit (n,): the (scaled) limits it was planned with. info: how it was
+    made (TOPP-RA grid, refinements, ``path_velocity`` ...; not saved). Arrays are read-only copies.
     """
 
     t: np.ndarray
@@ -172,7 +166,6 @@ class JointTrajectory:
         qd = self.qd[k] + self.qdd[k] * tau
         return q, qd, self.qdd[k].copy()
 
-    # ------------------------------------------------------------------------------------------
     def save(self, path: PathLike) -> Path:
         """Write to ``.csv`` or ``.npz`` (by extension); returns the path. URScript, ROS 2 YAML and MCAP:
         :func:`elmap_cvx.robot.export.save_trajectory`, which takes every extension."""
@@ -186,10 +179,8 @@ class JointTrajectory:
                          f"elmap_cvx.robot.export.save_trajectory for .script, .yaml, .mcap)")
 
     def save_csv(self, path: PathLike) -> Path:
-        """CSV, one sample a row: t, q_<joint>..., qd_<joint>..., qdd_<joint>... (full double precision).
-
-        Only the samples are stored (no waypoint times or limits: use NPZ to keep those).
-        """
+        """CSV, one sample a row: t, q_<joint>..., qd_<joint>..., qdd_<joint>... (full double precision;
+        only the samples: NPZ keeps the waypoint times and limits too)."""
         p = Path(path)
         header = (["t"] + [f"q_{n}" for n in self.joint_names] + [f"qd_{n}" for n in self.joint_names]
                   + [f"qdd_{n}" for n in self.joint_names])
@@ -246,8 +237,6 @@ class JointTrajectory:
                        float(t[-1] - t[0]), names)
         raise ValueError(f"{p}: unknown extension {p.suffix!r}; use .csv or .npz")
 
-
-# ----------------------------------------------------------------------------------------------
 
 def _limits_of(limits: RobotModel | JointLimits) -> tuple[JointLimits, tuple]:
     if isinstance(limits, RobotModel):
@@ -451,11 +440,7 @@ def _split(grid: np.ndarray, wp_grid: np.ndarray, pieces: np.ndarray) -> tuple[n
 
 def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *, knots: str = "centripetal",
                       knots_fallback: bool = True, **options) -> JointTrajectory:
-    """Fastest trajectory through joint waypoints (N, n) [rad] within the joint limits (TOPP-RA); see
-    :func:`_time_parameterize` for the options. knots_fallback: when TOPP-RA fails on the default
-    centripetal knots, try chord-length knots before giving up (``info["knots"]`` says which were used).
-    Centripetal knots turn a map whose last nodes bunch up (steps of ~1e-6 rad, e.g. a fit without an
-    end constraint) into path speeds q'(s) ~ 1e-3, on which TOPP-RA's LPs fail; chord knots do not.
+    """Fastest trajectory through joint waypoints (N, n) [rad] within the joint limits (TOPP-RA).
 
     Parameters
     ----------
@@ -463,13 +448,13 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
         Joint waypoints [rad], e.g. the IK of a map's nodes.
     limits : RobotModel or JointLimits
         Joint position, velocity [rad/s] and acceleration [rad/s^2] limits.
-    knots : {'centripetal', 'chord'}
-        Spline knots of the joint path.
+    knots : {'centripetal', 'chord', 'uniform'}
+        Spline knots of the joint path (module docstring).
     knots_fallback : bool
-        Retry with chord knots when TOPP-RA fails on centripetal ones.
+        Retry on chord knots (``info["knots"]`` says which) when TOPP-RA fails on centripetal ones,
+        which turn bunched-up nodes (steps ~1e-6 rad) into path speeds ~1e-3 that its LPs fail on.
     **options
-        velocity_scale, acceleration_scale (0 < s <= 1), sample_rate [Hz], grid_points, refine_tol,
-        max_samples, ... (:func:`_time_parameterize`).
+        velocity_scale, acceleration_scale (0 < s <= 1), sample_rate [Hz], ... (``_time_parameterize``).
 
     Returns
     -------
