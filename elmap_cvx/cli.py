@@ -19,7 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from . import datasets
-from .core.em import fit
+from .core.em import STOP_RULES, fit
 from .core.initialisation import INITIALISERS
 from .core.weights import WEIGHTINGS
 from .constraints import ViaPoint
@@ -78,11 +78,20 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--solver", default="auto",
                    help="M-step solver, a name of elmap_cvx.solvers.available() (default auto: the cheapest "
                         "that enforces the via-points)")
-    f.add_argument("--init", default="distance", choices=sorted(INITIALISERS), help="initialisation")
+    f.add_argument("--init", default="distance", choices=sorted(INITIALISERS),
+                   help="initialisation (default distance; cloud, where listed: for unordered point clouds)")
     f.add_argument("--weights", default="curvature", choices=sorted(WEIGHTINGS), help="data weighting")
     f.add_argument("--demos", default=None,
                    help="which demonstrations of the input to use, e.g. '0' or '0,2,3' (default: all)")
     f.add_argument("--max-iter", type=int, default=1000, help="EM iteration cap (default 1000)")
+    f.add_argument("--stop", default="assignment", choices=list(STOP_RULES),
+                   help="stopping rule: assignment (no point changes node: the published rule, default), movement "
+                        "(also when no node moved more than the tolerance), energy (the energy fell by no more "
+                        "than --energy-tol over the last 10 iterations: large noisy data)")
+    f.add_argument("--energy-tol", type=float, default=1e-9,
+                   help="relative energy decrease of --stop energy (default 1e-9)")
+    f.add_argument("--accelerate", action="store_true",
+                   help="safeguarded over-relaxation of the EM iterates (fewer iterations, on LASA not less time)")
     f.add_argument("--out", default=None,
                    help="write the nodes to this file: .csv (header x,y[,z]), .npy or .npz (array 'nodes')")
     f.add_argument("--plot", default=None, help="write a figure of demos and map to this .png (.pdf, .svg)")
@@ -281,8 +290,11 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     lam0, mu0 = default_stiffness(len(demos))
     lam = lam0 if args.lam is None else args.lam
     mu = mu0 if args.mu is None else args.mu
+    if not (np.isfinite(args.energy_tol) and args.energy_tol >= 0):
+        raise ValueError(f"--energy-tol must be a finite number >= 0, got {args.energy_tol}")
     rep = fit(demos, n_nodes=args.nodes, lam=lam, mu=mu, init=args.init, weights=args.weights,
-              max_iter=args.max_iter, constraints=vias, solver=args.solver)
+              max_iter=args.max_iter, constraints=vias, solver=args.solver, stop=args.stop,
+              energy_tol=args.energy_tol, accelerate=args.accelerate)
     print(f"{len(demos)} demonstration(s), M={rep.data.shape[0]} points, N={rep.n_nodes} nodes, "
           f"lambda={lam:g}, mu={mu:g}: {rep.iterations} EM iterations ({rep.stop_reason}), "
           f"energy {rep.energies[-1]:.6g}, {1e3 * rep.timings['total']:.1f} ms")

@@ -45,6 +45,8 @@ def test_fit_csv_matches_the_api(tmp_path):
     (["fit", "lasa:Angle", "--via", "3:1,2,3"], "d=2"),
     (["fit", "lasa:Angle", "--via", "3:1,inf"], "finite"),
     (["fit", "lasa:Angle", "--solver", "kktt"], "did you mean 'kkt'"),
+    (["fit", "lasa:Angle", "--energy-tol", "-1"], "--energy-tol"),
+    (["fit", "lasa:Angle", "--energy-tol", "nan"], "--energy-tol"),
 ])
 def test_errors_are_one_line_without_traceback(argv, needle, capsys):
     assert main(argv) == 2
@@ -112,7 +114,7 @@ INPUTS = ["{d}/demo.csv", "{d}/missing.csv", "{d}/garbage.mat", "{d}/garbage.h5"
           "{d}/empty.npy", "{d}/garbage.toml", "{d}/demo.xyz", "{d}", "lasa:Nope", "", "-"]
 OPTIONS = {
     "fit": ["--nodes", "--lam", "--mu", "--via", "--solver", "--init", "--weights", "--demos", "--max-iter", "--out",
-            "--plot"],
+            "--plot", "--stop", "--energy-tol"],
     "execute": ["--via", "--via-file", "--nodes", "--lam", "--mu", "--solver", "--orientation", "--velocity-scale",
                 "--acceleration-scale", "--timing", "--jerk-limit", "--jerk-scale", "--from-joints", "--table-z",
                 "--obstacle", "--tool-length", "--max-node-step", "--path-tolerance", "--tool-down-within",
@@ -121,7 +123,8 @@ OPTIONS = {
     "check": [],
     "demo": ["--out", "--shapes"],
 }
-FLAGS = {"fit": [], "execute": ["--presses", "--no-ends", "--retreat", "--no-table", "--no-collision-check"],
+FLAGS = {"fit": ["--accelerate"],
+         "execute": ["--presses", "--no-ends", "--retreat", "--no-table", "--no-collision-check"],
          "run": [], "check": [], "demo": ["--quiet"]}
 
 
@@ -260,3 +263,16 @@ def test_fit_solver_choice_gives_the_same_map(tmp_path):
         outs.append(np.load(out))
     np.testing.assert_allclose(outs[0], outs[1], atol=1e-6)
     assert np.abs(outs[0][10] - [-30.0, 20.0]).max() <= 1e-6
+
+
+@pytest.mark.parametrize("extra, options", [
+    (["--stop", "movement"], dict(stop="movement")),
+    (["--stop", "energy", "--energy-tol", "1e-4"], dict(stop="energy", energy_tol=1e-4)),
+    (["--accelerate"], dict(accelerate=True)),
+])
+def test_fit_passes_the_em_options(tmp_path, extra, options):
+    import elmap_cvx as em
+    out = tmp_path / "nodes.npy"
+    assert main(["fit", "lasa:Worm", "--demos", "0", "--nodes", "50", *extra, "--out", str(out)]) == 0
+    ref = em.fit(em.datasets.lasa("Worm")[0], n_nodes=50, lam=0.01, mu=0.001, **options)
+    np.testing.assert_allclose(np.load(out), ref.nodes, atol=1e-12)
