@@ -79,8 +79,8 @@ SETTLE = 1e-5
 #: relative rounding accepted in the clearance checks
 CHECK = 1e-9
 _GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
-#: the backend ``solver="auto"`` tries first on the linearised M-steps (the fastest on them: 1.3 x
-#: faster than osqp and 1.5 x than qpsolvers:daqp per LASA fit, benchmarks/results_keepout.md), then
+#: the backend ``solver="auto"`` tries first on the linearised M-steps (the fastest on them: 1.4 x
+#: faster than osqp and 1.8 x than qpsolvers:daqp per LASA fit, benchmarks/results_keepout.md), then
 #: the order of solvers.candidates
 PREFERRED = ("piqp",)
 
@@ -301,8 +301,8 @@ def linearised_solvers(problem: solver_registry.MStepProblem) -> list[str]:
 
 class KeepOutMStep:
     """The M-step of a fit with keep-out regions (module docstring): linearise at the current map, solve
-    the convex QP by a certified backend (``solver``, or for ``"auto"`` the cheapest that takes the
-    half-spaces, :func:`elmap_cvx.solvers.candidates`), repair cut segments, check, return. Has the
+    the convex QP by a certified backend (``solver``, or for ``"auto"`` the first of
+    :func:`linearised_solvers`, the others as fallbacks), repair what landed inside, check, return. Has the
     interface of :class:`~elmap_cvx.solvers.certified.CertifiedMStep` that :func:`~elmap_cvx.core.em.fit` uses.
 
     ``near``: planes go up front on the nodes and segments whose clearance is below ``near`` times the
