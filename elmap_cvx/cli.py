@@ -22,7 +22,7 @@ from . import datasets
 from .core.em import STOP_RULES, fit
 from .core.initialisation import INITIALISERS
 from .core.weights import WEIGHTINGS
-from .constraints import ViaPoint
+from .constraints import Box, Capsule, KeepOut, Sphere, ViaPoint
 from .tasks.atomic import AtomicBatch
 from .tasks.outputs import check_distinct, check_output, guarded
 
@@ -75,6 +75,10 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--via", action="append", default=[], metavar="NODE:X,Y[,Z]",
                    help="a hard via-point: node NODE (0 the first, N-1 or -1 the last; write --via=-1:X,Y for a "
                         "negative one) passes exactly through the point X,Y[,Z] [data units] (repeatable)")
+    f.add_argument("--keep-out", action="append", default=[], metavar="KIND:VALUES",
+                   help="a region the map (nodes and segments) stays outside of [data units] (repeatable): "
+                        "sphere:C1,..,Cd,R[,MARGIN], capsule:A1,..,Ad,B1,..,Bd,R[,MARGIN] or "
+                        "box:L1,..,Ld,U1,..,Ud[,MARGIN]")
     f.add_argument("--solver", default="auto",
                    help="M-step solver, a name of elmap_cvx.solvers.available() (default auto: the cheapest "
                         "that enforces the via-points)")
@@ -263,6 +267,37 @@ def _parse_via(text: str, n_nodes: int, dim: int) -> ViaPoint:
     return ViaPoint(np.array(point), node=node % n_nodes)
 
 
+KEEP_OUT_KINDS = ("sphere", "capsule", "box")
+
+
+def _parse_keep_out(text: str, dim: int) -> KeepOut:
+    """``sphere:C,R[,MARGIN]``, ``capsule:A,B,R[,MARGIN]`` or ``box:L,U[,MARGIN]`` (d coordinates per point)."""
+    kind, sep, values_text = text.partition(":")
+    kind = kind.strip().lower()
+    if not sep or kind not in KEEP_OUT_KINDS:
+        raise ValueError(f"--keep-out must be KIND:VALUES with KIND one of {', '.join(KEEP_OUT_KINDS)}, got {text!r}")
+    try:
+        v = [float(x) for x in values_text.split(",")]
+    except ValueError:
+        raise ValueError(f"--keep-out {text!r}: the values must be comma-separated numbers") from None
+    if not np.isfinite(v).all():
+        raise ValueError(f"--keep-out {text!r}: the values must be finite")
+    size = {"sphere": dim + 1, "capsule": 2 * dim + 1, "box": 2 * dim}[kind]
+    layout = {"sphere": "C1..Cd,R", "capsule": "A1..Ad,B1..Bd,R", "box": "L1..Ld,U1..Ud"}[kind]
+    if len(v) not in (size, size + 1):
+        raise ValueError(f"--keep-out {text!r}: {kind} takes {layout}[,MARGIN] with d={dim}: {size} or "
+                         f"{size + 1} numbers, got {len(v)}")
+    margin = v[size] if len(v) > size else 0.0
+    region: Sphere | Capsule | Box
+    if kind == "sphere":
+        region = Sphere(np.array(v[:dim]), v[dim])
+    elif kind == "capsule":
+        region = Capsule(np.array(v[:dim]), np.array(v[dim:2 * dim]), v[2 * dim])
+    else:
+        region = Box(np.array(v[:dim]), np.array(v[dim:2 * dim]))
+    return KeepOut(region, margin=margin)
+
+
 def _check_solver(name: str) -> None:
     from .solvers import available
 
@@ -286,20 +321,23 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     _check_solver(args.solver)
     demos = _select(datasets.load(args.input), args.demos)
     dim = int(np.asarray(demos[0].positions).shape[1])
-    vias = [_parse_via(text, args.nodes, dim) for text in args.via]
+    vias: list[object] = [_parse_via(text, args.nodes, dim) for text in args.via]
+    keep_out = [_parse_keep_out(text, dim) for text in args.keep_out]
     lam0, mu0 = default_stiffness(len(demos))
     lam = lam0 if args.lam is None else args.lam
     mu = mu0 if args.mu is None else args.mu
     if not (np.isfinite(args.energy_tol) and args.energy_tol >= 0):
         raise ValueError(f"--energy-tol must be a finite number >= 0, got {args.energy_tol}")
     rep = fit(demos, n_nodes=args.nodes, lam=lam, mu=mu, init=args.init, weights=args.weights,
-              max_iter=args.max_iter, constraints=vias, solver=args.solver, stop=args.stop,
+              max_iter=args.max_iter, constraints=vias + keep_out, solver=args.solver, stop=args.stop,
               energy_tol=args.energy_tol, accelerate=args.accelerate)
     print(f"{len(demos)} demonstration(s), M={rep.data.shape[0]} points, N={rep.n_nodes} nodes, "
           f"lambda={lam:g}, mu={mu:g}: {rep.iterations} EM iterations ({rep.stop_reason}), "
           f"energy {rep.energies[-1]:.6g}, {1e3 * rep.timings['total']:.1f} ms")
     if vias:
         print(f"{len(vias)} via-point(s), solver {rep.solver}, largest via-point error {rep.max_constraint_error:.2e}")
+    if keep_out:
+        print(f"{len(keep_out)} keep-out region(s), solver {rep.solver}: nodes and segments outside by the margin")
     ratio = length_ratio(rep.nodes, demos)
     if ratio > ZIGZAG_FACTOR:
         print(f"elmap-cvx: warning: the map is {ratio:.2f} times as long as the demonstrations on average "

@@ -46,6 +46,10 @@ def test_fit_csv_matches_the_api(tmp_path):
     (["fit", "lasa:Angle", "--via", "3:1,inf"], "finite"),
     (["fit", "lasa:Angle", "--solver", "kktt"], "did you mean 'kkt'"),
     (["fit", "lasa:Angle", "--energy-tol", "-1"], "--energy-tol"),
+    (["fit", "lasa:Angle", "--keep-out", "cone:1,2,3"], "KIND one of sphere, capsule, box"),
+    (["fit", "lasa:Angle", "--keep-out", "sphere:1,2"], "3 or 4 numbers"),
+    (["fit", "lasa:Angle", "--keep-out", "box:1,2,a,4"], "comma-separated numbers"),
+    (["fit", "lasa:Angle", "--keep-out", "capsule:0,0,1,1,inf"], "finite"),
     (["fit", "lasa:Angle", "--energy-tol", "nan"], "--energy-tol"),
 ])
 def test_errors_are_one_line_without_traceback(argv, needle, capsys):
@@ -109,12 +113,13 @@ from hypothesis import strategies as st  # noqa: E402
 
 NASTY = ["", "-", "--", "0", "-1", "1", "3", "2.5", "nan", "inf", "-inf", "1e309", "abc", "1,2", "1,2,3",
          "0,0,0,1,1,1", "none", "x.png", "nodir/x.png", "a.xyz", "a.csv", "a.npz", "a.script", "{d}", "{d}/o.csv",
-         "{d}/o.png", "\x00", "é", " 1 ", "1;2;3", "0:1,2", "-1:1,2", "4:0,0,0", "1:", ":1,2", "kkt", "cvxpy:OSQP"]
+         "{d}/o.png", "\x00", "é", " 1 ", "1;2;3", "0:1,2", "-1:1,2", "4:0,0,0", "1:", ":1,2", "kkt", "cvxpy:OSQP",
+         "sphere:0,0,1", "box:0,0,1,1,0.1", "capsule:0,0,1,1,0.5"]
 INPUTS = ["{d}/demo.csv", "{d}/missing.csv", "{d}/garbage.mat", "{d}/garbage.h5", "{d}/garbage.npz",
           "{d}/empty.npy", "{d}/garbage.toml", "{d}/demo.xyz", "{d}", "lasa:Nope", "", "-"]
 OPTIONS = {
     "fit": ["--nodes", "--lam", "--mu", "--via", "--solver", "--init", "--weights", "--demos", "--max-iter", "--out",
-            "--plot", "--stop", "--energy-tol"],
+            "--plot", "--stop", "--energy-tol", "--keep-out"],
     "execute": ["--via", "--via-file", "--nodes", "--lam", "--mu", "--solver", "--orientation", "--velocity-scale",
                 "--acceleration-scale", "--timing", "--jerk-limit", "--jerk-scale", "--from-joints", "--table-z",
                 "--obstacle", "--tool-length", "--max-node-step", "--path-tolerance", "--tool-down-within",
@@ -276,3 +281,24 @@ def test_fit_passes_the_em_options(tmp_path, extra, options):
     assert main(["fit", "lasa:Worm", "--demos", "0", "--nodes", "50", *extra, "--out", str(out)]) == 0
     ref = em.fit(em.datasets.lasa("Worm")[0], n_nodes=50, lam=0.01, mu=0.001, **options)
     np.testing.assert_allclose(np.load(out), ref.nodes, atol=1e-12)
+
+
+def _dense(nodes, per_segment=50):
+    """Points on every segment of the polyline (both ends included)."""
+    t = np.linspace(0.0, 1.0, per_segment)[:, None, None]
+    return (nodes[:-1][None] * (1 - t) + nodes[1:][None] * t).reshape(-1, nodes.shape[1])
+
+
+@pytest.mark.parametrize("spec, outside", [
+    ("sphere:-20,34,4,0.5", lambda P: np.linalg.norm(P - [-20.0, 34.0], axis=1) >= 4.5 - 1e-6),
+    ("box:-25,30,-15,38", lambda P: ~np.all((P > [-25.0 + 1e-6, 30.0 + 1e-6]) & (P < [-15.0 - 1e-6, 38.0 - 1e-6]),
+                                            axis=1)),
+])
+def test_fit_keep_out_regions_hold_for_nodes_and_segments(tmp_path, spec, outside):
+    import elmap_cvx as em
+    demo = em.datasets.lasa("Angle")[0]
+    assert not outside(demo.positions).all()   # the demonstration passes through the region: a real test
+    out = tmp_path / "nodes.npy"
+    assert main(["fit", "lasa:Angle", "--demos", "0", "--keep-out", spec, "--out", str(out)]) == 0
+    nodes = np.load(out)
+    assert outside(_dense(nodes)).all()
