@@ -15,21 +15,21 @@ before every M-step each region is replaced by half-spaces built at the current 
   (m as above), so the whole new segment stays on the plane's side.
 
 Planes are imposed on the nodes and segments whose previous clearance is below the region's bounding
-radius (the others are far, :attr:`KeepOutMStep.near`); where the M-step's answer still has a node or segment inside (a far
-node that jumped, a segment between two nodes with different node planes), that node's or segment's
-plane is added and the M-step solved again (at most once per node, segment and region, so the repair
-ends).
+radius (the others are far, :attr:`KeepOutMStep.near`); where the M-step's answer still has a node or
+segment inside (a far node that jumped, a segment between two nodes with different node planes), that
+node's or segment's plane is added and the M-step solved again (at most once per node, segment and
+region, so the repair ends).
 
 Each plane supports K at p (n . (k - p) <= 0 for every k in K), so any y on its side has
 dist(y, K) >= n . (y - p) >= m >= margin: the half-spaces are an **inner approximation** of the free
 space, and the M-step, the exact energy (1)-(3) of the fixed assignment over a convex polyhedron, is
 a convex QP for any backend that takes general half-spaces (``solver="auto"``: :data:`PREFERRED`
 first, then :func:`elmap_cvx.solvers.candidates`; active-set takes axis-aligned planes only).
-The previous map Y_t satisfies every
-plane: node planes pass at its own clearance (clipped above), and a segment plane separates the whole
-previous segment from K (q minimises the convex distance along the segment, so n . (x - q) >= 0 for
-every x of it). Hence Y_t is feasible for the QP, the QP's answer has assigned energy no higher than
-Y_t's, and the E-step lowers it further.
+The previous map Y_t satisfies every plane: node planes pass at its own clearance (clipped above), and
+a segment plane separates the whole previous segment from K (q minimises the convex distance along the
+segment, so n . (x - q) >= 0 for every x of it; the offset is also capped by both end nodes' values).
+Hence Y_t is feasible for the QP, the QP's answer has assigned energy no higher than Y_t's, and the
+E-step lowers it further.
 
 **Guarantee**: every accepted iterate (the initial map included) has all nodes and all segments at
 distance >= margin from every region (checked after every M-step; up to 1e-9 of the data's half
@@ -52,8 +52,8 @@ assignment is not a fixed point when the planes moved). Maps pressed against a r
 slowly when the data pull straight into it (the tangential pull is small): hundreds of M-steps with the
 energy flat to 1e-6 after a few dozen; ``stop="energy"`` ends such fits earlier. A fit whose map returns
 to the one of two M-steps before (to 1e-3 of the step) while moving more than SETTLE L in between (an
-oscillation; the energy, never rising, is then constant) or that does not settle within ``max_iter`` raises :class:`KeepOutError`
-carrying the last feasible iterate (the lowest energy seen).
+oscillation; the energy, never rising, is then constant) or that does not settle within ``max_iter``
+raises :class:`KeepOutError` carrying the last feasible iterate (the lowest energy seen).
 """
 
 from __future__ import annotations
@@ -69,8 +69,7 @@ from ..solvers.certified import CertifiedMStep
 from ..solvers.frame import Frame
 
 __all__ = ["KeepOut", "Sphere", "Capsule", "KeepOutError", "KeepOutMStep", "clearances", "route_around",
-           "linearised_solvers",
-           "SETTLE", "DELTA"]
+           "linearised_solvers", "SETTLE", "DELTA"]
 
 #: relative (to the frame's half extent L) extra clearance of every plane
 DELTA = 1e-6
