@@ -138,7 +138,7 @@ def test_unavoidable_region_ends_with_a_named_error():
     X = wavy_curve(200, 2, seed=9)
     wall = em.KeepOut(em.Box([3.0, -50.0], [4.0, 50.0]))   # a wall across the whole workspace
     vias = [em.ViaPoint(X[0], node=0), em.ViaPoint(X[-1], node=-1)]
-    with pytest.raises(KeepOutError) as info:
+    with pytest.raises(KeepOutError, match="unavoidable") as info:
         em.fit(X, n_nodes=30, constraints=vias + [wall])
     assert info.value.nodes.shape == (30, 2)
 

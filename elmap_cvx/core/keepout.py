@@ -224,7 +224,8 @@ def route_around(Y: np.ndarray, keep_outs: Sequence[KeepOut], pinned: Sequence[i
             i, j = _widen(Y, i, j, centre, R_arc, step)
             if any(i <= k <= j for k in held):
                 raise KeepOutError(f"keep-out: cannot route the initial map around {keep!r} without moving a "
-                                   f"pinned node (nodes {i}..{j}); give init= a map outside the region", Y)
+                                   f"pinned node (nodes {i}..{j}): the region may be unavoidable between the "
+                                   "via-points; otherwise give init= a map outside it", Y)
             if i == 0 and j == N - 1:
                 raise KeepOutError(f"keep-out: the whole initial map lies in {keep!r}; give init= a map "
                                    "outside the region", Y)
