@@ -47,7 +47,7 @@ def test_translating_and_scaling_the_cloud_moves_the_map_alike():
 def test_em_from_the_cloud_map_beats_the_time_order_initialisations_on_a_shuffled_cloud():
     X, _ = _helix(M=5000, seed=3)
     kw = dict(n_nodes=40, lam=0.01, mu=0.001, weights="uniform", max_iter=400)
-    cloud = em.fit(X, init=cloud_nodes, **kw)
+    cloud = em.fit(X, init="cloud", **kw)
     distance = em.fit(X, init="distance", **kw)
     assert cloud.stop_reason == "assignment"
     assert cloud.energies[-1] < distance.energies[-1]
@@ -80,3 +80,13 @@ def test_degenerate_and_bad_inputs():
         cloud_nodes(np.random.default_rng(0).normal(size=(50, 2)), 5, coarse=1)
     with pytest.raises(ValueError, match=r"\(M, d\)"):
         cloud_nodes(np.zeros(5), 3)
+
+
+def test_cloud_is_a_named_initialisation_with_its_options():
+    X, _ = _helix(M=2000, seed=5)
+    a = em.fit(X, n_nodes=20, init="cloud", init_options={"seed": 3, "coarse": 15}, max_iter=3)
+    np.testing.assert_array_equal(a.initial_nodes, cloud_nodes(X, 20, coarse=15, seed=3))
+    with pytest.raises(ValueError, match="not accepted by 'cloud'"):
+        em.fit(X, n_nodes=20, init="cloud", init_options={"epsilon": 1.0})
+    with pytest.raises(ValueError, match="n_nodes"):
+        em.fit(X, n_nodes=3000, init="cloud")

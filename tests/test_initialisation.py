@@ -284,7 +284,7 @@ def test_dp_large_epsilon_keeps_only_the_ends(curve2d):
 # ---------------------------------------------------------------- dispatch
 
 def test_registry_names():
-    assert set(INITIALISERS) == {"naive", "distance", "distance-interpolated", "douglas-peucker"}
+    assert set(INITIALISERS) == {"naive", "distance", "distance-interpolated", "douglas-peucker", "cloud"}
 
 
 @pytest.mark.parametrize("name", sorted(INITIALISERS))

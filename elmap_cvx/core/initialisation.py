@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 
 from ..numerics.geometry import row_norms
 from ..numerics.validate import as_points
+from .cloud_init import cloud_nodes
 
 #: a user initialiser (G, n_nodes) -> (N, d); it receives n_nodes as the caller gave it, None included
 Initialiser = Callable[[np.ndarray, Union[int, None]], np.ndarray]
@@ -332,11 +333,21 @@ def douglas_peucker(G: ArrayLike, n_nodes: int | None = None, epsilon: float | N
 # dispatch
 # --------------------------------------------------------------------------------------------------
 
+def cloud(G: ArrayLike, n_nodes: int, coarse: int | None = None, seed: int = 0) -> np.ndarray:
+    """For an unordered point cloud (no time order in the rows of G): k-means centres along the longest
+    path of their minimum spanning tree, resampled to n_nodes at equal arc length
+    (:func:`elmap_cvx.core.cloud_init.cloud_nodes`; options ``coarse``, ``seed``)."""
+    G = _check_data(G)
+    n_nodes = _check_n_nodes(n_nodes, G.shape[0])
+    return cloud_nodes(G, n_nodes, coarse=coarse, seed=seed)
+
+
 INITIALISERS: dict[str, Callable[..., np.ndarray]] = {
     "naive": naive,
     "distance": distance,
     "distance-interpolated": distance_interpolated,
     "douglas-peucker": douglas_peucker,
+    "cloud": cloud,
 }
 
 _OPTIONS: dict[str, frozenset[str]] = {
@@ -344,6 +355,7 @@ _OPTIONS: dict[str, frozenset[str]] = {
     "distance": frozenset(),
     "distance-interpolated": frozenset(),
     "douglas-peucker": frozenset({"epsilon"}),
+    "cloud": frozenset({"coarse", "seed"}),
 }
 
 
@@ -364,12 +376,13 @@ def initial_nodes(method: InitMethod, G: ArrayLike, n_nodes: int | None, **optio
     ----------
     method :
         A name from :data:`INITIALISERS` ("naive", "distance", "distance-interpolated",
-        "douglas-peucker"; case and '_' vs '-' do not matter), a callable ``(G, n_nodes) -> (N, d)``
+        "douglas-peucker", "cloud" for unordered point clouds; case and '_' vs '-' do not matter), a callable ``(G, n_nodes) -> (N, d)``
         (it receives a read-only copy of G and n_nodes as given), or an (N, d) array-like of nodes.
     G : (M, d) stacked data [data units].
     n_nodes : N, 2 <= N <= M. May be None for a user array (any N then) and for "douglas-peucker"
         with ``epsilon``.
-    **options : ``epsilon`` for "douglas-peucker"; nothing else is accepted.
+    **options : ``epsilon`` for "douglas-peucker", ``coarse`` and ``seed`` for "cloud"; nothing else
+        is accepted.
 
     Returns
     -------
@@ -386,7 +399,7 @@ def initial_nodes(method: InitMethod, G: ArrayLike, n_nodes: int | None, **optio
             return douglas_peucker(G, n_nodes=n_nodes, epsilon=options.get("epsilon"))
         if n_nodes is None:
             raise ValueError(f"n_nodes: required for initialisation method {key!r}")
-        return INITIALISERS[key](G, n_nodes)
+        return INITIALISERS[key](G, n_nodes, **options)
     if options:
         raise ValueError(f"options: {sorted(options)} only apply to named initialisation methods")
     if callable(method):
