@@ -376,8 +376,9 @@ def initial_nodes(method: InitMethod, G: ArrayLike, n_nodes: int | None, **optio
     ----------
     method :
         A name from :data:`INITIALISERS` ("naive", "distance", "distance-interpolated",
-        "douglas-peucker", "cloud" for unordered point clouds; case and '_' vs '-' do not matter), a callable ``(G, n_nodes) -> (N, d)``
-        (it receives a read-only copy of G and n_nodes as given), or an (N, d) array-like of nodes.
+        "douglas-peucker", "cloud" for unordered point clouds; case and '_' vs '-' do not matter), a
+        callable ``(G, n_nodes) -> (N, d)`` (it receives a read-only copy of G and n_nodes as given), or
+        an (N, d) array-like of nodes.
     G : (M, d) stacked data [data units].
     n_nodes : N, 2 <= N <= M. May be None for a user array (any N then) and for "douglas-peucker"
         with ``epsilon``.
