@@ -162,3 +162,13 @@ def test_bad_options_are_errors(bad):
 def test_bad_arguments_are_errors(bad):
     with pytest.raises(ValueError):
         em.fit(wavy_curve(200, 2), n_nodes=10, **bad)
+
+
+def test_movement_rule_without_a_movement_and_over_relaxation_before_push_are_named_errors():
+    from elmap_cvx.core.acceleration import OverRelaxation, later_stop
+
+    with pytest.raises(ValueError, match="stop='movement' needs"):
+        later_stop("movement", None, 1e-9, [1.0, 0.5], 1e-9, 10, np.zeros(3, dtype=np.intp), set())
+    assert later_stop("movement", 0.0, 1e-9, [1.0, 0.5], 1e-9, 10, np.zeros(3, dtype=np.intp), set()) == "movement"
+    with pytest.raises(RuntimeError, match="before push"):
+        OverRelaxation().propose()

@@ -27,7 +27,7 @@ def banded_solve(ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 
 @lru_cache(maxsize=256)
 def _gather(keep_bytes: bytes) -> tuple[np.ndarray, tuple[tuple[int, np.ndarray, np.ndarray, np.ndarray], ...]]:
-    """Indices that copy A[keep][:, keep] out of upper banded storage (cached: masks repeat in EM)."""
+    """Indices that copy ``A[keep][:, keep]`` out of upper banded storage (cached: masks repeat in EM)."""
     idx = np.flatnonzero(np.frombuffer(keep_bytes, dtype=bool))
     moves = []
     for off in (1, 2):
@@ -39,7 +39,7 @@ def _gather(keep_bytes: bytes) -> tuple[np.ndarray, tuple[tuple[int, np.ndarray,
 
 
 def submatrix_band(ab: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """Upper banded storage of A[keep][:, keep] for a boolean mask ``keep`` (N,)."""
+    """Upper banded storage of ``A[keep][:, keep]`` for a boolean mask ``keep`` (N,)."""
     idx, moves = _gather(np.ascontiguousarray(keep, dtype=bool).tobytes())
     out = np.zeros((3, idx.size))
     out[2] = ab[2, idx]
