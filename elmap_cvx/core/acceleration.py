@@ -38,6 +38,19 @@ points whose nodes moved little since its last call, which an extrapolated step 
 rejected candidates) defeats: an accelerated iteration costs 2-4x a plain one. That is why
 ``accelerate=False`` stays the default of :func:`elmap_cvx.core.em.fit`.
 
+Also measured, and not adopted (benchmarks/bench_acceleration_alternatives.py, 7-demonstration LASA fits,
+medians over the 26 shapes of plain / method): L-BFGS on the true energy with the M-step matrix as the
+initial inverse Hessian (its first step is the EM step; quasi-Newton EM as in Jamshidian & Jennrich
+1997) 1.12x fewer iterations; coarse-to-fine in the data (every 16th, 4th, then every sample) 1.21x;
+coarse-to-fine in the nodes (N/8 to N, prolonged) 0.43x; the mean demonstration first 1.39x (1.70x
+time, energy +3.6e-3). On these fits EM's iterations are the map moving between the demonstrations
+(hundreds of points change node per iteration until the last few), not a slow linear mode that
+extrapolation or a coarse level could skip. Where EM *does* crawl for want of a start, an unordered
+cloud walked in its random row order by the "distance" initialisation, the cure is the start:
+``init="cloud"`` (:mod:`elmap_cvx.core.cloud_init`) reaches the published fixed point in 5-10x fewer
+iterations than the plain fit from "distance" on 100,000 noisy points, and this acceleration halves
+that again (benchmarks/results_acceleration.md, workload C).
+
 The iteration (one M-step per step)
 -----------------------------------
 With the accepted iterate Y_k and its nearest-node assignment a_k:
