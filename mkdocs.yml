@@ -4,6 +4,11 @@ repo_name: elmap_cvx
 docs_dir: docs
 site_dir: build/site
 strict: true
+# docs/hooks.py renders the docstrings' Sphinx roles (:func:`x`) as code; it is not a page
+hooks:
+  - docs/hooks.py
+exclude_docs: |
+  hooks.py
 
 theme:
   name: material

@@ -84,3 +84,17 @@ def test_makefile_builds_the_site_strictly() -> None:
     text = (ROOT / "Makefile").read_text()
     assert re.search(r"^docs: .*\n\t.*mkdocs build --strict", text, re.M)
     assert "make docs" in (ROOT / ".ci" / "run").read_text()
+
+
+def test_the_hook_renders_sphinx_roles_as_code() -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docs_hooks", DOCS / "hooks.py")
+    assert spec is not None and spec.loader is not None
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    html = ('see :func:<code>frechet</code> and :class:<code>~elmap_cvx.robot.model.RobotModel</code>, '
+            'not <code>:func:</code> alone, nor :math: text')
+    assert hooks.on_page_content(html) == ('see <code>frechet</code> and <code>RobotModel</code>, '
+                                           'not <code>:func:</code> alone, nor :math: text')
+    assert "hooks.py" in (ROOT / "mkdocs.yml").read_text()
