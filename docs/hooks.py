@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import re
 
-_ROLE = re.compile(r":(?:py:)?(?:func|class|meth|data|mod|attr|exc|obj|const|ref|term|math):(<code[^>]*>)(~?)([^<]*)</code>")
+_ROLES = "func|class|meth|data|mod|attr|exc|obj|const|ref|term|math"
+_ROLE = re.compile(rf":(?:py:)?(?:{_ROLES}):(<code[^>]*>)(~?)([^<]*)</code>")
 
 
 def _replace(m: re.Match[str]) -> str:
