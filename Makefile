@@ -72,8 +72,11 @@ figures: $(STAMP)
 # checkout's shared/ data. MUTANTS: which mutants, as mutmut name patterns (default: all 7387 mutants of the
 # selected modules: hours on 2 cores, so run a few modules at a time), e.g.
 #   make mutants MUTANTS="elmap_cvx.metrics.* elmap_cvx.constraints.*"
+# MUTANTS_MODULE=NAME runs one module with its own tests (section [mutants.NAME] of setup.cfg), e.g.
+#   nice -n 19 make mutants MUTANTS_MODULE=constraints MUTANTS_JOBS=1 MUTANTS_DIR=/tmp/mutants-constraints
 MUTANTS_DIR ?= /tmp/elmap_cvx-mutants
 MUTANTS ?=
+MUTANTS_MODULE ?=
 MUTANTS_JOBS ?= 2
 mutants: $(STAMP)
 	$(BIN)/python -m pip install --quiet "mutmut>=3.10,<4"
@@ -81,6 +84,10 @@ mutants: $(STAMP)
 	rm -rf $(MUTANTS_DIR) && mkdir -p $(MUTANTS_DIR)
 	git archive HEAD | tar -x -C $(MUTANTS_DIR)
 	if [ -d ../shared ]; then ln -s $(abspath ../shared) $(MUTANTS_DIR)/shared; fi
+	if [ -n "$(MUTANTS_MODULE)" ]; then cd $(MUTANTS_DIR) && $(abspath $(BIN))/python -c "import configparser as cp; \
+		c = cp.ConfigParser(interpolation=None); c.read('setup.cfg'); s = c['mutants.$(MUTANTS_MODULE)']; \
+		c['mutmut']['only_mutate'] = s['only_mutate']; c['mutmut']['pytest_add_cli_args_test_selection'] = s['tests']; \
+		c.write(open('setup.cfg', 'w'))"; fi
 	cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut run --max-children $(MUTANTS_JOBS) $(foreach m,$(MUTANTS),'$(m)')
 	@echo "mutants per module and status (killed / survived / not checked ...):"
 	@cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut results --all true | \
