@@ -117,10 +117,34 @@ def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray
                      path_tolerance: float | None = None, raise_on_failure: bool = False,
                      fd_tol: float = 1.02, step_tol: float = 1.05,
                      path_window: tuple | None = None) -> TrajectoryReport:
-    """Check a sampled trajectory against the limits and (optionally) the task-space nodes (N, 3) [m]
-    and their orientations; see the module docstring. ``raise_on_failure``: raise
-    :class:`TrajectoryCheckError` instead of returning a failed report. path_window (t0, t1) [s]: measure the
-    path deviation on the samples in that window only (the path part of a trajectory with an approach)."""
+    """Check a sampled trajectory against the limits and (optionally) the task-space nodes (module docstring).
+
+    Parameters
+    ----------
+    traj : JointTrajectory
+        The sampled trajectory.
+    model : RobotModel
+        The arm it was planned for (FK, limits when the trajectory carries none).
+    nodes : (N, 3) array_like, optional
+        The task-space nodes [m] the trajectory should pass.
+    orientations : OrientationLike, optional
+        Their tool orientations.
+    ratio_tol, fd_tol, step_tol : float
+        Allowed ratios to the limits: samples, finite differences, acceleration steps (jerk x dt).
+    node_tolerance, orientation_tolerance : float
+        Allowed errors at the nodes [m], [rad].
+    path_tolerance : float, optional
+        Allowed distance [m] of the tool from the node polyline (reported only when None).
+    raise_on_failure : bool
+        Raise :class:`TrajectoryCheckError` instead of returning a failed report.
+    path_window : (float, float), optional
+        (t0, t1) [s]: measure the path deviation on these samples only (the path part after an approach).
+
+    Returns
+    -------
+    TrajectoryReport
+        Every measured ratio and error; ``ok`` is True when all checks pass.
+    """
     if not isinstance(traj, JointTrajectory):
         raise TypeError(f"traj must be a JointTrajectory, got {type(traj).__name__}")
     if traj.n_joints != model.n_joints:

@@ -131,14 +131,35 @@ def solve_path(model: RobotModel, positions: np.ndarray, orientations: Orientati
                max_node_step: float | None = None, extrapolate: bool = True) -> IKResult:
     """IK of tool poses (N targets) along a path, warm-started node to node (see module docstring).
 
-    positions (N, 3) or (3,) [m] in the base frame; orientations: ``None`` (position only), one
-    orientation for all nodes or one per node (quaternions xyzw, rotation matrices, a scipy
-    ``Rotation`` or :class:`~elmap_cvx.robot.orientation.NodeOrientations`); q_seed (n,) [rad] within the
-    joint limits (e.g. the demonstration's first recorded joints). damping: lambda [m] of the DLS step.
-    max_step: cap per joint per iteration [rad]. max_node_step: if given, a joint change larger than this
-    [rad] between consecutive nodes is an error (a branch flip). extrapolate: warm start by linear
-    extrapolation of the two previous solutions (else the previous solution).
-    Raises :class:`UnreachablePoseError` / :class:`IKError` naming the node.
+    Parameters
+    ----------
+    model : RobotModel
+        The arm (built-in UR5e or a URDF).
+    positions : (N, 3) or (3,) array_like
+        Tool positions [m] in the base frame, e.g. a map's nodes.
+    orientations : OrientationLike or None
+        ``None`` (position only), one orientation for all nodes or one per node (quaternions xyzw,
+        rotation matrices, a scipy ``Rotation`` or :class:`~elmap_cvx.robot.orientation.NodeOrientations`).
+    q_seed : (n,) array_like
+        Start configuration [rad] within the joint limits (e.g. the first recorded joints).
+    tol_position, tol_orientation : float
+        Convergence tolerances [m] and [rad].
+    max_iter : int
+        Damped least-squares iterations per node.
+    damping : float
+        lambda [m] of the DLS step (it fades near the target).
+    max_step : float
+        Cap per joint per iteration [rad].
+    max_node_step : float, optional
+        A joint change larger than this [rad] between consecutive nodes is an error (a branch flip).
+    extrapolate : bool
+        Warm start by linear extrapolation of the two previous solutions (else the previous one).
+
+    Returns
+    -------
+    IKResult
+        q (N, n) [rad] with the iterations and the position [m] / orientation [rad] errors per node;
+        :class:`UnreachablePoseError` / :class:`IKError` name the node that fails.
     """
     P = _check_positions(positions)
     N = P.shape[0]

@@ -150,13 +150,41 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
                  window_factors: Sequence[float] = (1.0, 1.5, 2.0, 3.0), max_samples: int = MAX_SAMPLES,
                  joint_names: Sequence[str] | None = None, jerk_share: float = 0.7,
                  local_iterations: int = 3, **toppra_options) -> JointTrajectory:
-    """Rest-to-rest trajectory through joint waypoints (N, n) [rad] within velocity, acceleration and jerk
-    limits, with continuous acceleration (see the module docstring).
+    """Rest-to-rest trajectory through joint waypoints within velocity, acceleration and jerk limits,
+    with continuous acceleration (see the module docstring).
 
-    limits: a :class:`RobotModel` or :class:`JointLimits`; jerk_limit [rad/s^3]: scalar or per joint
-    (default :data:`DEFAULT_JERK_LIMIT`); the three scales: 0 < scale <= 1. Other keyword arguments go
-    to :func:`~elmap_cvx.robot.timing.time_parameterize`. The result carries ``qddd`` (analytic jerk)
-    and ``jerk_limit``; ``info`` the TOPP-RA reference duration, the chosen window and scale.
+    Parameters
+    ----------
+    q_waypoints : (N, n) array_like
+        Joint waypoints [rad].
+    limits : RobotModel or JointLimits
+        Velocity [rad/s] and acceleration [rad/s^2] limits.
+    jerk_limit : float or sequence of float, optional
+        [rad/s^3], scalar or per joint (default :data:`DEFAULT_JERK_LIMIT`).
+    velocity_scale, acceleration_scale, jerk_scale : float
+        Fractions 0 < scale <= 1 of the limits.
+    sample_rate : float
+        [Hz] (default 500).
+    knots : str
+        Spline knots of the joint path (:mod:`elmap_cvx.robot.timing`).
+    acceleration_factors, window_factors : sequence of float
+        The k_a and w / w_0 tried (step 1 and 2 of the module docstring); the shortest result is kept.
+    max_samples : int
+        Cap on the number of samples.
+    joint_names : sequence of str, optional
+        Names of the joints (default: the model's).
+    jerk_share : float
+        Share of the jerk budget for the constant-speed term (the speed cap of step 1).
+    local_iterations : int
+        Local slow-downs (step 4).
+    **toppra_options
+        Passed to :func:`~elmap_cvx.robot.timing.time_parameterize`.
+
+    Returns
+    -------
+    JointTrajectory
+        With ``qddd`` (analytic jerk) and ``jerk_limit``; ``info`` holds the TOPP-RA reference
+        duration, the chosen window and scale.
     """
     for key in ("start_at_rest", "end_at_rest"):
         if toppra_options.pop(key, True) is not True:
