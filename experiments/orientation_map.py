@@ -86,6 +86,32 @@ def _fmt(r: dict) -> str:
             f"{robot}{press} |")
 
 
+def _findings(rows) -> str:
+    """One paragraph of what the table shows, from its numbers."""
+    by = {(r["recording"], r["method"]): r for r in rows}
+    names = list(dict.fromkeys(r["recording"] for r in rows))
+    jerk = [by[(n, "slerp")]["angular_jerk_rad"] / by[(n, "map")]["angular_jerk_rad"] for n in names]
+    err = [by[(n, "map")]["angular_error_mean_deg"] - by[(n, "slerp")]["angular_error_mean_deg"] for n in names]
+    dur = [by[(n, "map")].get("path_duration", np.nan) / by[(n, "slerp")].get("path_duration", np.nan) for n in names]
+    text = (f"What it shows: the orientation map's node orientations have {min(jerk):.0f}-{max(jerk):.0f} x less "
+            f"angular jerk than Slerp at matched times, at {min(err):.2f}-{max(err):.2f} deg more mean angular error "
+            "to the recording (Slerp copies the recording, noise and all); "
+            + ("every map plans (IK and checks pass)" if all(by[(n, "map")].get("ik_ok") for n in names)
+               else "not every map plans (see the table)")
+            + f" and its TOPP-RA path takes {min(dur):.2f}-{max(dur):.2f} x Slerp's time.")
+    cone, proj = by.get(("pressing.h5", "map+cone")), by.get(("pressing.h5", "slerp+project"))
+    if cone is not None and proj is not None:
+        text += (f" Tool vertical at the presses: the map with the cone reaches "
+                 f"{max(cone['press_angle_deg']):.2f} deg (limit {MAX_ANGLE}) "
+                 + ("and plans" if cone.get("ik_ok") else "but does not plan") +
+                 f"; turning the Slerp-ed press nodes alone reaches {max(proj['press_angle_deg']):.2f} deg with "
+                 f"{proj['angular_jerk_rad'] / cone['angular_jerk_rad']:.0f} x the angular jerk, and "
+                 + ("plans." if proj.get("ik_ok") else f"IK refuses it ({proj.get('why', '')[:60]}...).") +
+                 " The price is a larger angular error to the recording near the presses (the recorded tool was "
+                 "tilted there).")
+    return text
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--data", default=str(DEFAULT_DATA))
@@ -130,6 +156,7 @@ def main(argv: list[str] | None = None) -> None:
             "press angle, executed [deg] |",
             "|---|---|---|---|---|---|---|---|---|---|---|"]
     text += [_fmt(r) + ("" if "press_angle_deg" in r else " - | - |") for r in rows]
+    text += ["", _findings(rows)]
     text += ["", "![orientation map](orientation_map.png)", "",
              "*Beyond the paper. Left: the tool axis' angle from vertical at the nodes of the pressing map (dashed: "
              "the press nodes; dotted: "
