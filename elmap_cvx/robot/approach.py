@@ -25,9 +25,24 @@ MIN_MOVE = 1e-9
 
 def joint_move(q_from: np.ndarray, q_to: np.ndarray, limits, *, timing: str = "jerk-limited",
                **options) -> JointTrajectory | None:
-    """Rest-to-rest straight joint-space move q_from -> q_to (n,) [rad]; None when they coincide
-    (within :data:`MIN_MOVE`). timing: ``"jerk-limited"`` (:func:`~elmap_cvx.robot.jerk.jerk_limited`)
-    or ``"toppra"``; options go to that function."""
+    """Rest-to-rest straight joint-space move q_from -> q_to.
+
+    Parameters
+    ----------
+    q_from, q_to : (n,) array_like
+        Start and end configurations [rad].
+    limits : RobotModel or JointLimits
+        The joint limits.
+    timing : {'jerk-limited', 'toppra'}
+        :func:`~elmap_cvx.robot.jerk.jerk_limited` or :func:`~elmap_cvx.robot.timing.time_parameterize`.
+    **options
+        Passed to that function.
+
+    Returns
+    -------
+    JointTrajectory or None
+        The move; None when the configurations coincide (within :data:`MIN_MOVE`).
+    """
     a = np.array(q_from, dtype=float, copy=True).reshape(-1)
     b = np.array(q_to, dtype=float, copy=True).reshape(-1)
     if a.shape != b.shape:
@@ -52,8 +67,7 @@ def joint_move(q_from: np.ndarray, q_to: np.ndarray, limits, *, timing: str = "j
 
 def concatenate(parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9,
                 main: int | None = None) -> tuple[JointTrajectory, list]:
-    """One trajectory from parts played one after the other (None parts skipped); returns it and the
-    start time [s] of every part (None for skipped ones) in it.
+    """One trajectory from parts played one after the other (None parts skipped).
 
     Each part must end at rest where the next starts at rest (zero velocity; and zero acceleration for
     jerk-limited parts), in the same configuration (within
@@ -61,6 +75,20 @@ def concatenate(parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9,
     of the one before) is dropped. Waypoint times and info are those of part ``main`` (an index into
     ``parts``; default the longest), its waypoint times shifted; limits are the elementwise minimum over
     the parts.
+
+    Parameters
+    ----------
+    parts : sequence of JointTrajectory or None
+        The parts in playing order.
+    join_tol : float
+        Allowed configuration jump [rad] where two parts meet.
+    main : int, optional
+        Index of the part whose waypoint times and info are kept (default: the longest).
+
+    Returns
+    -------
+    tuple
+        The joined JointTrajectory and the start time [s] of every part in it (None for skipped parts).
     """
     kept = [p for p in parts if p is not None]
     if not kept:

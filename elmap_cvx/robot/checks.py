@@ -93,7 +93,22 @@ class TrajectoryReport:
 
 
 def polyline_distance(points: np.ndarray, vertices: np.ndarray, chunk: int = 2048) -> np.ndarray:
-    """Distance [m] of each point (M, 3) from the polyline through vertices (N, 3) (N = 1: a point)."""
+    """Distance of each point from the polyline through the vertices (N = 1: from a point).
+
+    Parameters
+    ----------
+    points : (M, 3) array_like
+        Points [m].
+    vertices : (N, 3) array_like
+        The polyline's vertices [m].
+    chunk : int
+        Points per vectorised block (memory M x N per block).
+
+    Returns
+    -------
+    (M,) ndarray
+        The distances [m].
+    """
     P = np.asarray(points, dtype=float)
     V = np.asarray(vertices, dtype=float)
     if V.shape[0] == 1:

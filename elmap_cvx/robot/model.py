@@ -107,8 +107,17 @@ def ur5e_urdf(acceleration_limit: float | None = None) -> str:
     """The UR5e as a URDF string (kinematics, position/velocity/effort limits; no meshes or inertials).
 
     Joint origins from UR's ROS 2 description; ``base`` = ``base_link`` rotated by pi about z (the DH
-    base), ``tool0`` = the DH flange frame. URDF has no acceleration limits, so ``acceleration_limit``
-    only adds an XML comment for readers.
+    base), ``tool0`` = the DH flange frame.
+
+    Parameters
+    ----------
+    acceleration_limit : float, optional
+        [rad/s^2]; URDF has no acceleration limits, so this only adds an XML comment for readers.
+
+    Returns
+    -------
+    str
+        The URDF text.
     """
     pi = math.pi
     d1, a2, a3, d4, d5, d6 = 0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996
