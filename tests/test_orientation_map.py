@@ -125,7 +125,7 @@ def test_energy_is_monotone_and_recomputed_independently(pressing_subset):
     D = np.array([np.sum((rep.data - y) ** 2, 1) + s2 * (Rotation.from_matrix(rep.data_rotations) * r.inv())
                   .magnitude() ** 2 for y, r in zip(Y, Rn)])
     best = D.min(axis=0)
-    np.testing.assert_allclose(D[rep.assignment, np.arange(D.shape[1])], best, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(D[rep.assignment, np.arange(D.shape[1])], best, rtol=1e-12, atol=1e-18)
 
 
 def test_position_estep_gives_the_positions_of_fit(pressing_subset):

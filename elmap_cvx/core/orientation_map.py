@@ -332,16 +332,14 @@ def _bending_correction(rmap: ElasticMap, d: np.ndarray) -> np.ndarray:
     return out
 
 
-def _combined_estep(G, Q, qQ, Y, R, s2: float, previous: np.ndarray | None):
+def _combined_estep(G, qQ, Y, R, s2: float, previous: np.ndarray | None):
     """argmin_i ||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2 for every j, and that distance (exact).
 
     The combined distance of a reference node (the previous one, else the nearest by position) bounds
-    the answer, so only nodes no farther than that by position are candidates; among them the angle from
-    cos theta = (tr(R_i^T Q_j) - 1) / 2 picks one. The exact distance of the pick and of the reference
-    decides, so the data term never increases (ties keep the reference)."""
+    the answer, so only nodes no farther than that by position (up to the rounding of the expanded
+    squares) are candidates; their exact angles decide, and a tie keeps the reference, so the data term
+    never increases."""
     M, N = G.shape[0], Y.shape[0]
-    Rf = R.reshape(N, 9)
-    Qf = Q.reshape(M, 9)
     qR = _quat(R)
 
     def exact(a, rows=slice(None)):
@@ -353,21 +351,22 @@ def _combined_estep(G, Q, qQ, Y, R, s2: float, previous: np.ndarray | None):
     yy = np.einsum("ij,ij->i", Y, Y)
     step = max(1, _CHUNK // N)
     for s in range(0, M, step):
-        g, q = G[s:s + step], Qf[s:s + step]
+        g = G[s:s + step]
         m = g.shape[0]
-        d2 = np.einsum("ij,ij->i", g, g)[:, None] + yy[None, :] - 2.0 * (g @ Y.T)
+        gg = np.einsum("ij,ij->i", g, g)
+        d2 = gg[:, None] + yy[None, :] - 2.0 * (g @ Y.T)
+        slack = 1e-13 * (gg.max() + yy.max())   # rounding of the expanded squares, a generous bound
         r = np.argmin(d2, axis=1) if previous is None else previous[s:s + step]
         ub = dr[s:s + step] = exact(r, slice(s, s + step))
-        mask = d2 <= ub[:, None] * (1.0 + 1e-9) + 1e-300
+        mask = d2 <= ub[:, None] + slack
         mask[np.arange(m), r] = True
         rows, cols = np.nonzero(mask)
-        c = np.clip((np.einsum("ij,ij->i", q[rows], Rf[cols]) - 1.0) / 2.0, -1.0, 1.0)
-        val = d2[rows, cols] + s2 * np.arccos(c) ** 2
+        val = np.sum((g[rows] - Y[cols]) ** 2, axis=1) + s2 * _qangle(_qrel(qQ[s + rows], qR[cols])) ** 2
         order = np.lexsort((val, rows))
         first = np.unique(rows[order], return_index=True)[1]
         cand[s:s + step] = cols[order[first]]
         ref[s:s + step] = r
-    dist = exact(cand)
+    dist = exact(cand)   # = the minimum of val (recomputed for the whole set at once)
     keep = dr <= dist
     return np.where(keep, ref, cand), np.where(keep, dr, dist)
 
@@ -480,7 +479,7 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     def e_step(Y, R, prev):
         t0 = time.perf_counter()
         if estep == "combined":
-            a, _ = _combined_estep(G, Q, qQ, Y, R, s2, prev)
+            a, _ = _combined_estep(G, qQ, Y, R, s2, prev)
         else:
             a, _ = pos_estep(Y)
         timings["e_step"] += time.perf_counter() - t0
