@@ -83,7 +83,24 @@ def fit_shape(shape: str, **settings) -> ShapeFits:
 
 def make_figure(out_dir: str | Path = "paper_figures", shapes: Sequence[str] | None = None,
                 progress: bool = True, command: str = "elmap-cvx demo") -> Path:
-    """Fit the shapes, write ``lasa_fig6.png`` and ``lasa_fig6.md`` to ``out_dir``; returns the PNG path."""
+    """Fit the shapes, write ``lasa_fig6.png`` and ``lasa_fig6.md`` to ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        Output folder (created when missing).
+    shapes : sequence of str, optional
+        LASA shapes (default: all 26).
+    progress : bool
+        Show a progress bar.
+    command : str
+        The command named in the Markdown as the one that made the files.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     shapes = list(shapes) if shapes else datasets.lasa_shapes()

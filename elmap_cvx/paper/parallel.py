@@ -45,7 +45,28 @@ def _dask_map(fn: Callable, items: Sequence, scheduler: Any, desc: str, progress
 
 def parallel_map(fn: Callable, items: Iterable, jobs: int = 1, scheduler: Any = None,
                  desc: str = "fits", progress: bool = True) -> list:
-    """``[fn(x) for x in items]`` locally (``jobs`` processes) or on a Dask cluster (``scheduler``)."""
+    """``[fn(x) for x in items]`` locally (``jobs`` processes) or on a Dask cluster (``scheduler``).
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level (picklable) function of one item.
+    items : iterable
+        Small descriptions of the work (a shape name and settings), not large arrays.
+    jobs : int
+        Processes on this machine (1: in this process; -1: all cores).
+    scheduler : str or dask.distributed.Client, optional
+        A Dask scheduler address (``"tcp://host:8786"``) or client; needs ``elmap_cvx[distributed]``.
+    desc : str
+        Label of the progress bar.
+    progress : bool
+        Show the progress bar (tqdm).
+
+    Returns
+    -------
+    list
+        ``fn(x)`` for every item, in the order of ``items``.
+    """
     items = list(items)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs == 0 or jobs < -1:
         raise ValueError(f"jobs must be a positive integer or -1 (all cores), got {jobs!r}")

@@ -70,7 +70,26 @@ class Table1:
 
 def table1(shapes: Sequence[str] | None = None, conventions: str = "published", n_nodes: int = 100,
            lam: float = 0.01, mu: float = 0.001, progress: bool = True) -> Table1:
-    """Compute Table I (see the module docstring)."""
+    """Compute Table I (see the module docstring).
+
+    Parameters
+    ----------
+    shapes : sequence of str, optional
+        LASA shapes (default: all 26); the first demonstration of each.
+    conventions : {'published', 'printed'}
+        The "Jerk" weighting: the 2022 code's stencil (behind the printed table) or the paper's formula.
+    n_nodes : int
+        Nodes N.
+    lam, mu : float
+        Stretching and bending stiffness.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    Table1
+        Normalised cells (3 x 3 per metric), raw values per shape and the EM iterations.
+    """
     if conventions not in JERK_WEIGHTING:
         raise ValueError(f"conventions must be one of {sorted(JERK_WEIGHTING)}, got {conventions!r}")
     shapes = list(shapes) if shapes else datasets.lasa_shapes()
