@@ -85,8 +85,8 @@ def main() -> None:
             "by several sessions: absolute times are inflated by the load, the ratios are within one run.", "",
             "| recording | fit | ms per fit | x position-only | EM iterations | ms per iteration | E-step [ms] | "
             "position M-step [ms] | orientation M-step [ms] |", "|---|---|---|---|---|---|---|---|---|"] + lines
-    text += ["", "Where the time goes: the combined E-step computes the geodesic angle of every (point, node) pair "
-             "(arccos of the trace, an M x N matrix, then the exact angle of the chosen pair), where the position "
+    text += ["", "Where the time goes: the combined E-step computes every (point, node) squared distance (an M x N "
+             "matrix) to find the candidates, then the exact geodesic angles of those, where the position "
              "E-step of `fit` is a compiled k-d tree search; the orientation M-step solves the 3-D chart QP "
              "(one banded solve, or the active-set QP with the cone's half-spaces) and evaluates the exact energy "
              "in its line search. The position M-step is the same as `fit`'s."]
