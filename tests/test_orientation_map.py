@@ -222,3 +222,19 @@ def test_demonstrations_of_different_lengths_have_their_orientations_resampled_i
     assert geodesic_angles(rep.data_rotations[1::2], expected).max() < 1e-12
     assert geodesic_angles(rep.data_rotations[0::2], expected).max() < 1e-12
     assert np.all(np.diff(rep.energies) <= 1e-12 * rep.energies[0])
+
+
+def test_cone_fit_is_invariant_to_a_global_rotation_and_soft_via_points_are_refused(pressing_subset):
+    X, Q = pressing_subset
+    G = Rotation.from_rotvec([-0.7, 0.2, 0.5])
+    nodes = (8, 25)
+    cone = ToolAxisWithin(5.0, direction=(0.0, 0.0, -1.0), tool_axis=(0.0, 1.0, 0.0), nodes=nodes)
+    turned = ToolAxisWithin(5.0, direction=tuple(G.apply([0.0, 0.0, -1.0])), tool_axis=(0.0, 1.0, 0.0), nodes=nodes)
+    a = fit_orientation_map(X, Q, n_nodes=30, orientation_constraints=[cone])
+    b = fit_orientation_map(G.apply(X), (G * Rotation.from_quat(Q)).as_quat(), n_nodes=30,
+                            orientation_constraints=[turned])
+    np.testing.assert_allclose(b.nodes, G.apply(a.nodes), atol=1e-8)
+    assert geodesic_angles(b.rotations, (G * Rotation.from_matrix(a.rotations)).as_matrix()).max() < 1e-7
+    np.testing.assert_allclose(a.cone_angles[0], b.cone_angles[0], atol=1e-7)
+    with pytest.raises(ValueError, match="hard position constraints only"):
+        fit_orientation_map(X, Q, n_nodes=30, constraints=[em.ViaPoint(X[0], node=0, soft=True)])
