@@ -11,11 +11,13 @@ z_i = (y_i, s * rotation)):
 
 with Q_j the recorded orientations, theta(A, B) = |log(A B^T)| the geodesic angle [rad] and
 d_i = log(R_{i+1} R_i^T) (N-1, 3) the spatial rotation vector from node i to node i+1 [rad]. Every term
-is invariant to a global rotation of the data (positions and orientations rotated together), and only
-rotation matrices enter, so a quaternion and its negative give bit-identical fits.
+is invariant to a global rotation of the data (positions and orientations rotated together), and the
+data enter as rotation matrices (quaternions are recomputed from those), so a quaternion and its
+negative give bit-identical fits.
 
 E-step (``estep``): ``"combined"`` (default) assigns g_j to the node minimising
-||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2, the data term of U, so EM never increases U;
+||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2 (exactly: candidates pruned by position, exact angles), the
+data term of U, so EM never increases U;
 ``"position"`` is the paper's E-step (nearest node by position alone; the positions are then exactly
 those of :func:`elmap_cvx.fit`, and s plays no part).
 
@@ -27,9 +29,10 @@ stretching ||z_{i+1} - z_i||^2, bending ||z_i - 2 z_{i+1} + z_{i+2}||^2 and data
 terms of U_rot exactly at w = 0, and the chart problem is the ordinary elastic-map M-step in 3-D,
 solved by the same backends. Data and stretching are also exact to first order; bending is made so by
 a linear term (the exact gradient through the Jacobians of log, minus the chart's), so a chart step of
-zero means a stationary point of U_rot (KKT point with constraints). A step t w (t = 1, 1/2, 1/4, ...) is accepted
-only if U_rot (exact, for the fixed assignment) does not increase and every orientation constraint
-holds exactly; so every accepted iterate is feasible and U never increases.
+zero means a stationary point of U_rot (with cones: a KKT point of the cones tightened by ``margin``).
+A step t w (t = 1, 1/2, 1/4, ...) is accepted only if U_rot (exact, for the fixed assignment) does not
+increase and every orientation constraint holds exactly; so every accepted iterate is feasible and U
+never increases.
 
 Orientation constraints: :class:`OrientationViaPoint` (R_k = R, a pinned chart node: exact, bit for
 bit); :class:`ToolAxisWithin` ("tool axis within theta of a direction", a non-convex cone) by
