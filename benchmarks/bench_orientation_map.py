@@ -85,9 +85,10 @@ def main() -> None:
             "by several sessions: absolute times are inflated by the load, the ratios are within one run.", "",
             "| recording | fit | ms per fit | x position-only | EM iterations | ms per iteration | E-step [ms] | "
             "position M-step [ms] | orientation M-step [ms] |", "|---|---|---|---|---|---|---|---|---|"] + lines
-    text += ["", "Where the time goes: the combined E-step computes every (point, node) squared distance (an M x N "
-             "matrix) to find the candidates, then the exact geodesic angles of those, where the position "
-             "E-step of `fit` is a compiled k-d tree search; the orientation M-step solves the 3-D chart QP "
+    text += ["", "Where the time goes: the combined E-step finds each point's candidates with a k-d tree over the "
+             "nodes (the 8 nearest by position within the reference node's combined distance) and computes "
+             "their exact geodesic angles, where the position E-step of `fit` is a compiled search; the "
+             "orientation M-step solves the 3-D chart QP "
              "(one banded solve, or the active-set QP with the cone's half-spaces) and evaluates the exact energy "
              "in its line search. The position M-step is the same as `fit`'s."]
     Path(args.out).write_text("\n".join(text) + "\n")

@@ -238,3 +238,24 @@ def test_cone_fit_is_invariant_to_a_global_rotation_and_soft_via_points_are_refu
     np.testing.assert_allclose(a.cone_angles[0], b.cone_angles[0], atol=1e-7)
     with pytest.raises(ValueError, match="hard position constraints only"):
         fit_orientation_map(X, Q, n_nodes=30, constraints=[em.ViaPoint(X[0], node=0, soft=True)])
+
+
+def test_combined_estep_matches_brute_force_on_random_states():
+    """Random nodes, points and rotations (few and many candidates per point, with and without a
+    previous assignment): every point gets a node of least combined distance, by enumeration."""
+    from elmap_cvx.core.orientation_map import _combined_estep
+    from elmap_cvx.core.so3 import quat
+
+    rng = np.random.default_rng(0)
+    for trial in range(12):
+        M, N = 300, int(rng.integers(3, 50))
+        G, Y = 0.1 * rng.standard_normal((M, 3)), 0.1 * rng.standard_normal((N, 3))
+        Q = Rotation.random(M, random_state=trial).as_matrix()
+        R = Rotation.random(N, random_state=trial + 100).as_matrix()
+        s2 = (1e-4, 1e-2, 1.0)[trial % 3]
+        prev = None if trial % 2 else rng.integers(0, N, M)
+        a, d = _combined_estep(G, quat(Q), Y, R, s2, prev)
+        D = np.array([np.sum((G - y) ** 2, 1) + s2 * geodesic_angles(Q, np.repeat(r[None], M, 0)) ** 2
+                      for y, r in zip(Y, R)])
+        np.testing.assert_allclose(d, D.min(axis=0), rtol=1e-12, atol=0)
+        np.testing.assert_allclose(D[a, np.arange(M)], d, rtol=1e-12, atol=0)

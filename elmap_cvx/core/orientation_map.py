@@ -75,7 +75,6 @@ __all__ = ["OrientationViaPoint", "ToolAxisWithin", "OrientationReproduction", "
 
 ESTEPS = ("combined", "position")
 _HALVINGS = 40
-_CHUNK = 2_000_000   # E-step: at most this many (node, point) pairs at once
 
 
 class OrientationMapError(RuntimeError):
@@ -335,41 +334,41 @@ def _bending_correction(rmap: ElasticMap, d: np.ndarray) -> np.ndarray:
     return out
 
 
-def _combined_estep(G, qQ, Y, R, s2: float, previous: np.ndarray | None):
+def _combined_estep(G, qQ, Y, R, s2: float, previous: np.ndarray | None, k: int = 8):
     """argmin_i ||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2 for every j, and that distance (exact).
 
     The combined distance of a reference node (the previous one, else the nearest by position) bounds
-    the answer, so only nodes no farther than that by position (up to the rounding of the expanded
-    squares) are candidates; their exact angles decide, and a tie keeps the reference, so the data term
-    never increases."""
+    the answer, so only nodes no farther than that by position are candidates: the ``k`` nearest within
+    the bound from a k-d tree (all nodes within it, from the dense distance matrix, for the points whose
+    k slots all fill). Their exact angles decide, and a tie keeps the reference, so the data term never
+    increases."""
     M, N = G.shape[0], Y.shape[0]
     qR = _quat(R)
 
     def exact(a, rows=slice(None)):
         return np.sum((G[rows] - Y[a]) ** 2, axis=1) + s2 * _qangle(_qrel(qQ[rows], qR[a])) ** 2
 
-    cand = np.empty(M, dtype=np.int64)
-    ref = np.empty(M, dtype=np.int64)
-    dr = np.empty(M)
-    yy = np.einsum("ij,ij->i", Y, Y)
-    step = max(1, _CHUNK // N)
-    for s in range(0, M, step):
-        g = G[s:s + step]
-        m = g.shape[0]
-        gg = np.einsum("ij,ij->i", g, g)
-        d2 = gg[:, None] + yy[None, :] - 2.0 * (g @ Y.T)
-        slack = 1e-13 * (gg.max() + yy.max())   # rounding of the expanded squares, a generous bound
-        r = np.argmin(d2, axis=1) if previous is None else previous[s:s + step]
-        ub = dr[s:s + step] = exact(r, slice(s, s + step))
-        mask = d2 <= ub[:, None] + slack
-        mask[np.arange(m), r] = True
-        rows, cols = np.nonzero(mask)
-        val = np.sum((g[rows] - Y[cols]) ** 2, axis=1) + s2 * _qangle(_qrel(qQ[s + rows], qR[cols])) ** 2
-        order = np.lexsort((val, rows))
-        first = np.unique(rows[order], return_index=True)[1]
-        cand[s:s + step] = cols[order[first]]
-        ref[s:s + step] = r
-    dist = exact(cand)   # = the minimum of val (recomputed for the whole set at once)
+    tree = cKDTree(Y)
+    ref = tree.query(G)[1] if previous is None else previous
+    dr = exact(ref)
+    k = min(k, N)
+    bound = np.sqrt(dr) * (1.0 + 1e-9) + 1e-12 * (1.0 + np.abs(G).max())
+    dd, idx = tree.query(G, k=k)
+    dd, idx = dd.reshape(M, k), idx.reshape(M, k)
+    found = dd <= bound[:, None]
+    fr, fc = np.nonzero(found)
+    val = np.full((M, k), np.inf)
+    val[fr, fc] = exact(idx[fr, fc], fr)        # only the pairs within the bound
+    cand = np.where(found.any(axis=1), idx[np.arange(M), np.argmin(val, axis=1)], ref)
+    crowded = np.flatnonzero(found[:, -1])          # maybe more than k candidates: all nodes within the bound
+    if crowded.size:
+        d2 = np.sum((G[crowded, None, :] - Y[None, :, :]) ** 2, axis=2)
+        r_, c_ = np.nonzero(d2 <= (bound[crowded] ** 2)[:, None])
+        v = exact(c_, crowded[r_])
+        order = np.lexsort((v, r_))
+        first = np.unique(r_[order], return_index=True)[1]
+        cand[crowded[r_[order[first]]]] = c_[order[first]]
+    dist = exact(cand)
     keep = dr <= dist
     return np.where(keep, ref, cand), np.where(keep, dr, dist)
 
