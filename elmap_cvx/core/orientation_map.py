@@ -496,13 +496,14 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     energies = [energy(Y, R, assignment)[0] if feasible else np.nan]
     stop_reason, iterations = "max_iter", 0
     ls = {"halvings": 0, "rejected_iterations": 0}
+    cache: dict = {}   # the chart M-step solver, reused while there are no orientation constraints
     while iterations < max_iter:
         t0 = time.perf_counter()
         V, C = cluster_sums(G, w, assignment, n_nodes)
         Y = pos_solver.solve(V / b, C / b, Y)
         t1 = time.perf_counter()
         timings["m_step_positions"] += t1 - t0
-        R, step = _orientation_step(rmap, R, qQ, w, b, assignment, vias, cones, trust, margin, solver, ls)
+        R, step = _orientation_step(rmap, R, qQ, w, b, assignment, vias, cones, trust, margin, solver, ls, cache)
         timings["m_step_orientations"] += time.perf_counter() - t1
         iterations += 1
         new = e_step(Y, R, assignment)
@@ -535,7 +536,7 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
         line_search=ls, timings=timings)
 
 
-def _orientation_step(emap, R, qQ, w, b, assignment, vias, cones, trust, margin, solver, ls):
+def _orientation_step(emap, R, qQ, w, b, assignment, vias, cones, trust, margin, solver, ls, cache):
     """One chart M-step with backtracking; returns the accepted orientations and the largest rotation
     of a node in the step [rad] (0 if no step was accepted)."""
     n = R.shape[0]
@@ -543,8 +544,10 @@ def _orientation_step(emap, R, qQ, w, b, assignment, vias, cones, trust, margin,
     chart = _Chart(R, qR)
     U = chart.data(qQ, assignment)
     V, C = cluster_sums(U, w, assignment, n)
-    cs = compile_constraints(chart.constraints(vias, cones, trust, margin), n, 3)
-    m_step = _as_solver(solver, solver_registry.MStepProblem(emap.stiffness_band(), 3, cs, {}), U)
+    if vias or cones or "m_step" not in cache:   # the chart constraints move with the chart: a new QP
+        cs = compile_constraints(chart.constraints(vias, cones, trust, margin), n, 3)
+        cache["m_step"] = _as_solver(solver, solver_registry.MStepProblem(emap.stiffness_band(), 3, cs, {}), U)
+    m_step = cache["m_step"]
     Z = m_step.solve(V / b, C / b - 0.5 * _bending_correction(emap, np.diff(chart.a, axis=0)), chart.a)
     W = Z - chart.a
     for k in vias:
