@@ -510,7 +510,18 @@ def _dispatch(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The ``elmap-cvx`` command; returns the exit status (see the module docstring)."""
+    """The ``elmap-cvx`` command.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 ok, 2 bad input or infeasible, 1 internal error, 130 / 143 interrupted.
+    """
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # argparse: usage error (2) or --help (0), already printed

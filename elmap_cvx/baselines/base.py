@@ -261,7 +261,18 @@ class Baseline(ABC):
         return n, start_v, goal_v, vias
 
     def reproduction_times(self, n_samples: int | None = None) -> np.ndarray:
-        """Time stamps [s] matching :meth:`reproduce`: linspace(0, duration_, n)."""
+        """Time stamps matching :meth:`reproduce`: linspace(0, duration_, n).
+
+        Parameters
+        ----------
+        n_samples : int, optional
+            Number of samples n (default T, as :meth:`reproduce`).
+
+        Returns
+        -------
+        (n,) ndarray
+            Times [s] from 0 to the demonstrations' mean duration.
+        """
         if not hasattr(self, "dim_"):
             raise RuntimeError(f"{type(self).__name__}: call fit(demos) first")
         n = self.n_samples_ if n_samples is None else check_int(n_samples, "n_samples", 2)

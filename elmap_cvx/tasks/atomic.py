@@ -113,8 +113,23 @@ def atomic_path(path: PathLike) -> Iterator[Path]:
 
 @contextlib.contextmanager
 def atomic_open(path: PathLike, mode: str = "w", **kwargs) -> Iterator[IO]:
-    """``open`` for writing (``mode`` "w", "wb", "x" or "xb" semantics are those of "w"/"wb") through
-    :func:`atomic_path`: the target changes only when the ``with`` block ends without an exception."""
+    """``open`` for writing through :func:`atomic_path`: the target changes only when the ``with`` block
+    ends without an exception.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The target file.
+    mode : {'w', 'wt', 'wb'}
+        Text or binary writing (any other mode is a ValueError).
+    **kwargs
+        Passed to ``open`` (encoding, newline, ...).
+
+    Yields
+    ------
+    file object
+        Open on the temporary file.
+    """
     if mode not in ("w", "wb", "wt"):
         raise ValueError(f"atomic_open: mode must be 'w', 'wt' or 'wb', got {mode!r}")
     with atomic_path(path) as tmp:
@@ -123,7 +138,22 @@ def atomic_open(path: PathLike, mode: str = "w", **kwargs) -> Iterator[IO]:
 
 
 def atomic_write(path: PathLike, data: Union[str, bytes], encoding: str = "utf-8") -> Path:
-    """Write ``data`` (str or bytes) to ``path`` atomically; returns the path."""
+    """Write ``data`` to ``path`` atomically (a temporary file in the same folder, then ``os.replace``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The target file.
+    data : str or bytes
+        The content; a str is encoded with ``encoding``.
+    encoding : str
+        Text encoding for a str.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
     target = Path(path)
     if isinstance(data, str):
         data = data.encode(encoding)

@@ -23,8 +23,20 @@ def _error(exc: BaseException, stderr: TextIO) -> int:
 
 
 def cli_check(path: Union[str, Path], *, stdout: Optional[TextIO] = None, stderr: Optional[TextIO] = None) -> int:
-    """``elmap-cvx check TASK.toml``: validate without fitting; print a summary; 0 if valid, else 2
-    with one ``elmap-cvx: error: <key>: <problem>`` line on stderr."""
+    """``elmap-cvx check TASK.toml``: validate without fitting and print a summary.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The task file.
+    stdout, stderr : text stream, optional
+        Where the summary and the error line go (default: the process's).
+
+    Returns
+    -------
+    int
+        0 if valid, else 2 with one ``elmap-cvx: error: <key>: <problem>`` line on stderr.
+    """
     stdout = stdout or sys.stdout
     stderr = stderr or sys.stderr
     try:
@@ -37,8 +49,23 @@ def cli_check(path: Union[str, Path], *, stdout: Optional[TextIO] = None, stderr
 
 def cli_run(argv_path: Union[str, Path], out_dir: Union[str, Path, None] = None, *,
             stdout: Optional[TextIO] = None, stderr: Optional[TextIO] = None) -> int:
-    """``elmap-cvx run TASK.toml [--out DIR]``: check, fit, robot step, write the outputs; print what
-    was done; 0 on success, else 2 with one ``elmap-cvx: error: ...`` line on stderr."""
+    """``elmap-cvx run TASK.toml [--out DIR]``: check, fit, robot step, write the outputs; print what was done.
+
+    Parameters
+    ----------
+    argv_path : str or os.PathLike
+        The task file.
+    out_dir : str or os.PathLike, optional
+        Output folder (default: the task's ``outputs.dir``).
+    stdout, stderr : text stream, optional
+        Where the report and the error line go (default: the process's).
+
+    Returns
+    -------
+    int
+        0 on success, else 2 with one ``elmap-cvx: error: ...`` line on stderr (the exit codes of
+        :mod:`elmap_cvx.cli`).
+    """
     stdout = stdout or sys.stdout
     stderr = stderr or sys.stderr
     try:
