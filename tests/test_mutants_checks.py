@@ -1,0 +1,253 @@
+"""Tests written for the mutants of elmap_cvx/robot/checks.py (issue 18, tests/MUTANTS.md): every
+measured ratio and error of ``check_trajectory`` against its definition computed by hand on synthetic
+trajectories of the UR5e, each check failing just past its tolerance and passing just inside it, with a
+message that names the quantity, and ``polyline_distance`` against dense sampling of the segments."""
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from elmap_cvx.robot import JointTrajectory, UR5e, check_trajectory
+from elmap_cvx.robot.checks import TrajectoryCheckError, polyline_distance
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return UR5e()
+
+
+def _sine(arm, amp=0.5, omega=2.0, rate=500.0, T=1.0, **kw):
+    """q_j = q0_j + amp_j sin(omega t) with exact derivatives, sampled at ``rate`` for T seconds."""
+    t = np.arange(int(round(T * rate)) + 1) / rate
+    q0 = 0.5 * (arm.limits.lower + arm.limits.upper) + np.array([0.1, -0.2, 0.3, 0.0, 0.2, -0.1])
+    a = np.broadcast_to(np.asarray(amp, dtype=float), (6,)) * np.linspace(1.0, 0.5, 6)
+    s, co = np.sin(omega * t)[:, None], np.cos(omega * t)[:, None]
+    return JointTrajectory(t, q0 + a * s, a * omega * co, -a * omega ** 2 * s, T, **kw)
+
+
+def test_ratios_by_hand(arm):
+    traj = _sine(arm)
+    r = check_trajectory(traj, arm)
+    vmax, amax = arm.limits.velocity, arm.limits.acceleration
+    assert r.velocity_ratio == pytest.approx(np.max(np.abs(traj.qd) / vmax), rel=1e-12)
+    assert r.acceleration_ratio == pytest.approx(np.max(np.abs(traj.qdd) / amax), rel=1e-12)
+    steps = np.abs(np.diff(traj.q, axis=0)) / (vmax * np.diff(traj.t)[:, None])
+    assert r.sample_step_ratio == pytest.approx(steps.max(), rel=1e-12)
+    assert r.position_violation == 0.0 and r.ok and r.failures == ()
+    assert r.node_position_error is None and r.path_deviation is None and r.fd_jerk_ratio is None
+    # the limits the trajectory was planned with win over the model's
+    scaled = _sine(arm, velocity_limit=0.5 * vmax, acceleration_limit=0.25 * amax)
+    rs = check_trajectory(scaled, arm)
+    assert rs.velocity_ratio == pytest.approx(2 * r.velocity_ratio, rel=1e-12)
+    assert rs.acceleration_ratio == pytest.approx(4 * r.acceleration_ratio, rel=1e-12)
+    assert rs.sample_step_ratio == pytest.approx(2 * r.sample_step_ratio, rel=1e-12)
+    assert rs.tolerances == dict(ratio_tol=1.01, node_tolerance=1e-3, orientation_tolerance=1e-3,
+                                 path_tolerance=None, fd_tol=1.02, step_tol=1.05)
+
+
+def test_one_sample_has_no_step(arm):
+    q = 0.5 * (arm.limits.lower + arm.limits.upper)[None]
+    r = check_trajectory(JointTrajectory([0.0], q, 0 * q, 0 * q, 0.0), arm)
+    assert r.sample_step_ratio == 0.0 and r.ok
+
+
+@pytest.mark.parametrize("which, limit", [("velocity", "velocity_limit"), ("acceleration", "acceleration_limit")])
+def test_velocity_and_acceleration_fail_just_past_the_tolerance(arm, which, limit):
+    base = check_trajectory(_sine(arm), arm)
+    ratio = base.velocity_ratio if which == "velocity" else base.acceleration_ratio
+    model = arm.limits.velocity if which == "velocity" else arm.limits.acceleration
+    for factor, ok in ((1.005, True), (1.015, False)):
+        traj = _sine(arm, **{limit: model * ratio / factor})
+        r = check_trajectory(traj, arm, ratio_tol=1.01)
+        got = r.velocity_ratio if which == "velocity" else r.acceleration_ratio
+        assert got == pytest.approx(factor, rel=1e-9)
+        assert r.ok is ok
+        if not ok:
+            assert f"joint {which} reaches {factor:.4f}x its limit (allowed 1.01x)" in r.failures
+
+
+def test_a_jump_between_samples_fails(arm):
+    traj = _sine(arm)
+    q = traj.q.copy()
+    q[300:, 1] += 0.02                                      # 0.02 rad in 2 ms: 10 rad/s > pi
+    r = check_trajectory(JointTrajectory(traj.t, q, traj.qd, traj.qdd, 1.0), arm)
+    assert r.sample_step_ratio > 3.0
+    assert any(f.startswith("a joint jumps ") and f.endswith("x the distance its velocity limit allows between "
+                                                              "two samples") for f in r.failures)
+    with pytest.raises(TrajectoryCheckError, match="^trajectory check failed: a joint jumps"):
+        r.raise_if_failed()
+    with pytest.raises(TrajectoryCheckError):
+        check_trajectory(JointTrajectory(traj.t, q, traj.qd, traj.qdd, 1.0), arm, raise_on_failure=True)
+    assert check_trajectory(traj, arm, raise_on_failure=True).raise_if_failed().ok
+
+
+def test_position_violation_is_the_distance_outside(arm):
+    traj = _sine(arm)
+    q = traj.q.copy()
+    q[10, 2] = arm.limits.upper[2] + 0.25
+    q[20, 0] = arm.limits.lower[0] - 0.125
+    r = check_trajectory(JointTrajectory(traj.t, q, traj.qd, traj.qdd, 1.0), arm)
+    assert r.position_violation == pytest.approx(0.25)
+    assert "joint positions leave their limits by 0.25 rad" in r.failures
+
+
+def _jerk_limited(arm, jerk_scale=1.0, rest=True):
+    """A smooth rest-to-rest move q = q0 + A (1 - cos(pi t / T)) / 2 ... built from its samples so the
+    finite differences are those of the samples; jerk_limit from the exact jerk times jerk_scale."""
+    rate, T = 500.0, 1.0
+    t = np.arange(int(rate * T) + 1) / rate
+    q0 = 0.5 * (arm.limits.lower + arm.limits.upper)
+    A = np.array([0.4, -0.3, 0.2, 0.1, -0.2, 0.3])
+    w = np.pi / T
+    s = 0.5 * (1 - np.cos(w * t))[:, None] if rest else np.sin(w * t)[:, None]
+    # a quintic-like rest-to-rest profile: s(t) = 10 u^3 - 15 u^4 + 6 u^5 (zero velocity and acceleration at the ends)
+    u = (t / T)[:, None]
+    s = 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5 if rest else s
+    sd = (30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4) / T if rest else w * np.cos(w * t)[:, None]
+    sdd = (60 * u - 180 * u ** 2 + 120 * u ** 3) / T ** 2 if rest else -w ** 2 * np.sin(w * t)[:, None]
+    q, qd, qdd = q0 + A * s, A * sd, A * sdd
+    jerk = np.abs(np.diff(qdd, axis=0)) / np.diff(t)[:, None]
+    jmax = jerk.max(axis=0) / jerk_scale
+    return JointTrajectory(t, q, qd, qdd, T, jerk_limit=jmax), jerk, jmax
+
+
+def test_jerk_limited_finite_differences_by_hand(arm):
+    traj, jerk, jmax = _jerk_limited(arm)
+    r = check_trajectory(traj, arm)
+    dt = np.diff(traj.t)[:, None]
+    vmax, amax = arm.limits.velocity, arm.limits.acceleration
+    assert r.fd_velocity_ratio == pytest.approx(np.max(np.abs(np.diff(traj.q, axis=0)) / (vmax * dt)), rel=1e-12)
+    assert r.fd_acceleration_ratio == pytest.approx(np.max(np.abs(np.diff(traj.qd, axis=0)) / (amax * dt)), rel=1e-12)
+    assert r.fd_jerk_ratio == pytest.approx(1.0, rel=1e-12)
+    assert r.acceleration_step_ratio == pytest.approx(1.0, rel=1e-12)
+    assert r.end_speed == pytest.approx(max(np.abs(traj.qd[[0, -1]]).max(), np.abs(traj.qdd[[0, -1]]).max()), abs=1e-15)
+    assert r.end_speed <= 1e-9 and r.ok
+    assert "finite differences: velocity" in r.summary() and "jerk 1.0000x" in r.summary()
+
+
+def test_jerk_limited_checks_fail_past_their_tolerances(arm):
+    traj, _, _ = _jerk_limited(arm, jerk_scale=1.03)       # jerk 1.03x: past fd_tol 1.02, inside step_tol 1.05
+    r = check_trajectory(traj, arm)
+    assert r.fd_jerk_ratio == pytest.approx(1.03, rel=1e-9)
+    assert "finite-difference joint jerk reaches 1.0300x its limit (allowed 1.02x)" in r.failures
+    assert not any(f.startswith("the acceleration steps") for f in r.failures)
+    traj, _, _ = _jerk_limited(arm, jerk_scale=1.06)
+    r = check_trajectory(traj, arm)
+    assert any(f.startswith("the acceleration steps by 1.060x jerk_limit dt at t = ") and f.endswith("s (allowed 1.05x)")
+               for f in r.failures)
+    traj, _, _ = _jerk_limited(arm, jerk_scale=1.015)
+    assert check_trajectory(traj, arm).ok
+    # velocity and acceleration by finite differences against scaled limits
+    traj, _, jmax = _jerk_limited(arm)
+    r0 = check_trajectory(traj, arm)
+    slow = JointTrajectory(traj.t, traj.q, traj.qd, traj.qdd, 1.0, jerk_limit=jmax,
+                           velocity_limit=arm.limits.velocity * r0.fd_velocity_ratio / 1.03,
+                           acceleration_limit=arm.limits.acceleration * r0.fd_acceleration_ratio / 1.03)
+    fails = check_trajectory(slow, arm).failures
+    assert any(f.startswith("finite-difference joint velocity reaches 1.0300x") for f in fails)
+    assert any(f.startswith("finite-difference joint acceleration reaches 1.0300x") for f in fails)
+
+
+def test_a_jerk_limited_trajectory_must_start_and_end_at_rest(arm):
+    traj, _, _ = _jerk_limited(arm, rest=False)
+    r = check_trajectory(traj, arm)
+    assert r.end_speed > 1e-3
+    assert any(f.startswith("not at rest at the ends (|qd| or |qdd| = ") for f in r.failures)
+
+
+def test_nodes_at_waypoint_times_and_their_orientations(arm):
+    traj0 = _sine(arm)
+    wt = np.array([0.0, 0.25, 0.5, 1.0])
+    traj = JointTrajectory(traj0.t, traj0.q, traj0.qd, traj0.qdd, 1.0, waypoint_times=wt)
+    qw, _, _ = traj.state_at(wt)
+    R, P = arm.rotations_batch(qw)
+    r = check_trajectory(traj, arm, P, R)
+    assert r.nodes_at_waypoint_times and r.ok
+    assert r.node_position_error < 1e-6 and r.node_orientation_error < 1e-6
+    shifted = P.copy()
+    shifted[2, 0] += 2e-3
+    r = check_trajectory(traj, arm, shifted, R)
+    assert r.node_position_error == pytest.approx(2e-3, rel=1e-3)
+    assert "tool misses a node by 2.000 mm (allowed 1 mm)" in r.failures
+    turned = Rotation.from_rotvec([0.0, 0.0, 0.01]).as_matrix() @ R
+    r = check_trajectory(traj, arm, P, turned)
+    assert r.node_orientation_error == pytest.approx(0.01, rel=1e-3)
+    assert any(f.startswith("tool orientation misses a node by 0.01 rad (allowed 0.001 rad)") for f in r.failures)
+    assert check_trajectory(traj, arm, shifted, R, node_tolerance=3e-3).ok
+    assert check_trajectory(traj, arm, P, turned, orientation_tolerance=0.02).ok
+
+
+def test_nodes_without_waypoint_times_use_the_nearest_sample(arm):
+    traj = _sine(arm)
+    _, P = arm.rotations_batch(traj.q)
+    nodes = P[[0, 100, 400]] + np.array([0.0, 0.0, 5e-4])
+    r = check_trajectory(traj, arm, nodes)
+    assert not r.nodes_at_waypoint_times
+    expected = max(np.linalg.norm(P - y, axis=1).min() for y in nodes)
+    assert r.node_position_error == pytest.approx(expected, rel=1e-12)
+    assert r.ok
+    with pytest.raises(ValueError, match="orientations can only be checked with waypoint times matching the nodes"):
+        check_trajectory(traj, arm, nodes, np.eye(3))
+
+
+def test_path_deviation_and_its_window(arm):
+    traj = _sine(arm)
+    _, P = arm.rotations_batch(traj.q)
+    nodes = P[[0, 250, 500]]
+    r = check_trajectory(traj, arm, nodes)
+    assert r.path_deviation == pytest.approx(polyline_distance(P, nodes).max(), rel=1e-12)
+    assert r.ok                                            # reported, not a failure without path_tolerance
+    tight = check_trajectory(traj, arm, nodes, path_tolerance=0.5 * r.path_deviation)
+    assert any(f.startswith("tool leaves the node polyline by ") for f in tight.failures)
+    assert check_trajectory(traj, arm, nodes, path_tolerance=2 * r.path_deviation).ok
+    window = check_trajectory(traj, arm, nodes, path_window=(0.2, 0.3))
+    inside = (traj.t >= 0.2 - 1e-12) & (traj.t <= 0.3 + 1e-12)
+    assert window.path_deviation == pytest.approx(polyline_distance(P[inside], nodes).max(), rel=1e-12)
+    assert check_trajectory(traj, arm, nodes, path_window=(5.0, 6.0)).path_deviation == 0.0
+
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda arm: check_trajectory("traj", arm), TypeError, "traj must be a JointTrajectory, got str"),
+    (lambda arm: check_trajectory(JointTrajectory([0.0], np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), 0.0), arm),
+     ValueError, "trajectory has 2 joints, the model 6"),
+    (lambda arm: check_trajectory(_sine(arm), arm, np.zeros((3, 2))), ValueError, "nodes must have shape (N, 3) [m], got (3, 2)"),
+    (lambda arm: check_trajectory(_sine(arm), arm, np.full((3, 3), np.nan)), ValueError, "nodes contain NaN or inf"),
+    (lambda arm: check_trajectory(_sine(arm), arm, None, np.eye(3)), ValueError, "orientations given without nodes"),
+])
+def test_bad_arguments(arm, call, error, message):
+    with pytest.raises(error) as info:
+        call(arm)
+    assert str(info.value).startswith(message), str(info.value)
+
+
+def test_summary_lists_every_measured_quantity(arm):
+    traj = _sine(arm)
+    _, P = arm.rotations_batch(traj.q)
+    r = check_trajectory(traj, arm, P[[0, 500]])
+    s = r.summary()
+    assert s.startswith("OK: velocity ") and "acceleration " in s and "position outside limits 0 rad" in s
+    assert "sample step " in s and "node position error " in s and "path deviation " in s
+    q = traj.q.copy()
+    q[5, 2] = 10.0
+    bad = check_trajectory(JointTrajectory(traj.t, q, traj.qd, traj.qdd, 1.0), arm)
+    assert bad.summary().startswith("FAILED: ") and bad.summary().endswith(" -- " + "; ".join(bad.failures))
+
+
+def _polyline_distance_by_sampling(P, V, samples=20001):
+    if len(V) == 1:
+        return np.linalg.norm(P - V[0], axis=1)
+    pts = np.concatenate([a + np.linspace(0.0, 1.0, samples)[:, None] * (b - a) for a, b in zip(V[:-1], V[1:])])
+    return np.array([np.linalg.norm(pts - p, axis=1).min() for p in P])
+
+
+@pytest.mark.parametrize("V", [
+    np.array([[0.0, 0.0, 0.0]]),
+    np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 2.0, 1.0]]),   # with a zero-length segment
+    np.array([[0.0, 0.0, 0.0], [0.3, -0.2, 0.1]]),
+])
+def test_polyline_distance_by_dense_sampling(V):
+    rng = np.random.default_rng(len(V))
+    P = rng.uniform(-1.0, 2.0, (25, 3))
+    got = polyline_distance(P, V, chunk=7)                 # several chunks and a short last one
+    np.testing.assert_allclose(got, _polyline_distance_by_sampling(P, V), atol=2e-4)
+    assert np.all(got <= _polyline_distance_by_sampling(P, V) + 1e-12)
+    np.testing.assert_array_equal(polyline_distance(P, V), got)
