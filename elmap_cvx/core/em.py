@@ -37,7 +37,7 @@ from .. import solvers as solver_registry
 from ..solvers.certified import CertifiedMStep
 from ..solvers.frame import frame_of
 from ..constraints import ConstraintSet, ViaPoint, compile_constraints, insert_soft, via_point_residuals
-from .estep import nearest_nodes
+from .estep import EStep, nearest_nodes
 from .demonstration import DemoLike, as_demonstrations, common_length, interleave
 from .initialisation import initial_nodes
 from .keepout import KeepOutError, KeepOutMStep
@@ -57,7 +57,8 @@ class Reproduction:
     M-steps. energies (iterations + 1,): total energy after each M-step (index 0: the initial map).
     converged: a stopping rule fired (not ``max_iter``). stop_reason: "assignment", "movement",
     "energy", "cycle" or "max_iter". acceleration: counts of an accelerated fit (candidates proposed,
-    accepted, rejected, infeasible; E-steps), empty without. constraint_residuals: ||y_k - c|| per via-point [data units].
+    accepted, rejected, infeasible; E-steps), empty without. constraint_residuals: ||y_k - c|| per
+    via-point [data units].
     keep_out: with KeepOut constraints, the least node and segment clearance [data units] and the SCP
     counts (M-steps, re-solves, segment planes; :mod:`elmap_cvx.core.keepout`), empty without.
     timings: seconds spent in "setup", "e_step", "m_step" and "total".
@@ -159,8 +160,8 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     M-step's data (cluster shares v (N,), weighted centres c (N, d) [data units], the nodes before and
     after), e.g. to record M-step instances.
     accelerate: safeguarded acceleration (:mod:`elmap_cvx.core.acceleration`; ``acceleration_options``:
-    method "overrelax" (default: growth, max_step) or "anderson" (window, regularisation, restart_on_reject)). energy_tol, energy_window:
-    the ``stop="energy"`` rule.
+    method "overrelax" (default: growth, max_step) or "anderson" (window, regularisation,
+    restart_on_reject)). energy_tol, energy_window: the ``stop="energy"`` rule.
     """
     t_start = time.perf_counter()
     demo_list = common_length(as_demonstrations(demos))
@@ -224,7 +225,7 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
             raise ValueError("assignment='monotone' does not combine with accelerate=True")
         from .monotone import MonotoneAssignment
 
-        e_step = MonotoneAssignment(G, w, n_demos=len(demo_list), n_extra=len(soft))
+        e_step: EStep = MonotoneAssignment(G, w, n_demos=len(demo_list), n_extra=len(soft))
     else:
         e_step = nearest_nodes(G)
     timings = {"setup": time.perf_counter() - t_start, "solver_setup": m_solver.setup_seconds,
@@ -245,26 +246,27 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
 
     wG = G * w[:, None]
     Y = Y0.copy()
-    assignment, dist = timed_e_step(Y)
+    labels, dist = timed_e_step(Y)      # the assignment: node index of every data row
     # an initial map that breaks the hard constraints has no energy in the constrained problem
     energies = [total_energy(Y, dist) if initial_feasible else np.nan]
-    seen = {assignment.tobytes()}
+    seen = {labels.tobytes()}
     stop_reason, iterations = "max_iter", 0
     acc_stats = {}
     if accelerate:
         origin = (w @ G) / b
         const = float(np.dot(w, np.sum((G - origin) ** 2, axis=1)))
 
-        def m_step(a, Y_prev):
+        m_step_calls = [0]
+
+        def m_step(a: np.ndarray, Y_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             t0 = time.perf_counter()
             V, C = cluster_sums(G, w, a, n_nodes, wG)
             Y_new = m_solver.solve(V / b, C / b, Y_prev)   # certified
             timings["m_step"] += time.perf_counter() - t0
+            m_step_calls[0] += 1
             if callback is not None:
-                callback(m_step.calls + 1, V / b, C / b, Y_prev, Y_new)
-            m_step.calls += 1
+                callback(m_step_calls[0], V / b, C / b, Y_prev, Y_new)
             return Y_new, V, C
-        m_step.calls = 0
         e_step_plain = nearest_nodes(G)
 
         def timed_e_step_plain(Y):
@@ -273,15 +275,16 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
             timings["e_step"] += time.perf_counter() - t0
             return out
 
-        Y, assignment, dist, energies, iterations, stop_reason, stats = _acc.accelerated_em(
-            Y, assignment, dist, energies[0], m_step=m_step, e_step=timed_e_step, e_step_plain=timed_e_step_plain, total_energy=total_energy,
+        Y, labels, dist, energies, iterations, stop_reason, stats = _acc.accelerated_em(
+            Y, labels, dist, energies[0], m_step=m_step, e_step=timed_e_step, e_step_plain=timed_e_step_plain,
+            total_energy=total_energy,
             bound=lambda Yp, V, C: _acc.assigned_energy(Yp, V, C, const, origin, b, emap.internal_energy),
             project=hard_set.make_feasible, stop=stop, tol=tol, energy_tol=energy_tol,
             energy_window=energy_window, max_iter=max_iter, opts=acc_opts)
         acc_stats = stats.as_dict()
     while not accelerate and iterations < max_iter:
         t0 = time.perf_counter()
-        V, C = cluster_sums(G, w, assignment, n_nodes, wG)
+        V, C = cluster_sums(G, w, labels, n_nodes, wG)
         Y_new = m_solver.solve(V / b, C / b, Y)   # certified: a wrong answer raises SolverError
         timings["m_step"] += time.perf_counter() - t0
         if callback is not None:
@@ -290,15 +293,15 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         moved = float(np.sqrt(np.max(np.sum((Y_new - Y) ** 2, axis=1)))) if stop == "movement" else None
         settled = keep.settled(Y, Y_new) if keep is not None else True
         Y = Y_new
-        new_assignment, dist = timed_e_step(Y)
+        new_labels, dist = timed_e_step(Y)
         energies.append(total_energy(Y, dist))
-        if settled and np.array_equal(new_assignment, assignment):
+        if settled and np.array_equal(new_labels, labels):
             # a fixed point: the next M-step would return the same nodes, whatever the rule
             stop_reason = "assignment"
             break
-        assignment = new_assignment
+        labels = new_labels
         # with keep-outs a repeated assignment is no cycle (the planes move): a fresh set skips that rule
-        reason = _acc.later_stop(stop, moved, tol, energies, energy_tol, energy_window, new_assignment,
+        reason = _acc.later_stop(stop, moved, tol, energies, energy_tol, energy_window, new_labels,
                                  set() if keep is not None else seen)
         if reason is not None:
             stop_reason = reason
@@ -310,7 +313,7 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
 
     timings["total"] = time.perf_counter() - t_start
     return Reproduction(
-        nodes=Y, assignment=assignment, iterations=iterations, energies=np.array(energies),
+        nodes=Y, assignment=labels, iterations=iterations, energies=np.array(energies),
         converged=stop_reason in STOP_RULES, stop_reason=stop_reason,
         # assignment is the nearest-node one of Y, so its distances are the last E-step's
         energy=EnergyTerms(approximation_energy(dist), emap.stretching_energy(Y), emap.bending_energy(Y)),
