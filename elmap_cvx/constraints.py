@@ -135,6 +135,7 @@ class ViaPoint:
         """The node this constraint acts on, for a map of ``n_nodes`` nodes."""
         if self.phase is not None:
             return int(round(float(self.phase) * (n_nodes - 1)))
+        assert self.node is not None, "ViaPoint: __post_init__ requires node or phase"
         k = int(self.node)
         if not -n_nodes <= k < n_nodes:
             raise ValueError(f"ViaPoint: node {k} is out of range for a map of {n_nodes} nodes "
@@ -387,8 +388,8 @@ class ConstraintSet:
     dim: int
     pins: dict = field(default_factory=dict)
     balls: list = field(default_factory=list)
-    lower: np.ndarray | None = None
-    upper: np.ndarray | None = None
+    lower: np.ndarray = None  # type: ignore[assignment]  # (N, d); None: -inf, filled by __post_init__
+    upper: np.ndarray = None  # type: ignore[assignment]  # (N, d); None: +inf, filled by __post_init__
     halfspaces: list = field(default_factory=list)
     tubes: list = field(default_factory=list)
     custom: list = field(default_factory=list)

@@ -91,7 +91,9 @@ class CheckedTask:
         else:
             r = t.robot
             ori = {"slerp": f"Slerp of the recorded quaternions ({r.match} matching)",
-                   "fixed": f"fixed {list(r.quaternion_xyzw or ())}", "position-only": "position-only IK"}[r.orientation]
+                   "fixed": f"fixed {list(r.quaternion_xyzw or ())}",
+                   "position-only": "position-only IK"}[r.orientation]
+            assert self.q_seed is not None, "a task with a robot step has a joint seed"
             lines.append(f"  robot: {self.model!r}, {ori}, seed {np.round(self.q_seed, 4).tolist()}, "
                          f"velocity x{r.velocity_scale:g}, acceleration x{r.acceleration_scale:g}")
         files = ", ".join(t.outputs.files().values()) or "none"
@@ -174,11 +176,12 @@ def _resolve_constraints(task: Task, ref: Demonstration, dim: int, Y0: np.ndarra
         elif isinstance(c, BoxSpec):
             _check_dim(c.lower, f"{k}.lower", dim, "entries")
             _check_dim(c.upper, f"{k}.upper", dim, "entries")
-            objs.append(Box(c.lower, c.upper, _node_arg(c.nodes, k, N)))
+            objs.append(Box(np.asarray(c.lower, dtype=float), np.asarray(c.upper, dtype=float),
+                            _node_arg(c.nodes, k, N)))
             keys.append(k)
         elif isinstance(c, HalfSpaceSpec):
             _check_dim(c.normal, f"{k}.normal", dim, "entries")
-            objs.append(HalfSpace(c.normal, c.offset, _node_arg(c.nodes, k, N)))
+            objs.append(HalfSpace(np.asarray(c.normal, dtype=float), c.offset, _node_arg(c.nodes, k, N)))
             keys.append(k)
         elif isinstance(c, TubeSpec):
             if c.reference == "demonstration":
@@ -212,8 +215,16 @@ def _keep_out(c: KeepOutSpec, dim: int) -> KeepOut:
     names = {"sphere": ("centre",), "capsule": ("a", "b"), "box": ("lower", "upper")}[c.shape]
     for n in names:
         _check_dim(getattr(c, n), f"{c.key}.{n}", dim, "entries")
-    region = {"sphere": lambda: Sphere(c.centre, c.radius), "capsule": lambda: Capsule(c.a, c.b, c.radius),
-              "box": lambda: Box(c.lower, c.upper)}[c.shape]()
+    vec = {n: np.asarray(getattr(c, n), dtype=float) for n in names}   # the schema filled these for the shape
+    region: Sphere | Capsule | Box
+    if c.shape == "sphere":
+        assert c.radius is not None, "the schema requires a sphere's radius"
+        region = Sphere(vec["centre"], c.radius)
+    elif c.shape == "capsule":
+        assert c.radius is not None, "the schema requires a capsule's radius"
+        region = Capsule(vec["a"], vec["b"], c.radius)
+    else:
+        region = Box(vec["lower"], vec["upper"])
     return KeepOut(region, c.margin)
 
 

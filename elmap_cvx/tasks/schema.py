@@ -373,6 +373,7 @@ def _parse_constraint(value: Any, key: str, base_dir: Path):
         if "position" not in t:
             raise TaskError(_join(key, "position"), 'required key is missing (coordinates, "start" or "end")')
         pos = t["position"]
+        position: str | tuple
         if isinstance(pos, str):
             position = _string(pos, _join(key, "position"), ("start", "end"))
         else:
@@ -430,12 +431,14 @@ def _parse_constraint(value: Any, key: str, base_dir: Path):
         radius = (_number(t["radius"], _join(key, "radius"), minimum=0, open_min=True) if "radius" in needed
                   else None)
         margin = _number(t.get("margin", 0.0), _join(key, "margin"), minimum=0)
-        return KeepOutSpec(key, shape, radius=radius, margin=margin, **vec)
+        return KeepOutSpec(key, shape, centre=vec.get("centre"), radius=radius, a=vec.get("a"), b=vec.get("b"),
+                           lower=vec.get("lower"), upper=vec.get("upper"), margin=margin)
     # tube
     _check_keys(t, key, allowed, required=("reference", "radius"))
     ref_v = t["reference"]
     ref_text = _string(ref_v, _join(key, "reference"), what='"demonstration" or a path')
-    reference = ref_text if ref_text == "demonstration" else str(_relative_path(ref_text, _join(key, "reference"), base_dir))
+    reference = (ref_text if ref_text == "demonstration"
+                 else str(_relative_path(ref_text, _join(key, "reference"), base_dir)))
     ref_demo = _integer(t.get("reference_demo", 0), _join(key, "reference_demo"), minimum=0)
     if "reference_demo" in t and ref_text == "demonstration":
         raise TaskError(_join(key, "reference_demo"), 'applies to a reference file; with reference = '
@@ -499,6 +502,7 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
     acs = _number(t.get("acceleration_scale", 1.0), _join(key, "acceleration_scale"), minimum=0, maximum=1,
                   open_min=True)
     q_seed_v = t.get("q_seed", "demonstration")
+    q_seed: str | tuple
     if isinstance(q_seed_v, str):
         q_seed = _string(q_seed_v, _join(key, "q_seed"), ("demonstration",))
     else:
