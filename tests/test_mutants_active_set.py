@@ -127,3 +127,41 @@ def test_nodes_the_energy_does_not_see_stay_where_they_were(monkeypatch):
     empty = v == 0
     np.testing.assert_allclose(Y[empty], previous[empty], atol=1e-12)
     np.testing.assert_allclose(Y[~empty], means[~empty], atol=1e-12)
+
+
+def _unchecked(N=5, d=2, pins=None, lower=None, upper=None, halfspaces=None):
+    """A ConstraintSet built by hand, without compile_constraints' cheap checks: the solver must still
+    refuse an infeasible one."""
+    from elmap_cvx.constraints import ConstraintSet
+    return ConstraintSet(N, d, pins=pins or {}, lower=lower, upper=upper, halfspaces=halfspaces or [])
+
+
+def _active_set_of(cs, N=5):
+    return get("active-set")(MStepProblem(ElasticMap.create(N).stiffness_band(), cs.dim, cs, {}))
+
+
+def test_the_solver_refuses_pins_outside_its_bounds():
+    lower, upper = np.full((5, 2), -1.0), np.full((5, 2), 1.0)
+    on_faces = {1: np.array([-1.0, 1.0]), 3: np.array([1.0, -1.0])}
+    solver = _active_set_of(_unchecked(pins=on_faces, lower=lower, upper=upper))   # pins on the faces: fine
+    assert solver.guesses == 0
+    np.testing.assert_array_equal(solver.multipliers, np.zeros((5, 2)))
+    for pos in ([0.0, 1.0 + 1e-6], [-1.0 - 1e-6, 0.0], [0.0, 1.5]):
+        pins = {1: np.array([0.0, 0.0]), 3: np.array(pos)}
+        with pytest.raises(em.InfeasibleConstraints, match="^via-point on node 3 violates a bound or half-space"):
+            _active_set_of(_unchecked(pins=pins, lower=lower, upper=upper))
+
+
+def test_the_solver_refuses_a_half_space_that_misses_the_box():
+    box = em.Box([-1.0, 0.0], [1.0, 1.0], nodes=[3])
+    half = em.HalfSpace([0.0, 2.0], -1.0, nodes=[3])                  # y <= -0.5 on node 3, box y >= 0
+    cs = compile_constraints([box, half], 5, 2)                       # the cheap check does not see it
+    with pytest.raises(em.InfeasibleConstraints) as info:
+        _active_set_of(cs)
+    assert str(info.value) == f"the bounds and half-spaces on node 3 do not intersect: {box!r}, {half!r}"
+    flat = compile_constraints([em.Box([-1.0, 0.25], [1.0, 0.25]), em.ViaPoint([0.0, 0.25], node=2)], 5, 2)
+    solver = _active_set_of(flat)                                      # a flat box is not empty
+    rng = np.random.default_rng(0)
+    v = rng.uniform(0.5, 1.0, 5)
+    Y = solver.solve(v, v[:, None] * rng.normal(size=(5, 2)), np.zeros((5, 2)))
+    np.testing.assert_array_equal(Y[:, 1], 0.25)

@@ -240,7 +240,7 @@ def _polyline_distance_by_sampling(P, V, samples=20001):
 
 
 @pytest.mark.parametrize("V", [
-    np.array([[0.0, 0.0, 0.0]]),
+    np.array([[0.3, -0.2, 0.5]]),
     np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 2.0, 1.0]]),   # with a zero-length segment
     np.array([[0.0, 0.0, 0.0], [0.3, -0.2, 0.1]]),
 ])
@@ -251,3 +251,27 @@ def test_polyline_distance_by_dense_sampling(V):
     np.testing.assert_allclose(got, _polyline_distance_by_sampling(P, V), atol=2e-4)
     assert np.all(got <= _polyline_distance_by_sampling(P, V) + 1e-12)
     np.testing.assert_array_equal(polyline_distance(P, V), got)
+
+
+def test_summary_and_message_formats(arm):
+    traj0 = _sine(arm)
+    wt = np.array([0.0, 0.5, 1.0])
+    traj = JointTrajectory(traj0.t, traj0.q, traj0.qd, traj0.qdd, 1.0, waypoint_times=wt)
+    qw, _, _ = traj.state_at(wt)
+    _, P = arm.rotations_batch(qw)
+    shifted = P.copy()
+    shifted[1, 2] += 2.5e-3
+    r = check_trajectory(traj, arm, shifted, node_tolerance=5e-3)
+    s = r.summary()
+    assert s.startswith(f"OK: velocity {r.velocity_ratio:.4f}x, acceleration {r.acceleration_ratio:.4f}x, ")
+    assert f"node position error {r.node_position_error * 1e3:.4f} mm" in s and "error 2.5000 mm" in s
+    assert s.endswith(f", path deviation {r.path_deviation * 1e3:.2f} mm")
+    assert r.path_deviation > 1e-3                       # so the mm figure is not 0.00 whatever the scale
+    q = traj.q.copy()
+    q[300:, 1] += 0.02
+    q[10, 2] = arm.limits.upper[2] + 0.25
+    bad = check_trajectory(JointTrajectory(traj.t, q, traj.qd, traj.qdd, 1.0), arm)
+    assert len(bad.failures) == 2
+    with pytest.raises(TrajectoryCheckError) as info:
+        bad.raise_if_failed()
+    assert str(info.value) == "trajectory check failed: " + "; ".join(bad.failures)
