@@ -295,7 +295,8 @@ class _Chart:
 
     def constraints(self, vias: dict, cones: Sequence[ToolAxisWithin], trust: float, margin: float) -> list:
         """The orientation constraints as convex constraints on the chart coordinates z (N, 3)."""
-        out = [ViaPoint(self.a[k] + _log((R @ self.Rbar[k].T)[None])[0], node=k) for k, R in vias.items()]
+        out: list[ViaPoint | Box | HalfSpace] = [ViaPoint(self.a[k] + _log((R @ self.Rbar[k].T)[None])[0], node=k)
+                                                 for k, R in vias.items()]
         for cone in cones:
             theta = math.radians(cone.max_angle)
             for k in cone.node_indices(self.a.shape[0]):

@@ -182,7 +182,8 @@ def _refine(Y: np.ndarray, X: np.ndarray, t: np.ndarray, k: np.ndarray) -> np.nd
     """Fractional times: y_i projected on the sample segment next to x_{k_i} ([k-1, k] or [k, k+1],
     whichever passes nearer), t = (1 - u) t_a + u t_b; then a running maximum keeps them monotone."""
     T = X.shape[0]
-    best_t = best_d = None
+    best_t: np.ndarray | None = None
+    best_d: np.ndarray | None = None
     for side in (-1, 0):
         a = np.clip(k + side, 0, T - 2)
         b = a + 1
@@ -197,6 +198,7 @@ def _refine(Y: np.ndarray, X: np.ndarray, t: np.ndarray, k: np.ndarray) -> np.nd
         else:
             nearer = dist < best_d
             best_t = np.where(nearer, cand, best_t)
+    assert best_t is not None   # the loop ran twice
     return np.maximum.accumulate(best_t)
 
 

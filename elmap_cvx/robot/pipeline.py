@@ -18,6 +18,7 @@ with ``orientation="map"`` those of an orientation elastic map, beyond the paper
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -30,10 +31,13 @@ from .guards import (MAX_NODE_STEP, MIN_SINGULAR_VALUE, PATH_TOLERANCE, name_via
 from .ik import IKError, IKResult, solve_path
 from .jerk import jerk_limited
 from .model import RobotModel, UR5e
-from .orientation import (MATCH_METHODS, NodeOrientations, OrientationLike, as_rotation_matrices,
+from .orientation import (MATCH_METHODS, MatchMethod, NodeOrientations, OrientationLike, as_rotation_matrices,
                           continuous_quaternions, orientations_from_demonstration)
 from .timing import (MAX_SAMPLES, SAMPLE_RATE, JointTrajectory, TimeParameterizationError, check_scale,
                      time_parameterize)
+
+if TYPE_CHECKING:
+    from .collision import CollisionReport
 
 __all__ = ["Plan", "plan", "plan_demonstration", "TIMINGS"]
 
@@ -63,7 +67,7 @@ class Plan:
     approach_duration: float = 0.0
     retreat_duration: float = 0.0
     singular_values: np.ndarray | None = None
-    collisions: object = None
+    collisions: CollisionReport | None = None
 
     @property
     def duration(self) -> float:
@@ -190,8 +194,8 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
         raise err from None
     sv = warn_singular(model, ik.q, min_singular_value, refs) if min_singular_value is not None else None
     t_kw = dict(timing_options or {})
-    common = dict(velocity_scale=velocity_scale, acceleration_scale=acceleration_scale, sample_rate=sample_rate,
-                  max_samples=max_samples)
+    common: dict[str, Any] = dict(velocity_scale=velocity_scale, acceleration_scale=acceleration_scale,
+                                  sample_rate=sample_rate, max_samples=max_samples)
     if timing == "toppra":
         path_traj = time_parameterize(ik.q, model, start_at_rest=start_at_rest, end_at_rest=end_at_rest,
                                       **common, **t_kw)
@@ -304,6 +308,7 @@ def plan_demonstration(nodes, demo: Demonstration, model: RobotModel | None = No
             raise ValueError(f'q_start must be "demonstration", joint angles or None, got {q_start!r}')
         q_start = (np.asarray(demo.extras["joint_positions"][0], dtype=float)
                    if "joint_positions" in demo.extras else None)
+    ori: NodeOrientations | OrientationLike
     if isinstance(orientation, str) and orientation == "map":
         quats = getattr(nodes, "quaternions_xyzw", None)
         if quats is None:
@@ -314,7 +319,7 @@ def plan_demonstration(nodes, demo: Demonstration, model: RobotModel | None = No
         if orientation not in MATCH_METHODS:
             raise ValueError(f"orientation {orientation!r}: expected one of {', '.join(MATCH_METHODS)}, \"map\", "
                              f"an orientation array or None")
-        ori = orientations_from_demonstration(Y, demo, orientation)
+        ori = orientations_from_demonstration(Y, demo, cast(MatchMethod, orientation))
     else:
         ori = orientation  # None (position only), one orientation or one per node: plan() handles them
     return plan(Y, ori, q_seed, model, q_start=q_start, **kwargs)
