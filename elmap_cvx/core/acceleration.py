@@ -47,9 +47,10 @@ time, energy +3.6e-3). On these fits EM's iterations are the map moving between 
 (hundreds of points change node per iteration until the last few), not a slow linear mode that
 extrapolation or a coarse level could skip. Where EM *does* crawl for want of a start, an unordered
 cloud walked in its random row order by the "distance" initialisation, the cure is the start:
-``init="cloud"`` (:mod:`elmap_cvx.core.cloud_init`) reaches the published fixed point in 5-10x fewer
-iterations than the plain fit from "distance" on 100,000 noisy points, and this acceleration halves
-that again (benchmarks/results_acceleration.md, workload C).
+``init="cloud"`` (:mod:`elmap_cvx.core.cloud_init`): on 100,000 noisy points along a helix the plain fit
+from "distance" has not converged after 1,000 iterations; from "cloud" it reaches the published fixed
+point in a median of 148 (N = 100) and 206 (N = 1000) iterations over five seeds, and with this
+acceleration in 91 and 87, at 31 % and 18 % lower energy (benchmarks/results_acceleration.md, workload C).
 
 The iteration (one M-step per step)
 -----------------------------------
