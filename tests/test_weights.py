@@ -230,3 +230,12 @@ def test_small_but_real_curvature_is_not_treated_as_zero():
     X[15, 1] += 1e-7  # a bend far above rounding level (1e-12 x 130)
     w = data_weights("curvature", X)
     assert w.max() == pytest.approx(2e-7, rel=1e-3)
+
+
+@pytest.mark.parametrize("key", ["curvature", "jerk", "jerk-published", "uniform"])
+def test_data_weights_equal_the_public_stencil_functions_bit_for_bit(key):
+    """data_weights centres each demonstration once for its stencil; the values are those of the
+    public per-demonstration functions, interleaved like G."""
+    rng = np.random.default_rng(4)
+    demos = [np.cumsum(rng.normal(size=(60, 3)), axis=0) + 1e6 * k for k in range(3)]
+    np.testing.assert_array_equal(data_weights(key, demos), interleave([WEIGHTINGS[key](X) for X in demos]))

@@ -40,11 +40,15 @@ def _check_demo(X: ArrayLike, min_samples: int, what: str, name: str = "X") -> n
 
 def _stencil_norm(X: np.ndarray, coefficients: Sequence[float]) -> np.ndarray:
     """||sum_r c_r x_{j - h + r}|| for the interior samples j = h..T-1-h, h = len(c) // 2."""
-    n = len(coefficients)
-    T = X.shape[0]
     # the coefficients sum to zero, so centring changes nothing but the rounding: far from the origin
     # (X + 1e9) the differences of centred samples keep the digits that uncentred ones lose
-    X = X - X.mean(axis=0)
+    return _centred_stencil_norm(X - X.mean(axis=0), coefficients)
+
+
+def _centred_stencil_norm(X: np.ndarray, coefficients: Sequence[float]) -> np.ndarray:
+    """:func:`_stencil_norm` of samples X already centred on their mean."""
+    n = len(coefficients)
+    T = X.shape[0]
     acc = np.zeros((T - n + 1, X.shape[1]))
     for r, c in enumerate(coefficients):
         if c != 0.0:
@@ -147,6 +151,13 @@ WEIGHTINGS: dict[str, Callable[..., np.ndarray]] = {
     "jerk-published": jerk_published,
 }
 
+#: the stencil weightings: coefficients and the number of end values copied from the interior
+_STENCILS: dict[str, tuple[tuple[float, ...], int]] = {
+    "curvature": ((1.0, -2.0, 1.0), 1),
+    "jerk": ((-1.0, 2.0, 0.0, -2.0, 1.0), 2),
+    "jerk-published": ((1.0, 2.0, 0.0, -2.0, -1.0), 2),
+}
+
 # stencil weights at most this times max |x| are treated as zero
 _ROUNDING_LEVEL = 1e-12
 
@@ -241,14 +252,19 @@ def data_weights(method: WeightMethod, demos: Any, M: int | None = None) -> np.n
         if T < _MIN_SAMPLES[key]:
             raise ValueError(f"demos: {key} weights need T >= {_MIN_SAMPLES[key]} samples per "
                              f"demonstration, got T={T}")
-        w = interleave([WEIGHTINGS[key](X) for X in arrays]).astype(float)
+        if key == "uniform":
+            w = interleave([uniform(X) for X in arrays]).astype(float)
+            return _check_weights(w, m, None, f"weights {key!r}", 0.0)
+        # the arrays are checked already: the stencil of the public functions on the samples centred
+        # once (the same values as curvature(X) etc., without a second check and a second mean)
+        coefficients, half = _STENCILS[key]
+        centred = [X - X.mean(axis=0) for X in arrays]
+        w = interleave([_pad_ends(_centred_stencil_norm(Xc, coefficients), half) for Xc in centred]).astype(float)
         # On a straight, uniformly sampled demo the stencils give rounding noise, not exact zeros;
         # such weights would be arbitrary, so they count as zero.
         # (relative to each demonstration's extent about its mean, and at least the stencil of the
         # rounding of the samples themselves, which grows with their distance from the origin)
-        if key == "uniform":
-            return _check_weights(w, m, None, f"weights {key!r}", 0.0)
-        extent = max(np.abs(X - X.mean(axis=0)).max() for X in arrays)
+        extent = max(np.abs(Xc).max() for Xc in centred)
         offset = max(np.abs(X).max() for X in arrays)
         input_rounding = 16.0 * np.finfo(float).eps * offset
         hint = _ZERO_HINT.get(key)
