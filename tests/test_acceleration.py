@@ -40,7 +40,8 @@ CASES = list(_cases())
 def _recording(kwargs, **extra):
     """Fit with a callback that keeps the map before every M-step (the accepted iterates)."""
     iterates = []
-    rep = em.fit(**kwargs, **extra, callback=lambda it, v, c, y_prev, y_new: iterates.append((y_prev.copy(), y_new.copy())))
+    rep = em.fit(**kwargs, **extra,
+                 callback=lambda it, v, c, y_prev, y_new: iterates.append((y_prev.copy(), y_new.copy())))
     return rep, iterates
 
 

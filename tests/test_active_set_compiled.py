@@ -28,7 +28,8 @@ def _constraints(rng, centres, d):
     normal = np.zeros(d)
     normal[0] = 1.0 if rng.random() < 0.5 else -1.0
     offset = float(normal[0] * (mid[0] + 0.1 * (hi[0] - lo[0]) * normal[0]))
-    return [em.Box(lo, hi), em.ViaPoint(mid + 0.05 * (hi - lo) * (rng.random(d) - 0.5), node=0), em.ViaPoint(mid, node=k),
+    return [em.Box(lo, hi), em.ViaPoint(mid + 0.05 * (hi - lo) * (rng.random(d) - 0.5), node=0),
+            em.ViaPoint(mid, node=k),
             em.HalfSpace(normal, offset)]
 
 

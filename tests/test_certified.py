@@ -348,7 +348,8 @@ def test_multipliers_are_derivatives_of_the_energy(name):
     # via-point: dE/dp
     dp = np.zeros(2)
     for k in range(2):
-        e = np.zeros(2); e[k] = h
+        e = np.zeros(2)
+        e[k] = h
         up = [cons[0], em.ViaPoint(vp.position + e, node=10), box, hs]
         dn = [cons[0], em.ViaPoint(vp.position - e, node=10), box, hs]
         dp[k] = (_energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, up, 2))

@@ -112,7 +112,8 @@ def test_the_default_solver_picks_one_that_enforces_the_constraints(curve2d):
     boxes and axis-aligned half-spaces, a general QP for oblique half-spaces, a conic one for balls."""
     lo, hi = curve2d.min(0), curve2d.max(0)
     pin = em.ViaPoint(curve2d[0], node=0)
-    cases = [((), "closed-form"), ((pin,), "kkt"), ((pin, em.Box(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo))), "active-set"),
+    cases = [((), "closed-form"), ((pin,), "kkt"),
+             ((pin, em.Box(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo))), "active-set"),
              ((em.HalfSpace([0.0, 1.0], hi[1] - 0.5),), "active-set"),
              ((em.HalfSpace([1.0, 1.0], hi.sum() - 1.0),), "osqp"),
              ((em.ViaPoint(curve2d[0], node=0, radius=0.1),), "cvxpy:CLARABEL")]

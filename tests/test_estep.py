@@ -486,7 +486,8 @@ def problems(draw):
     return d, N, M, seed, moves, grid
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(max_examples=300, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(problems())
 def test_hypothesis_sequences(impl, problem):
     d, N, M, seed, moves, grid = problem

@@ -8,7 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from elmap_cvx.core.initialisation import INITIALISERS, distance, distance_indices, distance_interpolated, douglas_peucker, douglas_peucker_indices, initial_nodes, naive
+from elmap_cvx.core.initialisation import (INITIALISERS, distance, distance_indices, distance_interpolated,
+                                           douglas_peucker, douglas_peucker_indices, initial_nodes, naive)
 
 
 def random_curve(M: int, d: int, seed: int) -> np.ndarray:

@@ -725,7 +725,8 @@ def _demo_csv(root: Path) -> Path:
 
 CLI_OUTPUT_CASES = [
     # (id, extra args (with {d} the folder), expected message fragment)
-    ("plot format xyz", ["--out", "{d}/po.csv", "--plot", "{d}/po.xyz"], r"--plot .*po\.xyz: unknown extension '\.xyz'"),
+    ("plot format xyz", ["--out", "{d}/po.csv", "--plot", "{d}/po.xyz"],
+     r"--plot .*po\.xyz: unknown extension '\.xyz'"),
     ("plot into a missing folder", ["--out", "{d}/keep.csv", "--plot", "{d}/nodir/p.png"],
      r"--plot .*folder .*nodir does not exist"),
     ("nodes as .txt", ["--out", "{d}/nodes.txt"], r"--out .*extension '\.txt'.*\.csv, \.npy, \.npz"),

@@ -45,7 +45,8 @@ def test_standard_form_is_the_m_step(lasa_instances):
     rng = np.random.default_rng(0)
     y = x + 0.01 * rng.standard_normal(x.shape)
     # 1/2 x^T P x + q^T x = f(Z): compared through differences (the constant drops out)
-    f = lambda z: 0.5 * z @ (P @ z) + q @ z
+    def f(z):
+        return 0.5 * z @ (P @ z) + q @ z
     assert f(y) - f(x) == pytest.approx(objective(inst.band, inst.v, inst.c, y.reshape(inst.c.shape))
                                         - objective(inst.band, inst.v, inst.c, inst.reference), rel=1e-9)
     assert abs(P - P.T).max() == 0
@@ -84,7 +85,8 @@ def test_committed_instances_load_and_are_certified():
         assert certify(inst.constraints, inst.band, inst.v, inst.c, inst.reference).ok, inst.name
 
 
-@pytest.mark.parametrize("variant, cls", [("elmap_msteps", "ElmapMsteps"), ("elmap_msteps_sparse", "ElmapMstepsSparse")])
+@pytest.mark.parametrize("variant, cls", [("elmap_msteps", "ElmapMsteps"),
+                                          ("elmap_msteps_sparse", "ElmapMstepsSparse")])
 def test_qpbenchmark_test_sets_load(variant, cls):
     """With the optional qpbenchmark installed, both test sets iterate the recorded QP instances."""
     pytest.importorskip("qpbenchmark")

@@ -57,7 +57,8 @@ def test_execute_mcap_and_toppra(pushing, tmp_path):
     (["--out", "x.txt"], "unknown extension '.txt'"),
     (["--tcp", "0,0,0.1,0,0,0"], "--tcp, --payload and --script-mode go into a URScript export"),
     (["--from-joints", "0,0,0"], "--from-joints must have 6 numbers"),
-    (["--via", "0.0,-0.6,-0.25"], r"collision at t = .* caused by --via 0 \(0.0,-0.6,-0.25\) at \[0.0, -0.6, -0.25\] m"),
+    (["--via", "0.0,-0.6,-0.25"],
+     r"collision at t = .* caused by --via 0 \(0.0,-0.6,-0.25\) at \[0.0, -0.6, -0.25\] m"),
     (["--via", "0.0,-1.3,0.3"], r"--via 0 \(0.0,-1.3,0.3\) at \[0.0, -1.3, 0.3\] m \(node \d+\): node \d+: target"),
 ])
 def test_execute_errors_name_their_cause(pushing, tmp_path, capsys, argv, message):
@@ -79,7 +80,9 @@ def test_execute_tool_down_within_and_fixed_orientation(pushing, tmp_path):
     assert np.degrees(np.arccos(np.clip(-Rs[:, 2, 2], -1, 1))).max() <= 20.5
     demo = datasets.ur5e(pushing)[0]
     q = ",".join(str(v) for v in demo.extras["quaternion_xyzw"][0])
-    assert main(["execute", str(pushing), "--out", str(tmp_path / "f.csv"), f"--fixed-orientation={q}", "--no-collision-check"]) == 0  # (with it: the forearm hits the table)
+    # (with the collision check the forearm hits the table)
+    assert main(["execute", str(pushing), "--out", str(tmp_path / "f.csv"), f"--fixed-orientation={q}",
+                 "--no-collision-check"]) == 0
     assert main(["execute", str(pushing), "--out", str(tmp_path / "g.csv"), "--fixed-orientation", "0,0,0,0"]) == 2
 
 

@@ -60,7 +60,8 @@ def test_self_collision_case_is_refused(arm, checker):
     assert checker.colliding_pair(home) is None
     assert checker.colliding_pair(folded) == ("base", "forearm")
     move = joint_move(home, folded, arm)
-    with pytest.raises(CollisionError, match=r"collision at t = \d+\.\d+ s.*: (base|shoulder) hits (forearm|wrist_\d)") as info:
+    with pytest.raises(CollisionError,
+                       match=r"collision at t = \d+\.\d+ s.*: (base|shoulder) hits (forearm|wrist_\d)") as info:
         checker.check_trajectory(move)
     assert set(info.value.bodies) <= set(checker.bodies) and 0 < info.value.time <= move.duration
     k = int(round(info.value.time / 0.002))

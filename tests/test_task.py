@@ -19,7 +19,8 @@ from elmap_cvx.tasks.atomic import AtomicBatch, atomic_open, atomic_path, atomic
 from elmap_cvx.constraints import Box, HalfSpace, Tube, ViaPoint
 from elmap_cvx.tasks import ERROR_TYPES, Task, cli_check, cli_run, main
 from elmap_cvx.tasks import ConstraintConflict, TaskError, UnreachableError, to_toml
-from elmap_cvx.tasks.schema import TOP_KEYS, MapSpec, OutputsSpec, RobotSpec, _CONSTRAINT_KEYS, _OUTPUT_SUFFIXES, _ROBOT_KEYS
+from elmap_cvx.tasks.schema import (TOP_KEYS, MapSpec, OutputsSpec, RobotSpec, _CONSTRAINT_KEYS, _OUTPUT_SUFFIXES,
+                                   _ROBOT_KEYS)
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
