@@ -39,6 +39,7 @@ def test_bounded_least_squares_by_enumeration(n):
     ab = emap.stiffness_band()
     ab[2] += rng.uniform(0.5, 1.5, n + 1)
     f = rng.normal(0.0, 2.0, n + 1)
+    f[: (n + 1) // 2] *= 0.05                             # some coordinates free, some at a bound
     lo, hi = np.full(n + 1, -0.5), np.full(n + 1, 0.7)
     held = np.zeros(n + 1, dtype=bool)
     held[-1] = True
@@ -49,6 +50,7 @@ def test_bounded_least_squares_by_enumeration(n):
     expected = _box_qp_by_enumeration(A[np.ix_(free, free)], f[free] - A[free, -1] * 0.1, lo[free], hi[free])
     np.testing.assert_allclose(y[free], expected, atol=1e-12)
     assert y[-1] == 0.1
+    assert np.any((expected > -0.5 + 1e-9) & (expected < 0.7 - 1e-9))
 
 
 def test_bounded_least_squares_of_a_singular_matrix_says_so():
@@ -58,13 +60,13 @@ def test_bounded_least_squares_of_a_singular_matrix_says_so():
                                                     np.zeros(3, dtype=bool))
 
 
-def _box_problem(N=12, d=2, seed=0, settings=None):
+def _box_problem(N=12, d=2, seed=0, settings=None, bound=1.0):
     rng = np.random.default_rng(seed)
     v = rng.uniform(0.5, 1.5, N) / N
     centres = np.column_stack([np.linspace(-2.0, 2.0, N), 2.0 * np.sin(np.linspace(0.0, 3.0, N))])[:, :d]
     c = v[:, None] * centres
     emap = ElasticMap.create(N, 0.01, 0.001)
-    cons = [em.Box(np.full(d, -1.0), np.full(d, 1.0))]
+    cons = [em.Box(np.full(d, -bound), np.full(d, bound))]
     problem = MStepProblem(emap.stiffness_band(), d, compile_constraints(cons, N, d), settings or {})
     return problem, v, c, emap, centres
 
@@ -74,13 +76,13 @@ def test_fallback_after_max_guesses_is_exact_and_reports_its_multipliers(compile
     if compiled and active_set.numba is None:
         pytest.skip("numba is not installed")
     monkeypatch.setattr(active_set, "COMPILED", compiled)
-    problem, v, c, emap, centres = _box_problem(settings={"max_active_set_iter": 1})
+    problem, v, c, emap, centres = _box_problem(settings={"max_active_set_iter": 1}, bound=1.5)
     solver = get("active-set")(problem)
     Y = solver.solve(v, c, centres)
     A = band_to_dense(emap.stiffness_band()) + np.diag(v)
     # KKT: lambda = c - A Y is 0 on free nodes, >= 0 at the upper and <= 0 at the lower bound
     lam = c - A @ Y
-    at_lo, at_hi = np.isclose(Y, -1.0, atol=1e-10), np.isclose(Y, 1.0, atol=1e-10)
+    at_lo, at_hi = np.isclose(Y, -1.5, atol=1e-10), np.isclose(Y, 1.5, atol=1e-10)
     assert at_lo.any() and at_hi.any()
     free = ~(at_lo | at_hi)
     np.testing.assert_allclose(lam[free], 0.0, atol=1e-12)
@@ -148,20 +150,51 @@ def test_the_solver_refuses_pins_outside_its_bounds():
     np.testing.assert_array_equal(solver.multipliers, np.zeros((5, 2)))
     for pos in ([0.0, 1.0 + 1e-6], [-1.0 - 1e-6, 0.0], [0.0, 1.5]):
         pins = {1: np.array([0.0, 0.0]), 3: np.array(pos)}
-        with pytest.raises(em.InfeasibleConstraints, match="^via-point on node 3 violates a bound or half-space"):
-            _active_set_of(_unchecked(pins=pins, lower=lower, upper=upper))
+        cs = _unchecked(pins=pins, lower=lower, upper=upper)
+        cs.objects = ("box", "pins")
+        with pytest.raises(em.InfeasibleConstraints) as info:
+            _active_set_of(cs)
+        assert str(info.value) == "via-point on node 3 violates a bound or half-space: 'box', 'pins'"
 
 
 def test_the_solver_refuses_a_half_space_that_misses_the_box():
+    pin = em.ViaPoint([0.5, 0.5], node=1)                             # a flat coordinate before node 3
     box = em.Box([-1.0, 0.0], [1.0, 1.0], nodes=[3])
     half = em.HalfSpace([0.0, 2.0], -1.0, nodes=[3])                  # y <= -0.5 on node 3, box y >= 0
-    cs = compile_constraints([box, half], 5, 2)                       # the cheap check does not see it
+    cs = compile_constraints([pin, box, half], 5, 2)                  # the cheap check does not see it
     with pytest.raises(em.InfeasibleConstraints) as info:
         _active_set_of(cs)
-    assert str(info.value) == f"the bounds and half-spaces on node 3 do not intersect: {box!r}, {half!r}"
+    assert str(info.value) == f"the bounds and half-spaces on node 3 do not intersect: {pin!r}, {box!r}, {half!r}"
     flat = compile_constraints([em.Box([-1.0, 0.25], [1.0, 0.25]), em.ViaPoint([0.0, 0.25], node=2)], 5, 2)
     solver = _active_set_of(flat)                                      # a flat box is not empty
     rng = np.random.default_rng(0)
     v = rng.uniform(0.5, 1.0, 5)
     Y = solver.solve(v, v[:, None] * rng.normal(size=(5, 2)), np.zeros((5, 2)))
     np.testing.assert_array_equal(Y[:, 1], 0.25)
+
+
+@pytest.mark.skipif(active_set.numba is None, reason="numba is not installed")
+def test_both_loops_agree_with_held_nodes_between_free_ones(monkeypatch):
+    # pins on nodes 3, 6 and 7: free nodes 2 and 4 (one held node between) and 5 and 8 (two between),
+    # the gaps where the compiled banded Cholesky must drop the couplings A[i, i-3]
+    N, d = 12, 2
+    rng = np.random.default_rng(7)
+    v = rng.uniform(0.5, 1.5, N) / N
+    centres = np.column_stack([np.linspace(-2.0, 2.0, N), np.sin(np.linspace(0.0, 3.0, N))])
+    cons = [em.Box([-1.5, -0.8], [1.5, 0.8])] + [em.ViaPoint(centres[k] * [0.5, 0.5], node=k) for k in (3, 6, 7)]
+    emap = ElasticMap.create(N, 0.05, 0.02)
+    out = {}
+    for compiled in (False, True):
+        monkeypatch.setattr(active_set, "COMPILED", compiled)
+        solver = get("active-set")(MStepProblem(emap.stiffness_band(), d, compile_constraints(cons, N, d), {}))
+        Y = solver.solve(v, v[:, None] * centres, centres)
+        Y2 = solver.solve(v, v[:, None] * centres, Y)
+        out[compiled] = (Y, Y2, solver.guesses, solver.multipliers)
+    np.testing.assert_allclose(out[True][0], out[False][0], atol=1e-12)
+    np.testing.assert_allclose(out[True][1], out[False][1], atol=1e-12)
+    assert out[True][2] == out[False][2]
+    np.testing.assert_allclose(out[True][3], out[False][3], atol=1e-12)
+    A = band_to_dense(emap.stiffness_band()) + np.diag(v)
+    lam = v[:, None] * centres - A @ out[False][0]
+    free = (np.abs(out[False][0]) < np.array([1.5, 0.8]) - 1e-9).all(axis=1) & ~np.isin(np.arange(N), [3, 6, 7])
+    np.testing.assert_allclose(lam[free], 0.0, atol=1e-12)
