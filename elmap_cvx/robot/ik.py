@@ -41,6 +41,7 @@ from .orientation import OrientationLike, as_rotation_matrices
 
 if TYPE_CHECKING:  # a type-only back-reference: RobotModel.ik calls solve_path
     from .model import RobotModel
+    from .guards import ViaPointRef
 
 __all__ = ["IKError", "UnreachablePoseError", "IKResult", "solve_path"]
 
@@ -49,7 +50,10 @@ _DAMPING_FADE = 1e-2  # error norm [m, rad] below which the damping fades as lam
 
 
 class IKError(ValueError):
-    """IK failed at a node; ``node`` is its index (0-based) in the path."""
+    """IK failed at a node; ``node`` is its index (0-based) in the path, ``via_point`` the via-point
+    that node carries (set by the pipeline when there is one)."""
+
+    via_point: ViaPointRef | None = None
 
     def __init__(self, message: str, node: int) -> None:
         super().__init__(message)
