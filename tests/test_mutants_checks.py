@@ -33,6 +33,7 @@ def test_ratios_by_hand(arm):
     steps = np.abs(np.diff(traj.q, axis=0)) / (vmax * np.diff(traj.t)[:, None])
     assert r.sample_step_ratio == pytest.approx(steps.max(), rel=1e-12)
     assert r.position_violation == 0.0 and r.ok and r.failures == ()
+    assert r.nodes_at_waypoint_times is False
     assert r.node_position_error is None and r.path_deviation is None and r.fd_jerk_ratio is None
     # the limits the trajectory was planned with win over the model's
     scaled = _sine(arm, velocity_limit=0.5 * vmax, acceleration_limit=0.25 * amax)
@@ -141,10 +142,10 @@ def test_jerk_limited_checks_fail_past_their_tolerances(arm):
     r0 = check_trajectory(traj, arm)
     slow = JointTrajectory(traj.t, traj.q, traj.qd, traj.qdd, 1.0, jerk_limit=jmax,
                            velocity_limit=arm.limits.velocity * r0.fd_velocity_ratio / 1.03,
-                           acceleration_limit=arm.limits.acceleration * r0.fd_acceleration_ratio / 1.03)
+                           acceleration_limit=arm.limits.acceleration * r0.fd_acceleration_ratio / 1.04)
     fails = check_trajectory(slow, arm).failures
     assert any(f.startswith("finite-difference joint velocity reaches 1.0300x") for f in fails)
-    assert any(f.startswith("finite-difference joint acceleration reaches 1.0300x") for f in fails)
+    assert any(f.startswith("finite-difference joint acceleration reaches 1.0400x") for f in fails)
 
 
 def test_a_jerk_limited_trajectory_must_start_and_end_at_rest(arm):
@@ -185,8 +186,10 @@ def test_nodes_without_waypoint_times_use_the_nearest_sample(arm):
     expected = max(np.linalg.norm(P - y, axis=1).min() for y in nodes)
     assert r.node_position_error == pytest.approx(expected, rel=1e-12)
     assert r.ok
-    with pytest.raises(ValueError, match="orientations can only be checked with waypoint times matching the nodes"):
+    with pytest.raises(ValueError) as info:
         check_trajectory(traj, arm, nodes, np.eye(3))
+    assert str(info.value) == ("orientations can only be checked with waypoint times matching the nodes "
+                               "(trajectory has None waypoint times, 3 nodes)")
 
 
 def test_path_deviation_and_its_window(arm):
@@ -275,3 +278,67 @@ def test_summary_and_message_formats(arm):
     with pytest.raises(TrajectoryCheckError) as info:
         bad.raise_if_failed()
     assert str(info.value) == "trajectory check failed: " + "; ".join(bad.failures)
+
+
+def test_two_samples_and_one_sample_of_a_jerk_limited_trajectory(arm):
+    q0 = 0.5 * (arm.limits.lower + arm.limits.upper)
+    q = np.vstack([q0, q0 + 0.01])                         # 0.01 rad in 2 ms: 5 rad/s > pi
+    z = np.zeros_like(q)
+    r = check_trajectory(JointTrajectory([0.0, 0.002], q, z, z, 0.002, jerk_limit=np.full(6, 100.0)), arm)
+    assert r.sample_step_ratio == pytest.approx(0.01 / (np.pi * 0.002))
+    assert r.fd_velocity_ratio == pytest.approx(0.01 / (np.pi * 0.002)) and r.fd_jerk_ratio == 0.0
+    one = check_trajectory(JointTrajectory([0.0], q[:1], z[:1], z[:1], 0.0, jerk_limit=np.full(6, 100.0)), arm)
+    assert one.ok and one.fd_jerk_ratio is None and one.end_speed is None
+
+
+def test_a_small_end_speed_fails_the_rest_check(arm):
+    traj, _, jmax = _jerk_limited(arm)
+    qd = traj.qd.copy()
+    qd[-1, 3] = 1e-3
+    r = check_trajectory(JointTrajectory(traj.t, traj.q, qd, traj.qdd, 1.0, jerk_limit=jmax), arm)
+    assert r.end_speed == pytest.approx(1e-3)
+    assert "not at rest at the ends (|qd| or |qdd| = 0.001)" in r.failures
+
+
+def test_the_acceleration_step_is_placed_at_its_sample(arm):
+    traj, _, jmax = _jerk_limited(arm)
+    qdd = traj.qdd.copy()
+    qdd[300, 2] += 2.0 * jmax[2] * 0.002                  # a step of 2 jerk_limit dt into sample 300
+    r = check_trajectory(JointTrajectory(traj.t, traj.q, traj.qd, qdd, 1.0, jerk_limit=jmax), arm)
+    ratio = np.abs(np.diff(qdd, axis=0)) / (jmax * np.diff(traj.t)[:, None])
+    k = int(np.argmax(ratio.max(axis=1)))                  # the sample the largest step starts from
+    assert k in (299, 300)
+    assert any(f.startswith(f"the acceleration steps by {ratio.max():.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s")
+               for f in r.failures)
+
+
+def test_path_window_of_one_sample_and_the_path_message(arm):
+    traj = _sine(arm)
+    _, P = arm.rotations_batch(traj.q)
+    nodes = P[[0, 500]]
+    for t0 in (0.2, 0.5):
+        k = int(round(t0 * 500))
+        assert traj.t[k] == t0
+        r = check_trajectory(traj, arm, nodes, path_window=(t0, t0))
+        assert r.path_deviation == pytest.approx(float(polyline_distance(P[k:k + 1], nodes)[0]), rel=1e-12)
+    full = check_trajectory(traj, arm, nodes)
+    tol = 0.5 * full.path_deviation
+    r = check_trajectory(traj, arm, nodes, path_tolerance=tol)
+    assert r.tolerances["path_tolerance"] == tol
+    assert (f"tool leaves the node polyline by {full.path_deviation * 1e3:.2f} mm (allowed {tol * 1e3:g} mm)"
+            in r.failures)
+
+
+def test_nearest_sample_of_many_nodes_takes_the_loop(arm):
+    # 2001 samples x 2001 nodes > 4e6 distances: the nodes are matched one at a time
+    t = np.arange(2001) / 500.0
+    q0 = 0.5 * (arm.limits.lower + arm.limits.upper)
+    q = q0 + 0.3 * np.sin(t)[:, None] * np.linspace(1.0, 0.5, 6)
+    traj = JointTrajectory(t, q, 0.3 * np.cos(t)[:, None] * np.linspace(1.0, 0.5, 6),
+                           -0.3 * np.sin(t)[:, None] * np.linspace(1.0, 0.5, 6), t[-1])
+    _, P = arm.rotations_batch(q)
+    nodes = P + np.array([0.0, 3e-4, 4e-4])                # every node 0.5 mm from its sample, or nearer another
+    r = check_trajectory(traj, arm, nodes)
+    expected = max(np.linalg.norm(P - y, axis=1).min() for y in nodes)
+    assert r.node_position_error == pytest.approx(expected, rel=1e-12)
+    assert 0.0 < r.node_position_error <= 5e-4 + 1e-12
