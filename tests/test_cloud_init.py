@@ -1,4 +1,6 @@
 """init='cloud' (elmap_cvx/core/cloud_init.py): an ordered initial map for an unordered point cloud."""
+import warnings
+
 import numpy as np
 import pytest
 
@@ -48,7 +50,8 @@ def test_em_from_the_cloud_map_beats_the_time_order_initialisations_on_a_shuffle
     X, _ = _helix(M=5000, seed=3)
     kw = dict(n_nodes=40, lam=0.01, mu=0.001, weights="uniform", max_iter=400)
     cloud = em.fit(X, init="cloud", **kw)
-    distance = em.fit(X, init="distance", **kw)
+    with pytest.warns(UserWarning, match="unordered"):
+        distance = em.fit(X, init="distance", **kw)
     assert cloud.stop_reason == "assignment"
     assert cloud.energies[-1] < distance.energies[-1]
     assert np.all(np.diff(cloud.energies) <= 1e-12 * cloud.energies[0])
@@ -90,3 +93,18 @@ def test_cloud_is_a_named_initialisation_with_its_options():
         em.fit(X, n_nodes=20, init="cloud", init_options={"epsilon": 1.0})
     with pytest.raises(ValueError, match="n_nodes"):
         em.fit(X, n_nodes=3000, init="cloud")
+
+
+def test_fit_warns_when_rows_are_not_in_time_order_and_names_its_arguments():
+    X, _ = _helix(M=1000, seed=6)
+    with pytest.warns(UserWarning, match='init="cloud"'):
+        em.fit(X, n_nodes=20, max_iter=2)
+    ordered = np.c_[np.linspace(0.0, 1.0, 500), np.sin(np.linspace(0.0, 6.0, 500))]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        em.fit(ordered, n_nodes=20, max_iter=2)                  # a time series: no warning
+        em.fit(X, n_nodes=20, init="cloud", max_iter=2)          # the cloud init: no warning
+    with pytest.raises(ValueError, match=r"^weights: unknown weighting 'foo'"):
+        em.fit(ordered, weights="foo")
+    with pytest.raises(ValueError, match=r"^init: unknown initialisation method 'bogus'"):
+        em.fit(ordered, init="bogus")

@@ -497,7 +497,7 @@ def test_robot_error_while_running(tmp_path, monkeypatch):
 DUP = np.repeat(CURVE3, [4 if i % 7 == 0 else 1 for i in range(len(CURVE3))], axis=0)
 
 
-@pytest.mark.parametrize("init", ["distance", "distance-interpolated", "naive", "douglas-peucker"])
+@pytest.mark.parametrize("init", ["distance", "distance-interpolated", "naive", "douglas-peucker", "cloud"])
 @pytest.mark.parametrize("weights", ["curvature", "uniform", "jerk", "jerk-published"])
 def test_duplicate_consecutive_points_are_accepted(tmp_path, init, weights):
     """Repeated samples (a demonstrator who dwells) make zero-length segments; initialisation, weights,

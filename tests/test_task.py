@@ -609,3 +609,21 @@ def test_readme_shows_every_example_and_its_figure():
     # the complete task file shown in the README is the committed one
     block = re.search(r"```toml\n(.*?)```", text, re.S).group(1)
     assert block == (EXAMPLES / "pressing.toml").read_text()
+
+
+def test_task_files_take_the_cloud_init_and_the_energy_rule(tmp_path):
+    """map.init = "cloud" and map.stop = "energy" reach elmap_cvx.fit (issue 14)."""
+    from elmap_cvx.core.initialisation import initial_nodes
+    from elmap_cvx.tasks import Task
+
+    rng = np.random.default_rng(0)
+    s = rng.permutation(np.linspace(0.0, 1.0, 800))
+    cloud = np.c_[np.cos(3 * s), np.sin(3 * s)] + 0.01 * rng.standard_normal((800, 2))
+    np.save(tmp_path / "cloud.npy", cloud)
+    d = {"name": "cloud", "demonstrations": {"files": ["cloud.npy"]},
+         "map": {"n_nodes": 30, "init": "cloud", "weights": "uniform", "stop": "energy"},
+         "outputs": {"figure": False, "summary": False}}
+    result = Task.from_dict(d, tmp_path).run(tmp_path / "out")
+    assert result.reproduction.stop_reason in ("assignment", "energy")
+    np.testing.assert_array_equal(result.reproduction.initial_nodes,
+                                  initial_nodes("cloud", cloud, 30))

@@ -28,6 +28,7 @@ constraints) ``energies[0]`` is NaN, as an infeasible map has no energy in the c
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Sequence, Union
 
@@ -108,6 +109,28 @@ class Reproduction:
                 f"solver={self.solver!r}, constraints={len(self.constraints)})")
 
 
+#: the initialisations that walk the rows of each demonstration in their (time) order
+_TIME_ORDER_INITS = ("naive", "distance", "distance-interpolated", "douglas-peucker")
+
+
+def _warn_if_unordered(positions: Sequence[np.ndarray]) -> None:
+    """Warn when a demonstration's rows are not in time order (a point cloud): consecutive samples
+    then jump across the data, mean step > 0.1 x extent, and a time-order initialisation starts EM
+    from a tangle (use init="cloud"). Only for T >= 100, where a real demonstration's mean step is at
+    most path length / 99."""
+    for k, X in enumerate(positions):
+        if X.shape[0] < 100:
+            continue
+        extent = float(np.sqrt(np.sum(np.ptp(X, axis=0) ** 2)))
+        step = float(np.mean(np.sqrt(np.sum(np.diff(X, axis=0) ** 2, axis=1))))
+        if extent > 0 and step > 0.1 * extent:
+            warnings.warn(f"demonstration {k}: consecutive samples are {step / extent:.2f} of the data's extent "
+                          "apart on average: the rows look unordered (a point cloud, not a time series); the "
+                          'initialisation walks them in row order, so EM starts from a tangle: use init="cloud"',
+                          UserWarning, stacklevel=3)
+            return
+
+
 def _check_int(value: object, name: str, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise ValueError(f"{name} must be an integer, got {value!r}")
@@ -184,11 +207,16 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         n_nodes = _check_int(n_nodes, "n_nodes", 2)
         if n_nodes > M:
             raise ValueError(f"n_nodes={n_nodes} exceeds the number of data points M={M}")
-    w = data_weights(weights, positions)
+    try:
+        w = data_weights(weights, positions)
+    except ValueError as exc:   # name the argument of fit ("weights"), not of data_weights ("method")
+        raise ValueError(f"weights: {str(exc).removeprefix('method: ')}") from None
+    if isinstance(init, str) and init.strip().lower().replace("_", "-") in _TIME_ORDER_INITS:
+        _warn_if_unordered(positions)
     try:
         Y0 = np.array(initial_nodes(init, G, n_nodes, **(init_options or {})), dtype=float)
     except ValueError as exc:
-        raise ValueError(f"init: {exc}") from None
+        raise ValueError(f"init: {str(exc).removeprefix('method: ')}") from None
     n_nodes = Y0.shape[0]
     emap = ElasticMap.create(n_nodes, lam, mu, bending)
 

@@ -43,10 +43,10 @@ from .values import (
 
 FORMATS = ("auto", "ur5e", "writing", "rail", "lasa", "csv", "npy", "npz")
 WRITING_KINDS = ("normalized", "smoothed", "unsmoothed")
-INIT_METHODS = ("distance", "distance-interpolated", "naive", "douglas-peucker")
+INIT_METHODS = ("distance", "distance-interpolated", "naive", "douglas-peucker", "cloud")
 WEIGHT_METHODS = ("curvature", "uniform", "jerk", "jerk-published")
 BENDING = ("eq3", "printed")
-STOP_RULES = ("assignment", "movement")
+STOP_RULES = ("assignment", "movement", "energy")
 CONSTRAINT_TYPES = ("via-point", "presses", "box", "half-space", "tube", "keep-out")
 KEEP_OUT_SHAPES = {"sphere": ("centre", "radius"), "capsule": ("a", "b", "radius"), "box": ("lower", "upper")}
 ROBOT_MODELS = ("ur5e", "urdf")
