@@ -117,12 +117,17 @@ def _warn_if_unordered(positions: Sequence[np.ndarray]) -> None:
     """Warn when a demonstration's rows are not in time order (a point cloud): consecutive samples
     then jump across the data, mean step > 0.1 x extent, and a time-order initialisation starts EM
     from a tangle (use init="cloud"). Only for T >= 100, where a real demonstration's mean step is at
-    most path length / 99."""
+    most path length / 99. Estimated from about 64 steps and rows spread over the demonstration (a
+    fit's set-up should not pay a pass over the data for a warning)."""
     for k, X in enumerate(positions):
-        if X.shape[0] < 100:
+        T = X.shape[0]
+        if T < 100:
             continue
-        extent = float(np.sqrt(np.sum(np.ptp(X, axis=0) ** 2)))
-        step = float(np.mean(np.sqrt(np.sum(np.diff(X, axis=0) ** 2, axis=1))))
+        s = T // 64
+        rows = X[::s]
+        extent = float(np.sqrt(np.sum((rows.max(axis=0) - rows.min(axis=0)) ** 2)))
+        diff = X[1::s] - X[:-1:s]
+        step = float(np.sqrt(np.einsum("ij,ij->i", diff, diff)).mean())
         if extent > 0 and step > 0.1 * extent:
             warnings.warn(f"demonstration {k}: consecutive samples are {step / extent:.2f} of the data's extent "
                           "apart on average: the rows look unordered (a point cloud, not a time series); the "
