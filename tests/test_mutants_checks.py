@@ -342,3 +342,13 @@ def test_nearest_sample_of_many_nodes_takes_the_loop(arm):
     expected = max(np.linalg.norm(P - y, axis=1).min() for y in nodes)
     assert r.node_position_error == pytest.approx(expected, rel=1e-12)
     assert 0.0 < r.node_position_error <= 5e-4 + 1e-12
+
+
+def test_orientations_need_one_waypoint_time_per_node(arm):
+    traj0 = _sine(arm)
+    traj = JointTrajectory(traj0.t, traj0.q, traj0.qd, traj0.qdd, 1.0, waypoint_times=np.array([0.0, 1.0]))
+    _, P = arm.rotations_batch(traj.q)
+    with pytest.raises(ValueError) as info:
+        check_trajectory(traj, arm, P[[0, 100, 200, 500]], np.eye(3))
+    assert str(info.value) == ("orientations can only be checked with waypoint times matching the nodes "
+                               "(trajectory has 2 waypoint times, 4 nodes)")
