@@ -28,6 +28,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from elmap_cvx.paper.provenance import markdown as provenance_markdown
+
 ROOT = Path(__file__).resolve().parents[1]
 
 # what each child process runs: warm the kernels, then time every shape `repeats` times
@@ -100,6 +102,7 @@ def main() -> None:
              f"--repeats {args.repeats}`. 26 LASA shapes, first demonstration, N = 100, lambda = 0.01, mu = 0.001; "
              "each revision in its own process, rounds interleaved; BLAS pinned to one thread. Time: median over "
              "shapes of the per-shape median; ratio: median over shapes of (revision / first revision).", "",
+             provenance_markdown("python benchmarks/bench_versions.py"), "",
              "| revision | ms per fit (median over shapes) | ratio to " + names[base] + " | EM iterations (median) "
              "| same iterations and energy as " + names[base] + " |", "|---|---|---|---|---|"]
     for rev in args.revisions:
