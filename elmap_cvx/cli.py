@@ -12,6 +12,8 @@ interrupt the previous files stay as they were and no temporary file is left.
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -529,5 +531,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     return guarded(lambda: _dispatch(args), debug=args.debug)
 
 
+def console_main() -> None:
+    """The ``elmap-cvx`` command: :func:`main`, then exit with its status. After SIGINT or SIGTERM the
+    process ends without interpreter finalisation (``os._exit``, stdout and stderr flushed first): a
+    worker thread of Numba, BLAS or tqdm still running at shutdown made Python abort ("PyThreadState_Get:
+    the function must be called with the GIL held") about once in 30 interrupts. Nothing is lost: outputs
+    are written whole or not at all (:mod:`elmap_cvx.tasks.atomic`)."""
+    code = main()
+    if code in (128 + int(signal.SIGINT), 128 + int(signal.SIGTERM)):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console_main()

@@ -904,20 +904,22 @@ def test_cli_internal_error_is_exit_1_with_a_hint(monkeypatch, capsys):
     assert "\n" not in err
 
 
-def test_cli_debug_shows_the_traceback(monkeypatch):
+def test_cli_debug_shows_the_traceback_and_keeps_the_exit_status(monkeypatch, capsys):
     import elmap_cvx.cli as cli
 
     monkeypatch.setattr(cli, "fit", lambda *a, **k: (_ for _ in ()).throw(TypeError("a bug")))
-    with pytest.raises(TypeError, match="a bug"):
-        cli_main(["--debug", "fit", "lasa:Angle"])
-    with pytest.raises(ValueError, match="NoSuchShape"):
-        cli_main(["fit", "lasa:NoSuchShape", "--debug"])
+    assert cli_main(["--debug", "fit", "lasa:Angle"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "TypeError: a bug" in err and "internal error" in err
+    assert cli_main(["fit", "lasa:NoSuchShape", "--debug"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "NoSuchShape" in err
 
 
 def test_cli_debug_in_a_subprocess_prints_a_traceback():
     r = subprocess.run([sys.executable, "-m", "elmap_cvx.cli", "fit", "lasa:Nope", "--debug"], capture_output=True,
                        text=True)
-    assert r.returncode == 1 and "Traceback" in r.stderr and "Nope" in r.stderr
+    assert r.returncode == 2 and "Traceback" in r.stderr and "Nope" in r.stderr
 
 
 def test_tasks_module_entry_point_has_the_same_codes(tmp_path, capsys):

@@ -8,7 +8,7 @@
 * :func:`guarded` runs a command: SIGTERM becomes :class:`Interrupted` like SIGINT's
   KeyboardInterrupt; bad input prints one ``elmap-cvx: error: ...`` line and exits 2, an internal error
   one line with a hint and exits 1, an interrupt one line and exits 130 (SIGINT) or 143 (SIGTERM).
-  ``debug=True`` re-raises, so the traceback shows.
+  ``debug=True`` prints the traceback as well; the exit status stays the same.
 
 Exit codes: 0 success, 2 bad input or infeasible task (argparse's usage errors too), 1 internal error,
 130 / 143 interrupted. Outputs are written through :class:`~elmap_cvx.tasks.atomic.AtomicBatch`, so an
@@ -29,6 +29,7 @@ import os
 import signal
 import sys
 import time
+import traceback
 from pathlib import Path
 from typing import Callable, Iterable, Iterator, Optional, Sequence, TextIO
 
@@ -180,7 +181,7 @@ def guarded(command: Callable[[], int], *, debug: bool = False, stderr: Optional
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", signal.SIGINT)
         if debug:
-            raise
+            traceback.print_exc(file=stderr)
         done = _written()
         what = "nothing written" if not done else \
             f"the outputs were already written ({', '.join(str(p) for p in done)})"
@@ -188,16 +189,16 @@ def guarded(command: Callable[[], int], *, debug: bool = False, stderr: Optional
         return 128 + int(signum)
     except _INTERNAL as exc:
         if debug:
-            raise
+            traceback.print_exc(file=stderr)
         return _internal(exc, stderr, prog)
     except BAD_INPUT as exc:
-        if debug:
-            raise
+        if debug:   # the traceback as well, the exit status the same (scripts branch on it)
+            traceback.print_exc(file=stderr)
         print(f"{prog}: error: {_one_line(exc)}", file=stderr)
         return EXIT_BAD_INPUT
     except Exception as exc:  # noqa: BLE001 - the last line of defence: one line, exit 1
         if debug:
-            raise
+            traceback.print_exc(file=stderr)
         return _internal(exc, stderr, prog)
     finally:
         if previous is not None:
