@@ -316,6 +316,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     _check_outputs(args, NODE_FORMATS)
     if args.nodes < 2:
         raise ValueError(f"--nodes: n_nodes must be at least 2, got {args.nodes}")
+    if args.max_iter < 1:
+        raise ValueError(f"--max-iter: must be at least 1, got {args.max_iter}")
     for flag in ("lam", "mu"):
         value = getattr(args, flag)
         if value is not None and not (np.isfinite(value) and value >= 0):
@@ -323,6 +325,10 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     _check_solver(args.solver)
     demos = _select(datasets.load(args.input), args.demos)
     dim = int(np.asarray(demos[0].positions).shape[1])
+    T = max(int(np.asarray(d.positions).shape[0]) for d in demos)
+    if args.nodes > len(demos) * T:   # (demonstrations of different lengths are resampled to the longest)
+        raise ValueError(f"--nodes: {args.nodes} exceeds the number of data points M = {len(demos) * T} "
+                         f"(read as {len(demos)} demonstration(s) of {T} samples in {dim}-D)")
     vias: list[object] = [_parse_via(text, args.nodes, dim) for text in args.via]
     keep_out = [_parse_keep_out(text, dim) for text in args.keep_out]
     lam0, mu0 = default_stiffness(len(demos))

@@ -302,3 +302,13 @@ def test_fit_keep_out_regions_hold_for_nodes_and_segments(tmp_path, spec, outsid
     assert main(["fit", "lasa:Angle", "--demos", "0", "--keep-out", spec, "--out", str(out)]) == 0
     nodes = np.load(out)
     assert outside(_dense(nodes)).all()
+
+
+def test_fit_names_max_iter_and_says_how_the_data_were_read(tmp_path, capsys):
+    assert main(["fit", "lasa:Angle", "--demos", "0", "--max-iter", "0"]) == 2
+    assert "--max-iter: must be at least 1, got 0" in capsys.readouterr().err
+    np.save(tmp_path / "x.npy", np.random.default_rng(0).random((4, 5, 6)))
+    assert main(["fit", str(tmp_path / "x.npy")]) == 2
+    err = capsys.readouterr().err
+    assert "--nodes: 100 exceeds the number of data points M = 20" in err
+    assert "4 demonstration(s) of 5 samples in 6-D" in err
