@@ -97,7 +97,8 @@ def test_fallback_solution_small_enough_for_enumeration(monkeypatch):
     Y = get("active-set")(problem).solve(v, c, centres)
     A = band_to_dense(emap.stiffness_band()) + np.diag(v)
     for k in range(2):
-        np.testing.assert_allclose(Y[:, k], _box_qp_by_enumeration(A, c[:, k], np.full(7, -1.0), np.ones(7)), atol=1e-12)
+        np.testing.assert_allclose(Y[:, k], _box_qp_by_enumeration(A, c[:, k], np.full(7, -1.0), np.ones(7)),
+                                   atol=1e-12)
 
 
 def test_guesses_are_counted_alike_by_both_loops_and_add_up(monkeypatch):

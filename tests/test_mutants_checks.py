@@ -133,7 +133,8 @@ def test_jerk_limited_checks_fail_past_their_tolerances(arm):
     assert not any(f.startswith("the acceleration steps") for f in r.failures)
     traj, _, _ = _jerk_limited(arm, jerk_scale=1.06)
     r = check_trajectory(traj, arm)
-    assert any(f.startswith("the acceleration steps by 1.060x jerk_limit dt at t = ") and f.endswith("s (allowed 1.05x)")
+    assert any(f.startswith("the acceleration steps by 1.060x jerk_limit dt at t = ")
+               and f.endswith("s (allowed 1.05x)")
                for f in r.failures)
     traj, _, _ = _jerk_limited(arm, jerk_scale=1.015)
     assert check_trajectory(traj, arm).ok
@@ -210,9 +211,11 @@ def test_path_deviation_and_its_window(arm):
 
 @pytest.mark.parametrize("call, error, message", [
     (lambda arm: check_trajectory("traj", arm), TypeError, "traj must be a JointTrajectory, got str"),
-    (lambda arm: check_trajectory(JointTrajectory([0.0], np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), 0.0), arm),
+    (lambda arm: check_trajectory(JointTrajectory([0.0], np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), 0.0),
+                                  arm),
      ValueError, "trajectory has 2 joints, the model 6"),
-    (lambda arm: check_trajectory(_sine(arm), arm, np.zeros((3, 2))), ValueError, "nodes must have shape (N, 3) [m], got (3, 2)"),
+    (lambda arm: check_trajectory(_sine(arm), arm, np.zeros((3, 2))), ValueError,
+     "nodes must have shape (N, 3) [m], got (3, 2)"),
     (lambda arm: check_trajectory(_sine(arm), arm, np.full((3, 3), np.nan)), ValueError, "nodes contain NaN or inf"),
     (lambda arm: check_trajectory(_sine(arm), arm, None, np.eye(3)), ValueError, "orientations given without nodes"),
 ])

@@ -279,7 +279,8 @@ def test_task_schema_rejects_an_unknown_top_level_key(tmp_path):
 
 
 def test_metric_messages_name_the_argument_and_its_points():
-    """Kills mutmut's metrics mutants x_frechet_curvature__mutmut_9, x_resample_arclength__mutmut_8, x_resample_index__mutmut_8,
+    """Kills mutmut's metrics mutants x_frechet_curvature__mutmut_9, x_resample_arclength__mutmut_8,
+    x_resample_index__mutmut_8,
     x_rmse__mutmut_43/48/49 (the name "n_samples" in the message changed), x_total_jerk__mutmut_8 (the list
     of stencils joined with another separator), x_max_constraint_error__mutmut_13/18/19/39/69 (the name
     "points", the node_indices message, the index of the first bad entry)."""
