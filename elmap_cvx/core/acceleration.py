@@ -124,6 +124,7 @@ class AccelerationStats:
     e_steps: int = 0
 
     def as_dict(self) -> dict[str, int]:
+        """The counts as a plain dict (for Reproduction.acceleration)."""
         return dict(proposed=self.proposed, accepted=self.accepted, rejected=self.rejected,
                     infeasible=self.infeasible, e_steps=self.e_steps)
 
@@ -140,12 +141,16 @@ class OverRelaxation:
     f: np.ndarray | None = None
 
     def reset(self) -> None:
+        """Back to the first extrapolation factor (eta = growth)."""
         self.eta = self.growth
 
     def push(self, x: np.ndarray, fx: np.ndarray) -> None:
+        """Store the accepted iterate x (N, d) and its plain EM step F(x) (N, d), flattened."""
         self.x, self.f = np.asarray(x, dtype=float).ravel(), np.asarray(fx, dtype=float).ravel()
 
     def accepted(self, ok: bool) -> None:
+        """Grow eta by ``growth`` (up to ``max_step``) after an accepted candidate, back to ``growth`` after a
+        rejected one."""
         self.eta = min(self.eta * self.growth, self.max_step) if ok else self.growth
 
     def propose(self) -> np.ndarray:
@@ -171,16 +176,20 @@ class AndersonMixer:
     fs: list[np.ndarray] = field(default_factory=list)
 
     def reset(self) -> None:
+        """Forget the stored pairs (a restart)."""
         self.xs.clear()
         self.fs.clear()
 
     def push(self, x: np.ndarray, fx: np.ndarray) -> None:
+        """Store one pair (x, F(x)) of flattened node positions; the oldest beyond ``window`` + 1 pairs is dropped."""
         self.xs.append(np.array(x, dtype=float).ravel())
         self.fs.append(np.array(fx, dtype=float).ravel())
         if len(self.xs) > self.window + 1:
             del self.xs[0], self.fs[0]
 
     def propose(self) -> np.ndarray | None:
+        """The Anderson mix of the stored pairs (flattened nodes), or None with fewer than two pairs or a singular
+        least-squares problem."""
         if len(self.xs) < 2:
             return None
         F = np.array(self.fs)

@@ -89,6 +89,7 @@ class Reproduction:
 
     @property
     def n_nodes(self) -> int:
+        """N, the number of nodes of the map."""
         return self.nodes.shape[0]
 
     @property

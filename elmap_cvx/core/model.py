@@ -86,6 +86,8 @@ class ElasticMap:
     @classmethod
     def create(cls, n_nodes: int, lam: ArrayLike = 0.01, mu: ArrayLike = 0.001,
                bending: str = "eq3") -> "ElasticMap":
+        """The map of ``n_nodes`` nodes with stretching ``lam`` (scalar or per-edge (N-1,)) and bending ``mu``
+        (scalar or per-rib (N-2,)), >= 0; ``bending`` "eq3" (S = mu D2^T D2) or "printed" (mu/4)."""
         if isinstance(n_nodes, bool) or not isinstance(n_nodes, (int, np.integer)):
             raise ValueError(f"n_nodes must be an integer, got {n_nodes!r}")
         if n_nodes < 2:
@@ -149,6 +151,7 @@ class EnergyTerms:
 
     @property
     def total(self) -> float:
+        """U_Y + U_E + U_R, the total energy of eq. (1)-(3)."""
         return self.approximation + self.stretching + self.bending
 
 

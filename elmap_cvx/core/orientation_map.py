@@ -118,6 +118,7 @@ class OrientationViaPoint:
             raise ValueError(f"OrientationViaPoint: node must be an integer index, got {self.node!r}")
 
     def node_index(self, n_nodes: int) -> int:
+        """The node index in a map of ``n_nodes`` nodes (negative counts from the end); ValueError out of range."""
         if not -n_nodes <= int(self.node) < n_nodes:
             raise ValueError(f"OrientationViaPoint: node {self.node} is out of range for {n_nodes} nodes")
         return int(self.node) % n_nodes
@@ -150,6 +151,7 @@ class ToolAxisWithin:
             object.__setattr__(self, "nodes", tuple(int(i) for i in idx))
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
+        """The indices of the nodes the cone applies to, for a map of ``n_nodes`` nodes."""
         if self.nodes is None:
             return np.arange(n_nodes)
         idx = np.asarray(self.nodes)
@@ -204,6 +206,7 @@ class OrientationReproduction:
 
     @property
     def n_nodes(self) -> int:
+        """N, the number of nodes of the map."""
         return self.nodes.shape[0]
 
     @property

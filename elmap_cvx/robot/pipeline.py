@@ -86,6 +86,7 @@ class Plan:
         return self.ik.max_joint_step
 
     def summary(self) -> str:
+        """A few lines: IK, timing (durations, samples), approach and retreat, collisions and checks."""
         tr = self.trajectory
         name = "TOPP-RA" if self.timing == "toppra" else "jerk-limited"
         lines = [self.ik.summary(),

@@ -48,6 +48,8 @@ COMPILED = numba is not None
 
 
 class ActiveSet(MStepSolver):
+    """Exact M-step with pins, boxes and axis-aligned half-spaces: the primal-dual active-set method of the module
+    docstring, per coordinate, warm-started across EM iterations."""
     name = "active-set"
     supports = frozenset({"pins", "bounds", "halfspaces"})
     options = {"max_active_set_iter": 50}
@@ -90,6 +92,9 @@ class ActiveSet(MStepSolver):
         self.guesses = 0  # active-set guesses over the fit (diagnostics)
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
+        previous nodes, is the warm start. Returns the nodes (N, d). ``multipliers`` holds lambda = c - A Y
+        afterwards."""
         ab = self.problem.stiffness_band.copy()
         ab[2] += v
         Y = np.empty_like(c, dtype=float)

@@ -45,6 +45,7 @@ class MStepProblem:
 
     @property
     def n_nodes(self) -> int:
+        """N, the number of nodes (columns of the stiffness band)."""
         return self.stiffness_band.shape[1]
 
 

@@ -98,6 +98,7 @@ class Certificate:
     multipliers: dict[str, Any] | None = None
 
     def describe(self) -> str:
+        """The residuals in one line, each with the scale it is relative to."""
         return (f"primal violation {self.primal:.2e}, stationarity {self.stationarity:.2e}, "
                 f"complementarity {self.complementarity:.2e} (relative to gradient scale {self.scale:.2e}), "
                 f"duality gap {self.gap:.2e} (energy scale {self.energy_scale:.2e})")

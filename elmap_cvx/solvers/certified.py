@@ -118,6 +118,9 @@ class CertifiedMStep:
         return self._unit_pair()[1]
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
+        previous nodes, is the warm start. Returns the nodes (N, d). Certified; on a SolverError the next
+        fallback backend is tried (recorded in ``switches``)."""
         while True:
             try:
                 return self._solve_once(v, c, y_prev)

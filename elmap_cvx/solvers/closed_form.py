@@ -17,9 +17,12 @@ from .base import MStepSolver
 
 
 class ClosedForm(MStepSolver):
+    """The unconstrained M-step: one banded Cholesky solve (module docstring)."""
     name = "closed-form"
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
+        previous nodes, is the warm start. Returns the nodes (N, d)."""
         ab = self.problem.stiffness_band.copy()
         ab[2] += v
         try:

@@ -394,6 +394,8 @@ class CvxpyMStep(MStepSolver):
     # -- solving -------------------------------------------------------------------------------------
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
+        previous nodes, is the warm start. Returns the nodes (N, d)."""
         n, d = self.problem.n_nodes, self.problem.dim
         v = np.asarray(v, dtype=float).reshape(-1)
         c = np.asarray(c, dtype=float)

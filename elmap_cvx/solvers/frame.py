@@ -53,6 +53,7 @@ class Frame:
 
     @property
     def dim(self) -> int:
+        """d, the dimension of the data."""
         return self.origin.shape[0]
 
 

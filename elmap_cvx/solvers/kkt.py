@@ -15,6 +15,7 @@ from .base import MStepProblem, MStepSolver
 
 
 class KKT(MStepSolver):
+    """Exact M-step with pinned nodes (via-points): the pinned rows eliminated, one banded solve."""
     name = "kkt"
     supports = frozenset({"pins"})
 
@@ -28,6 +29,8 @@ class KKT(MStepSolver):
             self._values[cs.pinned_nodes] = cs.pinned_positions()
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
+        previous nodes, is the warm start. Returns the nodes (N, d)."""
         ab = self.problem.stiffness_band.copy()
         ab[2] += v
         return solve_with_fixed(ab, c, self._fixed, self._values, empty=v <= 0, previous=y_prev)

@@ -110,6 +110,7 @@ class QPForm:
 
     @property
     def has_constraints(self) -> bool:
+        """True when the QP has equality, inequality or bound rows."""
         return self.A is not None or self.G is not None or self.lb is not None
 
     def diagonal(self, v: np.ndarray) -> np.ndarray:

@@ -350,6 +350,8 @@ class QpsolversSolver(_QPBackend):
             self._constraints = self._constraints[:4] + (np.full(f.n, -np.inf), np.full(f.n, np.inf))
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
+        previous nodes, is the warm start. Returns the nodes (N, d)."""
         P, q = self.form.cost(v, c) if self.sparse else self.form.cost_dense(v, c)
         G, h, A, b, lb, ub = self._constraints
         x0 = self._origin(y_prev)
@@ -455,6 +457,8 @@ class OSQPSolver(_QPBackend):
         self._solver: _osqp.OSQP | None = None
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
+        previous nodes, is the warm start. Returns the nodes (N, d)."""
         q = self.form.q(c)
         l, u = self._l, self._u
         x0 = self._origin(y_prev)
@@ -509,6 +513,8 @@ class PIQPSolver(_QPBackend):
         self._P_full = self.form.P_template(upper=False)
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
+        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
+        previous nodes, is the warm start. Returns the nodes (N, d)."""
         f = self.form
         # P in the fixed upper-triangular pattern; PIQP reads only the upper triangle
         self._P.data[:] = f.P_values(v, upper=True)
