@@ -32,9 +32,18 @@ from ..core.model import ElasticMap
 from ..core.weights import data_weights
 from .conflicts import _compile
 from .data import _LOAD_ERRORS, _load_demos
-from .errors import DataError, MissingFileError, SolverUnsupported, TaskError
+from .errors import ConstraintConflict, DataError, MissingFileError, SolverUnsupported, TaskError
 from .robot_setup import _build_robot
-from .schema import BoxSpec, HalfSpaceSpec, KeepOutSpec, PressesSpec, TubeSpec, ViaPointSpec
+from .schema import (
+    BoxSpec,
+    HalfSpaceSpec,
+    KeepOutSpec,
+    OrientationViaPointSpec,
+    PressesSpec,
+    ToolAxisWithinSpec,
+    TubeSpec,
+    ViaPointSpec,
+)
 from .solver_choice import _choose_solver
 from .values import _coeff, _describe, _fmt_coeff, node_slice, show
 
@@ -48,7 +57,9 @@ class CheckedTask:
     ``reference``), the stacked data size, the initial map ``initial_nodes``, the library constraint
     objects with the key of the task entry each came from (``constraint_keys``), the compiled hard
     constraints, the solver to use, and the robot model, seed and orientation argument (None without
-    a robot step). ``presses``: constraint key -> sample indices of the presses found."""
+    a robot step). ``presses``: constraint key -> sample indices of the presses found.
+    ``orientation_constraints`` (with ``orientation_constraint_keys``): the ToolAxisWithin and
+    OrientationViaPoint objects of an orientation map (``map.orientations = true``)."""
 
     task: Task
     demos: list
@@ -66,6 +77,8 @@ class CheckedTask:
     q_seed: Optional[np.ndarray] = None
     orientation: Any = None
     presses: dict = field(default_factory=dict)
+    orientation_constraints: tuple = ()
+    orientation_constraint_keys: tuple = ()
 
     def summary(self) -> str:
         """A few lines for ``elmap-cvx check``."""
@@ -77,6 +90,11 @@ class CheckedTask:
                  f"M = {self.n_data} data points",
                  f"  map: N = {m.n_nodes}, lambda = {_fmt_coeff(m.lam)}, mu = {_fmt_coeff(m.mu)}, init = {m.init}, "
                  f"weights = {m.weights}"]
+        if m.orientations:
+            lines.append(f"  orientations: fitted (length scale {m.length_scale:g} m/rad, lambda_rot = "
+                         f"{_fmt_coeff(m.lam if m.lam_rot is None else m.lam_rot)}, mu_rot = "
+                         f"{_fmt_coeff(m.mu if m.mu_rot is None else m.mu_rot)}, E-step {m.estep}), "
+                         f"{len(self.orientation_constraints)} orientation constraint(s)")
         kinds: dict = {}
         for c in self.constraints:
             label = _describe(c)
@@ -92,7 +110,8 @@ class CheckedTask:
             r = t.robot
             ori = {"slerp": f"Slerp of the recorded quaternions ({r.match} matching)",
                    "fixed": f"fixed {list(r.quaternion_xyzw or ())}",
-                   "position-only": "position-only IK"}[r.orientation]
+                   "position-only": "position-only IK",
+                   "map": "the orientation map's node orientations"}[r.orientation]
             assert self.q_seed is not None, "a task with a robot step has a joint seed"
             lines.append(f"  robot: {self.model!r}, {ori}, seed {np.round(self.q_seed, 4).tolist()}, "
                          f"velocity x{r.velocity_scale:g}, acceleration x{r.acceleration_scale:g}")
@@ -198,6 +217,8 @@ def _resolve_constraints(task: Task, ref: Demonstration, dim: int, Y0: np.ndarra
         elif isinstance(c, KeepOutSpec):
             objs.append(_keep_out(c, dim))
             keys.append(k)
+        elif isinstance(c, (ToolAxisWithinSpec, OrientationViaPointSpec)):
+            continue   # node orientations: resolved by _orientation_constraints
         else:  # pragma: no cover - parse_task only makes the types above
             raise TaskError(k, f"unknown constraint {c!r}")
     for slot, label, pos, c in pending:
@@ -245,6 +266,93 @@ def _tube_reference(task: Task, c: TubeSpec) -> np.ndarray:
     return np.asarray(demos[c.reference_demo].positions, dtype=float)
 
 
+def _orientation_constraints(task: Task, demos: list, dim: int, objs, keys, presses: dict, N: int) -> tuple:
+    """The ToolAxisWithin / OrientationViaPoint objects and their keys; the data must carry orientations."""
+    from ..core.orientation_map import OrientationViaPoint, ToolAxisWithin, geodesic_angles
+
+    if not task.map.orientations:
+        return (), ()
+    if dim != 3:
+        raise TaskError("map.orientations", f"an orientation map needs 3-D positions [m], the data is {dim}-D")
+    for d in demos:
+        if "quaternion_xyzw" not in d.extras:
+            raise TaskError("map.orientations", f"demonstration {d.name!r} has no recorded orientations "
+                                                f"(extras['quaternion_xyzw']; UR5e .h5 files have them)")
+    press_nodes = sorted(o.node_index(N) for o, k in zip(objs, keys)
+                         if any(k.startswith(f"{p} (press") for p in presses))
+    out: list = []
+    out_keys: list = []
+    for c in task.constraints:
+        k = c.key
+        try:
+            if isinstance(c, OrientationViaPointSpec):
+                if not -N <= c.node < N:
+                    raise TaskError(f"{k}.node", f"node {c.node} is out of range for a map of {N} nodes "
+                                                 f"(valid: 0..{N - 1}, or negative from the end)")
+                out.append(OrientationViaPoint(np.asarray(c.quaternion_xyzw, dtype=float), node=c.node))
+            elif isinstance(c, ToolAxisWithinSpec):
+                nodes = None
+                if c.at == "presses":
+                    if not press_nodes:
+                        raise TaskError(f"{k}.at", '"presses" needs a presses constraint')
+                    nodes = tuple(press_nodes)
+                elif isinstance(c.at, tuple):
+                    _node_arg(c.at, f"{k}.at", N)
+                    nodes = c.at
+                out.append(ToolAxisWithin(c.max_angle, tuple(c.direction), tuple(c.tool_axis), nodes=nodes))
+            else:
+                continue
+        except TaskError as exc:
+            raise TaskError(exc.key.replace(".at.nodes", ".at"), exc.problem) from None
+        except ValueError as exc:
+            raise TaskError(k, str(exc)) from None
+        out_keys.append(k)
+    # cheap conflicts: two orientation via-points on one node, a pinned orientation outside a cone on its node
+    pinned: dict = {}
+    for o, k in zip(out, out_keys):
+        if isinstance(o, OrientationViaPoint):
+            n = o.node_index(N)
+            if n in pinned and geodesic_angles(pinned[n][0].rotation[None], o.rotation[None])[0] > 1e-12:
+                raise ConstraintConflict(k, f"conflicts with {pinned[n][1]}: both fix node {n}, to different "
+                                            f"orientations")
+            pinned[n] = (o, k)
+    for o, k in zip(out, out_keys):
+        if isinstance(o, ToolAxisWithin):
+            for n in sorted(set(o.node_indices(N).tolist()) & set(pinned)):
+                phi = float(np.degrees(o.angles(pinned[n][0].rotation)[0]))
+                if phi > o.max_angle + 1e-10:
+                    raise ConstraintConflict(k, f"conflicts with {pinned[n][1]}: it fixes node {n} with the tool "
+                                                f"axis {phi:.3f} deg from the direction, beyond max_angle = "
+                                                f"{o.max_angle:g}")
+    return tuple(out), tuple(out_keys)
+
+
+def _check_orientation_solver(solver: Optional[str], ori_objs: tuple, ori_keys: tuple, emap: ElasticMap) -> None:
+    """The orientation chart M-steps need a solver of pins (orientation via-points), boxes and oblique
+    half-spaces (tool-axis cones, by SCP): the named one (``solver``), or with None ("auto") any."""
+    from .. import solvers as solver_registry
+    from ..constraints import compile_constraints
+    from ..core.orientation_map import OrientationViaPoint
+
+    N = emap.n_nodes
+    probe: list = []
+    for o, k in zip(ori_objs, ori_keys):
+        probe += ([ViaPoint(np.zeros(3), node=0)] if isinstance(o, OrientationViaPoint) else
+                  [Box(-np.ones(3), np.ones(3), nodes=[1]), HalfSpace(np.ones(3), 1.0, nodes=[1])])
+        try:
+            able = solver_registry.candidates(solver_registry.MStepProblem(
+                emap.stiffness_band(), 3, compile_constraints(probe, N, 3), {}))
+        except solver_registry.UnsupportedConstraint:
+            able = []
+        if solver is None and not able:
+            raise SolverUnsupported(k, "no installed M-step solver can solve its orientation M-steps (pins, boxes "
+                                       "and oblique half-spaces; e.g. osqp, piqp)")
+        if solver is not None and solver not in able:
+            raise SolverUnsupported("solver.name", f"solver {solver!r} cannot solve the orientation M-steps of "
+                                                   f"{k} (pins, boxes and oblique half-spaces); installed solvers "
+                                                   f"that can: {', '.join(able) or 'none'} [{k}]")
+
+
 def _check(task: Task) -> CheckedTask:
     demos, _ = _load_demos(task)
     ref = demos[task.demonstrations.reference]
@@ -284,5 +392,8 @@ def _check(task: Task) -> CheckedTask:
     model = q_seed = orientation = None
     if task.robot is not None:
         model, q_seed, orientation = _build_robot(task, ref, dim, objs, keys)
+    ori_objs, ori_keys = _orientation_constraints(task, demos, dim, objs, keys, presses, N)
+    if ori_objs:
+        _check_orientation_solver(None if auto else solver, ori_objs, ori_keys, emap)
     return CheckedTask(task, demos, ref, dim, common[0].n_samples, M, Y0, objs, keys, hard, solver, auto,
-                       model, q_seed, orientation, presses)
+                       model, q_seed, orientation, presses, ori_objs, ori_keys)

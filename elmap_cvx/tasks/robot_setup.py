@@ -1,13 +1,20 @@
-"""The robot step of a task: the model (built-in UR5e or a URDF), the seed joints, the orientation
-argument, and the reach of every via-point, checked before anything is fitted; and the parsing of the
-[robot] keys for timing, approach/retreat, guards and collisions (used by ``schema``).
+"""The robot step of a task: the ``[robot]`` spec and its parser (used by ``schema``: timing,
+approach/retreat, guards, collisions, orientation); the tool-orientation constraints of orientation
+maps (``tool-axis-within``, ``orientation-via-point``: specs, parser, where they apply); the model
+(built-in UR5e or a URDF), the seed joints, the orientation argument, and the reach of every via-point,
+checked before anything is fitted.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from pathlib import Path
 from typing import (
     TYPE_CHECKING,
     Any,
+    Optional,
+    Union,
 )
 
 import numpy as np
@@ -15,12 +22,202 @@ import numpy as np
 from ..constraints import ViaPoint
 from ..core.demonstration import Demonstration
 from .errors import ConstraintConflict, MissingFileError, RobotModelError, TaskError, UnreachableError
-from .values import _boolean, _check_keys, _join, _number, _number_or_vector, _string, _table, _vector
+from .values import (
+    _boolean,
+    _check_keys,
+    _integer,
+    _item,
+    _join,
+    _number,
+    _number_or_vector,
+    _relative_path,
+    _string,
+    _table,
+    _vector,
+    show,
+)
 
 ROBOT_TIMINGS = ("jerk-limited", "toppra")
+ROBOT_MODELS = ("ur5e", "urdf")
+ORIENTATIONS = ("slerp", "fixed", "position-only", "map")
+MATCH_METHODS = ("monotone", "nearest", "phase")
+
+ORIENTATION_TYPES = ("tool-axis-within", "orientation-via-point")   # constraints of node orientations
+ORIENTATION_CONSTRAINT_KEYS = {
+    "tool-axis-within": ("type", "max_angle", "direction", "tool_axis", "at"),
+    "orientation-via-point": ("type", "node", "quaternion_xyzw"),
+}
 
 if TYPE_CHECKING:
+    from .schema import MapSpec, SolverSpec
     from .task import Task
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """``[robot]``: model ("ur5e" or "urdf" with a file), frames, limits, seed, orientation."""
+
+    enabled: bool = True
+    model: str = "ur5e"
+    urdf: Optional[str] = None
+    base_frame: str = "base"
+    tool_frame: str = "tool0"
+    acceleration_limit: Union[float, tuple] = 5.0
+    velocity_scale: float = 1.0
+    acceleration_scale: float = 1.0
+    q_seed: Union[str, tuple] = "demonstration"
+    orientation: str = "slerp"
+    match: str = "monotone"
+    quaternion_xyzw: Optional[tuple] = None
+    check: bool = True
+    timing: str = "jerk-limited"
+    jerk_limit: Union[float, tuple] = 50.0
+    jerk_scale: float = 1.0
+    from_joints: Union[str, tuple] = "demonstration"
+    retreat: bool = False
+    max_node_step: Optional[float] = 0.5
+    path_tolerance: Optional[float] = 0.01
+    collision_check: Optional[bool] = None  # None: on for the UR5e and for a URDF with <collision> geometry
+    table_z: Optional[float] = -0.05
+    obstacles: tuple = ()
+    tool_length: float = 0.0
+    tool_down_within: Optional[float] = None
+
+
+_ROBOT_KEYS = ("enabled", "model", "urdf", "base_frame", "tool_frame", "acceleration_limit", "velocity_scale",
+               "acceleration_scale", "q_seed", "orientation", "match", "quaternion_xyzw", "check", "timing",
+               "jerk_limit", "jerk_scale", "from_joints", "retreat", "max_node_step", "path_tolerance",
+               "collision_check", "table_z", "obstacles", "tool_length", "tool_down_within")
+
+
+def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
+    key = "robot"
+    t = _table(value, key)
+    _check_keys(t, key, _ROBOT_KEYS)
+    d = RobotSpec()
+    enabled = _boolean(t.get("enabled", True), _join(key, "enabled"))
+    model = _string(t.get("model", "urdf" if "urdf" in t else "ur5e"), _join(key, "model"), ROBOT_MODELS)
+    urdf = None
+    if model == "urdf":
+        if "urdf" not in t:
+            raise TaskError(_join(key, "urdf"), 'required with model = "urdf" (a path to the URDF file)')
+        urdf = str(_relative_path(t["urdf"], _join(key, "urdf"), base_dir))
+    elif "urdf" in t:
+        raise TaskError(_join(key, "urdf"), 'applies to model = "urdf" only (the built-in UR5e needs no file)')
+    for name in ("base_frame", "tool_frame"):
+        if name in t and model == "ur5e":
+            raise TaskError(_join(key, name), 'applies to model = "urdf" only (the UR5e\'s frames are '
+                                              '"base" and "tool0")')
+    base_frame = _string(t.get("base_frame", d.base_frame), _join(key, "base_frame"))
+    tool_frame = _string(t.get("tool_frame", d.tool_frame), _join(key, "tool_frame"))
+    acc = _number_or_vector(t.get("acceleration_limit", d.acceleration_limit), _join(key, "acceleration_limit"),
+                            minimum=0, open_min=True)
+    vs = _number(t.get("velocity_scale", 1.0), _join(key, "velocity_scale"), minimum=0, maximum=1, open_min=True)
+    acs = _number(t.get("acceleration_scale", 1.0), _join(key, "acceleration_scale"), minimum=0, maximum=1,
+                  open_min=True)
+    q_seed_v = t.get("q_seed", "demonstration")
+    q_seed: str | tuple
+    if isinstance(q_seed_v, str):
+        q_seed = _string(q_seed_v, _join(key, "q_seed"), ("demonstration",))
+    else:
+        q_seed = _vector(q_seed_v, _join(key, "q_seed"))
+    orientation = _string(t.get("orientation", d.orientation), _join(key, "orientation"), ORIENTATIONS)
+    match = d.match
+    if "match" in t:
+        if orientation != "slerp":
+            raise TaskError(_join(key, "match"), f'applies to orientation = "slerp" only, got orientation = '
+                                                 f'"{orientation}"')
+        match = _string(t["match"], _join(key, "match"), MATCH_METHODS)
+    quat = None
+    if orientation == "fixed":
+        if "quaternion_xyzw" not in t:
+            raise TaskError(_join(key, "quaternion_xyzw"), 'required with orientation = "fixed" '
+                                                           '(the tool orientation [x, y, z, w] in the base frame)')
+        quat = _vector(t["quaternion_xyzw"], _join(key, "quaternion_xyzw"), length=4)
+        if math.sqrt(sum(q * q for q in quat)) < 1e-9:
+            raise TaskError(_join(key, "quaternion_xyzw"), "must not be the zero quaternion")
+    elif "quaternion_xyzw" in t:
+        raise TaskError(_join(key, "quaternion_xyzw"), f'applies to orientation = "fixed" only, got '
+                                                       f'orientation = "{orientation}"')
+    check = _boolean(t.get("check", True), _join(key, "check"))
+    return RobotSpec(enabled, model, urdf, base_frame, tool_frame, acc, vs, acs, q_seed, orientation, match,
+                     quat, check, **_parse_robot_motion(t, key, d))
+
+
+
+@dataclass(frozen=True)
+class ToolAxisWithinSpec:
+    """``type = "tool-axis-within"``: the tool axis R_k t within ``max_angle`` [deg] of ``direction`` at
+    the nodes ``at`` ("all", "presses": the nodes of the presses, or node indices)."""
+
+    key: str
+    max_angle: float
+    direction: tuple = (0.0, 0.0, -1.0)
+    tool_axis: tuple = (0.0, 0.0, 1.0)
+    at: Union[str, tuple] = "all"
+    type: str = "tool-axis-within"
+
+
+@dataclass(frozen=True)
+class OrientationViaPointSpec:
+    """``type = "orientation-via-point"``: node ``node`` has exactly the orientation ``quaternion_xyzw``."""
+
+    key: str
+    node: int
+    quaternion_xyzw: tuple
+    type: str = "orientation-via-point"
+
+
+def _parse_orientation_constraint(t: dict, key: str, ctype: str, allowed: tuple):
+    """``tool-axis-within`` and ``orientation-via-point`` (node orientations of an orientation map)."""
+    if ctype == "orientation-via-point":
+        _check_keys(t, key, allowed, required=("node", "quaternion_xyzw"))
+        node = _integer(t["node"], _join(key, "node"))
+        quat = _vector(t["quaternion_xyzw"], _join(key, "quaternion_xyzw"), length=4)
+        if math.sqrt(sum(q * q for q in quat)) < 1e-9:
+            raise TaskError(_join(key, "quaternion_xyzw"), "must not be the zero quaternion")
+        return OrientationViaPointSpec(key, node, quat)
+    _check_keys(t, key, allowed, required=("max_angle",))
+    max_angle = _number(t["max_angle"], _join(key, "max_angle"), minimum=0, maximum=180, open_min=True,
+                        open_max=True)
+    d = ToolAxisWithinSpec(key, max_angle)
+    vecs = {}
+    for name in ("direction", "tool_axis"):
+        v = _vector(t[name], _join(key, name), length=3) if name in t else getattr(d, name)
+        if math.sqrt(sum(x * x for x in v)) < 1e-12:
+            raise TaskError(_join(key, name), "must not be the zero vector")
+        vecs[name] = v
+    at: Union[str, tuple] = "all"
+    if "at" in t:
+        v = t["at"]
+        if isinstance(v, str):
+            at = _string(v, _join(key, "at"), ("all", "presses"))
+        elif isinstance(v, (list, tuple)) and v:
+            at = tuple(_integer(x, _item(_join(key, "at"), i)) for i, x in enumerate(v))
+        else:
+            raise TaskError(_join(key, "at"), f'must be "all", "presses" or a non-empty array of node indices, '
+                                              f"got {show(v)}")
+    return ToolAxisWithinSpec(key, max_angle, vecs["direction"], vecs["tool_axis"], at)
+
+
+def _check_orientation_use(m: MapSpec, constraints: tuple, solver: SolverSpec, robot: RobotSpec | None) -> None:
+    """Orientation constraints and robot.orientation = "map" need map.orientations = true; an
+    orientation map takes hard position constraints without keep-outs, and no solver options."""
+    for c in constraints:
+        if c.type in ORIENTATION_TYPES and not m.orientations:
+            raise TaskError(_join(c.key, "type"), f'a {c.type} constraint needs an orientation map '
+                                                  f'(set map.orientations = true)')
+        if m.orientations and getattr(c, "soft", False):
+            raise TaskError(_join(c.key, "soft"), "an orientation map takes hard position constraints only "
+                                                  "(fit_orientation_map has no soft via-points)")
+        if m.orientations and c.type == "keep-out":
+            raise TaskError(_join(c.key, "type"), "a keep-out is not available with map.orientations = true "
+                                                  "(fit_orientation_map has no tangent half-space updates)")
+    if robot is not None and robot.orientation == "map" and not m.orientations:
+        raise TaskError("robot.orientation", '"map" takes the node orientations of an orientation map: set '
+                                             'map.orientations = true, or use "slerp"')
+    if m.orientations and solver.options:
+        raise TaskError("solver.options", "fit_orientation_map takes no solver options (map.orientations = true)")
 
 
 def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
@@ -85,6 +282,8 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
     elif spec.orientation == "fixed":
         q = np.array(spec.quaternion_xyzw, dtype=float)
         orientation = q / np.linalg.norm(q)
+    elif spec.orientation == "map":
+        orientation = "map"   # the node orientations of the orientation elastic map (map.orientations = true)
     else:
         orientation = None
     # reach of every via-point

@@ -39,13 +39,15 @@ if TYPE_CHECKING:
 
 @dataclass
 class TaskResult:
-    """The outcome of :meth:`Task.run`: the reproduction, the robot plan (None without a robot step),
+    """The outcome of :meth:`Task.run`: the reproduction (an
+    :class:`~elmap_cvx.core.orientation_map.OrientationReproduction` with ``map.orientations = true``,
+    node orientations in ``reproduction.rotations``), the robot plan (None without a robot step),
     the output folder, the files written (output name -> path) and the key numbers (``metrics``, also
     written as the JSON report)."""
 
     task: Task
     checked: CheckedTask
-    reproduction: Reproduction
+    reproduction: Any   # Reproduction or OrientationReproduction
     plan: Any
     out_dir: Path
     files: dict
@@ -57,8 +59,12 @@ class TaskResult:
         return self.reproduction.nodes
 
 
-def _fit(task: Task, checked: CheckedTask) -> Reproduction:
+def _fit(task: Task, checked: CheckedTask) -> Any:
+    """The elastic map (:func:`elmap_cvx.fit`), or with ``map.orientations = true`` the orientation map
+    (:func:`elmap_cvx.fit_orientation_map`: positions and node orientations)."""
     m = task.map
+    if m.orientations:
+        return _fit_orientations(task, checked)
     try:
         return fit(checked.demos, n_nodes=m.n_nodes, lam=_coeff(m.lam), mu=_coeff(m.mu), init=m.init,
                    weights=m.weights, constraints=checked.constraints, solver=checked.solver, bending=m.bending,
@@ -70,6 +76,59 @@ def _fit(task: Task, checked: CheckedTask) -> Reproduction:
         raise FitError("solver.name", f"the M-step failed: {exc}") from None
     except ValueError as exc:
         raise TaskError("map", str(exc)) from None
+
+
+def _fit_orientations(task: Task, checked: CheckedTask):
+    from ..core.orientation_map import OrientationMapError, fit_orientation_map
+
+    m = task.map
+    try:
+        return fit_orientation_map(
+            checked.demos, n_nodes=m.n_nodes, lam=_coeff(m.lam), mu=_coeff(m.mu), init=m.init, weights=m.weights,
+            constraints=checked.constraints, orientation_constraints=checked.orientation_constraints,
+            length_scale=m.length_scale, lam_rot=None if m.lam_rot is None else _coeff(m.lam_rot),
+            mu_rot=None if m.mu_rot is None else _coeff(m.mu_rot), estep=m.estep,
+            solver="auto" if checked.solver_auto else checked.solver,   # auto: per problem (positions, chart)
+            max_iter=m.max_iter)
+    except InfeasibleConstraints as exc:
+        raise ConstraintConflict("constraints", f"solver {checked.solver!r} found the hard constraints "
+                                                f"infeasible: {exc}") from None
+    except solver_registry.SolverError as exc:
+        raise FitError("solver.name", f"the M-step failed: {exc}") from None
+    except OrientationMapError as exc:
+        raise FitError("map.orientations", f"the orientation map failed its own check: {exc}") from None
+    except ValueError as exc:
+        raise TaskError("map", str(exc)) from None
+
+
+def _fit_numbers(checked: CheckedTask, rep) -> dict:
+    """Energy terms, the largest hard-constraint violation and via-point residual, for either kind of map."""
+    if isinstance(rep, Reproduction):
+        return {"energy_terms": {"approximation": rep.energy.approximation, "stretching": rep.energy.stretching,
+                                 "bending": rep.energy.bending},
+                "max_constraint_violation": rep.max_constraint_violation,
+                "max_via_point_residual": rep.max_constraint_error}
+    res = np.asarray(rep.constraint_residuals, dtype=float)
+    return {"energy_terms": dict(rep.energy),
+            "max_constraint_violation": checked.hard_constraints.violation(rep.nodes),
+            "max_via_point_residual": float(res.max()) if res.size else 0.0}
+
+
+def _orientation_rows(checked: CheckedTask, rep) -> list:
+    """Per orientation constraint: its nodes and the achieved angle [deg] (the fit raises if one fails)."""
+    from ..core.orientation_map import OrientationViaPoint, geodesic_angles
+
+    rows, cones = [], iter(rep.cone_angles)
+    for obj, key in zip(checked.orientation_constraints, checked.orientation_constraint_keys):
+        if isinstance(obj, OrientationViaPoint):
+            k = obj.node_index(rep.n_nodes)
+            err = float(np.degrees(geodesic_angles(rep.rotations[k][None], obj.rotation[None])[0]))
+            rows.append({"key": key, "type": "orientation via-point", "node": k, "angle_error_deg": err})
+        else:
+            ang = next(cones)
+            rows.append({"key": key, "type": "tool axis within", "nodes": obj.node_indices(rep.n_nodes).tolist(),
+                         "max_angle": obj.max_angle, "achieved_max_angle_deg": float(np.max(ang))})
+    return rows
 
 
 def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
@@ -181,10 +240,7 @@ def _metrics(task: Task, checked: CheckedTask, rep: Reproduction, plan, files: d
         "converged": rep.converged,
         "energy_initial": float(rep.energies[0]),
         "energy_final": float(rep.energies[-1]),
-        "energy_terms": {"approximation": rep.energy.approximation, "stretching": rep.energy.stretching,
-                         "bending": rep.energy.bending},
-        "max_constraint_violation": rep.max_constraint_violation,
-        "max_via_point_residual": rep.max_constraint_error,
+        **_fit_numbers(checked, rep),
         "constraints": _constraint_rows(checked, Y),
         "presses": {k: [int(s) for s in v] for k, v in checked.presses.items()},
         "frechet_to_reference": em_metrics.frechet(checked.reference.positions, Y),
@@ -193,6 +249,11 @@ def _metrics(task: Task, checked: CheckedTask, rep: Reproduction, plan, files: d
         "robot": None,
         "files": sorted(files),
     }
+    if m.orientations:
+        out["orientation_map"] = {
+            "length_scale": m.length_scale, "lam_rot": m.lam if m.lam_rot is None else m.lam_rot,
+            "mu_rot": m.mu if m.mu_rot is None else m.mu_rot, "estep": m.estep,
+            "orientation_constraints": _orientation_rows(checked, rep)}
     if plan is not None:
         traj, rpt = plan.trajectory, plan.report
         out["robot"] = {

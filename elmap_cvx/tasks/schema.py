@@ -18,13 +18,25 @@ that catches the library errors catches these too. The full schema with defaults
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any, Mapping, Optional, Union
 
 from .errors import ConstraintConflict, TaskError
-from .robot_setup import _parse_robot_motion
+from .robot_setup import (  # noqa: F401 - the [robot] spec and the orientation-map constraints live there
+    MATCH_METHODS,
+    ORIENTATION_CONSTRAINT_KEYS,
+    ORIENTATION_TYPES,
+    ORIENTATIONS,
+    ROBOT_MODELS,
+    _ROBOT_KEYS,
+    OrientationViaPointSpec,
+    RobotSpec,
+    ToolAxisWithinSpec,
+    _check_orientation_use,
+    _parse_orientation_constraint,
+    _parse_robot,
+)
 from .values import (
     _boolean,
     _check_keys,
@@ -47,11 +59,10 @@ INIT_METHODS = ("distance", "distance-interpolated", "naive", "douglas-peucker",
 WEIGHT_METHODS = ("curvature", "uniform", "jerk", "jerk-published")
 BENDING = ("eq3", "printed")
 STOP_RULES = ("assignment", "movement", "energy")
-CONSTRAINT_TYPES = ("via-point", "presses", "box", "half-space", "tube", "keep-out")
+POSITION_TYPES = ("via-point", "presses", "box", "half-space", "tube", "keep-out")
+CONSTRAINT_TYPES = POSITION_TYPES + ORIENTATION_TYPES   # the orientation types need map.orientations = true
+ESTEPS = ("combined", "position")
 KEEP_OUT_SHAPES = {"sphere": ("centre", "radius"), "capsule": ("a", "b", "radius"), "box": ("lower", "upper")}
-ROBOT_MODELS = ("ur5e", "urdf")
-ORIENTATIONS = ("slerp", "fixed", "position-only")
-MATCH_METHODS = ("monotone", "nearest", "phase")
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -82,6 +93,11 @@ class MapSpec:
     stop: str = "assignment"
     tol: float = 1e-9
     max_iter: int = 1000
+    orientations: bool = False   # true: elmap_cvx.fit_orientation_map (positions and orientations)
+    length_scale: float = 0.1    # s [m/rad]: 1 rad of orientation counts as s metres
+    lam_rot: Union[None, float, tuple] = None   # None: lam
+    mu_rot: Union[None, float, tuple] = None    # None: mu
+    estep: str = "combined"
 
 
 @dataclass(frozen=True)
@@ -169,37 +185,6 @@ class SolverSpec:
 
 
 @dataclass(frozen=True)
-class RobotSpec:
-    """``[robot]``: model ("ur5e" or "urdf" with a file), frames, limits, seed, orientation."""
-
-    enabled: bool = True
-    model: str = "ur5e"
-    urdf: Optional[str] = None
-    base_frame: str = "base"
-    tool_frame: str = "tool0"
-    acceleration_limit: Union[float, tuple] = 5.0
-    velocity_scale: float = 1.0
-    acceleration_scale: float = 1.0
-    q_seed: Union[str, tuple] = "demonstration"
-    orientation: str = "slerp"
-    match: str = "monotone"
-    quaternion_xyzw: Optional[tuple] = None
-    check: bool = True
-    timing: str = "jerk-limited"
-    jerk_limit: Union[float, tuple] = 50.0
-    jerk_scale: float = 1.0
-    from_joints: Union[str, tuple] = "demonstration"
-    retreat: bool = False
-    max_node_step: Optional[float] = 0.5
-    path_tolerance: Optional[float] = 0.01
-    collision_check: Optional[bool] = None  # None: on for the UR5e and for a URDF with <collision> geometry
-    table_z: Optional[float] = -0.05
-    obstacles: tuple = ()
-    tool_length: float = 0.0
-    tool_down_within: Optional[float] = None
-
-
-@dataclass(frozen=True)
 class OutputsSpec:
     """``[outputs]``: folder and file names (None: not written)."""
 
@@ -252,6 +237,7 @@ def parse_task(data: Any, base_dir: Path, default_name: str = "task") -> TaskSpe
     robot = _parse_robot(top["robot"], base_dir) if "robot" in top else None
     if robot is not None and not robot.enabled:
         robot = None
+    _check_orientation_use(map_spec, constraints, solver, robot)
     outputs = _parse_outputs(top.get("outputs", {}), base_dir, robot is not None)
     return TaskSpec(name, description.strip(), demos, map_spec, constraints, solver, robot, outputs)
 
@@ -303,17 +289,27 @@ def _parse_demonstrations(value: Any, base_dir: Path) -> DemonstrationsSpec:
 def _parse_map(value: Any) -> MapSpec:
     key = "map"
     t = _table(value, key)
-    names = ("n_nodes", "lam", "mu", "init", "weights", "bending", "stop", "tol", "max_iter")
+    names = ("n_nodes", "lam", "mu", "init", "weights", "bending", "stop", "tol", "max_iter") + _ORIENTATION_MAP_KEYS
     _check_keys(t, key, names)
     d = MapSpec()
     n_nodes = _integer(t.get("n_nodes", d.n_nodes), _join(key, "n_nodes"), minimum=2)
     lam = _number_or_vector(t.get("lam", d.lam), _join(key, "lam"), minimum=0)
     mu = _number_or_vector(t.get("mu", d.mu), _join(key, "mu"), minimum=0)
-    for name, v, n in (("lam", lam, n_nodes - 1), ("mu", mu, n_nodes - 2)):
+    orientations = _boolean(t.get("orientations", False), _join(key, "orientations"))
+    for name in _ORIENTATION_MAP_KEYS[1:]:
+        if name in t and not orientations:
+            raise TaskError(_join(key, name), "applies to orientation maps only (set map.orientations = true)")
+    length_scale = _number(t.get("length_scale", d.length_scale), _join(key, "length_scale"), minimum=0,
+                           open_min=True)
+    lam_rot = _number_or_vector(t["lam_rot"], _join(key, "lam_rot"), minimum=0) if "lam_rot" in t else None
+    mu_rot = _number_or_vector(t["mu_rot"], _join(key, "mu_rot"), minimum=0) if "mu_rot" in t else None
+    estep = _string(t.get("estep", d.estep), _join(key, "estep"), ESTEPS)
+    for name, v, n in (("lam", lam, n_nodes - 1), ("mu", mu, n_nodes - 2), ("lam_rot", lam_rot, n_nodes - 1),
+                       ("mu_rot", mu_rot, n_nodes - 2)):
         if isinstance(v, tuple) and len(v) != n:
-            what = "edges" if name == "lam" else "ribs"
+            what = "edges" if name.startswith("lam") else "ribs"
             raise TaskError(_join(key, name), f"an array needs one value per {what[:-1]} "
-                                              f"(N - {1 if name == 'lam' else 2} = {n} for n_nodes = {n_nodes}), "
+                                              f"(N - {1 if what == 'edges' else 2} = {n} for n_nodes = {n_nodes}), "
                                               f"got {len(v)}")
     init = _string(t.get("init", d.init), _join(key, "init"), INIT_METHODS)
     weights = _string(t.get("weights", d.weights), _join(key, "weights"), WEIGHT_METHODS)
@@ -321,7 +317,17 @@ def _parse_map(value: Any) -> MapSpec:
     stop = _string(t.get("stop", d.stop), _join(key, "stop"), STOP_RULES)
     tol = _number(t.get("tol", d.tol), _join(key, "tol"), minimum=0)
     max_iter = _integer(t.get("max_iter", d.max_iter), _join(key, "max_iter"), minimum=1)
-    return MapSpec(n_nodes, lam, mu, init, weights, bending, stop, tol, max_iter)
+    if orientations and bending != "eq3":
+        raise TaskError(_join(key, "bending"), 'an orientation map uses bending = "eq3" (fit_orientation_map has '
+                                               'no printed variant)')
+    if orientations and stop != "assignment":
+        raise TaskError(_join(key, "stop"), 'an orientation map stops when the assignment is unchanged and no '
+                                            'orientation moves (stop = "assignment" only)')
+    return MapSpec(n_nodes, lam, mu, init, weights, bending, stop, tol, max_iter, orientations, length_scale,
+                   lam_rot, mu_rot, estep)
+
+
+_ORIENTATION_MAP_KEYS = ("orientations", "length_scale", "lam_rot", "mu_rot", "estep")
 
 
 _CONSTRAINT_KEYS = {
@@ -331,6 +337,7 @@ _CONSTRAINT_KEYS = {
     "half-space": ("type", "normal", "offset", "nodes"),
     "tube": ("type", "reference", "reference_demo", "radius", "nodes"),
     "keep-out": ("type", "shape", "centre", "radius", "a", "b", "lower", "upper", "margin"),
+    **ORIENTATION_CONSTRAINT_KEYS,
 }
 
 
@@ -358,17 +365,27 @@ def _soft_options(t: dict, key: str) -> tuple:
     return radius, soft, weight
 
 
+def _constraint_type(value: Any, key: str) -> str:
+    try:
+        return _string(value, key, POSITION_TYPES)
+    except TaskError as exc:
+        raise TaskError(key, f'{exc.problem}; with map.orientations = true also "tool-axis-within" or '
+                             f'"orientation-via-point"') from None
+
+
 def _parse_constraint(value: Any, key: str, base_dir: Path):
     t = _table(value, key)
     if "type" not in t:
         raise TaskError(_join(key, "type"), f"required key is missing (one of {', '.join(CONSTRAINT_TYPES)})")
-    ctype = _string(t["type"], _join(key, "type"), CONSTRAINT_TYPES)
+    ctype = t["type"] if t["type"] in ORIENTATION_TYPES else _constraint_type(t["type"], _join(key, "type"))
     allowed = _CONSTRAINT_KEYS[ctype]
     for name in t:
         if name not in allowed and name in ("soft", "weight"):
             raise TaskError(_join(key, name), f"a {ctype} is always a hard constraint (only via-points "
                                               f"and presses can be soft)")
     _check_keys(t, key, allowed)
+    if ctype in ORIENTATION_TYPES:
+        return _parse_orientation_constraint(t, key, ctype, _CONSTRAINT_KEYS[ctype])
     if ctype == "via-point":
         if "position" not in t:
             raise TaskError(_join(key, "position"), 'required key is missing (coordinates, "start" or "end")')
@@ -468,67 +485,6 @@ def _parse_solver(value: Any) -> SolverSpec:
     name = _string(t.get("name", "auto"), _join(key, "name"), what='a solver name or "auto"')
     options = _table(t.get("options", {}), _join(key, "options"))
     return SolverSpec(name.strip(), _plain(options, _join(key, "options")))
-
-
-_ROBOT_KEYS = ("enabled", "model", "urdf", "base_frame", "tool_frame", "acceleration_limit", "velocity_scale",
-               "acceleration_scale", "q_seed", "orientation", "match", "quaternion_xyzw", "check", "timing",
-               "jerk_limit", "jerk_scale", "from_joints", "retreat", "max_node_step", "path_tolerance",
-               "collision_check", "table_z", "obstacles", "tool_length", "tool_down_within")
-
-
-def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
-    key = "robot"
-    t = _table(value, key)
-    _check_keys(t, key, _ROBOT_KEYS)
-    d = RobotSpec()
-    enabled = _boolean(t.get("enabled", True), _join(key, "enabled"))
-    model = _string(t.get("model", "urdf" if "urdf" in t else "ur5e"), _join(key, "model"), ROBOT_MODELS)
-    urdf = None
-    if model == "urdf":
-        if "urdf" not in t:
-            raise TaskError(_join(key, "urdf"), 'required with model = "urdf" (a path to the URDF file)')
-        urdf = str(_relative_path(t["urdf"], _join(key, "urdf"), base_dir))
-    elif "urdf" in t:
-        raise TaskError(_join(key, "urdf"), 'applies to model = "urdf" only (the built-in UR5e needs no file)')
-    for name in ("base_frame", "tool_frame"):
-        if name in t and model == "ur5e":
-            raise TaskError(_join(key, name), 'applies to model = "urdf" only (the UR5e\'s frames are '
-                                              '"base" and "tool0")')
-    base_frame = _string(t.get("base_frame", d.base_frame), _join(key, "base_frame"))
-    tool_frame = _string(t.get("tool_frame", d.tool_frame), _join(key, "tool_frame"))
-    acc = _number_or_vector(t.get("acceleration_limit", d.acceleration_limit), _join(key, "acceleration_limit"),
-                            minimum=0, open_min=True)
-    vs = _number(t.get("velocity_scale", 1.0), _join(key, "velocity_scale"), minimum=0, maximum=1, open_min=True)
-    acs = _number(t.get("acceleration_scale", 1.0), _join(key, "acceleration_scale"), minimum=0, maximum=1,
-                  open_min=True)
-    q_seed_v = t.get("q_seed", "demonstration")
-    q_seed: str | tuple
-    if isinstance(q_seed_v, str):
-        q_seed = _string(q_seed_v, _join(key, "q_seed"), ("demonstration",))
-    else:
-        q_seed = _vector(q_seed_v, _join(key, "q_seed"))
-    orientation = _string(t.get("orientation", d.orientation), _join(key, "orientation"), ORIENTATIONS)
-    match = d.match
-    if "match" in t:
-        if orientation != "slerp":
-            raise TaskError(_join(key, "match"), f'applies to orientation = "slerp" only, got orientation = '
-                                                 f'"{orientation}"')
-        match = _string(t["match"], _join(key, "match"), MATCH_METHODS)
-    quat = None
-    if orientation == "fixed":
-        if "quaternion_xyzw" not in t:
-            raise TaskError(_join(key, "quaternion_xyzw"), 'required with orientation = "fixed" '
-                                                           '(the tool orientation [x, y, z, w] in the base frame)')
-        quat = _vector(t["quaternion_xyzw"], _join(key, "quaternion_xyzw"), length=4)
-        if math.sqrt(sum(q * q for q in quat)) < 1e-9:
-            raise TaskError(_join(key, "quaternion_xyzw"), "must not be the zero quaternion")
-    elif "quaternion_xyzw" in t:
-        raise TaskError(_join(key, "quaternion_xyzw"), f'applies to orientation = "fixed" only, got '
-                                                       f'orientation = "{orientation}"')
-    check = _boolean(t.get("check", True), _join(key, "check"))
-    return RobotSpec(enabled, model, urdf, base_frame, tool_frame, acc, vs, acs, q_seed, orientation, match,
-                     quat, check, **_parse_robot_motion(t, key, d))
-
 
 
 _OUTPUT_SUFFIXES = {

@@ -112,7 +112,8 @@ def _task_space(ax, checked: CheckedTask, rep: Reproduction, plan) -> None:
     cols = 3 if three_d else 2
     for i, d in enumerate(checked.demos):
         ax.plot(*d.positions[:, :cols].T, color="0.6", lw=0.9, label="demonstrations" if i == 0 else None)
-    ax.plot(*rep.initial_nodes[:, :cols].T, color="tab:orange", lw=0.8, ls=":", label="initial map")
+    initial = getattr(rep, "initial_nodes", checked.initial_nodes)   # an orientation map keeps none
+    ax.plot(*initial[:, :cols].T, color="tab:orange", lw=0.8, ls=":", label="initial map")
     ax.plot(*rep.nodes[:, :cols].T, color="tab:red", lw=1.6, marker=".", ms=2.5, label="elastic map")
     lo, hi = _bounds(checked.demos, rep.nodes)
     hard = [c.position[:cols] for c in checked.constraints if isinstance(c, ViaPoint) and not c.soft]
@@ -208,8 +209,7 @@ def _summary_lines(task: Task, checked: CheckedTask, rep: Reproduction, metrics:
              f"                 init = {m.init}, weights = {m.weights}",
              f"solver           {checked.solver}" + (" (auto)" if checked.solver_auto else ""),
              f"EM               {rep.iterations} iterations, stop: {rep.stop_reason}",
-             f"energy           {rep.energies[-1]:.6g} (fit {rep.energy.approximation:.3g}, "
-             f"stretch {rep.energy.stretching:.3g}, bend {rep.energy.bending:.3g})",
+             *_energy_lines(rep.energies[-1], metrics["energy_terms"]),
              f"Frechet to ref.  {metrics['frechet_to_reference']:.4g}",
              f"max violation    {metrics['max_constraint_violation']:.3g} (hard constraints)",
              "", "constraints"]
@@ -221,6 +221,10 @@ def _summary_lines(task: Task, checked: CheckedTask, rep: Reproduction, metrics:
         lines.append(f"  {row['key'][:40]:<40} {row['type'][:17]:<17} {where}  {val}")
     if len(rows) > 14:
         lines.append(f"  ... and {len(rows) - 14} more")
+    for row in (metrics.get("orientation_map") or {}).get("orientation_constraints", [])[:4]:
+        val = (f"angle error {row['angle_error_deg']:.3g} deg" if "angle_error_deg" in row else
+               f"max {row['achieved_max_angle_deg']:.3g} <= {row['max_angle']:g} deg")
+        lines.append(f"  {row['key'][:40]:<40} {row['type'][:17]:<17}           {val}")
     r = metrics.get("robot")
     if r:
         lines += ["", "robot",
@@ -232,6 +236,17 @@ def _summary_lines(task: Task, checked: CheckedTask, rep: Reproduction, metrics:
                   f"path deviation {_opt(r['path_deviation'], '.2e')} m",
                   f"  checks: {r['checks'] if isinstance(r['checks'], str) else 'FAILED'}"]
     return lines
+
+
+def _energy_lines(total: float, e: dict) -> list:
+    """The energy and its terms (positions [data units^2]; an orientation map's rotations [rad^2] too)."""
+    if "approximation" in e:
+        return [f"energy           {total:.6g} (fit {e['approximation']:.3g}, stretch {e['stretching']:.3g}, "
+                f"bend {e['bending']:.3g})"]
+    return [f"energy           {total:.6g} (positions: fit {e['position_data']:.3g}, stretch "
+            f"{e['position_stretching']:.3g}, bend {e['position_bending']:.3g}",
+            f"                 rotations [rad^2]: fit {e['rotation_data']:.3g}, stretch "
+            f"{e['rotation_stretching']:.3g}, bend {e['rotation_bending']:.3g})"]
 
 
 def _opt(x, fmt: str) -> str:
