@@ -187,3 +187,19 @@ def test_check_summary_and_readme_name_the_orientation_keys(folder):
                 "orientation-via-point", "max_angle", "direction", "tool_axis", "at", "quaternion_xyzw"):
         assert f"`{key}`" in readme or f'`"{key}"`' in readme, key
     assert '`"map"`' in readme
+
+
+def test_pressing_orientation_example_points_down_at_the_presses(shared_data, tmp_path):
+    """examples/pressing_orientation.toml: the tool's +y axis within 3 deg of vertical at both press nodes,
+    recomputed from the node rotations, and the IK follows the map's orientations."""
+    root = Path(__file__).resolve().parents[1]
+    result = Task.from_file(root / "examples" / "pressing_orientation.toml").run(tmp_path / "out")
+    rep = result.reproduction
+    assert result.metrics["presses"]["constraints[1]"] == [1584, 3038]
+    nodes = [o.node_index(rep.n_nodes) for o, k in zip(result.checked.constraints, result.checked.constraint_keys)
+             if "(press" in k]
+    assert len(nodes) == 2
+    ang = _axis_angles_deg(rep.rotations[nodes], (0, 1, 0), (0, 0, -1))
+    assert np.all(ang <= 3.0 + 1e-7), ang
+    assert result.metrics["robot"]["orientation"] == "map"
+    assert result.metrics["robot"]["node_orientation_error"] < 1e-4
