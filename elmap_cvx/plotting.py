@@ -8,7 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from .constraints import ViaPoint
-from .core.demonstration import Demonstration
+from .core.demonstration import Demonstration, rows_look_unordered
 
 
 def _pyplot():
@@ -49,7 +49,10 @@ def draw_reproduction(ax, demos: Sequence[Demonstration], nodes: np.ndarray,
 
     n = nodes.shape[0]
     for d in demos:
-        ax.plot(*coords(d.positions, d.phase()).T, color="0.6", lw=1.0)
+        if rows_look_unordered(np.asarray(d.positions)):   # a point cloud: points, not a polyline of chords
+            ax.scatter(*coords(d.positions, d.phase()).T, color="0.6", s=2, lw=0)
+        else:
+            ax.plot(*coords(d.positions, d.phase()).T, color="0.6", lw=1.0)
     ax.plot(*coords(nodes, np.linspace(0, 1, n)).T, color="tab:red", lw=1.6)
     vias = [c for c in constraints if isinstance(c, ViaPoint)]
     if vias:

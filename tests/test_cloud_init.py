@@ -108,3 +108,14 @@ def test_fit_warns_when_rows_are_not_in_time_order_and_names_its_arguments():
         em.fit(ordered, weights="foo")
     with pytest.raises(ValueError, match=r"^init: unknown initialisation method 'bogus'"):
         em.fit(ordered, init="bogus")
+
+
+def test_rows_look_unordered_tells_a_shuffled_cloud_from_time_series():
+    from elmap_cvx.core.demonstration import rows_look_unordered
+
+    rng = np.random.default_rng(8)
+    for shape in ("Angle", "Spoon", "heee"):
+        X = em.datasets.lasa(shape)[0].positions
+        assert not rows_look_unordered(X)
+        assert rows_look_unordered(rng.permutation(X))
+    assert not rows_look_unordered(rng.permutation(em.datasets.lasa("Angle")[0].positions[:99]))   # too short to tell

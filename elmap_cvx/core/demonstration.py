@@ -143,3 +143,19 @@ def stack(demos: Sequence[Demonstration]) -> np.ndarray:
     """The time-ordered data matrix G (M x d) of the paper from equal-length demonstrations."""
     demos = common_length(demos)
     return interleave([d.positions for d in demos])
+
+
+def rows_look_unordered(X: np.ndarray) -> bool:
+    """True when the rows of X (T, d) look like an unordered cloud rather than a time series: T >= 100 and
+    consecutive rows on average more than 0.1 x the data's extent apart (a demonstration's mean step is
+    at most its path length / 99). Estimated from about 64 steps and rows spread over X (cheap enough
+    for every fit)."""
+    T = X.shape[0]
+    if T < 100:
+        return False
+    s = T // 64
+    rows = X[::s]
+    extent = float(np.sqrt(np.sum((rows.max(axis=0) - rows.min(axis=0)) ** 2)))
+    diff = X[1::s] - X[:-1:s]
+    step = float(np.sqrt(np.einsum("ij,ij->i", diff, diff)).mean())
+    return extent > 0 and step > 0.1 * extent

@@ -39,7 +39,7 @@ from ..solvers.certified import CertifiedMStep
 from ..solvers.frame import frame_of
 from ..constraints import ConstraintSet, ViaPoint, compile_constraints, insert_soft, via_point_residuals
 from .estep import EStep, nearest_nodes
-from .demonstration import DemoLike, as_demonstrations, common_length, interleave
+from .demonstration import DemoLike, as_demonstrations, common_length, interleave, rows_look_unordered
 from .initialisation import initial_nodes
 from .keepout import KeepOutError, KeepOutMStep
 from .model import ElasticMap, EnergyTerms, cluster_sums
@@ -115,25 +115,14 @@ _TIME_ORDER_INITS = ("naive", "distance", "distance-interpolated", "douglas-peuc
 
 
 def _warn_if_unordered(positions: Sequence[np.ndarray]) -> None:
-    """Warn when a demonstration's rows are not in time order (a point cloud): consecutive samples
-    then jump across the data, mean step > 0.1 x extent, and a time-order initialisation starts EM
-    from a tangle (use init="cloud"). Only for T >= 100, where a real demonstration's mean step is at
-    most path length / 99. Estimated from about 64 steps and rows spread over the demonstration (a
-    fit's set-up should not pay a pass over the data for a warning)."""
+    """Warn when a demonstration's rows are not in time order (a point cloud,
+    :func:`~elmap_cvx.core.demonstration.rows_look_unordered`): a time-order initialisation then starts EM
+    from a tangle (use init="cloud")."""
     for k, X in enumerate(positions):
-        T = X.shape[0]
-        if T < 100:
-            continue
-        s = T // 64
-        rows = X[::s]
-        extent = float(np.sqrt(np.sum((rows.max(axis=0) - rows.min(axis=0)) ** 2)))
-        diff = X[1::s] - X[:-1:s]
-        step = float(np.sqrt(np.einsum("ij,ij->i", diff, diff)).mean())
-        if extent > 0 and step > 0.1 * extent:
-            warnings.warn(f"demonstration {k}: consecutive samples are {step / extent:.2f} of the data's extent "
-                          "apart on average: the rows look unordered (a point cloud, not a time series); the "
-                          'initialisation walks them in row order, so EM starts from a tangle: use init="cloud"',
-                          UserWarning, stacklevel=3)
+        if rows_look_unordered(X):
+            warnings.warn(f"demonstration {k}: consecutive samples are far apart compared with the data's extent: "
+                          "the rows look unordered (a point cloud, not a time series); the initialisation walks "
+                          'them in row order, so EM starts from a tangle: use init="cloud"', UserWarning, stacklevel=3)
             return
 
 
