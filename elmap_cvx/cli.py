@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import signal
 import sys
 from pathlib import Path
@@ -75,8 +76,8 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--mu", type=float, default=None,
                    help="bending stiffness mu (default: 0.001 for one demonstration, 0.01 for two or more)")
     f.add_argument("--via", action="append", default=[], metavar="NODE:X,Y[,Z]",
-                   help="a hard via-point: node NODE (0 the first, N-1 or -1 the last; write --via=-1:X,Y for a "
-                        "negative one) passes exactly through the point X,Y[,Z] [data units] (repeatable)")
+                   help="a hard via-point: node NODE (0 the first, N-1 or -1 the last) passes exactly through the "
+                        "point X,Y[,Z] [data units] (repeatable)")
     f.add_argument("--keep-out", action="append", default=[], metavar="KIND:VALUES",
                    help="a region the map (nodes and segments) stays outside of [data units] (repeatable): "
                         "sphere:C1,..,Cd,R[,MARGIN], capsule:A1,..,Ad,B1,..,Bd,R[,MARGIN] or "
@@ -531,10 +532,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit status: 0 ok, 2 bad input or infeasible, 1 internal error, 130 / 143 interrupted.
     """
     try:
-        args = _parser().parse_args(argv)
+        args = _parser().parse_args(_join_negative_vias(sys.argv[1:] if argv is None else list(argv)))
     except SystemExit as exc:  # argparse: usage error (2) or --help (0), already printed
         return exc.code if isinstance(exc.code, int) else 2
     return guarded(lambda: _dispatch(args), debug=args.debug)
+
+
+def _join_negative_vias(argv: list[str]) -> list[str]:
+    """``--via -1:X,Y`` as ``--via=-1:X,Y``: argparse reads a value starting with "-" as an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] == "--via" and i + 1 < len(argv) and re.match(r"-\d+:", argv[i + 1]):
+            out.append(f"--via={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(argv[i])
+        i += 1
+    return out
 
 
 def console_main() -> None:

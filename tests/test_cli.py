@@ -218,7 +218,7 @@ def test_fit_defaults_depend_on_the_number_of_demonstrations(tmp_path, capsys):
 def test_fit_help_documents_the_defaults_and_the_via_format(capsys):
     assert main(["fit", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
-    for needle in ("0.01 for one demonstration", "0.1 for two or more", "NODE:X,Y[,Z]", "--via=-1:X,Y",
+    for needle in ("0.01 for one demonstration", "0.1 for two or more", "NODE:X,Y[,Z]", "-1 the last",
                    "1.2 times as long"):
         assert needle in text, needle
 
@@ -312,3 +312,9 @@ def test_fit_names_max_iter_and_says_how_the_data_were_read(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--nodes: 100 exceeds the number of data points M = 20" in err
     assert "4 demonstration(s) of 5 samples in 6-D" in err
+
+
+def test_a_negative_via_node_needs_no_equals_sign(capsys):
+    assert main(["fit", "lasa:Angle", "--demos", "0", "--nodes", "30", "--via", "-1:0,0"]) == 0
+    out = capsys.readouterr().out
+    assert "largest via-point error 0.00e+00" in out
