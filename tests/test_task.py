@@ -627,3 +627,21 @@ def test_task_files_take_the_cloud_init_and_the_energy_rule(tmp_path):
     assert result.reproduction.stop_reason in ("assignment", "energy")
     np.testing.assert_array_equal(result.reproduction.initial_nodes,
                                   initial_nodes("cloud", cloud, 30))
+
+
+def test_map_assignment_monotone_reaches_fit_and_bad_values_are_named(tmp_path):
+    """map.assignment = "monotone": every demonstration's points are assigned to nodes in order."""
+    from elmap_cvx.tasks import Task
+    from elmap_cvx.tasks.errors import TaskError
+
+    t = np.linspace(0.0, 1.0, 300)
+    demos = np.stack([np.c_[t, np.sin(6 * t) + 0.05 * k] for k in range(3)])
+    np.save(tmp_path / "d.npy", demos)
+    d = {"name": "m", "demonstrations": {"files": ["d.npy"]},
+         "map": {"n_nodes": 30, "assignment": "monotone"}, "outputs": {"figure": False, "summary": False}}
+    rep = Task.from_dict(d, tmp_path).run(tmp_path / "out").reproduction
+    labels = rep.assignment[: 3 * 300].reshape(300, 3)      # G interleaves the demonstrations
+    assert np.all(np.diff(labels, axis=0) >= 0)
+    d["map"]["assignment"] = "sideways"
+    with pytest.raises(TaskError, match=r"map\.assignment"):
+        Task.from_dict(d, tmp_path)

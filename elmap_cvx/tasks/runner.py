@@ -68,7 +68,8 @@ def _fit(task: Task, checked: CheckedTask) -> Any:
     try:
         return fit(checked.demos, n_nodes=m.n_nodes, lam=_coeff(m.lam), mu=_coeff(m.mu), init=m.init,
                    weights=m.weights, constraints=checked.constraints, solver=checked.solver, bending=m.bending,
-                   stop=m.stop, tol=m.tol, max_iter=m.max_iter, solver_options=dict(task.solver.options))
+                   stop=m.stop, tol=m.tol, max_iter=m.max_iter, solver_options=dict(task.solver.options),
+                   assignment=m.assignment)
     except InfeasibleConstraints as exc:
         raise ConstraintConflict("constraints", f"solver {checked.solver!r} found the hard constraints "
                                                 f"infeasible: {exc}") from None

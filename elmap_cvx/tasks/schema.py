@@ -98,6 +98,7 @@ class MapSpec:
     lam_rot: Union[None, float, tuple] = None   # None: lam
     mu_rot: Union[None, float, tuple] = None    # None: mu
     estep: str = "combined"
+    assignment: str = "nearest"  # the E-step: "nearest" (the paper) or "monotone" (order-preserving)
 
 
 @dataclass(frozen=True)
@@ -289,7 +290,8 @@ def _parse_demonstrations(value: Any, base_dir: Path) -> DemonstrationsSpec:
 def _parse_map(value: Any) -> MapSpec:
     key = "map"
     t = _table(value, key)
-    names = ("n_nodes", "lam", "mu", "init", "weights", "bending", "stop", "tol", "max_iter") + _ORIENTATION_MAP_KEYS
+    names = ("n_nodes", "lam", "mu", "init", "weights", "bending", "stop", "tol", "max_iter",
+             "assignment") + _ORIENTATION_MAP_KEYS
     _check_keys(t, key, names)
     d = MapSpec()
     n_nodes = _integer(t.get("n_nodes", d.n_nodes), _join(key, "n_nodes"), minimum=2)
@@ -317,6 +319,9 @@ def _parse_map(value: Any) -> MapSpec:
     stop = _string(t.get("stop", d.stop), _join(key, "stop"), STOP_RULES)
     tol = _number(t.get("tol", d.tol), _join(key, "tol"), minimum=0)
     max_iter = _integer(t.get("max_iter", d.max_iter), _join(key, "max_iter"), minimum=1)
+    assignment = _string(t.get("assignment", d.assignment), _join(key, "assignment"), ("nearest", "monotone"))
+    if orientations and assignment != "nearest":
+        raise TaskError(_join(key, "assignment"), 'an orientation map uses the nearest-node E-step')
     if orientations and bending != "eq3":
         raise TaskError(_join(key, "bending"), 'an orientation map uses bending = "eq3" (fit_orientation_map has '
                                                'no printed variant)')
@@ -324,7 +329,7 @@ def _parse_map(value: Any) -> MapSpec:
         raise TaskError(_join(key, "stop"), 'an orientation map stops when the assignment is unchanged and no '
                                             'orientation moves (stop = "assignment" only)')
     return MapSpec(n_nodes, lam, mu, init, weights, bending, stop, tol, max_iter, orientations, length_scale,
-                   lam_rot, mu_rot, estep)
+                   lam_rot, mu_rot, estep, assignment)
 
 
 _ORIENTATION_MAP_KEYS = ("orientations", "length_scale", "lam_rot", "mu_rot", "estep")
