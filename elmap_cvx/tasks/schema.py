@@ -133,6 +133,8 @@ class PressesSpec:
 
 @dataclass(frozen=True)
 class BoxSpec:
+    """``type = "box"``: lower <= y_i <= upper coordinate-wise [data units] on ``nodes`` (None: all)."""
+
     key: str
     lower: tuple
     upper: tuple
@@ -142,6 +144,8 @@ class BoxSpec:
 
 @dataclass(frozen=True)
 class HalfSpaceSpec:
+    """``type = "half-space"``: normal . y_i <= offset on ``nodes`` (None: all), e.g. a table plane."""
+
     key: str
     normal: tuple
     offset: float
@@ -181,6 +185,9 @@ class KeepOutSpec:
 
 @dataclass(frozen=True)
 class SolverSpec:
+    """``[solver]``: the M-step backend ``name`` (a name of elmap_cvx.solvers.available(), or "auto") and
+    its ``options``."""
+
     name: str = "auto"
     options: dict = field(default_factory=dict)
 
@@ -205,6 +212,8 @@ class OutputsSpec:
 
 @dataclass(frozen=True)
 class TaskSpec:
+    """A whole task file, parsed and checked for form: name, description and one spec per table."""
+
     name: str
     description: str
     demonstrations: DemonstrationsSpec
