@@ -35,6 +35,7 @@ from scipy.optimize import lsq_linear
 
 from ..constraints import InfeasibleConstraints
 from ..numerics.bands import band_matvec
+from ..numerics.residual import _band_row
 from .banded import solve_with_fixed, submatrix_band
 from .base import MStepProblem, MStepSolver, SolverError, UnsupportedConstraint, box_bounds
 
@@ -172,7 +173,7 @@ def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: 
     u0 = np.empty(N)     # U[j-2, j] of the free block's upper Cholesky factor U (A_FF = U^T U)
     u1 = np.empty(N)     # U[j-1, j]
     u2 = np.empty(N)     # U[j, j]
-    y = np.empty(N)
+    y = np.empty((N, 1))   # a column: (A y)_i by numerics.residual's _band_row
     at_lo = np.empty(N, dtype=np.bool_)
     at_hi = np.empty(N, dtype=np.bool_)
     scale = 0.0
@@ -190,14 +191,14 @@ def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: 
             n = 0
             for i in range(N):
                 if held[i, k] or at_lo[i] or at_hi[i]:
-                    y[i] = upper[i, k] if at_hi[i] else lower[i, k]
+                    y[i, 0] = upper[i, k] if at_hi[i] else lower[i, k]
                 else:
-                    y[i] = 0.0
+                    y[i, 0] = 0.0
                     idx[n] = i
                     n += 1
             # reduced right-hand side r_F = f_F - A_F,fixed y_fixed (y is 0 on the free rows)
             for j in range(n):
-                r[j] = f[idx[j], k] - _band_row(ab, y, idx[j])
+                r[j] = f[idx[j], k] - _band_row(ab, y, idx[j], 0)
             ok = True
             for j in range(n):               # banded Cholesky of A_FF, bandwidth 2
                 i = idx[j]
@@ -231,7 +232,7 @@ def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: 
                     z -= u0[j + 2] * r[j + 2]
                 r[j] = z / u2[j]
             for j in range(n):
-                y[idx[j]] = r[j]
+                y[idx[j], 0] = r[j]
             same = True
             for i in range(N):
                 new_hi = False
@@ -239,9 +240,9 @@ def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: 
                 if not held[i, k]:
                     lam = 0.0
                     if at_lo[i] or at_hi[i]:
-                        lam = f[i, k] - _band_row(ab, y, i)
-                    new_hi = lam + scale * (y[i] - upper[i, k]) > 0.0
-                    new_lo = lam + scale * (y[i] - lower[i, k]) < 0.0
+                        lam = f[i, k] - _band_row(ab, y, i, 0)
+                    new_hi = lam + scale * (y[i, 0] - upper[i, k]) > 0.0
+                    new_lo = lam + scale * (y[i, 0] - lower[i, k]) < 0.0
                 if new_hi != at_hi[i] or new_lo != at_lo[i]:
                     same = False
                 at_hi[i] = new_hi
@@ -251,7 +252,7 @@ def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: 
                 break
         if settled:
             for i in range(N):
-                Y[i, k] = y[i]
+                Y[i, k] = y[i, 0]
                 at_lower[i, k] = at_lo[i]
                 at_upper[i, k] = at_hi[i]
         else:
@@ -259,24 +260,7 @@ def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: 
     return guesses
 
 
-def _band_row_1d(ab: np.ndarray, y: np.ndarray, i: int) -> float:
-    """(A y)[i] for the symmetric pentadiagonal A in upper banded storage and a vector y (N,)."""
-    N = y.shape[0]
-    out = ab[2, i] * y[i]
-    if i + 1 < N:
-        out += ab[1, i + 1] * y[i + 1]
-    if i + 2 < N:
-        out += ab[0, i + 2] * y[i + 2]
-    if i >= 1:
-        out += ab[1, i] * y[i - 1]
-    if i >= 2:
-        out += ab[0, i] * y[i - 2]
-    return out
-
-
-_band_row = _band_row_1d
 if numba is not None:
-    _band_row = numba.njit(inline="always", cache=True)(_band_row_1d)
     _active_set_kernel = numba.njit(cache=True)(_active_set_kernel)
 
 
