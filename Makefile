@@ -40,9 +40,7 @@ test: $(STAMP)
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir build/site
 
-# ruff check and mypy (configured in pyproject.toml; in CI). `make format-check` (ruff format --check) is not in CI yet: the one
-# tree-wide `ruff format` commit is still to be made, and it has to split the ~7 modules it pushes over
-# the 600-line cap (tests/test_architecture.py) in the same step.
+# ruff check, ruff format --check and mypy (configured in pyproject.toml); all three run in CI (.ci/run)
 lint: $(STAMP)
 	$(BIN)/ruff check elmap_cvx tests
 	$(BIN)/mypy elmap_cvx

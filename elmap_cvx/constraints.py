@@ -36,64 +36,18 @@ from typing import Callable, Sequence, Union
 
 import numpy as np
 
-NodeSelection = Union[None, slice, Sequence[int], np.ndarray]
+from .numerics.validate import (
+    NodeSelection,
+    check_node_selection,
+    checked_number,
+    finite_vector,
+    nodes_repr,
+    select_nodes,
+)
 
 
 class InfeasibleConstraints(ValueError):
     """The hard constraints cannot all hold; the message names the constraints in conflict."""
-
-
-def _vector(value: object, name: str, allow_inf: bool = False) -> np.ndarray:
-    if isinstance(value, (str, bytes)):
-        raise ValueError(f"{name} must be a numeric vector, got the string {value!r}")
-    try:
-        arr = np.array(value, dtype=float, copy=True).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a numeric vector, got {value!r}") from None
-    ok = ~np.isnan(arr) if allow_inf else np.isfinite(arr)
-    if arr.size == 0 or not ok.all():
-        raise ValueError(f"{name} must be a non-empty {'non-NaN' if allow_inf else 'finite'} vector, got {value!r}")
-    arr.setflags(write=False)
-    return arr
-
-
-def _number(value: object, name: str, minimum: float = 0.0, strict: bool = False) -> float:
-    if isinstance(value, (str, bytes, bool)) or not isinstance(value, (int, float, np.number)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    x = float(value)
-    if not np.isfinite(x) or x < minimum or (strict and x == minimum):
-        raise ValueError(f"{name} must be a finite number {'>' if strict else '>='} {minimum}, got {value!r}")
-    return x
-
-
-def _check_nodes_arg(nodes: NodeSelection, name: str) -> NodeSelection:
-    if nodes is None or isinstance(nodes, slice):
-        return nodes
-    try:
-        arr = np.array(nodes).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: nodes must be None, a slice or integer indices, got {nodes!r}") from None
-    if arr.size == 0 or not np.issubdtype(arr.dtype, np.integer):
-        raise ValueError(f"{name}: nodes must be None, a slice or a non-empty list of integers, got {nodes!r}")
-    arr = arr.astype(int)
-    arr.setflags(write=False)
-    return arr
-
-
-def _select(nodes: NodeSelection, n_nodes: int, label: str) -> np.ndarray:
-    """Node indices (sorted, unique) of a selection for a map of n_nodes nodes."""
-    if nodes is None:
-        return np.arange(n_nodes)
-    if isinstance(nodes, slice):
-        idx = np.arange(n_nodes)[nodes]
-        if idx.size == 0:
-            raise ValueError(f"{label}: the slice {nodes} selects no node of a map of {n_nodes} nodes")
-        return idx
-    bad = [int(k) for k in nodes if not -n_nodes <= k < n_nodes]
-    if bad:
-        raise ValueError(f"{label}: node {bad[0]} is out of range for a map of {n_nodes} nodes "
-                         f"(valid: 0..{n_nodes - 1}, or negative from the end)")
-    return np.unique(np.asarray(nodes) % n_nodes)
 
 
 @dataclass(frozen=True, repr=False)
@@ -109,21 +63,20 @@ class ViaPoint:
     weight: float | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", _vector(self.position, "ViaPoint: position"))
+        object.__setattr__(self, "position", finite_vector(self.position, "ViaPoint: position"))
         if (self.node is None) == (self.phase is None):
             raise ValueError("ViaPoint: give exactly one of node=k or phase=s")
-        if self.node is not None and (isinstance(self.node, bool)
-                                      or not isinstance(self.node, (int, np.integer))):
+        if self.node is not None and (isinstance(self.node, bool) or not isinstance(self.node, (int, np.integer))):
             raise ValueError(f"ViaPoint: node must be an integer index, got {self.node!r}")
         if self.phase is not None:
-            phase = _number(self.phase, "ViaPoint: phase")
+            phase = checked_number(self.phase, "ViaPoint: phase")
             if phase > 1.0:
                 raise ValueError(f"ViaPoint: phase must be a number in [0, 1], got {self.phase!r}")
-        object.__setattr__(self, "radius", _number(self.radius, "ViaPoint: radius"))
+        object.__setattr__(self, "radius", checked_number(self.radius, "ViaPoint: radius"))
         if self.weight is not None:
             if not self.soft:
                 raise ValueError("ViaPoint: weight only applies to soft constraints (soft=True)")
-            object.__setattr__(self, "weight", _number(self.weight, "ViaPoint: weight", strict=True))
+            object.__setattr__(self, "weight", checked_number(self.weight, "ViaPoint: weight", strict=True))
         if self.soft and self.radius > 0:
             raise ValueError("ViaPoint: a soft via-point has no radius (it is a weighted data point)")
 
@@ -138,8 +91,10 @@ class ViaPoint:
         assert self.node is not None, "ViaPoint: __post_init__ requires node or phase"
         k = int(self.node)
         if not -n_nodes <= k < n_nodes:
-            raise ValueError(f"ViaPoint: node {k} is out of range for a map of {n_nodes} nodes "
-                             f"(valid: 0..{n_nodes - 1}, or negative from the end)")
+            raise ValueError(
+                f"ViaPoint: node {k} is out of range for a map of {n_nodes} nodes "
+                f"(valid: 0..{n_nodes - 1}, or negative from the end)"
+            )
         return k % n_nodes
 
     def __repr__(self) -> str:
@@ -157,8 +112,8 @@ class Box:
     nodes: NodeSelection = None
 
     def __post_init__(self) -> None:
-        lo = _vector(self.lower, "Box: lower", allow_inf=True)
-        hi = _vector(self.upper, "Box: upper", allow_inf=True)
+        lo = finite_vector(self.lower, "Box: lower", allow_inf=True)
+        hi = finite_vector(self.upper, "Box: upper", allow_inf=True)
         if lo.shape != hi.shape:
             raise ValueError(f"Box: lower and upper have different lengths ({lo.size} and {hi.size})")
         if np.any(lo > hi):
@@ -166,17 +121,17 @@ class Box:
             raise InfeasibleConstraints(f"Box: lower > upper in coordinate {k} ({lo[k]:g} > {hi[k]:g})")
         object.__setattr__(self, "lower", lo)
         object.__setattr__(self, "upper", hi)
-        object.__setattr__(self, "nodes", _check_nodes_arg(self.nodes, "Box"))
+        object.__setattr__(self, "nodes", check_node_selection(self.nodes, "Box"))
 
     @property
     def dim(self) -> int:
         return self.lower.shape[0]
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
-        return _select(self.nodes, n_nodes, repr(self))
+        return select_nodes(self.nodes, n_nodes, repr(self))
 
     def __repr__(self) -> str:
-        return f"Box({self.lower.tolist()}, {self.upper.tolist()}{_nodes_repr(self.nodes)})"
+        return f"Box({self.lower.tolist()}, {self.upper.tolist()}{nodes_repr(self.nodes)})"
 
 
 @dataclass(frozen=True, repr=False)
@@ -188,22 +143,22 @@ class HalfSpace:
     nodes: NodeSelection = None
 
     def __post_init__(self) -> None:
-        n = _vector(self.normal, "HalfSpace: normal")
+        n = finite_vector(self.normal, "HalfSpace: normal")
         if not np.any(n):
             raise ValueError("HalfSpace: normal must not be the zero vector")
         object.__setattr__(self, "normal", n)
-        object.__setattr__(self, "offset", _number(self.offset, "HalfSpace: offset", minimum=-np.inf))
-        object.__setattr__(self, "nodes", _check_nodes_arg(self.nodes, "HalfSpace"))
+        object.__setattr__(self, "offset", checked_number(self.offset, "HalfSpace: offset", minimum=-np.inf))
+        object.__setattr__(self, "nodes", check_node_selection(self.nodes, "HalfSpace"))
 
     @property
     def dim(self) -> int:
         return self.normal.shape[0]
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
-        return _select(self.nodes, n_nodes, repr(self))
+        return select_nodes(self.nodes, n_nodes, repr(self))
 
     def __repr__(self) -> str:
-        return f"HalfSpace({self.normal.tolist()}, {self.offset:g}{_nodes_repr(self.nodes)})"
+        return f"HalfSpace({self.normal.tolist()}, {self.offset:g}{nodes_repr(self.nodes)})"
 
 
 @dataclass(frozen=True, repr=False)
@@ -224,15 +179,15 @@ class Tube:
             raise ValueError(f"Tube: reference must be a finite (R, d) array with R >= 2, got shape {arr.shape}")
         arr.setflags(write=False)
         object.__setattr__(self, "reference", arr)
-        object.__setattr__(self, "radius", _number(self.radius, "Tube: radius", strict=True))
-        object.__setattr__(self, "nodes", _check_nodes_arg(self.nodes, "Tube"))
+        object.__setattr__(self, "radius", checked_number(self.radius, "Tube: radius", strict=True))
+        object.__setattr__(self, "nodes", check_node_selection(self.nodes, "Tube"))
 
     @property
     def dim(self) -> int:
         return self.reference.shape[1]
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
-        return _select(self.nodes, n_nodes, repr(self))
+        return select_nodes(self.nodes, n_nodes, repr(self))
 
     def centres(self, n_nodes: int) -> np.ndarray:
         """The reference resampled to ``n_nodes`` points uniformly in arc length (N, d)."""
@@ -244,7 +199,7 @@ class Tube:
         return np.column_stack([np.interp(t, s, self.reference[:, k]) for k in range(self.dim)])
 
     def __repr__(self) -> str:
-        return f"Tube(reference of {self.reference.shape[0]} points, radius={self.radius:g}{_nodes_repr(self.nodes)})"
+        return f"Tube(reference of {self.reference.shape[0]} points, radius={self.radius:g}{nodes_repr(self.nodes)})"
 
 
 @dataclass(frozen=True, repr=False)
@@ -274,8 +229,8 @@ class Sphere:
     radius: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "centre", _vector(self.centre, "Sphere: centre"))
-        object.__setattr__(self, "radius", _number(self.radius, "Sphere: radius", strict=True))
+        object.__setattr__(self, "centre", finite_vector(self.centre, "Sphere: centre"))
+        object.__setattr__(self, "radius", checked_number(self.radius, "Sphere: radius", strict=True))
 
     @property
     def dim(self) -> int:
@@ -298,11 +253,11 @@ class Capsule:
     radius: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "a", _vector(self.a, "Capsule: a"))
-        object.__setattr__(self, "b", _vector(self.b, "Capsule: b"))
+        object.__setattr__(self, "a", finite_vector(self.a, "Capsule: a"))
+        object.__setattr__(self, "b", finite_vector(self.b, "Capsule: b"))
         if self.a.shape != self.b.shape:
             raise ValueError(f"Capsule: a and b have different lengths ({self.a.size} and {self.b.size})")
-        object.__setattr__(self, "radius", _number(self.radius, "Capsule: radius", strict=True))
+        object.__setattr__(self, "radius", checked_number(self.radius, "Capsule: radius", strict=True))
 
     @property
     def dim(self) -> int:
@@ -334,11 +289,13 @@ class KeepOut:
         r = self.region
         if not isinstance(r, (Sphere, Capsule, Box)):
             raise ValueError(f"KeepOut: region must be a Sphere, Capsule or Box, got {type(r).__name__}")
-        if isinstance(r, Box) and (r.nodes is not None or not (np.isfinite(r.lower).all()
-                                                              and np.isfinite(r.upper).all())
-                                   or np.any(r.lower == r.upper)):
+        if isinstance(r, Box) and (
+            r.nodes is not None
+            or not (np.isfinite(r.lower).all() and np.isfinite(r.upper).all())
+            or np.any(r.lower == r.upper)
+        ):
             raise ValueError(f"KeepOut: a Box region must be bounded with lower < upper and no nodes, got {r!r}")
-        object.__setattr__(self, "margin", _number(self.margin, "KeepOut: margin"))
+        object.__setattr__(self, "margin", checked_number(self.margin, "KeepOut: margin"))
 
     @property
     def dim(self) -> int:
@@ -359,14 +316,6 @@ class KeepOut:
 
 Constraint = Union[ViaPoint, Box, HalfSpace, Tube, KeepOut, CvxpyConstraint]
 CONSTRAINT_TYPES = (ViaPoint, Box, HalfSpace, Tube, KeepOut, CvxpyConstraint)
-
-
-def _nodes_repr(nodes: NodeSelection) -> str:
-    if nodes is None:
-        return ""
-    if isinstance(nodes, slice):
-        return f", nodes=slice({nodes.start}, {nodes.stop}, {nodes.step})"
-    return f", nodes={np.asarray(nodes).tolist()}"
 
 
 # ------------------------------------------------------------------------------------------------
@@ -408,8 +357,14 @@ class ConstraintSet:
 
     def kinds(self) -> set[str]:
         """Which kinds are present: "pins", "bounds", "halfspaces", "balls", "tubes", "custom"."""
-        present = {"pins": bool(self.pins), "bounds": self.has_bounds, "halfspaces": bool(self.halfspaces),
-                   "balls": bool(self.balls), "tubes": bool(self.tubes), "custom": bool(self.custom)}
+        present = {
+            "pins": bool(self.pins),
+            "bounds": self.has_bounds,
+            "halfspaces": bool(self.halfspaces),
+            "balls": bool(self.balls),
+            "tubes": bool(self.tubes),
+            "custom": bool(self.custom),
+        }
         present["halfspaces"] |= bool(self.keep_outs)
         return {k for k, v in present.items() if v}
 
@@ -492,8 +447,10 @@ def compile_constraints(constraints: Sequence[object], n_nodes: int, dim: int) -
     box_source: list[tuple[Box, np.ndarray]] = []
     for c in constraints:
         if not isinstance(c, CONSTRAINT_TYPES):
-            raise ValueError(f"constraints: expected ViaPoint, Box, HalfSpace, Tube, KeepOut or CvxpyConstraint, "
-                             f"got {type(c).__name__}")
+            raise ValueError(
+                f"constraints: expected ViaPoint, Box, HalfSpace, Tube, KeepOut or CvxpyConstraint, "
+                f"got {type(c).__name__}"
+            )
         if c.dim is not None and c.dim != dim:
             raise ValueError(f"constraints: {c!r} has dimension {c.dim} but the data has d={dim}")
         if isinstance(c, ViaPoint):
@@ -539,7 +496,7 @@ def _check_cheap_infeasibility(cs: ConstraintSet, pin_source, box_source, constr
                 raise _conflict(f"via-point on node {k} lies outside the box", src, b)
     vias = [(c.node_index(cs.n_nodes), c) for c in constraints if isinstance(c, ViaPoint) and not c.soft]
     for k, v in vias:
-        for other in cs.keep_outs:   # a ball via-point inside the region by more than its radius cannot hold
+        for other in cs.keep_outs:  # a ball via-point inside the region by more than its radius cannot hold
             if other.clearance(v.position)[0] < -v.radius - tol * (1.0 + np.abs(v.position).max()):
                 raise _conflict(f"via-point on node {k} lies inside the keep-out region", v, other)
         for other in constraints:
@@ -558,9 +515,12 @@ def _check_cheap_infeasibility(cs: ConstraintSet, pin_source, box_source, constr
                 if np.linalg.norm(nearest - v.position) > v.radius + tol:
                     raise _conflict(f"the via-point ball on node {k} does not meet the box", v, other)
     for i, (k1, v1) in enumerate(vias):
-        for k2, v2 in vias[i + 1:]:
-            if k1 == k2 and np.linalg.norm(v1.position - v2.position) > v1.radius + v2.radius + tol \
-                    and (v1.radius > 0 or v2.radius > 0):
+        for k2, v2 in vias[i + 1 :]:
+            if (
+                k1 == k2
+                and np.linalg.norm(v1.position - v2.position) > v1.radius + v2.radius + tol
+                and (v1.radius > 0 or v2.radius > 0)
+            ):
                 raise _conflict(f"two via-points on node {k1} cannot both hold", v1, v2)
 
 
@@ -589,12 +549,14 @@ def insert_soft(constraints: Sequence[ViaPoint], n_nodes: int, n_data: int, dim:
         nodes.append(c.node_index(n_nodes))
         points.append(c.position)
         weights.append(c.weight if c.weight is not None else published_soft_weight(n_data, n, dim))
-    return SoftInsertion(np.array(nodes, dtype=int), np.array(points, dtype=float).reshape(-1, dim),
-                         np.array(weights, dtype=float))
+    return SoftInsertion(
+        np.array(nodes, dtype=int), np.array(points, dtype=float).reshape(-1, dim), np.array(weights, dtype=float)
+    )
 
 
 def via_point_residuals(nodes: np.ndarray, constraints: Sequence[object]) -> np.ndarray:
     """||y_k - c|| for each via-point (soft or hard) among ``constraints`` [data units]."""
     n = nodes.shape[0]
-    return np.array([float(np.linalg.norm(nodes[c.node_index(n)] - c.position))
-                     for c in constraints if isinstance(c, ViaPoint)])
+    return np.array(
+        [float(np.linalg.norm(nodes[c.node_index(n)] - c.position)) for c in constraints if isinstance(c, ViaPoint)]
+    )

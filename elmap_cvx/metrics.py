@@ -144,8 +144,9 @@ def frechet(P: np.ndarray, Q: np.ndarray) -> float:
         scale = 2.0 ** -np.ceil(np.log2(big))
         return frechet(P * scale, Q * scale) / scale
     from .core import compiled
+
     if compiled.ENABLED and compiled._safe(P) and compiled._safe(Q):
-        return compiled.frechet(P, Q)    # the same recurrence, compiled, no n x m matrix (10-20x faster)
+        return compiled.frechet(P, Q)  # the same recurrence, compiled, no n x m matrix (10-20x faster)
     D = cdist(P, Q)
     small = D < 1e-145
     if small.any():

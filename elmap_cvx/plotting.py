@@ -21,8 +21,9 @@ def _pyplot():
     return plt
 
 
-def draw_reproduction(ax, demos: Sequence[Demonstration], nodes: np.ndarray,
-                      constraints: Sequence[ViaPoint] = (), title: str = "") -> None:
+def draw_reproduction(
+    ax, demos: Sequence[Demonstration], nodes: np.ndarray, constraints: Sequence[ViaPoint] = (), title: str = ""
+) -> None:
     """Demonstrations (grey), the map's nodes (red polyline) and via-points (black dots), 2-D or 3-D.
 
     ``ax`` must be a 3-D axis for 3-D data. For d > 3 only the first two coordinates are drawn; 1-D data
@@ -49,7 +50,7 @@ def draw_reproduction(ax, demos: Sequence[Demonstration], nodes: np.ndarray,
 
     n = nodes.shape[0]
     for d in demos:
-        if rows_look_unordered(np.asarray(d.positions)):   # a point cloud: points, not a polyline of chords
+        if rows_look_unordered(np.asarray(d.positions)):  # a point cloud: points, not a polyline of chords
             ax.scatter(*coords(d.positions, d.phase()).T, color="0.6", s=2, lw=0)
         else:
             ax.plot(*coords(d.positions, d.phase()).T, color="0.6", lw=1.0)
@@ -66,8 +67,13 @@ def draw_reproduction(ax, demos: Sequence[Demonstration], nodes: np.ndarray,
     ax.tick_params(labelsize=6)
 
 
-def save_reproduction(path: str | os.PathLike[str], demos: Sequence[Demonstration], nodes: np.ndarray,
-                      constraints: Sequence[ViaPoint] = (), title: str = "") -> None:
+def save_reproduction(
+    path: str | os.PathLike[str],
+    demos: Sequence[Demonstration],
+    nodes: np.ndarray,
+    constraints: Sequence[ViaPoint] = (),
+    title: str = "",
+) -> None:
     """One figure with :func:`draw_reproduction`, written to ``path``.
 
     Parameters

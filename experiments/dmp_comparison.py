@@ -29,6 +29,7 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from elmap_cvx.core import compiled
+from elmap_cvx.paper import box_tunings as bt
 from elmap_cvx.paper import comparisons as cmp
 from elmap_cvx.paper import provenance, timings
 from elmap_cvx.paper.figures import DEFAULT_FORMATS, check_formats, save_figure, style
@@ -94,7 +95,7 @@ def plot_table2(t: cmp.Table2, t_lib: cmp.Table2, stem: Path, command: str, form
     return paths
 
 
-def plot_box_grid(g: cmp.BoxGrid, stem: Path, command: str, formats) -> list[Path]:
+def plot_box_grid(g: bt.BoxGrid, stem: Path, command: str, formats) -> list[Path]:
     """Fig. 11: a row per method (paper's DMP, movement_primitives DMP, elastic map), three tunings each."""
     plt = _pyplot()
     rows = [("pastor-dmp", [g.find("pastor-dmp", K=K, D=K / 4) for K in FIG11_K]),
@@ -245,7 +246,7 @@ def main(argv: list[str] | None = None) -> None:
         rows, agree = ([], None) if args.no_survey else survey(files, args)
         seconds["survey of the writing files"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        g = cmp.box_grid(args.box_file, n_nodes=args.nodes, n_basis=args.basis, progress=True)
+        g = bt.box_grid(args.box_file, n_nodes=args.nodes, n_basis=args.basis, progress=True)
         seconds["box grid"] = time.perf_counter() - t0
     style()
     plot_table2(t, t_lib, out / "dmp_comparison", command, formats)
@@ -374,7 +375,7 @@ def table2_markdown(t: cmp.Table2, t_res: cmp.Table2, t_lib: cmp.Table2, t_alt: 
     return text
 
 
-def box_summary(g: cmp.BoxGrid) -> dict:
+def box_summary(g: bt.BoxGrid) -> dict:
     """Numbers of the Fig. 11 claim: best/worst mean corner distance per method and the small-lambda map's."""
     em_small = g.find("elastic map", lam=1e-4, mu=1e-5)
     out = {"em_small": em_small.mean_corner_all,
@@ -389,7 +390,7 @@ def box_summary(g: cmp.BoxGrid) -> dict:
     return out
 
 
-def box_markdown(g: cmp.BoxGrid, args) -> list[str]:
+def box_markdown(g: bt.BoxGrid, args) -> list[str]:
     b = box_summary(g)
     p, lib = b["pastor-dmp"], b["dmp"]
     return ["## Figs. 10-11: tunings on the box drawing, and keeping the corners", "",

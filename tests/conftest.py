@@ -1,4 +1,5 @@
 """Shared fixtures: the shared data folder (required in CI) and small synthetic demonstrations."""
+
 from __future__ import annotations
 
 import os

@@ -5,6 +5,7 @@ Optimization, Algorithm 16.3) on dense matrices, started from a feasible point t
 :func:`reference_fit` is Algorithm 1 with a brute-force E-step and this QP as the M-step, in data
 units. Neither uses the package's frame, certificate, banded solvers or QP backends.
 """
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -14,13 +15,20 @@ from numpy.typing import ArrayLike
 from scipy.optimize import linprog
 
 #: pins [(node, position (d,))], (lower (N, d), upper (N, d)), half-spaces [(node, normal (d,), offset)]
-ConstraintData = tuple[list[tuple[int, np.ndarray]], tuple[np.ndarray, np.ndarray],
-                       list[tuple[int, np.ndarray, float]]]
+ConstraintData = tuple[list[tuple[int, np.ndarray]], tuple[np.ndarray, np.ndarray], list[tuple[int, np.ndarray, float]]]
 
 
-def solve_qp(H: np.ndarray, g: np.ndarray, A: ArrayLike | None = None, b: ArrayLike | None = None,
-             C: ArrayLike | None = None, d: ArrayLike | None = None, x0: ArrayLike | None = None,
-             tol: float = 1e-13, max_iter: int = 20_000) -> np.ndarray:
+def solve_qp(
+    H: np.ndarray,
+    g: np.ndarray,
+    A: ArrayLike | None = None,
+    b: ArrayLike | None = None,
+    C: ArrayLike | None = None,
+    d: ArrayLike | None = None,
+    x0: ArrayLike | None = None,
+    tol: float = 1e-13,
+    max_iter: int = 20_000,
+) -> np.ndarray:
     """min 1/2 x^T H x + g^T x  s.t.  A x = b,  C x <= d  (H symmetric PSD, definite on the feasible
     directions), from the feasible start x0 (checked here) or one an LP finds. Returns x; raises
     RuntimeError when infeasible or not converged."""
@@ -33,13 +41,20 @@ def solve_qp(H: np.ndarray, g: np.ndarray, A: ArrayLike | None = None, b: ArrayL
     if x0 is not None:
         x = np.asarray(x0, dtype=float).reshape(-1)
         scale_x = 1.0 + np.abs(x).max()
-        if (A.shape[0] and np.abs(A @ x - b).max() > 1e-12 * scale_x) or \
-                (C.shape[0] and (C @ x - d).max() > 1e-12 * scale_x):
+        if (A.shape[0] and np.abs(A @ x - b).max() > 1e-12 * scale_x) or (
+            C.shape[0] and (C @ x - d).max() > 1e-12 * scale_x
+        ):
             raise RuntimeError("reference QP: the given start is not feasible")
     elif C.shape[0] or A.shape[0]:
-        lp = linprog(np.zeros(n), A_ub=C if C.shape[0] else None, b_ub=d if C.shape[0] else None,
-                     A_eq=A if A.shape[0] else None, b_eq=b if A.shape[0] else None,
-                     bounds=[(None, None)] * n, method="highs")
+        lp = linprog(
+            np.zeros(n),
+            A_ub=C if C.shape[0] else None,
+            b_ub=d if C.shape[0] else None,
+            A_eq=A if A.shape[0] else None,
+            b_eq=b if A.shape[0] else None,
+            bounds=[(None, None)] * n,
+            method="highs",
+        )
         if lp.status != 0:
             raise RuntimeError(f"reference QP: no feasible start ({lp.message})")
         x = lp.x
@@ -64,7 +79,7 @@ def solve_qp(H: np.ndarray, g: np.ndarray, A: ArrayLike | None = None, b: ArrayL
             sol = np.linalg.lstsq(K, rhs, rcond=None)[0]
         p, mult = sol[:n], sol[n:]
         if np.abs(p).max() <= tol * (1.0 + np.abs(x).max()):
-            lam = mult[A.shape[0]:]   # K's multiplier rows give E^T mult = -(H x + g): lam >= 0 at optimum
+            lam = mult[A.shape[0] :]  # K's multiplier rows give E^T mult = -(H x + g): lam >= 0 at optimum
             if lam.size == 0 or lam.min() >= -tol * scale * 1e3:
                 # one Newton step on the final working set removes the start's rounding
                 return x + p
@@ -86,9 +101,9 @@ def solve_qp(H: np.ndarray, g: np.ndarray, A: ArrayLike | None = None, b: ArrayL
     raise RuntimeError("reference QP: no convergence")
 
 
-def mstep_matrices(v: np.ndarray, c: np.ndarray, lam: float, mu: float, constraints_data: ConstraintData
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None,
-                              np.ndarray | None]:
+def mstep_matrices(
+    v: np.ndarray, c: np.ndarray, lam: float, mu: float, constraints_data: ConstraintData
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
     """Dense (H, g, A, b, C, d) of the M-step min tr(Y^T (diag v + E + S) Y) - 2 tr(c^T Y), node-major
     x[i d + k] = Y[i, k], with pins [(node, p)], bounds (lower (N, d), upper (N, d)) and half-spaces
     [(node, normal, offset)] given in data units."""
@@ -128,7 +143,7 @@ def mstep_matrices(v: np.ndarray, c: np.ndarray, lam: float, mu: float, constrai
         if i in {k for k, _ in pins}:
             continue
         row = np.zeros(N * dim)
-        row[i * dim:(i + 1) * dim] = normal
+        row[i * dim : (i + 1) * dim] = normal
         C_rows.append(row)
         d_rows.append(offset)
     return H, g, _as_array(A_rows), _as_array(b_rows), _as_array(C_rows), _as_array(d_rows)
@@ -159,8 +174,15 @@ def constraint_data(constraints: Sequence[object], N: int, dim: int) -> Constrai
     return pins, (lower, upper), hs
 
 
-def reference_mstep(v: np.ndarray, c: np.ndarray, lam: float, mu: float, constraints: Sequence[object], dim: int,
-                    start: ArrayLike | None = None) -> np.ndarray:
+def reference_mstep(
+    v: np.ndarray,
+    c: np.ndarray,
+    lam: float,
+    mu: float,
+    constraints: Sequence[object],
+    dim: int,
+    start: ArrayLike | None = None,
+) -> np.ndarray:
     """The M-step solved by :func:`solve_qp`, from the feasible nodes ``start`` (N, d) if given."""
     N = c.shape[0]
     H, g, A, b, C, d = mstep_matrices(v, c, lam, mu, constraint_data(constraints, N, dim))
@@ -168,8 +190,15 @@ def reference_mstep(v: np.ndarray, c: np.ndarray, lam: float, mu: float, constra
     return solve_qp(H, g, A, b, C, d, x0=x0).reshape(N, dim)
 
 
-def reference_fit(G: np.ndarray, w: np.ndarray, Y0: ArrayLike, lam: float, mu: float, constraints: Sequence[object],
-                  max_iter: int = 500) -> tuple[np.ndarray, np.ndarray]:
+def reference_fit(
+    G: np.ndarray,
+    w: np.ndarray,
+    Y0: ArrayLike,
+    lam: float,
+    mu: float,
+    constraints: Sequence[object],
+    max_iter: int = 500,
+) -> tuple[np.ndarray, np.ndarray]:
     """Algorithm 1 in data units: brute-force nearest nodes, dense reference QP M-steps, stop when the
     assignment repeats. Y0 must already be feasible."""
     Y = np.array(Y0, dtype=float)

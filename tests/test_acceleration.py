@@ -1,5 +1,6 @@
 """Accelerated EM (issue 14): safeguards, fixed points, the energy stopping rule, and that the
 published iteration is untouched with accelerate=False."""
+
 import numpy as np
 import pytest
 
@@ -11,8 +12,12 @@ from elmap_cvx.paper.solver_comparison import lasa_task
 from conftest import wavy_curve
 
 SETTINGS = dict(n_nodes=100, lam=0.01, mu=0.001, init="distance", weights="curvature")
-METHODS = [dict(method="overrelax"), dict(method="anderson"), dict(method="anderson", window=2),
-           dict(method="overrelax", growth=1.5, max_step=4.0)]
+METHODS = [
+    dict(method="overrelax"),
+    dict(method="anderson"),
+    dict(method="anderson", window=2),
+    dict(method="overrelax", growth=1.5, max_step=4.0),
+]
 
 
 def _scale(X):
@@ -29,8 +34,14 @@ def _cases():
     yield "hard-line", dict(demos=t2.demo, constraints=t2.hard, solver="active-set", **SETTINGS)
     X = em.datasets.lasa("Sshape")[0].positions
     cut = float(X[:, 0].max() - 0.2 * np.ptp(X[:, 0]))
-    yield "halfspace", dict(demos=X, constraints=[em.HalfSpace(normal=[1.0, 0.0], offset=cut),
-                                                  em.ViaPoint(X[len(X) // 2], phase=0.5)], **SETTINGS)
+    yield (
+        "halfspace",
+        dict(
+            demos=X,
+            constraints=[em.HalfSpace(normal=[1.0, 0.0], offset=cut), em.ViaPoint(X[len(X) // 2], phase=0.5)],
+            **SETTINGS,
+        ),
+    )
     yield "3d", dict(demos=wavy_curve(600, 3, seed=4), n_nodes=40, lam=0.05, mu=0.01, init="naive")
 
 
@@ -40,8 +51,9 @@ CASES = list(_cases())
 def _recording(kwargs, **extra):
     """Fit with a callback that keeps the map before every M-step (the accepted iterates)."""
     iterates = []
-    rep = em.fit(**kwargs, **extra,
-                 callback=lambda it, v, c, y_prev, y_new: iterates.append((y_prev.copy(), y_new.copy())))
+    rep = em.fit(
+        **kwargs, **extra, callback=lambda it, v, c, y_prev, y_new: iterates.append((y_prev.copy(), y_new.copy()))
+    )
     return rep, iterates
 
 
@@ -64,7 +76,7 @@ def test_accelerated_fit_is_monotone_feasible_and_a_plain_fixed_point(name, kwar
     assert rep.converged and rep.stop_reason == "assignment"
     assignment, _ = nearest_nodes(rep.data)(rep.nodes)
     np.testing.assert_array_equal(assignment, rep.assignment)
-    again = em.fit(**{**kwargs, "init": rep.nodes}, max_iter=1)      # one plain E-step and M-step
+    again = em.fit(**{**kwargs, "init": rep.nodes}, max_iter=1)  # one plain E-step and M-step
     assert again.iterations == 1 and again.stop_reason == "assignment"
     np.testing.assert_array_equal(again.assignment, rep.assignment)
     assert np.abs(again.nodes - rep.nodes).max() <= 1e-9 * _scale(rep.data)
@@ -86,9 +98,11 @@ def test_accelerate_false_is_the_published_iteration_bit_for_bit(name, kwargs):
 @pytest.mark.parametrize("name, kwargs", CASES, ids=[c[0] for c in CASES])
 def test_rejected_candidates_fall_back_to_the_plain_step(name, kwargs, monkeypatch):
     """A candidate far worse than the plain step is never accepted: the iteration is then plain EM."""
+
     def bad(self):
         x = self.xs[-1] if hasattr(self, "xs") else self.x
         return x + 1e3 * np.sin(np.arange(x.size))
+
     monkeypatch.setattr(acceleration.AndersonMixer, "propose", bad)
     monkeypatch.setattr(acceleration.OverRelaxation, "propose", bad)
     plain = em.fit(**kwargs)
@@ -105,8 +119,11 @@ def test_projection_keeps_extrapolated_maps_in_the_box():
     X = em.datasets.lasa("Sshape")[0].positions
     lo, hi = X.min(axis=0), X.max(axis=0)
     box = em.Box(lo + 0.2 * (hi - lo), hi - 0.1 * (hi - lo))
-    rep, iterates = _recording(dict(demos=X, constraints=[box], solver="active-set", **SETTINGS),
-                               accelerate=True, acceleration_options=dict(method="overrelax", max_step=16.0))
+    rep, iterates = _recording(
+        dict(demos=X, constraints=[box], solver="active-set", **SETTINGS),
+        accelerate=True,
+        acceleration_options=dict(method="overrelax", max_step=16.0),
+    )
     assert rep.acceleration["accepted"] >= 1
     for y_prev, _ in iterates:
         assert rep.hard_constraints.violation(y_prev) <= 1e-12 * _scale(X)
@@ -114,11 +131,19 @@ def test_projection_keeps_extrapolated_maps_in_the_box():
 
 def test_energy_stopping_rule():
     X = np.vstack([wavy_curve(400, 2, seed=s) for s in range(4)])
-    X = X[np.random.default_rng(0).permutation(len(X))]          # an unordered cloud: EM crawls
+    X = X[np.random.default_rng(0).permutation(len(X))]  # an unordered cloud: EM crawls
     full = em.fit(X, n_nodes=60, init="naive", weights="uniform")
     for accelerate in (False, True):
-        rep = em.fit(X, n_nodes=60, init="naive", weights="uniform", stop="energy", energy_tol=1e-3,
-                     energy_window=5, accelerate=accelerate)
+        rep = em.fit(
+            X,
+            n_nodes=60,
+            init="naive",
+            weights="uniform",
+            stop="energy",
+            energy_tol=1e-3,
+            energy_window=5,
+            accelerate=accelerate,
+        )
         E = rep.energies
         if rep.stop_reason == "energy":
             assert rep.converged
@@ -129,19 +154,20 @@ def test_energy_stopping_rule():
             assert rep.stop_reason == "assignment"
         if not accelerate:
             assert rep.iterations <= full.iterations
-            np.testing.assert_array_equal(E, full.energies[:len(E)])   # the same iteration, stopped early
+            np.testing.assert_array_equal(E, full.energies[: len(E)])  # the same iteration, stopped early
     assert acceleration.energy_stalled([3.0, 2.0, 2.0, 2.0], 0.0, 2)
     assert not acceleration.energy_stalled([3.0, 2.0, 2.0, 1.9], 0.01, 2)
     assert not acceleration.energy_stalled([2.0, 2.0], 0.1, 2)
 
 
 def test_assigned_energy_matches_the_energy_of_an_assignment():
-    X = wavy_curve(300, 3, seed=1) + 1e3                    # far from the origin: cancellation
+    X = wavy_curve(300, 3, seed=1) + 1e3  # far from the origin: cancellation
     rep = em.fit(X, n_nodes=20, init="naive", max_iter=2)
     G, w, b = rep.data, rep.weights, float(rep.weights.sum())
     Y = rep.nodes + 0.01
     a = rep.assignment
     from elmap_cvx.core.model import cluster_sums
+
     V, C = cluster_sums(G, w, a, Y.shape[0])
     origin = (w @ G) / b
     const = float(np.dot(w, np.sum((G - origin) ** 2, axis=1)))
@@ -150,16 +176,26 @@ def test_assigned_energy_matches_the_energy_of_an_assignment():
     assert got == pytest.approx(direct, rel=1e-10)
 
 
-@pytest.mark.parametrize("bad", [dict(method="squarem"), dict(window=0), dict(growth=1.0), dict(max_step=1.5),
-                                 dict(regularisation=-1.0), dict(unknown=1)])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(method="squarem"),
+        dict(window=0),
+        dict(growth=1.0),
+        dict(max_step=1.5),
+        dict(regularisation=-1.0),
+        dict(unknown=1),
+    ],
+)
 def test_bad_options_are_errors(bad):
     X = wavy_curve(200, 2)
     with pytest.raises(ValueError):
         em.fit(X, n_nodes=10, accelerate=True, acceleration_options=bad)
 
 
-@pytest.mark.parametrize("bad", [dict(accelerate="yes"), dict(energy_tol=-1.0), dict(energy_window=0),
-                                 dict(stop="energies")])
+@pytest.mark.parametrize(
+    "bad", [dict(accelerate="yes"), dict(energy_tol=-1.0), dict(energy_window=0), dict(stop="energies")]
+)
 def test_bad_arguments_are_errors(bad):
     with pytest.raises(ValueError):
         em.fit(wavy_curve(200, 2), n_nodes=10, **bad)

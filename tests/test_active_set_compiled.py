@@ -1,6 +1,7 @@
 """The compiled active-set loop (solvers/active_set.py, Numba) against the NumPy loop it replaces and
 against the M-step's KKT conditions, on random problems: boxes, pins, axis-aligned half-spaces, empty
 clusters, and a singular free block (lambda = 0) that must be handed to the NumPy method."""
+
 import numpy as np
 import pytest
 
@@ -28,9 +29,12 @@ def _constraints(rng, centres, d):
     normal = np.zeros(d)
     normal[0] = 1.0 if rng.random() < 0.5 else -1.0
     offset = float(normal[0] * (mid[0] + 0.1 * (hi[0] - lo[0]) * normal[0]))
-    return [em.Box(lo, hi), em.ViaPoint(mid + 0.05 * (hi - lo) * (rng.random(d) - 0.5), node=0),
-            em.ViaPoint(mid, node=k),
-            em.HalfSpace(normal, offset)]
+    return [
+        em.Box(lo, hi),
+        em.ViaPoint(mid + 0.05 * (hi - lo) * (rng.random(d) - 0.5), node=0),
+        em.ViaPoint(mid, node=k),
+        em.HalfSpace(normal, offset),
+    ]
 
 
 def _solve(name, emap, cons, d, v, c, y_prev, compiled):
@@ -39,7 +43,7 @@ def _solve(name, emap, cons, d, v, c, y_prev, compiled):
     try:
         s = get(name)(MStepProblem(emap.stiffness_band(), d, compile_constraints(cons, emap.n_nodes, d), {}))
         Y = s.solve(v, c, y_prev)
-        Y2 = s.solve(v, c, Y)          # the warm start of the next EM iteration
+        Y2 = s.solve(v, c, Y)  # the warm start of the next EM iteration
         return Y, Y2, s.multipliers
     finally:
         active_set.COMPILED = saved
@@ -49,8 +53,9 @@ def _solve(name, emap, cons, d, v, c, y_prev, compiled):
 def test_compiled_loop_equals_the_numpy_loop_and_meets_kkt(seed):
     rng = np.random.default_rng(seed)
     N, d = int(rng.integers(5, 80)), int(rng.integers(1, 4))
-    v, c, emap, centres = _problem(rng, N, d, 10.0 ** rng.uniform(-3, 0), 10.0 ** rng.uniform(-4, -1),
-                                   empty_fraction=0.3 * rng.random())
+    v, c, emap, centres = _problem(
+        rng, N, d, 10.0 ** rng.uniform(-3, 0), 10.0 ** rng.uniform(-4, -1), empty_fraction=0.3 * rng.random()
+    )
     cons = _constraints(rng, centres, d)
     Yc, Yc2, lam = _solve("active-set", emap, cons, d, v, c, centres, True)
     Yn, Yn2, _ = _solve("active-set", emap, cons, d, v, c, centres, False)
@@ -89,7 +94,7 @@ def test_singular_free_block_is_handed_to_the_numpy_method():
 def test_hard_fit_is_the_same_with_and_without_the_compiled_loop():
     from elmap_cvx.paper.solver_comparison import lasa_task
 
-    task = lasa_task("Angle")        # 3 via-points and a box that cuts into the demonstration
+    task = lasa_task("Angle")  # 3 via-points and a box that cuts into the demonstration
     demo, cons = task.demo, task.hard
     saved = active_set.COMPILED
     try:

@@ -4,6 +4,7 @@ Every module of ``elmap_cvx`` is parsed (AST, nothing executed); each ``import``
 including those inside functions, is an edge. Imports under ``if TYPE_CHECKING:`` are type-only
 back-references and are not edges. ARCHITECTURE.md states the same rules in words.
 """
+
 from __future__ import annotations
 
 import ast
@@ -22,13 +23,21 @@ FLOORS = {
     "constraints": 1,
     "solvers": 2,
     "core": 3,
-    "metrics": 4, "datasets": 4,
-    "robot": 5, "baselines": 5, "plotting": 5,
-    "paper": 6, "tasks": 6,
-    "cli": 7, "__init__": 7, "__main__": 7,
+    "metrics": 4,
+    "datasets": 4,
+    "robot": 5,
+    "baselines": 5,
+    "plotting": 5,
+    "paper": 6,
+    "tasks": 6,
+    "cli": 7,
+    "__init__": 7,
+    "__main__": 7,
 }
-#: what the top level may hold besides the folders: the public face, the CLI and plotting
-TOP_LEVEL_MODULES = {"__init__", "constraints", "metrics", "datasets", "plotting", "cli"}
+#: what the top level may hold besides the rooms' folders: the public face (constraints, metrics, plotting);
+#: the loaders and the CLI grew into packages of their own (datasets/, cli/) with the same import paths
+TOP_LEVEL_MODULES = {"__init__", "constraints", "metrics", "plotting"}
+TOP_LEVEL_PACKAGES = {"datasets", "cli"}
 MAX_LINES = 600
 
 
@@ -44,8 +53,9 @@ def package_modules() -> dict[str, Path]:
 
 
 def _is_type_checking(test: ast.expr) -> bool:
-    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or \
-        (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
 
 
 def _imports(tree: ast.AST):
@@ -75,13 +85,13 @@ def import_edges(name: str, path: Path, modules: set[str]) -> set[str]:
             continue
         if node.level:
             base = package.split(".")
-            base = base[:len(base) - (node.level - 1)]
+            base = base[: len(base) - (node.level - 1)]
             target = ".".join(base + ([node.module] if node.module else []))
         else:
             target = node.module or ""
         edges.add(target)
         for alias in node.names:
-            if f"{target}.{alias.name}" in modules:   # "from pkg import module"
+            if f"{target}.{alias.name}" in modules:  # "from pkg import module"
                 edges.add(f"{target}.{alias.name}")
     return {e for e in edges if e in modules and e != name and not name.startswith(e + ".")}
 
@@ -107,7 +117,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
         path.append(n)
         for m in sorted(graph.get(n, ())):
             if state.get(m) == 1:
-                return path[path.index(m):] + [m]
+                return path[path.index(m) :] + [m]
             if m not in state:
                 found = visit(m)
                 if found:
@@ -146,12 +156,14 @@ def test_cycle_finder_finds_a_cycle_and_accepts_a_dag():
 
 
 def test_layer_checker_flags_the_method_importing_higher_rooms():
-    graph = {"elmap_cvx.core.em": {"elmap_cvx.paper.tables", "elmap_cvx.solvers.base"},
-             "elmap_cvx.robot.ik": {"elmap_cvx.baselines.dmp"}}
+    graph = {
+        "elmap_cvx.core.em": {"elmap_cvx.paper.tables", "elmap_cvx.solvers.base"},
+        "elmap_cvx.robot.ik": {"elmap_cvx.baselines.dmp"},
+    }
     bad = layer_violations(graph)
     assert len(bad) == 2
     assert any("core.em" in b and "paper.tables" in b for b in bad)
-    assert any("robot.ik" in b and "baselines.dmp" in b for b in bad)   # same floor, other room
+    assert any("robot.ik" in b and "baselines.dmp" in b for b in bad)  # same floor, other room
 
 
 def test_edges_skip_type_checking_and_see_function_level_imports(tmp_path):
@@ -162,10 +174,17 @@ def test_edges_skip_type_checking_and_see_function_level_imports(tmp_path):
     (pkg / "model.py").write_text("")
     (pkg / "pipeline.py").write_text("")
     src = pkg / "ik.py"
-    src.write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .model import RobotModel\n"
-                   "def f():\n    from . import pipeline\n")
-    modules = {"elmap_cvx", "elmap_cvx.robot", "elmap_cvx.robot.model", "elmap_cvx.robot.pipeline",
-               "elmap_cvx.robot.ik"}
+    src.write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .model import RobotModel\n"
+        "def f():\n    from . import pipeline\n"
+    )
+    modules = {
+        "elmap_cvx",
+        "elmap_cvx.robot",
+        "elmap_cvx.robot.model",
+        "elmap_cvx.robot.pipeline",
+        "elmap_cvx.robot.ik",
+    }
     # the parent package itself is not an edge (it is imported first anyway); the sibling is
     assert import_edges("elmap_cvx.robot.ik", src, modules) == {"elmap_cvx.robot.pipeline"}
 
@@ -198,6 +217,9 @@ def test_no_module_is_longer_than_about_600_lines():
 def test_top_level_holds_the_public_face_and_the_folders():
     top = {p.stem for p in PACKAGE.glob("*.py")}
     assert top == TOP_LEVEL_MODULES
+    folders = set(_folders())
+    assert TOP_LEVEL_PACKAGES <= folders
+    assert folders - TOP_LEVEL_PACKAGES <= set(FLOORS), "a folder that is not a room with a floor"
 
 
 def _folders() -> list[str]:
@@ -217,8 +239,8 @@ def test_architecture_md_names_every_folder_and_only_real_paths():
 
 def _section(text: str, heading: str) -> str:
     start = text.index(heading + "\n")
-    nxt = re.search(r"^#{1,3} ", text[start + len(heading):], re.M)
-    return text[start:start + len(heading) + (nxt.start() if nxt else len(text))]
+    nxt = re.search(r"^#{1,3} ", text[start + len(heading) :], re.M)
+    return text[start : start + len(heading) + (nxt.start() if nxt else len(text))]
 
 
 @pytest.mark.parametrize("doc, heading", [("README.md", "## What is inside"), ("ARCHITECTURE.md", "## Rooms")])
@@ -234,7 +256,8 @@ def test_module_maps_match_the_tree(doc, heading):
     for item in named:
         item = item.rstrip("/")
         path = PACKAGE / item
-        assert path.with_suffix(".py").exists() or (path / "__init__.py").exists(), \
+        assert path.with_suffix(".py").exists() or (path / "__init__.py").exists(), (
             f"{doc} lists `{item}`, which is not a module or folder of elmap_cvx"
+        )
     for folder in _folders():
         assert any(n.rstrip("/").split("/")[0] == folder for n in named), f"{doc} does not list {folder}/"

@@ -1,4 +1,5 @@
 """Elastic maps behind the baselines' interface (issue 16, item 1)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -27,8 +28,11 @@ def test_make_elmap_fits_and_reproduces_with_times(angle):
 
 @pytest.mark.parametrize("source", ["lasa", "ur5e"])
 def test_goal_start_and_via_points_are_met_exactly(source, angle, shared_data):
-    demos = angle if source == "lasa" else [em.datasets.ur5e(shared_data / "ur5e" / f"pushing_{k}.h5")[0]
-                                            for k in (1, 2, 3)]
+    demos = (
+        angle
+        if source == "lasa"
+        else [em.datasets.ur5e(shared_data / "ur5e" / f"pushing_{k}.h5")[0] for k in (1, 2, 3)]
+    )
     model = baselines.make("elmap").fit(demos)
     X = model.mean_demo_
     ext = np.ptp(X, axis=0).max()
@@ -67,7 +71,7 @@ def test_phases_and_sampling_helpers():
     # 2 demos of 5 samples interleaved, 3 nodes: rows r have time index r // 2
     a = np.array([0, 0, 0, 1, 1, 1, 2, 2, 2, 2])
     ph = node_phases(a, 3, 2, 5)
-    np.testing.assert_allclose(ph, [0.0, (1 / 4 + 2 / 4 + 2 / 4) / 3, 1.0])   # node 1: rows 3, 4, 5
+    np.testing.assert_allclose(ph, [0.0, (1 / 4 + 2 / 4 + 2 / 4) / 3, 1.0])  # node 1: rows 3, 4, 5
     nodes = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
     out = sample_at_phases(nodes, np.array([0.0, 0.5, 1.0]), 5)
     np.testing.assert_allclose(out, [[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1]])

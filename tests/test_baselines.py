@@ -1,4 +1,5 @@
 """Tests of the baseline LfD methods (DMP, CorrDMP, ProMP, GMM/GMR) in elmap_cvx.baselines."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,17 +15,22 @@ from elmap_cvx.metrics import frechet, rmse
 NAMES = sorted(BASELINES)
 #: RMSE bound relative to the bounding-box diagonal for one demonstration (Frechet: twice that);
 #: GMR approximates the curve piecewise-linearly in the phase with 10 components, hence looser
-SINGLE_RMSE = {"dmp": 0.01, "promp": 0.01, "corrdmp": 0.01, "gmr": 0.04,
-               # 20 LWR kernels (local slopes in the phase) approximate the 2.5-wave test curve coarsely
-               "pastor-dmp": 0.04,
-               # 100 nodes smoothed by lambda = 0.01, mu = 0.001 (the paper's Table I settings): ~1-2 %
-               "elmap": 0.02}
+SINGLE_RMSE = {
+    "dmp": 0.01,
+    "promp": 0.01,
+    "corrdmp": 0.01,
+    "gmr": 0.04,
+    # 20 LWR kernels (local slopes in the phase) approximate the 2.5-wave test curve coarsely
+    "pastor-dmp": 0.04,
+    # 100 nodes smoothed by lambda = 0.01, mu = 0.001 (the paper's Table I settings): ~1-2 %
+    "elmap": 0.02,
+}
 
 
 def rest_curve(T: int = 150, d: int = 2, shift: float = 0.0, duration: float | None = None):
     """A smooth curve traversed rest-to-rest (minimum-jerk time law), about 10 units across."""
     t = np.linspace(0.0, 1.0, T)
-    u = 10 * t ** 3 - 15 * t ** 4 + 6 * t ** 5
+    u = 10 * t**3 - 15 * t**4 + 6 * t**5
     cols = [10.0 * u]
     for k in range(1, d):
         cols.append((2.0 + k) * np.sin((2 + k) * np.pi * u + k) + shift * k)
@@ -196,7 +202,7 @@ def test_promp_via_point_within_conditioning_tolerance(demos):
     assert miss_loose > 10 * miss
     # conditioned variance collapses at the via-point
     var = model.variance(n_samples=101, via_points=[(0.5, via)])
-    assert var[50].max() < 2 * model.condition_std_ ** 2
+    assert var[50].max() < 2 * model.condition_std_**2
     assert var[25].max() > 10 * var[50].max()
 
 
@@ -224,11 +230,18 @@ def test_promp_em_estimator():
 # -------------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name, condition", [
-    ("dmp", "via_points"), ("pastor-dmp", "via_points"),
-    ("gmr", "start"), ("gmr", "goal"), ("gmr", "via_points"),
-    ("corrdmp", "goal"), ("corrdmp", "via_points"),
-])
+@pytest.mark.parametrize(
+    "name, condition",
+    [
+        ("dmp", "via_points"),
+        ("pastor-dmp", "via_points"),
+        ("gmr", "start"),
+        ("gmr", "goal"),
+        ("gmr", "via_points"),
+        ("corrdmp", "goal"),
+        ("corrdmp", "via_points"),
+    ],
+)
 def test_unsupported_condition_raises(name, condition):
     X = rest_curve(80, 2)
     model = make(name).fit(X)
@@ -330,14 +343,22 @@ def test_bad_reproduce_arguments_raise_value_error(name):
         model.reproduce(via_points=[X[0]])  # not a pair
 
 
-@pytest.mark.parametrize("cls, kwargs, word", [
-    (DMP, {"K": -1.0}, "K"), (DMP, {"D": 0.0}, "D"), (DMP, {"n_weights_per_dim": 1}, "n_weights"),
-    (DMP, {"step_function": "leapfrog"}, "step_function"),
-    (ProMP, {"estimator": "mle"}, "estimator"), (ProMP, {"condition_std": 0.0}, "condition_std"),
-    (GMR, {"n_components": 0}, "n_components"), (GMR, {"init": "spectral"}, "init"),
-    (CorrDMP, {"kp_min": 500.0, "kp_max": 100.0}, "kp_max"), (CorrDMP, {"n_states": 1}, "n_states"),
-    (CorrDMP, {"kv": float("nan")}, "kv"),
-])
+@pytest.mark.parametrize(
+    "cls, kwargs, word",
+    [
+        (DMP, {"K": -1.0}, "K"),
+        (DMP, {"D": 0.0}, "D"),
+        (DMP, {"n_weights_per_dim": 1}, "n_weights"),
+        (DMP, {"step_function": "leapfrog"}, "step_function"),
+        (ProMP, {"estimator": "mle"}, "estimator"),
+        (ProMP, {"condition_std": 0.0}, "condition_std"),
+        (GMR, {"n_components": 0}, "n_components"),
+        (GMR, {"init": "spectral"}, "init"),
+        (CorrDMP, {"kp_min": 500.0, "kp_max": 100.0}, "kp_max"),
+        (CorrDMP, {"n_states": 1}, "n_states"),
+        (CorrDMP, {"kv": float("nan")}, "kv"),
+    ],
+)
 def test_bad_parameters_raise_value_error(cls, kwargs, word):
     with pytest.raises(ValueError, match=word):
         cls(**kwargs)

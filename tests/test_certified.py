@@ -3,6 +3,7 @@
 Each case that used to go wrong silently is here. References are independent of the code under test:
 a dense primal active-set QP and a brute-force EM (tests/qp_reference.py), in data units.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,9 +24,13 @@ from qp_reference import reference_fit, reference_mstep
 
 NAMED = (SolverError, InfeasibleConstraints)
 INSTALLED = set(solvers.available())
-QP_BACKENDS = sorted(n for n in INSTALLED if n in ("osqp", "piqp", "active-set")
-                     or n.startswith("qpsolvers:") or n in ("cvxpy:CLARABEL", "cvxpy:OSQP", "cvxpy:SCS",
-                                                            "cvxpy:PIQP", "cvxpy:PROXQP"))
+QP_BACKENDS = sorted(
+    n
+    for n in INSTALLED
+    if n in ("osqp", "piqp", "active-set")
+    or n.startswith("qpsolvers:")
+    or n in ("cvxpy:CLARABEL", "cvxpy:OSQP", "cvxpy:SCS", "cvxpy:PIQP", "cvxpy:PROXQP")
+)
 
 
 def need(name):
@@ -65,8 +70,9 @@ def scaled(constraints, s, t=0.0):
         elif isinstance(c, em.Box):
             out.append(em.Box(s * c.lower + t, s * c.upper + t, nodes=c.nodes))
         elif isinstance(c, em.HalfSpace):
-            out.append(em.HalfSpace(c.normal, s * c.offset + float(np.dot(c.normal, np.broadcast_to(t, c.dim))),
-                                    nodes=c.nodes))
+            out.append(
+                em.HalfSpace(c.normal, s * c.offset + float(np.dot(c.normal, np.broadcast_to(t, c.dim))), nodes=c.nodes)
+            )
     return out
 
 
@@ -87,8 +93,10 @@ def sine_box_reference():
     return reference(SINE, 20, 0.01, 0.001, SINE_BOX)
 
 
-@pytest.mark.parametrize("name", ["piqp", "qpsolvers:piqp", "osqp", "qpsolvers:clarabel", "cvxpy:CLARABEL",
-                                  "qpsolvers:quadprog", "active-set"])
+@pytest.mark.parametrize(
+    "name",
+    ["piqp", "qpsolvers:piqp", "osqp", "qpsolvers:clarabel", "cvxpy:CLARABEL", "qpsolvers:quadprog", "active-set"],
+)
 @pytest.mark.parametrize("s", [1e-9, 1e-6, 1.0, 1e3, 1e9])
 def test_fit_does_not_depend_on_the_data_scale(name, s, sine_box_reference):
     """piqp used to end 0.41 of the range away at s = 1e-6, outside the data at 1e-9, MAX_ITER at 1e3."""
@@ -102,8 +110,20 @@ def test_fit_does_not_depend_on_the_data_scale(name, s, sine_box_reference):
     assert err <= 1e-6 * extent(SINE), err
 
 
-@pytest.mark.parametrize("name", ["piqp", "qpsolvers:piqp", "osqp", "qpsolvers:osqp", "qpsolvers:clarabel",
-                                  "qpsolvers:quadprog", "cvxpy:CLARABEL", "cvxpy:SCS", "active-set"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "piqp",
+        "qpsolvers:piqp",
+        "osqp",
+        "qpsolvers:osqp",
+        "qpsolvers:clarabel",
+        "qpsolvers:quadprog",
+        "cvxpy:CLARABEL",
+        "cvxpy:SCS",
+        "active-set",
+    ],
+)
 def test_same_nodes_at_every_scale_and_translation(name):
     """Item 1 of the issue: one backend's fit at scales 1e-9 ... 1e9 and translated by 1e6 gives the same
     nodes as at scale 1, relative 1e-8 of the extent (measured: ~1e-16 scaled, ~2e-10 translated, where
@@ -127,8 +147,10 @@ def test_fit_does_not_depend_on_a_translation(name, sine_box_reference):
     assert err <= 1e-6 * extent(SINE), err
 
 
-@pytest.mark.parametrize("name", ["osqp", "qpsolvers:osqp", "qpsolvers:quadprog", "piqp", "qpsolvers:clarabel",
-                                  "cvxpy:CLARABEL", "cvxpy:OSQP"])
+@pytest.mark.parametrize(
+    "name",
+    ["osqp", "qpsolvers:osqp", "qpsolvers:quadprog", "piqp", "qpsolvers:clarabel", "cvxpy:CLARABEL", "cvxpy:OSQP"],
+)
 def test_a_half_space_with_a_tiny_normal_holds(name):
     """HalfSpace([1e-9, 0], 5e-10) is x <= 0.5: OSQP used to violate it by 0.47, quadprog to fail."""
     need(name)
@@ -183,7 +205,7 @@ def _tube_mstep(d, N, T, seed=0):
     a = np.argmin(((X[:, None, :] - Y0[None]) ** 2).sum(-1), axis=1)
     V = np.bincount(a, minlength=N) / T
     C = np.stack([np.bincount(a, weights=X[:, k], minlength=N) for k in range(d)], 1) / T
-    band = ElasticMap.create(N, 0.5, 0.05).stiffness_band()     # stiff: the tube is active in places
+    band = ElasticMap.create(N, 0.5, 0.05).stiffness_band()  # stiff: the tube is active in places
     return V, C, band, [em.Tube(X, 0.01)], X
 
 
@@ -194,8 +216,12 @@ def _socp_reference(v, c, band_lam, band_mu, X, radius, N, d):
     D1 = np.diff(np.eye(N), axis=0)
     D2 = np.diff(np.eye(N), 2, axis=0)
     centres = em.Tube(X, radius).centres(N)
-    f = cp.sum(cp.multiply(v[:, None], cp.square(Y))) - 2 * cp.sum(cp.multiply(c, Y)) \
-        + band_lam * cp.sum_squares(D1 @ Y) + band_mu * cp.sum_squares(D2 @ Y)
+    f = (
+        cp.sum(cp.multiply(v[:, None], cp.square(Y)))
+        - 2 * cp.sum(cp.multiply(c, Y))
+        + band_lam * cp.sum_squares(D1 @ Y)
+        + band_mu * cp.sum_squares(D2 @ Y)
+    )
     prob = cp.Problem(cp.Minimize(f), [cp.norm(Y - centres, 2, axis=1) <= radius])
     prob.solve(solver="SCS", eps_abs=1e-12, eps_rel=1e-12, max_iters=200_000)
     return Y.value
@@ -227,8 +253,11 @@ def test_pins_on_the_faces_of_a_box(name, d):
     lo, hi = X.min(0), X.max(0)
     inset = 0.2 * (hi - lo)
     box = em.Box(lo + inset, hi - inset)
-    cons = [box, em.ViaPoint(np.clip(X[0], box.lower, box.upper), node=0),
-            em.ViaPoint(np.clip(X[-1], box.lower, box.upper), node=-1)]
+    cons = [
+        box,
+        em.ViaPoint(np.clip(X[0], box.lower, box.upper), node=0),
+        em.ViaPoint(np.clip(X[-1], box.lower, box.upper), node=-1),
+    ]
     ref = reference(X, 100, 0.01, 0.001, cons)
     try:
         rep = em.fit(X, n_nodes=100, weights="uniform", constraints=cons, solver=name)
@@ -241,8 +270,13 @@ def test_pins_on_the_faces_of_a_box(name, d):
 @pytest.mark.parametrize("name", ["qpsolvers:quadprog", "qpsolvers:clarabel", "osqp", "piqp", "cvxpy:CLARABEL"])
 def test_duplicated_constraints(name):
     need(name)
-    cons = [em.HalfSpace([1.0, 1.0], 1.0), em.HalfSpace([2.0, 2.0], 2.0), em.HalfSpace([1.0, 1.0], 1.0),
-            em.ViaPoint(SINE[0], node=0), em.ViaPoint(SINE[0], node=0)]
+    cons = [
+        em.HalfSpace([1.0, 1.0], 1.0),
+        em.HalfSpace([2.0, 2.0], 2.0),
+        em.HalfSpace([1.0, 1.0], 1.0),
+        em.ViaPoint(SINE[0], node=0),
+        em.ViaPoint(SINE[0], node=0),
+    ]
     ref = reference(SINE, 20, 0.01, 0.001, cons[:1] + cons[3:4])
     try:
         rep = em.fit(SINE, n_nodes=20, weights="uniform", constraints=cons, solver=name)
@@ -275,12 +309,13 @@ def test_singular_m_step_returns_a_true_minimiser(name):
 def test_a_wrong_answer_is_refused_not_returned():
     """A backend that returns a non-minimiser the polish cannot repair (custom constraints: nothing to
     polish with) is refused; one that the polish can repair is repaired."""
+
     class Wrong(solvers.MStepSolver):
         name = "test:wrong"
         supports = frozenset({"pins", "bounds", "halfspaces"})
 
         def solve(self, v, c, y_prev):
-            return np.asarray(y_prev) + 0.01      # not the minimiser
+            return np.asarray(y_prev) + 0.01  # not the minimiser
 
     solvers.register("test:wrong", Wrong)
     try:
@@ -302,7 +337,7 @@ def test_an_answer_outside_the_constraints_raises_when_they_are_infeasible():
 
     solvers.register("test:nowhere", Nowhere)
     try:
-        cons = [em.HalfSpace([1.0, 0.0], 0.2), em.HalfSpace([-1.0, 0.0], -0.5)]   # x <= 0.2 and x >= 0.5
+        cons = [em.HalfSpace([1.0, 0.0], 0.2), em.HalfSpace([-1.0, 0.0], -0.5)]  # x <= 0.2 and x >= 0.5
         with pytest.raises(InfeasibleConstraints):
             em.fit(SINE, n_nodes=20, constraints=cons, solver="test:nowhere")
     finally:
@@ -326,19 +361,20 @@ def _energy(v, c, lam, mu, Y):
     N = len(v)
     D1 = np.diff(np.eye(N), axis=0)
     D2 = np.diff(np.eye(N), 2, axis=0)
-    return float(np.sum(v[:, None] * Y * Y) - 2 * np.sum(c * Y) + lam * np.sum((D1 @ Y) ** 2)
-                 + mu * np.sum((D2 @ Y) ** 2))
+    return float(
+        np.sum(v[:, None] * Y * Y) - 2 * np.sum(c * Y) + lam * np.sum((D1 @ Y) ** 2) + mu * np.sum((D2 @ Y) ** 2)
+    )
 
 
 @pytest.mark.parametrize("name", ["active-set", "osqp", "piqp", "qpsolvers:quadprog"])
 def test_multipliers_are_derivatives_of_the_energy(name):
     """Reproduction.multipliers against central finite differences of the re-solved final M-step."""
     need(name)
-    X = 10.0 * SINE         # data units of 10: the multipliers must carry the units
+    X = 10.0 * SINE  # data units of 10: the multipliers must carry the units
     lam, mu = 0.01, 0.001
     vp = em.ViaPoint(X[100] + [0.0, 0.5], node=10)
     box = em.Box([-np.inf, -2.0], [8.0, 2.0])
-    hs = em.HalfSpace([0.0, -1.0], 1.9)      # y >= -1.9 (axis-aligned: every backend here takes it)
+    hs = em.HalfSpace([0.0, -1.0], 1.9)  # y >= -1.9 (axis-aligned: every backend here takes it)
     cons = [em.ViaPoint(X[0], node=0), vp, box, hs]
     rep = em.fit(X, n_nodes=20, weights="uniform", lam=lam, mu=mu, constraints=cons, solver=name)
     assert rep.stop_reason == "assignment"
@@ -352,27 +388,34 @@ def test_multipliers_are_derivatives_of_the_energy(name):
         e[k] = h
         up = [cons[0], em.ViaPoint(vp.position + e, node=10), box, hs]
         dn = [cons[0], em.ViaPoint(vp.position - e, node=10), box, hs]
-        dp[k] = (_energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, up, 2))
-                 - _energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, dn, 2))) / (2 * h)
+        dp[k] = (
+            _energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, up, 2))
+            - _energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, dn, 2))
+        ) / (2 * h)
     np.testing.assert_allclose(rep.multipliers[1], dp, rtol=1e-4, atol=1e-7)
     # box: dE/dupper of the whole x face, and the half-space offset
     up = [cons[0], vp, em.Box([-np.inf, -2.0], [8.0 + h, 2.0]), hs]
     dn = [cons[0], vp, em.Box([-np.inf, -2.0], [8.0 - h, 2.0]), hs]
-    d_upper = (_energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, up, 2))
-               - _energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, dn, 2))) / (2 * h)
+    d_upper = (
+        _energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, up, 2))
+        - _energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, dn, 2))
+    ) / (2 * h)
     assert rep.multipliers[2]["upper"][:, 0].sum() == pytest.approx(d_upper, rel=1e-4, abs=1e-7)
     assert (rep.multipliers[2]["upper"] <= 0).all() and (rep.multipliers[2]["lower"] >= 0).all()
     up = cons[:3] + [em.HalfSpace([0.0, -1.0], 1.9 + h)]
     dn = cons[:3] + [em.HalfSpace([0.0, -1.0], 1.9 - h)]
-    d_off = (_energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, up, 2))
-             - _energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, dn, 2))) / (2 * h)
+    d_off = (
+        _energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, up, 2))
+        - _energy(v, c, lam, mu, reference_mstep(v, c, lam, mu, dn, 2))
+    ) / (2 * h)
     assert rep.multipliers[3].sum() == pytest.approx(d_off, rel=1e-4, abs=1e-7)
     assert base == pytest.approx(_energy(v, c, lam, mu, rep.nodes), rel=1e-9, abs=1e-12)
 
 
 def test_multipliers_are_none_for_soft_via_points_and_the_m_steps_are_reported():
-    rep = em.fit(SINE, n_nodes=20, constraints=[em.ViaPoint(SINE[0], node=0, soft=True),
-                                                em.ViaPoint(SINE[-1], node=-1)])
+    rep = em.fit(
+        SINE, n_nodes=20, constraints=[em.ViaPoint(SINE[0], node=0, soft=True), em.ViaPoint(SINE[-1], node=-1)]
+    )
     assert rep.multipliers[0] is None and rep.multipliers[1].shape == (2,)
     assert len(rep.m_steps) == rep.iterations
     m = rep.m_steps[-1]
@@ -387,7 +430,7 @@ def test_multipliers_are_none_for_soft_via_points_and_the_m_steps_are_reported()
 def test_frame_maps_the_m_step_exactly():
     rng = np.random.default_rng(3)
     N, d = 15, 3
-    Y = rng.standard_normal((N, d)) * 10.0 + 50.0    # moderate: f(Y) itself cancels badly far away
+    Y = rng.standard_normal((N, d)) * 10.0 + 50.0  # moderate: f(Y) itself cancels badly far away
     frame = frame_of(Y)
     assert np.log2(frame.length) == round(np.log2(frame.length))
     band = ElasticMap.create(N, 0.1, 0.01).stiffness_band()
@@ -398,18 +441,27 @@ def test_frame_maps_the_m_step_exactly():
     # f(Y) = L^2 f'(Z) + const: differences of the objective agree
     Y2 = Y + rng.standard_normal((N, d))
     lhs = objective(band, v, c, Y2) - objective(band, v, c, Y)
-    rhs = frame.length ** 2 * (objective(band, v, frame.centres(v, c), frame.to_unit(Y2))
-                               - objective(band, v, frame.centres(v, c), Z))
+    rhs = frame.length**2 * (
+        objective(band, v, frame.centres(v, c), frame.to_unit(Y2)) - objective(band, v, frame.centres(v, c), Z)
+    )
     assert lhs == pytest.approx(rhs, rel=1e-9)
 
 
 def test_scaled_constraints_drop_redundant_rows_and_normalise():
-    cs = compile_constraints([em.ViaPoint([1.0, 2.0], node=0), em.Box([0.0, 0.0], [3.0, 3.0]),
-                              em.HalfSpace([0.0, 2.0], 5.0), em.HalfSpace([0.0, 4.0], 8.0)], 5, 2)
+    cs = compile_constraints(
+        [
+            em.ViaPoint([1.0, 2.0], node=0),
+            em.Box([0.0, 0.0], [3.0, 3.0]),
+            em.HalfSpace([0.0, 2.0], 5.0),
+            em.HalfSpace([0.0, 4.0], 8.0),
+        ],
+        5,
+        2,
+    )
     out = scaled_constraints(cs, Frame(np.array([1.0, 1.0]), 2.0))
-    assert np.isinf(out.lower[0]).all() and np.isinf(out.upper[0]).all()      # bounds on the pinned node
+    assert np.isinf(out.lower[0]).all() and np.isinf(out.upper[0]).all()  # bounds on the pinned node
     assert np.isfinite(out.lower[1:]).all()
-    assert len(out.halfspaces) == 1                                           # the same unit normal twice
+    assert len(out.halfspaces) == 1  # the same unit normal twice
     nodes, unit, h = out.halfspaces[0]
     assert 0 not in nodes and np.allclose(unit, [0.0, 1.0]) and h == pytest.approx((2.0 - 1.0) / 2.0)
     np.testing.assert_allclose(out.pins[0], [0.0, 0.5])
@@ -477,15 +529,14 @@ def test_compiled_certificate_terms_equal_the_numpy_ones():
     v /= v.sum()
     c = v[:, None] * rng.standard_normal((N, d))
     Y = rng.standard_normal((N, d))
-    np.testing.assert_allclose(stationarity_terms(band, v, c, Y), stationarity_terms_numpy(band, v, c, Y),
-                               rtol=1e-12)
-    Y[0] = 0.5 * (Y.min(0) + Y.max(0))      # the pinned node inside the box
+    np.testing.assert_allclose(stationarity_terms(band, v, c, Y), stationarity_terms_numpy(band, v, c, Y), rtol=1e-12)
+    Y[0] = 0.5 * (Y.min(0) + Y.max(0))  # the pinned node inside the box
     cs = compile_constraints([em.ViaPoint(Y[0], node=0), em.Box(Y.min(0) + 0.3, Y.max(0) - 0.3)], N, d)
     Z = np.clip(Y, cs.lower, cs.upper)
     Z[0] = Y[0]
     fast = certify(cs, band, v, c, Z, prepared=Prepared(cs))
     slow_prep = Prepared(cs)
-    slow_prep.has_rows = True          # forces the general (row-by-row NumPy) path
+    slow_prep.has_rows = True  # forces the general (row-by-row NumPy) path
     slow = certify(cs, band, v, c, Z, prepared=slow_prep)
     for field in ("primal", "stationarity", "complementarity", "gap", "scale", "energy_scale", "ok"):
         assert getattr(fast, field) == pytest.approx(getattr(slow, field), rel=1e-10, abs=1e-300), field
@@ -501,9 +552,11 @@ def test_cvxpy_backends_are_quiet(name):
     import sys
 
     need(name)
-    code = ("import numpy as np, elmap_cvx as em\n"
-            "X = np.column_stack([np.linspace(0, 1, 200), 0.3 * np.sin(np.linspace(0, 6.3, 200))])\n"
-            f"em.fit(X, n_nodes=20, constraints=[em.Box([-5, -5], [5, 5])], solver={name!r})\n")
+    code = (
+        "import numpy as np, elmap_cvx as em\n"
+        "X = np.column_stack([np.linspace(0, 1, 200), 0.3 * np.sin(np.linspace(0, 6.3, 200))])\n"
+        f"em.fit(X, n_nodes=20, constraints=[em.Box([-5, -5], [5, 5])], solver={name!r})\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout == ""
 
@@ -533,7 +586,7 @@ def test_auto_falls_back_to_the_next_backend_when_one_fails(monkeypatch):
     assert rep.solver == "active-set"
     assert [s[:3] for s in rep.solver_switches] == [(3, "test:flaky", "active-set")]
     assert np.abs(rep.nodes - ref.nodes).max() <= 1e-6 * extent(SINE)
-    with pytest.raises(SolverError):   # a named solver does not fall back
+    with pytest.raises(SolverError):  # a named solver does not fall back
         solvers.register("test:flaky", Flaky)
         calls.clear()
         try:

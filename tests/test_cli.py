@@ -1,4 +1,5 @@
 """The elmap-cvx command line: fit to files and LASA shapes, and one-line errors without tracebacks."""
+
 import subprocess
 import sys
 
@@ -12,8 +13,7 @@ from conftest import wavy_curve
 
 def test_fit_lasa_writes_nodes_and_plot(tmp_path, capsys):
     out, png = tmp_path / "nodes.csv", tmp_path / "fit.png"
-    assert main(["fit", "lasa:Angle", "--nodes", "50", "--demos", "0", "--out", str(out),
-                 "--plot", str(png)]) == 0
+    assert main(["fit", "lasa:Angle", "--nodes", "50", "--demos", "0", "--out", str(out), "--plot", str(png)]) == 0
     nodes = np.loadtxt(out, delimiter=",", skiprows=1)
     assert nodes.shape == (50, 2)
     assert png.stat().st_size > 1000
@@ -22,36 +22,59 @@ def test_fit_lasa_writes_nodes_and_plot(tmp_path, capsys):
 
 def test_fit_csv_matches_the_api(tmp_path):
     import elmap_cvx as em
+
     X = wavy_curve(200, 3)
     src, out = tmp_path / "demo.csv", tmp_path / "nodes.npy"
     np.savetxt(src, X, delimiter=",")
-    assert main(["fit", str(src), "--nodes", "30", "--lam", "0.05", "--mu", "0.002", "--init", "naive",
-                 "--weights", "uniform", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "fit",
+                str(src),
+                "--nodes",
+                "30",
+                "--lam",
+                "0.05",
+                "--mu",
+                "0.002",
+                "--init",
+                "naive",
+                "--weights",
+                "uniform",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     ref = em.fit(X, n_nodes=30, lam=0.05, mu=0.002, init="naive", weights="uniform")
     np.testing.assert_allclose(np.load(out), ref.nodes, atol=1e-12)
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["fit", "missing_file.csv"], "missing_file.csv"),
-    (["fit", "lasa:NoSuchShape"], "NoSuchShape"),
-    (["fit", "lasa:Angle", "--nodes", "1"], "n_nodes"),
-    (["fit", "lasa:Angle", "--lam", "-1"], "lam"),
-    (["fit", "lasa:Angle", "--demos", "9"], "--demos"),
-    (["fit", "lasa:Angle", "--mu", "nan"], "--mu"),
-    (["fit", "lasa:Angle", "--via", "1,2"], "NODE:X,Y"),
-    (["fit", "lasa:Angle", "--via", "a:1,2"], "not an integer"),
-    (["fit", "lasa:Angle", "--via", "100:1,2"], "out of range"),
-    (["fit", "lasa:Angle", "--via=-101:1,2"], "out of range"),
-    (["fit", "lasa:Angle", "--via", "3:1,2,3"], "d=2"),
-    (["fit", "lasa:Angle", "--via", "3:1,inf"], "finite"),
-    (["fit", "lasa:Angle", "--solver", "kktt"], "did you mean 'kkt'"),
-    (["fit", "lasa:Angle", "--energy-tol", "-1"], "--energy-tol"),
-    (["fit", "lasa:Angle", "--keep-out", "cone:1,2,3"], "KIND one of sphere, capsule, box"),
-    (["fit", "lasa:Angle", "--keep-out", "sphere:1,2"], "3 or 4 numbers"),
-    (["fit", "lasa:Angle", "--keep-out", "box:1,2,a,4"], "comma-separated numbers"),
-    (["fit", "lasa:Angle", "--keep-out", "capsule:0,0,1,1,inf"], "finite"),
-    (["fit", "lasa:Angle", "--energy-tol", "nan"], "--energy-tol"),
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["fit", "missing_file.csv"], "missing_file.csv"),
+        (["fit", "lasa:NoSuchShape"], "NoSuchShape"),
+        (["fit", "lasa:Angle", "--nodes", "1"], "n_nodes"),
+        (["fit", "lasa:Angle", "--lam", "-1"], "lam"),
+        (["fit", "lasa:Angle", "--demos", "9"], "--demos"),
+        (["fit", "lasa:Angle", "--mu", "nan"], "--mu"),
+        (["fit", "lasa:Angle", "--via", "1,2"], "NODE:X,Y"),
+        (["fit", "lasa:Angle", "--via", "a:1,2"], "not an integer"),
+        (["fit", "lasa:Angle", "--via", "100:1,2"], "out of range"),
+        (["fit", "lasa:Angle", "--via=-101:1,2"], "out of range"),
+        (["fit", "lasa:Angle", "--via", "3:1,2,3"], "d=2"),
+        (["fit", "lasa:Angle", "--via", "3:1,inf"], "finite"),
+        (["fit", "lasa:Angle", "--solver", "kktt"], "did you mean 'kkt'"),
+        (["fit", "lasa:Angle", "--energy-tol", "-1"], "--energy-tol"),
+        (["fit", "lasa:Angle", "--keep-out", "cone:1,2,3"], "KIND one of sphere, capsule, box"),
+        (["fit", "lasa:Angle", "--keep-out", "sphere:1,2"], "3 or 4 numbers"),
+        (["fit", "lasa:Angle", "--keep-out", "box:1,2,a,4"], "comma-separated numbers"),
+        (["fit", "lasa:Angle", "--keep-out", "capsule:0,0,1,1,inf"], "finite"),
+        (["fit", "lasa:Angle", "--energy-tol", "nan"], "--energy-tol"),
+    ],
+)
 def test_errors_are_one_line_without_traceback(argv, needle, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
@@ -73,8 +96,10 @@ def test_demo_writes_the_figure_for_chosen_shapes(tmp_path):
 
 def test_execute_pressing_writes_a_checked_trajectory(shared_data, tmp_path, capsys):
     out, png = tmp_path / "traj.npz", tmp_path / "traj.png"
-    assert main(["execute", str(shared_data / "ur5e" / "pressing.h5"), "--presses", "--out", str(out),
-                 "--plot", str(png)]) == 0
+    assert (
+        main(["execute", str(shared_data / "ur5e" / "pressing.h5"), "--presses", "--out", str(out), "--plot", str(png)])
+        == 0
+    )
     text = capsys.readouterr().out
     assert "checks: OK" in text and "4 via-points" in text
     data = np.load(out)
@@ -83,8 +108,10 @@ def test_execute_pressing_writes_a_checked_trajectory(shared_data, tmp_path, cap
 
 
 def test_execute_unreachable_via_point_names_the_node(shared_data, tmp_path, capsys):
-    assert main(["execute", str(shared_data / "ur5e" / "pressing.h5"), "--via", "2,2,2",
-                 "--out", str(tmp_path / "t.csv")]) == 2
+    assert (
+        main(["execute", str(shared_data / "ur5e" / "pressing.h5"), "--via", "2,2,2", "--out", str(tmp_path / "t.csv")])
+        == 2
+    )
     err = capsys.readouterr().err
     assert "node" in err and "reach" in err and "Traceback" not in err
     assert not (tmp_path / "t.csv").exists()
@@ -92,6 +119,7 @@ def test_execute_unreachable_via_point_names_the_node(shared_data, tmp_path, cap
 
 def test_run_and_check_task_files(shared_data, tmp_path, capsys):
     from pathlib import Path
+
     examples = Path(__file__).resolve().parents[1] / "examples"
     assert main(["check", str(examples / "writing_box.toml")]) == 0
     assert main(["run", str(examples / "writing_box.toml"), "--out", str(tmp_path / "box")]) == 0
@@ -111,26 +139,118 @@ import io  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-NASTY = ["", "-", "--", "0", "-1", "1", "3", "2.5", "nan", "inf", "-inf", "1e309", "abc", "1,2", "1,2,3",
-         "0,0,0,1,1,1", "none", "x.png", "nodir/x.png", "a.xyz", "a.csv", "a.npz", "a.script", "{d}", "{d}/o.csv",
-         "{d}/o.png", "\x00", "é", " 1 ", "1;2;3", "0:1,2", "-1:1,2", "4:0,0,0", "1:", ":1,2", "kkt", "cvxpy:OSQP",
-         "sphere:0,0,1", "box:0,0,1,1,0.1", "capsule:0,0,1,1,0.5"]
-INPUTS = ["{d}/demo.csv", "{d}/missing.csv", "{d}/garbage.mat", "{d}/garbage.h5", "{d}/garbage.npz",
-          "{d}/empty.npy", "{d}/garbage.toml", "{d}/demo.xyz", "{d}", "lasa:Nope", "", "-"]
+NASTY = [
+    "",
+    "-",
+    "--",
+    "0",
+    "-1",
+    "1",
+    "3",
+    "2.5",
+    "nan",
+    "inf",
+    "-inf",
+    "1e309",
+    "abc",
+    "1,2",
+    "1,2,3",
+    "0,0,0,1,1,1",
+    "none",
+    "x.png",
+    "nodir/x.png",
+    "a.xyz",
+    "a.csv",
+    "a.npz",
+    "a.script",
+    "{d}",
+    "{d}/o.csv",
+    "{d}/o.png",
+    "\x00",
+    "é",
+    " 1 ",
+    "1;2;3",
+    "0:1,2",
+    "-1:1,2",
+    "4:0,0,0",
+    "1:",
+    ":1,2",
+    "kkt",
+    "cvxpy:OSQP",
+    "sphere:0,0,1",
+    "box:0,0,1,1,0.1",
+    "capsule:0,0,1,1,0.5",
+]
+INPUTS = [
+    "{d}/demo.csv",
+    "{d}/missing.csv",
+    "{d}/garbage.mat",
+    "{d}/garbage.h5",
+    "{d}/garbage.npz",
+    "{d}/empty.npy",
+    "{d}/garbage.toml",
+    "{d}/demo.xyz",
+    "{d}",
+    "lasa:Nope",
+    "",
+    "-",
+]
 OPTIONS = {
-    "fit": ["--nodes", "--lam", "--mu", "--via", "--solver", "--init", "--weights", "--demos", "--max-iter", "--out",
-            "--plot", "--stop", "--energy-tol", "--keep-out"],
-    "execute": ["--via", "--via-file", "--nodes", "--lam", "--mu", "--solver", "--orientation", "--velocity-scale",
-                "--acceleration-scale", "--timing", "--jerk-limit", "--jerk-scale", "--from-joints", "--table-z",
-                "--obstacle", "--tool-length", "--max-node-step", "--path-tolerance", "--tool-down-within",
-                "--fixed-orientation", "--tcp", "--payload", "--script-mode", "--urdf", "--out", "--plot"],
+    "fit": [
+        "--nodes",
+        "--lam",
+        "--mu",
+        "--via",
+        "--solver",
+        "--init",
+        "--weights",
+        "--demos",
+        "--max-iter",
+        "--out",
+        "--plot",
+        "--stop",
+        "--energy-tol",
+        "--keep-out",
+    ],
+    "execute": [
+        "--via",
+        "--via-file",
+        "--nodes",
+        "--lam",
+        "--mu",
+        "--solver",
+        "--orientation",
+        "--velocity-scale",
+        "--acceleration-scale",
+        "--timing",
+        "--jerk-limit",
+        "--jerk-scale",
+        "--from-joints",
+        "--table-z",
+        "--obstacle",
+        "--tool-length",
+        "--max-node-step",
+        "--path-tolerance",
+        "--tool-down-within",
+        "--fixed-orientation",
+        "--tcp",
+        "--payload",
+        "--script-mode",
+        "--urdf",
+        "--out",
+        "--plot",
+    ],
     "run": ["--out"],
     "check": [],
     "demo": ["--out", "--shapes"],
 }
-FLAGS = {"fit": ["--accelerate"],
-         "execute": ["--presses", "--no-ends", "--retreat", "--no-table", "--no-collision-check"],
-         "run": [], "check": [], "demo": ["--quiet"]}
+FLAGS = {
+    "fit": ["--accelerate"],
+    "execute": ["--presses", "--no-ends", "--retreat", "--no-table", "--no-collision-check"],
+    "run": [],
+    "check": [],
+    "demo": ["--quiet"],
+}
 
 
 @pytest.fixture(scope="module")
@@ -167,8 +287,12 @@ def argvs(draw):
     return argv
 
 
-@settings(max_examples=200, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@settings(
+    max_examples=200,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 @given(argv=argvs())
 def test_fuzz_no_traceback_without_debug(fuzz_dir, argv, monkeypatch):
     monkeypatch.chdir(fuzz_dir)  # relative outputs ("x.png", "-") land in the scratch folder
@@ -181,9 +305,17 @@ def test_fuzz_no_traceback_without_debug(fuzz_dir, argv, monkeypatch):
     assert code in (0, 2), (argv, code, text)  # 1 would be an internal error: a bug the fuzzer found
     if code == 2:
         last = text.strip().splitlines()[-1]
-        assert last.startswith(("elmap-cvx: error: ", "elmap-cvx fit: error:", "elmap-cvx execute: error:",
-                                "elmap-cvx run: error:", "elmap-cvx check: error:", "elmap-cvx demo: error:",
-                                "elmap-cvx: interrupted")), (argv, text)
+        assert last.startswith(
+            (
+                "elmap-cvx: error: ",
+                "elmap-cvx fit: error:",
+                "elmap-cvx execute: error:",
+                "elmap-cvx run: error:",
+                "elmap-cvx check: error:",
+                "elmap-cvx demo: error:",
+                "elmap-cvx: interrupted",
+            )
+        ), (argv, text)
     assert not [p.name for p in fuzz_dir.rglob("*") if ".tmp" in p.name]
 
 
@@ -193,7 +325,7 @@ def test_version(capsys):
 
     try:
         code = main(["--version"])
-    except SystemExit as exc:      # argparse's version action exits
+    except SystemExit as exc:  # argparse's version action exits
         code = exc.code
     assert code == 0
     assert capsys.readouterr().out.strip() == f"elmap-cvx {__version__}"
@@ -205,6 +337,7 @@ def _length(x):
 
 def test_fit_defaults_depend_on_the_number_of_demonstrations(tmp_path, capsys):
     import elmap_cvx as em
+
     demos = em.datasets.lasa("Angle")
     for which, lam, mu in (("0", 0.01, 0.001), ("0,1,2,3,4,5,6", 0.1, 0.01)):
         out = tmp_path / f"n{len(which)}.npy"
@@ -218,14 +351,20 @@ def test_fit_defaults_depend_on_the_number_of_demonstrations(tmp_path, capsys):
 def test_fit_help_documents_the_defaults_and_the_via_format(capsys):
     assert main(["fit", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
-    for needle in ("0.01 for one demonstration", "0.1 for two or more", "NODE:X,Y[,Z]", "-1 the last",
-                   "1.2 times as long"):
+    for needle in (
+        "0.01 for one demonstration",
+        "0.1 for two or more",
+        "NODE:X,Y[,Z]",
+        "-1 the last",
+        "1.2 times as long",
+    ):
         assert needle in text, needle
 
 
 def test_zigzag_warning_with_soft_settings_on_seven_demos(capsys):
     import elmap_cvx as em
     from elmap_cvx.cli import ZIGZAG_FACTOR
+
     demos = em.datasets.lasa("Angle")
     soft = em.fit(demos, lam=0.01, mu=0.001)
     ratio = _length(soft.nodes) / np.mean([_length(d.positions) for d in demos])
@@ -246,12 +385,17 @@ def test_no_zigzag_warning_for_one_demonstration(capsys):
 
 def test_fit_via_points_are_met_exactly_and_match_the_api(tmp_path, capsys):
     import elmap_cvx as em
+
     demo = em.datasets.lasa("Sshape")[0]
     p_mid, p_end = demo.positions[500] + np.array([2.0, -1.5]), np.array([1.0, 1.0])
     out = tmp_path / "nodes.npy"
     via_mid = f"20:{float(p_mid[0])!r},{float(p_mid[1])!r}"
-    assert main(["fit", "lasa:Sshape", "--demos", "0", "--nodes", "60", "--via", via_mid, "--via=-1:1,1",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            ["fit", "lasa:Sshape", "--demos", "0", "--nodes", "60", "--via", via_mid, "--via=-1:1,1", "--out", str(out)]
+        )
+        == 0
+    )
     nodes = np.load(out)
     assert np.abs(nodes[20] - p_mid).max() <= 1e-6 and np.abs(nodes[59] - p_end).max() <= 1e-6
     ref = em.fit(demo, n_nodes=60, constraints=[em.ViaPoint(p_mid, node=20), em.ViaPoint(p_end, node=59)])
@@ -263,20 +407,41 @@ def test_fit_solver_choice_gives_the_same_map(tmp_path):
     outs = []
     for solver in ("kkt", "cvxpy:CLARABEL"):
         out = tmp_path / f"{solver.replace(':', '_')}.npy"
-        assert main(["fit", "lasa:Angle", "--demos", "0", "--nodes", "30", "--via", "10:-30,20",
-                     "--solver", solver, "--out", str(out)]) == 0
+        assert (
+            main(
+                [
+                    "fit",
+                    "lasa:Angle",
+                    "--demos",
+                    "0",
+                    "--nodes",
+                    "30",
+                    "--via",
+                    "10:-30,20",
+                    "--solver",
+                    solver,
+                    "--out",
+                    str(out),
+                ]
+            )
+            == 0
+        )
         outs.append(np.load(out))
     np.testing.assert_allclose(outs[0], outs[1], atol=1e-6)
     assert np.abs(outs[0][10] - [-30.0, 20.0]).max() <= 1e-6
 
 
-@pytest.mark.parametrize("extra, options", [
-    (["--stop", "movement"], dict(stop="movement")),
-    (["--stop", "energy", "--energy-tol", "1e-4"], dict(stop="energy", energy_tol=1e-4)),
-    (["--accelerate"], dict(accelerate=True)),
-])
+@pytest.mark.parametrize(
+    "extra, options",
+    [
+        (["--stop", "movement"], dict(stop="movement")),
+        (["--stop", "energy", "--energy-tol", "1e-4"], dict(stop="energy", energy_tol=1e-4)),
+        (["--accelerate"], dict(accelerate=True)),
+    ],
+)
 def test_fit_passes_the_em_options(tmp_path, extra, options):
     import elmap_cvx as em
+
     out = tmp_path / "nodes.npy"
     assert main(["fit", "lasa:Worm", "--demos", "0", "--nodes", "50", *extra, "--out", str(out)]) == 0
     ref = em.fit(em.datasets.lasa("Worm")[0], n_nodes=50, lam=0.01, mu=0.001, **options)
@@ -289,15 +454,21 @@ def _dense(nodes, per_segment=50):
     return (nodes[:-1][None] * (1 - t) + nodes[1:][None] * t).reshape(-1, nodes.shape[1])
 
 
-@pytest.mark.parametrize("spec, outside", [
-    ("sphere:-20,34,4,0.5", lambda P: np.linalg.norm(P - [-20.0, 34.0], axis=1) >= 4.5 - 1e-6),
-    ("box:-25,30,-15,38", lambda P: ~np.all((P > [-25.0 + 1e-6, 30.0 + 1e-6]) & (P < [-15.0 - 1e-6, 38.0 - 1e-6]),
-                                            axis=1)),
-])
+@pytest.mark.parametrize(
+    "spec, outside",
+    [
+        ("sphere:-20,34,4,0.5", lambda P: np.linalg.norm(P - [-20.0, 34.0], axis=1) >= 4.5 - 1e-6),
+        (
+            "box:-25,30,-15,38",
+            lambda P: ~np.all((P > [-25.0 + 1e-6, 30.0 + 1e-6]) & (P < [-15.0 - 1e-6, 38.0 - 1e-6]), axis=1),
+        ),
+    ],
+)
 def test_fit_keep_out_regions_hold_for_nodes_and_segments(tmp_path, spec, outside):
     import elmap_cvx as em
+
     demo = em.datasets.lasa("Angle")[0]
-    assert not outside(demo.positions).all()   # the demonstration passes through the region: a real test
+    assert not outside(demo.positions).all()  # the demonstration passes through the region: a real test
     out = tmp_path / "nodes.npy"
     assert main(["fit", "lasa:Angle", "--demos", "0", "--keep-out", spec, "--out", str(out)]) == 0
     nodes = np.load(out)

@@ -1,4 +1,5 @@
 """init='cloud' (elmap_cvx/core/cloud_init.py): an ordered initial map for an unordered point cloud."""
+
 import warnings
 
 import numpy as np
@@ -24,11 +25,11 @@ def test_the_map_follows_a_shuffled_helix_in_order():
     assert Y.shape == (40, 3)
     true_length = metrics.path_length(curve)
     assert 0.8 * true_length <= metrics.path_length(Y) <= 1.2 * true_length
-    assert metrics.frechet(curve, Y) < 0.35          # in order along the curve, not across the turns
+    assert metrics.frechet(curve, Y) < 0.35  # in order along the curve, not across the turns
     steps = np.linalg.norm(np.diff(Y, axis=0), axis=1)
-    np.testing.assert_allclose(steps, steps.mean(), rtol=0.05)   # equal arc length (chords at the bends)
+    np.testing.assert_allclose(steps, steps.mean(), rtol=0.05)  # equal arc length (chords at the bends)
     ends = sorted([np.linalg.norm(Y[0] - curve[0]), np.linalg.norm(Y[0] - curve[-1])])
-    assert ends[0] < 0.35                             # starts at one end of the helix
+    assert ends[0] < 0.35  # starts at one end of the helix
 
 
 def test_the_map_starts_at_the_end_nearer_the_first_row():
@@ -70,7 +71,7 @@ def test_kmeans_centres_are_the_means_of_their_clusters():
     rng = np.random.default_rng(0)
     S = np.vstack([rng.normal(c, 0.1, (200, 2)) for c in ([0, 0], [5, 0], [0, 5])])
     C = kmeans_centres(S, 3, np.random.default_rng(1), iterations=50)
-    labels = np.argmin(((S[:, None, :] - C[None]) ** 2).sum(-1), axis=1)   # brute-force nearest centre
+    labels = np.argmin(((S[:, None, :] - C[None]) ** 2).sum(-1), axis=1)  # brute-force nearest centre
     for j in range(len(C)):
         np.testing.assert_allclose(C[j], S[labels == j].mean(axis=0), atol=1e-12)
     assert sorted(np.round(C).tolist()) == [[0, 0], [0, 5], [5, 0]]
@@ -102,8 +103,8 @@ def test_fit_warns_when_rows_are_not_in_time_order_and_names_its_arguments():
     ordered = np.c_[np.linspace(0.0, 1.0, 500), np.sin(np.linspace(0.0, 6.0, 500))]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        em.fit(ordered, n_nodes=20, max_iter=2)                  # a time series: no warning
-        em.fit(X, n_nodes=20, init="cloud", max_iter=2)          # the cloud init: no warning
+        em.fit(ordered, n_nodes=20, max_iter=2)  # a time series: no warning
+        em.fit(X, n_nodes=20, init="cloud", max_iter=2)  # the cloud init: no warning
     with pytest.raises(ValueError, match=r"^weights: unknown weighting 'foo'"):
         em.fit(ordered, weights="foo")
     with pytest.raises(ValueError, match=r"^init: unknown initialisation method 'bogus'"):
@@ -118,4 +119,4 @@ def test_rows_look_unordered_tells_a_shuffled_cloud_from_time_series():
         X = em.datasets.lasa(shape)[0].positions
         assert not rows_look_unordered(X)
         assert rows_look_unordered(rng.permutation(X))
-    assert not rows_look_unordered(rng.permutation(em.datasets.lasa("Angle")[0].positions[:99]))   # too short to tell
+    assert not rows_look_unordered(rng.permutation(em.datasets.lasa("Angle")[0].positions[:99]))  # too short to tell

@@ -1,4 +1,5 @@
 """Tables II and III and the box-tuning grid (elmap_cvx.paper.comparisons) on the real data, and their helpers."""
+
 from __future__ import annotations
 
 import subprocess
@@ -8,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from elmap_cvx.paper import box_tunings as bt
 from elmap_cvx.paper import comparisons as cmp
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -117,8 +119,9 @@ def test_table2_resampled_dmp_keeps_its_end_points(shared_data, table2, sampling
     _check_normalised(t.cells)
     for key in (("unconstrained", "dmp"), ("constrained", "dmp")):
         np.testing.assert_allclose(t.curves[key][[0, -1]], table2.curves[key][[0, -1]], atol=1e-12)
-    np.testing.assert_array_equal(t.curves[("unconstrained", "elastic map")],
-                                  table2.curves[("unconstrained", "elastic map")])
+    np.testing.assert_array_equal(
+        t.curves[("unconstrained", "elastic map")], table2.curves[("unconstrained", "elastic map")]
+    )
     with pytest.raises(ValueError, match="sampling"):
         cmp.table2(shared_data / "writing" / "alt_a.h5", sampling="phase")
 
@@ -184,9 +187,12 @@ def test_normalise_table3_rules():
 
 @pytest.fixture(scope="module")
 def box_grid(shared_data):
-    return cmp.box_grid(shared_data / "writing" / "box.h5", demo_indices=[0, 1],
-                        dmp_tunings=((50.0, None), (1600.0, 80.0), (5000.0, None)),
-                        elmap_tunings=((1e-4, 1e-5), (1.0, 0.1)))
+    return bt.box_grid(
+        shared_data / "writing" / "box.h5",
+        demo_indices=[0, 1],
+        dmp_tunings=((50.0, None), (1600.0, 80.0), (5000.0, None)),
+        elmap_tunings=((1e-4, 1e-5), (1.0, 0.1)),
+    )
 
 
 def test_box_corners_are_the_three_interior_corners(box_grid):
@@ -231,15 +237,19 @@ def test_the_library_dmp_reaches_the_corners_when_stiff(box_grid):
 def test_distance_to_polyline():
     curve = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
     pts = np.array([[0.5, 0.0], [0.5, 0.3], [2.0, 0.5], [-1.0, 0.0], [1.0, 1.0]])
-    np.testing.assert_allclose(cmp.distance_to_polyline(pts, curve), [0.0, 0.3, 1.0, 1.0, 0.0])
+    np.testing.assert_allclose(bt.distance_to_polyline(pts, curve), [0.0, 0.3, 1.0, 1.0, 0.0])
 
 
 def test_find_corners_on_a_synthetic_square():
     s = np.linspace(0.0, 1.0, 251)
-    sides = [np.column_stack([s, 0 * s]), np.column_stack([1 + 0 * s, s]), np.column_stack([1 - s, 1 + 0 * s]),
-             np.column_stack([0 * s, 1 - s])]
+    sides = [
+        np.column_stack([s, 0 * s]),
+        np.column_stack([1 + 0 * s, s]),
+        np.column_stack([1 - s, 1 + 0 * s]),
+        np.column_stack([0 * s, 1 - s]),
+    ]
     X = np.vstack([sides[0]] + [side[1:] for side in sides[1:]])
-    idx = cmp.find_corners(X, 3)  # the start/end corner (0, 0) is excluded by the end margin
+    idx = bt.find_corners(X, 3)  # the start/end corner (0, 0) is excluded by the end margin
     # found to within one step of the internal arc-length resampling (length 4 over 499 steps)
     np.testing.assert_allclose(X[idx], [[1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], atol=4.0 / 499)
 
@@ -250,8 +260,14 @@ def test_find_corners_on_a_synthetic_square():
 
 @pytest.mark.parametrize("script", ["dmp_comparison.py", "multi_demo_comparison.py"])
 def test_scripts_have_help(script):
-    res = subprocess.run([sys.executable, str(ROOT / "experiments" / script), "--help"], capture_output=True,
-                         text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": ""}, timeout=60)
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "experiments" / script), "--help"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env={"PYTHONPATH": str(ROOT), "PATH": ""},
+        timeout=60,
+    )
     assert res.returncode == 0, res.stderr
     assert "--out" in res.stdout and "--sampling" in res.stdout
 
@@ -263,9 +279,15 @@ def test_scripts_have_help(script):
 def test_table3_sensitivity_combines_settings_without_refitting(pushing_paths, table3):
     from elmap_cvx.paper.sensitivity import table3_sensitivity
 
-    sens = table3_sensitivity(pushing_paths, em_grid=((0.01, 0.1), (0.1, 0.01)),
-                              baseline_grid={"gmr": ("n_components", (10,)), "corrdmp": ("n_states", (15, 25)),
-                                             "promp": ("n_weights_per_dim", (20,))})
+    sens = table3_sensitivity(
+        pushing_paths,
+        em_grid=((0.01, 0.1), (0.1, 0.01)),
+        baseline_grid={
+            "gmr": ("n_components", (10,)),
+            "corrdmp": ("n_states", (15, 25)),
+            "promp": ("n_weights_per_dim", (20,)),
+        },
+    )
     # the default combination reproduces Table III exactly
     np.testing.assert_allclose(sens.cells(sens.default()), table3.cells, atol=1e-12)
     assert sum(1 for _ in sens.combinations()) == 4

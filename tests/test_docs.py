@@ -19,8 +19,10 @@ PAGES = sorted(p.relative_to(DOCS).as_posix() for p in DOCS.rglob("*.md"))
 def blocks(page: str) -> list[tuple[int, str]]:
     """(line number, code) of each ```python block of docs/``page``."""
     text = (DOCS / page).read_text()
-    return [(text[:m.start()].count("\n") + 1, m.group(1))
-            for m in re.finditer(r"^```python\n(.*?)^```", text, re.S | re.M)]
+    return [
+        (text[: m.start()].count("\n") + 1, m.group(1))
+        for m in re.finditer(r"^```python\n(.*?)^```", text, re.S | re.M)
+    ]
 
 
 CASES = [(page, line, code) for page in PAGES for line, code in blocks(page)]
@@ -33,11 +35,17 @@ def test_the_docs_have_python_examples() -> None:
 
 
 @pytest.mark.parametrize("page, line, code", CASES, ids=[f"{p}:{n}" for p, n, _ in CASES])
-def test_code_block_runs(page: str, line: int, code: str, request: pytest.FixtureRequest,
-                         monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+def test_code_block_runs(
+    page: str,
+    line: int,
+    code: str,
+    request: pytest.FixtureRequest,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     if "shared/data" in code or ".toml" in code:
-        request.getfixturevalue("shared_data")   # fails in CI when ../shared/data is missing
-    monkeypatch.chdir(ROOT)                        # blocks name files relative to the project root
+        request.getfixturevalue("shared_data")  # fails in CI when ../shared/data is missing
+    monkeypatch.chdir(ROOT)  # blocks name files relative to the project root
     monkeypatch.setenv("MPLBACKEND", "Agg")
     exec(compile(code, f"docs/{page}:{line}", "exec"), {"__name__": "__docs__"})
     capsys.readouterr()
@@ -50,8 +58,10 @@ def _nav_pages() -> set[str]:
 
 def test_every_page_is_in_the_navigation() -> None:
     nav = _nav_pages()
-    assert set(PAGES) == nav, f"pages not in mkdocs.yml nav: {sorted(set(PAGES) - nav)}; " \
-                              f"nav entries without a page: {sorted(nav - set(PAGES))}"
+    assert set(PAGES) == nav, (
+        f"pages not in mkdocs.yml nav: {sorted(set(PAGES) - nav)}; "
+        f"nav entries without a page: {sorted(nav - set(PAGES))}"
+    )
 
 
 def test_the_api_reference_covers_every_module() -> None:
@@ -93,8 +103,11 @@ def test_the_hook_renders_sphinx_roles_as_code() -> None:
     assert spec is not None and spec.loader is not None
     hooks = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(hooks)
-    html = ('see :func:<code>frechet</code> and :class:<code>~elmap_cvx.robot.model.RobotModel</code>, '
-            'not <code>:func:</code> alone, nor :math: text')
-    assert hooks.on_page_content(html) == ('see <code>frechet</code> and <code>RobotModel</code>, '
-                                           'not <code>:func:</code> alone, nor :math: text')
+    html = (
+        "see :func:<code>frechet</code> and :class:<code>~elmap_cvx.robot.model.RobotModel</code>, "
+        "not <code>:func:</code> alone, nor :math: text"
+    )
+    assert hooks.on_page_content(html) == (
+        "see <code>frechet</code> and <code>RobotModel</code>, not <code>:func:</code> alone, nor :math: text"
+    )
     assert "hooks.py" in (ROOT / "mkdocs.yml").read_text()

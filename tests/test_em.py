@@ -1,4 +1,5 @@
 """The EM fit against a literal Algorithm 1, its optimality conditions, invariances and bad input."""
+
 import numpy as np
 import pytest
 
@@ -13,9 +14,15 @@ def _scale(X):
     return float(np.ptp(X, axis=0).max())
 
 
-@pytest.mark.parametrize("d, N, weights, init", [
-    (2, 30, "curvature", "distance"), (3, 25, "uniform", "naive"), (1, 10, "uniform", "distance"),
-    (2, 60, "jerk-published", "douglas-peucker")])
+@pytest.mark.parametrize(
+    "d, N, weights, init",
+    [
+        (2, 30, "curvature", "distance"),
+        (3, 25, "uniform", "naive"),
+        (1, 10, "uniform", "distance"),
+        (2, 60, "jerk-published", "douglas-peucker"),
+    ],
+)
 def test_matches_literal_algorithm1(d, N, weights, init):
     X = wavy_curve(400, d, seed=d)
     rep = em.fit(X, n_nodes=N, lam=0.01, mu=0.001, init=init, weights=weights)
@@ -28,8 +35,11 @@ def test_matches_literal_algorithm1(d, N, weights, init):
 
 def test_matches_literal_algorithm1_with_several_demos_and_soft_constraints():
     demos = [wavy_curve(200, 2, seed=s) for s in range(3)]
-    cons = [em.ViaPoint(demos[0][0], node=0, soft=True), em.ViaPoint([5.0, 1.0], phase=0.5, soft=True),
-            em.ViaPoint(demos[0][-1], node=-1, soft=True)]
+    cons = [
+        em.ViaPoint(demos[0][0], node=0, soft=True),
+        em.ViaPoint([5.0, 1.0], phase=0.5, soft=True),
+        em.ViaPoint(demos[0][-1], node=-1, soft=True),
+    ]
     rep = em.fit(demos, n_nodes=40, lam=0.05, mu=0.01, constraints=cons)
     Y, a, iters = algorithm1(rep.data, rep.weights, rep.initial_nodes, 0.05, 0.01)
     assert rep.iterations == iters
@@ -58,6 +68,7 @@ def test_translation_and_scaling_move_the_result(curve2d):
 
 def test_one_demo_equals_that_demo_twice_with_half_weights(curve2d):
     from elmap_cvx.core.weights import curvature
+
     w = curvature(curve2d)
     once = em.fit(curve2d, n_nodes=40, weights=w)
     twice = em.fit([curve2d, curve2d], n_nodes=40, weights=np.repeat(w / 2, 2), init=once.initial_nodes)
@@ -78,8 +89,11 @@ def test_empty_clusters_do_not_break_the_solve(curve2d):
 
 def test_movement_rule_and_max_iter(curve2d):
     exact = em.fit(curve2d, n_nodes=40, init="douglas-peucker")
-    first_step = np.sqrt(np.sum((exact.initial_nodes - em.fit(
-        curve2d, n_nodes=40, init="douglas-peucker", max_iter=1).nodes) ** 2, axis=1)).max()
+    first_step = np.sqrt(
+        np.sum(
+            (exact.initial_nodes - em.fit(curve2d, n_nodes=40, init="douglas-peucker", max_iter=1).nodes) ** 2, axis=1
+        )
+    ).max()
     loose = em.fit(curve2d, n_nodes=40, init="douglas-peucker", stop="movement", tol=1.01 * first_step)
     assert loose.converged and loose.stop_reason == "movement" and loose.iterations == 1
     strict = em.fit(curve2d, n_nodes=40, init="douglas-peucker", stop="movement", tol=0.0)
@@ -112,11 +126,14 @@ def test_the_default_solver_picks_one_that_enforces_the_constraints(curve2d):
     boxes and axis-aligned half-spaces, a general QP for oblique half-spaces, a conic one for balls."""
     lo, hi = curve2d.min(0), curve2d.max(0)
     pin = em.ViaPoint(curve2d[0], node=0)
-    cases = [((), "closed-form"), ((pin,), "kkt"),
-             ((pin, em.Box(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo))), "active-set"),
-             ((em.HalfSpace([0.0, 1.0], hi[1] - 0.5),), "active-set"),
-             ((em.HalfSpace([1.0, 1.0], hi.sum() - 1.0),), "osqp"),
-             ((em.ViaPoint(curve2d[0], node=0, radius=0.1),), "cvxpy:CLARABEL")]
+    cases = [
+        ((), "closed-form"),
+        ((pin,), "kkt"),
+        ((pin, em.Box(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo))), "active-set"),
+        ((em.HalfSpace([0.0, 1.0], hi[1] - 0.5),), "active-set"),
+        ((em.HalfSpace([1.0, 1.0], hi.sum() - 1.0),), "osqp"),
+        ((em.ViaPoint(curve2d[0], node=0, radius=0.1),), "cvxpy:CLARABEL"),
+    ]
     for cons, name in cases:
         rep = em.fit(curve2d, n_nodes=20, constraints=list(cons))
         assert rep.solver == name, cons
@@ -133,14 +150,26 @@ def test_inputs_are_not_modified(curve2d):
     np.testing.assert_array_equal(w, np.ones(len(X)))
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"n_nodes": 1}, "n_nodes"), ({"n_nodes": 10_000}, "n_nodes"), ({"n_nodes": "ten"}, "n_nodes"),
-    ({"lam": -0.1}, "lam"), ({"mu": -1.0}, "mu"), ({"lam": "0.1"}, "lam"),
-    ({"init": "random"}, "init|random"), ({"weights": "speed"}, "weights|speed"),
-    ({"weights": -np.ones(300)}, "negative"), ({"weights": np.ones(7)}, "weights|length|shape"),
-    ({"stop": "never"}, "stop"), ({"max_iter": 0}, "max_iter"), ({"tol": -1.0}, "tol"),
-    ({"solver": "magic"}, "magic"), ({"init": np.zeros((20, 3))}, "init|shape|dimension"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"n_nodes": 1}, "n_nodes"),
+        ({"n_nodes": 10_000}, "n_nodes"),
+        ({"n_nodes": "ten"}, "n_nodes"),
+        ({"lam": -0.1}, "lam"),
+        ({"mu": -1.0}, "mu"),
+        ({"lam": "0.1"}, "lam"),
+        ({"init": "random"}, "init|random"),
+        ({"weights": "speed"}, "weights|speed"),
+        ({"weights": -np.ones(300)}, "negative"),
+        ({"weights": np.ones(7)}, "weights|length|shape"),
+        ({"stop": "never"}, "stop"),
+        ({"max_iter": 0}, "max_iter"),
+        ({"tol": -1.0}, "tol"),
+        ({"solver": "magic"}, "magic"),
+        ({"init": np.zeros((20, 3))}, "init|shape|dimension"),
+    ],
+)
 def test_bad_arguments_raise_value_errors_naming_them(curve2d, kwargs, match):
     args = {"n_nodes": 20, **kwargs}
     with pytest.raises(ValueError, match=match):

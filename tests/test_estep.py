@@ -1,4 +1,5 @@
 """The incremental E-step (NumPy and compiled) against a brute-force nearest-node search, over many node movements."""
+
 import os
 
 import numpy as np
@@ -91,26 +92,26 @@ def perturbed(Y0, rng, steps, scale):
     span = float(np.ptp(Y0)) + 1.0
     for t in range(steps):
         kind = t % 8
-        if kind == 0:                                   # small jitter of everything
+        if kind == 0:  # small jitter of everything
             Y = Y + 1e-3 * scale * rng.standard_normal(Y.shape)
-        elif kind == 1:                                 # a few nodes jump far
+        elif kind == 1:  # a few nodes jump far
             k = rng.integers(0, N, size=max(1, N // 10))
             Y[k] += 10 * span * rng.standard_normal((k.size, d))
-        elif kind == 2:                                 # swap pairs of nodes
+        elif kind == 2:  # swap pairs of nodes
             i, j = rng.integers(0, N, 2)
             Y[[i, j]] = Y[[j, i]]
             Y = Y[rng.permutation(N)] if rng.random() < 0.3 else Y
-        elif kind == 3:                                 # duplicate nodes
+        elif kind == 3:  # duplicate nodes
             i, j = rng.integers(0, N, 2)
             Y[i] = Y[j]
-        elif kind == 4:                                 # local movement of a stretch of nodes
+        elif kind == 4:  # local movement of a stretch of nodes
             s = rng.integers(0, N)
-            Y[s:s + 5] += 0.2 * scale * rng.standard_normal(Y[s:s + 5].shape)
-        elif kind == 5:                                 # everything translates
+            Y[s : s + 5] += 0.2 * scale * rng.standard_normal(Y[s : s + 5].shape)
+        elif kind == 5:  # everything translates
             Y = Y + span * rng.standard_normal(d)
-        elif kind == 6:                                 # no movement at all
+        elif kind == 6:  # no movement at all
             pass
-        else:                                           # back near the start
+        else:  # back near the start
             Y = Y0 + 0.01 * scale * rng.standard_normal(Y.shape)
         out.append(Y.copy())
     return out
@@ -144,7 +145,7 @@ def test_few_nodes_moving_a_little(d, impl):
     Ys = [Y.copy()]
     for _ in range(25):
         s = rng.integers(0, 98)
-        Y[s:s + 3] += 1e-3 * rng.standard_normal((3, d))
+        Y[s : s + 3] += 1e-3 * rng.standard_normal((3, d))
         Ys.append(Y.copy())
     run(G, Ys, impl=impl)
 
@@ -161,10 +162,10 @@ def test_data_order_does_not_matter(order, impl):
         G = np.empty((1200, 2))
         G[0::2] = wavy_curve(600, 2, seed=1)
         G[1::2] = wavy_curve(600, 2, seed=2) + [0.0, 3.0]
-    elif order == "seven-demos":    # interleaved as em.fit stacks them, plus 3 soft-constraint rows
+    elif order == "seven-demos":  # interleaved as em.fit stacks them, plus 3 soft-constraint rows
         demos = [wavy_curve(170, 2, seed=s) + [0.0, 0.5 * s] for s in range(7)]
         G = np.vstack([np.stack(demos, axis=1).reshape(-1, 2), [[0.0, 0.0], [10.0, 1.0], [5.0, 5.0]]])
-    elif order == "fast":            # few rows per node: a row's nearest node is often far from its
+    elif order == "fast":  # few rows per node: a row's nearest node is often far from its
         G = wavy_curve(300, 2, seed=5)  # representative's
     run(G, em_like(G, 80 if order != "fast" else 100, rng, 10), impl=impl)
 
@@ -187,7 +188,7 @@ def test_first_search_through_representatives_falls_back_where_needed(monkeypatc
     Y = rng.uniform(-100, 100, size=(100, 2))
     e = impl(G)
     assert_exact(G, Y, *e(Y))
-    assert e.queried > 125             # more than the representatives were searched
+    assert e.queried > 125  # more than the representatives were searched
     for stride in (2, 8, 50):
         monkeypatch.setattr(estep_numpy, "_STRIDE", stride)
         Gc = wavy_curve(1000, 2, seed=stride)
@@ -199,7 +200,7 @@ def test_first_search_certifies_time_series_from_representatives(demos, impl):
     """Rows of demonstrations stacked as em.fit does (interleaved): the first call searches only
     the representatives in full (a count, not a timing)."""
     parts = [wavy_curve(600, 2, seed=k) + [0.0, 6.0 * k] for k in range(demos)]
-    parts = [p if k % 2 == 0 else p[::-1] for k, p in enumerate(parts)]    # a polyline through all
+    parts = [p if k % 2 == 0 else p[::-1] for k, p in enumerate(parts)]  # a polyline through all
     G = np.stack(parts, axis=1).reshape(-1, 2)
     Y = np.vstack([p[::12] for p in parts])
     e = impl(G)
@@ -220,8 +221,15 @@ def test_far_jumps_and_extreme_scales(impl):
     for offset, scale in [(0.0, 1.0), (1e6, 1.0), (0.0, 1e-6), (-3e4, 1e5), (1e8, 1e-3)]:
         G = offset + scale * wavy_curve(600, 2, seed=1)
         Y0 = G[::12][:50].copy()
-        Ys = [Y0, Y0 + 1e9 * scale, Y0[::-1].copy(), Y0 + 1e-9 * scale, Y0,
-              np.full_like(Y0, offset), Y0 + scale * rng.standard_normal(Y0.shape)]
+        Ys = [
+            Y0,
+            Y0 + 1e9 * scale,
+            Y0[::-1].copy(),
+            Y0 + 1e-9 * scale,
+            Y0,
+            np.full_like(Y0, offset),
+            Y0 + scale * rng.standard_normal(Y0.shape),
+        ]
         run(G, Ys, impl=impl)
 
 
@@ -248,10 +256,12 @@ def test_distances_too_small_to_square(d, impl):
 
 def test_ties_and_points_on_nodes(impl):
     G = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.0], [2.0, 2.0], [0.5, 1.0]] * 20)
-    for Y in (np.array([[0.0, 0.0], [1.0, 0.0]]),            # (0.5, 0) is an exact tie
-              np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]]),  # duplicate nodes
-              np.zeros((7, 2)),                                # all nodes in one place
-              G[:5].copy()):                                   # every point on a node
+    for Y in (
+        np.array([[0.0, 0.0], [1.0, 0.0]]),  # (0.5, 0) is an exact tie
+        np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]]),  # duplicate nodes
+        np.zeros((7, 2)),  # all nodes in one place
+        G[:5].copy(),
+    ):  # every point on a node
         e = impl(G)
         for _ in range(3):
             a, dist = e(Y)
@@ -271,9 +281,11 @@ def test_recentred_window_bounds_the_nodes_entering_it(d, impl):
     far bound) then becomes the nearest."""
     G = np.zeros((1, d))
     line = lambda xs: np.column_stack([xs] + [np.zeros(len(xs))] * (d - 1))  # noqa: E731
-    Ys = [line([10.0, 5.0, 1.0, 1.2, 2.2]),    # nearest 2; window {1, 2, 3}; far bound 2.2 (node 4)
-          line([10.0, 5.0, 2.5, 0.5, 2.2]),    # nearest 3 inside the window: re-centred to {2, 3, 4}
-          line([10.0, 5.0, 2.5, 0.5, 0.3])]    # node 4 comes closest
+    Ys = [
+        line([10.0, 5.0, 1.0, 1.2, 2.2]),  # nearest 2; window {1, 2, 3}; far bound 2.2 (node 4)
+        line([10.0, 5.0, 2.5, 0.5, 2.2]),  # nearest 3 inside the window: re-centred to {2, 3, 4}
+        line([10.0, 5.0, 2.5, 0.5, 0.3]),
+    ]  # node 4 comes closest
     e = impl(G, window=1)
     got = [e(Y)[0][0] for Y in Ys]
     assert got == [2, 3, 4]
@@ -298,12 +310,12 @@ def test_returned_arrays_are_not_changed_by_later_calls(impl):
     for Y in Ys:
         a, dist = e(Y)
         kept.append((a, dist, a.copy(), dist.copy()))
-    assert any(not np.array_equal(kept[0][2], k[2]) for k in kept)   # the assignment did change
+    assert any(not np.array_equal(kept[0][2], k[2]) for k in kept)  # the assignment did change
     for a, dist, a0, d0 in kept:
         np.testing.assert_array_equal(a, a0)
         np.testing.assert_array_equal(dist, d0)
     a, dist = e(Ys[-1])
-    a[:] = 0                                  # the caller may scribble on the results
+    a[:] = 0  # the caller may scribble on the results
     dist[:] = -1.0
     assert_exact(G, Ys[-1], *e(Ys[-1]))
     assert_exact(G, Ys[0], *e(Ys[0]))
@@ -372,6 +384,7 @@ def test_bad_input_raises_and_the_object_recovers(impl):
 
 def _checked(cls):
     """an E-step class that checks every call of a real fit against brute force."""
+
     class Checked(cls):
         calls = 0
 
@@ -380,11 +393,11 @@ def _checked(cls):
             assert_exact(self.G, np.asarray(Y), a, dist)
             type(self).calls += 1
             return a, dist
+
     return Checked
 
 
-@pytest.mark.parametrize("d, N, init", [(2, 100, "distance"), (2, 30, "naive"), (3, 40, "distance"),
-                                        (1, 15, "naive")])
+@pytest.mark.parametrize("d, N, init", [(2, 100, "distance"), (2, 30, "naive"), (3, 40, "distance"), (1, 15, "naive")])
 def test_every_e_step_of_a_fit_is_exact(d, N, init, impl, monkeypatch):
     checked = _checked(impl)
     monkeypatch.setattr(em_module, "nearest_nodes", lambda G: checked(G))
@@ -480,14 +493,20 @@ def problems(draw):
     N = draw(st.integers(1, 12))
     M = draw(st.integers(0, 60))
     seed = draw(st.integers(0, 2**32 - 1))
-    moves = draw(st.lists(st.sampled_from(["jitter", "jump", "swap", "dup", "same", "shift", "tiny",
-                                           "collapse"]), min_size=1, max_size=10))
-    grid = draw(st.booleans())   # integer coordinates: many exact ties
+    moves = draw(
+        st.lists(
+            st.sampled_from(["jitter", "jump", "swap", "dup", "same", "shift", "tiny", "collapse"]),
+            min_size=1,
+            max_size=10,
+        )
+    )
+    grid = draw(st.booleans())  # integer coordinates: many exact ties
     return d, N, M, seed, moves, grid
 
 
-@settings(max_examples=300, deadline=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
+)
 @given(problems())
 def test_hypothesis_sequences(impl, problem):
     d, N, M, seed, moves, grid = problem

@@ -1,5 +1,6 @@
 """The experiment scripts' cores (RAIL generalisation, LASA Fig. 6 with hard via-points, N-sweep speed
 extrapolation) and each script's main() on tiny arguments."""
+
 from __future__ import annotations
 
 import importlib.util
@@ -107,8 +108,9 @@ def test_literal_extrapolation_gives_a_positive_ratio():
     assert est.ratio_literal > 0 and est.ratio_published > 0
     assert est.published_factor == pytest.approx(ns.PUBLISHED_MS_AT_100 / est.literal_ms_at_100)
     # the interpolation is exact for a fake cost that is linear in N
-    fake = ns.literal_estimate(["Angle", "Worm"], [2, 10], range(1, 11), 3, 1.0,
-                               measure=lambda s, n: 0.001 * n, progress=False)
+    fake = ns.literal_estimate(
+        ["Angle", "Worm"], [2, 10], range(1, 11), 3, 1.0, measure=lambda s, n: 0.001 * n, progress=False
+    )
     expected = 3 * sum(0.001 * max(n, 2) for n in range(1, 11))
     assert fake.literal_total == pytest.approx(expected)
     assert fake.ratio_literal == pytest.approx(expected)
@@ -147,8 +149,19 @@ def test_n_sweep_main_writes_its_files(tmp_path):
 
 
 def test_rail_generalization_main_writes_its_files(tmp_path, shared_data):
-    load_script("rail_generalization").main(["--data", str(shared_data / "rail"), "--scenarios", "reaching:3",
-                                             "--users", "1,2", "--out", str(tmp_path), "--quiet"])
+    load_script("rail_generalization").main(
+        [
+            "--data",
+            str(shared_data / "rail"),
+            "--scenarios",
+            "reaching:3",
+            "--users",
+            "1,2",
+            "--out",
+            str(tmp_path),
+            "--quiet",
+        ]
+    )
     md = (tmp_path / "rail_generalization.md").read_text()
     assert (tmp_path / "rail_generalization.png").stat().st_size > 0
     assert "python experiments/rail_generalization.py" in md and "--scenarios reaching:3" in md
@@ -174,11 +187,12 @@ def test_rail_matches_the_authors_em_and_the_variant_follows_the_demos(shared_da
 def test_report_lists_every_experiment_and_keeps_the_last_timing(tmp_path):
     ra = load_script("reproduce_all")
     (tmp_path / "n_sweep.md").write_text("# Number of nodes\n\nsome table\n")
-    report = ra.build_report(tmp_path, {"n_sweep": 12.0, "init_weight_table": 6.0},
-                             "python experiments/reproduce_all.py")
+    report = ra.build_report(
+        tmp_path, {"n_sweep": 12.0, "init_weight_table": 6.0}, "python experiments/reproduce_all.py"
+    )
     text = report.read_text()
     assert "**0.3 min** (n_sweep 12 s, init_weight_table 6 s)" in text
-    assert "## Number of nodes" in text                     # the section's heading, demoted
+    assert "## Number of nodes" in text  # the section's heading, demoted
     assert "## Verdicts" in text and text.count("| Fig. ") >= 4
     for row in ra.VERDICTS:
         assert row[0] in text and row[3].split(":")[0].split(" ")[0] in ("matches", "partly", "differs", "-")
@@ -234,8 +248,9 @@ def test_keepout_experiment_core_on_two_shapes_and_the_ur5e(shared_data):
         np.testing.assert_array_equal(case.fit.nodes[[0, -1]], case.demo[[0, -1]])
         assert np.all(np.diff(case.fit.energies) <= 1e-9 * case.fit.energies[0])
         assert case.row["free_segment_clearance"] < 0 and ko.holds(case.row)
-        assert case.keep_out.region.radius == (0.03 if case.name.startswith("ur5e") else
-                                               0.1 * np.max(np.ptp(case.demo, axis=0)))
+        assert case.keep_out.region.radius == (
+            0.03 if case.name.startswith("ur5e") else 0.1 * np.max(np.ptp(case.demo, axis=0))
+        )
     assert "| Angle |" in "\n".join(ko.markdown_table([c.row for c in cases]))
 
 
@@ -247,8 +262,10 @@ def test_orientation_map_experiment_on_a_pressing_subset(shared_data):
     recording is 42 and 16 deg off vertical), the map's orientations are smoother than Slerp's."""
     from elmap_cvx.paper.orientation_experiment import compare_recording
 
-    rows = {r["method"]: r for r in compare_recording(shared_data / "ur5e" / "pressing.h5", n_nodes=30,
-                                                      robot=False, every=10)}
+    rows = {
+        r["method"]: r
+        for r in compare_recording(shared_data / "ur5e" / "pressing.h5", n_nodes=30, robot=False, every=10)
+    }
     assert set(rows) == {"slerp", "map", "map-6d", "slerp+project", "map+cone"}
     assert max(rows["map+cone"]["press_angle_deg"]) <= 3.0 + 1e-9
     assert max(rows["slerp"]["press_angle_deg"]) > 10.0

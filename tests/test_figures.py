@@ -1,4 +1,5 @@
 """Figure saving (PDF + PNG >= 200 dpi with provenance metadata), provenance records and timing files."""
+
 from __future__ import annotations
 
 import json

@@ -1,4 +1,5 @@
 """Norms of many small vectors: the fast row norms and the underflow-free scaled norms."""
+
 import numpy as np
 import pytest
 

@@ -1,4 +1,5 @@
 """Initial node placement (Sec. IV-C): naive, distance-based, Douglas-Peucker, dispatch."""
+
 from __future__ import annotations
 
 import math
@@ -8,8 +9,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from elmap_cvx.core.initialisation import (INITIALISERS, distance, distance_indices, distance_interpolated,
-                                           douglas_peucker, douglas_peucker_indices, initial_nodes, naive)
+from elmap_cvx.core.initialisation import (
+    INITIALISERS,
+    distance,
+    distance_indices,
+    distance_interpolated,
+    douglas_peucker,
+    douglas_peucker_indices,
+    initial_nodes,
+    naive,
+)
 
 
 def random_curve(M: int, d: int, seed: int) -> np.ndarray:
@@ -25,6 +34,7 @@ def read_only(a: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- plain references (slow, obvious)
+
 
 def line_dist(p, a, b) -> float:
     """Distance of p to the infinite line through a, b (to a if a == b), written out by hand."""
@@ -77,6 +87,7 @@ def dp_recursive(G: np.ndarray, eps: float) -> list[int]:
 
 # ---------------------------------------------------------------- naive
 
+
 def test_naive_picks_linspace_rows():
     G = np.arange(11.0)[:, None] * np.array([1.0, -2.0])
     np.testing.assert_array_equal(naive(G, 4), G[[0, 3, 6, 10]])
@@ -92,6 +103,7 @@ def test_naive_all_rows_when_n_equals_m():
 
 
 # ---------------------------------------------------------------- distance-based
+
 
 @pytest.mark.parametrize("d", [1, 2, 3])
 def test_distance_on_uniform_line_is_evenly_spaced(d):
@@ -142,8 +154,9 @@ def test_distance_hand_example_with_long_steps_still_gives_n_nodes():
 def test_distance_interpolated_equal_arc_length_on_a_staircase():
     # axis-aligned staircase, irregularly sampled (repeated samples included): arc length = x + y
     rng = np.random.default_rng(3)
-    corners = np.cumsum(np.vstack([[0.0, 0.0], rng.uniform(0.1, 2.0, (12, 2)) * np.tile([[1, 0], [0, 1]], (6, 1))]),
-                        axis=0)
+    corners = np.cumsum(
+        np.vstack([[0.0, 0.0], rng.uniform(0.1, 2.0, (12, 2)) * np.tile([[1, 0], [0, 1]], (6, 1))]), axis=0
+    )
     pieces = [corners[:1]]
     for a, b in zip(corners[:-1], corners[1:]):
         t = np.sort(rng.uniform(0.0, 1.0, rng.integers(0, 6)))
@@ -177,6 +190,7 @@ def test_zero_path_length_raises(fn):
 
 # ---------------------------------------------------------------- Douglas-Peucker, node count
 
+
 @pytest.mark.parametrize("d", [1, 2, 3, 5, 20])
 def test_dp_n_nodes_matches_bruteforce_on_random_curves(d):
     rng = np.random.default_rng(100 + d)
@@ -189,8 +203,12 @@ def test_dp_n_nodes_matches_bruteforce_on_random_curves(d):
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.integers(1, 3).flatmap(lambda d: st.lists(
-    st.lists(st.integers(-3, 3), min_size=d, max_size=d), min_size=2, max_size=25)), st.data())
+@given(
+    st.integers(1, 3).flatmap(
+        lambda d: st.lists(st.lists(st.integers(-3, 3), min_size=d, max_size=d), min_size=2, max_size=25)
+    ),
+    st.data(),
+)
 def test_dp_n_nodes_matches_bruteforce_with_ties_and_repeated_points(points, data):
     # a small integer grid: many exactly equal distances, repeated points and coincident segment ends
     G = np.array(points, dtype=float)
@@ -247,6 +265,7 @@ def test_dp_indices_invariant_to_translation_scaling_rotation(d):
 
 # ---------------------------------------------------------------- Douglas-Peucker, epsilon
 
+
 @pytest.mark.parametrize("d", [1, 2, 3])
 def test_dp_epsilon_matches_recursive_reference_and_bounds_dropped_points(d):
     rng = np.random.default_rng(200 + d)
@@ -265,8 +284,10 @@ def test_dp_epsilon_matches_recursive_reference_and_bounds_dropped_points(d):
 
 
 @settings(max_examples=100, deadline=None)
-@given(st.lists(st.lists(st.integers(-3, 3), min_size=2, max_size=2), min_size=2, max_size=25),
-       st.sampled_from([0.0, 0.5, 1.0, 1.5, 2.0]))
+@given(
+    st.lists(st.lists(st.integers(-3, 3), min_size=2, max_size=2), min_size=2, max_size=25),
+    st.sampled_from([0.0, 0.5, 1.0, 1.5, 2.0]),
+)
 def test_dp_epsilon_matches_recursive_reference_on_integer_grid(points, eps):
     G = np.array(points, dtype=float)
     assert douglas_peucker_indices(G, epsilon=eps).tolist() == dp_recursive(G, eps)
@@ -274,7 +295,7 @@ def test_dp_epsilon_matches_recursive_reference_on_integer_grid(points, eps):
 
 def test_dp_epsilon_zero_keeps_all_points_of_a_curve_without_collinear_points():
     t = np.linspace(0.0, 1.5 * np.pi, 200)
-    G = np.column_stack([np.cos(t), np.sin(t), t ** 2])  # strictly convex arcs: no three collinear
+    G = np.column_stack([np.cos(t), np.sin(t), t**2])  # strictly convex arcs: no three collinear
     np.testing.assert_array_equal(douglas_peucker_indices(G, epsilon=0.0), np.arange(200))
 
 
@@ -283,6 +304,7 @@ def test_dp_large_epsilon_keeps_only_the_ends(curve2d):
 
 
 # ---------------------------------------------------------------- dispatch
+
 
 def test_registry_names():
     assert set(INITIALISERS) == {"naive", "distance", "distance-interpolated", "douglas-peucker", "cloud"}
@@ -294,10 +316,10 @@ def test_initial_nodes_by_name_equals_the_function(name, curve2d):
 
 
 def test_initial_nodes_name_spelling_and_epsilon_option(curve2d):
-    np.testing.assert_array_equal(initial_nodes("Distance_Interpolated", curve2d, 9),
-                                  distance_interpolated(curve2d, 9))
-    np.testing.assert_array_equal(initial_nodes("douglas-peucker", curve2d, None, epsilon=0.5),
-                                  douglas_peucker(curve2d, epsilon=0.5))
+    np.testing.assert_array_equal(initial_nodes("Distance_Interpolated", curve2d, 9), distance_interpolated(curve2d, 9))
+    np.testing.assert_array_equal(
+        initial_nodes("douglas-peucker", curve2d, None, epsilon=0.5), douglas_peucker(curve2d, epsilon=0.5)
+    )
 
 
 def test_initial_nodes_user_array_is_validated_and_copied(curve2d):
@@ -349,18 +371,21 @@ G_OK = random_curve(40, 2, 9)
 
 
 @pytest.mark.parametrize("fn", [naive, distance, distance_interpolated, douglas_peucker])
-@pytest.mark.parametrize("G, N, match", [
-    (np.where(np.arange(80).reshape(40, 2) == 7, np.nan, G_OK), 5, "NaN or inf.*point 3"),
-    (np.where(np.arange(80).reshape(40, 2) == 7, np.inf, G_OK), 5, "NaN or inf"),
-    (G_OK[:, 0], 5, "G: must be a 2-D"),
-    (G_OK[None], 5, "G: must be a 2-D"),
-    (G_OK[:1], 2, "G: needs at least 2 points"),
-    (G_OK, 1, "n_nodes: needs N >= 2"),
-    (G_OK, 41, "n_nodes: N=41 is larger than the number of data points M=40"),
-    (G_OK, 5.5, "n_nodes: must be an integer"),
-    (G_OK, True, "n_nodes: must be an integer"),
-    ("abc", 5, "G: must be a numeric"),
-])
+@pytest.mark.parametrize(
+    "G, N, match",
+    [
+        (np.where(np.arange(80).reshape(40, 2) == 7, np.nan, G_OK), 5, "NaN or inf.*point 3"),
+        (np.where(np.arange(80).reshape(40, 2) == 7, np.inf, G_OK), 5, "NaN or inf"),
+        (G_OK[:, 0], 5, "G: must be a 2-D"),
+        (G_OK[None], 5, "G: must be a 2-D"),
+        (G_OK[:1], 2, "G: needs at least 2 points"),
+        (G_OK, 1, "n_nodes: needs N >= 2"),
+        (G_OK, 41, "n_nodes: N=41 is larger than the number of data points M=40"),
+        (G_OK, 5.5, "n_nodes: must be an integer"),
+        (G_OK, True, "n_nodes: must be an integer"),
+        ("abc", 5, "G: must be a numeric"),
+    ],
+)
 def test_bad_input_raises_naming_the_argument(fn, G, N, match):
     with pytest.raises(ValueError, match=match):
         fn(G, N)
@@ -378,8 +403,10 @@ def test_dp_argument_errors():
 
 
 def test_initial_nodes_errors():
-    with pytest.raises(ValueError, match="unknown initialisation method 'random'.*'naive', 'distance', "
-                                         "'distance-interpolated', 'douglas-peucker'"):
+    with pytest.raises(
+        ValueError,
+        match="unknown initialisation method 'random'.*'naive', 'distance', 'distance-interpolated', 'douglas-peucker'",
+    ):
         initial_nodes("random", G_OK, 5)
     with pytest.raises(ValueError, match="epsilon.*not accepted by 'naive'"):
         initial_nodes("naive", G_OK, 5, epsilon=1.0)

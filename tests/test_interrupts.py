@@ -25,7 +25,7 @@ import pytest
 from elmap_cvx.cli import main
 
 S = np.linspace(0.0, 1.0, 120)
-CURVE3 = np.column_stack([0.30 + 0.20 * S, -0.30 + 0.10 * np.sin(3 * S), 0.30 - 0.10 * S ** 2])
+CURVE3 = np.column_stack([0.30 + 0.20 * S, -0.30 + 0.10 * np.sin(3 * S), 0.30 - 0.10 * S**2])
 POINTS = ("before-write", "staged", "commit", "after-write")
 #: the folder keeps the previous set before the first replacement, holds the new one from then on
 KEEPS_OLD = {"before-write": True, "staged": True, "commit": False, "after-write": False}
@@ -36,8 +36,9 @@ CLI = [sys.executable, "-c", "import sys; from elmap_cvx.cli import main; sys.ex
 def _task(folder: Path, n_nodes: int) -> Path:
     np.save(folder / "demo3.npy", CURVE3)
     path = folder / f"task{n_nodes}.toml"
-    path.write_text(f'name = "t"\n[demonstrations]\nfiles = ["demo3.npy"]\n[map]\nn_nodes = {n_nodes}\n'
-                    f'[outputs]\nsummary = false\n')
+    path.write_text(
+        f'name = "t"\n[demonstrations]\nfiles = ["demo3.npy"]\n[map]\nn_nodes = {n_nodes}\n[outputs]\nsummary = false\n'
+    )
     return path
 
 
@@ -50,10 +51,14 @@ def _temporaries(folder: Path) -> list:
 
 
 def _interrupt(argv: list, point: str, signum: int, cwd: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ, ELMAP_CVX_TEST_PAUSE=point, ELMAP_CVX_TEST_PAUSE_SECONDS="600",
-               MPLBACKEND="Agg", PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen(CLI + argv, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    env = dict(
+        os.environ,
+        ELMAP_CVX_TEST_PAUSE=point,
+        ELMAP_CVX_TEST_PAUSE_SECONDS="600",
+        MPLBACKEND="Agg",
+        PYTHONUNBUFFERED="1",
+    )
+    proc = subprocess.Popen(CLI + argv, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     seen, deadline = [], time.monotonic() + 600
     try:
         while time.monotonic() < deadline:
@@ -74,8 +79,11 @@ def _interrupt(argv: list, point: str, signum: int, cwd: Path) -> subprocess.Com
 
 
 def _check(result, folder: Path, before: dict, point: str, code: int, name: str, valid) -> None:
-    lines = [s for s in result.stderr.splitlines() if s.strip() and not s.startswith("elmap-cvx-test-hook:")
-             and "Warning" not in s and not s.startswith("  ")]
+    lines = [
+        s
+        for s in result.stderr.splitlines()
+        if s.strip() and not s.startswith("elmap-cvx-test-hook:") and "Warning" not in s and not s.startswith("  ")
+    ]
     assert result.returncode == code, result.stderr
     assert "Traceback" not in result.stderr
     assert len(lines) == 1 and lines[0].startswith(f"elmap-cvx: interrupted by {name}"), result.stderr
@@ -122,8 +130,22 @@ def test_interrupted_run_keeps_a_complete_set(run_previous, tmp_path, point, sig
 def execute_previous(shared_data, tmp_path_factory):
     root = tmp_path_factory.mktemp("execute")
     src = shared_data / "ur5e" / "pressing.h5"
-    assert main(["execute", str(src), "--nodes", "40", "--no-collision-check", "--out", str(root / "traj.csv"),
-                 "--plot", str(root / "traj.png")]) == 0
+    assert (
+        main(
+            [
+                "execute",
+                str(src),
+                "--nodes",
+                "40",
+                "--no-collision-check",
+                "--out",
+                str(root / "traj.csv"),
+                "--plot",
+                str(root / "traj.png"),
+            ]
+        )
+        == 0
+    )
     return root, src
 
 
@@ -135,8 +157,12 @@ def test_interrupted_execute_keeps_a_complete_set(execute_previous, tmp_path, po
     shutil.copytree(prev, root)
     before = _snapshot(root)
     signum, code = SIGNALS[sig]
-    result = _interrupt(["execute", str(src), "--nodes", "50", "--no-collision-check", "--out", "traj.csv",
-                         "--plot", "traj.png"], point, signum, root)
+    result = _interrupt(
+        ["execute", str(src), "--nodes", "50", "--no-collision-check", "--out", "traj.csv", "--plot", "traj.png"],
+        point,
+        signum,
+        root,
+    )
 
     def valid(folder):
         rows = np.loadtxt(folder / "traj.csv", delimiter=",", skiprows=1)

@@ -1,5 +1,6 @@
 """Keep-out regions (elmap_cvx.core.keepout): geometry against brute force, the SCP guarantee (every node
 and segment outside by the margin, via-points exact, energy monotone), refusals with named errors."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -11,8 +12,7 @@ from elmap_cvx.core.keepout import KeepOutError, clearances, route_around, segme
 
 from conftest import wavy_curve
 
-REGIONS = [em.Sphere([1.0, 0.5], 0.7), em.Capsule([0.0, 0.0], [2.0, 1.0], 0.4),
-           em.Box([0.0, -0.5], [1.5, 0.8])]
+REGIONS = [em.Sphere([1.0, 0.5], 0.7), em.Capsule([0.0, 0.0], [2.0, 1.0], 0.4), em.Box([0.0, -0.5], [1.5, 0.8])]
 
 
 def _brute_distance(region, X):
@@ -70,7 +70,7 @@ def test_segment_clearance_matches_dense_sampling(region):
     t, c = segment_nearest(keep, A, B)
     s = np.linspace(0, 1, 4001)
     dense = np.array([keep.clearance(a + s[:, None] * (b - a)).min() for a, b in zip(A, B)])
-    assert np.all(c <= dense + 1e-12)            # never above the sampled minimum
+    assert np.all(c <= dense + 1e-12)  # never above the sampled minimum
     np.testing.assert_allclose(c, dense, atol=2e-3)
     np.testing.assert_allclose(keep.clearance(A + t[:, None] * (B - A)), c, atol=1e-12)
 
@@ -82,11 +82,14 @@ def test_route_around_gives_a_clean_initial_map():
     node, seg = clearances(Z, [keep])
     assert node.min() >= 0 and seg.min() >= 0
     np.testing.assert_array_equal(Z[[0, 39]], Y[[0, 39]])
-    assert Y[20, 1] == 0.01 * np.sin(20)          # the input is not modified
+    assert Y[20, 1] == 0.01 * np.sin(20)  # the input is not modified
 
 
-@pytest.mark.parametrize("region", [em.Sphere([5.0, 0.4], 1.2), em.Capsule([4.5, -1.0], [5.5, 1.5], 0.6),
-                                    em.Box([4.2, -1.0], [5.8, 1.2])], ids=repr)
+@pytest.mark.parametrize(
+    "region",
+    [em.Sphere([5.0, 0.4], 1.2), em.Capsule([4.5, -1.0], [5.5, 1.5], 0.6), em.Box([4.2, -1.0], [5.8, 1.2])],
+    ids=repr,
+)
 def test_fit_keeps_nodes_and_segments_out_and_energy_monotone(region):
     X = wavy_curve(300, 2, seed=5)
     keep = em.KeepOut(region, margin=0.1)
@@ -136,7 +139,7 @@ def test_unavoidable_region_ends_with_a_named_error():
     """Start and end pinned inside a capsule around the whole path would be refused up front; a region
     covering everything but the pinned ends leaves no route for the initial map."""
     X = wavy_curve(200, 2, seed=9)
-    wall = em.KeepOut(em.Box([3.0, -50.0], [4.0, 50.0]))   # a wall across the whole workspace
+    wall = em.KeepOut(em.Box([3.0, -50.0], [4.0, 50.0]))  # a wall across the whole workspace
     vias = [em.ViaPoint(X[0], node=0), em.ViaPoint(X[-1], node=-1)]
     with pytest.raises(KeepOutError, match="unavoidable") as info:
         em.fit(X, n_nodes=30, constraints=vias + [wall])
@@ -153,15 +156,18 @@ def test_max_iter_without_settling_raises_with_the_last_iterate():
     assert node.min() >= 0 and seg.min() >= 0
 
 
-@pytest.mark.parametrize("bad, match", [
-    (lambda: em.KeepOut("sphere"), "region must be"),
-    (lambda: em.KeepOut(em.Sphere([0, 0], 1), margin=-1), "margin"),
-    (lambda: em.Sphere([0, 0], 0), "radius"),
-    (lambda: em.Sphere([np.nan, 0], 1), "centre"),
-    (lambda: em.Capsule([0, 0], [1, 1, 1], 1), "different lengths"),
-    (lambda: em.KeepOut(em.Box([0, -np.inf], [1, 1])), "bounded"),
-    (lambda: em.KeepOut(em.Box([0, 0], [1, 1], nodes=[1])), "no nodes"),
-])
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        (lambda: em.KeepOut("sphere"), "region must be"),
+        (lambda: em.KeepOut(em.Sphere([0, 0], 1), margin=-1), "margin"),
+        (lambda: em.Sphere([0, 0], 0), "radius"),
+        (lambda: em.Sphere([np.nan, 0], 1), "centre"),
+        (lambda: em.Capsule([0, 0], [1, 1, 1], 1), "different lengths"),
+        (lambda: em.KeepOut(em.Box([0, -np.inf], [1, 1])), "bounded"),
+        (lambda: em.KeepOut(em.Box([0, 0], [1, 1], nodes=[1])), "no nodes"),
+    ],
+)
 def test_bad_regions_have_clear_errors(bad, match):
     with pytest.raises(ValueError, match=match):
         bad()
@@ -206,9 +212,13 @@ def test_random_regions_either_hold_or_raise_a_named_error(seed):
     X = wavy_curve(250, d, seed=seed)
     mid = X[rng.integers(80, 170)] + 0.3 * rng.standard_normal(d)
     kind = seed % 3
-    region = (em.Sphere(mid, rng.uniform(0.5, 1.5)) if kind == 0 else
-              em.Capsule(mid, mid + rng.standard_normal(d), rng.uniform(0.3, 0.8)) if kind == 1 else
-              em.Box(mid - rng.uniform(0.3, 1.0, d), mid + rng.uniform(0.3, 1.0, d)))
+    region = (
+        em.Sphere(mid, rng.uniform(0.5, 1.5))
+        if kind == 0
+        else em.Capsule(mid, mid + rng.standard_normal(d), rng.uniform(0.3, 0.8))
+        if kind == 1
+        else em.Box(mid - rng.uniform(0.3, 1.0, d), mid + rng.uniform(0.3, 1.0, d))
+    )
     keep = em.KeepOut(region, margin=rng.choice([0.0, rng.uniform(0.0, 0.2)]))
     vias = [em.ViaPoint(X[0], node=0), em.ViaPoint(X[-1], node=-1)]
     if min(keep.clearance(X[[0, -1]])) < 0:
@@ -267,4 +277,4 @@ def test_an_oscillation_is_a_named_error():
     with pytest.raises(KeepOutError, match="oscillates") as info:
         step.settled(B, A + [1e-7, 0.0])
     np.testing.assert_array_equal(info.value.nodes, A + [1e-7, 0.0])
-    assert step.settled(A, A + [1e-7, 0.0]) is True        # a small step is settled, not an oscillation
+    assert step.settled(A, A + [1e-7, 0.0]) is True  # a small step is settled, not an oscillation

@@ -1,4 +1,5 @@
 """Keep-out regions as obstacles for the UR5e's links (robot/collision.py, Environment(regions=...))."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -63,7 +64,7 @@ def test_box_region_equals_the_obstacle_box_and_capsule_reaches_further(arm):
     sphere = CollisionChecker(arm, Environment(table_z=None, regions=(em.Sphere(c, 0.03),))).distances(Q)
     capsule = CollisionChecker(arm, Environment(table_z=None, regions=(em.Capsule(c, c + [0, 0, 0.3], 0.03),)))
     cap = capsule.distances(Q)
-    assert all(cap[k] <= sphere[k] + 1e-9 for k in sphere)   # the capsule contains the sphere
+    assert all(cap[k] <= sphere[k] + 1e-9 for k in sphere)  # the capsule contains the sphere
     assert any(cap[k] < sphere[k] - 1e-3 for k in sphere if "keep-out[0]" in k)
 
 

@@ -1,4 +1,5 @@
 """Press detection and via-points on the nearest initial nodes."""
+
 import numpy as np
 import pytest
 
@@ -8,7 +9,7 @@ from elmap_cvx.core.keypoints import press_points, via_points_at_positions, via_
 
 def _two_dips(T=600):
     s = np.linspace(0, 1, T)
-    z = 0.4 - 0.3 * np.exp(-((s - 0.3) / 0.05) ** 2) - 0.35 * np.exp(-((s - 0.7) / 0.05) ** 2)
+    z = 0.4 - 0.3 * np.exp(-(((s - 0.3) / 0.05) ** 2)) - 0.35 * np.exp(-(((s - 0.7) / 0.05) ** 2))
     return np.column_stack([s, 0.1 * s, z])
 
 

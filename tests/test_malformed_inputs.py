@@ -19,13 +19,23 @@ from elmap_cvx import solvers
 from elmap_cvx.constraints import InfeasibleConstraints
 from elmap_cvx.solvers.base import SolverNotFound, UnsupportedConstraint
 from elmap_cvx.tasks import Task
-from elmap_cvx.tasks import (ConstraintConflict, DataError, MissingFileError, RobotError, RobotModelError,
-                             SolverUnavailable, SolverUnsupported, TaskError, TaskFileError, UnreachableError,
-                             to_toml)
+from elmap_cvx.tasks import (
+    ConstraintConflict,
+    DataError,
+    MissingFileError,
+    RobotError,
+    RobotModelError,
+    SolverUnavailable,
+    SolverUnsupported,
+    TaskError,
+    TaskFileError,
+    UnreachableError,
+    to_toml,
+)
 
 # a UR5e-reachable 3-D curve [m] and a 2-D one
 S = np.linspace(0.0, 1.0, 200)
-CURVE3 = np.column_stack([0.30 + 0.20 * S, -0.30 + 0.10 * np.sin(3 * S), 0.30 - 0.10 * S ** 2])
+CURVE3 = np.column_stack([0.30 + 0.20 * S, -0.30 + 0.10 * np.sin(3 * S), 0.30 - 0.10 * S**2])
 CURVE2 = CURVE3[:, :2].copy()
 
 
@@ -45,12 +55,14 @@ class Case:
 def _set(section: str, **values):
     def mutate(d, root):
         d.setdefault(section, {}).update(values)
+
     return mutate
 
 
 def _constraints(*items):
     def mutate(d, root):
         d["constraints"] = list(items)
+
     return mutate
 
 
@@ -62,12 +74,14 @@ def _data(filename: str, write: Callable[[Path], None], **demonstrations):
     def mutate(d, root):
         write(root / filename)
         d["demonstrations"] = {"files": [filename], **demonstrations}
+
     return mutate
 
 
 def _robot(**values):
     def mutate(d, root):
         d["robot"] = {"q_seed": [0.0, -1.57, 1.57, -1.57, -1.57, 0.0], "orientation": "position-only", **values}
+
     return mutate
 
 
@@ -75,6 +89,7 @@ def _urdf(text: str, **values):
     def mutate(d, root):
         (root / "arm.urdf").write_text(text)
         _robot(model="urdf", urdf="arm.urdf", **values)(d, root)
+
     return mutate
 
 
@@ -90,6 +105,7 @@ def _both(*mutations):
         for m in mutations:
             out = m(d, root) or out
         return out
+
     return mutate
 
 
@@ -110,342 +126,924 @@ VIA0 = {"type": "via-point", "position": [0.3, -0.3, 0.3], "node": 0}
 CASES = [
     # --- the task file itself
     Case("empty task file", _raw(""), TaskFileError, "task.toml", r"is empty"),
-    Case("whitespace-only task file", _raw("\n   \n# only a comment\n"), TaskError, "demonstrations",
-         r"required table is missing"),
+    Case(
+        "whitespace-only task file",
+        _raw("\n   \n# only a comment\n"),
+        TaskError,
+        "demonstrations",
+        r"required table is missing",
+    ),
     Case("invalid TOML", _raw("[map]\nlam = = 0.1\n"), TaskFileError, "task.toml", r"is not valid TOML"),
     Case("not UTF-8", _raw("\udcff"), TaskFileError, "task.toml", r"not UTF-8"),
-    Case("unknown top-level key", _set("maps", n_nodes=10), TaskError, "maps",
-         r'unknown key; did you mean "map"\?'),
-    Case("unknown key in [map]", _set("map", lamda=0.1), TaskError, "map.lamda",
-         r'unknown key; did you mean "lam"\?'),
+    Case("unknown top-level key", _set("maps", n_nodes=10), TaskError, "maps", r'unknown key; did you mean "map"\?'),
+    Case("unknown key in [map]", _set("map", lamda=0.1), TaskError, "map.lamda", r'unknown key; did you mean "lam"\?'),
     Case("unknown key in [robot]", _robot(velocity=0.5), TaskError, "robot.velocity", r"unknown key"),
-    Case("name with a path separator", lambda d, r: d.update(name="a/b"), TaskError, "name",
-         r"must not contain path separators"),
-    Case("missing [demonstrations]", lambda d, r: d.pop("demonstrations"), TaskError, "demonstrations",
-         r"required key is missing"),
+    Case(
+        "name with a path separator",
+        lambda d, r: d.update(name="a/b"),
+        TaskError,
+        "name",
+        r"must not contain path separators",
+    ),
+    Case(
+        "missing [demonstrations]",
+        lambda d, r: d.pop("demonstrations"),
+        TaskError,
+        "demonstrations",
+        r"required key is missing",
+    ),
     # --- map settings
-    Case("lambda as a string", _set("map", lam="0.1"), TaskError, "map.lam",
-         r'^map\.lam: must be a non-negative number, got "0\.1"$'),
+    Case(
+        "lambda as a string",
+        _set("map", lam="0.1"),
+        TaskError,
+        "map.lam",
+        r'^map\.lam: must be a non-negative number, got "0\.1"$',
+    ),
     Case("negative mu", _set("map", mu=-1.0), TaskError, "map.mu", r"must be a non-negative number, got -1\.0"),
-    Case("n_nodes as a float", _set("map", n_nodes=30.0), TaskError, "map.n_nodes",
-         r"must be an integer >= 2, got 30\.0"),
+    Case(
+        "n_nodes as a float", _set("map", n_nodes=30.0), TaskError, "map.n_nodes", r"must be an integer >= 2, got 30\.0"
+    ),
     Case("n_nodes as a boolean", _set("map", n_nodes=True), TaskError, "map.n_nodes", r"got true"),
-    Case("n_nodes above M", _set("map", n_nodes=500), TaskError, "map.n_nodes",
-         r"500 nodes exceed the number of data points M = 200"),
-    Case("per-edge lambda of the wrong length", _set("map", lam=[0.1, 0.2]), TaskError, "map.lam",
-         r"one value per edge \(N - 1 = 29"),
+    Case(
+        "n_nodes above M",
+        _set("map", n_nodes=500),
+        TaskError,
+        "map.n_nodes",
+        r"500 nodes exceed the number of data points M = 200",
+    ),
+    Case(
+        "per-edge lambda of the wrong length",
+        _set("map", lam=[0.1, 0.2]),
+        TaskError,
+        "map.lam",
+        r"one value per edge \(N - 1 = 29",
+    ),
     Case("unknown init", _set("map", init="random"), TaskError, "map.init", r'must be one of "distance"'),
-    Case("curvature weights on a straight line",
-         _data("line.npy", lambda p: np.save(p, np.column_stack([S, 2 * S, 0 * S + 0.3]))),
-         TaskError, "map.weights", r"all weights are zero"),
+    Case(
+        "curvature weights on a straight line",
+        _data("line.npy", lambda p: np.save(p, np.column_stack([S, 2 * S, 0 * S + 0.3]))),
+        TaskError,
+        "map.weights",
+        r"all weights are zero",
+    ),
     # --- demonstration files
-    Case("missing data file", _set("demonstrations", files=["nowhere.h5"]), MissingFileError,
-         "demonstrations.files[0]", r"no such file: .*nowhere\.h5"),
-    Case("unknown LASA shape", _set("demonstrations", files=["lasa:Circle"]), DataError, "demonstrations.files[0]",
-         r"unknown LASA shape 'Circle'; valid shapes: Angle"),
-    Case("files given as a string", _set("demonstrations", files="demo3.npy"), TaskError,
-         "demonstrations.files", r'must be an array of paths.*write files = \["demo3\.npy"\]'),
-    Case("empty data file", _data("empty.csv", lambda p: p.write_text("")), DataError,
-         "demonstrations.files[0]", r"empty file"),
-    Case("csv with a header only (zero-length demo)", _data("hdr.csv", lambda p: p.write_text("x,y,z\n")),
-         DataError, "demonstrations.files[0]", r"has a header but no samples"),
-    Case("zero-length npy (0, 3)", _data("zero.npy", lambda p: np.save(p, np.zeros((0, 3)))), DataError,
-         "demonstrations.files[0]", r"is empty \(shape \(0, 3\)\)"),
-    Case("demo of 2 samples", _data("two.npy", lambda p: np.save(p, CURVE3[:2])), DataError,
-         "demonstrations.files[0]", r"needs at least 3 samples, got T=2"),
-    Case("wrong array shape (4-D)", _data("four.npy", lambda p: np.save(p, np.zeros((2, 3, 4, 5)))), DataError,
-         "demonstrations.files[0]", r"expected an array of shape \(T, d\) or \(m, T, d\)"),
-    Case("wrong array shape (1-D)", _data("one.npy", lambda p: np.save(p, S)), DataError,
-         "demonstrations.files[0]", r"expected an array of shape \(T, d\)"),
-    Case("NaN in the middle of a demo (npy)", _data("nan.npy", _nan_in_middle), DataError,
-         "demonstrations.files[0]", r"NaN or inf \(first at sample 50\)"),
-    Case("NaN in the middle of a demo (csv)", _data("nan.csv", _csv_with_nan), DataError,
-         "demonstrations.files[0]", r"line 11 \(sample 9\), column 2: non-finite value 'nan'"),
-    Case("demo that does not move", _data("still.npy", lambda p: np.save(p, np.ones((50, 3)))), DataError,
-         "demonstrations.files[0]", r"does not move \(all 50 samples coincide\)"),
-    Case("corrupt HDF5 file", _data("bad.h5", lambda p: p.write_bytes(b"\x00garbage" * 10)), DataError,
-         "demonstrations.files[0]", r"not a readable HDF5 file"),
-    Case("format that does not match the file", _set("demonstrations", format="ur5e"), DataError,
-         "demonstrations.files[0]", r'format "ur5e" needs a \.h5 or \.hdf5 file'),
-    Case("unknown format", _set("demonstrations", format="matlab"), TaskError, "demonstrations.format",
-         r'must be one of "auto"'),
-    Case("writing_kind on a non-writing file", _set("demonstrations", writing_kind="smoothed"), TaskError,
-         "demonstrations.writing_kind", r"applies to writing \.h5 files only"),
-    Case("demos index out of range", _set("demonstrations", demos=[0, 3]), TaskError,
-         "demonstrations.demos[1]", r"index 3 is out of range: the files hold 1 demonstration"),
-    Case("mixed dimensions", lambda d, r: (np.save(r / "demo2.npy", CURVE2),
-                                          d["demonstrations"].update(files=["demo3.npy", "demo2.npy"]))[-1],
-         DataError, "demonstrations", r"different dimensions \(files\[1\] has d = 2, files\[0\] has d = 3\)"),
+    Case(
+        "missing data file",
+        _set("demonstrations", files=["nowhere.h5"]),
+        MissingFileError,
+        "demonstrations.files[0]",
+        r"no such file: .*nowhere\.h5",
+    ),
+    Case(
+        "unknown LASA shape",
+        _set("demonstrations", files=["lasa:Circle"]),
+        DataError,
+        "demonstrations.files[0]",
+        r"unknown LASA shape 'Circle'; valid shapes: Angle",
+    ),
+    Case(
+        "files given as a string",
+        _set("demonstrations", files="demo3.npy"),
+        TaskError,
+        "demonstrations.files",
+        r'must be an array of paths.*write files = \["demo3\.npy"\]',
+    ),
+    Case(
+        "empty data file",
+        _data("empty.csv", lambda p: p.write_text("")),
+        DataError,
+        "demonstrations.files[0]",
+        r"empty file",
+    ),
+    Case(
+        "csv with a header only (zero-length demo)",
+        _data("hdr.csv", lambda p: p.write_text("x,y,z\n")),
+        DataError,
+        "demonstrations.files[0]",
+        r"has a header but no samples",
+    ),
+    Case(
+        "zero-length npy (0, 3)",
+        _data("zero.npy", lambda p: np.save(p, np.zeros((0, 3)))),
+        DataError,
+        "demonstrations.files[0]",
+        r"is empty \(shape \(0, 3\)\)",
+    ),
+    Case(
+        "demo of 2 samples",
+        _data("two.npy", lambda p: np.save(p, CURVE3[:2])),
+        DataError,
+        "demonstrations.files[0]",
+        r"needs at least 3 samples, got T=2",
+    ),
+    Case(
+        "wrong array shape (4-D)",
+        _data("four.npy", lambda p: np.save(p, np.zeros((2, 3, 4, 5)))),
+        DataError,
+        "demonstrations.files[0]",
+        r"expected an array of shape \(T, d\) or \(m, T, d\)",
+    ),
+    Case(
+        "wrong array shape (1-D)",
+        _data("one.npy", lambda p: np.save(p, S)),
+        DataError,
+        "demonstrations.files[0]",
+        r"expected an array of shape \(T, d\)",
+    ),
+    Case(
+        "NaN in the middle of a demo (npy)",
+        _data("nan.npy", _nan_in_middle),
+        DataError,
+        "demonstrations.files[0]",
+        r"NaN or inf \(first at sample 50\)",
+    ),
+    Case(
+        "NaN in the middle of a demo (csv)",
+        _data("nan.csv", _csv_with_nan),
+        DataError,
+        "demonstrations.files[0]",
+        r"line 11 \(sample 9\), column 2: non-finite value 'nan'",
+    ),
+    Case(
+        "demo that does not move",
+        _data("still.npy", lambda p: np.save(p, np.ones((50, 3)))),
+        DataError,
+        "demonstrations.files[0]",
+        r"does not move \(all 50 samples coincide\)",
+    ),
+    Case(
+        "corrupt HDF5 file",
+        _data("bad.h5", lambda p: p.write_bytes(b"\x00garbage" * 10)),
+        DataError,
+        "demonstrations.files[0]",
+        r"not a readable HDF5 file",
+    ),
+    Case(
+        "format that does not match the file",
+        _set("demonstrations", format="ur5e"),
+        DataError,
+        "demonstrations.files[0]",
+        r'format "ur5e" needs a \.h5 or \.hdf5 file',
+    ),
+    Case(
+        "unknown format",
+        _set("demonstrations", format="matlab"),
+        TaskError,
+        "demonstrations.format",
+        r'must be one of "auto"',
+    ),
+    Case(
+        "writing_kind on a non-writing file",
+        _set("demonstrations", writing_kind="smoothed"),
+        TaskError,
+        "demonstrations.writing_kind",
+        r"applies to writing \.h5 files only",
+    ),
+    Case(
+        "demos index out of range",
+        _set("demonstrations", demos=[0, 3]),
+        TaskError,
+        "demonstrations.demos[1]",
+        r"index 3 is out of range: the files hold 1 demonstration",
+    ),
+    Case(
+        "mixed dimensions",
+        lambda d, r: (np.save(r / "demo2.npy", CURVE2), d["demonstrations"].update(files=["demo3.npy", "demo2.npy"]))[
+            -1
+        ],
+        DataError,
+        "demonstrations",
+        r"different dimensions \(files\[1\] has d = 2, files\[0\] has d = 3\)",
+    ),
     # --- constraints
-    Case("[constraints] written as a table", lambda d, r: d.update(constraints={"type": "box"}), TaskError,
-         "constraints", r"write \[\[constraints\]\]"),
-    Case("unknown constraint type", _constraints({"type": "sphere"}), TaskError, "constraints[0].type",
-         r'must be one of "via-point", "presses", "box", "half-space", "tube", "keep-out", got "sphere"'),
-    Case("via-point at node N", _constraints({**VIA0, "node": 30}), TaskError, "constraints[0].node",
-         r"node 30 is out of range for a map of 30 nodes \(valid: 0\.\.29"),
-    Case("via-point with 2 coordinates in 3-D data", _constraints({**VIA0, "position": [0.3, -0.3]}), TaskError,
-         "constraints[0].position", r"has 2 coordinates but the data is 3-D"),
-    Case("via-point phase above 1", _constraints({"type": "via-point", "position": "end", "phase": 1.5}),
-         TaskError, "constraints[0].phase", r"must be a number in \[0, 1\], got 1\.5"),
-    Case("via-point with node and phase", _constraints({**VIA0, "phase": 0.5}), TaskError,
-         "constraints[0].phase", r"give node or phase, not both"),
-    Case("via-point position as a string", _constraints({**VIA0, "position": "middle"}), TaskError,
-         "constraints[0].position", r'must be one of "start", "end"'),
-    Case("soft via-point with a radius", _constraints({**VIA0, "soft": True, "radius": 0.01}), TaskError,
-         "constraints[0].radius", r"a soft via-point has no radius"),
-    Case("weight on a hard via-point", _constraints({**VIA0, "weight": 5.0}), TaskError,
-         "constraints[0].weight", r"applies to soft constraints only"),
-    Case("soft box", _constraints({"type": "box", "lower": [0, 0, 0], "upper": [1, 1, 1], "soft": True}),
-         TaskError, "constraints[0].soft", r"a box is always a hard constraint"),
-    Case("two via-points pin one node to different places",
-         _constraints({**VIA0, "node": 5}, {**VIA0, "node": 5, "position": [0.4, -0.3, 0.3]}),
-         ConstraintConflict, "constraints[1]",
-         r"conflicts with constraints\[0\]: two via-points pin node 5 to different positions"),
-    Case("via-point outside a box",
-         _constraints({"type": "box", "lower": [0.0, -1.0, 0.0], "upper": [0.25, 1.0, 1.0]}, VIA0),
-         ConstraintConflict, "constraints[1]", r"conflicts with constraints\[0\]: via-point on node 0 lies outside "
-                                               r"the box"),
-    Case("via-point below a table half-space",
-         _constraints(VIA0, {"type": "half-space", "normal": [0, 0, -1], "offset": -0.35}),
-         ConstraintConflict, "constraints[1]", r"conflicts with constraints\[0\]: via-point on node 0 lies outside "
-                                               r"the half-space"),
-    Case("empty box (lower > upper)", _constraints({"type": "box", "lower": [0, 1, 0], "upper": [1, 0, 1]}),
-         ConstraintConflict, "constraints[0]", r"lower > upper in coordinate 1 \(1 > 0\)"),
-    Case("box and half-space that do not intersect (found by the solver set-up)",
-         _constraints({"type": "box", "lower": [-1, -1, 0.0], "upper": [1, 1, 0.1]},
-                      {"type": "half-space", "normal": [0, 0, -1], "offset": -0.2}),
-         ConstraintConflict, "constraints[1]", r"conflicts with constraints\[0\]: the bounds and half-spaces on "
-                                               r"node 0 do not intersect"),
-    Case("box with too few entries", _constraints({"type": "box", "lower": [0, 0], "upper": [1, 1]}), TaskError,
-         "constraints[0].lower", r"has 2 entries but the data is 3-D"),
-    Case("box node out of range", _constraints({"type": "box", "lower": [-1, -1, -1], "upper": [1, 1, 1],
-                                                "nodes": [3, 200]}),
-         TaskError, "constraints[0].nodes[1]", r"node 200 is out of range"),
-    Case("node slice that selects nothing",
-         _constraints({"type": "box", "lower": [-1, -1, -1], "upper": [1, 1, 1], "nodes": "40:50"}), TaskError,
-         "constraints[0].nodes", r'the slice "40:50" selects no node of a map of 30 nodes'),
-    Case("half-space with a zero normal", _constraints({"type": "half-space", "normal": [0, 0, 0], "offset": 1}),
-         TaskError, "constraints[0].normal", r"must not be the zero vector"),
-    Case("tube reference file missing", _constraints({"type": "tube", "reference": "ref.csv", "radius": 0.01}),
-         MissingFileError, "constraints[0].reference", r"no such file: .*ref\.csv"),
-    Case("tube reference of another dimension",
-         _both(lambda d, r: np.save(r / "ref2.npy", CURVE2),
-               _constraints({"type": "tube", "reference": "ref2.npy", "radius": 0.01})),
-         TaskError, "constraints[0].reference", r"the reference is 2-D but the data is 3-D"),
-    Case("tube with zero radius", _constraints({"type": "tube", "reference": "demonstration", "radius": 0}),
-         TaskError, "constraints[0].radius", r"must be a positive number, got 0"),
-    Case("keep-out without a shape", _constraints({"type": "keep-out", "radius": 0.1}), TaskError,
-         "constraints[0].shape", r'required key is missing \(one of sphere, capsule, box\)'),
-    Case("keep-out sphere given a box's key",
-         _constraints({"type": "keep-out", "shape": "sphere", "centre": [0, 0, 0], "radius": 0.1, "lower": [0, 0, 0]}),
-         TaskError, "constraints[0].lower", r"unknown key .*centre, radius"),
-    Case("keep-out sphere centre with 2 entries in 3-D data",
-         _constraints({"type": "keep-out", "shape": "sphere", "centre": [0.3, 0.3], "radius": 0.1}),
-         TaskError, "constraints[0].centre", r"has 2 entries but the data is 3-D"),
-    Case("keep-out box without volume",
-         _constraints({"type": "keep-out", "shape": "box", "lower": [0, 0, 0], "upper": [1, 0, 1]}),
-         TaskError, "constraints[0].upper", r"must exceed lower in every coordinate"),
-    Case("keep-out with a negative margin",
-         _constraints({"type": "keep-out", "shape": "capsule", "a": [0, 0, 0], "b": [1, 0, 0], "radius": 0.1,
-                       "margin": -0.01}),
-         TaskError, "constraints[0].margin", r"must be a non-negative number, got -0\.01"),
-    Case("via-point inside a keep-out sphere",
-         _constraints(VIA0, {"type": "keep-out", "shape": "sphere", "centre": [0.3, -0.3, 0.31], "radius": 0.05}),
-         ConstraintConflict, "constraints[1]", r"conflicts with constraints\[0\]: via-point on node 0 lies inside "
-                                               r"the keep-out region"),
-    Case("active-set with a keep-out",
-         _both(_set("solver", name="active-set"),
-               _constraints({"type": "keep-out", "shape": "sphere", "centre": [5.0, 5.0, 5.0], "radius": 0.05})),
-         SolverUnsupported, "solver.name", r"cannot enforce the tangent half-spaces of keep-out constraints"),
-    Case("presses: none stand out", _constraints({"type": "presses", "prominence": 0.5}), TaskError,
-         "constraints[0]", r"no presses found: no local minimum of z"),
-    Case("presses: axis beyond the data",
-         _both(_data("d2.npy", lambda p: np.save(p, CURVE2)), _constraints({"type": "presses", "axis": "z"})),
-         TaskError, "constraints[0].axis", r"axis 2 does not exist in 2-D data"),
-    Case("more nearest-node via-points than nodes",
-         _both(_set("map", n_nodes=2), _constraints(*[{"type": "via-point", "position": list(CURVE3[k])}
-                                                       for k in (0, 50, 100)])),
-         TaskError, "constraints[2]", r"more via-points than the 2 nodes of the map"),
+    Case(
+        "[constraints] written as a table",
+        lambda d, r: d.update(constraints={"type": "box"}),
+        TaskError,
+        "constraints",
+        r"write \[\[constraints\]\]",
+    ),
+    Case(
+        "unknown constraint type",
+        _constraints({"type": "sphere"}),
+        TaskError,
+        "constraints[0].type",
+        r'must be one of "via-point", "presses", "box", "half-space", "tube", "keep-out", got "sphere"',
+    ),
+    Case(
+        "via-point at node N",
+        _constraints({**VIA0, "node": 30}),
+        TaskError,
+        "constraints[0].node",
+        r"node 30 is out of range for a map of 30 nodes \(valid: 0\.\.29",
+    ),
+    Case(
+        "via-point with 2 coordinates in 3-D data",
+        _constraints({**VIA0, "position": [0.3, -0.3]}),
+        TaskError,
+        "constraints[0].position",
+        r"has 2 coordinates but the data is 3-D",
+    ),
+    Case(
+        "via-point phase above 1",
+        _constraints({"type": "via-point", "position": "end", "phase": 1.5}),
+        TaskError,
+        "constraints[0].phase",
+        r"must be a number in \[0, 1\], got 1\.5",
+    ),
+    Case(
+        "via-point with node and phase",
+        _constraints({**VIA0, "phase": 0.5}),
+        TaskError,
+        "constraints[0].phase",
+        r"give node or phase, not both",
+    ),
+    Case(
+        "via-point position as a string",
+        _constraints({**VIA0, "position": "middle"}),
+        TaskError,
+        "constraints[0].position",
+        r'must be one of "start", "end"',
+    ),
+    Case(
+        "soft via-point with a radius",
+        _constraints({**VIA0, "soft": True, "radius": 0.01}),
+        TaskError,
+        "constraints[0].radius",
+        r"a soft via-point has no radius",
+    ),
+    Case(
+        "weight on a hard via-point",
+        _constraints({**VIA0, "weight": 5.0}),
+        TaskError,
+        "constraints[0].weight",
+        r"applies to soft constraints only",
+    ),
+    Case(
+        "soft box",
+        _constraints({"type": "box", "lower": [0, 0, 0], "upper": [1, 1, 1], "soft": True}),
+        TaskError,
+        "constraints[0].soft",
+        r"a box is always a hard constraint",
+    ),
+    Case(
+        "two via-points pin one node to different places",
+        _constraints({**VIA0, "node": 5}, {**VIA0, "node": 5, "position": [0.4, -0.3, 0.3]}),
+        ConstraintConflict,
+        "constraints[1]",
+        r"conflicts with constraints\[0\]: two via-points pin node 5 to different positions",
+    ),
+    Case(
+        "via-point outside a box",
+        _constraints({"type": "box", "lower": [0.0, -1.0, 0.0], "upper": [0.25, 1.0, 1.0]}, VIA0),
+        ConstraintConflict,
+        "constraints[1]",
+        r"conflicts with constraints\[0\]: via-point on node 0 lies outside "
+        r"the box",
+    ),
+    Case(
+        "via-point below a table half-space",
+        _constraints(VIA0, {"type": "half-space", "normal": [0, 0, -1], "offset": -0.35}),
+        ConstraintConflict,
+        "constraints[1]",
+        r"conflicts with constraints\[0\]: via-point on node 0 lies outside "
+        r"the half-space",
+    ),
+    Case(
+        "empty box (lower > upper)",
+        _constraints({"type": "box", "lower": [0, 1, 0], "upper": [1, 0, 1]}),
+        ConstraintConflict,
+        "constraints[0]",
+        r"lower > upper in coordinate 1 \(1 > 0\)",
+    ),
+    Case(
+        "box and half-space that do not intersect (found by the solver set-up)",
+        _constraints(
+            {"type": "box", "lower": [-1, -1, 0.0], "upper": [1, 1, 0.1]},
+            {"type": "half-space", "normal": [0, 0, -1], "offset": -0.2},
+        ),
+        ConstraintConflict,
+        "constraints[1]",
+        r"conflicts with constraints\[0\]: the bounds and half-spaces on "
+        r"node 0 do not intersect",
+    ),
+    Case(
+        "box with too few entries",
+        _constraints({"type": "box", "lower": [0, 0], "upper": [1, 1]}),
+        TaskError,
+        "constraints[0].lower",
+        r"has 2 entries but the data is 3-D",
+    ),
+    Case(
+        "box node out of range",
+        _constraints({"type": "box", "lower": [-1, -1, -1], "upper": [1, 1, 1], "nodes": [3, 200]}),
+        TaskError,
+        "constraints[0].nodes[1]",
+        r"node 200 is out of range",
+    ),
+    Case(
+        "node slice that selects nothing",
+        _constraints({"type": "box", "lower": [-1, -1, -1], "upper": [1, 1, 1], "nodes": "40:50"}),
+        TaskError,
+        "constraints[0].nodes",
+        r'the slice "40:50" selects no node of a map of 30 nodes',
+    ),
+    Case(
+        "half-space with a zero normal",
+        _constraints({"type": "half-space", "normal": [0, 0, 0], "offset": 1}),
+        TaskError,
+        "constraints[0].normal",
+        r"must not be the zero vector",
+    ),
+    Case(
+        "tube reference file missing",
+        _constraints({"type": "tube", "reference": "ref.csv", "radius": 0.01}),
+        MissingFileError,
+        "constraints[0].reference",
+        r"no such file: .*ref\.csv",
+    ),
+    Case(
+        "tube reference of another dimension",
+        _both(
+            lambda d, r: np.save(r / "ref2.npy", CURVE2),
+            _constraints({"type": "tube", "reference": "ref2.npy", "radius": 0.01}),
+        ),
+        TaskError,
+        "constraints[0].reference",
+        r"the reference is 2-D but the data is 3-D",
+    ),
+    Case(
+        "tube with zero radius",
+        _constraints({"type": "tube", "reference": "demonstration", "radius": 0}),
+        TaskError,
+        "constraints[0].radius",
+        r"must be a positive number, got 0",
+    ),
+    Case(
+        "keep-out without a shape",
+        _constraints({"type": "keep-out", "radius": 0.1}),
+        TaskError,
+        "constraints[0].shape",
+        r"required key is missing \(one of sphere, capsule, box\)",
+    ),
+    Case(
+        "keep-out sphere given a box's key",
+        _constraints({"type": "keep-out", "shape": "sphere", "centre": [0, 0, 0], "radius": 0.1, "lower": [0, 0, 0]}),
+        TaskError,
+        "constraints[0].lower",
+        r"unknown key .*centre, radius",
+    ),
+    Case(
+        "keep-out sphere centre with 2 entries in 3-D data",
+        _constraints({"type": "keep-out", "shape": "sphere", "centre": [0.3, 0.3], "radius": 0.1}),
+        TaskError,
+        "constraints[0].centre",
+        r"has 2 entries but the data is 3-D",
+    ),
+    Case(
+        "keep-out box without volume",
+        _constraints({"type": "keep-out", "shape": "box", "lower": [0, 0, 0], "upper": [1, 0, 1]}),
+        TaskError,
+        "constraints[0].upper",
+        r"must exceed lower in every coordinate",
+    ),
+    Case(
+        "keep-out with a negative margin",
+        _constraints(
+            {"type": "keep-out", "shape": "capsule", "a": [0, 0, 0], "b": [1, 0, 0], "radius": 0.1, "margin": -0.01}
+        ),
+        TaskError,
+        "constraints[0].margin",
+        r"must be a non-negative number, got -0\.01",
+    ),
+    Case(
+        "via-point inside a keep-out sphere",
+        _constraints(VIA0, {"type": "keep-out", "shape": "sphere", "centre": [0.3, -0.3, 0.31], "radius": 0.05}),
+        ConstraintConflict,
+        "constraints[1]",
+        r"conflicts with constraints\[0\]: via-point on node 0 lies inside "
+        r"the keep-out region",
+    ),
+    Case(
+        "active-set with a keep-out",
+        _both(
+            _set("solver", name="active-set"),
+            _constraints({"type": "keep-out", "shape": "sphere", "centre": [5.0, 5.0, 5.0], "radius": 0.05}),
+        ),
+        SolverUnsupported,
+        "solver.name",
+        r"cannot enforce the tangent half-spaces of keep-out constraints",
+    ),
+    Case(
+        "presses: none stand out",
+        _constraints({"type": "presses", "prominence": 0.5}),
+        TaskError,
+        "constraints[0]",
+        r"no presses found: no local minimum of z",
+    ),
+    Case(
+        "presses: axis beyond the data",
+        _both(_data("d2.npy", lambda p: np.save(p, CURVE2)), _constraints({"type": "presses", "axis": "z"})),
+        TaskError,
+        "constraints[0].axis",
+        r"axis 2 does not exist in 2-D data",
+    ),
+    Case(
+        "more nearest-node via-points than nodes",
+        _both(
+            _set("map", n_nodes=2),
+            _constraints(*[{"type": "via-point", "position": list(CURVE3[k])} for k in (0, 50, 100)]),
+        ),
+        TaskError,
+        "constraints[2]",
+        r"more via-points than the 2 nodes of the map",
+    ),
     # --- solver
-    Case("unknown solver", _set("solver", name="gurobi"), SolverUnavailable, "solver.name",
-         r"unknown solver 'gurobi'; available: "),
-    Case("solver that cannot enforce a box", _both(_set("solver", name="kkt"),
-                                                  _constraints({"type": "box", "lower": [-1, -1, -1],
-                                                                "upper": [1, 1, 1]})),
-         SolverUnsupported, "solver.name", r"solver 'kkt' cannot enforce Box\(.*\) as a hard constraint.*"
-                                           r"\[constraints\[0\]\].*active-set"),
-    Case("QP solver given a tube", _both(_set("solver", name="osqp"),
-                                         _constraints({"type": "tube", "reference": "demonstration",
-                                                       "radius": 0.01})),
-         SolverUnsupported, "solver.name", r"solver 'osqp' cannot enforce Tube\(.*\[constraints\[0\]\]"),
-    Case("active-set with a tilted half-space", _both(_set("solver", name="active-set"),
-                                                      _constraints({"type": "half-space", "normal": [0, 1, 1],
-                                                                    "offset": 5.0})),
-         SolverUnsupported, "solver.name", r"handles only axis-aligned half-spaces.*\[constraints\[0\]\]"),
-    Case("unknown solver option", _set("solver", name="kkt", options={"tolerance": 1e-9}), TaskError,
-         "solver.options.tolerance", r"not accepted by solver 'kkt' \(accepted: none\)"),
-    Case("solver options with name = auto", _set("solver", options={"max_active_set_iter": 5}), TaskError,
-         "solver.options", r"need an explicit solver\.name"),
+    Case(
+        "unknown solver",
+        _set("solver", name="gurobi"),
+        SolverUnavailable,
+        "solver.name",
+        r"unknown solver 'gurobi'; available: ",
+    ),
+    Case(
+        "solver that cannot enforce a box",
+        _both(_set("solver", name="kkt"), _constraints({"type": "box", "lower": [-1, -1, -1], "upper": [1, 1, 1]})),
+        SolverUnsupported,
+        "solver.name",
+        r"solver 'kkt' cannot enforce Box\(.*\) as a hard constraint.*"
+        r"\[constraints\[0\]\].*active-set",
+    ),
+    Case(
+        "QP solver given a tube",
+        _both(
+            _set("solver", name="osqp"), _constraints({"type": "tube", "reference": "demonstration", "radius": 0.01})
+        ),
+        SolverUnsupported,
+        "solver.name",
+        r"solver 'osqp' cannot enforce Tube\(.*\[constraints\[0\]\]",
+    ),
+    Case(
+        "active-set with a tilted half-space",
+        _both(
+            _set("solver", name="active-set"), _constraints({"type": "half-space", "normal": [0, 1, 1], "offset": 5.0})
+        ),
+        SolverUnsupported,
+        "solver.name",
+        r"handles only axis-aligned half-spaces.*\[constraints\[0\]\]",
+    ),
+    Case(
+        "unknown solver option",
+        _set("solver", name="kkt", options={"tolerance": 1e-9}),
+        TaskError,
+        "solver.options.tolerance",
+        r"not accepted by solver 'kkt' \(accepted: none\)",
+    ),
+    Case(
+        "solver options with name = auto",
+        _set("solver", options={"max_active_set_iter": 5}),
+        TaskError,
+        "solver.options",
+        r"need an explicit solver\.name",
+    ),
     # --- solver settings the backend does not know, or values it refuses (issue 15, class 5)
-    Case("osqp setting typo", _both(_set("solver", name="osqp", options={"settings": {"eps_abss": 1e-6}}),
-                                    _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
-         TaskError, "solver.options", r"'eps_abss'.*did you mean 'eps_abs'"),
-    Case("osqp negative tolerance", _both(_set("solver", name="osqp", options={"settings": {"eps_abs": -1}}),
-                                          _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
-         TaskError, "solver.options", r"'eps_abs'.*non-negative number, got -1"),
-    Case("osqp iteration cap zero", _both(_set("solver", name="osqp", options={"settings": {"max_iter": 0}}),
-                                          _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
-         TaskError, "solver.options", r"'max_iter'.*positive integer"),
-    Case("cvxpy CLARABEL setting typo", _both(
-        _set("solver", name="cvxpy:CLARABEL", options={"settings": {"max_iterr": 5}}),
-        _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
-         TaskError, "solver.options", r"'max_iterr'.*did you mean 'max_iter'"),
-    Case("qpsolvers clarabel setting typo", _both(
-        _set("solver", name="qpsolvers:clarabel", options={"settings": {"tol_feass": 1e-9}}),
-        _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
-         TaskError, "solver.options", r"'tol_feass'.*did you mean 'tol_feas'"),
-    Case("piqp setting typo", _both(_set("solver", name="piqp", options={"settings": {"eps_abz": 1e-9}}),
-                                    _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]})),
-         TaskError, "solver.options", r"'eps_abz'.*did you mean 'eps_abs'"),
-    Case("solver settings not a table", _both(_set("solver", name="osqp", options={"settings": [1, 2]}),
-                                              _constraints({"type": "via-point", "node": 0,
-                                                            "position": [0.3, -0.3, 0.3]})),
-         TaskError, "solver.options", r"must be a dict"),
-    Case("solver given as a string", lambda d, r: d.update(solver="kkt"), TaskError, "solver",
-         r'must be a table; write \[solver\] name = "kkt"'),
+    Case(
+        "osqp setting typo",
+        _both(
+            _set("solver", name="osqp", options={"settings": {"eps_abss": 1e-6}}),
+            _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]}),
+        ),
+        TaskError,
+        "solver.options",
+        r"'eps_abss'.*did you mean 'eps_abs'",
+    ),
+    Case(
+        "osqp negative tolerance",
+        _both(
+            _set("solver", name="osqp", options={"settings": {"eps_abs": -1}}),
+            _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]}),
+        ),
+        TaskError,
+        "solver.options",
+        r"'eps_abs'.*non-negative number, got -1",
+    ),
+    Case(
+        "osqp iteration cap zero",
+        _both(
+            _set("solver", name="osqp", options={"settings": {"max_iter": 0}}),
+            _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]}),
+        ),
+        TaskError,
+        "solver.options",
+        r"'max_iter'.*positive integer",
+    ),
+    Case(
+        "cvxpy CLARABEL setting typo",
+        _both(
+            _set("solver", name="cvxpy:CLARABEL", options={"settings": {"max_iterr": 5}}),
+            _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]}),
+        ),
+        TaskError,
+        "solver.options",
+        r"'max_iterr'.*did you mean 'max_iter'",
+    ),
+    Case(
+        "qpsolvers clarabel setting typo",
+        _both(
+            _set("solver", name="qpsolvers:clarabel", options={"settings": {"tol_feass": 1e-9}}),
+            _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]}),
+        ),
+        TaskError,
+        "solver.options",
+        r"'tol_feass'.*did you mean 'tol_feas'",
+    ),
+    Case(
+        "piqp setting typo",
+        _both(
+            _set("solver", name="piqp", options={"settings": {"eps_abz": 1e-9}}),
+            _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]}),
+        ),
+        TaskError,
+        "solver.options",
+        r"'eps_abz'.*did you mean 'eps_abs'",
+    ),
+    Case(
+        "solver settings not a table",
+        _both(
+            _set("solver", name="osqp", options={"settings": [1, 2]}),
+            _constraints({"type": "via-point", "node": 0, "position": [0.3, -0.3, 0.3]}),
+        ),
+        TaskError,
+        "solver.options",
+        r"must be a dict",
+    ),
+    Case(
+        "solver given as a string",
+        lambda d, r: d.update(solver="kkt"),
+        TaskError,
+        "solver",
+        r'must be a table; write \[solver\] name = "kkt"',
+    ),
     # --- robot
-    Case("robot on 2-D data", _both(_data("d2.npy", lambda p: np.save(p, CURVE2)), _robot()), TaskError, "robot",
-         r"the robot step needs 3-D task-space data.*the demonstrations are 2-D"),
-    Case("URDF file missing", _robot(model="urdf", urdf="nowhere.urdf"), MissingFileError, "robot.urdf",
-         r"no such URDF file"),
-    Case("URDF without the named tool frame", lambda d, r: _urdf(_ur5e_urdf(), tool_frame="tool1")(d, r),
-         RobotModelError, "robot.tool_frame", r"tool_frame 'tool1' is not a frame of the model \(frames: .*tool0"),
-    Case("URDF without the named base frame", lambda d, r: _urdf(_ur5e_urdf(), base_frame="world")(d, r),
-         RobotModelError, "robot.base_frame", r"base_frame 'world' is not a frame of the model"),
-    Case("URDF that is not XML", _urdf("this is not a robot"), RobotModelError, "robot.urdf",
-         r"not a valid URDF"),
-    Case("frames given for the built-in UR5e", _robot(tool_frame="flange"), TaskError, "robot.tool_frame",
-         r'applies to model = "urdf" only'),
-    Case("seed of the wrong length", _robot(q_seed=[0.0, 0.0, 0.0]), TaskError, "robot.q_seed",
-         r"has 3 entries but the model has 6 joints"),
-    Case("seed outside the joint limits", _robot(q_seed=[0.0, 0.0, 4.0, 0.0, 0.0, 0.0]), TaskError, "robot.q_seed",
-         r"joint 2 \(elbow_joint\) = 4 rad lies outside its limits"),
-    Case("seed from a demonstration without joint angles", _robot(q_seed="demonstration"), TaskError,
-         "robot.q_seed", r"has no recorded joint angles"),
-    Case("Slerp without recorded quaternions", _robot(orientation="slerp"), TaskError, "robot.orientation",
-         r'"slerp" needs recorded quaternions'),
-    Case("fixed orientation without a quaternion", _robot(orientation="fixed"), TaskError,
-         "robot.quaternion_xyzw", r'required with orientation = "fixed"'),
-    Case("zero quaternion", _robot(orientation="fixed", quaternion_xyzw=[0, 0, 0, 0]), TaskError,
-         "robot.quaternion_xyzw", r"must not be the zero quaternion"),
-    Case("velocity scale above 1", _robot(velocity_scale=1.5), TaskError, "robot.velocity_scale",
-         r"must be a number in \(0, 1\], got 1\.5"),
-    Case("zero acceleration scale", _robot(acceleration_scale=0), TaskError, "robot.acceleration_scale",
-         r"must be a number in \(0, 1\], got 0"),
-    Case("via-point the arm cannot reach", _both(_robot(), _constraints({**VIA0, "position": [2.0, 0.0, 0.5]})),
-         UnreachableError, "constraints[0].position", r"\[2\.0, 0\.0, 0\.5\] m is 2\.\d+ m from the arm's first "
-                                                      r"joint, beyond its reach"),
-    Case("demonstration the arm cannot reach (found by IK while running)",
-         _both(_data("far.npy", lambda p: np.save(p, CURVE3 + [2.0, 0.0, 0.0])), _robot()),
-         UnreachableError, "robot", r"IK: node 0: target position .* beyond the arm's reach"),
+    Case(
+        "robot on 2-D data",
+        _both(_data("d2.npy", lambda p: np.save(p, CURVE2)), _robot()),
+        TaskError,
+        "robot",
+        r"the robot step needs 3-D task-space data.*the demonstrations are 2-D",
+    ),
+    Case(
+        "URDF file missing",
+        _robot(model="urdf", urdf="nowhere.urdf"),
+        MissingFileError,
+        "robot.urdf",
+        r"no such URDF file",
+    ),
+    Case(
+        "URDF without the named tool frame",
+        lambda d, r: _urdf(_ur5e_urdf(), tool_frame="tool1")(d, r),
+        RobotModelError,
+        "robot.tool_frame",
+        r"tool_frame 'tool1' is not a frame of the model \(frames: .*tool0",
+    ),
+    Case(
+        "URDF without the named base frame",
+        lambda d, r: _urdf(_ur5e_urdf(), base_frame="world")(d, r),
+        RobotModelError,
+        "robot.base_frame",
+        r"base_frame 'world' is not a frame of the model",
+    ),
+    Case("URDF that is not XML", _urdf("this is not a robot"), RobotModelError, "robot.urdf", r"not a valid URDF"),
+    Case(
+        "frames given for the built-in UR5e",
+        _robot(tool_frame="flange"),
+        TaskError,
+        "robot.tool_frame",
+        r'applies to model = "urdf" only',
+    ),
+    Case(
+        "seed of the wrong length",
+        _robot(q_seed=[0.0, 0.0, 0.0]),
+        TaskError,
+        "robot.q_seed",
+        r"has 3 entries but the model has 6 joints",
+    ),
+    Case(
+        "seed outside the joint limits",
+        _robot(q_seed=[0.0, 0.0, 4.0, 0.0, 0.0, 0.0]),
+        TaskError,
+        "robot.q_seed",
+        r"joint 2 \(elbow_joint\) = 4 rad lies outside its limits",
+    ),
+    Case(
+        "seed from a demonstration without joint angles",
+        _robot(q_seed="demonstration"),
+        TaskError,
+        "robot.q_seed",
+        r"has no recorded joint angles",
+    ),
+    Case(
+        "Slerp without recorded quaternions",
+        _robot(orientation="slerp"),
+        TaskError,
+        "robot.orientation",
+        r'"slerp" needs recorded quaternions',
+    ),
+    Case(
+        "fixed orientation without a quaternion",
+        _robot(orientation="fixed"),
+        TaskError,
+        "robot.quaternion_xyzw",
+        r'required with orientation = "fixed"',
+    ),
+    Case(
+        "zero quaternion",
+        _robot(orientation="fixed", quaternion_xyzw=[0, 0, 0, 0]),
+        TaskError,
+        "robot.quaternion_xyzw",
+        r"must not be the zero quaternion",
+    ),
+    Case(
+        "velocity scale above 1",
+        _robot(velocity_scale=1.5),
+        TaskError,
+        "robot.velocity_scale",
+        r"must be a number in \(0, 1\], got 1\.5",
+    ),
+    Case(
+        "zero acceleration scale",
+        _robot(acceleration_scale=0),
+        TaskError,
+        "robot.acceleration_scale",
+        r"must be a number in \(0, 1\], got 0",
+    ),
+    Case(
+        "via-point the arm cannot reach",
+        _both(_robot(), _constraints({**VIA0, "position": [2.0, 0.0, 0.5]})),
+        UnreachableError,
+        "constraints[0].position",
+        r"\[2\.0, 0\.0, 0\.5\] m is 2\.\d+ m from the arm's first "
+        r"joint, beyond its reach",
+    ),
+    Case(
+        "demonstration the arm cannot reach (found by IK while running)",
+        _both(_data("far.npy", lambda p: np.save(p, CURVE3 + [2.0, 0.0, 0.0])), _robot()),
+        UnreachableError,
+        "robot",
+        r"IK: node 0: target position .* beyond the arm's reach",
+    ),
     # --- outputs
-    Case("trajectory without a robot step", _set("outputs", trajectory="traj.csv"), TaskError, "outputs.trajectory",
-         r"needs the robot step"),
-    Case("output with a wrong extension", _set("outputs", nodes="nodes.txt"), TaskError, "outputs.nodes",
-         r'must end in \.csv or \.npy, got "nodes\.txt"'),
-    Case("output outside the output folder", _set("outputs", figure="../fit.png"), TaskError, "outputs.figure",
-         r"must be a file name inside the output folder"),
-    Case("two outputs to one file", _set("outputs", figure="x.png", summary="x.png"), TaskError, "outputs.summary",
-         r'writes to "x\.png" like outputs\.figure'),
-    Case("output switched on with true", _set("outputs", report=True), TaskError, "outputs.report",
-         r"must be a file name or false, got true"),
+    Case(
+        "trajectory without a robot step",
+        _set("outputs", trajectory="traj.csv"),
+        TaskError,
+        "outputs.trajectory",
+        r"needs the robot step",
+    ),
+    Case(
+        "output with a wrong extension",
+        _set("outputs", nodes="nodes.txt"),
+        TaskError,
+        "outputs.nodes",
+        r'must end in \.csv or \.npy, got "nodes\.txt"',
+    ),
+    Case(
+        "output outside the output folder",
+        _set("outputs", figure="../fit.png"),
+        TaskError,
+        "outputs.figure",
+        r"must be a file name inside the output folder",
+    ),
+    Case(
+        "two outputs to one file",
+        _set("outputs", figure="x.png", summary="x.png"),
+        TaskError,
+        "outputs.summary",
+        r'writes to "x\.png" like outputs\.figure',
+    ),
+    Case(
+        "output switched on with true",
+        _set("outputs", report=True),
+        TaskError,
+        "outputs.report",
+        r"must be a file name or false, got true",
+    ),
     # --- orientation maps (map.orientations, tool-axis-within, orientation-via-point, robot.orientation = "map")
-    Case("tool-axis cone of 0 deg", _both(_set("map", orientations=True),
-                                          _constraints({"type": "tool-axis-within", "max_angle": 0})),
-         TaskError, "constraints[0].max_angle", r"must be a number in \(0, 180\), got 0"),
-    Case("tool-axis cone of 180 deg", _both(_set("map", orientations=True),
-                                            _constraints({"type": "tool-axis-within", "max_angle": 180})),
-         TaskError, "constraints[0].max_angle", r"must be a number in \(0, 180\), got 180"),
-    Case("tool-axis cone without max_angle", _both(_set("map", orientations=True),
-                                                   _constraints({"type": "tool-axis-within"})),
-         TaskError, "constraints[0].max_angle", r"required key is missing"),
-    Case("tool-axis cone around the zero direction",
-         _both(_set("map", orientations=True),
-               _constraints({"type": "tool-axis-within", "max_angle": 5, "direction": [0, 0, 0]})),
-         TaskError, "constraints[0].direction", r"must not be the zero vector"),
-    Case("tool-axis cone with a zero tool axis",
-         _both(_set("map", orientations=True),
-               _constraints({"type": "tool-axis-within", "max_angle": 5, "tool_axis": [0, 0, 0]})),
-         TaskError, "constraints[0].tool_axis", r"must not be the zero vector"),
-    Case("tool-axis cone with a 2-vector direction",
-         _both(_set("map", orientations=True),
-               _constraints({"type": "tool-axis-within", "max_angle": 5, "direction": [0, -1]})),
-         TaskError, "constraints[0].direction", r"3"),
-    Case("tool-axis cone at an unknown place",
-         _both(_set("map", orientations=True),
-               _constraints({"type": "tool-axis-within", "max_angle": 5, "at": "corners"})),
-         TaskError, "constraints[0].at", r'"corners"'),
-    Case("tool-axis cone with a misspelt key",
-         _both(_set("map", orientations=True),
-               _constraints({"type": "tool-axis-within", "max_angle": 5, "nodes": [3]})),
-         TaskError, "constraints[0].nodes", r"unknown key"),
-    Case("tool-axis cone without an orientation map",
-         _constraints({"type": "tool-axis-within", "max_angle": 5}), TaskError, "constraints[0].type",
-         r"needs an orientation map \(set map\.orientations = true\)"),
-    Case("orientation via-point without an orientation map",
-         _constraints({"type": "orientation-via-point", "node": 0, "quaternion_xyzw": [0, 0, 0, 1]}),
-         TaskError, "constraints[0].type", r"needs an orientation map"),
-    Case("orientation via-point with the zero quaternion",
-         _both(_set("map", orientations=True),
-               _constraints({"type": "orientation-via-point", "node": 0, "quaternion_xyzw": [0, 0, 0, 0]})),
-         TaskError, "constraints[0].quaternion_xyzw", r"must not be the zero quaternion"),
-    Case("orientation via-point without a node",
-         _both(_set("map", orientations=True),
-               _constraints({"type": "orientation-via-point", "quaternion_xyzw": [0, 0, 0, 1]})),
-         TaskError, "constraints[0].node", r"required key is missing"),
-    Case("length scale without an orientation map", _set("map", length_scale=0.1), TaskError, "map.length_scale",
-         r"applies to orientation maps only \(set map\.orientations = true\)"),
-    Case("lam_rot without an orientation map", _set("map", lam_rot=0.1), TaskError, "map.lam_rot",
-         r"applies to orientation maps only"),
-    Case("estep without an orientation map", _set("map", estep="position"), TaskError, "map.estep",
-         r"applies to orientation maps only"),
-    Case("zero length scale", _set("map", orientations=True, length_scale=0), TaskError, "map.length_scale",
-         r"must be a positive number, got 0"),
-    Case("negative mu_rot", _set("map", orientations=True, mu_rot=-1.0), TaskError, "map.mu_rot",
-         r"must be a non-negative number"),
+    Case(
+        "tool-axis cone of 0 deg",
+        _both(_set("map", orientations=True), _constraints({"type": "tool-axis-within", "max_angle": 0})),
+        TaskError,
+        "constraints[0].max_angle",
+        r"must be a number in \(0, 180\), got 0",
+    ),
+    Case(
+        "tool-axis cone of 180 deg",
+        _both(_set("map", orientations=True), _constraints({"type": "tool-axis-within", "max_angle": 180})),
+        TaskError,
+        "constraints[0].max_angle",
+        r"must be a number in \(0, 180\), got 180",
+    ),
+    Case(
+        "tool-axis cone without max_angle",
+        _both(_set("map", orientations=True), _constraints({"type": "tool-axis-within"})),
+        TaskError,
+        "constraints[0].max_angle",
+        r"required key is missing",
+    ),
+    Case(
+        "tool-axis cone around the zero direction",
+        _both(
+            _set("map", orientations=True),
+            _constraints({"type": "tool-axis-within", "max_angle": 5, "direction": [0, 0, 0]}),
+        ),
+        TaskError,
+        "constraints[0].direction",
+        r"must not be the zero vector",
+    ),
+    Case(
+        "tool-axis cone with a zero tool axis",
+        _both(
+            _set("map", orientations=True),
+            _constraints({"type": "tool-axis-within", "max_angle": 5, "tool_axis": [0, 0, 0]}),
+        ),
+        TaskError,
+        "constraints[0].tool_axis",
+        r"must not be the zero vector",
+    ),
+    Case(
+        "tool-axis cone with a 2-vector direction",
+        _both(
+            _set("map", orientations=True),
+            _constraints({"type": "tool-axis-within", "max_angle": 5, "direction": [0, -1]}),
+        ),
+        TaskError,
+        "constraints[0].direction",
+        r"3",
+    ),
+    Case(
+        "tool-axis cone at an unknown place",
+        _both(
+            _set("map", orientations=True), _constraints({"type": "tool-axis-within", "max_angle": 5, "at": "corners"})
+        ),
+        TaskError,
+        "constraints[0].at",
+        r'"corners"',
+    ),
+    Case(
+        "tool-axis cone with a misspelt key",
+        _both(_set("map", orientations=True), _constraints({"type": "tool-axis-within", "max_angle": 5, "nodes": [3]})),
+        TaskError,
+        "constraints[0].nodes",
+        r"unknown key",
+    ),
+    Case(
+        "tool-axis cone without an orientation map",
+        _constraints({"type": "tool-axis-within", "max_angle": 5}),
+        TaskError,
+        "constraints[0].type",
+        r"needs an orientation map \(set map\.orientations = true\)",
+    ),
+    Case(
+        "orientation via-point without an orientation map",
+        _constraints({"type": "orientation-via-point", "node": 0, "quaternion_xyzw": [0, 0, 0, 1]}),
+        TaskError,
+        "constraints[0].type",
+        r"needs an orientation map",
+    ),
+    Case(
+        "orientation via-point with the zero quaternion",
+        _both(
+            _set("map", orientations=True),
+            _constraints({"type": "orientation-via-point", "node": 0, "quaternion_xyzw": [0, 0, 0, 0]}),
+        ),
+        TaskError,
+        "constraints[0].quaternion_xyzw",
+        r"must not be the zero quaternion",
+    ),
+    Case(
+        "orientation via-point without a node",
+        _both(
+            _set("map", orientations=True),
+            _constraints({"type": "orientation-via-point", "quaternion_xyzw": [0, 0, 0, 1]}),
+        ),
+        TaskError,
+        "constraints[0].node",
+        r"required key is missing",
+    ),
+    Case(
+        "length scale without an orientation map",
+        _set("map", length_scale=0.1),
+        TaskError,
+        "map.length_scale",
+        r"applies to orientation maps only \(set map\.orientations = true\)",
+    ),
+    Case(
+        "lam_rot without an orientation map",
+        _set("map", lam_rot=0.1),
+        TaskError,
+        "map.lam_rot",
+        r"applies to orientation maps only",
+    ),
+    Case(
+        "estep without an orientation map",
+        _set("map", estep="position"),
+        TaskError,
+        "map.estep",
+        r"applies to orientation maps only",
+    ),
+    Case(
+        "zero length scale",
+        _set("map", orientations=True, length_scale=0),
+        TaskError,
+        "map.length_scale",
+        r"must be a positive number, got 0",
+    ),
+    Case(
+        "negative mu_rot",
+        _set("map", orientations=True, mu_rot=-1.0),
+        TaskError,
+        "map.mu_rot",
+        r"must be a non-negative number",
+    ),
     Case("unknown E-step", _set("map", orientations=True, estep="nearest"), TaskError, "map.estep", r'"nearest"'),
     Case("orientations as a string", _set("map", orientations="yes"), TaskError, "map.orientations", r'"yes"'),
-    Case("orientation map with the printed bending", _set("map", orientations=True, bending="printed"), TaskError,
-         "map.bending", r'uses bending = "eq3"'),
-    Case("orientation map with the energy stopping rule", _set("map", orientations=True, stop="energy"),
-         TaskError, "map.stop", r'stop = "assignment" only'),
-    Case("orientation map of data without orientations", _set("map", orientations=True), TaskError,
-         "map.orientations", r"has no recorded orientations"),
-    Case("orientation map with a soft via-point", _both(_set("map", orientations=True),
-                                                        _constraints({**VIA0, "soft": True})),
-         TaskError, "constraints[0].soft", r"hard position constraints only"),
-    Case("orientation map with a keep-out",
-         _both(_set("map", orientations=True),
-               _constraints({"type": "keep-out", "shape": "sphere", "centre": [0.4, -0.3, 0.3], "radius": 0.01})),
-         TaskError, "constraints[0].type", r"keep-out is not available with map\.orientations = true"),
-    Case("orientation map with solver options",
-         _both(_set("map", orientations=True), _set("solver", name="osqp", options={"eps_abs": 1e-6})),
-         TaskError, "solver.options", r"takes no solver options"),
-    Case("robot orientation from a map without an orientation map", _robot(orientation="map"), TaskError,
-         "robot.orientation", r'"map" takes the node orientations of an orientation map'),
-    Case("robot orientation from a map with a match method",
-         _both(_set("map", orientations=True), _robot(orientation="map", match="nearest")), TaskError,
-         "robot.match", r'applies to orientation = "slerp" only, got orientation = "map"'),
+    Case(
+        "orientation map with the printed bending",
+        _set("map", orientations=True, bending="printed"),
+        TaskError,
+        "map.bending",
+        r'uses bending = "eq3"',
+    ),
+    Case(
+        "orientation map with the energy stopping rule",
+        _set("map", orientations=True, stop="energy"),
+        TaskError,
+        "map.stop",
+        r'stop = "assignment" only',
+    ),
+    Case(
+        "orientation map of data without orientations",
+        _set("map", orientations=True),
+        TaskError,
+        "map.orientations",
+        r"has no recorded orientations",
+    ),
+    Case(
+        "orientation map with a soft via-point",
+        _both(_set("map", orientations=True), _constraints({**VIA0, "soft": True})),
+        TaskError,
+        "constraints[0].soft",
+        r"hard position constraints only",
+    ),
+    Case(
+        "orientation map with a keep-out",
+        _both(
+            _set("map", orientations=True),
+            _constraints({"type": "keep-out", "shape": "sphere", "centre": [0.4, -0.3, 0.3], "radius": 0.01}),
+        ),
+        TaskError,
+        "constraints[0].type",
+        r"keep-out is not available with map\.orientations = true",
+    ),
+    Case(
+        "orientation map with solver options",
+        _both(_set("map", orientations=True), _set("solver", name="osqp", options={"eps_abs": 1e-6})),
+        TaskError,
+        "solver.options",
+        r"takes no solver options",
+    ),
+    Case(
+        "robot orientation from a map without an orientation map",
+        _robot(orientation="map"),
+        TaskError,
+        "robot.orientation",
+        r'"map" takes the node orientations of an orientation map',
+    ),
+    Case(
+        "robot orientation from a map with a match method",
+        _both(_set("map", orientations=True), _robot(orientation="map", match="nearest")),
+        TaskError,
+        "robot.match",
+        r'applies to orientation = "slerp" only, got orientation = "map"',
+    ),
 ]
 
 NO_CONIC_SOLVER = [
-    Case("tube that no installed solver can enforce",
-         _constraints({"type": "tube", "reference": "demonstration", "radius": 0.01}),
-         SolverUnsupported, "constraints[0]",
-         r"no installed M-step solver can enforce Tube\(reference of 200 points, radius=0\.01\)"),
-    Case("via-point ball that no installed solver can enforce", _constraints({**VIA0, "radius": 0.01}),
-         SolverUnsupported, "constraints[0]",
-         r"no installed M-step solver can enforce ViaPoint.*radius=0\.01.*use soft = true"),
+    Case(
+        "tube that no installed solver can enforce",
+        _constraints({"type": "tube", "reference": "demonstration", "radius": 0.01}),
+        SolverUnsupported,
+        "constraints[0]",
+        r"no installed M-step solver can enforce Tube\(reference of 200 points, radius=0\.01\)",
+    ),
+    Case(
+        "via-point ball that no installed solver can enforce",
+        _constraints({**VIA0, "radius": 0.01}),
+        SolverUnsupported,
+        "constraints[0]",
+        r"no installed M-step solver can enforce ViaPoint.*radius=0\.01.*use soft = true",
+    ),
 ]
 
 
@@ -526,8 +1124,10 @@ def test_infeasible_constraints_found_while_fitting(tmp_path):
     still nothing is written."""
     np.save(tmp_path / "demo3.npy", CURVE3)
     d = base_task()
-    d["constraints"] = [{"type": "box", "lower": [-1, -1, 0.0], "upper": [1, 1, 0.1]},
-                        {"type": "half-space", "normal": [0, 1, -1], "offset": -2.0}]
+    d["constraints"] = [
+        {"type": "box", "lower": [-1, -1, 0.0], "upper": [1, 1, 0.1]},
+        {"type": "half-space", "normal": [0, 1, -1], "offset": -2.0},
+    ]
     (tmp_path / "task.toml").write_text(to_toml(d))
     task = Task.from_file(tmp_path / "task.toml")
     assert task.check().solver == "osqp"
@@ -580,11 +1180,17 @@ def test_duplicate_consecutive_points_are_accepted(tmp_path, init, weights):
     """Repeated samples (a demonstrator who dwells) make zero-length segments; initialisation, weights,
     the fit and every metric of the report must stay finite."""
     np.save(tmp_path / "dup.npy", DUP)
-    d = {"name": "dup", "demonstrations": {"files": ["dup.npy"]},
-         "map": {"n_nodes": 40, "init": init, "weights": weights},
-         "constraints": [{"type": "via-point", "position": "start"}, {"type": "via-point", "position": "end"},
-                         {"type": "via-point", "position": list(DUP[150])}],
-         "outputs": {"figure": False, "summary": False}}
+    d = {
+        "name": "dup",
+        "demonstrations": {"files": ["dup.npy"]},
+        "map": {"n_nodes": 40, "init": init, "weights": weights},
+        "constraints": [
+            {"type": "via-point", "position": "start"},
+            {"type": "via-point", "position": "end"},
+            {"type": "via-point", "position": list(DUP[150])},
+        ],
+        "outputs": {"figure": False, "summary": False},
+    }
     result = Task.from_dict(d, tmp_path).run(tmp_path / "out")
     assert np.isfinite(result.nodes).all()
     m = result.metrics
@@ -637,8 +1243,9 @@ BAD_CONTENTS = {
     "zeros": lambda good: b"\0" * 512,
 }
 LOADER_EXTS = (".mat", ".h5", ".hdf5", ".csv", ".npy", ".npz")
-FILE_CASES = [(ext, kind) for ext in LOADER_EXTS for kind in BAD_CONTENTS
-              if not (ext == ".csv" and kind == "truncated")]  # half a CSV can be a valid shorter CSV
+FILE_CASES = [
+    (ext, kind) for ext in LOADER_EXTS for kind in BAD_CONTENTS if not (ext == ".csv" and kind == "truncated")
+]  # half a CSV can be a valid shorter CSV
 
 
 def _bad_file(root: Path, ext: str, kind: str) -> Path:
@@ -690,6 +1297,7 @@ def test_bad_task_file_is_a_task_file_error(tmp_path, kind, capsys):
 
 # --- the API: arguments named, inputs never modified ------------------------------------------------
 
+
 def _fit(data, **kw):
     from elmap_cvx import fit
 
@@ -724,31 +1332,54 @@ API_CASES = [
     ("weights of wrong length", lambda: _fit(X2, weights=np.ones(5)), r"weight"),
     ("negative weights", lambda: _fit(X2, weights=-np.ones(len(X2))), r"non-negative"),
     ("unknown solver", lambda: _fit(X2, solver="gurobi"), r"gurobi"),
-    ("solver option not accepted", lambda: _fit(X2, solver="kkt", solver_options={"tolerance": 1}),
-     r"not accepted by solver 'kkt'"),
-    ("osqp setting typo", lambda: _fit(X2, solver="osqp", solver_options={"settings": {"eps_abss": 1e-6}}),
-     r"did you mean 'eps_abs'"),
-    ("osqp negative eps", lambda: _fit(X2, solver="osqp", solver_options={"settings": {"eps_abs": -1}}),
-     r"\['eps_abs'\]: a tolerance must be a non-negative number"),
-    ("osqp string tolerance", lambda: _fit(X2, solver="osqp", solver_options={"settings": {"eps_rel": "x"}}),
-     r"\['eps_rel'\]: a tolerance"),
-    ("osqp max_iter float", lambda: _fit(X2, solver="osqp", solver_options={"settings": {"max_iter": 2.5}}),
-     r"\['max_iter'\]: an iteration cap"),
-    ("clarabel typo via cvxpy", lambda: _fit(X2, solver="cvxpy:CLARABEL",
-                                             solver_options={"settings": {"max_iterr": 5}}),
-     r"did you mean 'max_iter'"),
-    ("clarabel negative tol via cvxpy", lambda: _fit(X2, solver="cvxpy:CLARABEL",
-                                                     solver_options={"settings": {"tol_gap_abs": -1e-9}}),
-     r"\['tol_gap_abs'\]: a tolerance"),
-    ("clarabel typo via qpsolvers", lambda: _fit(X2, solver="qpsolvers:clarabel",
-                                                 solver_options={"settings": {"tol_feass": 1e-9}}),
-     r"did you mean 'tol_feas'"),
-    ("piqp typo", lambda: _fit(X2, solver="piqp", solver_options={"settings": {"eps_abz": 1e-9}}),
-     r"did you mean 'eps_abs'"),
+    (
+        "solver option not accepted",
+        lambda: _fit(X2, solver="kkt", solver_options={"tolerance": 1}),
+        r"not accepted by solver 'kkt'",
+    ),
+    (
+        "osqp setting typo",
+        lambda: _fit(X2, solver="osqp", solver_options={"settings": {"eps_abss": 1e-6}}),
+        r"did you mean 'eps_abs'",
+    ),
+    (
+        "osqp negative eps",
+        lambda: _fit(X2, solver="osqp", solver_options={"settings": {"eps_abs": -1}}),
+        r"\['eps_abs'\]: a tolerance must be a non-negative number",
+    ),
+    (
+        "osqp string tolerance",
+        lambda: _fit(X2, solver="osqp", solver_options={"settings": {"eps_rel": "x"}}),
+        r"\['eps_rel'\]: a tolerance",
+    ),
+    (
+        "osqp max_iter float",
+        lambda: _fit(X2, solver="osqp", solver_options={"settings": {"max_iter": 2.5}}),
+        r"\['max_iter'\]: an iteration cap",
+    ),
+    (
+        "clarabel typo via cvxpy",
+        lambda: _fit(X2, solver="cvxpy:CLARABEL", solver_options={"settings": {"max_iterr": 5}}),
+        r"did you mean 'max_iter'",
+    ),
+    (
+        "clarabel negative tol via cvxpy",
+        lambda: _fit(X2, solver="cvxpy:CLARABEL", solver_options={"settings": {"tol_gap_abs": -1e-9}}),
+        r"\['tol_gap_abs'\]: a tolerance",
+    ),
+    (
+        "clarabel typo via qpsolvers",
+        lambda: _fit(X2, solver="qpsolvers:clarabel", solver_options={"settings": {"tol_feass": 1e-9}}),
+        r"did you mean 'tol_feas'",
+    ),
+    (
+        "piqp typo",
+        lambda: _fit(X2, solver="piqp", solver_options={"settings": {"eps_abz": 1e-9}}),
+        r"did you mean 'eps_abs'",
+    ),
     ("settings not a dict", lambda: _fit(X2, solver="osqp", solver_options={"settings": 3}), r"must be a dict"),
     ("unknown stop rule", lambda: _fit(X2, stop="never"), r"stop"),
-    ("curvature weights far from the origin", lambda: _fit(X2 + 1e13),
-     r"too far from the origin for its size"),
+    ("curvature weights far from the origin", lambda: _fit(X2 + 1e13), r"too far from the origin for its size"),
 ]
 
 
@@ -776,11 +1407,20 @@ def test_api_far_from_the_origin_fits_the_shape():
     assert np.abs(far.nodes - 1e9 - ref.nodes).max() < 1e-4
 
 
-NO_WRITE_KWARGS = [{"n_nodes": 1}, {"lam": -1.0}, {"mu": float("nan")}, {"init": "random"}, {"weights": "curvy"},
-                   {"weights": np.ones(3)}, {"solver": "gurobi"}, {"stop": "never"},
-                   {"solver": "kkt", "solver_options": {"tolerance": 1}},
-                   {"solver": "osqp", "solver_options": {"settings": {"eps_abss": 1}}},
-                   {"n_nodes": 10_000}, {"max_iter": 0}]
+NO_WRITE_KWARGS = [
+    {"n_nodes": 1},
+    {"lam": -1.0},
+    {"mu": float("nan")},
+    {"init": "random"},
+    {"weights": "curvy"},
+    {"weights": np.ones(3)},
+    {"solver": "gurobi"},
+    {"stop": "never"},
+    {"solver": "kkt", "solver_options": {"tolerance": 1}},
+    {"solver": "osqp", "solver_options": {"settings": {"eps_abss": 1}}},
+    {"n_nodes": 10_000},
+    {"max_iter": 0},
+]
 
 
 @pytest.mark.parametrize("kwargs", NO_WRITE_KWARGS, ids=[repr(k) for k in NO_WRITE_KWARGS])
@@ -794,6 +1434,7 @@ def test_api_failure_modifies_no_input(kwargs):
 
 # --- the command line: outputs checked before anything is written, formats real ---------------------
 
+
 def _demo_csv(root: Path) -> Path:
     p = root / "demo.csv"
     np.savetxt(p, X2, delimiter=",")
@@ -802,10 +1443,16 @@ def _demo_csv(root: Path) -> Path:
 
 CLI_OUTPUT_CASES = [
     # (id, extra args (with {d} the folder), expected message fragment)
-    ("plot format xyz", ["--out", "{d}/po.csv", "--plot", "{d}/po.xyz"],
-     r"--plot .*po\.xyz: unknown extension '\.xyz'"),
-    ("plot into a missing folder", ["--out", "{d}/keep.csv", "--plot", "{d}/nodir/p.png"],
-     r"--plot .*folder .*nodir does not exist"),
+    (
+        "plot format xyz",
+        ["--out", "{d}/po.csv", "--plot", "{d}/po.xyz"],
+        r"--plot .*po\.xyz: unknown extension '\.xyz'",
+    ),
+    (
+        "plot into a missing folder",
+        ["--out", "{d}/keep.csv", "--plot", "{d}/nodir/p.png"],
+        r"--plot .*folder .*nodir does not exist",
+    ),
     ("nodes as .txt", ["--out", "{d}/nodes.txt"], r"--out .*extension '\.txt'.*\.csv, \.npy, \.npz"),
     ("nodes without extension", ["--out", "{d}/nodes"], r"--out .*no extension"),
     ("nodes as .json", ["--out", "{d}/nodes.json"], r"extension '\.json'"),
@@ -814,8 +1461,11 @@ CLI_OUTPUT_CASES = [
     ("nodes below a file", ["--out", "{d}/keep.csv/n.csv"], r"is not a folder"),
     ("plot as .jpg", ["--plot", "{d}/p.jpg"], r"--plot .*extension '\.jpg'"),
     ("plot as .csv", ["--plot", "{d}/p.csv"], r"--plot .*extension '\.csv'"),
-    ("out and plot one file (refused by the plot's format)", ["--out", "{d}/same.csv", "--plot", "{d}/same.csv"],
-     r"--plot .*extension '\.csv'"),
+    (
+        "out and plot one file (refused by the plot's format)",
+        ["--out", "{d}/same.csv", "--plot", "{d}/same.csv"],
+        r"--plot .*extension '\.csv'",
+    ),
     ("plot over an existing folder", ["--plot", "{d}/subp.png"], r"--plot .*subp\.png: is a folder, not a file"),
 ]
 
@@ -888,6 +1538,7 @@ def test_cli_failed_plot_keeps_the_previous_nodes(tmp_path, capsys, monkeypatch)
 
 
 # --- task outputs through a symlink (issue 15, class 4) ---------------------------------------------
+
 
 def test_task_output_through_a_symlinked_subfolder_is_refused(tmp_path):
     np.save(tmp_path / "demo3.npy", CURVE3)
@@ -972,7 +1623,7 @@ def test_cli_exit_codes(tmp_path, capsys, case_id, argv, code):
 
 
 def test_cli_internal_error_is_exit_1_with_a_hint(monkeypatch, capsys):
-    import elmap_cvx.cli as cli
+    import elmap_cvx.cli.fit_command as cli
 
     monkeypatch.setattr(cli, "fit", lambda *a, **k: (_ for _ in ()).throw(TypeError("a bug")))
     assert cli_main(["fit", "lasa:Angle", "--demos", "0"]) == 1
@@ -982,7 +1633,7 @@ def test_cli_internal_error_is_exit_1_with_a_hint(monkeypatch, capsys):
 
 
 def test_cli_debug_shows_the_traceback_and_keeps_the_exit_status(monkeypatch, capsys):
-    import elmap_cvx.cli as cli
+    import elmap_cvx.cli.fit_command as cli
 
     monkeypatch.setattr(cli, "fit", lambda *a, **k: (_ for _ in ()).throw(TypeError("a bug")))
     assert cli_main(["--debug", "fit", "lasa:Angle"]) == 1
@@ -994,8 +1645,9 @@ def test_cli_debug_shows_the_traceback_and_keeps_the_exit_status(monkeypatch, ca
 
 
 def test_cli_debug_in_a_subprocess_prints_a_traceback():
-    r = subprocess.run([sys.executable, "-m", "elmap_cvx.cli", "fit", "lasa:Nope", "--debug"], capture_output=True,
-                       text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "elmap_cvx.cli", "fit", "lasa:Nope", "--debug"], capture_output=True, text=True
+    )
     assert r.returncode == 2 and "Traceback" in r.stderr and "Nope" in r.stderr
 
 
@@ -1020,6 +1672,16 @@ def test_check_reports_a_solver_setting_typo(tmp_path, capsys):
 
 def test_issue15_catalogue_size():
     """At least 200 malformed-input cases over the API, files, the CLI and task files."""
-    n = (len(CASES) + len(NO_CONIC_SOLVER) + 2 * len(FILE_CASES) + len(BAD_CONTENTS) + len(API_CASES)
-         + len(CLI_OUTPUT_CASES) + len(EXECUTE_OUTPUT_CASES) + len(EXIT_CASES) + 3 + len(NO_WRITE_KWARGS))
+    n = (
+        len(CASES)
+        + len(NO_CONIC_SOLVER)
+        + 2 * len(FILE_CASES)
+        + len(BAD_CONTENTS)
+        + len(API_CASES)
+        + len(CLI_OUTPUT_CASES)
+        + len(EXECUTE_OUTPUT_CASES)
+        + len(EXIT_CASES)
+        + 3
+        + len(NO_WRITE_KWARGS)
+    )
     assert n >= 200, n

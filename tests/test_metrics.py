@@ -469,8 +469,12 @@ def _with_inf(a: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("func,first,second", TWO_CURVE)
 def test_two_curve_functions_reject_bad_input(func, first, second):
     big = np.vstack([GOOD, GOOD + [0.0, 2.0]])  # long enough to be a valid demo for angular
-    for bad, problem in ((_with_nan(GOOD), "NaN or inf"), (_with_inf(GOOD), "NaN or inf"),
-                         (GOOD[None], "shape"), ("abc", "numeric")):
+    for bad, problem in (
+        (_with_nan(GOOD), "NaN or inf"),
+        (_with_inf(GOOD), "NaN or inf"),
+        (GOOD[None], "shape"),
+        ("abc", "numeric"),
+    ):
         with pytest.raises(ValueError, match=f"{first}: .*{problem}"):
             func(bad, big)
         with pytest.raises(ValueError, match=f"{second}: .*{problem}"):

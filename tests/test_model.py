@@ -1,4 +1,5 @@
 """The banded operators and energies against dense, textbook constructions."""
+
 import numpy as np
 import pytest
 
@@ -41,8 +42,9 @@ def test_quadratic_forms_equal_the_energy_sums():
     assert emap.bending_energy(Y) == pytest.approx(UR, rel=1e-13)
     assert np.trace(Y.T @ band_to_dense(emap.stretching_band()) @ Y) == pytest.approx(UE, rel=1e-12)
     assert np.trace(Y.T @ band_to_dense(emap.bending_band()) @ Y) == pytest.approx(UR, rel=1e-12)
-    np.testing.assert_allclose(band_matvec(emap.stiffness_band(), Y),
-                               band_to_dense(emap.stiffness_band()) @ Y, atol=1e-12)
+    np.testing.assert_allclose(
+        band_matvec(emap.stiffness_band(), Y), band_to_dense(emap.stiffness_band()) @ Y, atol=1e-12
+    )
 
 
 def test_gradient_matches_finite_differences():
@@ -69,10 +71,18 @@ def test_cluster_sums_with_empty_clusters():
     np.testing.assert_array_equal(C, [[2, 2], [0, 0], [0, 0], [6, 6], [0, 0]])
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"n_nodes": 1}, "n_nodes"), ({"n_nodes": 2.5}, "n_nodes"), ({"lam": -1}, "lam"),
-    ({"mu": np.nan}, "mu"), ({"lam": "0.1"}, "lam"), ({"lam": np.ones(3)}, "lam"),
-    ({"bending": "quarter"}, "bending")])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"n_nodes": 1}, "n_nodes"),
+        ({"n_nodes": 2.5}, "n_nodes"),
+        ({"lam": -1}, "lam"),
+        ({"mu": np.nan}, "mu"),
+        ({"lam": "0.1"}, "lam"),
+        ({"lam": np.ones(3)}, "lam"),
+        ({"bending": "quarter"}, "bending"),
+    ],
+)
 def test_bad_parameters(kwargs, match):
     args = {"n_nodes": 10, "lam": 0.1, "mu": 0.1, **kwargs}
     with pytest.raises(ValueError, match=match):

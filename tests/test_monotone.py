@@ -1,4 +1,5 @@
 """The order-preserving assignment (issue 17, item 3) against brute-force enumeration."""
+
 from __future__ import annotations
 
 import itertools
@@ -57,14 +58,14 @@ def test_interleaved_demonstrations_and_extra_rows():
     rng = np.random.default_rng(1)
     T, m = 30, 3
     demos = [np.cumsum(rng.standard_normal((T, 2)), axis=0) for _ in range(m)]
-    G = np.stack(demos, axis=1).reshape(T * m, 2)       # G[t m + k] = X^k[t]
+    G = np.stack(demos, axis=1).reshape(T * m, 2)  # G[t m + k] = X^k[t]
     extra = np.array([[0.0, 0.0]])
     G2 = np.vstack([G, extra])
     Y = G[::9][:8]
     e = MonotoneAssignment(G2, np.ones(len(G2)), m, n_extra=1)
     a, dist = e(Y)
     for k in range(m):
-        np.testing.assert_array_equal(a[k:T * m:m], monotone_assignment(demos[k], Y))
+        np.testing.assert_array_equal(a[k : T * m : m], monotone_assignment(demos[k], Y))
     assert a[-1] == np.argmin(((Y - extra) ** 2).sum(1))
     np.testing.assert_allclose(dist, np.linalg.norm(G2 - Y[a], axis=1))
 
@@ -87,7 +88,7 @@ def test_fit_with_the_monotone_assignment():
     rep = em.fit(demos, n_nodes=60, lam=0.1, mu=0.01, assignment="monotone")
     m, T = 3, demos[0].n_samples
     for k in range(m):
-        assert (np.diff(rep.assignment[k:T * m:m]) >= 0).all()
+        assert (np.diff(rep.assignment[k : T * m : m]) >= 0).all()
     assert (np.diff(rep.energies) <= 1e-12 * np.abs(rep.energies).max()).all()
     assert rep.stop_reason == "assignment"
     with pytest.raises(ValueError, match="assignment"):

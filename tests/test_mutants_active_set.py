@@ -2,6 +2,7 @@
 (issue 18, tests/MUTANTS.md): the bounded-least-squares fallback against a brute-force enumeration of
 active sets, the multipliers it reports, the guess counter, and the minimiser nearest to the previous
 nodes when the energy does not see some nodes (lambda = mu = 0, empty clusters)."""
+
 import itertools
 
 import numpy as np
@@ -35,11 +36,11 @@ def _box_qp_by_enumeration(A: np.ndarray, f: np.ndarray, lo: np.ndarray, hi: np.
 @pytest.mark.parametrize("n", [1, 2, 3, 5])
 def test_bounded_least_squares_by_enumeration(n):
     rng = np.random.default_rng(n)
-    emap = ElasticMap.create(n + 1, lam=0.5, mu=0.2)       # one more node, held, so the free block is n
+    emap = ElasticMap.create(n + 1, lam=0.5, mu=0.2)  # one more node, held, so the free block is n
     ab = emap.stiffness_band()
     ab[2] += rng.uniform(0.5, 1.5, n + 1)
     f = rng.normal(0.0, 2.0, n + 1)
-    f[: (n + 1) // 2] *= 0.05                             # some coordinates free, some at a bound
+    f[: (n + 1) // 2] *= 0.05  # some coordinates free, some at a bound
     lo, hi = np.full(n + 1, -0.5), np.full(n + 1, 0.7)
     held = np.zeros(n + 1, dtype=bool)
     held[-1] = True
@@ -56,8 +57,9 @@ def test_bounded_least_squares_by_enumeration(n):
 def test_bounded_least_squares_of_a_singular_matrix_says_so():
     ab = np.zeros((3, 3))
     with pytest.raises(SolverError, match="solver 'active-set': singular M-step matrix"):
-        active_set.ActiveSet._bounded_least_squares(ab, np.ones(3), np.full(3, -1.0), np.ones(3),
-                                                    np.zeros(3, dtype=bool))
+        active_set.ActiveSet._bounded_least_squares(
+            ab, np.ones(3), np.full(3, -1.0), np.ones(3), np.zeros(3, dtype=bool)
+        )
 
 
 def _box_problem(N=12, d=2, seed=0, settings=None, bound=1.0):
@@ -97,13 +99,14 @@ def test_fallback_solution_small_enough_for_enumeration(monkeypatch):
     Y = get("active-set")(problem).solve(v, c, centres)
     A = band_to_dense(emap.stiffness_band()) + np.diag(v)
     for k in range(2):
-        np.testing.assert_allclose(Y[:, k], _box_qp_by_enumeration(A, c[:, k], np.full(7, -1.0), np.ones(7)),
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            Y[:, k], _box_qp_by_enumeration(A, c[:, k], np.full(7, -1.0), np.ones(7)), atol=1e-12
+        )
 
 
 def test_guesses_are_counted_alike_by_both_loops_and_add_up(monkeypatch):
     counts = {}
-    for compiled in ([False, True] if active_set.numba is not None else [False]):
+    for compiled in [False, True] if active_set.numba is not None else [False]:
         monkeypatch.setattr(active_set, "COMPILED", compiled)
         problem, v, c, emap, centres = _box_problem()
         solver = get("active-set")(problem)
@@ -111,7 +114,7 @@ def test_guesses_are_counted_alike_by_both_loops_and_add_up(monkeypatch):
         first = solver.guesses
         solver.solve(v, c, Y)
         counts[compiled] = (first, solver.guesses)
-        assert first >= Y.shape[1] and solver.guesses > first     # a guess per coordinate at least; cumulative
+        assert first >= Y.shape[1] and solver.guesses > first  # a guess per coordinate at least; cumulative
     assert len(set(counts.values())) == 1, counts
 
 
@@ -136,6 +139,7 @@ def _unchecked(N=5, d=2, pins=None, lower=None, upper=None, halfspaces=None):
     """A ConstraintSet built by hand, without compile_constraints' cheap checks: the solver must still
     refuse an infeasible one."""
     from elmap_cvx.constraints import ConstraintSet
+
     return ConstraintSet(N, d, pins=pins or {}, lower=lower, upper=upper, halfspaces=halfspaces or [])
 
 
@@ -146,7 +150,7 @@ def _active_set_of(cs, N=5):
 def test_the_solver_refuses_pins_outside_its_bounds():
     lower, upper = np.full((5, 2), -1.0), np.full((5, 2), 1.0)
     on_faces = {1: np.array([-1.0, 1.0]), 3: np.array([1.0, -1.0])}
-    solver = _active_set_of(_unchecked(pins=on_faces, lower=lower, upper=upper))   # pins on the faces: fine
+    solver = _active_set_of(_unchecked(pins=on_faces, lower=lower, upper=upper))  # pins on the faces: fine
     assert solver.guesses == 0
     np.testing.assert_array_equal(solver.multipliers, np.zeros((5, 2)))
     for pos in ([0.0, 1.0 + 1e-6], [-1.0 - 1e-6, 0.0], [0.0, 1.5]):
@@ -159,15 +163,15 @@ def test_the_solver_refuses_pins_outside_its_bounds():
 
 
 def test_the_solver_refuses_a_half_space_that_misses_the_box():
-    pin = em.ViaPoint([0.5, 0.5], node=1)                             # a flat coordinate before node 3
+    pin = em.ViaPoint([0.5, 0.5], node=1)  # a flat coordinate before node 3
     box = em.Box([-1.0, 0.0], [1.0, 1.0], nodes=[3])
-    half = em.HalfSpace([0.0, 2.0], -1.0, nodes=[3])                  # y <= -0.5 on node 3, box y >= 0
-    cs = compile_constraints([pin, box, half], 5, 2)                  # the cheap check does not see it
+    half = em.HalfSpace([0.0, 2.0], -1.0, nodes=[3])  # y <= -0.5 on node 3, box y >= 0
+    cs = compile_constraints([pin, box, half], 5, 2)  # the cheap check does not see it
     with pytest.raises(em.InfeasibleConstraints) as info:
         _active_set_of(cs)
     assert str(info.value) == f"the bounds and half-spaces on node 3 do not intersect: {pin!r}, {box!r}, {half!r}"
     flat = compile_constraints([em.Box([-1.0, 0.25], [1.0, 0.25]), em.ViaPoint([0.0, 0.25], node=2)], 5, 2)
-    solver = _active_set_of(flat)                                      # a flat box is not empty
+    solver = _active_set_of(flat)  # a flat box is not empty
     rng = np.random.default_rng(0)
     v = rng.uniform(0.5, 1.0, 5)
     Y = solver.solve(v, v[:, None] * rng.normal(size=(5, 2)), np.zeros((5, 2)))

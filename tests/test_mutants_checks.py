@@ -2,6 +2,7 @@
 measured ratio and error of ``check_trajectory`` against its definition computed by hand on synthetic
 trajectories of the UR5e, each check failing just past its tolerance and passing just inside it, with a
 message that names the quantity, and ``polyline_distance`` against dense sampling of the segments."""
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -21,7 +22,7 @@ def _sine(arm, amp=0.5, omega=2.0, rate=500.0, T=1.0, **kw):
     q0 = 0.5 * (arm.limits.lower + arm.limits.upper) + np.array([0.1, -0.2, 0.3, 0.0, 0.2, -0.1])
     a = np.broadcast_to(np.asarray(amp, dtype=float), (6,)) * np.linspace(1.0, 0.5, 6)
     s, co = np.sin(omega * t)[:, None], np.cos(omega * t)[:, None]
-    return JointTrajectory(t, q0 + a * s, a * omega * co, -a * omega ** 2 * s, T, **kw)
+    return JointTrajectory(t, q0 + a * s, a * omega * co, -a * omega**2 * s, T, **kw)
 
 
 def test_ratios_by_hand(arm):
@@ -41,8 +42,9 @@ def test_ratios_by_hand(arm):
     assert rs.velocity_ratio == pytest.approx(2 * r.velocity_ratio, rel=1e-12)
     assert rs.acceleration_ratio == pytest.approx(4 * r.acceleration_ratio, rel=1e-12)
     assert rs.sample_step_ratio == pytest.approx(2 * r.sample_step_ratio, rel=1e-12)
-    assert rs.tolerances == dict(ratio_tol=1.01, node_tolerance=1e-3, orientation_tolerance=1e-3,
-                                 path_tolerance=None, fd_tol=1.02, step_tol=1.05)
+    assert rs.tolerances == dict(
+        ratio_tol=1.01, node_tolerance=1e-3, orientation_tolerance=1e-3, path_tolerance=None, fd_tol=1.02, step_tol=1.05
+    )
 
 
 def test_one_sample_has_no_step(arm):
@@ -69,11 +71,13 @@ def test_velocity_and_acceleration_fail_just_past_the_tolerance(arm, which, limi
 def test_a_jump_between_samples_fails(arm):
     traj = _sine(arm)
     q = traj.q.copy()
-    q[300:, 1] += 0.02                                      # 0.02 rad in 2 ms: 10 rad/s > pi
+    q[300:, 1] += 0.02  # 0.02 rad in 2 ms: 10 rad/s > pi
     r = check_trajectory(JointTrajectory(traj.t, q, traj.qd, traj.qdd, 1.0), arm)
     assert r.sample_step_ratio > 3.0
-    assert any(f.startswith("a joint jumps ") and f.endswith("x the distance its velocity limit allows between "
-                                                              "two samples") for f in r.failures)
+    assert any(
+        f.startswith("a joint jumps ") and f.endswith("x the distance its velocity limit allows between two samples")
+        for f in r.failures
+    )
     with pytest.raises(TrajectoryCheckError, match="^trajectory check failed: a joint jumps"):
         r.raise_if_failed()
     with pytest.raises(TrajectoryCheckError):
@@ -102,9 +106,9 @@ def _jerk_limited(arm, jerk_scale=1.0, rest=True):
     s = 0.5 * (1 - np.cos(w * t))[:, None] if rest else np.sin(w * t)[:, None]
     # a quintic-like rest-to-rest profile: s(t) = 10 u^3 - 15 u^4 + 6 u^5 (zero velocity and acceleration at the ends)
     u = (t / T)[:, None]
-    s = 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5 if rest else s
-    sd = (30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4) / T if rest else w * np.cos(w * t)[:, None]
-    sdd = (60 * u - 180 * u ** 2 + 120 * u ** 3) / T ** 2 if rest else -w ** 2 * np.sin(w * t)[:, None]
+    s = 10 * u**3 - 15 * u**4 + 6 * u**5 if rest else s
+    sd = (30 * u**2 - 60 * u**3 + 30 * u**4) / T if rest else w * np.cos(w * t)[:, None]
+    sdd = (60 * u - 180 * u**2 + 120 * u**3) / T**2 if rest else -(w**2) * np.sin(w * t)[:, None]
     q, qd, qdd = q0 + A * s, A * sd, A * sdd
     jerk = np.abs(np.diff(qdd, axis=0)) / np.diff(t)[:, None]
     jmax = jerk.max(axis=0) / jerk_scale
@@ -126,24 +130,32 @@ def test_jerk_limited_finite_differences_by_hand(arm):
 
 
 def test_jerk_limited_checks_fail_past_their_tolerances(arm):
-    traj, _, _ = _jerk_limited(arm, jerk_scale=1.03)       # jerk 1.03x: past fd_tol 1.02, inside step_tol 1.05
+    traj, _, _ = _jerk_limited(arm, jerk_scale=1.03)  # jerk 1.03x: past fd_tol 1.02, inside step_tol 1.05
     r = check_trajectory(traj, arm)
     assert r.fd_jerk_ratio == pytest.approx(1.03, rel=1e-9)
     assert "finite-difference joint jerk reaches 1.0300x its limit (allowed 1.02x)" in r.failures
     assert not any(f.startswith("the acceleration steps") for f in r.failures)
     traj, _, _ = _jerk_limited(arm, jerk_scale=1.06)
     r = check_trajectory(traj, arm)
-    assert any(f.startswith("the acceleration steps by 1.060x jerk_limit dt at t = ")
-               and f.endswith("s (allowed 1.05x)")
-               for f in r.failures)
+    assert any(
+        f.startswith("the acceleration steps by 1.060x jerk_limit dt at t = ") and f.endswith("s (allowed 1.05x)")
+        for f in r.failures
+    )
     traj, _, _ = _jerk_limited(arm, jerk_scale=1.015)
     assert check_trajectory(traj, arm).ok
     # velocity and acceleration by finite differences against scaled limits
     traj, _, jmax = _jerk_limited(arm)
     r0 = check_trajectory(traj, arm)
-    slow = JointTrajectory(traj.t, traj.q, traj.qd, traj.qdd, 1.0, jerk_limit=jmax,
-                           velocity_limit=arm.limits.velocity * r0.fd_velocity_ratio / 1.03,
-                           acceleration_limit=arm.limits.acceleration * r0.fd_acceleration_ratio / 1.04)
+    slow = JointTrajectory(
+        traj.t,
+        traj.q,
+        traj.qd,
+        traj.qdd,
+        1.0,
+        jerk_limit=jmax,
+        velocity_limit=arm.limits.velocity * r0.fd_velocity_ratio / 1.03,
+        acceleration_limit=arm.limits.acceleration * r0.fd_acceleration_ratio / 1.04,
+    )
     fails = check_trajectory(slow, arm).failures
     assert any(f.startswith("finite-difference joint velocity reaches 1.0300x") for f in fails)
     assert any(f.startswith("finite-difference joint acceleration reaches 1.0400x") for f in fails)
@@ -189,8 +201,10 @@ def test_nodes_without_waypoint_times_use_the_nearest_sample(arm):
     assert r.ok
     with pytest.raises(ValueError) as info:
         check_trajectory(traj, arm, nodes, np.eye(3))
-    assert str(info.value) == ("orientations can only be checked with waypoint times matching the nodes "
-                               "(trajectory has None waypoint times, 3 nodes)")
+    assert str(info.value) == (
+        "orientations can only be checked with waypoint times matching the nodes "
+        "(trajectory has None waypoint times, 3 nodes)"
+    )
 
 
 def test_path_deviation_and_its_window(arm):
@@ -199,7 +213,7 @@ def test_path_deviation_and_its_window(arm):
     nodes = P[[0, 250, 500]]
     r = check_trajectory(traj, arm, nodes)
     assert r.path_deviation == pytest.approx(polyline_distance(P, nodes).max(), rel=1e-12)
-    assert r.ok                                            # reported, not a failure without path_tolerance
+    assert r.ok  # reported, not a failure without path_tolerance
     tight = check_trajectory(traj, arm, nodes, path_tolerance=0.5 * r.path_deviation)
     assert any(f.startswith("tool leaves the node polyline by ") for f in tight.failures)
     assert check_trajectory(traj, arm, nodes, path_tolerance=2 * r.path_deviation).ok
@@ -209,16 +223,34 @@ def test_path_deviation_and_its_window(arm):
     assert check_trajectory(traj, arm, nodes, path_window=(5.0, 6.0)).path_deviation == 0.0
 
 
-@pytest.mark.parametrize("call, error, message", [
-    (lambda arm: check_trajectory("traj", arm), TypeError, "traj must be a JointTrajectory, got str"),
-    (lambda arm: check_trajectory(JointTrajectory([0.0], np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), 0.0),
-                                  arm),
-     ValueError, "trajectory has 2 joints, the model 6"),
-    (lambda arm: check_trajectory(_sine(arm), arm, np.zeros((3, 2))), ValueError,
-     "nodes must have shape (N, 3) [m], got (3, 2)"),
-    (lambda arm: check_trajectory(_sine(arm), arm, np.full((3, 3), np.nan)), ValueError, "nodes contain NaN or inf"),
-    (lambda arm: check_trajectory(_sine(arm), arm, None, np.eye(3)), ValueError, "orientations given without nodes"),
-])
+@pytest.mark.parametrize(
+    "call, error, message",
+    [
+        (lambda arm: check_trajectory("traj", arm), TypeError, "traj must be a JointTrajectory, got str"),
+        (
+            lambda arm: check_trajectory(
+                JointTrajectory([0.0], np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), 0.0), arm
+            ),
+            ValueError,
+            "trajectory has 2 joints, the model 6",
+        ),
+        (
+            lambda arm: check_trajectory(_sine(arm), arm, np.zeros((3, 2))),
+            ValueError,
+            "nodes must have shape (N, 3) [m], got (3, 2)",
+        ),
+        (
+            lambda arm: check_trajectory(_sine(arm), arm, np.full((3, 3), np.nan)),
+            ValueError,
+            "nodes contain NaN or inf",
+        ),
+        (
+            lambda arm: check_trajectory(_sine(arm), arm, None, np.eye(3)),
+            ValueError,
+            "orientations given without nodes",
+        ),
+    ],
+)
 def test_bad_arguments(arm, call, error, message):
     with pytest.raises(error) as info:
         call(arm)
@@ -245,15 +277,18 @@ def _polyline_distance_by_sampling(P, V, samples=20001):
     return np.array([np.linalg.norm(pts - p, axis=1).min() for p in P])
 
 
-@pytest.mark.parametrize("V", [
-    np.array([[0.3, -0.2, 0.5]]),
-    np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 2.0, 1.0]]),   # with a zero-length segment
-    np.array([[0.0, 0.0, 0.0], [0.3, -0.2, 0.1]]),
-])
+@pytest.mark.parametrize(
+    "V",
+    [
+        np.array([[0.3, -0.2, 0.5]]),
+        np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 2.0, 1.0]]),  # with a zero-length segment
+        np.array([[0.0, 0.0, 0.0], [0.3, -0.2, 0.1]]),
+    ],
+)
 def test_polyline_distance_by_dense_sampling(V):
     rng = np.random.default_rng(len(V))
     P = rng.uniform(-1.0, 2.0, (25, 3))
-    got = polyline_distance(P, V, chunk=7)                 # several chunks and a short last one
+    got = polyline_distance(P, V, chunk=7)  # several chunks and a short last one
     np.testing.assert_allclose(got, _polyline_distance_by_sampling(P, V), atol=2e-4)
     assert np.all(got <= _polyline_distance_by_sampling(P, V) + 1e-12)
     np.testing.assert_array_equal(polyline_distance(P, V), got)
@@ -272,7 +307,7 @@ def test_summary_and_message_formats(arm):
     assert s.startswith(f"OK: velocity {r.velocity_ratio:.4f}x, acceleration {r.acceleration_ratio:.4f}x, ")
     assert f"node position error {r.node_position_error * 1e3:.4f} mm" in s and "error 2.5000 mm" in s
     assert s.endswith(f", path deviation {r.path_deviation * 1e3:.2f} mm")
-    assert r.path_deviation > 1e-3                       # so the mm figure is not 0.00 whatever the scale
+    assert r.path_deviation > 1e-3  # so the mm figure is not 0.00 whatever the scale
     q = traj.q.copy()
     q[300:, 1] += 0.02
     q[10, 2] = arm.limits.upper[2] + 0.25
@@ -285,7 +320,7 @@ def test_summary_and_message_formats(arm):
 
 def test_two_samples_and_one_sample_of_a_jerk_limited_trajectory(arm):
     q0 = 0.5 * (arm.limits.lower + arm.limits.upper)
-    q = np.vstack([q0, q0 + 0.01])                         # 0.01 rad in 2 ms: 5 rad/s > pi
+    q = np.vstack([q0, q0 + 0.01])  # 0.01 rad in 2 ms: 5 rad/s > pi
     z = np.zeros_like(q)
     r = check_trajectory(JointTrajectory([0.0, 0.002], q, z, z, 0.002, jerk_limit=np.full(6, 100.0)), arm)
     assert r.sample_step_ratio == pytest.approx(0.01 / (np.pi * 0.002))
@@ -306,13 +341,15 @@ def test_a_small_end_speed_fails_the_rest_check(arm):
 def test_the_acceleration_step_is_placed_at_its_sample(arm):
     traj, _, jmax = _jerk_limited(arm)
     qdd = traj.qdd.copy()
-    qdd[300, 2] += 2.0 * jmax[2] * 0.002                  # a step of 2 jerk_limit dt into sample 300
+    qdd[300, 2] += 2.0 * jmax[2] * 0.002  # a step of 2 jerk_limit dt into sample 300
     r = check_trajectory(JointTrajectory(traj.t, traj.q, traj.qd, qdd, 1.0, jerk_limit=jmax), arm)
     ratio = np.abs(np.diff(qdd, axis=0)) / (jmax * np.diff(traj.t)[:, None])
-    k = int(np.argmax(ratio.max(axis=1)))                  # the sample the largest step starts from
+    k = int(np.argmax(ratio.max(axis=1)))  # the sample the largest step starts from
     assert k in (299, 300)
-    assert any(f.startswith(f"the acceleration steps by {ratio.max():.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s")
-               for f in r.failures)
+    assert any(
+        f.startswith(f"the acceleration steps by {ratio.max():.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s")
+        for f in r.failures
+    )
 
 
 def test_path_window_of_one_sample_and_the_path_message(arm):
@@ -323,13 +360,14 @@ def test_path_window_of_one_sample_and_the_path_message(arm):
         k = int(round(t0 * 500))
         assert traj.t[k] == t0
         r = check_trajectory(traj, arm, nodes, path_window=(t0, t0))
-        assert r.path_deviation == pytest.approx(float(polyline_distance(P[k:k + 1], nodes)[0]), rel=1e-12)
+        assert r.path_deviation == pytest.approx(float(polyline_distance(P[k : k + 1], nodes)[0]), rel=1e-12)
     full = check_trajectory(traj, arm, nodes)
     tol = 0.5 * full.path_deviation
     r = check_trajectory(traj, arm, nodes, path_tolerance=tol)
     assert r.tolerances["path_tolerance"] == tol
-    assert (f"tool leaves the node polyline by {full.path_deviation * 1e3:.2f} mm (allowed {tol * 1e3:g} mm)"
-            in r.failures)
+    assert (
+        f"tool leaves the node polyline by {full.path_deviation * 1e3:.2f} mm (allowed {tol * 1e3:g} mm)" in r.failures
+    )
 
 
 def test_nearest_sample_of_many_nodes_takes_the_loop(arm):
@@ -337,10 +375,15 @@ def test_nearest_sample_of_many_nodes_takes_the_loop(arm):
     t = np.arange(2001) / 500.0
     q0 = 0.5 * (arm.limits.lower + arm.limits.upper)
     q = q0 + 0.3 * np.sin(t)[:, None] * np.linspace(1.0, 0.5, 6)
-    traj = JointTrajectory(t, q, 0.3 * np.cos(t)[:, None] * np.linspace(1.0, 0.5, 6),
-                           -0.3 * np.sin(t)[:, None] * np.linspace(1.0, 0.5, 6), t[-1])
+    traj = JointTrajectory(
+        t,
+        q,
+        0.3 * np.cos(t)[:, None] * np.linspace(1.0, 0.5, 6),
+        -0.3 * np.sin(t)[:, None] * np.linspace(1.0, 0.5, 6),
+        t[-1],
+    )
     _, P = arm.rotations_batch(q)
-    nodes = P + np.array([0.0, 3e-4, 4e-4])                # every node 0.5 mm from its sample, or nearer another
+    nodes = P + np.array([0.0, 3e-4, 4e-4])  # every node 0.5 mm from its sample, or nearer another
     r = check_trajectory(traj, arm, nodes)
     expected = max(np.linalg.norm(P - y, axis=1).min() for y in nodes)
     assert r.node_position_error == pytest.approx(expected, rel=1e-12)
@@ -353,5 +396,7 @@ def test_orientations_need_one_waypoint_time_per_node(arm):
     _, P = arm.rotations_batch(traj.q)
     with pytest.raises(ValueError) as info:
         check_trajectory(traj, arm, P[[0, 100, 200, 500]], np.eye(3))
-    assert str(info.value) == ("orientations can only be checked with waypoint times matching the nodes "
-                               "(trajectory has 2 waypoint times, 4 nodes)")
+    assert str(info.value) == (
+        "orientations can only be checked with waypoint times matching the nodes "
+        "(trajectory has 2 waypoint times, 4 nodes)"
+    )

@@ -2,6 +2,7 @@
 (issue 18, tests/MUTANTS.md): interpolated distance downsampling against a brute-force walk along the
 polyline, the line distance in every dimension with an empty minor cache, and the checks of
 user-given initial nodes."""
+
 import numpy as np
 import pytest
 
@@ -19,13 +20,16 @@ def _walk(G: np.ndarray, s_target: float) -> np.ndarray:
     return G[-1].copy()
 
 
-@pytest.mark.parametrize("G", [
-    np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [3.0, 4.0, 0.0], [3.0, 4.0, 12.0], [0.0, 0.0, 12.0]]),
-    np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [1.0, 0.0], [1.0, 2.0], [1.0, 2.0], [4.0, 6.0]]),  # repeats
-    np.array([[0.0, 0.0], [2.0, 0.0]]),                                                                # M = 2
-    np.array([[0.0], [1.0], [3.0], [3.0], [7.0], [8.0]]),                                              # d = 1
-    np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 1.0], [10.0, 2.0]]),     # targets on the first segment
-])
+@pytest.mark.parametrize(
+    "G",
+    [
+        np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [3.0, 4.0, 0.0], [3.0, 4.0, 12.0], [0.0, 0.0, 12.0]]),
+        np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [1.0, 0.0], [1.0, 2.0], [1.0, 2.0], [4.0, 6.0]]),  # repeats
+        np.array([[0.0, 0.0], [2.0, 0.0]]),  # M = 2
+        np.array([[0.0], [1.0], [3.0], [3.0], [7.0], [8.0]]),  # d = 1
+        np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 1.0], [10.0, 2.0]]),  # targets on the first segment
+    ],
+)
 def test_distance_interpolated_by_a_walk_along_the_polyline(G):
     L = float(np.sum(np.linalg.norm(np.diff(G, axis=0), axis=1)))
     for N in (n for n in (2, 3, 5) if n <= G.shape[0]):
@@ -44,7 +48,7 @@ def _line_distance_by_projection(P, a, b):
 
 @pytest.mark.parametrize("d", [1, 2, 3, 4, 7, 16, 17])
 def test_line_distance_in_every_dimension_with_an_empty_cache(d, monkeypatch):
-    monkeypatch.setattr(initialisation, "_PAIRS", {})       # as in a fresh interpreter
+    monkeypatch.setattr(initialisation, "_PAIRS", {})  # as in a fresh interpreter
     rng = np.random.default_rng(d)
     P, a, b = rng.normal(size=(9, d)), rng.normal(size=d), rng.normal(size=d)
     got = initialisation._line_distance(P, a, b)
@@ -65,11 +69,14 @@ def test_user_nodes_are_float_copies():
     assert initial_nodes(lambda G, n: [[0, 0], [1, 1], [2, 0]], G, 3).dtype == float
 
 
-@pytest.mark.parametrize("method, message", [
-    (object(), "method: initial nodes must be a numeric (N, d) array"),
-    ([[0.0, 0.0]], "method (number of initial nodes): needs N >= 2 nodes, got N=1"),
-    ([[0.0, 0.0], [1.0, 1.0], [1.0, np.nan]], "method: initial nodes contain NaN or inf (first at row 2)"),
-])
+@pytest.mark.parametrize(
+    "method, message",
+    [
+        (object(), "method: initial nodes must be a numeric (N, d) array"),
+        ([[0.0, 0.0]], "method (number of initial nodes): needs N >= 2 nodes, got N=1"),
+        ([[0.0, 0.0], [1.0, 1.0], [1.0, np.nan]], "method: initial nodes contain NaN or inf (first at row 2)"),
+    ],
+)
 def test_user_node_messages(method, message):
     G = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]])
     with pytest.raises(ValueError) as info:
@@ -82,17 +89,26 @@ def test_data_and_option_messages():
     cases = [
         (lambda: initial_nodes("naive", np.zeros((1, 2)), 2), "G: needs at least 2 points, got M=1"),
         (lambda: initial_nodes("naive", np.zeros(4), 2), "G: must be a 2-D (M, d) array"),
-        (lambda: initialisation.distance(np.ones((4, 2)), 3),
-         "G: data has zero path length (all points coincide), distance-based initialisation is undefined"),
-        (lambda: initialisation.douglas_peucker_indices(G),
-         "douglas_peucker: give exactly one of n_nodes and epsilon (got n_nodes=None, epsilon=None)"),
+        (
+            lambda: initialisation.distance(np.ones((4, 2)), 3),
+            "G: data has zero path length (all points coincide), distance-based initialisation is undefined",
+        ),
+        (
+            lambda: initialisation.douglas_peucker_indices(G),
+            "douglas_peucker: give exactly one of n_nodes and epsilon (got n_nodes=None, epsilon=None)",
+        ),
         (lambda: initialisation.douglas_peucker_indices(G, epsilon="abc"), "epsilon: must be a real number, got 'abc'"),
-        (lambda: initial_nodes("nope", G, 2),
-         "method: unknown initialisation method 'nope'; valid names are "
-         + ", ".join(repr(k) for k in initialisation.INITIALISERS) + ", or pass an array or a callable"),
+        (
+            lambda: initial_nodes("nope", G, 2),
+            "method: unknown initialisation method 'nope'; valid names are "
+            + ", ".join(repr(k) for k in initialisation.INITIALISERS)
+            + ", or pass an array or a callable",
+        ),
         (lambda: initial_nodes("naive", G, 2, foo=1), "options: ['foo'] not accepted by 'naive' (accepted: none)"),
-        (lambda: initial_nodes("douglas peucker", G, 2, foo=1),
-         "options: ['foo'] not accepted by 'douglas-peucker' (accepted: epsilon)"),
+        (
+            lambda: initial_nodes("douglas peucker", G, 2, foo=1),
+            "options: ['foo'] not accepted by 'douglas-peucker' (accepted: epsilon)",
+        ),
     ]
     for call, message in cases:
         with pytest.raises(ValueError) as info:
@@ -101,11 +117,12 @@ def test_data_and_option_messages():
 
 
 def test_short_paths_and_spaced_names():
-    G = np.array([[0.0, 0.0], [0.1, 0.0], [0.1, 0.2]])        # path length 0.3 < 1
+    G = np.array([[0.0, 0.0], [0.1, 0.0], [0.1, 0.2]])  # path length 0.3 < 1
     np.testing.assert_allclose(initialisation.distance_interpolated(G, 3), [[0, 0], [0.1, 0.05], [0.1, 0.2]])
     np.testing.assert_array_equal(initial_nodes("Douglas Peucker", G, 2), G[[0, 2]])
-    np.testing.assert_array_equal(initial_nodes(" DISTANCE INTERPOLATED ", G, 3),
-                                  initialisation.distance_interpolated(G, 3))
+    np.testing.assert_array_equal(
+        initial_nodes(" DISTANCE INTERPOLATED ", G, 3), initialisation.distance_interpolated(G, 3)
+    )
 
 
 def test_callable_initialisers_get_n_nodes_as_given_and_are_named():
@@ -125,6 +142,7 @@ def test_callable_initialisers_get_n_nodes_as_given_and_are_named():
         return np.zeros(4)
 
     import functools
+
     for func, label in ((flat, "method flat"), (functools.partial(flat), "method partial")):
         with pytest.raises(ValueError) as info:
             initial_nodes(func, G, None)

@@ -2,6 +2,7 @@
 tests/MUTANTS.md): the NumPy versions of the internal energy and the cluster sums (the ones that run
 without Numba) against brute-force loops, the dispatch to the compiled kernels, and the validation of
 the stiffnesses."""
+
 import numpy as np
 import pytest
 
@@ -44,7 +45,7 @@ def test_internal_energy_by_loops(N, use_compiled):
 
 
 def test_bending_energy_of_two_and_three_nodes():
-    Y3 = np.array([[0.0, 0.0], [1.0, 2.0], [0.0, 1.0]])          # one rib: (0,0) - 2(1,2) + (0,1) = (-2,-3)
+    Y3 = np.array([[0.0, 0.0], [1.0, 2.0], [0.0, 1.0]])  # one rib: (0,0) - 2(1,2) + (0,1) = (-2,-3)
     assert ElasticMap.create(3, mu=0.5).bending_energy(Y3) == pytest.approx(0.5 * 13.0)
     assert ElasticMap.create(2, mu=0.5).bending_energy(Y3[:2]) == 0.0
 
@@ -58,7 +59,7 @@ def test_cluster_sums_by_loops(use_compiled, pass_wG):
     G = rng.normal(size=(40, 3))
     w = rng.uniform(0.1, 3.0, 40)
     n_nodes = 9
-    assignment = rng.integers(0, 6, 40)       # nodes 6, 7, 8 (the last ones) stay empty
+    assignment = rng.integers(0, 6, 40)  # nodes 6, 7, 8 (the last ones) stay empty
     assignment[:3] = [0, 3, 5]
     kwargs = dict(wG=G * w[:, None]) if pass_wG else {}
     if use_compiled:
@@ -76,8 +77,8 @@ def test_cluster_sums_by_loops(use_compiled, pass_wG):
 def test_dispatch_to_the_compiled_kernels(monkeypatch):
     if not compiled.AVAILABLE:
         pytest.skip("numba not installed")
-    monkeypatch.setattr(model, "_COMPILED", None)             # as in a fresh interpreter
-    assert model._compiled() is compiled                       # imported on first use and kept
+    monkeypatch.setattr(model, "_COMPILED", None)  # as in a fresh interpreter
+    assert model._compiled() is compiled  # imported on first use and kept
     assert model._COMPILED is compiled
     with compiled.disabled():
         assert model._compiled() is None
@@ -107,14 +108,17 @@ def test_create_copies_the_users_arrays():
     np.testing.assert_array_equal(emap.mu, [4.0, 5.0])
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(lam=object()), "lam must be a non-negative number or array, got <object"),
-    (dict(mu=object()), "mu must be a non-negative number or array, got <object"),
-    (dict(lam=[1.0, 2.0]), "lam must be a scalar or have 4 entries (one per edge), got shape (2,)"),
-    (dict(mu=[1.0, 2.0]), "mu must be a scalar or have 3 entries (one per rib), got shape (2,)"),
-    (dict(lam=-1.0), "lam must be non-negative"),
-    (dict(mu=np.inf), "mu must be finite"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(lam=object()), "lam must be a non-negative number or array, got <object"),
+        (dict(mu=object()), "mu must be a non-negative number or array, got <object"),
+        (dict(lam=[1.0, 2.0]), "lam must be a scalar or have 4 entries (one per edge), got shape (2,)"),
+        (dict(mu=[1.0, 2.0]), "mu must be a scalar or have 3 entries (one per rib), got shape (2,)"),
+        (dict(lam=-1.0), "lam must be non-negative"),
+        (dict(mu=np.inf), "mu must be finite"),
+    ],
+)
 def test_bad_stiffnesses_are_named(kwargs, message):
     with pytest.raises(ValueError) as info:
         ElasticMap.create(5, **kwargs)

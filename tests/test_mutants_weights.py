@@ -2,6 +2,7 @@
 tests/MUTANTS.md): the stencils against exact rational arithmetic far from the origin, invariance of
 the weights to scale and position, the rounding-noise rule and its hint, and messages that name the
 argument, the demonstration and the sample."""
+
 import functools
 from fractions import Fraction
 
@@ -29,13 +30,16 @@ def _exact_stencil_norms(X: np.ndarray, coefficients) -> np.ndarray:
     return np.array(out)
 
 
-@pytest.mark.parametrize("func, coefficients, half", [
-    (weights.curvature, (1, -2, 1), 1),
-    (weights.jerk, (-1, 2, 0, -2, 1), 2),
-    (weights.jerk_published, (1, 2, 0, -2, -1), 2),
-])
+@pytest.mark.parametrize(
+    "func, coefficients, half",
+    [
+        (weights.curvature, (1, -2, 1), 1),
+        (weights.jerk, (-1, 2, 0, -2, 1), 2),
+        (weights.jerk_published, (1, 2, 0, -2, -1), 2),
+    ],
+)
 def test_stencils_far_from_the_origin_are_exact(func, coefficients, half):
-    X = _curve(40, offset=(1e6, -3e6))      # the two coordinates far from the origin, in opposite directions
+    X = _curve(40, offset=(1e6, -3e6))  # the two coordinates far from the origin, in opposite directions
     interior = _exact_stencil_norms(X, coefficients)
     got = func(X)
     np.testing.assert_allclose(got[half:-half], interior, rtol=1e-9, atol=0)
@@ -56,7 +60,7 @@ def test_small_curve_far_from_the_origin_keeps_its_weights():
 
 
 def test_uniform_weights_do_not_depend_on_the_position():
-    X = np.zeros((4, 2)) + 1e17                      # a resting demonstration far from the origin
+    X = np.zeros((4, 2)) + 1e17  # a resting demonstration far from the origin
     np.testing.assert_array_equal(data_weights("uniform", [X, X]), np.ones(8))
     np.testing.assert_array_equal(weights.uniform(np.zeros((1, 2))), [1.0])
     np.testing.assert_array_equal(data_weights("uniform", [np.zeros((1, 3))]), [1.0])
@@ -67,25 +71,34 @@ def test_named_weights_at_their_minimum_length():
     assert data_weights("jerk", [_curve(5)]).shape == (5,)
 
 
-@pytest.mark.parametrize("call, message", [
-    (lambda: weights.curvature(np.zeros((0, 2))), "X: curvature weights need T >= 3 samples, got T=0"),
-    (lambda: weights.uniform(np.zeros((0, 2))), "X: uniform weights need T >= 1 samples, got T=0"),
-    (lambda: weights.jerk(np.zeros((4, 2))), "X: jerk weights need T >= 5 samples, got T=4"),
-    (lambda: weights.jerk_published(np.zeros((4, 2))), "X: jerk-published weights need T >= 5 samples, got T=4"),
-    (lambda: weights.curvature(np.zeros(5)), "X: must be a 2-D (T, d) array"),
-    (lambda: data_weights("uniform", [np.zeros((0, 2))]), "demos[0]: needs T >= 1 samples, got T=0"),
-    (lambda: data_weights("uniform", np.zeros((2, 3, 4, 5))),
-     "demos: expected (T, d) arrays, got an array of shape (2, 3, 4, 5)"),
-    (lambda: data_weights("uniform", 5), "demos: expected a list of (T, d) arrays, got int"),
-    (lambda: data_weights("uniform", []), "demos: no demonstrations given (empty list)"),
-    (lambda: data_weights("uniform", [np.zeros((3, 2))], M=3.0), "M: must be an integer, got 3.0"),
-    (lambda: data_weights("nope", [np.zeros((3, 2))]),
-     "method: unknown weighting 'nope'; valid names are 'uniform', 'curvature', 'jerk', 'jerk-published', "
-     "or pass an array or a callable"),
-    (lambda: data_weights(object(), [np.zeros((3, 2))]), "weights: must be a name, a callable or a numeric array"),
-    (lambda: data_weights(np.ones(5), [np.zeros((3, 2)), np.zeros((3, 2))]),
-     "weights: array must have shape (M,) = (6,) in G order or (m, T) = (2, 3) per demonstration, got (5,)"),
-])
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: weights.curvature(np.zeros((0, 2))), "X: curvature weights need T >= 3 samples, got T=0"),
+        (lambda: weights.uniform(np.zeros((0, 2))), "X: uniform weights need T >= 1 samples, got T=0"),
+        (lambda: weights.jerk(np.zeros((4, 2))), "X: jerk weights need T >= 5 samples, got T=4"),
+        (lambda: weights.jerk_published(np.zeros((4, 2))), "X: jerk-published weights need T >= 5 samples, got T=4"),
+        (lambda: weights.curvature(np.zeros(5)), "X: must be a 2-D (T, d) array"),
+        (lambda: data_weights("uniform", [np.zeros((0, 2))]), "demos[0]: needs T >= 1 samples, got T=0"),
+        (
+            lambda: data_weights("uniform", np.zeros((2, 3, 4, 5))),
+            "demos: expected (T, d) arrays, got an array of shape (2, 3, 4, 5)",
+        ),
+        (lambda: data_weights("uniform", 5), "demos: expected a list of (T, d) arrays, got int"),
+        (lambda: data_weights("uniform", []), "demos: no demonstrations given (empty list)"),
+        (lambda: data_weights("uniform", [np.zeros((3, 2))], M=3.0), "M: must be an integer, got 3.0"),
+        (
+            lambda: data_weights("nope", [np.zeros((3, 2))]),
+            "method: unknown weighting 'nope'; valid names are 'uniform', 'curvature', 'jerk', 'jerk-published', "
+            "or pass an array or a callable",
+        ),
+        (lambda: data_weights(object(), [np.zeros((3, 2))]), "weights: must be a name, a callable or a numeric array"),
+        (
+            lambda: data_weights(np.ones(5), [np.zeros((3, 2)), np.zeros((3, 2))]),
+            "weights: array must have shape (M,) = (6,) in G order or (m, T) = (2, 3) per demonstration, got (5,)",
+        ),
+    ],
+)
 def test_messages_name_the_argument(call, message):
     with pytest.raises(ValueError) as info:
         call()
@@ -95,7 +108,7 @@ def test_messages_name_the_argument(call, message):
 def test_bad_weights_name_the_demonstration_and_the_sample():
     demos = [np.zeros((3, 2)), np.zeros((3, 2))]
     w = np.ones(6)
-    w[5] = np.nan                                          # G row 5 = sample 2 of demo 1
+    w[5] = np.nan  # G row 5 = sample 2 of demo 1
     with pytest.raises(ValueError) as info:
         data_weights(w, demos)
     assert str(info.value) == "weights: weights must be finite, got nan at index 5 (demo 1, sample 2)"
@@ -115,7 +128,7 @@ def test_zero_named_weights_say_why():
     msg = str(info.value)
     assert msg.startswith("weights 'curvature': all weights are zero: curvature weights vanish on a straight")
     assert "is rounding noise)" in msg and "too far from the origin" not in msg
-    far = _curve(amplitude=1e-4, offset=(1e12, 1e12))     # the samples' rounding (~4e-3) hides the shape
+    far = _curve(amplitude=1e-4, offset=(1e12, 1e12))  # the samples' rounding (~4e-3) hides the shape
     with pytest.raises(ValueError) as info:
         data_weights("curvature", [far])
     assert "the demonstration is too far from the origin for its size (|x| up to 1e+12" in str(info.value)

@@ -5,6 +5,7 @@ copy of the package (see tests/MUTANTS.md). Each docstring names the mutation it
 Every test asserts a property of the code as documented (not the code's own output), so a mutation
 that breaks the property fails the test directly, without relying on an end-to-end example.
 """
+
 from __future__ import annotations
 
 import inspect
@@ -26,7 +27,7 @@ def _pulled_up_mstep(constraints, N=12, target_y=8.0):
     """An M-step whose unconstrained minimiser has every node at y = target_y (data units)."""
     band = ElasticMap.create(N, 0.01, 0.001).stiffness_band()
     v = np.ones(N)
-    c = np.column_stack([np.linspace(0.0, 1.0, N), np.full(N, target_y)])   # c = v * g, g at y = 8
+    c = np.column_stack([np.linspace(0.0, 1.0, N), np.full(N, target_y)])  # c = v * g, g at y = 8
     problem = MStepProblem(band, 2, compile_constraints(constraints, N, 2))
     return problem, v, c, np.zeros((N, 2))
 
@@ -41,9 +42,9 @@ def test_active_set_keeps_the_tighter_box_bound_under_a_looser_positive_half_spa
     np.testing.assert_array_equal(solver.upper[:, 1], 5.0)
     Y = solver.solve(v, c, y0)
     assert Y[:, 1].max() <= 5.0 + 1e-9
-    np.testing.assert_allclose(Y[:, 1], 5.0, atol=1e-9)   # the data pull every node above the bound
+    np.testing.assert_allclose(Y[:, 1], 5.0, atol=1e-9)  # the data pull every node above the bound
     # and the order does not matter: a half-space tighter than the box wins
-    cons = [Box([-100.0, -100.0], [100.0, 10.0]), HalfSpace([0.0, 2.0], 10.0)]   # 2 y <= 10
+    cons = [Box([-100.0, -100.0], [100.0, 10.0]), HalfSpace([0.0, 2.0], 10.0)]  # 2 y <= 10
     problem, v, c, y0 = _pulled_up_mstep(cons)
     Y = solvers.get("active-set")(problem).solve(v, c, y0)
     np.testing.assert_allclose(Y[:, 1], 5.0, atol=1e-9)
@@ -55,18 +56,18 @@ def test_active_set_fit_with_a_positive_half_space_and_a_tighter_box_stays_in_th
     mutation; what shows it is that an exact backend's answers needed polishing. The unmutated active-set
     solves these M-steps exactly (no polish)."""
     s = np.linspace(0.0, 1.0, 100)
-    X = np.column_stack([s, 8.0 * np.sin(np.pi * s)])   # up to y = 8
+    X = np.column_stack([s, 8.0 * np.sin(np.pi * s)])  # up to y = 8
     cons = [Box([-1.0, -1.0], [2.0, 5.0]), HalfSpace([0.0, 1.0], 10.0)]
     rep = em.fit(X, n_nodes=20, constraints=cons, solver="active-set")
     assert rep.nodes[:, 1].max() <= 5.0 + 1e-9
-    assert rep.nodes[:, 1].max() >= 5.0 - 1e-6   # the bound is active
+    assert rep.nodes[:, 1].max() >= 5.0 - 1e-6  # the bound is active
     assert rep.m_steps and not any(m.polished for m in rep.m_steps)
 
 
 # ------------------------------------------------------------------------------------------------
 # the infeasibility pre-check's tolerance (constraints._check_cheap_infeasibility, tol = 1e-12)
 
-_OUT = 1e-6   # [data units] how far outside: far above the 1e-12 tolerance, far below a loosened 1e-3
+_OUT = 1e-6  # [data units] how far outside: far above the 1e-12 tolerance, far below a loosened 1e-3
 
 
 def _tube_reference(N=10):
@@ -77,10 +78,11 @@ PRECHECK_CASES = {
     "pin outside a box": [ViaPoint([0.5, 1.0 + _OUT], node=3), Box([0.0, 0.0], [1.0, 1.0])],
     "pin outside a half-space": [ViaPoint([0.5, 1.0 + _OUT], node=3), HalfSpace([0.0, 1.0], 1.0)],
     "pin outside a tube": [ViaPoint([1 / 3, 0.2 + _OUT], node=3), Tube(_tube_reference(), 0.2)],
-    "via-point ball not meeting a box": [ViaPoint([0.5, 1.1 + _OUT], node=3, radius=0.1),
-                                         Box([0.0, 0.0], [1.0, 1.0])],
-    "two via-points on one node": [ViaPoint([0.0, 0.0], node=3, radius=0.1),
-                                   ViaPoint([0.0, 0.3 + _OUT], node=3, radius=0.2)],
+    "via-point ball not meeting a box": [ViaPoint([0.5, 1.1 + _OUT], node=3, radius=0.1), Box([0.0, 0.0], [1.0, 1.0])],
+    "two via-points on one node": [
+        ViaPoint([0.0, 0.0], node=3, radius=0.1),
+        ViaPoint([0.0, 0.3 + _OUT], node=3, radius=0.2),
+    ],
 }
 
 
@@ -197,7 +199,7 @@ def test_ik_with_strong_damping_still_converges(arm, damping):
     R, p = arm.pose(res.q[0])
     assert np.linalg.norm(p - target) <= 1e-6
     light = solve_path(arm, target, R0, q0, damping=1e-3, max_iter=300)
-    assert res.iterations[0] >= light.iterations[0]   # damping shortens the steps, never lengthens them
+    assert res.iterations[0] >= light.iterations[0]  # damping shortens the steps, never lengthens them
 
 
 # ------------------------------------------------------------------------------------------------
@@ -208,8 +210,11 @@ def _joint_path(arm, n=30):
     """A smooth joint path inside the limits (rad)."""
     s = np.linspace(0.0, 1.0, n)[:, None]
     q0 = np.array([0.3, -1.2, 1.4, -1.6, 1.2, 0.4])
-    return q0 + np.array([1.0, 0.6, -0.8, 0.9, -0.7, 1.2]) * np.sin(np.pi * s) ** 2 \
+    return (
+        q0
+        + np.array([1.0, 0.6, -0.8, 0.9, -0.7, 1.2]) * np.sin(np.pi * s) ** 2
         + np.array([0.4, 0.0, 0.3, 0.0, 0.5, 0.0]) * s
+    )
 
 
 def test_toppra_plans_with_the_scaled_acceleration_limit(arm):
@@ -257,8 +262,16 @@ def test_task_schema_rejects_an_unknown_top_level_key(tmp_path):
     from elmap_cvx.tasks.errors import TaskError
     from elmap_cvx.tasks.schema import TOP_KEYS, parse_task
 
-    assert set(TOP_KEYS) == {"name", "description", "demonstrations", "map", "constraints", "solver",
-                             "robot", "outputs"}
+    assert set(TOP_KEYS) == {
+        "name",
+        "description",
+        "demonstrations",
+        "map",
+        "constraints",
+        "solver",
+        "robot",
+        "outputs",
+    }
     demos = {"files": ["lasa:Angle"]}
     spec = parse_task({"demonstrations": demos, "map": {"n_nodes": 10}}, tmp_path)
     assert spec.map.n_nodes == 10
@@ -288,9 +301,12 @@ def test_metric_messages_name_the_argument_and_its_points():
 
     with pytest.raises(ValueError, match=r"^curve: needs at least 3 points, got n=2$"):
         M.curvature(np.zeros((2, 2)))
-    for call in (lambda: M.frechet_curvature(np.eye(3, 2), np.eye(3, 2), 2),
-                 lambda: M.resample_arclength(np.eye(3, 2), 1), lambda: M.resample_index(np.eye(3, 2), 1),
-                 lambda: M.rmse(np.eye(3, 2), np.eye(3, 2), 1)):
+    for call in (
+        lambda: M.frechet_curvature(np.eye(3, 2), np.eye(3, 2), 2),
+        lambda: M.resample_arclength(np.eye(3, 2), 1),
+        lambda: M.resample_index(np.eye(3, 2), 1),
+        lambda: M.rmse(np.eye(3, 2), np.eye(3, 2), 1),
+    ):
         with pytest.raises(ValueError, match=r"^n_samples must be an integer >= \d, got"):
             call()
     with pytest.raises(ValueError, match=r"^stencil must be one of 'published', 'printed', 'third-difference'; "):
@@ -351,8 +367,8 @@ def test_frechet_curvature_default_and_sample_positions():
     from elmap_cvx import metrics as M
 
     s = np.linspace(0.0, 1.0, 400)
-    P = np.column_stack([s, np.exp(-((s - 0.3) / 0.05) ** 2) * 0.05])   # a bump at s = 0.3
-    Q = np.column_stack([s, np.exp(-((s - 0.7) / 0.05) ** 2) * 0.05])   # the same bump at s = 0.7
+    P = np.column_stack([s, np.exp(-(((s - 0.3) / 0.05) ** 2)) * 0.05])  # a bump at s = 0.3
+    Q = np.column_stack([s, np.exp(-(((s - 0.7) / 0.05) ** 2)) * 0.05])  # the same bump at s = 0.7
 
     def by_hand(n):
         t = np.arange(1, n - 1) / (n - 1)
@@ -394,7 +410,7 @@ def test_angular_dissimilarity_three_points_and_antiparallel_round_off():
     # R_1 = (1, 1) matches D_1; segments (1,1)/(1,1) and (2,-1)/(2,-1): both parallel
     assert M.angular_dissimilarity(demo, repro) <= 1e-7
     r, e = np.array([1.493, -1.259]), np.array([-0.6569200000000001, 0.55396])
-    assert (r @ e) / (np.linalg.norm(r) * np.linalg.norm(e)) < -1.0   # the round-off this case needs
+    assert (r @ e) / (np.linalg.norm(r) * np.linalg.norm(e)) < -1.0  # the round-off this case needs
     assert M.angular_dissimilarity(np.array([[0.0, 0.0], e]), np.array([[0.0, 0.0], r])) == 0.5
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -431,8 +447,11 @@ def test_constraint_reprs():
     assert repr(CvxpyConstraint(Callable())) == "CvxpyConstraint(function)"
     with pytest.raises(ValueError):
         CvxpyConstraint("not callable")
-    with pytest.raises(InfeasibleConstraints, match=r"^via-point on node 3 lies outside the box: "
-                       r"ViaPoint\(\[0\.5, 2\.0\], node=3\) and Box\(\[0\.0, 0\.0\], \[1\.0, 1\.0\]\)$"):
+    with pytest.raises(
+        InfeasibleConstraints,
+        match=r"^via-point on node 3 lies outside the box: "
+        r"ViaPoint\(\[0\.5, 2\.0\], node=3\) and Box\(\[0\.0, 0\.0\], \[1\.0, 1\.0\]\)$",
+    ):
         compile_constraints([ViaPoint([0.5, 2.0], node=3), Box([0.0, 0.0], [1.0, 1.0])], 10, 2)
 
 
@@ -442,7 +461,7 @@ def test_tube_normalises_and_protects_its_reference():
     read-only flag), _40/_41 (reference not stored), _48/_49 (radius not stored as float), _56/_57 (the
     radius message), _62/_66/_67/_68 (nodes dropped or left as given) and _69/_72-_74 (the nodes message), and
     xǁTubeǁnode_indices__mutmut_1/3/7 (the node selection and its error naming the tube)."""
-    src = np.array([[0, 0], [1, 0], [2, 1]])                  # integers
+    src = np.array([[0, 0], [1, 0], [2, 1]])  # integers
     tube = Tube(src, 1)
     assert tube.reference.dtype == float and tube.reference.shape == (3, 2)
     assert isinstance(tube.radius, float) and tube.radius == 1.0
@@ -450,7 +469,7 @@ def test_tube_normalises_and_protects_its_reference():
     floats = src.astype(float)
     tube = Tube(floats, 0.5)
     floats[0, 0] = 9.0
-    assert tube.reference[0, 0] == 0.0                        # its own copy
+    assert tube.reference[0, 0] == 0.0  # its own copy
     demo = em.Demonstration(np.column_stack([np.linspace(0, 1, 4), np.zeros(4)]))
     np.testing.assert_array_equal(Tube(demo, 0.1).reference, demo.positions)
     assert Tube([[0.0, 0.0], [1.0, 0.0]], 0.1).reference.shape == (2, 2)

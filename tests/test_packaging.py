@@ -142,8 +142,13 @@ print("core ok")
 
 def test_core_imports_and_fits_without_the_extras() -> None:
     blocked = _extras_only_modules()
-    out = subprocess.run([sys.executable, "-c", textwrap.dedent(_SCRIPT), json.dumps(blocked)], capture_output=True,
-                         text=True, cwd=ROOT, timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(_SCRIPT), json.dumps(blocked)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=600,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.strip().endswith("core ok")
 
@@ -160,8 +165,14 @@ def _lock_pins() -> dict[str, Version]:
 def test_lock_pins_every_requirement_within_its_range() -> None:
     pins = _lock_pins()
     assert len(pins) > 50
-    env = {**default_environment(), "python_version": "3.11", "python_full_version": "3.11.7", "sys_platform": "linux",
-           "platform_system": "Linux", "platform_machine": "x86_64"}
+    env = {
+        **default_environment(),
+        "python_version": "3.11",
+        "python_full_version": "3.11.7",
+        "sys_platform": "linux",
+        "platform_system": "Linux",
+        "platform_machine": "x86_64",
+    }
     groups = [None, *PYPROJECT["project"]["optional-dependencies"]]
     for extra in groups:
         if extra == "qpbenchmark":  # not installed by make (benchmarks/qpbenchmark/ installs it itself)
@@ -171,8 +182,9 @@ def test_lock_pins_every_requirement_within_its_range() -> None:
                 continue
             name = canonicalize_name(req.name)
             assert name in pins, f"{req} ([{extra or 'core'}]) is not pinned in {LOCK.name}: run make lock"
-            assert req.specifier.contains(pins[name], prereleases=True), \
+            assert req.specifier.contains(pins[name], prereleases=True), (
                 f"{LOCK.name} pins {name}=={pins[name]} outside pyproject's {req} : run make lock"
+            )
 
 
 def test_makefile_installs_the_lock_with_every_extra() -> None:
@@ -197,7 +209,12 @@ def test_baselines_name_the_extra_when_their_package_is_missing(name: str) -> No
         except ImportError as exc:
             print(exc)
         """)
-    out = subprocess.run([sys.executable, "-c", script, json.dumps(["movement_primitives", "pytransform3d", "gmr"])],
-                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-c", script, json.dumps(["movement_primitives", "pytransform3d", "gmr"])],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "pip install 'elmap_cvx[baselines]'" in out.stdout

@@ -9,6 +9,7 @@ Derivations used below (time in units of tau, s(t) = exp(-alpha t / tau)):
   a new start x0' = x0 + dx0 by tau^2 e'' + D tau e' + K e = K dx0 s(t), e(0) = dx0, e'(0) = 0.
 * for t >> tau the phase and the forcing term vanish and x -> g (poles of r^2 + D r + K in the left half plane).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,7 +24,7 @@ from elmap_cvx.metrics import rmse
 def reach(T: int = 1000) -> np.ndarray:
     """A 2-D rest-to-rest reach with one bump: x follows a minimum-jerk law, y a smooth hump."""
     t = np.linspace(0.0, 1.0, T)
-    u = 10 * t ** 3 - 15 * t ** 4 + 6 * t ** 5
+    u = 10 * t**3 - 15 * t**4 + 6 * t**5
     return np.column_stack([2.0 * u, 0.5 * np.sin(np.pi * u) ** 2])
 
 
@@ -37,14 +38,14 @@ def test_kernel_centres_and_widths():
     c, h = kernel_centres_widths(20, cutoff=0.001, activation=0.1)
     assert np.isclose(c[0], 1.0) and np.isclose(c[-1], 0.001)
     assert np.allclose(np.diff(np.log(c)), np.log(0.001) / 19)  # equally spaced in time
-    psi_next = np.exp(-(c[1:] - c[:-1]) ** 2 / h[:-1])
+    psi_next = np.exp(-((c[1:] - c[:-1]) ** 2) / h[:-1])
     assert np.allclose(psi_next, 0.1)
 
 
 def test_five_point_derivatives_exact_on_a_quartic():
     dt = 0.01
     t = np.arange(60) * dt
-    x = t ** 4 - 2 * t ** 3 + t
+    x = t**4 - 2 * t**3 + t
     v, a = five_point_derivatives(x, dt)
     inner = slice(6, -6)  # away from the rest-extension at both ends
     assert np.allclose(v[inner], 4 * t[inner] ** 3 - 6 * t[inner] ** 2 + 1, atol=1e-10)
@@ -61,13 +62,13 @@ def test_lwr_slopes_are_the_weighted_least_squares_fit():
         sw = np.sqrt(psi[:, i])
         w, *_ = np.linalg.lstsq((sw * s)[:, None], sw[:, None] * f, rcond=None)
         # the 1e-10 ridge shifts the slope by the factor 1 / (1 + 1e-10 / sum psi s^2)
-        tol = 2e-10 / np.sum(psi[:, i] * s ** 2) + 1e-9
+        tol = 2e-10 / np.sum(psi[:, i] * s**2) + 1e-9
         assert np.allclose(m.weights_[i], w[0], rtol=tol, atol=1e-12)
     # the target is the transformation system solved for f
     tau, T = m.duration_, len(X)
     v, a = five_point_derivatives(X, tau / (T - 1))
     g, x0 = X[-1], X[0]
-    expect = (tau ** 2 * a + m.D * tau * v) / m.K - (g - X) + (g - x0) * s[:, None]
+    expect = (tau**2 * a + m.D * tau * v) / m.K - (g - X) + (g - x0) * s[:, None]
     assert np.allclose(f, expect)
 
 
@@ -88,7 +89,7 @@ def _linear_response(m: PastorDMP, rhs, e0: float, t_end: float) -> tuple[np.nda
     tau, K, D = m.duration_, m.K, m.D
 
     def f(t, y):
-        return [y[1], (rhs(t) - K * y[0] - D * tau * y[1]) / tau ** 2]
+        return [y[1], (rhs(t) - K * y[0] - D * tau * y[1]) / tau**2]
 
     t_eval = np.linspace(0.0, t_end, 201)
     sol = solve_ivp(f, (0.0, t_end), [e0, 0.0], t_eval=t_eval, rtol=1e-10, atol=1e-12)
@@ -135,6 +136,7 @@ def test_converges_at_the_goal():
 def test_duration_does_not_change_the_shape():
     X = reach(300)
     from elmap_cvx.core.demonstration import Demonstration
+
     a = PastorDMP().fit(X).reproduce()
     b = PastorDMP().fit(Demonstration(X, times=np.linspace(0.0, 4.0, 300))).reproduce()
     assert np.allclose(a, b, atol=1e-9)
@@ -148,9 +150,17 @@ def test_resampled_output_matches_native_rollout():
     assert np.allclose(half, native[::2])
 
 
-@pytest.mark.parametrize("kwargs, word", [({"K": 0.0}, "K"), ({"D": -1.0}, "D"), ({"n_kernels": 1}, "n_kernels"),
-                                          ({"cutoff": 1.5}, "cutoff"), ({"activation": 0.0}, "activation"),
-                                          ({"substeps": 0}, "substeps")])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"K": 0.0}, "K"),
+        ({"D": -1.0}, "D"),
+        ({"n_kernels": 1}, "n_kernels"),
+        ({"cutoff": 1.5}, "cutoff"),
+        ({"activation": 0.0}, "activation"),
+        ({"substeps": 0}, "substeps"),
+    ],
+)
 def test_bad_parameters(kwargs, word):
     with pytest.raises(ValueError, match=word):
         PastorDMP(**kwargs)

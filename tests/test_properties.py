@@ -27,13 +27,18 @@ from elmap_cvx.constraints import Box, HalfSpace, InfeasibleConstraints, ViaPoin
 from elmap_cvx.tasks import Task
 from elmap_cvx.tasks import TaskError
 
-SETTINGS = settings(max_examples=30, deadline=None, derandomize=True,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+SETTINGS = settings(
+    max_examples=30,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 
 # ----------------------------------------------------------------------------------------------
 # strategies
 # ----------------------------------------------------------------------------------------------
+
 
 def curve(seed: int, T: int, d: int, n_demos: int) -> list:
     """n_demos smooth, slightly different curves in d dimensions, values O(1)."""
@@ -44,8 +49,7 @@ def curve(seed: int, T: int, d: int, n_demos: int) -> list:
     amp = rng.uniform(0.3, 1.5, size=(1, d))
     trend = rng.uniform(-2, 2, size=(1, d))
     base = trend * s + amp * np.sin(2 * np.pi * freq * s + phase)
-    return [base + 0.05 * k * rng.standard_normal((1, d)) + 0.01 * rng.standard_normal((T, d))
-            for k in range(n_demos)]
+    return [base + 0.05 * k * rng.standard_normal((1, d)) + 0.01 * rng.standard_normal((T, d)) for k in range(n_demos)]
 
 
 @st.composite
@@ -53,7 +57,7 @@ def problems(draw, dims=(2, 3)):
     d = draw(st.sampled_from(dims))
     T = draw(st.integers(40, 120))
     m = draw(st.integers(1, 2))
-    seed = draw(st.integers(0, 2 ** 31 - 1))
+    seed = draw(st.integers(0, 2**31 - 1))
     demos = curve(seed, T, d, m)
     N = draw(st.integers(5, min(40, T)))
     lam = draw(st.sampled_from([1e-4, 1e-2, 1e-1]))
@@ -68,7 +72,7 @@ def hard_sets(draw, demos, N, general_halfspaces: bool):
     d = X.shape[1]
     lo, hi = X.min(axis=0), X.max(axis=0)
     span = hi - lo
-    rng = np.random.default_rng(draw(st.integers(0, 2 ** 31 - 1)))
+    rng = np.random.default_rng(draw(st.integers(0, 2**31 - 1)))
     cons = []
     for _ in range(draw(st.integers(0, 3))):
         node = int(rng.integers(-N, N))
@@ -112,15 +116,24 @@ def lp_feasible(cons, N: int, d: int) -> bool:
         elif isinstance(c, HalfSpace):
             for k in c.node_indices(N):
                 row = np.zeros(n)
-                row[k * d:(k + 1) * d] = c.normal
+                row[k * d : (k + 1) * d] = c.normal
                 A_ub.append(row)
                 b_ub.append(c.offset)
     if np.any(lower > upper):
         return False
-    bounds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
-              for lo, hi in zip(lower.ravel(), upper.ravel())]
-    res = linprog(np.zeros(n), A_ub=np.array(A_ub) if A_ub else None, b_ub=b_ub or None,
-                  A_eq=np.array(A_eq) if A_eq else None, b_eq=b_eq or None, bounds=bounds, method="highs")
+    bounds = [
+        (lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
+        for lo, hi in zip(lower.ravel(), upper.ravel())
+    ]
+    res = linprog(
+        np.zeros(n),
+        A_ub=np.array(A_ub) if A_ub else None,
+        b_ub=b_ub or None,
+        A_eq=np.array(A_eq) if A_eq else None,
+        b_eq=b_eq or None,
+        bounds=bounds,
+        method="highs",
+    )
     return res.status == 0
 
 
@@ -143,6 +156,7 @@ def violation_of_each(cons, Y: np.ndarray) -> float:
 # ----------------------------------------------------------------------------------------------
 # hard constraints: satisfied, or infeasible for real
 # ----------------------------------------------------------------------------------------------
+
 
 @SETTINGS
 @given(problem=problems(), data=st.data())
@@ -179,15 +193,20 @@ def test_qp_fit_meets_general_hard_constraints_or_they_are_infeasible(problem, d
 # the energy never increases
 # ----------------------------------------------------------------------------------------------
 
+
 def _non_increasing(E: np.ndarray, start: int = 0) -> bool:
     E = np.asarray(E)[start:]
     return bool(np.all(np.diff(E) <= 1e-10 * (1.0 + np.abs(E[:-1]))))
 
 
 @SETTINGS
-@given(problem=problems(), n_pins=st.integers(0, 3), soft=st.booleans(),
-       weights=st.sampled_from(["curvature", "uniform", "jerk-published"]),
-       init=st.sampled_from(["distance", "naive", "distance-interpolated", "douglas-peucker"]))
+@given(
+    problem=problems(),
+    n_pins=st.integers(0, 3),
+    soft=st.booleans(),
+    weights=st.sampled_from(["curvature", "uniform", "jerk-published"]),
+    init=st.sampled_from(["distance", "naive", "distance-interpolated", "douglas-peucker"]),
+)
 def test_energy_never_increases_with_pins_or_soft_via_points(problem, n_pins, soft, weights, init):
     demos, N, lam, mu = problem
     X = demos[0]
@@ -195,8 +214,9 @@ def test_energy_never_increases_with_pins_or_soft_via_points(problem, n_pins, so
     nodes = np.linspace(0, N - 1, n_pins).astype(int) if n_pins else []
     cons = [ViaPoint(X[i] + 0.05, node=int(k), soft=soft) for i, k in zip(idx, nodes)]
     solver = "kkt" if cons and not soft else "closed-form"
-    rep = em.fit(demos, n_nodes=N, lam=lam, mu=mu, init=init, weights=weights, constraints=cons, solver=solver,
-                 max_iter=300)
+    rep = em.fit(
+        demos, n_nodes=N, lam=lam, mu=mu, init=init, weights=weights, constraints=cons, solver=solver, max_iter=300
+    )
     assert _non_increasing(rep.energies), np.diff(rep.energies).max()
 
 
@@ -225,6 +245,7 @@ def test_energy_trace_starts_from_a_feasible_map():
 # determinism
 # ----------------------------------------------------------------------------------------------
 
+
 @SETTINGS
 @given(problem=problems(), data=st.data(), solver=st.sampled_from(["active-set", "osqp"]))
 def test_fits_are_deterministic(problem, data, solver):
@@ -233,8 +254,9 @@ def test_fits_are_deterministic(problem, data, solver):
     results = []
     for _ in range(2):
         try:
-            rep = em.fit([x.copy() for x in demos], n_nodes=N, lam=lam, mu=mu, constraints=cons, solver=solver,
-                         max_iter=100)
+            rep = em.fit(
+                [x.copy() for x in demos], n_nodes=N, lam=lam, mu=mu, constraints=cons, solver=solver, max_iter=100
+            )
         except InfeasibleConstraints as exc:
             results.append(str(exc))
             continue
@@ -246,11 +268,13 @@ def test_fits_are_deterministic(problem, data, solver):
 # scaling and translation
 # ----------------------------------------------------------------------------------------------
 
+
 def transform(c, s: float, t: np.ndarray):
     """The constraint moved with the data x -> s x + t (s > 0)."""
     if isinstance(c, ViaPoint):
-        return ViaPoint(s * c.position + t, node=c.node, phase=c.phase, radius=s * c.radius, soft=c.soft,
-                        weight=c.weight)
+        return ViaPoint(
+            s * c.position + t, node=c.node, phase=c.phase, radius=s * c.radius, soft=c.soft, weight=c.weight
+        )
     if isinstance(c, Box):
         return Box(s * c.lower + t, s * c.upper + t, c.nodes)
     if isinstance(c, HalfSpace):
@@ -259,13 +283,18 @@ def transform(c, s: float, t: np.ndarray):
 
 
 @SETTINGS
-@given(problem=problems(), data=st.data(), log_s=st.floats(-2, 2), shift=st.floats(-5, 5),
-       weights=st.sampled_from(["curvature", "uniform", "jerk"]))
+@given(
+    problem=problems(),
+    data=st.data(),
+    log_s=st.floats(-2, 2),
+    shift=st.floats(-5, 5),
+    weights=st.sampled_from(["curvature", "uniform", "jerk"]),
+)
 def test_scaling_and_translating_the_task_moves_the_fit(problem, data, log_s, shift, weights):
     """Same lambda and mu: fit(s G + t, transformed constraints) = s fit(G, constraints) + t."""
     demos, N, lam, mu = problem
     d = demos[0].shape[1]
-    s = 10.0 ** log_s
+    s = 10.0**log_s
     t = shift * np.linspace(1.0, -0.5, d)
     cons = data.draw(hard_sets(demos, N, general_halfspaces=False))
     kw = dict(n_nodes=N, lam=lam, mu=mu, weights=weights, solver="active-set", max_iter=300)
@@ -285,7 +314,7 @@ def test_scaling_and_translating_the_task_moves_the_fit(problem, data, log_s, sh
 def test_soft_via_points_scale_with_uniform_weights(problem, log_s, shift):
     demos, N, lam, mu = problem
     d = demos[0].shape[1]
-    s, t = 10.0 ** log_s, shift * np.ones(d)
+    s, t = 10.0**log_s, shift * np.ones(d)
     X = demos[0]
     cons = [ViaPoint(X[0] + 0.1, node=0, soft=True), ViaPoint(X[-1] - 0.1, node=-1, soft=True)]
     kw = dict(n_nodes=N, lam=lam, mu=mu, weights="uniform", max_iter=300)
@@ -314,19 +343,60 @@ def test_soft_via_points_with_curvature_weights_do_not_scale():
 # ----------------------------------------------------------------------------------------------
 
 _FOLDER = Path(tempfile.mkdtemp(prefix="elmap_task_props_"))
-np.save(_FOLDER / "demo.npy", np.column_stack([np.linspace(0.3, 0.5, 80), np.linspace(-0.3, -0.2, 80),
-                                               0.3 - 0.05 * np.sin(np.linspace(0, 3, 80))]))
+np.save(
+    _FOLDER / "demo.npy",
+    np.column_stack(
+        [np.linspace(0.3, 0.5, 80), np.linspace(-0.3, -0.2, 80), 0.3 - 0.05 * np.sin(np.linspace(0, 3, 80))]
+    ),
+)
 
-scalars = st.one_of(st.none(), st.booleans(), st.integers(-5, 300), st.floats(allow_nan=True, allow_infinity=True),
-                    st.sampled_from(["", "all", "start", "end", "auto", "demo.npy", "missing.npy", "0:5", "z",
-                                     "slerp", "fixed", "ur5e", "urdf", "kkt", "osqp", "via-point", "box",
-                                     "half-space", "tube", "presses", "demonstration", "x.png", "../x.csv"]))
-values = st.recursive(scalars, lambda inner: st.one_of(st.lists(inner, max_size=4),
-                                                       st.dictionaries(st.sampled_from(
-                                                           ["type", "position", "node", "lower", "upper",
-                                                            "normal", "offset", "radius", "soft", "nodes"]),
-                                                           inner, max_size=4)),
-                      max_leaves=8)
+scalars = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-5, 300),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from(
+        [
+            "",
+            "all",
+            "start",
+            "end",
+            "auto",
+            "demo.npy",
+            "missing.npy",
+            "0:5",
+            "z",
+            "slerp",
+            "fixed",
+            "ur5e",
+            "urdf",
+            "kkt",
+            "osqp",
+            "via-point",
+            "box",
+            "half-space",
+            "tube",
+            "presses",
+            "demonstration",
+            "x.png",
+            "../x.csv",
+        ]
+    ),
+)
+values = st.recursive(
+    scalars,
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=4),
+        st.dictionaries(
+            st.sampled_from(
+                ["type", "position", "node", "lower", "upper", "normal", "offset", "radius", "soft", "nodes"]
+            ),
+            inner,
+            max_size=4,
+        ),
+    ),
+    max_leaves=8,
+)
 SECTION_KEYS = {
     "demonstrations": ["files", "format", "demos", "writing_kind", "reference", "bogus"],
     "map": ["n_nodes", "lam", "mu", "init", "weights", "bending", "stop", "tol", "max_iter", "lamda"],
@@ -350,11 +420,27 @@ def task_tables(draw):
     for _ in range(draw(st.integers(1, 4))):
         section = draw(st.sampled_from(sorted(SECTION_KEYS) + ["constraints", "top"]))
         if section == "constraints":
-            d["constraints"] = draw(st.lists(st.fixed_dictionaries(
-                {"type": st.sampled_from(["via-point", "box", "half-space", "presses", "tube", "sphere"])},
-                optional={"position": values, "node": values, "lower": values, "upper": values,
-                          "normal": values, "offset": values, "radius": values, "soft": values, "nodes": values,
-                          "phase": values, "reference": values}), max_size=3))
+            d["constraints"] = draw(
+                st.lists(
+                    st.fixed_dictionaries(
+                        {"type": st.sampled_from(["via-point", "box", "half-space", "presses", "tube", "sphere"])},
+                        optional={
+                            "position": values,
+                            "node": values,
+                            "lower": values,
+                            "upper": values,
+                            "normal": values,
+                            "offset": values,
+                            "radius": values,
+                            "soft": values,
+                            "nodes": values,
+                            "phase": values,
+                            "reference": values,
+                        },
+                    ),
+                    max_size=3,
+                )
+            )
         elif section == "top":
             d[draw(st.sampled_from(["name", "description", "extra"]))] = draw(values)
         else:
@@ -390,8 +476,12 @@ def task_constraint_lists(draw):
         if kind == "via-point":
             k = draw(st.integers(0, len(_DEMO) - 1))
             noise = draw(st.lists(st.floats(-0.02, 0.02), min_size=3, max_size=3))
-            item = {"type": kind, "position": draw(st.one_of(
-                st.just("start"), st.just("end"), st.just((_DEMO[k] + noise)[:dim].tolist())))}
+            item = {
+                "type": kind,
+                "position": draw(
+                    st.one_of(st.just("start"), st.just("end"), st.just((_DEMO[k] + noise)[:dim].tolist()))
+                ),
+            }
             where = draw(st.sampled_from(["node", "phase", "nearest"]))
             if where == "node":
                 item["node"] = draw(st.integers(-22, 22))
@@ -422,8 +512,12 @@ def task_constraint_lists(draw):
 def test_random_task_constraints_are_met_or_rejected_with_a_task_error(cons, n_nodes):
     """End to end through the task layer: check + run either fail with a TaskError (and write nothing), or
     succeed with every hard constraint met on the written nodes."""
-    table = {"demonstrations": {"files": [str(_FOLDER / "demo.npy")]}, "map": {"n_nodes": n_nodes},
-             "constraints": cons, "outputs": {"figure": False, "summary": False, "report": False}}
+    table = {
+        "demonstrations": {"files": [str(_FOLDER / "demo.npy")]},
+        "map": {"n_nodes": n_nodes},
+        "constraints": cons,
+        "outputs": {"figure": False, "summary": False, "report": False},
+    }
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         try:

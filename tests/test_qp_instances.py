@@ -1,4 +1,5 @@
 """The fixed M-step instances of the solver benchmark (issue 11) and their qpbenchmark test sets."""
+
 from __future__ import annotations
 
 import importlib.util
@@ -35,7 +36,7 @@ def test_recorded_instances_round_trip_and_their_references_are_certified(lasa_i
             np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
         np.testing.assert_array_equal(a.constraints.lower, b.constraints.lower)
         assert certify(b.constraints, b.band, b.v, b.c, b.reference).ok
-        assert np.abs(b.reference).max() <= 2.0        # the unit-free frame: data within about one half extent
+        assert np.abs(b.reference).max() <= 2.0  # the unit-free frame: data within about one half extent
 
 
 def test_standard_form_is_the_m_step(lasa_instances):
@@ -44,11 +45,16 @@ def test_standard_form_is_the_m_step(lasa_instances):
     x = inst.reference.reshape(-1)
     rng = np.random.default_rng(0)
     y = x + 0.01 * rng.standard_normal(x.shape)
+
     # 1/2 x^T P x + q^T x = f(Z): compared through differences (the constant drops out)
     def f(z):
         return 0.5 * z @ (P @ z) + q @ z
-    assert f(y) - f(x) == pytest.approx(objective(inst.band, inst.v, inst.c, y.reshape(inst.c.shape))
-                                        - objective(inst.band, inst.v, inst.c, inst.reference), rel=1e-9)
+
+    assert f(y) - f(x) == pytest.approx(
+        objective(inst.band, inst.v, inst.c, y.reshape(inst.c.shape))
+        - objective(inst.band, inst.v, inst.c, inst.reference),
+        rel=1e-9,
+    )
     assert abs(P - P.T).max() == 0
     np.testing.assert_allclose(A @ x, b, atol=1e-12)
     assert (x >= lb - 1e-12).all() and (x <= ub + 1e-12).all()
@@ -68,8 +74,10 @@ def test_every_backend_solves_the_recorded_instances(lasa_instances):
 def test_shifted_geometric_mean_and_summary():
     assert B.shifted_geometric_mean([1e-3, 2e-3], 10.0) == pytest.approx(1.49999e-3, rel=1e-4)
     assert B.shifted_geometric_mean([1.0, 1.0, 1.0], 1.0) == pytest.approx(1.0)
-    res = [B.Result("i1", "a", "high_accuracy", True, 0.001, 0.0, 1e-12, 0.0, 0.0, True),
-           B.Result("i1", "b", "high_accuracy", False, 0.5, np.inf, np.inf, np.inf, np.inf, False)]
+    res = [
+        B.Result("i1", "a", "high_accuracy", True, 0.001, 0.0, 1e-12, 0.0, 0.0, True),
+        B.Result("i1", "b", "high_accuracy", False, 0.5, np.inf, np.inf, np.inf, np.inf, False),
+    ]
     rows = B.summarise(res, "high_accuracy")
     assert rows["a"]["success"] == 100 and rows["b"]["success"] == 0
     assert rows["a"]["shm_ratio"] == 1.0 and rows["b"]["shm_ratio"] > 1000
@@ -85,8 +93,9 @@ def test_committed_instances_load_and_are_certified():
         assert certify(inst.constraints, inst.band, inst.v, inst.c, inst.reference).ok, inst.name
 
 
-@pytest.mark.parametrize("variant, cls", [("elmap_msteps", "ElmapMsteps"),
-                                          ("elmap_msteps_sparse", "ElmapMstepsSparse")])
+@pytest.mark.parametrize(
+    "variant, cls", [("elmap_msteps", "ElmapMsteps"), ("elmap_msteps_sparse", "ElmapMstepsSparse")]
+)
 def test_qpbenchmark_test_sets_load(variant, cls):
     """With the optional qpbenchmark installed, both test sets iterate the recorded QP instances."""
     pytest.importorskip("qpbenchmark")
@@ -96,6 +105,7 @@ def test_qpbenchmark_test_sets_load(variant, cls):
     spec.loader.exec_module(mod)
     ts = getattr(mod, cls)()
     problems = list(ts)
-    expected = [i for i in Q.load_all(COMMITTED) if i.is_qp
-                and (variant.endswith("sparse") or i.n_nodes * i.dim <= 1000)]
+    expected = [
+        i for i in Q.load_all(COMMITTED) if i.is_qp and (variant.endswith("sparse") or i.n_nodes * i.dim <= 1000)
+    ]
     assert sorted(p.name for p in problems) == sorted(i.name for i in expected)

@@ -1,4 +1,5 @@
 """`elmap-cvx execute`: exports by extension, approach from --from-joints, collisions, guards, scales."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,8 +19,24 @@ def pushing(shared_data):
 def test_execute_writes_a_urscript_with_the_approach(pushing, tmp_path, capsys):
     out = tmp_path / "p.script"
     home = "0.0,-1.57,1.57,-1.57,-1.57,0.0"
-    assert main(["execute", str(pushing), "--out", str(out), "--from-joints", home, "--retreat",
-                 "--tcp", "0,0,0.1,0,0,0", "--payload", "0.5"]) == 0
+    assert (
+        main(
+            [
+                "execute",
+                str(pushing),
+                "--out",
+                str(out),
+                "--from-joints",
+                home,
+                "--retreat",
+                "--tcp",
+                "0,0,0.1,0,0,0",
+                "--payload",
+                "0.5",
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "jerk-limited: duration" in text and "vs TOPP-RA" in text and "approach" in text and "retreat" in text
     t, q = read_urscript(out.read_text())
@@ -28,7 +45,7 @@ def test_execute_writes_a_urscript_with_the_approach(pushing, tmp_path, capsys):
     # a servoj stream within the limits: finite differences of the parsed samples
     dt = 0.002
     v = np.abs(np.diff(q, axis=0)) / dt
-    a = np.abs(np.diff(q, 2, axis=0)) / dt ** 2
+    a = np.abs(np.diff(q, 2, axis=0)) / dt**2
     assert v.max() <= np.pi * 1.02 and a.max() <= 5.0 * 1.02
     assert "set_tcp(p[" in out.read_text() and "set_payload(" in out.read_text()
 
@@ -50,19 +67,25 @@ def test_execute_mcap_and_toppra(pushing, tmp_path):
     assert back.n_joints == 6 and back.duration > 1.0
 
 
-@pytest.mark.parametrize("argv,message", [
-    (["--velocity-scale", "1.5"], "--velocity-scale must be a number with 0 < --velocity-scale <= 1"),
-    (["--acceleration-scale", "0"], "--acceleration-scale must be a number"),
-    (["--jerk-scale", "2"], "--jerk-scale must be"),
-    (["--out", "x.txt"], "unknown extension '.txt'"),
-    (["--tcp", "0,0,0.1,0,0,0"], "--tcp, --payload and --script-mode go into a URScript export"),
-    (["--from-joints", "0,0,0"], "--from-joints must have 6 numbers"),
-    (["--via", "0.0,-0.6,-0.25"],
-     r"collision at t = .* caused by --via 0 \(0.0,-0.6,-0.25\) at \[0.0, -0.6, -0.25\] m"),
-    (["--via", "0.0,-1.3,0.3"], r"--via 0 \(0.0,-1.3,0.3\) at \[0.0, -1.3, 0.3\] m \(node \d+\): node \d+: target"),
-])
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--velocity-scale", "1.5"], "--velocity-scale must be a number with 0 < --velocity-scale <= 1"),
+        (["--acceleration-scale", "0"], "--acceleration-scale must be a number"),
+        (["--jerk-scale", "2"], "--jerk-scale must be"),
+        (["--out", "x.txt"], "unknown extension '.txt'"),
+        (["--tcp", "0,0,0.1,0,0,0"], "--tcp, --payload and --script-mode go into a URScript export"),
+        (["--from-joints", "0,0,0"], "--from-joints must have 6 numbers"),
+        (
+            ["--via", "0.0,-0.6,-0.25"],
+            r"collision at t = .* caused by --via 0 \(0.0,-0.6,-0.25\) at \[0.0, -0.6, -0.25\] m",
+        ),
+        (["--via", "0.0,-1.3,0.3"], r"--via 0 \(0.0,-1.3,0.3\) at \[0.0, -1.3, 0.3\] m \(node \d+\): node \d+: target"),
+    ],
+)
 def test_execute_errors_name_their_cause(pushing, tmp_path, capsys, argv, message):
     import re
+
     if "--out" not in argv:
         argv = argv + ["--out", str(tmp_path / "t.csv")]
     assert main(["execute", str(pushing)] + argv) == 2
@@ -76,13 +99,25 @@ def test_execute_tool_down_within_and_fixed_orientation(pushing, tmp_path):
     assert main(["execute", str(pushing), "--out", str(out), "--tool-down-within", "20"]) == 0
     traj = JointTrajectory.load(out)
     from elmap_cvx.robot import UR5e
+
     Rs, _ = UR5e().rotations_batch(traj.q[-200:])  # the end of the path (no retreat): inside the cone
     assert np.degrees(np.arccos(np.clip(-Rs[:, 2, 2], -1, 1))).max() <= 20.5
     demo = datasets.ur5e(pushing)[0]
     q = ",".join(str(v) for v in demo.extras["quaternion_xyzw"][0])
     # (with the collision check the forearm hits the table)
-    assert main(["execute", str(pushing), "--out", str(tmp_path / "f.csv"), f"--fixed-orientation={q}",
-                 "--no-collision-check"]) == 0
+    assert (
+        main(
+            [
+                "execute",
+                str(pushing),
+                "--out",
+                str(tmp_path / "f.csv"),
+                f"--fixed-orientation={q}",
+                "--no-collision-check",
+            ]
+        )
+        == 0
+    )
     assert main(["execute", str(pushing), "--out", str(tmp_path / "g.csv"), "--fixed-orientation", "0,0,0,0"]) == 2
 
 

@@ -1,4 +1,5 @@
 """elmap_cvx.robot.collision: the UR5e envelope against itself, the table and boxes (Pinocchio + coal)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,8 +10,7 @@ from elmap_cvx import datasets, robot
 from elmap_cvx.constraints import HalfSpace
 from elmap_cvx.core.keypoints import via_points_at_positions
 from elmap_cvx.robot.approach import joint_move
-from elmap_cvx.robot.collision import (DEFAULT_TABLE_Z, CollisionChecker, CollisionError, Environment,
-                                       ObstacleBox)
+from elmap_cvx.robot.collision import DEFAULT_TABLE_Z, CollisionChecker, CollisionError, Environment, ObstacleBox
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +45,7 @@ def test_table_distance_is_the_height_above_the_plane(arm, checker):
     # the cylinder runs from the wrist_2 joint origin to the wrist_3 joint origin (d6), radius 0.045:
     # its lowest point is the lower end minus the radius times the axis' horizontal part
     import pinocchio as pin
+
     pin.forwardKinematics(arm.model, arm.data, q)
     a, b = (arm._R_bo @ arm.data.oMi[j].translation + arm._p_bo for j in (5, 6))
     axis = (b - a) / np.linalg.norm(b - a)
@@ -60,8 +61,9 @@ def test_self_collision_case_is_refused(arm, checker):
     assert checker.colliding_pair(home) is None
     assert checker.colliding_pair(folded) == ("base", "forearm")
     move = joint_move(home, folded, arm)
-    with pytest.raises(CollisionError,
-                       match=r"collision at t = \d+\.\d+ s.*: (base|shoulder) hits (forearm|wrist_\d)") as info:
+    with pytest.raises(
+        CollisionError, match=r"collision at t = \d+\.\d+ s.*: (base|shoulder) hits (forearm|wrist_\d)"
+    ) as info:
         checker.check_trajectory(move)
     assert set(info.value.bodies) <= set(checker.bodies) and 0 < info.value.time <= move.duration
     k = int(round(info.value.time / 0.002))
@@ -97,8 +99,9 @@ def test_table_half_space_in_the_fit_keeps_the_path_above_the_table(shared_data,
     z_table = 0.03  # above the recording's lowest tool height (0.0132 m): the constraint is active
     vias = via_points_at_positions(demo, np.zeros((0, 3)), 100, with_ends=False)
     free = em.fit(demo, n_nodes=100, lam=0.01, mu=0.01)
-    held = em.fit(demo, n_nodes=100, lam=0.01, mu=0.01, constraints=[HalfSpace([0.0, 0.0, -1.0], -z_table)],
-                  solver="active-set")
+    held = em.fit(
+        demo, n_nodes=100, lam=0.01, mu=0.01, constraints=[HalfSpace([0.0, 0.0, -1.0], -z_table)], solver="active-set"
+    )
     assert free.nodes[:, 2].min() < z_table - 5e-3
     assert held.nodes[:, 2].min() >= z_table - 1e-9
     assert vias == []
@@ -117,8 +120,10 @@ def test_planned_recordings_pass_the_collision_check(shared_data, arm, name):
 def test_a_urdf_with_collision_geometry_is_used():
     from elmap_cvx.robot import RobotModel, ur5e_urdf
 
-    col = ('<link name="{n}"><collision><origin xyz="{x}" rpy="0 0 0"/><geometry><sphere radius="0.05"/>'
-           '</geometry></collision></link>')
+    col = (
+        '<link name="{n}"><collision><origin xyz="{x}" rpy="0 0 0"/><geometry><sphere radius="0.05"/>'
+        "</geometry></collision></link>"
+    )
     u = ur5e_urdf()
     for link, xyz in (("forearm_link", "-0.2 0 0"), ("wrist_3_link", "0 0 0"), ("shoulder_link", "0 0 0")):
         u = u.replace(f'<link name="{link}"/>', col.format(n=link, x=xyz))

@@ -1,4 +1,5 @@
 """elmap_cvx.robot.export: URScript and ROS 2 JointTrajectory YAML round-trip; NPZ keeps the limits."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -7,14 +8,15 @@ import yaml
 
 from elmap_cvx import robot
 from elmap_cvx.robot.approach import joint_move
-from elmap_cvx.robot.export import (read_joint_trajectory_yaml, read_urscript, save_trajectory, to_urscript)
+from elmap_cvx.robot.export import read_joint_trajectory_yaml, read_urscript, save_trajectory, to_urscript
 
 
 @pytest.fixture(scope="module")
 def traj():
     arm = robot.UR5e()
-    Q = np.array([[0.0, -1.57, 1.57, -1.57, -1.57, 0.0], [0.3, -1.4, 1.5, -1.7, -1.5, 0.2],
-                  [0.5, -1.2, 1.2, -1.5, -1.4, 0.5]])
+    Q = np.array(
+        [[0.0, -1.57, 1.57, -1.57, -1.57, 0.0], [0.3, -1.4, 1.5, -1.7, -1.5, 0.2], [0.5, -1.2, 1.2, -1.5, -1.4, 0.5]]
+    )
     return robot.jerk_limited(Q, arm)
 
 
@@ -35,9 +37,13 @@ def test_urscript_round_trip(traj, tmp_path):
 def test_urscript_movej_mode_and_bad_options(traj):
     text = to_urscript(traj, mode="movej", stride=100)
     assert "servoj(" not in text and text.count("movej(") >= traj.n_samples // 100
-    for kw, msg in ((dict(gain=50), "gain must be in"), (dict(lookahead_time=1.0), "lookahead_time"),
-                    (dict(tcp=[0, 0, 0.1]), "tcp must be 6"), (dict(payload=9.0), "payload"),
-                    (dict(mode="movel"), "mode")):
+    for kw, msg in (
+        (dict(gain=50), "gain must be in"),
+        (dict(lookahead_time=1.0), "lookahead_time"),
+        (dict(tcp=[0, 0, 0.1]), "tcp must be 6"),
+        (dict(payload=9.0), "payload"),
+        (dict(mode="movel"), "mode"),
+    ):
         with pytest.raises(ValueError, match=msg):
             to_urscript(traj, **kw)
 
@@ -86,4 +92,3 @@ def test_mcap_round_trip(traj, tmp_path):
     np.testing.assert_array_equal(back.q, traj.q)
     np.testing.assert_array_equal(back.qd, traj.qd)
     np.testing.assert_array_equal(back.qdd, traj.qdd)
-

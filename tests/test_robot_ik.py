@@ -1,4 +1,5 @@
 """elmap_cvx.robot.ik: round trips, position-only mode, continuity along a recorded path, and failures."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -43,8 +44,10 @@ def test_round_trip_full_pose(arm, seed_noise):
         ep, eo = _pose_errors(arm, res.q[0], p, R)  # measured by FK, not by the solver's own report
         worst_p, worst_o = max(worst_p, ep), max(worst_o, eo)
         assert res.position_error[0] == pytest.approx(ep, abs=1e-12)
-    print(f"IK round trip (seed noise {seed_noise} rad): max position error {worst_p:.2e} m, "
-          f"max orientation error {worst_o:.2e} rad")
+    print(
+        f"IK round trip (seed noise {seed_noise} rad): max position error {worst_p:.2e} m, "
+        f"max orientation error {worst_o:.2e} rad"
+    )
     assert worst_p <= 1e-6 and worst_o <= 1e-5
 
 

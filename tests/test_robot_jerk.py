@@ -1,5 +1,6 @@
 """Jerk-limited timing (elmap_cvx.robot.jerk), the approach/retreat move and the guards, on the four real
 UR5e recordings. The reference is independent of the planner: finite differences of the 500 Hz samples."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,14 +32,20 @@ def _fitted(shared_data, name, presses):
 def _fd_ratios(tr):
     v = np.abs(np.diff(tr.q, axis=0)) / DT / tr.velocity_limit
     a = np.abs(np.diff(tr.qd, axis=0)) / DT / tr.acceleration_limit
-    a2 = np.abs(np.diff(tr.q, 2, axis=0)) / DT ** 2 / tr.acceleration_limit  # from positions alone
+    a2 = np.abs(np.diff(tr.q, 2, axis=0)) / DT**2 / tr.acceleration_limit  # from positions alone
     j = np.abs(np.diff(tr.qdd, axis=0)) / DT / tr.jerk_limit
-    j3 = np.abs(np.diff(tr.q, 3, axis=0)) / DT ** 3 / tr.jerk_limit
+    j3 = np.abs(np.diff(tr.q, 3, axis=0)) / DT**3 / tr.jerk_limit
     return v.max(), max(a.max(), a2.max()), max(j.max(), j3.max()), j.max()
 
 
-CASES = [("pressing", True), ("pressing", False), ("pushing_1", False), ("pushing_2", False),
-         ("pushing_3", False), ("pushing_1", True)]
+CASES = [
+    ("pressing", True),
+    ("pressing", False),
+    ("pushing_1", False),
+    ("pushing_2", False),
+    ("pushing_3", False),
+    ("pushing_1", True),
+]
 
 
 @pytest.mark.parametrize("name,presses", CASES)
@@ -74,15 +81,36 @@ def test_check_trajectory_catches_an_acceleration_step(shared_data, arm):
     qdd = tr.qdd.copy()
     k = tr.n_samples // 2
     qdd[k:] += 0.5 * DEFAULT_JERK_LIMIT * DT * 3  # one step of 1.5 x jerk_limit dt
-    bad = robot.JointTrajectory(tr.t, tr.q, tr.qd, qdd, tr.duration, tr.joint_names, tr.waypoint_times,
-                                tr.velocity_limit, tr.acceleration_limit, {}, tr.jerk_limit)
+    bad = robot.JointTrajectory(
+        tr.t,
+        tr.q,
+        tr.qd,
+        qdd,
+        tr.duration,
+        tr.joint_names,
+        tr.waypoint_times,
+        tr.velocity_limit,
+        tr.acceleration_limit,
+        {},
+        tr.jerk_limit,
+    )
     rep_ = robot.check_trajectory(bad, arm)
     assert not rep_.ok and any("acceleration steps" in f for f in rep_.failures)
     # and TOPP-RA's own output would fail the jerk check (its acceleration jumps)
     topp = robot.time_parameterize(p.ik.q, arm)
-    as_jerk = robot.JointTrajectory(topp.t, topp.q, topp.qd, topp.qdd, topp.duration, topp.joint_names,
-                                    None, topp.velocity_limit, topp.acceleration_limit, {},
-                                    np.full(6, DEFAULT_JERK_LIMIT))
+    as_jerk = robot.JointTrajectory(
+        topp.t,
+        topp.q,
+        topp.qd,
+        topp.qdd,
+        topp.duration,
+        topp.joint_names,
+        None,
+        topp.velocity_limit,
+        topp.acceleration_limit,
+        {},
+        np.full(6, DEFAULT_JERK_LIMIT),
+    )
     assert any("jerk" in f for f in robot.check_trajectory(as_jerk, arm).failures)
 
 
@@ -128,6 +156,7 @@ def test_branch_flip_between_nodes_is_caught_by_default(arm):
     p0, quat = arm.fk(q0)
     # a path whose orientation turns by pi about the tool axis between two nodes: wrist_3 must jump pi
     from scipy.spatial.transform import Rotation
+
     R0 = Rotation.from_quat(quat)
     turned = (R0 * Rotation.from_euler("z", np.pi - 1e-3)).as_quat()
     nodes = np.vstack([p0, p0 + [0.001, 0, 0]])
@@ -180,10 +209,14 @@ def test_jerk_limited_on_random_joint_paths(arm, seed):
     rng = np.random.default_rng(seed)
     n = int(rng.integers(5, 40))
     steps = rng.normal(0, rng.uniform(0.01, 0.2), (n - 1, 6))
-    Q = np.clip(np.array([0.0, -1.5, 1.4, -1.4, -1.5, 0.0]) + np.vstack([np.zeros(6), np.cumsum(steps, axis=0)]),
-                -3.0, 3.0)
-    kw = dict(velocity_scale=float(rng.uniform(0.2, 1.0)), acceleration_scale=float(rng.uniform(0.2, 1.0)),
-              jerk_limit=float(rng.uniform(10, 200)))
+    Q = np.clip(
+        np.array([0.0, -1.5, 1.4, -1.4, -1.5, 0.0]) + np.vstack([np.zeros(6), np.cumsum(steps, axis=0)]), -3.0, 3.0
+    )
+    kw = dict(
+        velocity_scale=float(rng.uniform(0.2, 1.0)),
+        acceleration_scale=float(rng.uniform(0.2, 1.0)),
+        jerk_limit=float(rng.uniform(10, 200)),
+    )
     tr = jerk_limited(Q, arm, **kw)
     rv, ra, rj, step = _fd_ratios(tr)
     assert max(rv, ra, rj) <= 1.02 and step <= 1.05, (rv, ra, rj, step)

@@ -1,4 +1,5 @@
 """elmap_cvx.robot.model: the UR5e against the real recordings, user URDFs, limits and bad input."""
+
 from __future__ import annotations
 
 import math
@@ -36,8 +37,10 @@ def test_fk_reproduces_every_recorded_tool_pose(shared_data, arm, name):
     P, quats = arm.fk_batch(demo.extras["joint_positions"])
     pos_err = np.linalg.norm(P - demo.positions, axis=1)
     ang_err = (Rotation.from_quat(quats).inv() * Rotation.from_quat(demo.extras["quaternion_xyzw"])).magnitude()
-    print(f"{name}: {demo.n_samples} samples, FK position error max {pos_err.max() * 1e3:.3f} mm "
-          f"(mean {pos_err.mean() * 1e3:.3f}), orientation error max {np.degrees(ang_err.max()):.4f} deg")
+    print(
+        f"{name}: {demo.n_samples} samples, FK position error max {pos_err.max() * 1e3:.3f} mm "
+        f"(mean {pos_err.mean() * 1e3:.3f}), orientation error max {np.degrees(ang_err.max()):.4f} deg"
+    )
     assert pos_err.max() < 3e-3
     assert np.degrees(ang_err.max()) < 0.5
 
@@ -50,8 +53,9 @@ def _dh_fk(q: np.ndarray) -> np.ndarray:
     T = np.eye(4)
     for th, ai, di, al in zip(q, a, d, alpha):
         ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(al), math.sin(al)
-        T = T @ np.array([[ct, -st * ca, st * sa, ai * ct], [st, ct * ca, -ct * sa, ai * st],
-                          [0, sa, ca, di], [0, 0, 0, 1]])
+        T = T @ np.array(
+            [[ct, -st * ca, st * sa, ai * ct], [st, ct * ca, -ct * sa, ai * st], [0, sa, ca, di], [0, 0, 0, 1]]
+        )
     return T
 
 

@@ -1,4 +1,5 @@
 """elmap_cvx.robot.orientation: node-to-time matching, Slerp of recorded quaternions, fixed orientations."""
+
 from __future__ import annotations
 
 import itertools
@@ -35,8 +36,10 @@ def test_monotone_assignment_is_the_optimal_ordered_match():
     for _ in range(20):
         X = rng.normal(size=(7, 2))
         Y = rng.normal(size=(4, 2))
-        best = min((np.linalg.norm(Y - X[list(k)], axis=1).sum(), k)
-                   for k in itertools.combinations_with_replacement(range(7), 4))
+        best = min(
+            (np.linalg.norm(Y - X[list(k)], axis=1).sum(), k)
+            for k in itertools.combinations_with_replacement(range(7), 4)
+        )
         k = _monotone_assignment(Y, X)
         assert np.all(np.diff(k) >= 0)
         assert np.linalg.norm(Y - X[k], axis=1).sum() == pytest.approx(best[0], abs=1e-12)
@@ -46,8 +49,9 @@ def test_monotone_assignment_is_the_optimal_ordered_match():
 @given(st.integers(2, 40), st.integers(3, 60), st.integers(0, 10_000))
 def test_matched_times_are_monotone_and_inside_the_demo(n_nodes, n_samples, seed):
     rng = np.random.default_rng(seed)
-    demo = Demonstration(np.cumsum(rng.normal(size=(n_samples, 3)), axis=0),
-                         np.cumsum(rng.uniform(0.001, 0.1, n_samples)))
+    demo = Demonstration(
+        np.cumsum(rng.normal(size=(n_samples, 3)), axis=0), np.cumsum(rng.uniform(0.001, 0.1, n_samples))
+    )
     nodes = rng.normal(size=(n_nodes, 3)) * 3
     for method in ("monotone", "nearest", "phase"):
         t, k = match_times(nodes, demo, method)

@@ -1,4 +1,5 @@
 """Orientation constraints: the tool pointing down within N degrees (a cone), and a fixed orientation."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -17,7 +18,7 @@ def test_projection_is_the_smallest_rotation_into_the_cone():
     P = cone.project(R)
     ang_before, ang_after = cone.angles(R), cone.angles(P)
     inside = ang_before <= 15.0
-    np.testing.assert_array_equal(P[inside], R[inside])             # unchanged inside
+    np.testing.assert_array_equal(P[inside], R[inside])  # unchanged inside
     np.testing.assert_allclose(ang_after[~inside], 15.0, atol=1e-9)  # onto the boundary
     # the correction turns by exactly the excess angle, about an axis perpendicular to the tool axis
     rel = Rotation.from_matrix(np.einsum("nij,nkj->nik", P, R))
@@ -28,8 +29,7 @@ def test_projection_is_the_smallest_rotation_into_the_cone():
 
 
 def test_bad_cones():
-    for kw in (dict(max_angle=-1), dict(max_angle=180), dict(max_angle=10, direction=(0, 0, 0)),
-               dict(max_angle=True)):
+    for kw in (dict(max_angle=-1), dict(max_angle=180), dict(max_angle=10, direction=(0, 0, 0)), dict(max_angle=True)):
         with pytest.raises(ValueError):
             ToolAxisCone(**kw)
 

@@ -1,4 +1,5 @@
 """elmap_cvx.robot.pipeline: elastic map -> IK -> TOPP-RA -> checks in one call, as a CLI would use it."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -55,8 +56,10 @@ def test_monotone_matching_gives_the_orientation_recorded_where_the_node_is(pres
     a_mono = _angle_to_nearby_samples(nodes, mono.quaternions_xyzw, demo)
     a_phase = _angle_to_nearby_samples(nodes, phase.quaternions_xyzw, demo)
     finite = np.isfinite(a_mono)
-    print(f"nodes with a sample within 5 mm: {finite.sum()}; orientation mismatch there: monotone max "
-          f"{a_mono[finite].max():.2f} deg, phase max {a_phase[finite].max():.2f} deg")
+    print(
+        f"nodes with a sample within 5 mm: {finite.sum()}; orientation mismatch there: monotone max "
+        f"{a_mono[finite].max():.2f} deg, phase max {a_phase[finite].max():.2f} deg"
+    )
     assert finite.sum() >= 80
     assert a_mono[finite].max() < 2.0
     assert a_phase[finite].max() > 10.0
@@ -101,8 +104,9 @@ def test_failed_checks_stop_the_plan(pressing, arm):
         # no grid refinement, and the uniform slowdown disabled by a refine_tol of 1000 %:
         # the raw TOPP-RA output overshoots between grid points and the checks refuse it
         idx = np.linspace(0, demo.n_samples - 1, 100).round().astype(int)
-        robot.plan_demonstration(demo.positions[idx], demo, arm,
-                                 timing_options=dict(grid_points=20, max_refinements=0, refine_tol=10.0))
+        robot.plan_demonstration(
+            demo.positions[idx], demo, arm, timing_options=dict(grid_points=20, max_refinements=0, refine_tol=10.0)
+        )
 
 
 def test_plan_demonstration_uses_the_orientation_map(pressing, arm):

@@ -1,4 +1,5 @@
 """examples/run_on_ur5e.py: dry run by default; with --host it streams every sample by servoJ (fake ur_rtde)."""
+
 from __future__ import annotations
 
 import importlib.util
@@ -38,8 +39,19 @@ def test_dry_run_sends_nothing(runner, traj, tmp_path, capsys, monkeypatch):
 
 def test_toppra_output_is_not_streamable_under_a_jerk_limit(runner, traj, tmp_path, capsys):
     topp = robot.time_parameterize(traj.q[[0, -1]], robot.UR5e())
-    bad = robot.JointTrajectory(topp.t, topp.q, topp.qd, topp.qdd, topp.duration, topp.joint_names, None,
-                                topp.velocity_limit, topp.acceleration_limit, {}, np.full(6, 50.0))
+    bad = robot.JointTrajectory(
+        topp.t,
+        topp.q,
+        topp.qd,
+        topp.qdd,
+        topp.duration,
+        topp.joint_names,
+        None,
+        topp.velocity_limit,
+        topp.acceleration_limit,
+        {},
+        np.full(6, 50.0),
+    )
     assert runner.main([str(bad.save(tmp_path / "b.npz"))]) == 2
     assert "finite-difference jerk" in capsys.readouterr().err
 

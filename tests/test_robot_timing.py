@@ -1,4 +1,5 @@
 """elmap_cvx.robot.timing and .checks: TOPP-RA on the recorded paths, infeasible requests, files."""
+
 from __future__ import annotations
 
 import math
@@ -8,9 +9,17 @@ import pytest
 import toppra as ta
 
 from elmap_cvx import datasets
-from elmap_cvx.robot import (IKError, JointLimits, JointTrajectory, TimeParameterizationError, UR5e,
-                             check_trajectory, orientations_from_demonstration, plan_demonstration,
-                             time_parameterize)
+from elmap_cvx.robot import (
+    IKError,
+    JointLimits,
+    JointTrajectory,
+    TimeParameterizationError,
+    UR5e,
+    check_trajectory,
+    orientations_from_demonstration,
+    plan_demonstration,
+    time_parameterize,
+)
 from elmap_cvx.robot.timing import KNOT_RULES
 
 
@@ -126,9 +135,17 @@ def test_jittering_waypoints_stay_within_limits(arm):
     assert rep.ok, rep.summary()
 
 
-@pytest.mark.parametrize("kw", [dict(velocity_scale=0.0), dict(acceleration_scale=-1.0), dict(velocity_scale=1.5),
-                                dict(acceleration_scale=3.0), dict(velocity_scale=float("nan")),
-                                dict(velocity_scale=True)])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(velocity_scale=0.0),
+        dict(acceleration_scale=-1.0),
+        dict(velocity_scale=1.5),
+        dict(acceleration_scale=3.0),
+        dict(velocity_scale=float("nan")),
+        dict(velocity_scale=True),
+    ],
+)
 def test_scales_outside_0_1_are_refused(pressing, arm, kw):
     _, _, ik, _ = pressing
     name = next(iter(kw))
@@ -140,6 +157,7 @@ def test_scales_outside_0_1_are_refused(pressing, arm, kw):
 def test_tiny_scales_hit_the_sample_cap_before_any_large_allocation(pressing, arm, kw):
     """Issue 13: acceleration_scale=1e-9 used to run 116 s and ask for 2.7 TiB; now it is refused at once."""
     import tracemalloc
+
     _, _, ik, _ = pressing
     tracemalloc.start()
     with pytest.raises(TimeParameterizationError, match=r"samples at 500 Hz, more than max_samples = 900000"):
@@ -247,8 +265,17 @@ def test_trajectory_arrays_are_read_only_copies(pressing):
 def test_checks_catch_violations(pressing, arm):
     nodes, ori, _, traj = pressing
     assert check_trajectory(traj, arm, nodes, ori).ok
-    fast = JointTrajectory(traj.t, traj.q, 2.0 * traj.qd, traj.qdd, traj.duration, traj.joint_names,
-                           traj.waypoint_times, traj.velocity_limit, traj.acceleration_limit)
+    fast = JointTrajectory(
+        traj.t,
+        traj.q,
+        2.0 * traj.qd,
+        traj.qdd,
+        traj.duration,
+        traj.joint_names,
+        traj.waypoint_times,
+        traj.velocity_limit,
+        traj.acceleration_limit,
+    )
     rep = check_trajectory(fast, arm)
     assert not rep.ok and "velocity" in rep.failures[0]
     jerky = JointTrajectory(traj.t, traj.q, traj.qd, 1.5 * traj.qdd, traj.duration, traj.joint_names)

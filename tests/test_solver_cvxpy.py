@@ -1,5 +1,6 @@
 """The ``cvxpy:*`` M-step backends against closed forms, dense KKT solves, bounded least squares and
 the KKT conditions; status handling, DPP re-solves, options, registration and whole fits."""
+
 import subprocess
 import sys
 
@@ -9,8 +10,15 @@ from scipy.optimize import lsq_linear
 
 import elmap_cvx as em
 from elmap_cvx import solvers
-from elmap_cvx.constraints import (Box, CvxpyConstraint, HalfSpace, InfeasibleConstraints, Tube, ViaPoint,
-                                   compile_constraints)
+from elmap_cvx.constraints import (
+    Box,
+    CvxpyConstraint,
+    HalfSpace,
+    InfeasibleConstraints,
+    Tube,
+    ViaPoint,
+    compile_constraints,
+)
 from elmap_cvx.core.model import ElasticMap, band_to_dense
 from elmap_cvx.solvers import cvxpy_backend as cb
 from elmap_cvx.solvers.closed_form import ClosedForm
@@ -20,8 +28,8 @@ cp = pytest.importorskip("cvxpy")
 ALL = [f"cvxpy:{s}" for s in cb.KNOWN_SOLVERS]
 REGISTERED = [n for n in solvers.available() if n.startswith("cvxpy:")]
 CONIC = [n for n in REGISTERED if "balls" in solvers.get(n).supports]
-ACCURACY = 1e-6      # agreement with references, relative to the data scale
-FEASIBILITY = 1e-8   # constraint violation, relative to the data scale
+ACCURACY = 1e-6  # agreement with references, relative to the data scale
+FEASIBILITY = 1e-8  # constraint violation, relative to the data scale
 
 
 def installed(name: str) -> type:
@@ -70,8 +78,7 @@ def box_reference(band, v, c, lower, upper, pins=None):
         F = ~fixed
         b = c[F, k] - A[np.ix_(F, fixed)] @ yP
         R = np.linalg.cholesky(A[np.ix_(F, F)]).T
-        res = lsq_linear(R, np.linalg.solve(R.T, b), bounds=(lower[F, k], upper[F, k]),
-                         method="bvls", tol=1e-15)
+        res = lsq_linear(R, np.linalg.solve(R.T, b), bounds=(lower[F, k], upper[F, k]), method="bvls", tol=1e-15)
         Y[F, k], Y[fixed, k] = res.x, yP
     return Y
 
@@ -94,6 +101,7 @@ def check_box_kkt(band, v, c, Y, lower, upper, pinned=()):
 
 
 # -- registration ------------------------------------------------------------------------------------
+
 
 def test_registered_names_follow_what_cvxpy_reports():
     from cvxpy.reductions.solvers import defines
@@ -126,18 +134,26 @@ def test_without_cvxpy_every_name_asks_for_it(monkeypatch):
 
 
 def test_module_imports_without_cvxpy():
-    code = ("import sys; sys.modules['cvxpy'] = None\n"
-            "from elmap_cvx import solvers\n"
-            "from elmap_cvx.solvers import cvxpy_backend as cb\n"
-            "assert cb.SOLVERS == {} and 'cvxpy:CLARABEL' in cb.MISSING\n"
-            "try:\n    solvers.get('cvxpy:OSQP')\nexcept solvers.SolverNotFound as e:\n    print(e)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
-                         cwd=str(__import__("pathlib").Path(__file__).resolve().parents[1]))
+    code = (
+        "import sys; sys.modules['cvxpy'] = None\n"
+        "from elmap_cvx import solvers\n"
+        "from elmap_cvx.solvers import cvxpy_backend as cb\n"
+        "assert cb.SOLVERS == {} and 'cvxpy:CLARABEL' in cb.MISSING\n"
+        "try:\n    solvers.get('cvxpy:OSQP')\nexcept solvers.SolverNotFound as e:\n    print(e)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=str(__import__("pathlib").Path(__file__).resolve().parents[1]),
+    )
     assert out.returncode == 0, out.stderr
     assert "pip install cvxpy" in out.stdout
 
 
 # -- the M-step against references ------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("name", ALL)
 def test_no_constraints_reproduce_the_closed_form(name):
@@ -274,8 +290,7 @@ def test_nonlinear_custom_constraints_are_refused_by_qp_solvers():
 @pytest.mark.parametrize("name", ALL)
 def test_infeasibility_the_cheap_checks_miss_raises_naming_the_solver(name):
     band, v, c, centres = instance(seed=7)
-    cons = [HalfSpace([0.0, 1.0], 0.0), Box([-np.inf, 1.0], [np.inf, np.inf]),
-            ViaPoint([0.0, 5.0], node=3, soft=True)]
+    cons = [HalfSpace([0.0, 1.0], 0.0), Box([-np.inf, 1.0], [np.inf, np.inf]), ViaPoint([0.0, 5.0], node=3, soft=True)]
     s = make(name, band, 2, cons)  # compile_constraints accepts these: no pin is involved
     with pytest.raises(InfeasibleConstraints) as info:
         s.solve(v, c, centres)
@@ -285,6 +300,7 @@ def test_infeasibility_the_cheap_checks_miss_raises_naming_the_solver(name):
 
 
 # -- re-solves, options, inputs ------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("name", ALL)
 def test_dpp_resolves_and_rebuilding_agree(name):
@@ -297,8 +313,7 @@ def test_dpp_resolves_and_rebuilding_agree(name):
         c = v[:, None] * centres
         Y1, Y2 = dpp.solve(v, c, centres), fresh.solve(v, c, centres)
         assert np.abs(Y1 - Y2).max() <= ACCURACY * scale_of(Y1)
-        ref = box_reference(band, v, c, dpp.problem.constraints.lower, dpp.problem.constraints.upper,
-                            {0: np.zeros(2)})
+        ref = box_reference(band, v, c, dpp.problem.constraints.lower, dpp.problem.constraints.upper, {0: np.zeros(2)})
         assert np.abs(Y1 - ref).max() <= ACCURACY * scale_of(ref)
     assert dpp.n_builds == 1 and fresh.n_builds == 3
     assert dpp.cvx_problem.is_dcp(dpp=True)
@@ -322,11 +337,20 @@ def test_inputs_are_not_modified(name):
 def test_result_does_not_depend_on_units_scale_or_frame():
     name = installed("cvxpy:CLARABEL").name
     base = None
-    for units, options in [(1.0, {}), (1e-3, {}), (1e3, {}), (1.0, {"scale": 1.0}), (1.0, {"frame": "data"}),
-                           (1.0, {"frame": "scaled"}), (1.0, {"stiffness": "differences"})]:
+    for units, options in [
+        (1.0, {}),
+        (1e-3, {}),
+        (1e3, {}),
+        (1.0, {"scale": 1.0}),
+        (1.0, {"frame": "data"}),
+        (1.0, {"frame": "scaled"}),
+        (1.0, {"stiffness": "differences"}),
+    ]:
         band, v, c, centres = instance(seed=10, units=units)
-        cons = [ViaPoint(units * np.array([0.0, 0.0]), node=0),
-                Box(units * np.array([-np.inf, -0.7]), units * np.array([np.inf, 0.6]))]
+        cons = [
+            ViaPoint(units * np.array([0.0, 0.0]), node=0),
+            Box(units * np.array([-np.inf, -0.7]), units * np.array([np.inf, 0.6])),
+        ]
         Y = make(name, band, 2, cons, **options).solve(v, c, centres) / units
         base = Y if base is None else base
         assert np.abs(Y - base).max() <= ACCURACY * scale_of(base), (units, options)
@@ -361,8 +385,7 @@ def test_options_settings_and_statuses():
     band, v, c, centres = instance(seed=13)
     with pytest.raises(ValueError, match="not accepted"):
         make(name, band, 2, tolerance=1e-3)
-    for bad in ({"scale": 0.0}, {"scale": "big"}, {"frame": "polar"}, {"settings": 3},
-                {"stiffness": "dense"}):
+    for bad in ({"scale": 0.0}, {"scale": "big"}, {"frame": "polar"}, {"settings": 3}, {"stiffness": "dense"}):
         with pytest.raises(ValueError):
             make(name, band, 2, **bad)
     s = make(name, band, 2, [Box([-np.inf, -0.5], [np.inf, 0.5])], settings={"max_iter": 1})
@@ -402,6 +425,7 @@ def test_duals_over_objective_scale_are_multipliers_in_data_units():
 
 
 # -- whole fits ------------------------------------------------------------------------------------
+
 
 def _sine(T: int = 300) -> np.ndarray:
     s = np.linspace(0.0, 2 * np.pi, T)

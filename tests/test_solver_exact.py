@@ -1,4 +1,5 @@
 """The exact banded backends (kkt, active-set) against dense references and their KKT conditions."""
+
 import numpy as np
 import pytest
 from scipy.optimize import lsq_linear
@@ -71,11 +72,11 @@ def test_active_set_box_is_optimal_by_kkt_and_matches_bvls(qp):
     lam = s.multipliers
     scale = np.abs(c).max()
     assert np.all(Y >= lower - 1e-12 * scale) and np.all(Y <= upper + 1e-12 * scale)
-    np.testing.assert_allclose(A @ Y - c + lam, 0.0, atol=1e-13)        # stationarity
+    np.testing.assert_allclose(A @ Y - c + lam, 0.0, atol=1e-13)  # stationarity
     at_lower, at_upper = np.isclose(Y, lower, atol=1e-12), np.isclose(Y, upper, atol=1e-12)
-    assert at_upper.sum() > 5 and at_lower.sum() > 0                    # the box really cuts in
-    assert np.all(lam[at_upper] >= -1e-15) and np.all(lam[at_lower] <= 1e-15)   # dual signs
-    assert np.all(lam[~(at_lower | at_upper)] == 0.0)                    # complementary slackness
+    assert at_upper.sum() > 5 and at_lower.sum() > 0  # the box really cuts in
+    assert np.all(lam[at_upper] >= -1e-15) and np.all(lam[at_lower] <= 1e-15)  # dual signs
+    assert np.all(lam[~(at_lower | at_upper)] == 0.0)  # complementary slackness
     R = np.linalg.cholesky(A).T
     for k in range(D):
         ref = lsq_linear(R, np.linalg.solve(R.T, c[:, k]), bounds=(lower[k], upper[k]), method="bvls", tol=1e-15)
@@ -121,8 +122,7 @@ def test_inputs_untouched(qp):
 @pytest.mark.parametrize("solver", ["kkt", "active-set"])
 def test_hard_fit_meets_pins_exactly_and_energy_decreases(solver):
     X = wavy_curve(400, 2, seed=5)
-    cons = [em.ViaPoint([0.0, 2.0], node=0), em.ViaPoint([5.0, 2.5], phase=0.5),
-            em.ViaPoint([10.0, 0.0], node=-1)]
+    cons = [em.ViaPoint([0.0, 2.0], node=0), em.ViaPoint([5.0, 2.5], phase=0.5), em.ViaPoint([10.0, 0.0], node=-1)]
     if solver == "active-set":
         cons.append(em.Box([-1.0, -2.0], [11.0, 3.0]))
     rep = em.fit(X, n_nodes=50, constraints=cons, solver=solver)
@@ -132,10 +132,12 @@ def test_hard_fit_meets_pins_exactly_and_energy_decreases(solver):
     assert np.all(np.diff(rep.energies) <= 1e-12 * rep.energies[0])
     # the final nodes solve the M-step of their own assignment: compare with a fresh exact M-step
     from elmap_cvx.core.model import cluster_sums
+
     b = rep.weights.sum()
     V, C = cluster_sums(rep.data, rep.weights, rep.assignment, rep.n_nodes)
     again = get(solver)(MStepProblem(rep.elastic_map.stiffness_band(), 2, rep.hard_constraints)).solve(
-        V / b, C / b, rep.nodes)
+        V / b, C / b, rep.nodes
+    )
     np.testing.assert_allclose(again, rep.nodes, atol=1e-10)
 
 

@@ -1,4 +1,5 @@
 """The M-step as a QP (qp_form) and the qpsolvers / direct OSQP / direct PIQP backends."""
+
 import importlib.util
 import sys
 from pathlib import Path
@@ -13,6 +14,7 @@ import elmap_cvx as em
 from elmap_cvx import solvers
 from elmap_cvx.constraints import Box, HalfSpace, InfeasibleConstraints, Tube, ViaPoint, compile_constraints
 from elmap_cvx.core.model import ElasticMap, band_matvec, band_to_dense, cluster_sums
+from elmap_cvx.solvers import native_qp
 from elmap_cvx.solvers import qpsolvers_backend as qpb
 from elmap_cvx.solvers.base import MStepProblem, SolverError, UnsupportedConstraint
 from elmap_cvx.solvers.closed_form import ClosedForm
@@ -20,15 +22,17 @@ from elmap_cvx.solvers.qp_form import QPForm
 
 from conftest import wavy_curve
 
-# every registered backend of the module, and the direct ones even when missing (then skipped with
+# every registered backend of the two modules, and the direct ones even when missing (then skipped with
 # their install hint); qpsolvers solvers that are not installed are not registered
-BACKENDS = sorted(set(qpb.SOLVERS) | {"osqp", "piqp"})
+REGISTERED = {**qpb.SOLVERS, **native_qp.SOLVERS}
+MISSING = {**qpb.MISSING, **native_qp.MISSING}
+BACKENDS = sorted(set(REGISTERED) | {"osqp", "piqp"})
 N_NODES = 40
 
 
 def _get(name):
-    if name not in qpb.SOLVERS:
-        pytest.skip(f"{name} not installed ({qpb.MISSING.get(name)})")
+    if name not in REGISTERED:
+        pytest.skip(f"{name} not installed ({MISSING.get(name)})")
     return solvers.get(name)
 
 
@@ -81,8 +85,9 @@ def test_qp_form_reproduces_the_m_step_objective(scale):
         # the upper triangle is what OSQP and PIQP read: it must be exactly triu of the full P
         np.testing.assert_array_equal(Pu.toarray(), np.triu(P.toarray()))
         assert form.objective(x, v, c) == pytest.approx(want, rel=1e-12)
-    np.testing.assert_allclose(P.toarray(), 2 * scale * np.kron(band_to_dense(band) + np.diag(v), np.eye(2)),
-                               rtol=0, atol=1e-15 * scale)
+    np.testing.assert_allclose(
+        P.toarray(), 2 * scale * np.kron(band_to_dense(band) + np.diag(v), np.eye(2)), rtol=0, atol=1e-15 * scale
+    )
 
 
 def test_qp_form_only_the_diagonal_changes_between_iterations():
@@ -100,8 +105,14 @@ def test_qp_form_only_the_diagonal_changes_between_iterations():
     np.testing.assert_array_equal(form.P_values(v, upper=True), form.cost(v, c, upper=True)[0].data)
 
 
-@given(N=st.integers(2, 12), d=st.integers(1, 3), lam=st.floats(0, 1), mu=st.floats(0, 1),
-       scale=st.floats(0.01, 100), seed=st.integers(0, 10 ** 6))
+@given(
+    N=st.integers(2, 12),
+    d=st.integers(1, 3),
+    lam=st.floats(0, 1),
+    mu=st.floats(0, 1),
+    scale=st.floats(0.01, 100),
+    seed=st.integers(0, 10**6),
+)
 @settings(max_examples=40, deadline=None)
 def test_qp_form_objective_property(N, d, lam, mu, scale, seed):
     rng = np.random.default_rng(seed)
@@ -117,8 +128,12 @@ def test_qp_form_objective_property(N, d, lam, mu, scale, seed):
 def test_qp_form_constraint_rows_express_the_constraints():
     N, d = 12, 3
     band = ElasticMap.create(N).stiffness_band()
-    cons = [ViaPoint([1.0, 2.0, 3.0], node=0), ViaPoint([4.0, 5.0, 6.0], phase=1.0),
-            Box([-10, -10, 0.0], [10, 10, np.inf], nodes=slice(2, 8)), HalfSpace([1.0, 1.0, 0.0], 4.0, nodes=[5, 6])]
+    cons = [
+        ViaPoint([1.0, 2.0, 3.0], node=0),
+        ViaPoint([4.0, 5.0, 6.0], phase=1.0),
+        Box([-10, -10, 0.0], [10, 10, np.inf], nodes=slice(2, 8)),
+        HalfSpace([1.0, 1.0, 0.0], 4.0, nodes=[5, 6]),
+    ]
     form = QPForm(_problem(band, cons, d=3))
     assert form.A.shape == (6, N * d) and form.G.shape == (2, N * d)
     Y = np.zeros((N, d))
@@ -127,8 +142,12 @@ def test_qp_form_constraint_rows_express_the_constraints():
 
     def holds(Y, tol=1e-12):
         x = Y.reshape(-1)
-        return (np.abs(form.A @ x - form.b).max() <= tol and (form.G @ x - form.h).max() <= tol
-                and np.all(x >= form.lb - tol) and np.all(x <= form.ub + tol))
+        return (
+            np.abs(form.A @ x - form.b).max() <= tol
+            and (form.G @ x - form.h).max() <= tol
+            and np.all(x >= form.lb - tol)
+            and np.all(x <= form.ub + tol)
+        )
 
     assert holds(Y)
     for node, k, value in [(0, 1, 2.5), (N - 1, 2, 0.0), (3, 2, -0.1), (4, 0, 10.5), (6, 0, 4.5), (5, 1, 3.5)]:
@@ -169,7 +188,7 @@ def test_every_available_qpsolvers_solver_is_registered():
         assert cls.name == f"qpsolvers:{s}" and cls.qp_solver == s
         assert cls.sparse == (s in qpsolvers.sparse_solvers)
         assert cls.supports == frozenset({"pins", "bounds", "halfspaces"})
-    for name, hint in qpb.MISSING.items():
+    for name, hint in MISSING.items():
         with pytest.raises(solvers.SolverNotFound, match="pip install"):
             solvers.get(name)
         assert "pip install" in hint
@@ -279,8 +298,9 @@ def test_infeasible_constraints_raise_naming_the_solver(name):
 
 
 @pytest.mark.parametrize("name", BACKENDS)
-@pytest.mark.parametrize("constraint", [ViaPoint([1.0, 1.0], node=3, radius=0.2),
-                                        Tube(np.array([[0.0, 0.0], [10.0, 0.0]]), 4.0)])
+@pytest.mark.parametrize(
+    "constraint", [ViaPoint([1.0, 1.0], node=3, radius=0.2), Tube(np.array([[0.0, 0.0], [10.0, 0.0]]), 4.0)]
+)
 def test_balls_and_tubes_are_unsupported(name, constraint):
     _, _, _, band = _mstep_data()
     cls = _get(name)
@@ -338,8 +358,9 @@ def test_objective_scale_does_not_change_the_minimiser(name):
 def test_osqp_settings_are_forwarded_and_failures_raise_solver_error(name):
     v, c, Y0, band = _mstep_data()
     cons = [ViaPoint([0.0, 1.0], node=0), Box([-np.inf, -2.0], [np.inf, 2.0])]
-    solver = _get(name)(_problem(band, cons, options={"settings": {"max_iter": 1, "polishing": False},
-                                                      "warm_start": False}))
+    solver = _get(name)(
+        _problem(band, cons, options={"settings": {"max_iter": 1, "polishing": False}, "warm_start": False})
+    )
     with pytest.raises(SolverError, match=name) as info:
         solver.solve(v, c, Y0)
     assert "maximum iterations" in str(info.value) or "MAX_ITER" in str(info.value)
@@ -371,8 +392,11 @@ def test_constrained_fit_converges_and_meets_the_constraints(name):
     X = wavy_curve(300, 2)
     cons = _fit_constraints(X)
     rep = em.fit(X, n_nodes=30, constraints=cons, solver=name)
-    ref = em.fit(X, n_nodes=30, constraints=cons, solver="qpsolvers:quadprog") \
-        if "qpsolvers:quadprog" in qpb.SOLVERS else rep
+    ref = (
+        em.fit(X, n_nodes=30, constraints=cons, solver="qpsolvers:quadprog")
+        if "qpsolvers:quadprog" in qpb.SOLVERS
+        else rep
+    )
     assert rep.converged
     assert rep.max_constraint_error <= 1e-6
     assert rep.max_constraint_violation <= 1e-7
@@ -411,18 +435,28 @@ def test_table_in_3d_matches_an_independent_slsqp_solve(name):
     centres = np.column_stack([s, np.sin(2 * np.pi * s), 0.5 * np.cos(2 * np.pi * s)])
     c = v[:, None] * centres
     # a table at z = 0.2 the path must stay above, a wall x <= 0.8, the start pinned
-    cons = [HalfSpace([0.0, 0.0, -1.0], -0.2), Box([-np.inf, -np.inf, -np.inf], [0.8, np.inf, np.inf]),
-            ViaPoint([0.0, 0.0, 0.5], node=0)]
+    cons = [
+        HalfSpace([0.0, 0.0, -1.0], -0.2),
+        Box([-np.inf, -np.inf, -np.inf], [0.8, np.inf, np.inf]),
+        ViaPoint([0.0, 0.0, 0.5], node=0),
+    ]
     pr = _problem(band, cons, d=3)
     Y = cls(pr).solve(v, c, centres)
     form = QPForm(pr)
     P, q = form.cost(v, c)
     P, G, A = P.toarray(), form.G.toarray(), form.A.toarray()
-    res = minimize(lambda x: 0.5 * x @ P @ x + q @ x, centres.reshape(-1), jac=lambda x: P @ x + q,
-                   method="SLSQP", bounds=list(zip(form.lb, form.ub)),
-                   constraints=[{"type": "ineq", "fun": lambda x: form.h - G @ x, "jac": lambda x: -G},
-                                {"type": "eq", "fun": lambda x: A @ x - form.b, "jac": lambda x: A}],
-                   options={"ftol": 1e-15, "maxiter": 1000})
+    res = minimize(
+        lambda x: 0.5 * x @ P @ x + q @ x,
+        centres.reshape(-1),
+        jac=lambda x: P @ x + q,
+        method="SLSQP",
+        bounds=list(zip(form.lb, form.ub)),
+        constraints=[
+            {"type": "ineq", "fun": lambda x: form.h - G @ x, "jac": lambda x: -G},
+            {"type": "eq", "fun": lambda x: A @ x - form.b, "jac": lambda x: A},
+        ],
+        options={"ftol": 1e-15, "maxiter": 1000},
+    )
     assert res.success
     ref = res.x.reshape(N, d)
     assert pr.constraints.violation(ref) <= 1e-9 and (ref[:, 2] <= 0.2 + 1e-9).sum() >= 2

@@ -1,4 +1,5 @@
 """The N sweep and the parallel map: same numbers locally, with joblib and on a Dask LocalCluster."""
+
 import numpy as np
 import pytest
 
@@ -19,11 +20,13 @@ def test_parallel_map_keeps_order_and_rejects_bad_jobs():
 
 def _blas_threads(_):
     from threadpoolctl import threadpool_info
+
     return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
 
 
 def test_workers_pin_blas_to_one_thread_and_the_caller_keeps_its_setting():
     from threadpoolctl import threadpool_info
+
     before = [lib["num_threads"] for lib in threadpool_info()]
     for jobs in (1, 2):
         for threads in parallel_map(_blas_threads, range(5), jobs=jobs, progress=False):
@@ -44,9 +47,12 @@ def test_small_sweep_is_sensible_and_equal_with_two_jobs():
 
 def test_dask_local_cluster_gives_the_same_results():
     import dask.distributed as distributed  # installed by make test (extra "distributed")
+
     local = n_sweep(["Angle"], [2, 20], progress=False)
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         remote = n_sweep(["Angle"], [2, 20], scheduler=client, progress=False)
     np.testing.assert_array_equal(local.frechet, remote.frechet)
     np.testing.assert_array_equal(local.iterations, remote.iterations)

@@ -1,4 +1,5 @@
 """Paper fidelity: Table I from the package's own function agrees with the published cells."""
+
 import numpy as np
 import pytest
 

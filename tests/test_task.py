@@ -19,8 +19,15 @@ from elmap_cvx.tasks.atomic import AtomicBatch, atomic_open, atomic_path, atomic
 from elmap_cvx.constraints import Box, HalfSpace, Tube, ViaPoint
 from elmap_cvx.tasks import ERROR_TYPES, Task, cli_check, cli_run, main
 from elmap_cvx.tasks import ConstraintConflict, TaskError, UnreachableError, to_toml
-from elmap_cvx.tasks.schema import (TOP_KEYS, MapSpec, OutputsSpec, RobotSpec, _CONSTRAINT_KEYS, _OUTPUT_SUFFIXES,
-                                   _ROBOT_KEYS)
+from elmap_cvx.tasks.schema import (
+    TOP_KEYS,
+    MapSpec,
+    OutputsSpec,
+    RobotSpec,
+    _CONSTRAINT_KEYS,
+    _OUTPUT_SUFFIXES,
+    _ROBOT_KEYS,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -28,7 +35,7 @@ TASKS = sorted(EXAMPLES.glob("*.toml"))
 README = EXAMPLES / "README.md"
 
 S = np.linspace(0.0, 1.0, 200)
-CURVE3 = np.column_stack([0.30 + 0.20 * S, -0.30 + 0.10 * np.sin(3 * S), 0.30 - 0.10 * S ** 2])
+CURVE3 = np.column_stack([0.30 + 0.20 * S, -0.30 + 0.10 * np.sin(3 * S), 0.30 - 0.10 * S**2])
 SEED = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
 
 
@@ -63,6 +70,7 @@ def read_nodes(path: Path) -> np.ndarray:
 # the examples
 # ----------------------------------------------------------------------------------------------
 
+
 def test_there_are_examples():
     names = {p.stem for p in TASKS}
     assert {"pressing", "pushing", "writing_box", "rail_reaching"} <= names
@@ -78,6 +86,7 @@ def run_example(tmp_path_factory, shared_data):
             out = tmp_path_factory.mktemp("examples") / stem
             cache[stem] = (Task.from_file(EXAMPLES / f"{stem}.toml").run(out), out)
         return cache[stem]
+
     return run
 
 
@@ -99,7 +108,8 @@ def test_example_runs(path, run_example):
     assert report["max_constraint_violation"] <= 1e-9
     assert report["converged"] and report["iterations"] >= 1
     assert report["energy_final"] <= report["energy_initial"] or any(
-        isinstance(c, (Box, HalfSpace)) for c in result.checked.constraints)
+        isinstance(c, (Box, HalfSpace)) for c in result.checked.constraints
+    )
     if task.robot is not None:
         from elmap_cvx.robot import JointTrajectory
 
@@ -160,6 +170,7 @@ def test_example_check_is_quick_and_writes_nothing(path, tmp_path, shared_data, 
 # schema and defaults
 # ----------------------------------------------------------------------------------------------
 
+
 @pytest.fixture
 def demo3(tmp_path) -> Path:
     p = tmp_path / "demo.npy"
@@ -176,8 +187,12 @@ def test_defaults(demo3):
     assert task.solver.name == "auto" and task.solver.options == {}
     assert task.robot is None
     assert task.outputs == OutputsSpec()
-    assert task.outputs.files() == {"nodes": "nodes.csv", "figure": "fit.png", "summary": "summary.png",
-                                    "report": "report.json"}
+    assert task.outputs.files() == {
+        "nodes": "nodes.csv",
+        "figure": "fit.png",
+        "summary": "summary.png",
+        "report": "report.json",
+    }
     assert task.demonstrations.sources == (str(demo3),)
 
 
@@ -193,8 +208,11 @@ def test_relative_paths_follow_the_task_file(tmp_path, monkeypatch):
     (tmp_path / "data").mkdir()
     (tmp_path / "tasks").mkdir()
     np.save(tmp_path / "data" / "demo.npy", CURVE3)
-    (tmp_path / "tasks" / "t.toml").write_text(to_toml({"demonstrations": {"files": ["../data/demo.npy"]},
-                                                        "map": {"n_nodes": 20}, "outputs": {"dir": "results"}}))
+    (tmp_path / "tasks" / "t.toml").write_text(
+        to_toml(
+            {"demonstrations": {"files": ["../data/demo.npy"]}, "map": {"n_nodes": 20}, "outputs": {"dir": "results"}}
+        )
+    )
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
@@ -214,17 +232,21 @@ def test_default_output_folder_is_out_slash_name_in_the_current_folder(demo3, tm
     assert task.output_dir("x") == Path("x")
 
 
-@pytest.mark.parametrize("constraints, solver", [
-    ([], "closed-form"),
-    ([{"type": "via-point", "position": "start"}], "kkt"),
-    ([{"type": "via-point", "position": "start", "soft": True}], "closed-form"),
-    ([{"type": "box", "lower": [-1, -1, 0.25], "upper": [1, 1, 1]}], "active-set"),
-    ([{"type": "half-space", "normal": [0, 0, -1], "offset": -0.25}], "active-set"),
-    ([{"type": "half-space", "normal": [0, 1, -1], "offset": 0.0}], "osqp"),
-])
+@pytest.mark.parametrize(
+    "constraints, solver",
+    [
+        ([], "closed-form"),
+        ([{"type": "via-point", "position": "start"}], "kkt"),
+        ([{"type": "via-point", "position": "start", "soft": True}], "closed-form"),
+        ([{"type": "box", "lower": [-1, -1, 0.25], "upper": [1, 1, 1]}], "active-set"),
+        ([{"type": "half-space", "normal": [0, 0, -1], "offset": -0.25}], "active-set"),
+        ([{"type": "half-space", "normal": [0, 1, -1], "offset": 0.0}], "osqp"),
+    ],
+)
 def test_auto_solver_is_the_cheapest_that_enforces_everything(demo3, constraints, solver):
-    task = Task.from_dict({"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 30},
-                           "constraints": constraints}, demo3.parent)
+    task = Task.from_dict(
+        {"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 30}, "constraints": constraints}, demo3.parent
+    )
     checked = task.check()
     assert checked.solver == solver and checked.solver_auto
     result = task.run(demo3.parent / "out")
@@ -232,9 +254,15 @@ def test_auto_solver_is_the_cheapest_that_enforces_everything(demo3, constraints
 
 
 def test_explicit_solver_and_options(demo3):
-    task = Task.from_dict({"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 30},
-                           "constraints": [{"type": "box", "lower": [-1, -1, 0.25], "upper": [1, 1, 1]}],
-                           "solver": {"name": "active-set", "options": {"max_active_set_iter": 20}}}, demo3.parent)
+    task = Task.from_dict(
+        {
+            "demonstrations": {"files": [demo3.name]},
+            "map": {"n_nodes": 30},
+            "constraints": [{"type": "box", "lower": [-1, -1, 0.25], "upper": [1, 1, 1]}],
+            "solver": {"name": "active-set", "options": {"max_active_set_iter": 20}},
+        },
+        demo3.parent,
+    )
     checked = task.check()
     assert checked.solver == "active-set" and not checked.solver_auto
     result = task.run(demo3.parent / "out")
@@ -243,13 +271,20 @@ def test_explicit_solver_and_options(demo3):
 
 def test_via_points_by_node_phase_and_nearest_node(demo3):
     X = CURVE3
-    task = Task.from_dict({"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 41},
-                           "constraints": [
-                               {"type": "via-point", "position": "start"},
-                               {"type": "via-point", "position": list(X[100] + [0, 0, 0.01]), "phase": 0.5},
-                               {"type": "via-point", "position": list(X[150])},
-                               {"type": "via-point", "position": list(X[151])},
-                               {"type": "via-point", "position": "end"}]}, demo3.parent)
+    task = Task.from_dict(
+        {
+            "demonstrations": {"files": [demo3.name]},
+            "map": {"n_nodes": 41},
+            "constraints": [
+                {"type": "via-point", "position": "start"},
+                {"type": "via-point", "position": list(X[100] + [0, 0, 0.01]), "phase": 0.5},
+                {"type": "via-point", "position": list(X[150])},
+                {"type": "via-point", "position": list(X[151])},
+                {"type": "via-point", "position": "end"},
+            ],
+        },
+        demo3.parent,
+    )
     checked = task.check()
     nodes = [c.node_index(41) for c in checked.constraints]
     assert nodes[0] == 0 and nodes[1] == 20 and nodes[4] == 40
@@ -263,9 +298,16 @@ def test_via_points_by_node_phase_and_nearest_node(demo3):
 
 
 def test_soft_via_points_are_inserted_as_data(demo3):
-    task = Task.from_dict({"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 30},
-                           "constraints": [{"type": "via-point", "position": [0.3, -0.28, 0.31], "node": 0,
-                                            "soft": True, "weight": 1e4}]}, demo3.parent)
+    task = Task.from_dict(
+        {
+            "demonstrations": {"files": [demo3.name]},
+            "map": {"n_nodes": 30},
+            "constraints": [
+                {"type": "via-point", "position": [0.3, -0.28, 0.31], "node": 0, "soft": True, "weight": 1e4}
+            ],
+        },
+        demo3.parent,
+    )
     result = task.run(demo3.parent / "out")
     assert result.checked.solver == "closed-form"
     row = result.metrics["constraints"][0]
@@ -274,11 +316,17 @@ def test_soft_via_points_are_inserted_as_data(demo3):
 
 def test_presses_found_in_synthetic_data(tmp_path):
     t = np.linspace(0, 1, 400)
-    z = 0.3 - 0.1 * np.exp(-((t - 0.3) / 0.03) ** 2) - 0.12 * np.exp(-((t - 0.7) / 0.03) ** 2)
+    z = 0.3 - 0.1 * np.exp(-(((t - 0.3) / 0.03) ** 2)) - 0.12 * np.exp(-(((t - 0.7) / 0.03) ** 2))
     X = np.column_stack([0.3 + 0.2 * t, -0.3 + 0 * t, z])
     np.save(tmp_path / "press.npy", X)
-    task = Task.from_dict({"demonstrations": {"files": ["press.npy"]}, "map": {"n_nodes": 50},
-                           "constraints": [{"type": "presses", "expect": 2}]}, tmp_path)
+    task = Task.from_dict(
+        {
+            "demonstrations": {"files": ["press.npy"]},
+            "map": {"n_nodes": 50},
+            "constraints": [{"type": "presses", "expect": 2}],
+        },
+        tmp_path,
+    )
     checked = task.check()
     samples = checked.presses["constraints[0]"]
     assert np.allclose(samples, [120, 279], atol=1)
@@ -289,9 +337,14 @@ def test_presses_found_in_synthetic_data(tmp_path):
 
 
 def test_box_on_some_nodes_only(demo3):
-    task = Task.from_dict({"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 30},
-                           "constraints": [{"type": "box", "lower": [-1, -1, 0.28], "upper": [1, 1, 1],
-                                            "nodes": "0:10"}]}, demo3.parent)
+    task = Task.from_dict(
+        {
+            "demonstrations": {"files": [demo3.name]},
+            "map": {"n_nodes": 30},
+            "constraints": [{"type": "box", "lower": [-1, -1, 0.28], "upper": [1, 1, 1], "nodes": "0:10"}],
+        },
+        demo3.parent,
+    )
     result = task.run(demo3.parent / "out")
     assert result.nodes[:10, 2].min() >= 0.28 - 1e-12
     assert result.nodes[10:, 2].min() < 0.28
@@ -305,8 +358,14 @@ def test_tube_around_a_reference_file(tmp_path):
     np.save(tmp_path / "demo.npy", CURVE3)
     ref = CURVE3 + [0.0, 0.0, 0.005]  # the tube (radius 1 cm) is active on part of the map
     np.savetxt(tmp_path / "ref.csv", ref, delimiter=",", header="x,y,z", comments="")
-    task = Task.from_dict({"demonstrations": {"files": ["demo.npy"]}, "map": {"n_nodes": 30},
-                           "constraints": [{"type": "tube", "reference": "ref.csv", "radius": 0.01}]}, tmp_path)
+    task = Task.from_dict(
+        {
+            "demonstrations": {"files": ["demo.npy"]},
+            "map": {"n_nodes": 30},
+            "constraints": [{"type": "tube", "reference": "ref.csv", "radius": 0.01}],
+        },
+        tmp_path,
+    )
     checked = task.check()
     assert checked.solver in _TUBE_SOLVERS
     result = task.run(tmp_path / "out")
@@ -318,12 +377,26 @@ def test_robot_step_with_a_urdf_file(tmp_path):
 
     np.save(tmp_path / "demo.npy", CURVE3)
     (tmp_path / "arm.urdf").write_text(ur5e_urdf())
-    task = Task.from_dict({"demonstrations": {"files": ["demo.npy"]}, "map": {"n_nodes": 30},
-                           "constraints": [{"type": "via-point", "position": "start"}],
-                           "robot": {"model": "urdf", "urdf": "arm.urdf", "base_frame": "base", "tool_frame": "tool0",
-                                     "q_seed": SEED, "orientation": "fixed", "quaternion_xyzw": [1, 0, 0, 0],
-                                     "acceleration_limit": [4, 4, 4, 6, 6, 6], "velocity_scale": 0.5},
-                           "outputs": {"trajectory": "traj.npz"}}, tmp_path)
+    task = Task.from_dict(
+        {
+            "demonstrations": {"files": ["demo.npy"]},
+            "map": {"n_nodes": 30},
+            "constraints": [{"type": "via-point", "position": "start"}],
+            "robot": {
+                "model": "urdf",
+                "urdf": "arm.urdf",
+                "base_frame": "base",
+                "tool_frame": "tool0",
+                "q_seed": SEED,
+                "orientation": "fixed",
+                "quaternion_xyzw": [1, 0, 0, 0],
+                "acceleration_limit": [4, 4, 4, 6, 6, 6],
+                "velocity_scale": 0.5,
+            },
+            "outputs": {"trajectory": "traj.npz"},
+        },
+        tmp_path,
+    )
     result = task.run(tmp_path / "out")
     from elmap_cvx.robot import JointTrajectory
 
@@ -336,22 +409,35 @@ def test_robot_step_with_a_urdf_file(tmp_path):
 # outputs: which, formats, determinism, atomicity
 # ----------------------------------------------------------------------------------------------
 
+
 def test_outputs_can_be_chosen(demo3):
-    task = Task.from_dict({"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 20},
-                           "outputs": {"nodes": "sub/nodes.npy", "figure": False, "summary": "summary.pdf",
-                                       "report": False}}, demo3.parent)
+    task = Task.from_dict(
+        {
+            "demonstrations": {"files": [demo3.name]},
+            "map": {"n_nodes": 20},
+            "outputs": {"nodes": "sub/nodes.npy", "figure": False, "summary": "summary.pdf", "report": False},
+        },
+        demo3.parent,
+    )
     out = demo3.parent / "out"
     result = task.run(out)
-    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()) == \
-        ["sub/nodes.npy", "summary.pdf"]
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()) == [
+        "sub/nodes.npy",
+        "summary.pdf",
+    ]
     np.testing.assert_array_equal(np.load(out / "sub" / "nodes.npy"), result.nodes)
     assert (out / "summary.pdf").read_bytes()[:4] == b"%PDF"
 
 
 def test_runs_are_deterministic(demo3):
-    d = {"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 30},
-         "constraints": [{"type": "via-point", "position": "start"},
-                         {"type": "box", "lower": [-1, -1, 0.22], "upper": [1, 1, 1]}]}
+    d = {
+        "demonstrations": {"files": [demo3.name]},
+        "map": {"n_nodes": 30},
+        "constraints": [
+            {"type": "via-point", "position": "start"},
+            {"type": "box", "lower": [-1, -1, 0.22], "upper": [1, 1, 1]},
+        ],
+    }
     a = Task.from_dict(d, demo3.parent).run(demo3.parent / "a")
     b = Task.from_dict(d, demo3.parent).run(demo3.parent / "b")
     for name in ("nodes.csv", "report.json", "summary.png", "fit.png"):
@@ -368,8 +454,11 @@ def test_failure_while_writing_outputs_keeps_every_old_file(tmp_path, monkeypatc
     from elmap_cvx.robot import JointTrajectory
 
     np.save(tmp_path / "demo.npy", CURVE3)
-    d = {"demonstrations": {"files": ["demo.npy"]}, "map": {"n_nodes": 25},
-         "robot": {"q_seed": SEED, "orientation": "position-only"}}
+    d = {
+        "demonstrations": {"files": ["demo.npy"]},
+        "map": {"n_nodes": 25},
+        "robot": {"q_seed": SEED, "orientation": "position-only"},
+    }
     out = tmp_path / "out"
     Task.from_dict(d, tmp_path).run(out)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
@@ -401,8 +490,11 @@ def test_failure_while_rendering_writes_nothing(demo3, monkeypatch):
 
     monkeypatch.setattr(task_mod, "_summary_figure", broken)
     d["map"]["n_nodes"] = 21
-    with pytest.raises(TaskError, match=r"^outputs\.summary: the figure could not be drawn \(RuntimeError: "
-                                        r"renderer crashed\); set outputs\.summary = false"):
+    with pytest.raises(
+        TaskError,
+        match=r"^outputs\.summary: the figure could not be drawn \(RuntimeError: "
+        r"renderer crashed\); set outputs\.summary = false",
+    ):
         Task.from_dict(d, demo3.parent).run(out)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     fresh = demo3.parent / "fresh"
@@ -414,10 +506,18 @@ def test_failure_while_rendering_writes_nothing(demo3, monkeypatch):
 def test_one_dimensional_task(tmp_path):
     X = np.sin(np.linspace(0, 3, 120))[:, None]
     np.save(tmp_path / "x.npy", X)
-    task = Task.from_dict({"demonstrations": {"files": ["x.npy"]}, "map": {"n_nodes": 20},
-                           "constraints": [{"type": "via-point", "position": [0.5], "node": 3},
-                                           {"type": "box", "lower": [-0.5], "upper": [0.9]}],
-                           "outputs": {"figure": False}}, tmp_path)
+    task = Task.from_dict(
+        {
+            "demonstrations": {"files": ["x.npy"]},
+            "map": {"n_nodes": 20},
+            "constraints": [
+                {"type": "via-point", "position": [0.5], "node": 3},
+                {"type": "box", "lower": [-0.5], "upper": [0.9]},
+            ],
+            "outputs": {"figure": False},
+        },
+        tmp_path,
+    )
     result = task.run(tmp_path / "out")
     assert (tmp_path / "out" / "summary.png").is_file()
     assert result.nodes[3, 0] == 0.5 and result.nodes.max() <= 0.9 + 1e-12
@@ -437,11 +537,13 @@ def test_fit_figure_of_one_dimensional_data_with_via_points(tmp_path):
 def test_output_folder_that_is_a_file(demo3):
     (demo3.parent / "taken").write_text("x")
     with pytest.raises(TaskError, match=r"^outputs\.dir: .*taken exists and is not a folder"):
-        Task.from_dict({"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 20}},
-                       demo3.parent).run(demo3.parent / "taken")
+        Task.from_dict({"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 20}}, demo3.parent).run(
+            demo3.parent / "taken"
+        )
 
 
 # --- atomic.py -----------------------------------------------------------------------------------
+
 
 def test_atomic_write_creates_and_replaces(tmp_path):
     p = tmp_path / "a.txt"
@@ -525,6 +627,7 @@ def test_atomic_write_into_a_missing_folder(tmp_path):
 # errors and the command line
 # ----------------------------------------------------------------------------------------------
 
+
 def test_task_error_message_and_attributes():
     e = TaskError("map.lam", 'must be a non-negative number, got "0.1"')
     assert str(e) == 'map.lam: must be a non-negative number, got "0.1"'
@@ -537,8 +640,15 @@ def test_task_error_message_and_attributes():
 
 def test_cli_check(tmp_path, demo3, capsys):
     p = tmp_path / "t.toml"
-    p.write_text(to_toml({"demonstrations": {"files": [demo3.name]}, "map": {"n_nodes": 20},
-                          "constraints": [{"type": "via-point", "position": "start"}]}))
+    p.write_text(
+        to_toml(
+            {
+                "demonstrations": {"files": [demo3.name]},
+                "map": {"n_nodes": 20},
+                "constraints": [{"type": "via-point", "position": "start"}],
+            }
+        )
+    )
     assert cli_check(p) == 0
     out = capsys.readouterr().out
     assert "OK" in out and "solver: kkt (auto)" in out and "hard via-point: 1" in out
@@ -580,9 +690,13 @@ def test_to_toml_round_trip():
     except ModuleNotFoundError:  # Python 3.10
         import tomli as tomllib
 
-    d = {"name": "x", "demonstrations": {"files": ["a.npy"], "demos": [0, 2]},
-         "constraints": [{"type": "box", "lower": [-float("inf"), 0.0], "upper": [1.0, 2.0], "nodes": "0:5"}],
-         "solver": {"name": "osqp", "options": {"settings": {"eps_abs": 1e-5}}}, "robot": {"enabled": False}}
+    d = {
+        "name": "x",
+        "demonstrations": {"files": ["a.npy"], "demos": [0, 2]},
+        "constraints": [{"type": "box", "lower": [-float("inf"), 0.0], "upper": [1.0, 2.0], "nodes": "0:5"}],
+        "solver": {"name": "osqp", "options": {"settings": {"eps_abs": 1e-5}}},
+        "robot": {"enabled": False},
+    }
     assert tomllib.loads(to_toml(d)) == d
 
 
@@ -590,12 +704,29 @@ def test_to_toml_round_trip():
 # the documentation stays in step with the schema
 # ----------------------------------------------------------------------------------------------
 
+
 def test_readme_documents_every_key_and_error_type():
     text = README.read_text()
     keys = set(TOP_KEYS) | set(_ROBOT_KEYS) | set(_OUTPUT_SUFFIXES) | {"dir"}
     keys |= {k for ks in _CONSTRAINT_KEYS.values() for k in ks}
-    keys |= {"files", "format", "demos", "writing_kind", "reference", "n_nodes", "lam", "mu", "init", "weights",
-             "bending", "stop", "tol", "max_iter", "name", "options"}
+    keys |= {
+        "files",
+        "format",
+        "demos",
+        "writing_kind",
+        "reference",
+        "n_nodes",
+        "lam",
+        "mu",
+        "init",
+        "weights",
+        "bending",
+        "stop",
+        "tol",
+        "max_iter",
+        "name",
+        "options",
+    }
     missing = sorted(k for k in keys if f"`{k}`" not in text)
     assert not missing, f"keys not documented in examples/README.md: {missing}"
     for cls, _ in ERROR_TYPES:
@@ -620,13 +751,15 @@ def test_task_files_take_the_cloud_init_and_the_energy_rule(tmp_path):
     s = rng.permutation(np.linspace(0.0, 1.0, 800))
     cloud = np.c_[np.cos(3 * s), np.sin(3 * s)] + 0.01 * rng.standard_normal((800, 2))
     np.save(tmp_path / "cloud.npy", cloud)
-    d = {"name": "cloud", "demonstrations": {"files": ["cloud.npy"]},
-         "map": {"n_nodes": 30, "init": "cloud", "weights": "uniform", "stop": "energy"},
-         "outputs": {"figure": False, "summary": False}}
+    d = {
+        "name": "cloud",
+        "demonstrations": {"files": ["cloud.npy"]},
+        "map": {"n_nodes": 30, "init": "cloud", "weights": "uniform", "stop": "energy"},
+        "outputs": {"figure": False, "summary": False},
+    }
     result = Task.from_dict(d, tmp_path).run(tmp_path / "out")
     assert result.reproduction.stop_reason in ("assignment", "energy")
-    np.testing.assert_array_equal(result.reproduction.initial_nodes,
-                                  initial_nodes("cloud", cloud, 30))
+    np.testing.assert_array_equal(result.reproduction.initial_nodes, initial_nodes("cloud", cloud, 30))
 
 
 def test_map_assignment_monotone_reaches_fit_and_bad_values_are_named(tmp_path):
@@ -637,10 +770,14 @@ def test_map_assignment_monotone_reaches_fit_and_bad_values_are_named(tmp_path):
     t = np.linspace(0.0, 1.0, 300)
     demos = np.stack([np.c_[t, np.sin(6 * t) + 0.05 * k] for k in range(3)])
     np.save(tmp_path / "d.npy", demos)
-    d = {"name": "m", "demonstrations": {"files": ["d.npy"]},
-         "map": {"n_nodes": 30, "assignment": "monotone"}, "outputs": {"figure": False, "summary": False}}
+    d = {
+        "name": "m",
+        "demonstrations": {"files": ["d.npy"]},
+        "map": {"n_nodes": 30, "assignment": "monotone"},
+        "outputs": {"figure": False, "summary": False},
+    }
     rep = Task.from_dict(d, tmp_path).run(tmp_path / "out").reproduction
-    labels = rep.assignment[: 3 * 300].reshape(300, 3)      # G interleaves the demonstrations
+    labels = rep.assignment[: 3 * 300].reshape(300, 3)  # G interleaves the demonstrations
     assert np.all(np.diff(labels, axis=0) >= 0)
     d["map"]["assignment"] = "sideways"
     with pytest.raises(TaskError, match=r"map\.assignment"):

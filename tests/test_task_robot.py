@@ -1,4 +1,5 @@
 """Task files: the [robot] keys of issue 13 (timing, approach/retreat, guards, collisions)."""
+
 from __future__ import annotations
 
 import json
@@ -57,7 +58,7 @@ def test_table_example_keeps_the_map_above_the_table_and_the_arm_clear(shared_da
 
 
 def test_without_the_half_space_the_arm_hits_the_table(shared_data, tmp_path):
-    p = _task(tmp_path, "table_z = -0.02\nfrom_joints = \"none\"", shared=shared_data)
+    p = _task(tmp_path, 'table_z = -0.02\nfrom_joints = "none"', shared=shared_data)
     with pytest.raises(RobotError, match=r"^robot: collision at t = .* hits table"):
         Task.from_file(p).run(tmp_path / "out")
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
@@ -69,11 +70,18 @@ type = "via-point"
 position = [0.0, -0.6, -0.25]
 """
     p = _task(tmp_path, 'timing = "toppra"', below, shared=shared_data)
-    with pytest.raises(ConstraintConflict, match=r"^constraints\[1\]\.position: \[0.0, -0.6, -0.25\] m lies below "
-                                                 r"the table plane z = -0.05 m \(robot.table_z\)"):
+    with pytest.raises(
+        ConstraintConflict,
+        match=r"^constraints\[1\]\.position: \[0.0, -0.6, -0.25\] m lies below "
+        r"the table plane z = -0.05 m \(robot.table_z\)",
+    ):
         Task.from_file(p).check()
-    boxed = _task(tmp_path, "obstacles = [{ lower = [-0.1, -0.7, -0.3], upper = [0.1, -0.5, 0.0], name = 'bin' }]",
-                  below.replace("-0.25", "-0.02"), shared=shared_data)
+    boxed = _task(
+        tmp_path,
+        "obstacles = [{ lower = [-0.1, -0.7, -0.3], upper = [0.1, -0.5, 0.0], name = 'bin' }]",
+        below.replace("-0.25", "-0.02"),
+        shared=shared_data,
+    )
     with pytest.raises(ConstraintConflict, match=r"inside obstacle 'bin' \(robot.obstacles\[0\]\)"):
         Task.from_file(boxed).check()
 
@@ -85,24 +93,34 @@ type = "via-point"
 position = [0.0, -0.6, -0.03]
 """
     p = _task(tmp_path, 'timing = "toppra"', low, shared=shared_data)
-    with pytest.raises(RobotError, match=r"^constraints\[1\]: collision at t = .* caused by constraints\[1\] at "
-                                         r"\[0.0, -0.6, -0.03\] m \(node \d+\): \w+ hits table"):
+    with pytest.raises(
+        RobotError,
+        match=r"^constraints\[1\]: collision at t = .* caused by constraints\[1\] at "
+        r"\[0.0, -0.6, -0.03\] m \(node \d+\): \w+ hits table",
+    ):
         Task.from_file(p).run(tmp_path / "out")
 
 
-@pytest.mark.parametrize("line,key,message", [
-    ("jerk_scale = 1.5", "robot.jerk_scale", r"must be a number in \(0, 1\]"),
-    ("velocity_scale = 3.0", "robot.velocity_scale", r"must be a number in \(0, 1\]"),
-    ('timing = "fast"', "robot.timing", r'must be one of "jerk-limited", "toppra"'),
-    ('timing = "toppra"\njerk_limit = 10.0', "robot.jerk_limit", r'applies to timing = "jerk-limited" only'),
-    ('from_joints = "home"', "robot.from_joints", r'must be one of "demonstration", "none"'),
-    ('from_joints = "none"\nretreat = true', "robot.retreat", r'moves back to from_joints, which is "none"'),
-    ("max_node_step = 0", "robot.max_node_step", r"must be a positive number"),
-    ("collision_check = false\ntable_z = 0.0", "robot.table_z", r"needs collision_check = true"),
-    ("obstacles = [{ lower = [0, 0, 0], upper = [1, 1] }]", "robot.obstacles[0].upper", r"must have 3 entries"),
-    ("obstacles = [{ lower = [0, 0, 0], upper = [1, -1, 1] }]", "robot.obstacles[0].upper", r"must exceed lower"),
-    ("obstacles = [{ lower = [0, 0, 0], upper = [1, 1, 1], colour = 2 }]", "robot.obstacles[0].colour", r"unknown key"),
-])
+@pytest.mark.parametrize(
+    "line,key,message",
+    [
+        ("jerk_scale = 1.5", "robot.jerk_scale", r"must be a number in \(0, 1\]"),
+        ("velocity_scale = 3.0", "robot.velocity_scale", r"must be a number in \(0, 1\]"),
+        ('timing = "fast"', "robot.timing", r'must be one of "jerk-limited", "toppra"'),
+        ('timing = "toppra"\njerk_limit = 10.0', "robot.jerk_limit", r'applies to timing = "jerk-limited" only'),
+        ('from_joints = "home"', "robot.from_joints", r'must be one of "demonstration", "none"'),
+        ('from_joints = "none"\nretreat = true', "robot.retreat", r'moves back to from_joints, which is "none"'),
+        ("max_node_step = 0", "robot.max_node_step", r"must be a positive number"),
+        ("collision_check = false\ntable_z = 0.0", "robot.table_z", r"needs collision_check = true"),
+        ("obstacles = [{ lower = [0, 0, 0], upper = [1, 1] }]", "robot.obstacles[0].upper", r"must have 3 entries"),
+        ("obstacles = [{ lower = [0, 0, 0], upper = [1, -1, 1] }]", "robot.obstacles[0].upper", r"must exceed lower"),
+        (
+            "obstacles = [{ lower = [0, 0, 0], upper = [1, 1, 1], colour = 2 }]",
+            "robot.obstacles[0].colour",
+            r"unknown key",
+        ),
+    ],
+)
 def test_malformed_robot_keys(shared_data, tmp_path, line, key, message):
     p = _task(tmp_path, line, shared=shared_data)
     with pytest.raises(TaskError) as info:
@@ -118,7 +136,7 @@ def test_from_joints_with_the_wrong_length(shared_data, tmp_path):
 
 
 def test_tool_down_within_key(shared_data, tmp_path):
-    p = _task(tmp_path, "tool_down_within = 30.0\nfrom_joints = \"none\"", shared=shared_data)
+    p = _task(tmp_path, 'tool_down_within = 30.0\nfrom_joints = "none"', shared=shared_data)
     result = Task.from_file(p).run(tmp_path / "out")
     Rs, _ = result.checked.model.rotations_batch(result.plan.trajectory.q)
     assert np.degrees(np.arccos(np.clip(-Rs[:, 2, 2], -1, 1))).max() <= 30.5

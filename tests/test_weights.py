@@ -1,4 +1,5 @@
 """Data-point weights (Sec. IV-D): stencils, end rules, interleaving over demonstrations, validation."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -25,6 +26,7 @@ def line(T: int, d: int, h: float) -> np.ndarray:
 
 # ---------------------------------------------------------------- stencils
 
+
 def test_uniform():
     np.testing.assert_array_equal(uniform(X6), np.ones(6))
     np.testing.assert_array_equal(uniform(X6, h=0.25), np.full(6, 0.25))
@@ -46,8 +48,7 @@ def test_jerk_hand_values_and_end_copying():
 
 def test_jerk_published_hand_values_and_end_copying():
     # x0 + 2 x1 - 2 x3 - x4 = (-7, -6); x1 + 2 x2 - 2 x4 - x5 = (-3, -10)
-    np.testing.assert_allclose(jerk_published(X6), np.sqrt([85.0, 85.0, 85.0, 109.0, 109.0, 109.0]),
-                               rtol=1e-15)
+    np.testing.assert_allclose(jerk_published(X6), np.sqrt([85.0, 85.0, 85.0, 109.0, 109.0, 109.0]), rtol=1e-15)
 
 
 def test_end_rules_on_a_longer_demo():
@@ -86,10 +87,10 @@ def test_straight_uniform_line(d):
 def test_jerk_is_a_third_difference_and_published_one_is_not():
     k = np.arange(20.0)[:, None]
     # quadratic in the sample index: zero third difference
-    np.testing.assert_allclose(jerk(3.0 * k ** 2 - k), 0.0, atol=1e-9)
-    assert np.all(jerk_published(3.0 * k ** 2 - k)[2:-2] > 1.0)
+    np.testing.assert_allclose(jerk(3.0 * k**2 - k), 0.0, atol=1e-9)
+    assert np.all(jerk_published(3.0 * k**2 - k)[2:-2] > 1.0)
     # cubic x = k^3: -(-8) + 2(-1) - 2(1) + 8 = 12 at every interior sample
-    np.testing.assert_allclose(jerk(k ** 3), 12.0, rtol=1e-12)
+    np.testing.assert_allclose(jerk(k**3), 12.0, rtol=1e-12)
     assert not np.allclose(jerk(X6), jerk_published(X6))
 
 
@@ -111,11 +112,11 @@ def test_stencil_bad_input(fn):
 
 
 def test_registry():
-    assert WEIGHTINGS == {"uniform": uniform, "curvature": curvature, "jerk": jerk,
-                          "jerk-published": jerk_published}
+    assert WEIGHTINGS == {"uniform": uniform, "curvature": curvature, "jerk": jerk, "jerk-published": jerk_published}
 
 
 # ---------------------------------------------------------------- data_weights
+
 
 def two_demos():
     rng = np.random.default_rng(5)
@@ -137,8 +138,10 @@ def test_data_weights_interleaves_per_demo_weights(name):
 def test_data_weights_single_demo_and_demonstration_objects():
     A, B = two_demos()
     np.testing.assert_array_equal(data_weights("curvature", A), curvature(A))
-    np.testing.assert_array_equal(data_weights("Jerk_Published", [Demonstration(A), Demonstration(B)]),
-                                  interleave([jerk_published(A), jerk_published(B)]))
+    np.testing.assert_array_equal(
+        data_weights("Jerk_Published", [Demonstration(A), Demonstration(B)]),
+        interleave([jerk_published(A), jerk_published(B)]),
+    )
     np.testing.assert_array_equal(data_weights("jerk", np.stack([A, B])), interleave([jerk(A), jerk(B)]))
 
 
@@ -189,15 +192,17 @@ def test_data_weights_errors():
         data_weights(np.ones((30, 2)), [A, B])
     with pytest.raises(ValueError, match="all weights are zero"):
         data_weights(np.zeros(60), [A, B])
-    with pytest.raises(ValueError, match="all weights are zero: curvature weights vanish on a straight, "
-                                         "uniformly sampled demonstration; use weights='uniform'"):
+    with pytest.raises(
+        ValueError,
+        match="all weights are zero: curvature weights vanish on a straight, "
+        "uniformly sampled demonstration; use weights='uniform'",
+    ):
         data_weights("curvature", [line(30, 2, 0.1), line(30, 2, 0.2)])
     with pytest.raises(ValueError, match="all weights are zero: jerk"):
         data_weights("jerk", line(30, 3, 0.1))
     with pytest.raises(ValueError, match="all weights are zero: curvature"):
         data_weights("curvature", np.arange(10.0)[:, None])  # exactly zero
-    with pytest.raises(ValueError, match="unknown weighting 'speed'.*'uniform', 'curvature', 'jerk', "
-                                         "'jerk-published'"):
+    with pytest.raises(ValueError, match="unknown weighting 'speed'.*'uniform', 'curvature', 'jerk', 'jerk-published'"):
         data_weights("speed", [A, B])
     with pytest.raises(ValueError, match="demos: demonstrations must share one shape"):
         data_weights("uniform", [A, B[:-1]])

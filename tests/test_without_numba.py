@@ -1,5 +1,6 @@
 """Without Numba the package falls back to the NumPy kernels and gives the same fit (run in a fresh
 interpreter in which ``import numba`` fails)."""
+
 import json
 import os
 import subprocess
@@ -31,8 +32,15 @@ print(json.dumps(dict(available=compiled.AVAILABLE, enabled=compiled.ENABLED,
 def test_fit_without_numba_equals_the_compiled_fit():
     X = wavy_curve(600, 2, seed=9)
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    out = subprocess.run([sys.executable, "-c", SCRIPT], input=json.dumps(X.tolist()), capture_output=True,
-                         text=True, check=True, env=env, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT],
+        input=json.dumps(X.tolist()),
+        capture_output=True,
+        text=True,
+        check=True,
+        env=env,
+        cwd=ROOT,
+    )
     got = json.loads(out.stdout.strip().splitlines()[-1])
     assert got["available"] is False and got["enabled"] is False and got["estep"] == "NearestNodes"
     rep = em.fit(X, n_nodes=60)

@@ -43,8 +43,14 @@ from .promp import ProMP
 __all__ = ["BASELINES", "Baseline", "CorrDMP", "DMP", "ElasticMapModel", "GMR", "PastorDMP", "ProMP", "make"]
 
 #: name -> class of every baseline
-BASELINES: dict[str, type[Baseline]] = {"elmap": ElasticMapModel, "dmp": DMP, "pastor-dmp": PastorDMP,
-                                        "corrdmp": CorrDMP, "promp": ProMP, "gmr": GMR}
+BASELINES: dict[str, type[Baseline]] = {
+    "elmap": ElasticMapModel,
+    "dmp": DMP,
+    "pastor-dmp": PastorDMP,
+    "corrdmp": CorrDMP,
+    "promp": ProMP,
+    "gmr": GMR,
+}
 
 
 def make(name: str, **params) -> Baseline:

@@ -78,8 +78,7 @@ def check_vector(value: object, name: str, dim: int) -> np.ndarray:
     if arr.ndim == 0 and dim == 1:
         arr = arr.reshape(1)
     if arr.shape != (dim,):
-        raise ValueError(f"{name} must have shape ({dim},) to match the demonstrations' d={dim}, "
-                         f"got shape {arr.shape}")
+        raise ValueError(f"{name} must have shape ({dim},) to match the demonstrations' d={dim}, got shape {arr.shape}")
     if not np.isfinite(arr).all():
         raise ValueError(f"{name} contains NaN or inf")
     return arr
@@ -90,15 +89,15 @@ def check_via_points(via_points: object, dim: int) -> list[tuple[float, np.ndarr
     if via_points is None:
         return []
     if isinstance(via_points, np.ndarray) or not isinstance(via_points, Iterable):
-        raise ValueError("via_points must be a sequence of (s, position) pairs, "
-                         f"got {type(via_points).__name__}")
+        raise ValueError(f"via_points must be a sequence of (s, position) pairs, got {type(via_points).__name__}")
     out = []
     for k, item in enumerate(via_points):
         label = f"via_points[{k}]"
         if hasattr(item, "position") and hasattr(item, "phase"):  # an elmap_cvx ViaPoint
             if item.phase is None:
-                raise ValueError(f"{label}: a ViaPoint must be given by phase=s for a baseline "
-                                 "(baselines have no nodes to index)")
+                raise ValueError(
+                    f"{label}: a ViaPoint must be given by phase=s for a baseline (baselines have no nodes to index)"
+                )
             s, pos = item.phase, item.position
         else:
             try:
@@ -214,8 +213,13 @@ class Baseline(ABC):
             raise
         return self
 
-    def reproduce(self, n_samples: int | None = None, start: object = None, goal: object = None,
-                  via_points: Sequence[ViaPointLike] = ()) -> np.ndarray:
+    def reproduce(
+        self,
+        n_samples: int | None = None,
+        start: object = None,
+        goal: object = None,
+        via_points: Sequence[ViaPointLike] = (),
+    ) -> np.ndarray:
         """Reproduction: ``n_samples`` (default T) positions (n, d) [data units] at s = linspace(0, 1, n).
 
         ``start``/``goal``: positions (d,) the reproduction should begin/end at; ``via_points``:
@@ -243,8 +247,7 @@ class Baseline(ABC):
             out = self._reproduce(n, start_v, goal_v, vias)
         return np.array(out, dtype=float, copy=True)
 
-    def _check_conditions(self, n_samples: int | None, start: object, goal: object,
-                          via_points: object) -> tuple:
+    def _check_conditions(self, n_samples: int | None, start: object, goal: object, via_points: object) -> tuple:
         """Validated (n, start, goal, via_points); NotImplementedError for unsupported conditions."""
         if not hasattr(self, "dim_"):
             raise RuntimeError(f"{type(self).__name__}: call fit(demos) before reproduce()")
@@ -252,12 +255,16 @@ class Baseline(ABC):
         start_v = None if start is None else check_vector(start, "start", self.dim_)
         goal_v = None if goal is None else check_vector(goal, "goal", self.dim_)
         vias = check_via_points(via_points, self.dim_)
-        for given, supported, what in ((start_v is not None, self.supports_start, "a start position"),
-                                       (goal_v is not None, self.supports_goal, "a goal position"),
-                                       (bool(vias), self.supports_via_points, "via-points")):
+        for given, supported, what in (
+            (start_v is not None, self.supports_start, "a start position"),
+            (goal_v is not None, self.supports_goal, "a goal position"),
+            (bool(vias), self.supports_via_points, "via-points"),
+        ):
             if given and not supported:
-                raise NotImplementedError(f"{type(self).__name__} cannot condition its reproduction on "
-                                          f"{what}: {self._unsupported_reason(what)}")
+                raise NotImplementedError(
+                    f"{type(self).__name__} cannot condition its reproduction on "
+                    f"{what}: {self._unsupported_reason(what)}"
+                )
         return n, start_v, goal_v, vias
 
     def reproduction_times(self, n_samples: int | None = None) -> np.ndarray:
@@ -285,8 +292,13 @@ class Baseline(ABC):
         """Learn from validated, equal-length demonstrations."""
 
     @abstractmethod
-    def _reproduce(self, n_samples: int, start: np.ndarray | None, goal: np.ndarray | None,
-                   via_points: list[tuple[float, np.ndarray]]) -> np.ndarray:
+    def _reproduce(
+        self,
+        n_samples: int,
+        start: np.ndarray | None,
+        goal: np.ndarray | None,
+        via_points: list[tuple[float, np.ndarray]],
+    ) -> np.ndarray:
         """Reproduction (n_samples, d) under validated, supported conditions."""
 
     def _unsupported_reason(self, what: str) -> str:

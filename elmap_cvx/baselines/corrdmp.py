@@ -122,9 +122,17 @@ class CorrDMP(Baseline):
     supports_goal = False
     supports_via_points = False
 
-    def __init__(self, n_states: int = 15, width: float = 0.5, kp: float = 600.0,
-                 kp_min: float = 400.0, kp_max: float = 800.0, kv: float = 40.0,
-                 refit_attractors: bool = True, reg: float = 1e-9) -> None:
+    def __init__(
+        self,
+        n_states: int = 15,
+        width: float = 0.5,
+        kp: float = 600.0,
+        kp_min: float = 400.0,
+        kp_max: float = 800.0,
+        kv: float = 40.0,
+        refit_attractors: bool = True,
+        reg: float = 1e-9,
+    ) -> None:
         self.n_states = check_int(n_states, "n_states", 2)
         self.width = check_float(width, "width", positive=True)
         self.kp = check_float(kp, "kp", positive=True)
@@ -137,9 +145,16 @@ class CorrDMP(Baseline):
             raise ValueError(f"refit_attractors must be True or False, got {refit_attractors!r}")
         self.refit_attractors = bool(refit_attractors)
         self.reg = check_float(reg, "reg", positive=True)
-        self._params = dict(n_states=self.n_states, width=self.width, kp=self.kp, kp_min=self.kp_min,
-                            kp_max=self.kp_max, kv=self.kv, refit_attractors=self.refit_attractors,
-                            reg=self.reg)
+        self._params = dict(
+            n_states=self.n_states,
+            width=self.width,
+            kp=self.kp,
+            kp_min=self.kp_min,
+            kp_max=self.kp_max,
+            kv=self.kv,
+            refit_attractors=self.refit_attractors,
+            reg=self.reg,
+        )
         self.centres = np.linspace(0.0, 1.0, self.n_states)  # mu^T_i
         self.sigma_t = self.width / (self.n_states - 1)  # sigma_T
 
@@ -166,8 +181,7 @@ class CorrDMP(Baseline):
         u = np.linspace(0.0, 1.0, T)
         X = np.concatenate([demo.positions for demo in demos])  # (m T, d), a fresh array
         V = np.concatenate([np.gradient(demo.positions, u, axis=0) for demo in demos])
-        A = np.concatenate([np.gradient(np.gradient(demo.positions, u, axis=0), u, axis=0)
-                            for demo in demos])
+        A = np.concatenate([np.gradient(np.gradient(demo.positions, u, axis=0), u, axis=0) for demo in demos])
         H = np.tile(self.weights(u), (len(demos), 1))  # (m T, K)
 
         # step 1: attractors under the scalar gain kp, eq. (4)
@@ -175,7 +189,7 @@ class CorrDMP(Baseline):
         mu, *_ = np.linalg.lstsq(H, Y, rcond=None)  # (K, d)
 
         # step 2: residual covariances -> inverse -> stiffness directions, eq. (4)
-        eps = self.reg * self.extent_ ** 2
+        eps = self.reg * self.extent_**2
         covs = np.empty((K, d, d))
         for i in range(K):
             R = Y - mu[i]
@@ -233,5 +247,7 @@ class CorrDMP(Baseline):
         return out
 
     def _unsupported_reason(self, what: str) -> str:
-        return ("the CorrDMP of Calinon et al. (IROS 2010) is a mixture of spring-damper systems around "
-                "learnt attractors; it starts anywhere but has no goal or via-point mechanism")
+        return (
+            "the CorrDMP of Calinon et al. (IROS 2010) is a mixture of spring-damper systems around "
+            "learnt attractors; it starts anywhere but has no goal or via-point mechanism"
+        )

@@ -77,8 +77,10 @@ def _import_library_dmp():
     try:
         from movement_primitives.dmp import DMP as LibraryDMP  # needs pytransform3d
     except ImportError as exc:  # pragma: no cover - environment problem
-        raise ImportError("the DMP baseline needs the packages movement_primitives and pytransform3d: "
-                          f"pip install 'elmap_cvx[baselines]' ({exc})") from exc
+        raise ImportError(
+            "the DMP baseline needs the packages movement_primitives and pytransform3d: "
+            f"pip install 'elmap_cvx[baselines]' ({exc})"
+        ) from exc
     return LibraryDMP
 
 
@@ -109,9 +111,16 @@ class DMP(Baseline):
     supports_goal = True
     supports_via_points = False
 
-    def __init__(self, n_weights_per_dim: int = 20, K: float = 50.0, D: float | None = None,
-                 smooth_scaling: bool = True, regularization: float = 0.0,
-                 step_function: str = "rk4", int_dt: float = 0.001) -> None:
+    def __init__(
+        self,
+        n_weights_per_dim: int = 20,
+        K: float = 50.0,
+        D: float | None = None,
+        smooth_scaling: bool = True,
+        regularization: float = 0.0,
+        step_function: str = "rk4",
+        int_dt: float = 0.001,
+    ) -> None:
         self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", 2)
         self.K = check_float(K, "K", positive=True)
         self.D = self.K / 4.0 if D is None else check_float(D, "D", positive=True)
@@ -123,9 +132,15 @@ class DMP(Baseline):
             raise ValueError(f"step_function must be one of {STEP_FUNCTIONS}, got {step_function!r}")
         self.step_function = step_function
         self.int_dt = check_float(int_dt, "int_dt", positive=True)
-        self._params = dict(n_weights_per_dim=self.n_weights_per_dim, K=self.K, D=self.D,
-                            smooth_scaling=self.smooth_scaling, regularization=self.regularization,
-                            step_function=self.step_function, int_dt=self.int_dt)
+        self._params = dict(
+            n_weights_per_dim=self.n_weights_per_dim,
+            K=self.K,
+            D=self.D,
+            smooth_scaling=self.smooth_scaling,
+            regularization=self.regularization,
+            step_function=self.step_function,
+            int_dt=self.int_dt,
+        )
 
     @property
     def alpha_y(self) -> float:
@@ -143,17 +158,25 @@ class DMP(Baseline):
         T = X.shape[0]
         tau = self.duration_
         times = np.linspace(0.0, tau, T)  # the demonstration's (normalised) time stamps [s]
-        dmp = LibraryDMP(n_dims=self.dim_, execution_time=tau, dt=tau / (T - 1),
-                         n_weights_per_dim=self.n_weights_per_dim, int_dt=self.int_dt,
-                         smooth_scaling=self.smooth_scaling, alpha_y=self.alpha_y, beta_y=self.beta_y)
+        dmp = LibraryDMP(
+            n_dims=self.dim_,
+            execution_time=tau,
+            dt=tau / (T - 1),
+            n_weights_per_dim=self.n_weights_per_dim,
+            int_dt=self.int_dt,
+            smooth_scaling=self.smooth_scaling,
+            alpha_y=self.alpha_y,
+            beta_y=self.beta_y,
+        )
         dmp.imitate(times, X, regularization_coefficient=self.regularization)
         self.dmp_ = dmp
         self.start_ = np.array(X[0], copy=True)
         self.goal_ = np.array(X[-1], copy=True)
         self.weights_ = np.array(dmp.forcing_term.weights_, copy=True)  # (d, n_weights_per_dim)
 
-    def _reproduce(self, n_samples: int, start: np.ndarray | None, goal: np.ndarray | None,
-                   via_points: list) -> np.ndarray:
+    def _reproduce(
+        self, n_samples: int, start: np.ndarray | None, goal: np.ndarray | None, via_points: list
+    ) -> np.ndarray:
         x0 = self.start_ if start is None else start
         g = self.goal_ if goal is None else goal
         dmp = self.dmp_
@@ -164,5 +187,4 @@ class DMP(Baseline):
         return np.column_stack([np.interp(t_out, t, Y[:, j]) for j in range(self.dim_)])
 
     def _unsupported_reason(self, what: str) -> str:
-        return ("a DMP [Pastor et al. 2009] only adapts its start and goal; it has no mechanism for "
-                "via-points")
+        return "a DMP [Pastor et al. 2009] only adapts its start and goal; it has no mechanism for via-points"

@@ -72,28 +72,57 @@ class ElasticMapModel(Baseline):
     supports_goal = True
     supports_via_points = True
 
-    def __init__(self, n_nodes: int = 100, lam: float = 0.01, mu: float = 0.001, init: str = "distance",
-                 weights: str = "curvature", solver: str = "auto", constraints: Sequence[object] = ()) -> None:
+    def __init__(
+        self,
+        n_nodes: int = 100,
+        lam: float = 0.01,
+        mu: float = 0.001,
+        init: str = "distance",
+        weights: str = "curvature",
+        solver: str = "auto",
+        constraints: Sequence[object] = (),
+    ) -> None:
         self.n_nodes = check_int(n_nodes, "n_nodes", 2)
         self.lam = check_float(lam, "lam", nonnegative=True)
         self.mu = check_float(mu, "mu", nonnegative=True)
         self.init, self.weights, self.solver = init, weights, solver
         self.constraints = tuple(constraints)
-        self._params = dict(n_nodes=self.n_nodes, lam=self.lam, mu=self.mu, init=init, weights=weights,
-                            solver=solver, constraints=self.constraints)
+        self._params = dict(
+            n_nodes=self.n_nodes,
+            lam=self.lam,
+            mu=self.mu,
+            init=init,
+            weights=weights,
+            solver=solver,
+            constraints=self.constraints,
+        )
 
     def _fit(self, demos: list[Demonstration]) -> None:
         n_nodes = min(self.n_nodes, len(demos) * demos[0].n_samples)
-        self.reproduction_ = fit(demos, n_nodes=n_nodes, lam=self.lam, mu=self.mu, init=self.init,
-                                 weights=self.weights, constraints=list(self.constraints), solver=self.solver)
+        self.reproduction_ = fit(
+            demos,
+            n_nodes=n_nodes,
+            lam=self.lam,
+            mu=self.mu,
+            init=self.init,
+            weights=self.weights,
+            constraints=list(self.constraints),
+            solver=self.solver,
+        )
         self.nodes_ = self.reproduction_.nodes.copy()
         self.phases_ = self._phases(self.reproduction_)
 
     def _phases(self, rep) -> np.ndarray:
         return node_phases(rep.assignment, rep.n_nodes, len(self.demos_), self.demos_[0].n_samples)
 
-    def reproduce(self, n_samples: int | None = None, start: object = None, goal: object = None,
-                  via_points: Sequence[ViaPointLike] = (), constraints: Sequence[object] = ()) -> np.ndarray:
+    def reproduce(
+        self,
+        n_samples: int | None = None,
+        start: object = None,
+        goal: object = None,
+        via_points: Sequence[ViaPointLike] = (),
+        constraints: Sequence[object] = (),
+    ) -> np.ndarray:
         """The map under new conditions (module docstring), sampled at ``n_samples`` phases (n, d)
         [data units]; ``constraints``: extra hard constraints for this reproduction only."""
         self._extra = tuple(constraints)
@@ -102,8 +131,13 @@ class ElasticMapModel(Baseline):
         finally:
             self._extra = ()
 
-    def _reproduce(self, n_samples: int, start: np.ndarray | None, goal: np.ndarray | None,
-                   via_points: list[tuple[float, np.ndarray]]) -> np.ndarray:
+    def _reproduce(
+        self,
+        n_samples: int,
+        start: np.ndarray | None,
+        goal: np.ndarray | None,
+        via_points: list[tuple[float, np.ndarray]],
+    ) -> np.ndarray:
         conditions = list(getattr(self, "_extra", ()))
         if start is not None:
             conditions.append(ViaPoint(start, node=0))
@@ -112,7 +146,15 @@ class ElasticMapModel(Baseline):
         conditions += [ViaPoint(p, phase=float(s)) for s, p in via_points]
         if not conditions:
             return sample_at_phases(self.nodes_, self.phases_, n_samples)
-        rep = fit(self.demos_, n_nodes=None, lam=self.lam, mu=self.mu, init=self.nodes_, weights=self.weights,
-                  constraints=list(self.constraints) + conditions, solver=self.solver)
+        rep = fit(
+            self.demos_,
+            n_nodes=None,
+            lam=self.lam,
+            mu=self.mu,
+            init=self.nodes_,
+            weights=self.weights,
+            constraints=list(self.constraints) + conditions,
+            solver=self.solver,
+        )
         self.last_reproduction_ = rep
         return sample_at_phases(rep.nodes, self._phases(rep), n_samples)

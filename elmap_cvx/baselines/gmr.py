@@ -68,13 +68,13 @@ def _import_gmm():
     try:
         from gmr import GMM
     except ImportError as exc:  # pragma: no cover - environment problem
-        raise ImportError("the GMR baseline needs the package gmr: "
-                          f"pip install 'elmap_cvx[baselines]' ({exc})") from exc
+        raise ImportError(
+            f"the GMR baseline needs the package gmr: pip install 'elmap_cvx[baselines]' ({exc})"
+        ) from exc
     return GMM
 
 
-def _mean_log_likelihood(Z: np.ndarray, priors: np.ndarray, means: np.ndarray,
-                         covs: np.ndarray) -> float:
+def _mean_log_likelihood(Z: np.ndarray, priors: np.ndarray, means: np.ndarray, covs: np.ndarray) -> float:
     """Mean over the rows of Z of log sum_k pi_k N(z; mu_k, Sigma_k) (log-sum-exp, vectorised)."""
     n, D = Z.shape
     L = np.linalg.cholesky(covs)  # (K, D, D)
@@ -82,8 +82,9 @@ def _mean_log_likelihood(Z: np.ndarray, priors: np.ndarray, means: np.ndarray,
     sol = np.linalg.solve(L, diff.transpose(0, 2, 1))  # (K, D, n): L^-1 (z - mu)
     maha = np.einsum("kdn,kdn->kn", sol, sol)
     log_det = 2.0 * np.log(np.abs(np.diagonal(L, axis1=1, axis2=2))).sum(axis=1)
-    log_p = (np.log(np.maximum(priors, np.finfo(float).tiny))[:, None]
-             - 0.5 * (maha + log_det[:, None] + D * np.log(2.0 * np.pi)))
+    log_p = np.log(np.maximum(priors, np.finfo(float).tiny))[:, None] - 0.5 * (
+        maha + log_det[:, None] + D * np.log(2.0 * np.pi)
+    )
     top = log_p.max(axis=0)
     return float(np.mean(top + np.log(np.exp(log_p - top).sum(axis=0))))
 
@@ -112,8 +113,15 @@ class GMR(Baseline):
     supports_goal = False
     supports_via_points = False
 
-    def __init__(self, n_components: int = 10, n_iter: int = 200, tol: float = 1e-6,
-                 reg: float = 1e-6, init: str = "time", random_state: int = 0) -> None:
+    def __init__(
+        self,
+        n_components: int = 10,
+        n_iter: int = 200,
+        tol: float = 1e-6,
+        reg: float = 1e-6,
+        init: str = "time",
+        random_state: int = 0,
+    ) -> None:
         self.n_components = check_int(n_components, "n_components", 1)
         self.n_iter = check_int(n_iter, "n_iter", 1)
         self.tol = check_float(tol, "tol", nonnegative=True)
@@ -122,8 +130,14 @@ class GMR(Baseline):
             raise ValueError(f"init must be one of {INITS}, got {init!r}")
         self.init = init
         self.random_state = check_int(random_state, "random_state", 0)
-        self._params = dict(n_components=self.n_components, n_iter=self.n_iter, tol=self.tol,
-                            reg=self.reg, init=self.init, random_state=self.random_state)
+        self._params = dict(
+            n_components=self.n_components,
+            n_iter=self.n_iter,
+            tol=self.tol,
+            reg=self.reg,
+            init=self.init,
+            random_state=self.random_state,
+        )
 
     def _fit(self, demos: list[Demonstration]) -> None:
         GMM = _import_gmm()
@@ -150,8 +164,13 @@ class GMR(Baseline):
                 means[k] = Zk.mean(axis=0)
                 centred = Zk - means[k]
                 covs[k] = centred.T @ centred / Zk.shape[0] + self.reg * eye
-            gmm = GMM(n_components=K, priors=np.full(K, 1.0 / K), means=means, covariances=covs,
-                      random_state=self.random_state)
+            gmm = GMM(
+                n_components=K,
+                priors=np.full(K, 1.0 / K),
+                means=means,
+                covariances=covs,
+                random_state=self.random_state,
+            )
             init_params = "random"  # unused: means and covariances are given
         else:
             gmm = GMM(n_components=K, random_state=self.random_state)
@@ -178,5 +197,7 @@ class GMR(Baseline):
         return z_x * self.scale_[1:] + self.offset_[1:]
 
     def _unsupported_reason(self, what: str) -> str:
-        return ("GMM/GMR retrieves the regression of the demonstrations and has no mechanism for start, "
-                "goal or via-point constraints (paper Sec. II)")
+        return (
+            "GMM/GMR retrieves the regression of the demonstrations and has no mechanism for start, "
+            "goal or via-point constraints (paper Sec. II)"
+        )

@@ -66,8 +66,9 @@ __all__ = ["PastorDMP", "kernel_centres_widths", "five_point_derivatives"]
 RIDGE = 1e-10
 
 
-def kernel_centres_widths(n_kernels: int, cutoff: float = 0.001,
-                          activation: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+def kernel_centres_widths(
+    n_kernels: int, cutoff: float = 0.001, activation: float = 0.1
+) -> tuple[np.ndarray, np.ndarray]:
     """Centres c_i = exp(-alpha i / (n-1)) and widths h_i = (c_{i+1} - c_i)^2 / (-ln a), alpha = -ln cutoff."""
     alpha = -np.log(cutoff)
     c = np.exp(-alpha * np.arange(n_kernels + 1) / (n_kernels - 1))
@@ -116,8 +117,15 @@ class PastorDMP(Baseline):
     supports_goal = True
     supports_via_points = False
 
-    def __init__(self, n_kernels: int = 20, K: float = 50.0, D: float | None = None, cutoff: float = 0.001,
-                 activation: float = 0.1, substeps: int = 1) -> None:
+    def __init__(
+        self,
+        n_kernels: int = 20,
+        K: float = 50.0,
+        D: float | None = None,
+        cutoff: float = 0.001,
+        activation: float = 0.1,
+        substeps: int = 1,
+    ) -> None:
         self.n_kernels = check_int(n_kernels, "n_kernels", 2)
         self.K = check_float(K, "K", positive=True)
         self.D = self.K / 4.0 if D is None else check_float(D, "D", positive=True)
@@ -130,8 +138,14 @@ class PastorDMP(Baseline):
         self.substeps = check_int(substeps, "substeps", 1)
         self.alpha = float(-np.log(self.cutoff))
         self.centres_, self.widths_ = kernel_centres_widths(self.n_kernels, self.cutoff, self.activation)
-        self._params = dict(n_kernels=self.n_kernels, K=self.K, D=self.D, cutoff=self.cutoff,
-                            activation=self.activation, substeps=self.substeps)
+        self._params = dict(
+            n_kernels=self.n_kernels,
+            K=self.K,
+            D=self.D,
+            cutoff=self.cutoff,
+            activation=self.activation,
+            substeps=self.substeps,
+        )
 
     # -- the model ---------------------------------------------------------------------------------
 
@@ -142,7 +156,7 @@ class PastorDMP(Baseline):
     def kernels(self, s: np.ndarray) -> np.ndarray:
         """psi_i(s) = exp(-(s - c_i)^2 / h_i), shape (len(s), n_kernels)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        return np.exp(-(s[:, None] - self.centres_[None]) ** 2 / self.widths_[None])
+        return np.exp(-((s[:, None] - self.centres_[None]) ** 2) / self.widths_[None])
 
     def forcing(self, s: np.ndarray) -> np.ndarray:
         """f(s) = s sum_i psi_i w_i / sum_i psi_i, shape (len(s), d); 0 where the kernels vanish."""
@@ -160,16 +174,21 @@ class PastorDMP(Baseline):
         xd, xdd = five_point_derivatives(X, dt)
         s = self.phase(np.arange(T) * dt)
         x0, g = X[0], X[-1]
-        target = (tau ** 2 * xdd + self.D * tau * xd) / self.K - (g - X) + (g - x0) * s[:, None]
+        target = (tau**2 * xdd + self.D * tau * xd) / self.K - (g - X) + (g - x0) * s[:, None]
         psi = self.kernels(s)  # (T, n)
-        self.weights_ = (psi.T @ (s[:, None] * target)) / ((psi.T @ s ** 2) + RIDGE)[:, None]  # (n, d)
+        self.weights_ = (psi.T @ (s[:, None] * target)) / ((psi.T @ s**2) + RIDGE)[:, None]  # (n, d)
         self.target_ = target
         self.phases_ = s
         self.start_ = np.array(X[0], copy=True)
         self.goal_ = np.array(X[-1], copy=True)
 
-    def rollout(self, start: np.ndarray | None = None, goal: np.ndarray | None = None,
-                n_samples: int | None = None, periods: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def rollout(
+        self,
+        start: np.ndarray | None = None,
+        goal: np.ndarray | None = None,
+        n_samples: int | None = None,
+        periods: float = 1.0,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Forward-Euler integration: times t (n,) [s], positions x (n, d), velocities dx/dt (n, d).
 
         ``n_samples`` output samples over [0, tau] (default T, the demonstration's count), step
@@ -200,8 +219,9 @@ class PastorDMP(Baseline):
                 x[j], v_out[j] = xk, vk / tau
         return np.arange(n_out) * (tau / (n - 1)), x, v_out
 
-    def _reproduce(self, n_samples: int, start: np.ndarray | None, goal: np.ndarray | None,
-                   via_points: list) -> np.ndarray:
+    def _reproduce(
+        self, n_samples: int, start: np.ndarray | None, goal: np.ndarray | None, via_points: list
+    ) -> np.ndarray:
         t, X, _ = self.rollout(start, goal)  # at the demonstration's sample count
         if n_samples == X.shape[0]:
             return X
@@ -209,5 +229,4 @@ class PastorDMP(Baseline):
         return np.column_stack([np.interp(t_out, t, X[:, j]) for j in range(self.dim_)])
 
     def _unsupported_reason(self, what: str) -> str:
-        return ("a DMP [Pastor et al. 2009] only adapts its start and goal; it has no mechanism for "
-                "via-points")
+        return "a DMP [Pastor et al. 2009] only adapts its start and goal; it has no mechanism for via-points"

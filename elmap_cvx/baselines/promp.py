@@ -72,8 +72,9 @@ def _import_library_promp():
     try:
         from movement_primitives.promp import ProMP as LibraryProMP
     except ImportError as exc:  # pragma: no cover - environment problem
-        raise ImportError("the ProMP baseline needs the package movement_primitives: "
-                          f"pip install 'elmap_cvx[baselines]' ({exc})") from exc
+        raise ImportError(
+            f"the ProMP baseline needs the package movement_primitives: pip install 'elmap_cvx[baselines]' ({exc})"
+        ) from exc
     return LibraryProMP
 
 
@@ -102,22 +103,33 @@ class ProMP(Baseline):
     supports_goal = True
     supports_via_points = True
 
-    def __init__(self, n_weights_per_dim: int = 20, estimator: str = "ridge", ridge: float = 1e-8,
-                 prior_std: float | None = None, condition_std: float | None = None,
-                 n_iter: int = 1000) -> None:
+    def __init__(
+        self,
+        n_weights_per_dim: int = 20,
+        estimator: str = "ridge",
+        ridge: float = 1e-8,
+        prior_std: float | None = None,
+        condition_std: float | None = None,
+        n_iter: int = 1000,
+    ) -> None:
         self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", 2)
         if estimator not in ESTIMATORS:
             raise ValueError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
         self.estimator = estimator
         self.ridge = check_float(ridge, "ridge", nonnegative=True)
-        self.prior_std = None if prior_std is None else check_float(prior_std, "prior_std",
-                                                                    nonnegative=True)
-        self.condition_std = None if condition_std is None else check_float(
-            condition_std, "condition_std", positive=True)
+        self.prior_std = None if prior_std is None else check_float(prior_std, "prior_std", nonnegative=True)
+        self.condition_std = (
+            None if condition_std is None else check_float(condition_std, "condition_std", positive=True)
+        )
         self.n_iter = check_int(n_iter, "n_iter", 1)
-        self._params = dict(n_weights_per_dim=self.n_weights_per_dim, estimator=self.estimator,
-                            ridge=self.ridge, prior_std=self.prior_std,
-                            condition_std=self.condition_std, n_iter=self.n_iter)
+        self._params = dict(
+            n_weights_per_dim=self.n_weights_per_dim,
+            estimator=self.estimator,
+            ridge=self.ridge,
+            prior_std=self.prior_std,
+            condition_std=self.condition_std,
+            n_iter=self.n_iter,
+        )
 
     def _fit(self, demos: list[Demonstration]) -> None:
         LibraryProMP = _import_library_promp()
@@ -125,9 +137,16 @@ class ProMP(Baseline):
         T = self.n_samples_
         promp = LibraryProMP(n_dims=d, n_weights_per_dim=B)
         if self.estimator == "ridge":
-            W = np.stack([promp.weights(np.linspace(0.0, 1.0, T),  # fresh phase array per call
-                                        np.array(demo.positions, copy=True), lmbda=self.ridge)
-                          for demo in demos])  # (m, d B)
+            W = np.stack(
+                [
+                    promp.weights(
+                        np.linspace(0.0, 1.0, T),  # fresh phase array per call
+                        np.array(demo.positions, copy=True),
+                        lmbda=self.ridge,
+                    )
+                    for demo in demos
+                ]
+            )  # (m, d B)
             mean = W.mean(axis=0)
             centred = W - mean
             cov = centred.T @ centred / W.shape[0]
@@ -139,17 +158,20 @@ class ProMP(Baseline):
             cov = np.array(promp.weight_cov, copy=True)
         self.prior_std_ = 0.1 * self.extent_ if self.prior_std is None else self.prior_std
         self.condition_std_ = 1e-3 * self.extent_ if self.condition_std is None else self.condition_std
-        cov = 0.5 * (cov + cov.T) + self.prior_std_ ** 2 * np.eye(d * B)
+        cov = 0.5 * (cov + cov.T) + self.prior_std_**2 * np.eye(d * B)
         self.weight_mean_ = mean
         self.weight_cov_ = cov
-        self.promp_ = LibraryProMP(n_dims=d, n_weights_per_dim=B).from_weight_distribution(
-            mean.copy(), cov.copy())
+        self.promp_ = LibraryProMP(n_dims=d, n_weights_per_dim=B).from_weight_distribution(mean.copy(), cov.copy())
 
-    def _conditioned(self, start: np.ndarray | None = None, goal: np.ndarray | None = None,
-                    via_points: Sequence[tuple[float, np.ndarray]] = ()):
+    def _conditioned(
+        self,
+        start: np.ndarray | None = None,
+        goal: np.ndarray | None = None,
+        via_points: Sequence[tuple[float, np.ndarray]] = (),
+    ):
         """The library ProMP conditioned on start (s = 0), goal (s = 1) and via-points (validated)."""
         promp = self.promp_
-        cond_cov = self.condition_std_ ** 2 * np.eye(self.dim_)
+        cond_cov = self.condition_std_**2 * np.eye(self.dim_)
         conditions = []
         if start is not None:
             conditions.append((0.0, start))
@@ -157,17 +179,20 @@ class ProMP(Baseline):
             conditions.append((1.0, goal))
         conditions.extend(via_points)
         for s, y in conditions:
-            promp = promp.condition_position(np.array(y, dtype=float, copy=True), y_cov=cond_cov.copy(),
-                                             t=float(s), t_max=1.0)
+            promp = promp.condition_position(
+                np.array(y, dtype=float, copy=True), y_cov=cond_cov.copy(), t=float(s), t_max=1.0
+            )
         return promp
 
-    def _reproduce(self, n_samples: int, start: np.ndarray | None, goal: np.ndarray | None,
-                   via_points: list) -> np.ndarray:
+    def _reproduce(
+        self, n_samples: int, start: np.ndarray | None, goal: np.ndarray | None, via_points: list
+    ) -> np.ndarray:
         promp = self._conditioned(start, goal, via_points)
         return promp.mean_trajectory(np.linspace(0.0, 1.0, n_samples))  # fresh phase array
 
-    def variance(self, n_samples: int | None = None, start: object = None, goal: object = None,
-                 via_points=()) -> np.ndarray:
+    def variance(
+        self, n_samples: int | None = None, start: object = None, goal: object = None, via_points=()
+    ) -> np.ndarray:
         """Per-coordinate variance (n, d) [data units^2] of the (conditioned) ProMP at the samples."""
         n, start_v, goal_v, vias = self._check_conditions(n_samples, start, goal, via_points)
         with single_threaded_blas():

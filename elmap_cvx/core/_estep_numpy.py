@@ -45,9 +45,9 @@ _INF = np.inf
 # squared distances below this may have lost precision to underflow (d >= 3; for d <= 2 |complex| is
 # exact): those distances are recomputed scaled by the largest coordinate difference
 _TINY = 1e-290
-_WINDOW = 3          # half-width W of the index window of exact candidates
-_STRIDE = 12         # first search: one time step in this many represents the others
-_DENSE = 20_000      # full searches of f points with f * N up to this are dense, larger ones a k-d tree
+_WINDOW = 3  # half-width W of the index window of exact candidates
+_STRIDE = 12  # first search: one time step in this many represents the others
+_DENSE = 20_000  # full searches of f points with f * N up to this are dense, larger ones a k-d tree
 _REFRESH = 1_000_000  # start afresh after this many calls (keeps the bounds' rounding errors bounded)
 
 
@@ -55,7 +55,7 @@ class NearestNodes:
     """Stateful exact nearest-node assignment of the fixed data ``G`` (M, d)."""
 
     def __init__(self, G: np.ndarray, window: int = _WINDOW) -> None:
-        G = np.array(G, dtype=float, order="C")   # a private copy
+        G = np.array(G, dtype=float, order="C")  # a private copy
         if G.ndim != 2 or G.shape[1] < 1:
             raise ValueError(f"data must be an (M, d) array with d >= 1, got shape {G.shape}")
         if not np.isfinite(G).all():
@@ -67,7 +67,7 @@ class NearestNodes:
             raise ValueError("window must be at least 1")
         self.K = 2 * self.W + 1
         self._offs = np.arange(self.K)[:, None]
-        self._rel = self._offs - self.W     # window offsets -W .. W
+        self._rel = self._offs - self.W  # window offsets -W .. W
         self._rel3 = np.arange(-1, 2)[:, None]
         self._g: np.ndarray | None
         if self.d == 2:
@@ -78,8 +78,8 @@ class NearestNodes:
             self._g = None
             self._cols = [np.ascontiguousarray(G[:, k]) for k in range(self.d)]
         self._rows = np.arange(self.M)
-        self.queried = 0        # points searched in full over the lifetime (for diagnostics)
-        self._shape: tuple[int, ...] | None = None   # shape of the nodes of the last call (None: start afresh)
+        self.queried = 0  # points searched in full over the lifetime (for diagnostics)
+        self._shape: tuple[int, ...] | None = None  # shape of the nodes of the last call (None: start afresh)
         self._calls = 0
         self._reps: np.ndarray | None = None
         self._tree_cache: cKDTree | None = None
@@ -92,18 +92,18 @@ class NearestNodes:
         shape = (N + 2 * W, d) if d <= 2 else (d, N + 2 * W)
         bufs = (np.full(shape, _INF), np.full(shape, _INF))
         if d == 2:
-            views = tuple(b.view(complex)[:, 0] for b in bufs)   # padded nodes as used by _dist
+            views = tuple(b.view(complex)[:, 0] for b in bufs)  # padded nodes as used by _dist
         elif d == 1:
             views = tuple(b[:, 0] for b in bufs)
         else:
             views = bufs
         self._views = views
         # the (N, d) nodes, and the unpadded part of the views (for the node movements)
-        self._inners = tuple(b[W:W + N] if d <= 2 else b[:, W:W + N].T for b in bufs)
-        self._moving = tuple(v[W:W + N] if d <= 2 else v[:, W:W + N] for v in views)
+        self._inners = tuple(b[W : W + N] if d <= 2 else b[:, W : W + N].T for b in bufs)
+        self._moving = tuple(v[W : W + N] if d <= 2 else v[:, W : W + N] for v in views)
         self._cur = 0
-        self._dp = np.zeros(N + 4 * W)          # padded node movements
-        self._DR = np.empty((2, N + 2 * W))     # bound decrements by padded anchor index
+        self._dp = np.zeros(N + 4 * W)  # padded node movements
+        self._DR = np.empty((2, N + 2 * W))  # bound decrements by padded anchor index
 
     def _dist(self, Yp: np.ndarray, idx: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """exact distances of the data rows (all, or ``rows``, along the last axis of idx) to the
@@ -141,15 +141,18 @@ class NearestNodes:
         return self._tree_cache
 
     @overload
-    def _kd(self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None = None,
-            mid: Literal[False] = False) -> tuple[np.ndarray, np.ndarray, None]: ...
+    def _kd(
+        self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None = None, mid: Literal[False] = False
+    ) -> tuple[np.ndarray, np.ndarray, None]: ...
 
     @overload
-    def _kd(self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None,
-            mid: Literal[True]) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+    def _kd(
+        self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None, mid: Literal[True]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
 
-    def _kd(self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None = None, mid: bool = False
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    def _kd(
+        self, Y: np.ndarray, rows: np.ndarray, pts: np.ndarray | None = None, mid: bool = False
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """k-d tree: nearest node of the rows and a (deflated) lower bound on the distance to the nodes
         outside its window (with ``mid``, also one on the nodes at offsets 2 .. W from it)."""
         N, W = Y.shape[0], self.W
@@ -179,8 +182,8 @@ class NearestNodes:
         if f * N <= _DENSE:
             self.queried += f
             every = np.broadcast_to(np.arange(N + 2 * W)[:, None], (N + 2 * W, f))
-            D = self._dist(Yp, every, rows)                              # (N + 2W, f)
-            a = D[W:W + N].argmin(0)
+            D = self._dist(Yp, every, rows)  # (N + 2W, f)
+            a = D[W : W + N].argmin(0)
             idx = a + self._offs
             cols = np.arange(f)
             Dw = D[idx, cols]
@@ -195,7 +198,7 @@ class NearestNodes:
         """(2, f) bounds from the exact window distances around the nearest node (row W)."""
         W = self.W
         B = np.empty((2, Dw.shape[1]))
-        np.minimum(Dw[:W].min(0), Dw[W + 1:].min(0), out=B[0])
+        np.minimum(Dw[:W].min(0), Dw[W + 1 :].min(0), out=B[0])
         B[0] *= _DEFLATE
         B[1] = far
         return B
@@ -239,7 +242,7 @@ class NearestNodes:
             if reps.size * N <= _DENSE:
                 ra, Dw, rfar = self._full(Y, Yp, reps)
                 if W > 1:
-                    rmid = np.minimum(Dw[:W - 1].min(0), Dw[W + 2:].min(0))
+                    rmid = np.minimum(Dw[: W - 1].min(0), Dw[W + 2 :].min(0))
                     rmid *= _DEFLATE
                 else:
                     rmid = np.full(ra.size, _INF)
@@ -322,8 +325,8 @@ class NearestNodes:
             if tiny.size:
                 delta[tiny] = np.abs(diff[:, tiny]).max(0) * np.sqrt(self.d)
         top = delta.max()
-        if not top <= 1e300:           # inf or nan: non-finite nodes, or an overflowing jump
-            self._shape = None          # start afresh next time (or now, if the nodes are finite)
+        if not top <= 1e300:  # inf or nan: non-finite nodes, or an overflowing jump
+            self._shape = None  # start afresh next time (or now, if the nodes are finite)
             if not np.isfinite(inner).all():
                 raise ValueError("nodes must be finite")
             return self(Y)
@@ -334,12 +337,12 @@ class NearestNodes:
         # shrink the bounds: near by the largest movement in the window, far by the largest of all
         # (inflated against rounding); DR is indexed by the padded node index
         dp, DR = self._dp, self._DR
-        np.multiply(delta, _INFLATE, out=dp[2 * W:2 * W + N])
-        span, win = 1, dp        # win[i] = max dp[i .. i + span - 1]
+        np.multiply(delta, _INFLATE, out=dp[2 * W : 2 * W + N])
+        span, win = 1, dp  # win[i] = max dp[i .. i + span - 1]
         while 2 * span <= self.K:
             win = np.maximum(win[:-span], win[span:])
             span *= 2
-        np.maximum(win[:N + 2 * W], win[self.K - span:self.K - span + N + 2 * W], out=DR[0])
+        np.maximum(win[: N + 2 * W], win[self.K - span : self.K - span + N + 2 * W], out=DR[0])
         DR[1] = top * _INFLATE
         p, c, u, B = self.p, self.c, self.u, self.B
         B -= DR.take(c, axis=1)
@@ -406,11 +409,12 @@ def representatives(G: np.ndarray, stride: int | None = None) -> tuple[np.ndarra
     if d <= 2:
         g = np.ascontiguousarray(G).view(complex)[:, 0] if d == 2 else G[:, 0]
 
-        def rowdist(i: np.ndarray, j: np.ndarray) -> np.ndarray:   # |complex| is hypot: no overflow or underflow
+        def rowdist(i: np.ndarray, j: np.ndarray) -> np.ndarray:  # |complex| is hypot: no overflow or underflow
             t = g.take(j)
             t -= g.take(i)
             return np.abs(t)
     else:
+
         def rowdist(i: np.ndarray, j: np.ndarray) -> np.ndarray:
             return scaled_norms(G[j] - G[i])
 

@@ -83,12 +83,21 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["AndersonMixer", "AccelerationStats", "accelerated_em", "assigned_energy", "energy_stalled", "later_stop",
-           "DEFAULTS", "options"]
+__all__ = [
+    "AndersonMixer",
+    "AccelerationStats",
+    "accelerated_em",
+    "assigned_energy",
+    "energy_stalled",
+    "later_stop",
+    "DEFAULTS",
+    "options",
+]
 
 #: Options of ``fit(accelerate=True, acceleration_options=...)``.
-DEFAULTS: dict[str, Any] = dict(method="overrelax", growth=2.0, max_step=16.0, window=5, regularisation=1e-10,
-                restart_on_reject=False)
+DEFAULTS: dict[str, Any] = dict(
+    method="overrelax", growth=2.0, max_step=16.0, window=5, regularisation=1e-10, restart_on_reject=False
+)
 METHODS = ("overrelax", "anderson")
 
 
@@ -125,8 +134,13 @@ class AccelerationStats:
 
     def as_dict(self) -> dict[str, int]:
         """The counts as a plain dict (for Reproduction.acceleration)."""
-        return dict(proposed=self.proposed, accepted=self.accepted, rejected=self.rejected,
-                    infeasible=self.infeasible, e_steps=self.e_steps)
+        return dict(
+            proposed=self.proposed,
+            accepted=self.accepted,
+            rejected=self.rejected,
+            infeasible=self.infeasible,
+            e_steps=self.e_steps,
+        )
 
 
 @dataclass
@@ -194,7 +208,7 @@ class AndersonMixer:
             return None
         F = np.array(self.fs)
         Gr = F - np.array(self.xs)
-        dG = np.diff(Gr, axis=0).T           # (n, m)
+        dG = np.diff(Gr, axis=0).T  # (n, m)
         dF = np.diff(F, axis=0).T
         g = Gr[-1]
         scale = np.sqrt(np.sum(dG * dG, axis=0))
@@ -213,8 +227,15 @@ class AndersonMixer:
         return out if np.isfinite(out).all() else None
 
 
-def assigned_energy(Y: np.ndarray, V: np.ndarray, C: np.ndarray, const: float, origin: np.ndarray,
-                    b: float, internal: Callable[[np.ndarray], float]) -> float:
+def assigned_energy(
+    Y: np.ndarray,
+    V: np.ndarray,
+    C: np.ndarray,
+    const: float,
+    origin: np.ndarray,
+    b: float,
+    internal: Callable[[np.ndarray], float],
+) -> float:
     """Total energy of nodes Y (N, d) for a fixed assignment with cluster sums V (N,), C (N, d):
     U_Y = (sum_j w_j |g_j - o|^2 - 2 sum_i <C_i - V_i o, y_i - o> + sum_i V_i |y_i - o|^2) / b plus the
     internal energy; ``const`` = sum_j w_j |g_j - o|^2 about the weighted mean ``origin`` o (which keeps
@@ -234,8 +255,16 @@ def energy_stalled(energies: list[float], tol: float, window: int) -> bool:
     return bool(old - new <= tol * max(abs(new), np.finfo(float).tiny))
 
 
-def later_stop(stop: str, moved: float | None, tol: float, energies: list[float], energy_tol: float,
-               energy_window: int, new_assignment: np.ndarray, seen: set[bytes]) -> str | None:
+def later_stop(
+    stop: str,
+    moved: float | None,
+    tol: float,
+    energies: list[float],
+    energy_tol: float,
+    energy_window: int,
+    new_assignment: np.ndarray,
+    seen: set[bytes],
+) -> str | None:
     """The stopping rules checked after the published one (an unchanged assignment), shared by the
     plain and the accelerated loop: "movement" (no node moved more than ``tol``), "energy"
     (:func:`energy_stalled`), "cycle" (an assignment seen before, which ``seen`` records), or None.
@@ -254,15 +283,25 @@ def later_stop(stop: str, moved: float | None, tol: float, energies: list[float]
     return None
 
 
-def accelerated_em(Y: np.ndarray, assignment: np.ndarray, dist: np.ndarray, energy0: float, *,
-                   m_step: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
-                   e_step: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
-                   e_step_plain: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
-                   total_energy: Callable[[np.ndarray, np.ndarray], float],
-                   bound: Callable[[np.ndarray, np.ndarray, np.ndarray], float],
-                   project: Callable[[np.ndarray], tuple[np.ndarray, bool]], stop: str, tol: float,
-                   energy_tol: float, energy_window: int, max_iter: int, opts: dict[str, Any]
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float], int, str, AccelerationStats]:
+def accelerated_em(
+    Y: np.ndarray,
+    assignment: np.ndarray,
+    dist: np.ndarray,
+    energy0: float,
+    *,
+    m_step: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
+    e_step: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    e_step_plain: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    total_energy: Callable[[np.ndarray, np.ndarray], float],
+    bound: Callable[[np.ndarray, np.ndarray, np.ndarray], float],
+    project: Callable[[np.ndarray], tuple[np.ndarray, bool]],
+    stop: str,
+    tol: float,
+    energy_tol: float,
+    energy_window: int,
+    max_iter: int,
+    opts: dict[str, Any],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float], int, str, AccelerationStats]:
     """The safeguarded AA loop of the module docstring.
 
     m_step(assignment, Y_prev) -> (Y_p, V, C) (certified, counted as an iteration); e_step(Y) ->
@@ -288,7 +327,7 @@ def accelerated_em(Y: np.ndarray, assignment: np.ndarray, dist: np.ndarray, ener
         upper = bound(Y_p, V, C)
         mixer.push(Y, Y_p)
         cand = mixer.propose()
-        new: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None   # (Y, assignment, dist, energy) accepted
+        new: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None  # (Y, assignment, dist, energy) accepted
         check_plain = True
         if cand is not None:
             stats.proposed += 1

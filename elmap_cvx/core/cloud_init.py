@@ -44,7 +44,7 @@ def kmeans_centres(S: np.ndarray, k: int, rng: np.random.Generator, iterations: 
     d2 = np.sum((S - centres[0]) ** 2, axis=1)
     for j in range(1, k):
         total = float(d2.sum())
-        if total <= 0.0:                 # fewer distinct points than k
+        if total <= 0.0:  # fewer distinct points than k
             centres = centres[:j]
             break
         centres[j] = S[rng.choice(n, p=d2 / total)]
@@ -87,8 +87,9 @@ def _resample(P: np.ndarray, n: int) -> np.ndarray:
     return np.column_stack([np.interp(t, s, P[:, j]) for j in range(P.shape[1])])
 
 
-def cloud_nodes(G: np.ndarray, n_nodes: int, coarse: int | None = None, seed: int = 0,
-                lloyd_iterations: int = 10) -> np.ndarray:
+def cloud_nodes(
+    G: np.ndarray, n_nodes: int, coarse: int | None = None, seed: int = 0, lloyd_iterations: int = 10
+) -> np.ndarray:
     """Initial nodes (n_nodes, d) [data units] for an unordered cloud G (M, d): the module docstring.
 
     coarse: number of k-means centres (default min(n_nodes, 100)); seed: the subsample and the seeding."""

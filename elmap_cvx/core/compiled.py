@@ -60,13 +60,13 @@ ENABLED = AVAILABLE
 _SLACK = 1e-9
 _DEFLATE = 1.0 - _SLACK
 _INFLATE = 1.0 + _SLACK
-_SAFE = 1e100          # largest coordinate magnitude handled here
+_SAFE = 1e100  # largest coordinate magnitude handled here
 # squared distances below this may have lost precision to underflow: a square below 2.2e-308 is
 # subnormal (spacing 4.9e-324), so a sum of d squares >= 1e-290 is still exact to 1e-16 relative for
 # any practical d, while a smaller one may not be; such rows compare scaled distances instead
 _TINY = 1e-290
 _SQRT_TINY = 1e-145
-_REFRESH = 1_000_000   # start afresh after this many calls, as the NumPy version
+_REFRESH = 1_000_000  # start afresh after this many calls, as the NumPy version
 
 
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -85,11 +85,11 @@ def _njit(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
     return numba.njit(cache=True, nogil=True, error_model="numpy", **options)(fn) if AVAILABLE else fn
 
 
-@_njit(inline="always")   # numba would otherwise call it, passing both arrays, per candidate
+@_njit(inline="always")  # numba would otherwise call it, passing both arrays, per candidate
 def _sqdist(G: np.ndarray, j: int, Y: np.ndarray, i: int) -> float:
     """squared distance ||g_j - y_i||^2 (searches compare these: no square root per candidate)."""
     d = G.shape[1]
-    if d == 2:                   # the common cases, unrolled (a loop of unknown length costs 3x)
+    if d == 2:  # the common cases, unrolled (a loop of unknown length costs 3x)
         a, b = G[j, 0] - Y[i, 0], G[j, 1] - Y[i, 1]
         return a * a + b * b
     if d == 3:
@@ -156,15 +156,24 @@ def _nearest_and_bounds(buf: np.ndarray, N: int, W: int) -> tuple[int, float, fl
 
 
 @_njit(inline="always")
-def _full(G: np.ndarray, j: int, Y: np.ndarray, W: int, p: np.ndarray, u: np.ndarray, ln: np.ndarray,
-          lf: np.ndarray, buf: np.ndarray) -> None:
+def _full(
+    G: np.ndarray,
+    j: int,
+    Y: np.ndarray,
+    W: int,
+    p: np.ndarray,
+    u: np.ndarray,
+    ln: np.ndarray,
+    lf: np.ndarray,
+    buf: np.ndarray,
+) -> None:
     """all N nodes for row j: nearest node, and both bounds around it."""
     N = Y.shape[0]
     for i in range(N):
         buf[i] = _sqdist(G, j, Y, i)
     arg, best, near, far = _nearest_and_bounds(buf, N, W)
     inexact = False
-    if min(best, near, far) < _TINY:      # rare: some node within 1e-145, or on the point itself
+    if min(best, near, far) < _TINY:  # rare: some node within 1e-145, or on the point itself
         for i in range(N):
             inexact |= _inexact(G, j, Y, i, buf[i])
     if inexact:
@@ -178,8 +187,19 @@ def _full(G: np.ndarray, j: int, Y: np.ndarray, W: int, p: np.ndarray, u: np.nda
 
 
 @_njit(inline="always")
-def _window(G: np.ndarray, j: int, Y: np.ndarray, W: int, anchor: int, far: float, p: np.ndarray,
-            u: np.ndarray, ln: np.ndarray, lf: np.ndarray, buf: np.ndarray) -> bool:
+def _window(
+    G: np.ndarray,
+    j: int,
+    Y: np.ndarray,
+    W: int,
+    anchor: int,
+    far: float,
+    p: np.ndarray,
+    u: np.ndarray,
+    ln: np.ndarray,
+    lf: np.ndarray,
+    buf: np.ndarray,
+) -> bool:
     """search the window of ``anchor`` for row j, ``far`` bounding every node outside it; moves the
     window to the best node. Returns False (nothing written) if the best cannot be certified."""
     N = Y.shape[0]
@@ -191,7 +211,7 @@ def _window(G: np.ndarray, j: int, Y: np.ndarray, W: int, anchor: int, far: floa
         if dd < best:
             best, arg = dd, i
         if dd < _TINY and _inexact(G, j, Y, i, dd):
-            return False    # too small for squares: the full search compares scaled distances
+            return False  # too small for squares: the full search compares scaled distances
     best = np.sqrt(best)
     if not best < far:
         return False
@@ -200,10 +220,10 @@ def _window(G: np.ndarray, j: int, Y: np.ndarray, W: int, anchor: int, far: floa
     for i in range(lo, hi + 1):
         if i != arg:
             if i < lo2 or i > hi2:
-                leave = min(leave, buf[i - lo])     # leaves the window: joins far
+                leave = min(leave, buf[i - lo])  # leaves the window: joins far
             else:
                 near = min(near, buf[i - lo])
-    for i in range(lo2, hi2 + 1):                  # enters the window: bounded by far until now
+    for i in range(lo2, hi2 + 1):  # enters the window: bounded by far until now
         if i < lo or i > hi:
             dd = _sqdist(G, j, Y, i)
             if dd < _TINY and _inexact(G, j, Y, i, dd):
@@ -215,8 +235,19 @@ def _window(G: np.ndarray, j: int, Y: np.ndarray, W: int, anchor: int, far: floa
 
 
 @_njit
-def _start(G: np.ndarray, Y: np.ndarray, W: int, rep_row: np.ndarray, rep_e: np.ndarray, is_rep: np.ndarray,
-           p: np.ndarray, u: np.ndarray, ln: np.ndarray, lf: np.ndarray, buf: np.ndarray) -> int:
+def _start(
+    G: np.ndarray,
+    Y: np.ndarray,
+    W: int,
+    rep_row: np.ndarray,
+    rep_e: np.ndarray,
+    is_rep: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    ln: np.ndarray,
+    lf: np.ndarray,
+    buf: np.ndarray,
+) -> int:
     """first search; returns the number of rows searched in full."""
     M = G.shape[0]
     full = 0
@@ -235,8 +266,19 @@ def _start(G: np.ndarray, Y: np.ndarray, W: int, rep_row: np.ndarray, rep_e: np.
 
 
 @_njit
-def _update(G: np.ndarray, Y: np.ndarray, Y_old: np.ndarray, W: int, p: np.ndarray, u: np.ndarray,
-            ln: np.ndarray, lf: np.ndarray, buf: np.ndarray, delta: np.ndarray, dwin: np.ndarray) -> int:
+def _update(
+    G: np.ndarray,
+    Y: np.ndarray,
+    Y_old: np.ndarray,
+    W: int,
+    p: np.ndarray,
+    u: np.ndarray,
+    ln: np.ndarray,
+    lf: np.ndarray,
+    buf: np.ndarray,
+    delta: np.ndarray,
+    dwin: np.ndarray,
+) -> int:
     """one call after the nodes moved from Y_old to Y. Returns the number of full searches, or -1 if
     a movement is not finite (the caller starts afresh)."""
     M, d = G.shape
@@ -248,7 +290,7 @@ def _update(G: np.ndarray, Y: np.ndarray, Y_old: np.ndarray, W: int, p: np.ndarr
             t = Y[i, k] - Y_old[i, k]
             s += t * t
             m = max(m, abs(t))
-        if s < _TINY:                # the squares may have underflowed: sqrt(d) max |t| bounds the norm
+        if s < _TINY:  # the squares may have underflowed: sqrt(d) max |t| bounds the norm
             s = np.sqrt(d) * m
         else:
             s = np.sqrt(s)
@@ -258,7 +300,7 @@ def _update(G: np.ndarray, Y: np.ndarray, Y_old: np.ndarray, W: int, p: np.ndarr
         top = max(top, delta[i])
     if top == 0.0:
         return 0
-    for i in range(N):                # the largest movement in the window of each node
+    for i in range(N):  # the largest movement in the window of each node
         m = 0.0
         for k in range(max(0, i - W), min(N - 1, i + W) + 1):
             m = max(m, delta[k])
@@ -269,7 +311,7 @@ def _update(G: np.ndarray, Y: np.ndarray, Y_old: np.ndarray, W: int, p: np.ndarr
         ln[j] -= dwin[pj]
         lf[j] -= top
         sq = _sqdist(G, j, Y, pj)
-        if sq < _TINY and _inexact(G, j, Y, pj, sq):   # search again with scaled distances
+        if sq < _TINY and _inexact(G, j, Y, pj, sq):  # search again with scaled distances
             _full(G, j, Y, W, p, u, ln, lf, buf)
             full += 1
             continue
@@ -297,18 +339,19 @@ def _cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray, V: np.nd
     return True
 
 
-def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray,
-                 n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
     """The compiled :func:`elmap_cvx.core.model.cluster_sums`: V (N,) and C (N, d), sums in data order."""
     G = np.ascontiguousarray(G, dtype=float)
     w = np.ascontiguousarray(w, dtype=float)
     if np.asarray(assignment).dtype.kind not in "iu":
-        raise ValueError(f"cluster_sums: the assignment must hold integer node indices, got dtype "
-                         f"{np.asarray(assignment).dtype}")
+        raise ValueError(
+            f"cluster_sums: the assignment must hold integer node indices, got dtype {np.asarray(assignment).dtype}"
+        )
     a = np.ascontiguousarray(assignment, dtype=np.intp)
     if G.ndim != 2 or w.shape != (G.shape[0],) or a.shape != w.shape:
-        raise ValueError(f"cluster_sums: G (M, d), w (M,) and assignment (M,) must match, got shapes "
-                         f"{G.shape}, {w.shape}, {a.shape}")
+        raise ValueError(
+            f"cluster_sums: G (M, d), w (M,) and assignment (M,) must match, got shapes {G.shape}, {w.shape}, {a.shape}"
+        )
     V, C = np.zeros(n_nodes), np.zeros((n_nodes, G.shape[1]))
     if not _cluster_sums(G, w, a, V, C):
         raise ValueError(f"cluster_sums: assignment outside 0..{n_nodes - 1}")
@@ -352,10 +395,10 @@ def _frechet_points(P: np.ndarray, Q: np.ndarray) -> float:
     n, m = P.shape[0], Q.shape[0]
     ca, row = np.empty(m), np.empty(m)
     for i in range(n):
-        for j in range(m):               # a loop of its own: it vectorises, the recurrence cannot
+        for j in range(m):  # a loop of its own: it vectorises, the recurrence cannot
             row[j] = np.sqrt(_sqdist(P, i, Q, j))
         for j in range(m):
-            if row[j] < _SQRT_TINY:      # rare: squares that may have underflowed
+            if row[j] < _SQRT_TINY:  # rare: squares that may have underflowed
                 row[j] = _scaled_dist_call(P, i, Q, j)
         if i == 0:
             ca[0] = row[0]
@@ -375,8 +418,10 @@ def frechet(P: np.ndarray, Q: np.ndarray) -> float:
     """The compiled :func:`elmap_cvx.metrics.frechet` for non-empty (n, d) and (m, d) curves."""
     P, Q = np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(Q, dtype=float)
     if P.ndim != 2 or Q.ndim != 2 or P.shape[0] < 1 or Q.shape[0] < 1 or P.shape[1] != Q.shape[1] or P.shape[1] < 1:
-        raise ValueError(f"frechet: P and Q must be non-empty (n, d) and (m, d) arrays of the same d >= 1, "
-                         f"got shapes {P.shape} and {Q.shape}")
+        raise ValueError(
+            f"frechet: P and Q must be non-empty (n, d) and (m, d) arrays of the same d >= 1, "
+            f"got shapes {P.shape} and {Q.shape}"
+        )
     return float(_frechet_points(P, Q))
 
 
@@ -409,17 +454,18 @@ def warm_up() -> None:
     cluster_sums(G, np.ones(len(G)), a, len(Y))
     internal_energy(Y, np.ones(3), np.ones(2))
     frechet(G[:3], Y)
-    from ..numerics.residual import bound_terms, stationarity_terms   # the M-step certificates
+    from ..numerics.residual import bound_terms, stationarity_terms  # the M-step certificates
 
     stationarity_terms(np.ones((3, 4)), np.ones(4), Y, Y)
     bound_terms(np.ones((3, 4)), np.ones(4), Y, Y, Y - 1, Y + 1, Y, np.array([True, False, False, False]), 1e-9)
-    from ..solvers import active_set   # the compiled active-set M-step
+    from ..solvers import active_set  # the compiled active-set M-step
 
     if active_set.COMPILED:
         band = np.array([[0.0, 0.0, 0.1, 0.1], [0.0, -0.2, -0.2, -0.2], [1.1, 1.3, 1.3, 1.1]])
         held = np.zeros((4, 2), dtype=bool)
-        active_set._active_set_kernel(band, Y, Y - 0.5, Y + 0.5, held, held.copy(), held.copy(), 5,
-                                      np.empty((4, 2)), np.zeros(2, dtype=np.int64))
+        active_set._active_set_kernel(
+            band, Y, Y - 0.5, Y + 0.5, held, held.copy(), held.copy(), 5, np.empty((4, 2)), np.zeros(2, dtype=np.int64)
+        )
 
 
 @_njit
@@ -449,7 +495,7 @@ class CompiledNearestNodes:
     def __init__(self, G: np.ndarray, window: int = 3) -> None:
         if not AVAILABLE:
             raise ImportError("the compiled E-step needs numba (pip install numba)")
-        G = np.array(G, dtype=float, order="C")   # a private copy
+        G = np.array(G, dtype=float, order="C")  # a private copy
         if G.ndim != 2 or G.shape[1] < 1:
             raise ValueError(f"data must be an (M, d) array with d >= 1, got shape {G.shape}")
         code = _range_code(G)
@@ -463,7 +509,7 @@ class CompiledNearestNodes:
         if self.W < 1:
             raise ValueError("window must be at least 1")
         self.queried = 0
-        self._Y: np.ndarray | None = None   # the nodes of the last call (None: start afresh)
+        self._Y: np.ndarray | None = None  # the nodes of the last call (None: start afresh)
         self._calls = 0
         self._p = np.zeros(self.M, dtype=np.intp)
         self._u = np.zeros(self.M)
@@ -480,7 +526,7 @@ class CompiledNearestNodes:
 
     def __call__(self, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Assignment (M,) and exact distance (M,) of each data point to its nearest node of Y (N, d)."""
-        Y = np.array(Y, dtype=float, order="C")   # kept for the next call's movements
+        Y = np.array(Y, dtype=float, order="C")  # kept for the next call's movements
         if Y.ndim != 2 or Y.shape[1] != self.d or Y.shape[0] < 1:
             raise ValueError(f"nodes must be an (N, {self.d}) array with N >= 1, got shape {Y.shape}")
         code = _range_code(Y)
@@ -494,18 +540,34 @@ class CompiledNearestNodes:
         N = Y.shape[0]
         old = self._Y
         if old is None or old.shape != Y.shape or self._calls >= _REFRESH:
-            self._buf = np.empty(N)     # a full search fills N entries, a window at most min(N, 2W + 1)
+            self._buf = np.empty(N)  # a full search fills N entries, a window at most min(N, 2W + 1)
             self._delta = np.empty(N)
             self._dwin = np.empty(N)
             if self.M:
                 # N small against the window: every row searches all nodes anyway
                 is_rep = self._is_rep if N > 2 * self.W + 1 else np.ones(self.M, dtype=np.bool_)
-                self.queried += _start(self.G, Y, self.W, self._rep_row, self._rep_e, is_rep,
-                                       self._p, self._u, self._ln, self._lf, self._buf)
+                self.queried += _start(
+                    self.G,
+                    Y,
+                    self.W,
+                    self._rep_row,
+                    self._rep_e,
+                    is_rep,
+                    self._p,
+                    self._u,
+                    self._ln,
+                    self._lf,
+                    self._buf,
+                )
             self._calls = 0
         else:
-            full = _update(self.G, Y, old, self.W, self._p, self._u, self._ln, self._lf, self._buf,
-                           self._delta, self._dwin) if self.M else 0
+            full = (
+                _update(
+                    self.G, Y, old, self.W, self._p, self._u, self._ln, self._lf, self._buf, self._delta, self._dwin
+                )
+                if self.M
+                else 0
+            )
             if full < 0:
                 self._Y = None
                 return self(Y)

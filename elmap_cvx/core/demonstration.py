@@ -41,8 +41,15 @@ class Demonstration:
 
     def __post_init__(self) -> None:
         label = f"demonstration {self.name!r}" if self.name else "demonstration"
-        pos = as_points(self.positions, f"{label} positions", min_rows=MIN_SAMPLES, row="sample", letter="T",
-                        allow_1d=True, copy=True)
+        pos = as_points(
+            self.positions,
+            f"{label} positions",
+            min_rows=MIN_SAMPLES,
+            row="sample",
+            letter="T",
+            allow_1d=True,
+            copy=True,
+        )
         T = pos.shape[0]
         pos.setflags(write=False)
         object.__setattr__(self, "positions", pos)
@@ -116,12 +123,12 @@ def as_demonstrations(data: DemoLike | Iterable[DemoLike], name: str = "demos") 
         if all(isinstance(x, Demonstration) for x in data):
             return list(data)
         if all(isinstance(x, (Demonstration, np.ndarray)) for x in data):
-            return [x if isinstance(x, Demonstration) else Demonstration(x, name=f"{name}[{k}]")
-                    for k, x in enumerate(data)]
+            return [
+                x if isinstance(x, Demonstration) else Demonstration(x, name=f"{name}[{k}]") for k, x in enumerate(data)
+            ]
         # a nested list of numbers is one demonstration
         return [Demonstration(as_points(data, name, min_rows=0, row="sample", letter="T", allow_1d=True))]
-    raise ValueError(f"{name}: expected a Demonstration, a (T, d) array or a list of them, "
-                     f"got {type(data).__name__}")
+    raise ValueError(f"{name}: expected a Demonstration, a (T, d) array or a list of them, got {type(data).__name__}")
 
 
 def common_length(demos: Sequence[Demonstration]) -> list[Demonstration]:

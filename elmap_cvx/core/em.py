@@ -105,9 +105,11 @@ class Reproduction:
     def __repr__(self) -> str:
         """One line: the map's size and how the fit ended (the arrays are attributes, not shown)."""
         energy = f"{self.energies[-1]:.6g}" if len(self.energies) else "nan"
-        return (f"Reproduction(n_nodes={self.n_nodes}, dim={self.nodes.shape[1]}, data={self.data.shape[0]}, "
-                f"iterations={self.iterations}, stop_reason={self.stop_reason!r}, energy={energy}, "
-                f"solver={self.solver!r}, constraints={len(self.constraints)})")
+        return (
+            f"Reproduction(n_nodes={self.n_nodes}, dim={self.nodes.shape[1]}, data={self.data.shape[0]}, "
+            f"iterations={self.iterations}, stop_reason={self.stop_reason!r}, energy={energy}, "
+            f"solver={self.solver!r}, constraints={len(self.constraints)})"
+        )
 
 
 #: the initialisations that walk the rows of each demonstration in their (time) order
@@ -120,9 +122,13 @@ def _warn_if_unordered(positions: Sequence[np.ndarray]) -> None:
     from a tangle (use init="cloud")."""
     for k, X in enumerate(positions):
         if rows_look_unordered(X):
-            warnings.warn(f"demonstration {k}: consecutive samples are far apart compared with the data's extent: "
-                          "the rows look unordered (a point cloud, not a time series); the initialisation walks "
-                          'them in row order, so EM starts from a tangle: use init="cloud"', UserWarning, stacklevel=3)
+            warnings.warn(
+                f"demonstration {k}: consecutive samples are far apart compared with the data's extent: "
+                "the rows look unordered (a point cloud, not a time series); the initialisation walks "
+                'them in row order, so EM starts from a tangle: use init="cloud"',
+                UserWarning,
+                stacklevel=3,
+            )
             return
 
 
@@ -134,26 +140,28 @@ def _check_int(value: object, name: str, minimum: int) -> int:
     return int(value)
 
 
-def fit(demos: Union[DemoLike, Sequence[DemoLike]],
-        n_nodes: int | None = 100,
-        lam: Union[float, np.ndarray] = 0.01,
-        mu: Union[float, np.ndarray] = 0.001,
-        init: Union[str, np.ndarray, Callable] = "distance",
-        weights: Union[str, np.ndarray, Callable] = "curvature",
-        constraints: Sequence[object] = (),
-        solver: str = "auto",
-        bending: str = "eq3",
-        stop: str = "assignment",
-        tol: float = 1e-9,
-        max_iter: int = 1000,
-        init_options: dict | None = None,
-        solver_options: dict | None = None,
-        callback: Callable | None = None,
-        accelerate: bool = False,
-        acceleration_options: dict | None = None,
-        energy_tol: float = 1e-9,
-        energy_window: int = 10,
-        assignment: str = "nearest") -> Reproduction:
+def fit(
+    demos: Union[DemoLike, Sequence[DemoLike]],
+    n_nodes: int | None = 100,
+    lam: Union[float, np.ndarray] = 0.01,
+    mu: Union[float, np.ndarray] = 0.001,
+    init: Union[str, np.ndarray, Callable] = "distance",
+    weights: Union[str, np.ndarray, Callable] = "curvature",
+    constraints: Sequence[object] = (),
+    solver: str = "auto",
+    bending: str = "eq3",
+    stop: str = "assignment",
+    tol: float = 1e-9,
+    max_iter: int = 1000,
+    init_options: dict | None = None,
+    solver_options: dict | None = None,
+    callback: Callable | None = None,
+    accelerate: bool = False,
+    acceleration_options: dict | None = None,
+    energy_tol: float = 1e-9,
+    energy_window: int = 10,
+    assignment: str = "nearest",
+) -> Reproduction:
     """Fit an elastic map of ``n_nodes`` nodes to one or more demonstrations (Algorithm 1).
 
     assignment: "nearest" (the paper's E-step: every point to its nearest node) or "monotone" (each
@@ -204,7 +212,7 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
             raise ValueError(f"n_nodes={n_nodes} exceeds the number of data points M={M}")
     try:
         w = data_weights(weights, positions)
-    except ValueError as exc:   # name the argument of fit ("weights"), not of data_weights ("method")
+    except ValueError as exc:  # name the argument of fit ("weights"), not of data_weights ("method")
         raise ValueError(f"weights: {str(exc).removeprefix('method: ')}") from None
     if isinstance(init, str) and init.strip().lower().replace("_", "-") in _TIME_ORDER_INITS:
         _warn_if_unordered(positions)
@@ -230,17 +238,18 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
     fallbacks: tuple = ()
     keep: KeepOutMStep | None = None
     m_solver: CertifiedMStep | KeepOutMStep
-    if hard_set.keep_outs:   # keep-out regions: sequential convex programming (core/keepout.py)
+    if hard_set.keep_outs:  # keep-out regions: sequential convex programming (core/keepout.py)
         if accelerate:
             raise ValueError("KeepOut constraints do not combine with accelerate=True")
         m_solver = keep = KeepOutMStep(solver, problem, frame_of(G))
         Y0 = keep.initial_map(Y0)
     else:
-        if solver == "auto":   # the cheapest backend that enforces the constraints; the others if it fails
+        if solver == "auto":  # the cheapest backend that enforces the constraints; the others if it fails
             solver, *rest = solver_registry.candidates(problem)
             fallbacks = tuple(rest)
-        m_solver = CertifiedMStep(solver, solver_registry.get(solver), problem, lambda: frame_of(G),
-                                  fallbacks=fallbacks)
+        m_solver = CertifiedMStep(
+            solver, solver_registry.get(solver), problem, lambda: frame_of(G), fallbacks=fallbacks
+        )
     if assignment not in ("nearest", "monotone"):
         raise ValueError(f"assignment must be 'nearest' or 'monotone', got {assignment!r}")
     if assignment == "monotone":
@@ -251,8 +260,12 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         e_step: EStep = MonotoneAssignment(G, w, n_demos=len(demo_list), n_extra=len(soft))
     else:
         e_step = nearest_nodes(G)
-    timings = {"setup": time.perf_counter() - t_start, "solver_setup": m_solver.setup_seconds,
-               "e_step": 0.0, "m_step": 0.0}
+    timings = {
+        "setup": time.perf_counter() - t_start,
+        "solver_setup": m_solver.setup_seconds,
+        "e_step": 0.0,
+        "m_step": 0.0,
+    }
 
     def timed_e_step(Y):
         t0 = time.perf_counter()
@@ -269,7 +282,7 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
 
     wG = G * w[:, None]
     Y = Y0.copy()
-    labels, dist = timed_e_step(Y)      # the assignment: node index of every data row
+    labels, dist = timed_e_step(Y)  # the assignment: node index of every data row
     # an initial map that breaks the hard constraints has no energy in the constrained problem
     energies = [total_energy(Y, dist) if initial_feasible else np.nan]
     seen = {labels.tobytes()}
@@ -284,12 +297,13 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
         def m_step(a: np.ndarray, Y_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             t0 = time.perf_counter()
             V, C = cluster_sums(G, w, a, n_nodes, wG)
-            Y_new = m_solver.solve(V / b, C / b, Y_prev)   # certified
+            Y_new = m_solver.solve(V / b, C / b, Y_prev)  # certified
             timings["m_step"] += time.perf_counter() - t0
             m_step_calls[0] += 1
             if callback is not None:
                 callback(m_step_calls[0], V / b, C / b, Y_prev, Y_new)
             return Y_new, V, C
+
         e_step_plain = nearest_nodes(G)
 
         def timed_e_step_plain(Y):
@@ -299,16 +313,28 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
             return out
 
         Y, labels, dist, energies, iterations, stop_reason, stats = _acc.accelerated_em(
-            Y, labels, dist, energies[0], m_step=m_step, e_step=timed_e_step, e_step_plain=timed_e_step_plain,
+            Y,
+            labels,
+            dist,
+            energies[0],
+            m_step=m_step,
+            e_step=timed_e_step,
+            e_step_plain=timed_e_step_plain,
             total_energy=total_energy,
             bound=lambda Yp, V, C: _acc.assigned_energy(Yp, V, C, const, origin, b, emap.internal_energy),
-            project=hard_set.make_feasible, stop=stop, tol=tol, energy_tol=energy_tol,
-            energy_window=energy_window, max_iter=max_iter, opts=acc_opts)
+            project=hard_set.make_feasible,
+            stop=stop,
+            tol=tol,
+            energy_tol=energy_tol,
+            energy_window=energy_window,
+            max_iter=max_iter,
+            opts=acc_opts,
+        )
         acc_stats = stats.as_dict()
     while not accelerate and iterations < max_iter:
         t0 = time.perf_counter()
         V, C = cluster_sums(G, w, labels, n_nodes, wG)
-        Y_new = m_solver.solve(V / b, C / b, Y)   # certified: a wrong answer raises SolverError
+        Y_new = m_solver.solve(V / b, C / b, Y)  # certified: a wrong answer raises SolverError
         timings["m_step"] += time.perf_counter() - t0
         if callback is not None:
             callback(iterations + 1, V / b, C / b, Y, Y_new)
@@ -324,25 +350,43 @@ def fit(demos: Union[DemoLike, Sequence[DemoLike]],
             break
         labels = new_labels
         # with keep-outs a repeated assignment is no cycle (the planes move): a fresh set skips that rule
-        reason = _acc.later_stop(stop, moved, tol, energies, energy_tol, energy_window, new_labels,
-                                 set() if keep is not None else seen)
+        reason = _acc.later_stop(
+            stop, moved, tol, energies, energy_tol, energy_window, new_labels, set() if keep is not None else seen
+        )
         if reason is not None:
             stop_reason = reason
             break
     if keep is not None and stop_reason == "max_iter":
-        raise KeepOutError(f"keep-out: EM did not settle within max_iter={max_iter} M-steps (the map still "
-                           "slides along a region); .nodes holds the last feasible iterate", Y, iterations,
-                           energies[-1])
+        raise KeepOutError(
+            f"keep-out: EM did not settle within max_iter={max_iter} M-steps (the map still "
+            "slides along a region); .nodes holds the last feasible iterate",
+            Y,
+            iterations,
+            energies[-1],
+        )
 
     timings["total"] = time.perf_counter() - t_start
     return Reproduction(
-        nodes=Y, assignment=labels, iterations=iterations, energies=np.array(energies),
-        converged=stop_reason in STOP_RULES, stop_reason=stop_reason,
+        nodes=Y,
+        assignment=labels,
+        iterations=iterations,
+        energies=np.array(energies),
+        converged=stop_reason in STOP_RULES,
+        stop_reason=stop_reason,
         # assignment is the nearest-node one of Y, so its distances are the last E-step's
         energy=EnergyTerms(approximation_energy(dist), emap.stretching_energy(Y), emap.bending_energy(Y)),
-        data=G, weights=w, initial_nodes=Y0,
-        elastic_map=emap, solver=m_solver.name, constraints=constraints,
-        constraint_residuals=via_point_residuals(Y, constraints), hard_constraints=hard_set,
-        timings=timings, multipliers=m_solver.multipliers(constraints), m_steps=m_solver.diagnostics,
+        data=G,
+        weights=w,
+        initial_nodes=Y0,
+        elastic_map=emap,
+        solver=m_solver.name,
+        constraints=constraints,
+        constraint_residuals=via_point_residuals(Y, constraints),
+        hard_constraints=hard_set,
+        timings=timings,
+        multipliers=m_solver.multipliers(constraints),
+        m_steps=m_solver.diagnostics,
         solver_switches=m_solver.switches,
-        acceleration=acc_stats, keep_out=keep.report(Y) if keep is not None else {})
+        acceleration=acc_stats,
+        keep_out=keep.report(Y) if keep is not None else {},
+    )

@@ -33,7 +33,7 @@ def nearest_nodes(G: np.ndarray, window: int = _WINDOW, backend: str = "auto") -
     if backend not in ("auto", "compiled", "numpy"):
         raise ValueError(f"backend must be 'auto', 'compiled' or 'numpy', got {backend!r}")
     if backend != "numpy":
-        from . import compiled   # imported on first use: Numba takes ~0.3 s to import
+        from . import compiled  # imported on first use: Numba takes ~0.3 s to import
 
         if backend == "compiled" and not compiled.AVAILABLE:
             raise ImportError("the compiled E-step needs numba: pip install numba")

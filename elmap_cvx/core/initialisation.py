@@ -45,6 +45,7 @@ _MINOR_MAX_DIM = 16
 # validation
 # --------------------------------------------------------------------------------------------------
 
+
 def _check_data(G: ArrayLike, name: str = "G") -> np.ndarray:
     """G as a finite float (M, d) array, M >= 2 (a new array when a conversion was needed; never written to)."""
     return as_points(G, name, min_rows=2, row="point", letter="M")
@@ -92,6 +93,7 @@ def _check_nodes(Y: Any, G: np.ndarray, n_nodes: int | None, name: str) -> np.nd
 # naive and distance-based downsampling
 # --------------------------------------------------------------------------------------------------
 
+
 def naive(G: ArrayLike, n_nodes: int) -> np.ndarray:
     """Naive downsampling: Y0 = G[idx], idx = int(linspace(0, M-1, N)).
 
@@ -124,8 +126,9 @@ def _targets(G: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray, int]:
     s = _arc_length(G)
     L = s[-1]
     if not L > 0.0:
-        raise ValueError("G: data has zero path length (all points coincide), "
-                         "distance-based initialisation is undefined")
+        raise ValueError(
+            "G: data has zero path length (all points coincide), distance-based initialisation is undefined"
+        )
     return s, np.arange(1, N - 1) * (L / (N - 1)), N
 
 
@@ -236,8 +239,7 @@ def _line_distance(P: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.sqrt(np.einsum("ij,ij->i", r, r))
 
 
-def douglas_peucker_indices(G: ArrayLike, n_nodes: int | None = None,
-                            epsilon: float | None = None) -> np.ndarray:
+def douglas_peucker_indices(G: ArrayLike, n_nodes: int | None = None, epsilon: float | None = None) -> np.ndarray:
     """Row indices of G kept by Douglas-Peucker simplification (sorted, first 0 and last M-1).
 
     Starting from the segment [0, M-1], the interior point farthest from the infinite line through
@@ -268,8 +270,9 @@ def douglas_peucker_indices(G: ArrayLike, n_nodes: int | None = None,
     G = _check_data(G)
     M = G.shape[0]
     if (n_nodes is None) == (epsilon is None):
-        raise ValueError("douglas_peucker: give exactly one of n_nodes and epsilon "
-                         f"(got n_nodes={n_nodes!r}, epsilon={epsilon!r})")
+        raise ValueError(
+            f"douglas_peucker: give exactly one of n_nodes and epsilon (got n_nodes={n_nodes!r}, epsilon={epsilon!r})"
+        )
     if n_nodes is not None:
         target = _check_n_nodes(n_nodes, M)
         eps = -np.inf
@@ -292,7 +295,7 @@ def douglas_peucker_indices(G: ArrayLike, n_nodes: int | None = None,
     def push(a: int, b: int) -> None:
         if b - a < 2:
             return
-        dist = _line_distance(G[a + 1:b], G[a], G[b])
+        dist = _line_distance(G[a + 1 : b], G[a], G[b])
         k = int(np.argmax(dist))  # first maximum = lowest index within the segment
         heapq.heappush(heap, (-float(dist[k]), a + 1 + k, a, b))
 
@@ -333,6 +336,7 @@ def douglas_peucker(G: ArrayLike, n_nodes: int | None = None, epsilon: float | N
 # dispatch
 # --------------------------------------------------------------------------------------------------
 
+
 def cloud(G: ArrayLike, n_nodes: int, coarse: int | None = None, seed: int = 0) -> np.ndarray:
     """For an unordered point cloud (no time order in the rows of G): k-means centres along the longest
     path of their minimum spanning tree, resampled to n_nodes at equal arc length
@@ -363,9 +367,11 @@ def _method_key(method: str, valid: dict[str, Any], what: str) -> str:
     """Normalised registry key (case-insensitive, '_' and ' ' read as '-'); ValueError if unknown."""
     key = method.strip().lower().replace("_", "-").replace(" ", "-")
     if key not in valid:
-        raise ValueError(f"method: unknown {what} {method!r}; valid names are "
-                         + ", ".join(repr(k) for k in valid)
-                         + ", or pass an array or a callable")
+        raise ValueError(
+            f"method: unknown {what} {method!r}; valid names are "
+            + ", ".join(repr(k) for k in valid)
+            + ", or pass an array or a callable"
+        )
     return key
 
 

@@ -68,8 +68,18 @@ from ..constraints import Box, Capsule, ConstraintSet, KeepOut, Sphere
 from ..solvers.certified import CertifiedMStep
 from ..solvers.frame import Frame
 
-__all__ = ["KeepOut", "Sphere", "Capsule", "KeepOutError", "KeepOutMStep", "clearances", "route_around",
-           "linearised_solvers", "SETTLE", "DELTA"]
+__all__ = [
+    "KeepOut",
+    "Sphere",
+    "Capsule",
+    "KeepOutError",
+    "KeepOutMStep",
+    "clearances",
+    "route_around",
+    "linearised_solvers",
+    "SETTLE",
+    "DELTA",
+]
 
 #: relative (to the frame's half extent L) extra clearance of every plane
 DELTA = 1e-6
@@ -118,7 +128,7 @@ def support(region: object, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = np.zeros_like(X)
         out = gap > 0
         n[out] = diff[out] / gap[out, None]
-        if (~out).any():   # on the surface: the normal of the face it lies on
+        if (~out).any():  # on the surface: the normal of the face it lies on
             centre, half = 0.5 * (region.lower + region.upper), 0.5 * (region.upper - region.lower)
             q = (X[~out] - centre) / half
             k = np.argmax(np.abs(q), axis=1)
@@ -223,19 +233,26 @@ def route_around(Y: np.ndarray, keep_outs: Sequence[KeepOut], pinned: Sequence[i
                 j += 1
             i, j = _widen(Y, i, j, centre, R_arc, step)
             if any(i <= k <= j for k in held):
-                raise KeepOutError(f"keep-out: cannot route the initial map around {keep!r} without moving a "
-                                   f"pinned node (nodes {i}..{j}): the region may be unavoidable between the "
-                                   "via-points; otherwise give init= a map outside it", Y)
+                raise KeepOutError(
+                    f"keep-out: cannot route the initial map around {keep!r} without moving a "
+                    f"pinned node (nodes {i}..{j}): the region may be unavoidable between the "
+                    "via-points; otherwise give init= a map outside it",
+                    Y,
+                )
             if i == 0 and j == N - 1:
-                raise KeepOutError(f"keep-out: the whole initial map lies in {keep!r}; give init= a map "
-                                   "outside the region", Y)
-            Y[i:j + 1] = _arc(Y, i, j, centre, R_arc)
-            bad[i:j + 1] = False
+                raise KeepOutError(
+                    f"keep-out: the whole initial map lies in {keep!r}; give init= a map outside the region", Y
+                )
+            Y[i : j + 1] = _arc(Y, i, j, centre, R_arc)
+            bad[i : j + 1] = False
             i = j + 1
     node_c, seg_c = clearances(Y, keep_outs)
     if min(node_c.min(), seg_c.min(initial=np.inf)) < 0:
-        raise KeepOutError("keep-out: the initial map routed around the regions still cuts one (regions "
-                           "too close to each other?); give init= a map outside them", Y)
+        raise KeepOutError(
+            "keep-out: the initial map routed around the regions still cuts one (regions "
+            "too close to each other?); give init= a map outside them",
+            Y,
+        )
     return Y
 
 
@@ -264,8 +281,8 @@ def _arc(Y, i, j, centre, R_arc):
     end = Y[j + 1] if j < N - 1 else Y[j]
     u1 = _unit(start - centre, dim)
     w = (end - centre) - ((end - centre) @ u1) * u1
-    if np.linalg.norm(w) < 1e-9 * np.linalg.norm(end - centre):   # opposite sides: the stretch's side
-        w = np.mean(Y[i:j + 1] - centre, axis=0)
+    if np.linalg.norm(w) < 1e-9 * np.linalg.norm(end - centre):  # opposite sides: the stretch's side
+        w = np.mean(Y[i : j + 1] - centre, axis=0)
         w = w - (w @ u1) * u1
         if np.linalg.norm(w) < 1e-9 * R_arc:
             w = np.eye(dim)[int(np.argmin(np.abs(u1)))]
@@ -292,9 +309,18 @@ def linearised_solvers(problem: solver_registry.MStepProblem) -> list[str]:
     """The installed backends that take the linearised M-steps of ``problem`` (its hard constraints plus
     oblique half-spaces), :data:`PREFERRED` first: what ``solver="auto"`` tries, in order."""
     b = problem.constraints
-    probe = ConstraintSet(b.n_nodes, b.dim, pins=b.pins, balls=b.balls, lower=b.lower, upper=b.upper,
-                          halfspaces=list(b.halfspaces) + [(np.array([0]), np.ones(b.dim), np.inf)],
-                          tubes=b.tubes, custom=b.custom, objects=b.objects)
+    probe = ConstraintSet(
+        b.n_nodes,
+        b.dim,
+        pins=b.pins,
+        balls=b.balls,
+        lower=b.lower,
+        upper=b.upper,
+        halfspaces=list(b.halfspaces) + [(np.array([0]), np.ones(b.dim), np.inf)],
+        tubes=b.tubes,
+        custom=b.custom,
+        objects=b.objects,
+    )
     found = solver_registry.candidates(solver_registry.MStepProblem(problem.stiffness_band, b.dim, probe))
     return sorted(found, key=lambda n: PREFERRED.index(n) if n in PREFERRED else len(PREFERRED))
 
@@ -325,12 +351,13 @@ class KeepOutMStep:
         self.stats = {"m_steps": 0, "re_solves": 0, "segment_planes": 0}
         able = linearised_solvers(problem)
         if solver != "auto" and solver not in able:
-            solver_registry.get(solver)   # an unknown name: SolverNotFound
+            solver_registry.get(solver)  # an unknown name: SolverNotFound
             raise solver_registry.UnsupportedConstraint(
                 f"solver {solver!r} cannot enforce the tangent half-spaces of KeepOut constraints (oblique "
-                f"normals); installed solvers that can: {', '.join(able)}")
+                f"normals); installed solvers that can: {', '.join(able)}"
+            )
         self._last: CertifiedMStep | None = None
-        self._before: np.ndarray | None = None   # the map before the last M-step's start (oscillation test)
+        self._before: np.ndarray | None = None  # the map before the last M-step's start (oscillation test)
         self.setup_seconds = time.perf_counter() - t0
 
     def initial_map(self, Y0: np.ndarray) -> np.ndarray:
@@ -346,7 +373,7 @@ class KeepOutMStep:
         region's bounding radius; the planes of the others would not bind), solve, and where a node
         or segment of the answer lies inside, add its plane from y_prev and solve again."""
         Yt = np.asarray(y_prev, dtype=float)
-        rows: list = []            # (node, normal n, offset m, point p):  n . (y - p) >= m
+        rows: list = []  # (node, normal n, offset m, point p):  n . (y - p) >= m
         done: set = set()
         for r, keep in enumerate(self.keep_outs):
             near = self.near * _bounding_ball(keep.region)[1]
@@ -363,8 +390,11 @@ class KeepOutMStep:
             self.stats["re_solves"] += 1
             for r, kind, i in bad:
                 if (r, kind, i) in done:
-                    raise KeepOutError(f"keep-out: {kind} {i} is inside {self.user_keep_outs[r]!r} although its "
-                                       "plane was imposed (a wrong M-step answer)", Yt)
+                    raise KeepOutError(
+                        f"keep-out: {kind} {i} is inside {self.user_keep_outs[r]!r} although its "
+                        "plane was imposed (a wrong M-step answer)",
+                        Yt,
+                    )
                 done.add((r, kind, i))
                 pick = np.array([i])
                 rows += self._node_planes(r, Yt, pick) if kind == "node" else self._segment_planes(r, Yt, pick)
@@ -389,8 +419,10 @@ class KeepOutMStep:
         t, _ = segment_nearest(keep, A, B)
         q = A + t[:, None] * (B - A)
         P, n = support(keep.region, q)
-        at = np.minimum(np.minimum(np.einsum("ij,ij->i", n, A - P), np.einsum("ij,ij->i", n, B - P)),
-                        np.einsum("ij,ij->i", n, q - P))
+        at = np.minimum(
+            np.minimum(np.einsum("ij,ij->i", n, A - P), np.einsum("ij,ij->i", n, B - P)),
+            np.einsum("ij,ij->i", n, q - P),
+        )
         m = self._planes(keep, P, n, at)
         self.stats["segment_planes"] += int(sdx.size)
         out = []
@@ -400,8 +432,18 @@ class KeepOutMStep:
 
     def _solve_with(self, rows: list, v: np.ndarray, c: np.ndarray, Yt: np.ndarray) -> np.ndarray:
         b = self.base
-        cs = ConstraintSet(b.n_nodes, b.dim, pins=b.pins, balls=b.balls, lower=b.lower, upper=b.upper,
-                           halfspaces=list(b.halfspaces), tubes=b.tubes, custom=b.custom, objects=b.objects)
+        cs = ConstraintSet(
+            b.n_nodes,
+            b.dim,
+            pins=b.pins,
+            balls=b.balls,
+            lower=b.lower,
+            upper=b.upper,
+            halfspaces=list(b.halfspaces),
+            tubes=b.tubes,
+            custom=b.custom,
+            objects=b.objects,
+        )
         # n . (y - p) >= m  <=>  (-n) . y <= -(n . p + m)
         cs.halfspaces += [(np.array([i]), -n, -float(n @ p + m)) for i, n, m, p in rows]
         problem = solver_registry.MStepProblem(self.problem.stiffness_band, b.dim, cs, self.problem.options)
@@ -429,14 +471,16 @@ class KeepOutMStep:
         node, seg = clearances(Y, self.user_keep_outs)
         worst = min(float(node.min()), float(seg.min(initial=np.inf)))
         if worst < -CHECK * self.length:
-            raise KeepOutError(f"keep-out: the M-step answer lies {-worst:.3g} inside a region's margin "
-                               "(a wrong M-step answer)", Y)
+            raise KeepOutError(
+                f"keep-out: the M-step answer lies {-worst:.3g} inside a region's margin (a wrong M-step answer)", Y
+            )
         return Y
 
     def settled(self, Y_prev: np.ndarray, Y: np.ndarray) -> bool:
         """No node moved more than SETTLE L in the last M-step (Y_prev -> Y); raises KeepOutError when Y
         moved more than that yet is back within 1e-3 of that step of the map before Y_prev (an
         oscillation, not a damped one)."""
+
         def moved(A: np.ndarray, B: np.ndarray) -> float:
             return float(np.sqrt(np.max(np.sum((A - B) ** 2, axis=1))))
 
@@ -444,9 +488,13 @@ class KeepOutMStep:
         step = moved(Y, Y_prev)
         before, self._before = self._before, np.array(Y_prev, dtype=float)
         if step > tol and before is not None and moved(Y, before) <= 1e-3 * step:
-            raise KeepOutError(f"keep-out: the map oscillates between two maps {step:.3g} apart (every node "
-                               f"back within {moved(Y, before):.3g} of where it was two M-steps before); "
-                               ".nodes holds the last one", Y, self.stats["m_steps"])
+            raise KeepOutError(
+                f"keep-out: the map oscillates between two maps {step:.3g} apart (every node "
+                f"back within {moved(Y, before):.3g} of where it was two M-steps before); "
+                ".nodes holds the last one",
+                Y,
+                self.stats["m_steps"],
+            )
         return step <= tol
 
     def multipliers(self, constraints: tuple) -> tuple:
@@ -458,5 +506,4 @@ class KeepOutMStep:
     def report(self, Y: np.ndarray) -> dict:
         """Least node and segment clearance [data units] and the SCP counts, for Reproduction.keep_out."""
         node, seg = clearances(Y, self.user_keep_outs)
-        return {"node_clearance": float(node.min()), "segment_clearance": float(seg.min(initial=np.inf)),
-                **self.stats}
+        return {"node_clearance": float(node.min()), "segment_clearance": float(seg.min(initial=np.inf)), **self.stats}

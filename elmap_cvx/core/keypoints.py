@@ -30,9 +30,14 @@ def press_points(demo: Demonstration | np.ndarray, prominence: float = 0.02, axi
     return peaks
 
 
-def via_points_at_positions(demo: Demonstration | np.ndarray, positions: np.ndarray, n_nodes: int,
-                            init: str = "distance", with_ends: bool = True,
-                            radius: float = 0.0) -> list[ViaPoint]:
+def via_points_at_positions(
+    demo: Demonstration | np.ndarray,
+    positions: np.ndarray,
+    n_nodes: int,
+    init: str = "distance",
+    with_ends: bool = True,
+    radius: float = 0.0,
+) -> list[ViaPoint]:
     """Hard via-points through ``positions`` (K, d), each on the nearest free node of the initial map of
     the demonstration; ``with_ends`` adds its first and last samples on nodes 0 and N-1."""
     X = np.asarray(getattr(demo, "positions", demo), dtype=float)
@@ -52,8 +57,9 @@ def via_points_at_positions(demo: Demonstration | np.ndarray, positions: np.ndar
     return vias
 
 
-def via_points_at_samples(demo: Demonstration | np.ndarray, samples: Sequence[int], n_nodes: int,
-                          **options: Any) -> list[ViaPoint]:
+def via_points_at_samples(
+    demo: Demonstration | np.ndarray, samples: Sequence[int], n_nodes: int, **options: Any
+) -> list[ViaPoint]:
     """:func:`via_points_at_positions` through the demonstration's samples ``samples``."""
     X = np.asarray(getattr(demo, "positions", demo), dtype=float)
     bad = [int(j) for j in samples if not 0 <= int(j) < len(X)]

@@ -49,8 +49,10 @@ def _coefficients(value: ArrayLike, n: int, name: str) -> np.ndarray:
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     elif arr.shape != (n,):
-        raise ValueError(f"{name} must be a scalar or have {n} entries (one per "
-                         f"{'edge' if name.startswith('lam') else 'rib'}), got shape {arr.shape}")
+        raise ValueError(
+            f"{name} must be a scalar or have {n} entries (one per "
+            f"{'edge' if name.startswith('lam') else 'rib'}), got shape {arr.shape}"
+        )
     if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite, got {value!r}")
     if (arr < 0).any():
@@ -67,7 +69,7 @@ def _difference_band(n_nodes: int, stencil: np.ndarray, coeff: np.ndarray) -> np
     for p, cp in enumerate(stencil):
         for q in range(p, len(stencil)):
             # row r of D touches columns r+p and r+q: entry A[r+p, r+q], offset q-p above the diagonal
-            ab[2 - (q - p), q:q + rows] += coeff * cp * stencil[q]
+            ab[2 - (q - p), q : q + rows] += coeff * cp * stencil[q]
     return ab
 
 
@@ -84,8 +86,7 @@ class ElasticMap:
     bending: str = "eq3"
 
     @classmethod
-    def create(cls, n_nodes: int, lam: ArrayLike = 0.01, mu: ArrayLike = 0.001,
-               bending: str = "eq3") -> "ElasticMap":
+    def create(cls, n_nodes: int, lam: ArrayLike = 0.01, mu: ArrayLike = 0.001, bending: str = "eq3") -> "ElasticMap":
         """The map of ``n_nodes`` nodes with stretching ``lam`` (scalar or per-edge (N-1,)) and bending ``mu``
         (scalar or per-rib (N-2,)), >= 0; ``bending`` "eq3" (S = mu D2^T D2) or "printed" (mu/4)."""
         if isinstance(n_nodes, bool) or not isinstance(n_nodes, (int, np.integer)):
@@ -132,7 +133,7 @@ class ElasticMap:
         if self.n_nodes < 3:
             return 0.0
         ribs = Y[:-2] - 2.0 * Y[1:-1] + Y[2:]
-        return float(np.sum(self.mu * np.sum(ribs ** 2, axis=1)))
+        return float(np.sum(self.mu * np.sum(ribs**2, axis=1)))
 
 
 def approximation_energy(Y: np.ndarray, G: np.ndarray, w: np.ndarray, assignment: np.ndarray) -> float:
@@ -155,18 +156,17 @@ class EnergyTerms:
         return self.approximation + self.stretching + self.bending
 
 
-def energy_terms(emap: ElasticMap, Y: np.ndarray, G: np.ndarray, w: np.ndarray,
-                 assignment: np.ndarray) -> EnergyTerms:
+def energy_terms(emap: ElasticMap, Y: np.ndarray, G: np.ndarray, w: np.ndarray, assignment: np.ndarray) -> EnergyTerms:
     """U_Y, U_E, U_R for nodes Y with the given assignment of data rows to nodes."""
-    return EnergyTerms(approximation_energy(Y, G, w, assignment),
-                       emap.stretching_energy(Y), emap.bending_energy(Y))
+    return EnergyTerms(approximation_energy(Y, G, w, assignment), emap.stretching_energy(Y), emap.bending_energy(Y))
 
 
 def _compiled() -> ModuleType | None:
     """:mod:`elmap_cvx.core.compiled` if Numba is installed and the kernels are enabled, else None."""
     global _COMPILED
     if _COMPILED is None:
-        from . import compiled   # imported on first use: Numba takes ~0.3 s to import
+        from . import compiled  # imported on first use: Numba takes ~0.3 s to import
+
         _COMPILED = compiled
     return _COMPILED if _COMPILED.ENABLED else None
 
@@ -174,8 +174,9 @@ def _compiled() -> ModuleType | None:
 _COMPILED: ModuleType | None = None
 
 
-def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray, n_nodes: int,
-                 wG: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def cluster_sums(
+    G: np.ndarray, w: np.ndarray, assignment: np.ndarray, n_nodes: int, wG: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """V_ii = sum_{j in K_i} w_j (N,) and C_i = sum_{j in K_i} w_j g_j (N, d); empty clusters give 0.
 
     ``wG`` = G * w[:, None] may be passed in when it is reused across EM iterations. With Numba
@@ -193,8 +194,9 @@ def cluster_sums(G: np.ndarray, w: np.ndarray, assignment: np.ndarray, n_nodes: 
     return V, C
 
 
-def energy_gradient(emap: ElasticMap, Y: np.ndarray, G: np.ndarray, w: np.ndarray,
-                    assignment: np.ndarray) -> np.ndarray:
+def energy_gradient(
+    emap: ElasticMap, Y: np.ndarray, G: np.ndarray, w: np.ndarray, assignment: np.ndarray
+) -> np.ndarray:
     """dU/dY for a fixed assignment: 2 [(V/b + E + S) Y - C/b] (N, d)."""
     b = float(np.sum(w))
     V, C = cluster_sums(G, w, assignment, emap.n_nodes)

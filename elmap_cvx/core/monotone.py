@@ -48,7 +48,7 @@ def _dp(X: np.ndarray, w: np.ndarray, Y: np.ndarray, back: np.ndarray) -> np.nda
         best = np.inf
         arg = 0
         for i in range(N):
-            if prev[i] < best:          # running minimum of F[t-1, j] over j <= i (ties: smallest j)
+            if prev[i] < best:  # running minimum of F[t-1, j] over j <= i (ties: smallest j)
                 best = prev[i]
                 arg = i
             s = 0.0
@@ -114,7 +114,7 @@ class MonotoneAssignment:
             rows = np.arange(k, self.T * self.m, self.m)
             a[rows] = monotone_assignment(self.G[rows], Y, self.w[rows])
         if self.n_extra:
-            extra = self.G[M - self.n_extra:]
-            a[M - self.n_extra:] = np.argmin(((extra[:, None, :] - Y[None]) ** 2).sum(-1), axis=1)
+            extra = self.G[M - self.n_extra :]
+            a[M - self.n_extra :] = np.argmin(((extra[:, None, :] - Y[None]) ** 2).sum(-1), axis=1)
         dist = np.sqrt(((self.G - Y[a]) ** 2).sum(axis=1))
         return a, dist

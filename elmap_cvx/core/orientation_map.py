@@ -64,14 +64,35 @@ from .demonstration import DemoLike, as_demonstrations, common_length, interleav
 from .estep import nearest_nodes
 from .initialisation import initial_nodes
 from .model import ElasticMap, cluster_sums
+from .orientation_constraints import OrientationViaPoint, ToolAxisWithin, _rotate_towards, rotate_into_cone
 from .weights import data_weights
-from .so3 import (exp_vectors as _exp, geodesic_angles, inverse_left_jacobians as _inverse_left_jacobians,
-                  log_matrices as _log, qangle as _qangle, qlog as _qlog, qrel as _qrel, quat as _quat,
-                  rotation_matrices, steps as _steps, unrolled_rotation_vectors)
+from .so3 import (
+    exp_vectors as _exp,
+    geodesic_angles,
+    inverse_left_jacobians as _inverse_left_jacobians,
+    log_matrices as _log,
+    qangle as _qangle,
+    qlog as _qlog,
+    qrel as _qrel,
+    quat as _quat,
+    rotation_matrices,
+    steps as _steps,
+    unrolled_rotation_vectors,
+)
 
-__all__ = ["OrientationViaPoint", "ToolAxisWithin", "OrientationReproduction", "OrientationMapError",
-           "fit_orientation_map", "rotation_matrices", "unrolled_rotation_vectors", "rotate_into_cone",
-           "geodesic_angles", "rotation_energy", "ESTEPS"]
+__all__ = [
+    "OrientationViaPoint",
+    "ToolAxisWithin",
+    "OrientationReproduction",
+    "OrientationMapError",
+    "fit_orientation_map",
+    "rotation_matrices",
+    "unrolled_rotation_vectors",
+    "rotate_into_cone",
+    "geodesic_angles",
+    "rotation_energy",
+    "ESTEPS",
+]
 
 ESTEPS = ("combined", "position")
 _HALVINGS = 40
@@ -81,8 +102,9 @@ class OrientationMapError(RuntimeError):
     """An orientation constraint does not hold on a result (never returned, always raised)."""
 
 
-def rotation_energy(emap: ElasticMap, R: np.ndarray, Q: np.ndarray, w: np.ndarray,
-                    assignment: np.ndarray) -> tuple[float, float, float]:
+def rotation_energy(
+    emap: ElasticMap, R: np.ndarray, Q: np.ndarray, w: np.ndarray, assignment: np.ndarray
+) -> tuple[float, float, float]:
     """The three terms of U_rot [rad^2] (data, stretching, bending) for node orientations R (N, 3, 3),
     data orientations Q (M, 3, 3), weights w (M,) and the assignment (M,)."""
     return _rotation_energy(emap, R, _quat(R), _quat(Q), w, assignment)
@@ -98,73 +120,6 @@ def _rotation_energy(emap, R, qR, qQ, w, assignment) -> tuple[float, float, floa
         dd = d[1:] - d[:-1]
         bend = float(np.dot(emap.mu, np.einsum("ij,ij->i", dd, dd)))
     return data, stretch, bend
-
-
-@dataclass(frozen=True)
-class OrientationViaPoint:
-    """Node ``node`` has exactly the orientation ``rotation`` (quaternion xyzw (4,) or matrix (3, 3))."""
-
-    rotation: np.ndarray
-    node: int
-
-    def __post_init__(self) -> None:
-        R = rotation_matrices(self.rotation, "OrientationViaPoint: rotation")
-        if R.shape[0] != 1:
-            raise ValueError("OrientationViaPoint: give one rotation")
-        R = R[0]
-        R.setflags(write=False)
-        object.__setattr__(self, "rotation", R)
-        if isinstance(self.node, bool) or not isinstance(self.node, (int, np.integer)):
-            raise ValueError(f"OrientationViaPoint: node must be an integer index, got {self.node!r}")
-
-    def node_index(self, n_nodes: int) -> int:
-        """The node index in a map of ``n_nodes`` nodes (negative counts from the end); ValueError out of range."""
-        if not -n_nodes <= int(self.node) < n_nodes:
-            raise ValueError(f"OrientationViaPoint: node {self.node} is out of range for {n_nodes} nodes")
-        return int(self.node) % n_nodes
-
-
-@dataclass(frozen=True)
-class ToolAxisWithin:
-    """The tool axis R_k t (t = ``tool_axis`` in the tool frame) within ``max_angle`` [deg] of
-    ``direction`` (base frame) at the nodes ``nodes`` (indices; None: all nodes)."""
-
-    max_angle: float
-    direction: tuple = (0.0, 0.0, -1.0)
-    tool_axis: tuple = (0.0, 0.0, 1.0)
-    nodes: tuple | None = None
-
-    def __post_init__(self) -> None:
-        if isinstance(self.max_angle, bool) or not isinstance(self.max_angle, (int, float, np.floating)) \
-                or not 0.0 < float(self.max_angle) < 180.0:
-            raise ValueError(f"ToolAxisWithin: max_angle must be in (0, 180) degrees, got {self.max_angle!r}")
-        object.__setattr__(self, "max_angle", float(self.max_angle))
-        for name in ("direction", "tool_axis"):
-            v = np.asarray(getattr(self, name), dtype=float).reshape(-1)
-            if v.shape != (3,) or not np.isfinite(v).all() or np.linalg.norm(v) < 1e-12:
-                raise ValueError(f"ToolAxisWithin: {name} must be a non-zero 3-vector, got {getattr(self, name)!r}")
-            object.__setattr__(self, name, tuple((v / np.linalg.norm(v)).tolist()))
-        if self.nodes is not None:
-            idx = np.asarray(self.nodes).reshape(-1)
-            if idx.size == 0 or not np.issubdtype(idx.dtype, np.integer):
-                raise ValueError(f"ToolAxisWithin: nodes must be integer indices or None, got {self.nodes!r}")
-            object.__setattr__(self, "nodes", tuple(int(i) for i in idx))
-
-    def node_indices(self, n_nodes: int) -> np.ndarray:
-        """The indices of the nodes the cone applies to, for a map of ``n_nodes`` nodes."""
-        if self.nodes is None:
-            return np.arange(n_nodes)
-        idx = np.asarray(self.nodes)
-        if np.any((idx < -n_nodes) | (idx >= n_nodes)):
-            raise ValueError(f"ToolAxisWithin: node indices {list(self.nodes)} out of range for {n_nodes} nodes")
-        return np.unique(idx % n_nodes)
-
-    def angles(self, R: np.ndarray) -> np.ndarray:
-        """Angle [rad] between the tool axis and the direction for rotations R (n, 3, 3)."""
-        a = np.asarray(R).reshape(-1, 3, 3) @ np.asarray(self.tool_axis)
-        d = np.asarray(self.direction)
-        # atan2 of |a x d| and a . d: accurate at 0 and pi
-        return np.arctan2(np.linalg.norm(np.cross(a, d), axis=1), a @ d)
 
 
 @dataclass(repr=False)
@@ -220,9 +175,11 @@ class OrientationReproduction:
         return q
 
     def __repr__(self) -> str:
-        return (f"OrientationReproduction(n_nodes={self.n_nodes}, data={self.data.shape[0]}, "
-                f"length_scale={self.length_scale:g} m/rad, estep={self.estep!r}, iterations={self.iterations}, "
-                f"stop_reason={self.stop_reason!r}, energy={self.energies[-1]:.6g})")
+        return (
+            f"OrientationReproduction(n_nodes={self.n_nodes}, data={self.data.shape[0]}, "
+            f"length_scale={self.length_scale:g} m/rad, estep={self.estep!r}, iterations={self.iterations}, "
+            f"stop_reason={self.stop_reason!r}, energy={self.energies[-1]:.6g})"
+        )
 
 
 def _demo_rotations(demo_list, orientations, key: str, T: int) -> list[np.ndarray]:
@@ -242,7 +199,7 @@ def _demo_rotations(demo_list, orientations, key: str, T: int) -> list[np.ndarra
         R = rotation_matrices(ori, f"orientations of demonstration {k}")
         if R.shape[0] != d.n_samples:
             raise ValueError(f"demonstration {k}: {R.shape[0]} orientations for {d.n_samples} positions")
-        if d.n_samples != T:   # the positions are resampled in phase; so are the orientations
+        if d.n_samples != T:  # the positions are resampled in phase; so are the orientations
             s = d.phase()
             keep = np.concatenate([[True], np.diff(s) > 0])
             R = Slerp(s[keep], Rotation.from_matrix(R[keep]))(np.linspace(0.0, 1.0, T)).as_matrix()
@@ -263,27 +220,6 @@ def _chordal_means(Q: np.ndarray, w: np.ndarray, assignment: np.ndarray, n: int,
     return R
 
 
-def rotate_into_cone(R: np.ndarray, cone: ToolAxisWithin) -> np.ndarray:
-    """Rotations R (n, 3, 3) each turned by the smallest rotation that brings its tool axis into the
-    cone (about abar x direction; unchanged if inside): the naive per-node fix, for comparisons."""
-    R = rotation_matrices(R, "R")
-    return np.array([_rotate_towards(r, cone, math.radians(cone.max_angle)) for r in R])
-
-
-def _rotate_towards(R: np.ndarray, cone: ToolAxisWithin, target: float) -> np.ndarray:
-    """R (3, 3) rotated by the smallest rotation that puts its tool axis at most ``target`` [rad] from
-    the cone's direction (unchanged if already there)."""
-    a = R @ np.asarray(cone.tool_axis)
-    d = np.asarray(cone.direction)
-    phi = float(cone.angles(R)[0])
-    if phi <= target:
-        return R
-    n = np.cross(a, d)
-    if np.linalg.norm(n) < 1e-12:      # pointing opposite: any perpendicular axis
-        n = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
-    return _exp(n / np.linalg.norm(n) * (phi - target))[0] @ R
-
-
 class _Chart:
     """The unrolled tangent chart at the node orientations Rbar (N, 3, 3): offsets a (N, 3)."""
 
@@ -298,15 +234,16 @@ class _Chart:
 
     def constraints(self, vias: dict, cones: Sequence[ToolAxisWithin], trust: float, margin: float) -> list:
         """The orientation constraints as convex constraints on the chart coordinates z (N, 3)."""
-        out: list[ViaPoint | Box | HalfSpace] = [ViaPoint(self.a[k] + _log((R @ self.Rbar[k].T)[None])[0], node=k)
-                                                 for k, R in vias.items()]
+        out: list[ViaPoint | Box | HalfSpace] = [
+            ViaPoint(self.a[k] + _log((R @ self.Rbar[k].T)[None])[0], node=k) for k, R in vias.items()
+        ]
         for cone in cones:
             theta = math.radians(cone.max_angle)
             for k in cone.node_indices(self.a.shape[0]):
                 if k in vias:
                     continue
                 phi = float(cone.angles(self.Rbar[k])[0])
-                if phi < theta / 2:   # inner ball (as a box): the axis moves by at most |w|
+                if phi < theta / 2:  # inner ball (as a box): the axis moves by at most |w|
                     r = (theta - phi) / math.sqrt(3.0)
                     out.append(Box(self.a[k] - r, self.a[k] + r, nodes=[int(k)]))
                     continue
@@ -329,10 +266,10 @@ def _bending_correction(rmap: ElasticMap, d: np.ndarray) -> np.ndarray:
     if n < 3:
         return out
     r = d[1:] - d[:-1]
-    q = np.zeros_like(d)                      # dB / d d_i
+    q = np.zeros_like(d)  # dB / d d_i
     q[1:] += 2.0 * rmap.mu[:, None] * r
     q[:-1] -= 2.0 * rmap.mu[:, None] * r
-    J = _inverse_left_jacobians(d)            # d d_i / d w_{i+1} = J_i, d d_i / d w_i = -J_i^T
+    J = _inverse_left_jacobians(d)  # d d_i / d w_{i+1} = J_i, d d_i / d w_i = -J_i^T
     out[1:] += np.einsum("nji,nj->ni", J, q) - q
     out[:-1] += -np.einsum("nij,nj->ni", J, q) + q
     return out
@@ -362,9 +299,9 @@ def _combined_estep(G, qQ, Y, R, s2: float, previous: np.ndarray | None, k: int 
     found = dd <= bound[:, None]
     fr, fc = np.nonzero(found)
     val = np.full((M, k), np.inf)
-    val[fr, fc] = exact(idx[fr, fc], fr)        # only the pairs within the bound
+    val[fr, fc] = exact(idx[fr, fc], fr)  # only the pairs within the bound
     cand = np.where(found.any(axis=1), idx[np.arange(M), np.argmin(val, axis=1)], ref)
-    crowded = np.flatnonzero(found[:, -1])          # maybe more than k candidates: all nodes within the bound
+    crowded = np.flatnonzero(found[:, -1])  # maybe more than k candidates: all nodes within the bound
     if crowded.size:
         d2 = np.sum((G[crowded, None, :] - Y[None, :, :]) ** 2, axis=2)
         r_, c_ = np.nonzero(d2 <= (bound[crowded] ** 2)[:, None])
@@ -386,19 +323,37 @@ def _as_solver(name: str, problem, G):
 
 
 def _check_number(value, name: str, positive: bool = True) -> float:
-    if isinstance(value, (bool, str, bytes)) or not isinstance(value, (int, float, np.floating, np.integer)) \
-            or not np.isfinite(value) or (value <= 0 if positive else value < 0):
+    if (
+        isinstance(value, (bool, str, bytes))
+        or not isinstance(value, (int, float, np.floating, np.integer))
+        or not np.isfinite(value)
+        or (value <= 0 if positive else value < 0)
+    ):
         raise ValueError(f"{name} must be a {'positive' if positive else 'non-negative'} number, got {value!r}")
     return float(value)
 
 
-def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations=None, n_nodes: int = 100,
-                        lam=0.01, mu=0.001, length_scale: float = 0.1, lam_rot=None, mu_rot=None,
-                        estep: str = "combined",
-                        init: str = "distance", weights="curvature", constraints: Sequence[object] = (),
-                        orientation_constraints: Sequence[object] = (), solver: str = "auto",
-                        max_iter: int = 300, rot_tol: float = 1e-9, trust: float = 0.2,
-                        margin: float = 1e-3, key: str = "quaternion_xyzw") -> OrientationReproduction:
+def fit_orientation_map(
+    demos: Union[DemoLike, Sequence[DemoLike]],
+    orientations=None,
+    n_nodes: int = 100,
+    lam=0.01,
+    mu=0.001,
+    length_scale: float = 0.1,
+    lam_rot=None,
+    mu_rot=None,
+    estep: str = "combined",
+    init: str = "distance",
+    weights="curvature",
+    constraints: Sequence[object] = (),
+    orientation_constraints: Sequence[object] = (),
+    solver: str = "auto",
+    max_iter: int = 300,
+    rot_tol: float = 1e-9,
+    trust: float = 0.2,
+    margin: float = 1e-3,
+    key: str = "quaternion_xyzw",
+) -> OrientationReproduction:
     """Fit positions and orientations of an elastic map of ``n_nodes`` nodes (see the module docstring).
 
     demos: Demonstration(s) or (T, 3) arrays [m]; orientations: per demonstration quaternions xyzw
@@ -413,7 +368,7 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     """
     t_start = time.perf_counter()
     originals = as_demonstrations(demos)
-    demo_list = common_length(originals)   # resampled copies lose their extras: orientations from the originals
+    demo_list = common_length(originals)  # resampled copies lose their extras: orientations from the originals
     if demo_list[0].dim != 3:
         raise ValueError(f"orientation maps need 3-D positions, got d={demo_list[0].dim}")
     s = _check_number(length_scale, "length_scale")
@@ -429,7 +384,7 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     positions = [d.positions for d in demo_list]
     G = interleave(positions)
     Q = interleave(rots)
-    qQ = _quat(Q)   # from the matrices: a quaternion's sign never enters
+    qQ = _quat(Q)  # from the matrices: a quaternion's sign never enters
     M = G.shape[0]
     if not isinstance(n_nodes, (int, np.integer)) or isinstance(n_nodes, bool) or not 2 <= n_nodes <= M:
         raise ValueError(f"n_nodes must be an integer in [2, {M}], got {n_nodes!r}")
@@ -455,20 +410,23 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
             c.node_indices(n_nodes)
             cones.append(c)
         else:
-            raise ValueError(f"orientation_constraints: expected OrientationViaPoint or ToolAxisWithin, "
-                             f"got {type(c).__name__}")
-    for cone in cones:   # a pinned orientation outside a cone on its node: no feasible map
+            raise ValueError(
+                f"orientation_constraints: expected OrientationViaPoint or ToolAxisWithin, got {type(c).__name__}"
+            )
+    for cone in cones:  # a pinned orientation outside a cone on its node: no feasible map
         for k in set(cone.node_indices(n_nodes)) & set(vias):
             phi = float(cone.angles(vias[k])[0])
             if phi > math.radians(cone.max_angle) + 1e-12:
-                raise ValueError(f"OrientationViaPoint on node {k} has its tool axis {math.degrees(phi):.3f} deg "
-                                 f"from the direction, outside ToolAxisWithin({cone.max_angle:g} deg)")
+                raise ValueError(
+                    f"OrientationViaPoint on node {k} has its tool axis {math.degrees(phi):.3f} deg "
+                    f"from the direction, outside ToolAxisWithin({cone.max_angle:g} deg)"
+                )
     pos_solver = _as_solver(solver, solver_registry.MStepProblem(emap.stiffness_band(), 3, hard, {}), G)
 
     # initial orientations: chordal means of the position clusters, then the constraints put in
     pos_estep = nearest_nodes(G)
     a0, _ = pos_estep(Y)
-    nearest_rot = Q[cKDTree(G).query(Y)[1]]   # for empty clusters: the nearest sample's
+    nearest_rot = Q[cKDTree(G).query(Y)[1]]  # for empty clusters: the nearest sample's
     R = _chordal_means(Q, w, a0, n_nodes, nearest_rot)
     for k, Rv in vias.items():
         R[k] = Rv
@@ -479,8 +437,12 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
                 R[k] = _rotate_towards(R[k], cone, max(target, 0.0))
 
     s2 = s * s
-    timings = {"setup": time.perf_counter() - t_start, "e_step": 0.0, "m_step_positions": 0.0,
-               "m_step_orientations": 0.0}
+    timings = {
+        "setup": time.perf_counter() - t_start,
+        "e_step": 0.0,
+        "m_step_positions": 0.0,
+        "m_step_orientations": 0.0,
+    }
 
     def e_step(Y, R, prev):
         t0 = time.perf_counter()
@@ -500,7 +462,7 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     energies = [energy(Y, R, assignment)[0] if feasible else np.nan]
     stop_reason, iterations = "max_iter", 0
     ls = {"halvings": 0, "rejected_iterations": 0}
-    cache: dict = {}   # the chart M-step solver, reused while there are no orientation constraints
+    cache: dict = {}  # the chart M-step solver, reused while there are no orientation constraints
     while iterations < max_iter:
         t0 = time.perf_counter()
         V, C = cluster_sums(G, w, assignment, n_nodes)
@@ -521,23 +483,46 @@ def fit_orientation_map(demos: Union[DemoLike, Sequence[DemoLike]], orientations
     for cone in cones:
         ang = cone.angles(R[cone.node_indices(n_nodes)])
         if np.any(ang > math.radians(cone.max_angle) + 1e-9):
-            raise OrientationMapError(f"tool axis {math.degrees(ang.max()):.6f} deg from the direction, above "
-                                      f"ToolAxisWithin({cone.max_angle:g} deg)")
+            raise OrientationMapError(
+                f"tool axis {math.degrees(ang.max()):.6f} deg from the direction, above "
+                f"ToolAxisWithin({cone.max_angle:g} deg)"
+            )
         cone_angles.append(np.degrees(ang))
     for k, Rv in vias.items():
         if not np.array_equal(R[k], Rv):
             raise OrientationMapError(f"node {k} lost its OrientationViaPoint")
     timings["total"] = time.perf_counter() - t_start
     return OrientationReproduction(
-        nodes=Y, rotations=R, length_scale=s, assignment=assignment, iterations=iterations,
-        energies=np.array(energies), converged=stop_reason == "assignment", stop_reason=stop_reason,
-        energy={"position_data": float(np.dot(w, np.sum((G - Y[assignment]) ** 2, axis=1)) / b),
-                "position_stretching": emap.stretching_energy(Y), "position_bending": emap.bending_energy(Y),
-                "rotation_data": rot[0], "rotation_stretching": rot[1], "rotation_bending": rot[2]},
-        data=G, data_rotations=Q, weights=w, elastic_map=emap, rotation_map=rmap, estep=estep, solver=pos_solver.name,
-        constraints=constraints, orientation_constraints=tuple(orientation_constraints),
-        constraint_residuals=via_point_residuals(Y, constraints), cone_angles=tuple(cone_angles),
-        line_search=ls, timings=timings)
+        nodes=Y,
+        rotations=R,
+        length_scale=s,
+        assignment=assignment,
+        iterations=iterations,
+        energies=np.array(energies),
+        converged=stop_reason == "assignment",
+        stop_reason=stop_reason,
+        energy={
+            "position_data": float(np.dot(w, np.sum((G - Y[assignment]) ** 2, axis=1)) / b),
+            "position_stretching": emap.stretching_energy(Y),
+            "position_bending": emap.bending_energy(Y),
+            "rotation_data": rot[0],
+            "rotation_stretching": rot[1],
+            "rotation_bending": rot[2],
+        },
+        data=G,
+        data_rotations=Q,
+        weights=w,
+        elastic_map=emap,
+        rotation_map=rmap,
+        estep=estep,
+        solver=pos_solver.name,
+        constraints=constraints,
+        orientation_constraints=tuple(orientation_constraints),
+        constraint_residuals=via_point_residuals(Y, constraints),
+        cone_angles=tuple(cone_angles),
+        line_search=ls,
+        timings=timings,
+    )
 
 
 def _orientation_step(emap, R, qQ, w, b, assignment, vias, cones, trust, margin, solver, ls, cache):
@@ -548,7 +533,7 @@ def _orientation_step(emap, R, qQ, w, b, assignment, vias, cones, trust, margin,
     chart = _Chart(R, qR)
     U = chart.data(qQ, assignment)
     V, C = cluster_sums(U, w, assignment, n)
-    if vias or cones or "m_step" not in cache:   # the chart constraints move with the chart: a new QP
+    if vias or cones or "m_step" not in cache:  # the chart constraints move with the chart: a new QP
         cs = compile_constraints(chart.constraints(vias, cones, trust, margin), n, 3)
         cache["m_step"] = _as_solver(solver, solver_registry.MStepProblem(emap.stiffness_band(), 3, cs, {}), U)
     m_step = cache["m_step"]
@@ -562,7 +547,7 @@ def _orientation_step(emap, R, qQ, w, b, assignment, vias, cones, trust, margin,
         cand = np.einsum("nij,njk->nik", _exp(t * W), R)
         for k, Rv in vias.items():
             cand[k] = Rv
-        for c in cones:   # restoration: the linearisation's second-order excess turned back into the cone
+        for c in cones:  # restoration: the linearisation's second-order excess turned back into the cone
             target = max(math.radians(c.max_angle) - margin, 0.0)
             for k in c.node_indices(n):
                 if k not in vias:

@@ -26,12 +26,13 @@ def dense_bending(n_nodes: int, mu: float) -> np.ndarray:
     """S = mu * D2^T D2, D2 the (N-2) x N second-difference matrix (eq. 3)."""
     D2 = np.zeros((max(n_nodes - 2, 0), n_nodes))
     for r in range(n_nodes - 2):
-        D2[r, r:r + 3] = (1.0, -2.0, 1.0)
+        D2[r, r : r + 3] = (1.0, -2.0, 1.0)
     return mu * D2.T @ D2
 
 
-def algorithm1(G: np.ndarray, w: np.ndarray, Y0: np.ndarray, lam: float, mu: float,
-               max_iter: int = 10_000) -> tuple[np.ndarray, np.ndarray, int]:
+def algorithm1(
+    G: np.ndarray, w: np.ndarray, Y0: np.ndarray, lam: float, mu: float, max_iter: int = 10_000
+) -> tuple[np.ndarray, np.ndarray, int]:
     """Run Algorithm 1 literally; returns (nodes, assignment, number of M-steps)."""
     N = Y0.shape[0]
     E, S = dense_stretching(N, lam), dense_bending(N, mu)
@@ -39,7 +40,7 @@ def algorithm1(G: np.ndarray, w: np.ndarray, Y0: np.ndarray, lam: float, mu: flo
     Y = Y0.copy()
     previous = None
     for iteration in range(max_iter + 1):
-        dist = np.linalg.norm(G[:, None, :] - Y[None, :, :], axis=2)   # M x N
+        dist = np.linalg.norm(G[:, None, :] - Y[None, :, :], axis=2)  # M x N
         assignment = np.argmin(dist, axis=1)
         if previous is not None and np.array_equal(assignment, previous):
             return Y, assignment, iteration

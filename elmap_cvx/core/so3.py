@@ -82,8 +82,7 @@ def qlog(q: np.ndarray) -> np.ndarray:
     angle = 2.0 * np.arctan2(vn, q[:, 3])
     small = vn < 1e-8
     # angle / sin(angle / 2), with its series 2 (1 + angle^2 / 24) / |q| near 0
-    scale = np.where(small, 2.0 / np.linalg.norm(q, axis=1) * (1.0 + angle ** 2 / 24.0),
-                     angle / np.where(small, 1.0, vn))
+    scale = np.where(small, 2.0 / np.linalg.norm(q, axis=1) * (1.0 + angle**2 / 24.0), angle / np.where(small, 1.0, vn))
     return q[:, :3] * scale[:, None]
 
 
@@ -119,7 +118,8 @@ def inverse_left_jacobians(phi: np.ndarray) -> np.ndarray:
     log(exp(a) exp(phi)) = phi + J_l^{-1}(phi) a + O(|a|^2)."""
     t = np.linalg.norm(phi, axis=1)
     safe = np.where(t < 1e-4, 1.0, t)
-    c = np.where(t < 1e-4, 1.0 / 12.0 + t ** 2 / 720.0,
-                 1.0 / safe ** 2 - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe)))
+    c = np.where(
+        t < 1e-4, 1.0 / 12.0 + t**2 / 720.0, 1.0 / safe**2 - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe))
+    )
     K = skew(phi)
     return np.eye(3) - 0.5 * K + c[:, None, None] * (K @ K)

@@ -52,7 +52,7 @@ def _centred_stencil_norm(X: np.ndarray, coefficients: Sequence[float]) -> np.nd
     acc = np.zeros((T - n + 1, X.shape[1]))
     for r, c in enumerate(coefficients):
         if c != 0.0:
-            acc += c * X[r:T - n + 1 + r]
+            acc += c * X[r : T - n + 1 + r]
     return row_norms(acc)
 
 
@@ -166,7 +166,7 @@ _MIN_SAMPLES: dict[str, int] = {"uniform": 1, "curvature": 3, "jerk": 5, "jerk-p
 _ZERO_HINT: dict[str, str] = {
     "curvature": "curvature weights vanish on a straight, uniformly sampled demonstration",
     "jerk": "jerk weights vanish on demonstrations that are quadratic in the sample index, "
-            "e.g. straight and uniformly sampled",
+    "e.g. straight and uniformly sampled",
     "jerk-published": "jerk-published weights vanish only on demonstrations that do not move",
 }
 
@@ -194,24 +194,24 @@ def _as_demo_arrays(demos: Any) -> list[np.ndarray]:
         arrays.append(_check_demo(pos, 1, "", name=f"demos[{k}]"))
     shapes = {a.shape for a in arrays}
     if len(shapes) != 1:
-        raise ValueError(f"demos: demonstrations must share one shape (T, d) (resample them first), "
-                         f"got {sorted(shapes)}")
+        raise ValueError(
+            f"demos: demonstrations must share one shape (T, d) (resample them first), got {sorted(shapes)}"
+        )
     return arrays
 
 
-def _check_weights(w: np.ndarray, m: int, zero_hint: str | None, name: str,
-                   zero_level: float = 0.0) -> np.ndarray:
+def _check_weights(w: np.ndarray, m: int, zero_hint: str | None, name: str, zero_level: float = 0.0) -> np.ndarray:
     """Finite, non-negative weights with max w > zero_level (so sum w > 0); indices in G order."""
     bad = ~np.isfinite(w)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name}: weights must be finite, got {w[i]} at index {i} "
-                         f"(demo {i % m}, sample {i // m})")
+        raise ValueError(f"{name}: weights must be finite, got {w[i]} at index {i} (demo {i % m}, sample {i // m})")
     neg = w < 0
     if neg.any():
         i = int(np.flatnonzero(neg)[0])
-        raise ValueError(f"{name}: weights must be non-negative, got {w[i]} at index {i} "
-                         f"(demo {i % m}, sample {i // m})")
+        raise ValueError(
+            f"{name}: weights must be non-negative, got {w[i]} at index {i} (demo {i % m}, sample {i // m})"
+        )
     if not (w.size and w.max() > zero_level):
         reason = f": {zero_hint}; use weights='uniform'" if zero_hint else ""
         level = f" (largest weight {w.max():.3g} is rounding noise)" if zero_level > 0 and w.size else ""
@@ -247,11 +247,13 @@ def data_weights(method: WeightMethod, demos: Any, M: int | None = None) -> np.n
     if isinstance(method, str):
         key = method.strip().lower().replace("_", "-").replace(" ", "-")
         if key not in WEIGHTINGS:
-            raise ValueError(f"method: unknown weighting {method!r}; valid names are "
-                             + ", ".join(repr(k) for k in WEIGHTINGS) + ", or pass an array or a callable")
+            raise ValueError(
+                f"method: unknown weighting {method!r}; valid names are "
+                + ", ".join(repr(k) for k in WEIGHTINGS)
+                + ", or pass an array or a callable"
+            )
         if T < _MIN_SAMPLES[key]:
-            raise ValueError(f"demos: {key} weights need T >= {_MIN_SAMPLES[key]} samples per "
-                             f"demonstration, got T={T}")
+            raise ValueError(f"demos: {key} weights need T >= {_MIN_SAMPLES[key]} samples per demonstration, got T={T}")
         if key == "uniform":
             w = interleave([uniform(X) for X in arrays]).astype(float)
             return _check_weights(w, m, None, f"weights {key!r}", 0.0)
@@ -269,9 +271,11 @@ def data_weights(method: WeightMethod, demos: Any, M: int | None = None) -> np.n
         input_rounding = 16.0 * np.finfo(float).eps * offset
         hint = _ZERO_HINT.get(key)
         if input_rounding > _ROUNDING_LEVEL * extent and not (w.size and w.max() > input_rounding):
-            hint = (f"{hint}, or the demonstration is too far from the origin for its size (|x| up to "
-                    f"{offset:.3g}, extent {extent:.3g}): rounding of the samples hides its shape; subtract an "
-                    f"offset first")
+            hint = (
+                f"{hint}, or the demonstration is too far from the origin for its size (|x| up to "
+                f"{offset:.3g}, extent {extent:.3g}): rounding of the samples hides its shape; subtract an "
+                f"offset first"
+            )
         return _check_weights(w, m, hint, f"weights {key!r}", max(_ROUNDING_LEVEL * extent, input_rounding))
 
     if callable(method):
@@ -285,8 +289,9 @@ def data_weights(method: WeightMethod, demos: Any, M: int | None = None) -> np.n
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"{label}: result for demos[{k}] is not numeric ({exc})") from None
             if wk.shape != (T,):
-                raise ValueError(f"{label}: must return shape (T,) = ({T},) per demonstration, "
-                                 f"got {wk.shape} for demos[{k}]")
+                raise ValueError(
+                    f"{label}: must return shape (T,) = ({T},) per demonstration, got {wk.shape} for demos[{k}]"
+                )
             per_demo.append(wk)
         return _check_weights(interleave(per_demo), m, None, label)
 
@@ -299,6 +304,8 @@ def data_weights(method: WeightMethod, demos: Any, M: int | None = None) -> np.n
     elif arr.shape == (m, T):
         w = interleave(list(arr))
     else:
-        raise ValueError(f"weights: array must have shape (M,) = ({m * T},) in G order or (m, T) = "
-                         f"({m}, {T}) per demonstration, got {arr.shape}")
+        raise ValueError(
+            f"weights: array must have shape (M,) = ({m * T},) in G order or (m, T) = "
+            f"({m}, {T}) per demonstration, got {arr.shape}"
+        )
     return _check_weights(w, m, None, "weights")

@@ -31,9 +31,13 @@ def stationarity_terms_numpy(band: np.ndarray, v: np.ndarray, c: np.ndarray, Y: 
     VY = v[:, None] * Y
     AY = KY + VY
     s = 2.0 * (AY - c)
-    return (float(np.abs(s).max()), float((s * s).sum()),
-            2.0 * float(np.abs(c).max() + np.abs(VY).max() + np.abs(KY).max()),
-            float((Y * AY).sum()) + 2.0 * abs(float((c * Y).sum())), float(v.min()))
+    return (
+        float(np.abs(s).max()),
+        float((s * s).sum()),
+        2.0 * float(np.abs(c).max() + np.abs(VY).max() + np.abs(KY).max()),
+        float((Y * AY).sum()) + 2.0 * abs(float((c * Y).sum())),
+        float(v.min()),
+    )
 
 
 def _band_row(band, Y, i, k):
@@ -51,7 +55,7 @@ def _band_row(band, Y, i, k):
     return out
 
 
-if numba is not None:   # inlined into the kernels below (a call per entry would cost more than the work)
+if numba is not None:  # inlined into the kernels below (a call per entry would cost more than the work)
     _band_row = numba.njit(inline="always", cache=True)(_band_row)
 
 
@@ -91,8 +95,12 @@ def stationarity_terms(band: np.ndarray, v: np.ndarray, c: np.ndarray, Y: np.nda
     installed and every input is finite (else the NumPy version)."""
     if _compiled_terms is None:
         return stationarity_terms_numpy(band, v, c, Y)
-    return _compiled_terms(np.ascontiguousarray(band, dtype=float), np.ascontiguousarray(v, dtype=float),
-                           np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(Y, dtype=float))
+    return _compiled_terms(
+        np.ascontiguousarray(band, dtype=float),
+        np.ascontiguousarray(v, dtype=float),
+        np.ascontiguousarray(c, dtype=float),
+        np.ascontiguousarray(Y, dtype=float),
+    )
 
 
 def _bound_terms(band, v, c, Z, lower, upper, pin_pos, pinned, active, grad, bound_mult):
@@ -130,17 +138,17 @@ def _bound_terms(band, v, c, Z, lower, upper, pin_pos, pinned, active, grad, bou
                 diff = z - pin_pos[i, k]
                 pin_sq += diff * diff
                 continue
-            lo_slack = z - lower[i, k]       # inf where the side is open
+            lo_slack = z - lower[i, k]  # inf where the side is open
             hi_slack = upper[i, k] - z
             primal = max(primal, -lo_slack, -hi_slack)
             s = g
-            if lo_slack <= active:           # at the lower bound: g - lambda = 0, lambda >= 0
+            if lo_slack <= active:  # at the lower bound: g - lambda = 0, lambda >= 0
                 lam = max(g, 0.0)
                 bound_mult[i, k] = -lam
                 s = g - lam
                 comp = max(comp, lam * abs(lo_slack))
                 lam_sum += lam * lo_slack
-            elif hi_slack <= active:         # at the upper bound: g + lambda = 0
+            elif hi_slack <= active:  # at the upper bound: g + lambda = 0
                 lam = max(-g, 0.0)
                 bound_mult[i, k] = lam
                 s = g + lam
@@ -167,9 +175,17 @@ def bound_terms(band, v, c, Z, lower, upper, pin_pos, pinned, active):
     grad = np.empty((N, d))
     mult = np.empty((N, d))
     fn = _compiled_bound_terms if _compiled_bound_terms is not None else _bound_terms
-    terms = fn(np.ascontiguousarray(band, dtype=float), np.ascontiguousarray(v, dtype=float),
-               np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(Z, dtype=float),
-               np.ascontiguousarray(lower, dtype=float), np.ascontiguousarray(upper, dtype=float),
-               np.ascontiguousarray(pin_pos, dtype=float), np.ascontiguousarray(pinned, dtype=np.bool_),
-               float(active), grad, mult)
+    terms = fn(
+        np.ascontiguousarray(band, dtype=float),
+        np.ascontiguousarray(v, dtype=float),
+        np.ascontiguousarray(c, dtype=float),
+        np.ascontiguousarray(Z, dtype=float),
+        np.ascontiguousarray(lower, dtype=float),
+        np.ascontiguousarray(upper, dtype=float),
+        np.ascontiguousarray(pin_pos, dtype=float),
+        np.ascontiguousarray(pinned, dtype=np.bool_),
+        float(active),
+        grad,
+        mult,
+    )
     return terms, grad, mult

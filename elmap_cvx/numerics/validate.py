@@ -3,20 +3,33 @@
 One function serves the demonstrations, the stacked data G, the weightings and the metrics, so that
 every entry point rejects the same things with the same words: not numeric, complex, the wrong number
 of dimensions, no coordinates, too few points, NaN or inf (with the index of the first bad row).
-The file helpers at the end give the loaders the same: a missing file, or one a reading library chokes
-on, is an error that names the file.
+The file helpers give the loaders the same: a missing file, or one a reading library chokes
+on, is an error that names the file. The last helpers check the numbers and node selections of the
+constraints (:mod:`elmap_cvx.constraints`).
 """
 
 from __future__ import annotations
 
 import functools
 from pathlib import Path
+from typing import Sequence, Union
 
 import numpy as np
 
+#: which nodes of an elastic map a constraint acts on: None (all), a slice, or indices (negative from the end)
+NodeSelection = Union[None, slice, Sequence[int], np.ndarray]
 
-def as_points(x: object, name: str, *, min_rows: int = 1, row: str = "point", letter: str = "n",
-              allow_1d: bool = False, copy: bool = False) -> np.ndarray:
+
+def as_points(
+    x: object,
+    name: str,
+    *,
+    min_rows: int = 1,
+    row: str = "point",
+    letter: str = "n",
+    allow_1d: bool = False,
+    copy: bool = False,
+) -> np.ndarray:
     """``x`` as a finite float (n, d) array, d >= 1 and n >= ``min_rows``; ValueError naming ``name``.
 
     row: the word for a row in messages ("point", "sample", "row"); letter: the symbol of the row
@@ -28,8 +41,10 @@ def as_points(x: object, name: str, *, min_rows: int = 1, row: str = "point", le
     except (TypeError, ValueError) as exc:
         if "inhomogeneous" in str(exc) or "sequence" in str(exc):
             lengths = _row_lengths(x)
-            raise ValueError(f"{name}: rows of different lengths {lengths} (a ragged nested list); need a "
-                             f"rectangular numeric ({letter}, d) array") from None
+            raise ValueError(
+                f"{name}: rows of different lengths {lengths} (a ragged nested list); need a "
+                f"rectangular numeric ({letter}, d) array"
+            ) from None
         raise ValueError(f"{name}: must be a numeric ({letter}, d) array ({exc})") from None
     if arr.dtype.kind == "c":
         raise ValueError(f"{name}: must be real-valued, got complex dtype {arr.dtype}")
@@ -41,8 +56,10 @@ def as_points(x: object, name: str, *, min_rows: int = 1, row: str = "point", le
     if arr.ndim != 2:
         if allow_1d:
             raise ValueError(f"{name}: must be a 1-D ({letter},) or 2-D ({letter}, d) array, got shape {arr.shape}")
-        raise ValueError(f"{name}: must be a 2-D ({letter}, d) array, got ndim={arr.ndim} with shape {arr.shape} "
-                         f"(use reshape(-1, 1) for 1-D data)")
+        raise ValueError(
+            f"{name}: must be a 2-D ({letter}, d) array, got ndim={arr.ndim} with shape {arr.shape} "
+            f"(use reshape(-1, 1) for 1-D data)"
+        )
     if arr.shape[1] < 1:
         raise ValueError(f"{name}: has no coordinates (shape {arr.shape}); need d >= 1")
     if arr.shape[0] < min_rows:
@@ -64,6 +81,7 @@ def _row_lengths(x: object) -> str:
 
 
 # --- files: errors that name the file (the loaders of elmap_cvx.datasets) ---------------------------
+
 
 def existing_file(path: str | Path) -> Path:
     """``path`` as a Path; FileNotFoundError if absent, ValueError if it is not a regular file."""
@@ -87,6 +105,7 @@ def named_read_errors(kind: str):
     """Loader decorator: any exception a reading library raises on a garbage, empty or truncated file
     (scipy's MatReadError, h5py's OSError/KeyError, zipfile's BadZipFile, IndexError, ...) becomes a
     ValueError that names the file; ValueError, TypeError and FileNotFoundError pass unchanged."""
+
     def wrap(fn):
         @functools.wraps(fn)
         def inner(path, *args, **kwargs):
@@ -96,5 +115,79 @@ def named_read_errors(kind: str):
                 raise
             except Exception as exc:  # noqa: BLE001 - translated, named
                 raise ValueError(f"{path}: not a readable {kind} file ({read_error_reason(exc)})") from None
+
         return inner
+
     return wrap
+
+
+# ------------------------------------------------------------------------------------------------
+# vectors, numbers and node selections of the constraints
+
+
+def finite_vector(value: object, name: str, allow_inf: bool = False) -> np.ndarray:
+    """A read-only float copy of a numeric vector named ``name``: non-empty, finite (or only non-NaN
+    with ``allow_inf``, for open box sides)."""
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be a numeric vector, got the string {value!r}")
+    try:
+        arr = np.array(value, dtype=float, copy=True).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a numeric vector, got {value!r}") from None
+    ok = ~np.isnan(arr) if allow_inf else np.isfinite(arr)
+    if arr.size == 0 or not ok.all():
+        raise ValueError(f"{name} must be a non-empty {'non-NaN' if allow_inf else 'finite'} vector, got {value!r}")
+    arr.setflags(write=False)
+    return arr
+
+
+def checked_number(value: object, name: str, minimum: float = 0.0, strict: bool = False) -> float:
+    """``value`` as a float: a finite real number >= ``minimum`` (> with ``strict``); bools and strings refused."""
+    if isinstance(value, (str, bytes, bool)) or not isinstance(value, (int, float, np.number)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    x = float(value)
+    if not np.isfinite(x) or x < minimum or (strict and x == minimum):
+        raise ValueError(f"{name} must be a finite number {'>' if strict else '>='} {minimum}, got {value!r}")
+    return x
+
+
+def check_node_selection(nodes: NodeSelection, name: str) -> NodeSelection:
+    """A node selection as given (None or a slice) or as a read-only integer array; ``name`` labels errors."""
+    if nodes is None or isinstance(nodes, slice):
+        return nodes
+    try:
+        arr = np.array(nodes).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: nodes must be None, a slice or integer indices, got {nodes!r}") from None
+    if arr.size == 0 or not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{name}: nodes must be None, a slice or a non-empty list of integers, got {nodes!r}")
+    arr = arr.astype(int)
+    arr.setflags(write=False)
+    return arr
+
+
+def select_nodes(nodes: NodeSelection, n_nodes: int, label: str) -> np.ndarray:
+    """Node indices (sorted, unique) of a selection for a map of n_nodes nodes."""
+    if nodes is None:
+        return np.arange(n_nodes)
+    if isinstance(nodes, slice):
+        idx = np.arange(n_nodes)[nodes]
+        if idx.size == 0:
+            raise ValueError(f"{label}: the slice {nodes} selects no node of a map of {n_nodes} nodes")
+        return idx
+    bad = [int(k) for k in nodes if not -n_nodes <= k < n_nodes]
+    if bad:
+        raise ValueError(
+            f"{label}: node {bad[0]} is out of range for a map of {n_nodes} nodes "
+            f"(valid: 0..{n_nodes - 1}, or negative from the end)"
+        )
+    return np.unique(np.asarray(nodes) % n_nodes)
+
+
+def nodes_repr(nodes: NodeSelection) -> str:
+    """The ``, nodes=...`` part of a constraint's repr (empty for all nodes)."""
+    if nodes is None:
+        return ""
+    if isinstance(nodes, slice):
+        return f", nodes=slice({nodes.start}, {nodes.stop}, {nodes.step})"
+    return f", nodes={np.asarray(nodes).tolist()}"

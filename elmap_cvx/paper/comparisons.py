@@ -3,8 +3,8 @@
 Table II (Sec. V-E, Fig. 10): one 2-D writing demonstration reproduced by an elastic map and by a DMP
 (Pastor et al. 2009, 20 basis functions), once unconstrained and once constrained. Table III (Fig. 12):
 three pushing demonstrations on a UR5e reproduced by an elastic map (from all three), GMM/GMR, CorrDMP
-and ProMP. Figs. 10-11: the DMP spring/damping tunings against elastic-map lambda/mu tunings on the
-square-like ``box`` drawing, with a number for "keeping the corners".
+and ProMP. Figs. 10-11 (the DMP and elastic-map tunings on the ``box`` drawing) are in
+:mod:`~elmap_cvx.paper.box_tunings`.
 
 Metrics (as for Table I, :mod:`elmap_cvx.metrics`): discrete Fréchet distance between the demonstration
 and the reproduction, angular dissimilarity, and total jerk of the reproduction (the 2022 code's stencil,
@@ -54,20 +54,20 @@ METRICS = ("frechet", "angular", "jerk")
 METRIC_LABELS = {"frechet": "Fréchet", "angular": "Angular", "jerk": "Jerk"}
 
 #: Table II columns: (scenario, method)
-TABLE2_COLUMNS = (("unconstrained", "elastic map"), ("unconstrained", "dmp"),
-                  ("constrained", "elastic map"), ("constrained", "dmp"))
+TABLE2_COLUMNS = (
+    ("unconstrained", "elastic map"),
+    ("unconstrained", "dmp"),
+    ("constrained", "elastic map"),
+    ("constrained", "dmp"),
+)
 #: Table II as printed (rows Fréchet / angular / jerk, columns as TABLE2_COLUMNS)
-PUBLISHED_TABLE2 = np.array([[0.15, 0.46, 0.72, 1.00],
-                             [0.03, 0.20, 1.00, 0.56],
-                             [0.95, 0.97, 0.88, 1.00]])
+PUBLISHED_TABLE2 = np.array([[0.15, 0.46, 0.72, 1.00], [0.03, 0.20, 1.00, 0.56], [0.95, 0.97, 0.88, 1.00]])
 
 #: Table III columns
 TABLE3_METHODS = ("elastic map", "gmr", "corrdmp", "promp")
 TABLE3_LABELS = {"elastic map": "Elastic Maps", "gmr": "GMM/GMR", "corrdmp": "CorrDMP", "promp": "ProMP"}
 #: Table III as printed (rows Fréchet / angular / jerk, columns as TABLE3_METHODS)
-PUBLISHED_TABLE3 = np.array([[0.85, 0.47, 0.47, 0.47],
-                             [0.60, 0.94, 0.86, 0.92],
-                             [1.00, 0.87, 0.85, 0.86]])
+PUBLISHED_TABLE3 = np.array([[0.85, 0.47, 0.47, 0.47], [0.60, 0.94, 0.86, 0.92], [1.00, 0.87, 0.85, 0.86]])
 
 #: elastic-map settings of Table II (the paper does not state them): Table I's lambda, mu
 TABLE2_ELMAP = dict(n_nodes=100, lam=0.01, mu=0.001, init="distance", weights="curvature")
@@ -79,13 +79,6 @@ DMP_LABELS = {"pastor-dmp": "DMP (paper: Pastor 2009, LWR)", "dmp": "DMP (moveme
 #: elastic-map settings of Table III: the paper's setting for pushing skills (RAIL, Sec. V-D)
 TABLE3_ELMAP = dict(n_nodes=100, lam=0.01, mu=0.1, init="distance", weights="curvature")
 
-#: DMP tunings of the box grid (Fig. 11): (K, D); D None means K / 4
-BOX_DMP_TUNINGS = ((25.0, None), (50.0, None), (100.0, None), (500.0, None), (1000.0, None), (5000.0, None),
-                   (50.0, 2 * np.sqrt(50.0)), (50.0, 25.0), (400.0, 40.0), (400.0, 10.0), (1600.0, 80.0))
-#: elastic-map tunings of the box grid: (lambda, mu)
-BOX_ELMAP_TUNINGS = ((1e-4, 1e-5), (1e-3, 1e-4), (1e-2, 1e-3), (1e-1, 1e-2), (1.0, 1e-1),
-                     (1e-3, 1e-2), (1e-2, 1e-1), (1e-2, 1.0), (1e-1, 1e-3), (1.0, 1e-3))
-
 
 # --------------------------------------------------------------------------------------------------
 # metrics and normalisation
@@ -94,8 +87,13 @@ BOX_ELMAP_TUNINGS = ((1e-4, 1e-5), (1e-3, 1e-4), (1e-2, 1e-3), (1e-1, 1e-2), (1.
 
 def score(demo: np.ndarray, curve: np.ndarray) -> np.ndarray:
     """(Fréchet, angular dissimilarity, total jerk) of ``curve`` against ``demo`` (raw, data units)."""
-    return np.array([metrics.frechet(demo, curve), metrics.angular_dissimilarity(demo, curve),
-                     metrics.total_jerk(curve, stencil="published")])
+    return np.array(
+        [
+            metrics.frechet(demo, curve),
+            metrics.angular_dissimilarity(demo, curve),
+            metrics.total_jerk(curve, stencil="published"),
+        ]
+    )
 
 
 SAMPLINGS = ("native", "time", "arclength")
@@ -168,9 +166,14 @@ class ConstrainedScenario:
     constraints: tuple
 
 
-def constrained_scenario(X: np.ndarray, n_nodes: int = 100, start_offset: Sequence[float] = (-0.1, 0.1),
-                         goal_offset: Sequence[float] = (0.1, -0.1), via: bool = True,
-                         init: str = "distance") -> ConstrainedScenario:
+def constrained_scenario(
+    X: np.ndarray,
+    n_nodes: int = 100,
+    start_offset: Sequence[float] = (-0.1, 0.1),
+    goal_offset: Sequence[float] = (0.1, -0.1),
+    via: bool = True,
+    init: str = "distance",
+) -> ConstrainedScenario:
     """New start/goal and a via-point for a demonstration X (T, d), see :class:`ConstrainedScenario`."""
     X = np.asarray(X, dtype=float)
     diag = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0)))
@@ -210,8 +213,9 @@ class Table2:
 
     def markdown(self, with_published: bool = True, raw: bool = False) -> str:
         """Table II as Markdown: normalised cells (``raw=True``: unnormalised), the paper's beside them."""
-        header = ["Metric"] + [f"{m.replace('elastic map', 'Elastic Maps').replace('dmp', 'DMPs')} ({s})"
-                               for s, m in TABLE2_COLUMNS]
+        header = ["Metric"] + [
+            f"{m.replace('elastic map', 'Elastic Maps').replace('dmp', 'DMPs')} ({s})" for s, m in TABLE2_COLUMNS
+        ]
         rows = []
         for i, m in enumerate(METRICS):
             vals = self.raw[i] if raw else self.cells[i]
@@ -234,12 +238,26 @@ def _dmp_settled_error(dmp, start: np.ndarray, goal: np.ndarray, periods: float)
     return float(np.linalg.norm(Y[-1] - goal))
 
 
-def table2(demo_file: str | Path, demo_index: int = 0, n_nodes: int = 100, lam: float = 0.01,
-           mu: float = 0.001, init: str = "distance", weights: str = "curvature", n_basis: int = 20,
-           K: float = 50.0, D: float | None = None, start_offset: Sequence[float] = (-0.1, 0.1),
-           goal_offset: Sequence[float] = (0.1, -0.1), via: bool = True, solver: str = "kkt",
-           scope: str = "table", sampling: str = "native", kind: str = "normalized",
-           dmp: str = "pastor-dmp") -> Table2:
+def table2(
+    demo_file: str | Path,
+    demo_index: int = 0,
+    n_nodes: int = 100,
+    lam: float = 0.01,
+    mu: float = 0.001,
+    init: str = "distance",
+    weights: str = "curvature",
+    n_basis: int = 20,
+    K: float = 50.0,
+    D: float | None = None,
+    start_offset: Sequence[float] = (-0.1, 0.1),
+    goal_offset: Sequence[float] = (0.1, -0.1),
+    via: bool = True,
+    solver: str = "kkt",
+    scope: str = "table",
+    sampling: str = "native",
+    kind: str = "normalized",
+    dmp: str = "pastor-dmp",
+) -> Table2:
     """Compute Table II on demonstration ``demo_index`` of a writing file (see the module docstring).
 
     Unconstrained: both methods reproduce the demonstration from its own start to its own goal.
@@ -261,27 +279,53 @@ def table2(demo_file: str | Path, demo_index: int = 0, n_nodes: int = 100, lam: 
     held = fit(demo, constraints=sc.constraints, solver=solver, **em_opts)
     dmp_name = dmp
     dmp_model = make_dmp(dmp_name, n_basis, K, D).fit(demo)
-    curves = {("unconstrained", "elastic map"): free.nodes,
-              ("unconstrained", "dmp"): baseline_curve(dmp_model, n_nodes, sampling),
-              ("constrained", "elastic map"): held.nodes,
-              ("constrained", "dmp"): baseline_curve(dmp_model, n_nodes, sampling, start=sc.start, goal=sc.goal)}
+    curves = {
+        ("unconstrained", "elastic map"): free.nodes,
+        ("unconstrained", "dmp"): baseline_curve(dmp_model, n_nodes, sampling),
+        ("constrained", "elastic map"): held.nodes,
+        ("constrained", "dmp"): baseline_curve(dmp_model, n_nodes, sampling, start=sc.start, goal=sc.goal),
+    }
     raw = np.column_stack([score(X, curves[c]) for c in TABLE2_COLUMNS])
     groups = [[0, 1], [2, 3]] if scope == "scenario" else None
     dmp_c = curves[("constrained", "dmp")]
     dmp_u = curves[("unconstrained", "dmp")]
-    errors = {"elastic map via-points": held.max_constraint_error,
-              "elastic map hard constraints": held.max_constraint_violation,
-              "dmp start (constrained)": float(np.linalg.norm(dmp_c[0] - sc.start)),
-              "dmp goal (constrained)": float(np.linalg.norm(dmp_c[-1] - sc.goal)),
-              "dmp goal (unconstrained)": float(np.linalg.norm(dmp_u[-1] - X[-1])),
-              "dmp goal at 3 tau (constrained)": _dmp_settled_error(dmp_model, sc.start, sc.goal, 3.0),
-              "goal shift": float(np.linalg.norm(sc.goal - X[-1])),
-              "start shift": float(np.linalg.norm(sc.start - X[0]))}
-    settings = dict(demo_file=str(demo_file), demo_index=demo_index, kind=kind, **em_opts, solver=solver,
-                    n_basis=n_basis, K=float(K), D=float(dmp_model.D), start_offset=tuple(start_offset),
-                    goal_offset=tuple(goal_offset), via=via, sampling=sampling, dmp=dmp_name)
-    return Table2(normalise_rows(raw, groups), raw, demo, curves, sc, {"free": free, "held": held, "dmp": dmp_model},
-                  errors, settings, scope, time.perf_counter() - t0)
+    errors = {
+        "elastic map via-points": held.max_constraint_error,
+        "elastic map hard constraints": held.max_constraint_violation,
+        "dmp start (constrained)": float(np.linalg.norm(dmp_c[0] - sc.start)),
+        "dmp goal (constrained)": float(np.linalg.norm(dmp_c[-1] - sc.goal)),
+        "dmp goal (unconstrained)": float(np.linalg.norm(dmp_u[-1] - X[-1])),
+        "dmp goal at 3 tau (constrained)": _dmp_settled_error(dmp_model, sc.start, sc.goal, 3.0),
+        "goal shift": float(np.linalg.norm(sc.goal - X[-1])),
+        "start shift": float(np.linalg.norm(sc.start - X[0])),
+    }
+    settings = dict(
+        demo_file=str(demo_file),
+        demo_index=demo_index,
+        kind=kind,
+        **em_opts,
+        solver=solver,
+        n_basis=n_basis,
+        K=float(K),
+        D=float(dmp_model.D),
+        start_offset=tuple(start_offset),
+        goal_offset=tuple(goal_offset),
+        via=via,
+        sampling=sampling,
+        dmp=dmp_name,
+    )
+    return Table2(
+        normalise_rows(raw, groups),
+        raw,
+        demo,
+        curves,
+        sc,
+        {"free": free, "held": held, "dmp": dmp_model},
+        errors,
+        settings,
+        scope,
+        time.perf_counter() - t0,
+    )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -327,8 +371,10 @@ class Table3:
             for j in range(m):
                 if name == "jerk" and j > 0:
                     continue  # the jerk of a reproduction does not depend on the demonstration
-                rows.append([METRIC_LABELS[name], "-" if name == "jerk" else str(j + 1)]
-                            + [f"{v:.4g}" for v in self.raw[i, :, j]])
+                rows.append(
+                    [METRIC_LABELS[name], "-" if name == "jerk" else str(j + 1)]
+                    + [f"{v:.4g}" for v in self.raw[i, :, j]]
+                )
         return _markdown_table(header, rows)
 
 
@@ -350,10 +396,19 @@ def load_pushing(paths: Sequence[str | Path], n_samples: int | None = 1000) -> l
     return [d.resampled(T) for d in demos]
 
 
-def table3(paths: Sequence[str | Path], n_samples: int | None = 1000, n_nodes: int = 100,
-           lam: float = 0.01, mu: float = 0.1, init: str = "distance", weights: str = "curvature",
-           baseline_params: dict | None = None, normalisation: str = "per-demo",
-           sampling: str = "time", progress: bool = False) -> Table3:
+def table3(
+    paths: Sequence[str | Path],
+    n_samples: int | None = 1000,
+    n_nodes: int = 100,
+    lam: float = 0.01,
+    mu: float = 0.1,
+    init: str = "distance",
+    weights: str = "curvature",
+    baseline_params: dict | None = None,
+    normalisation: str = "per-demo",
+    sampling: str = "time",
+    progress: bool = False,
+) -> Table3:
     """Compute Table III on the demonstrations in ``paths`` (see the module docstring).
 
     All methods learn from all demonstrations, resampled to ``n_samples`` each; the elastic map has
@@ -364,7 +419,7 @@ def table3(paths: Sequence[str | Path], n_samples: int | None = 1000, n_nodes: i
     params = {"gmr": {}, "corrdmp": {}, "promp": {}, **(baseline_params or {})}
     curves, seconds = {}, {}
     rep = None
-    compiled.warm_up()   # the timed elastic-map fit must not load the compiled kernels
+    compiled.warm_up()  # the timed elastic-map fit must not load the compiled kernels
     for method in tqdm(TABLE3_METHODS, desc="Table III", unit="method", disable=not progress):
         t0 = time.perf_counter()
         if method == "elastic map":
@@ -374,157 +429,18 @@ def table3(paths: Sequence[str | Path], n_samples: int | None = 1000, n_nodes: i
             model = baselines.make(method, **params[method]).fit(demos)
             curves[method] = baseline_curve(model, n_nodes, sampling)
         seconds[method] = time.perf_counter() - t0
-    raw = np.stack([np.column_stack([score(d.positions, curves[m]) for d in demos]) for m in TABLE3_METHODS],
-                   axis=1)  # (metrics, methods, demos)
-    settings = dict(paths=[str(p) for p in paths], n_samples=demos[0].n_samples, n_nodes=n_nodes, lam=lam,
-                    mu=mu, init=init, weights=weights, baseline_params=params, sampling=sampling)
-    return Table3(normalise_table3(raw, normalisation), raw, demos, curves, settings, normalisation,
-                  seconds, rep)
-
-
-# --------------------------------------------------------------------------------------------------
-# Figs. 10-11: tunings on the box drawing and how close they come to its corners
-# --------------------------------------------------------------------------------------------------
-
-
-def find_corners(X: np.ndarray, n_corners: int = 3, window: float = 0.02, separation: float = 0.1,
-                 margin: float = 0.05, samples: int = 500) -> np.ndarray:
-    """Sample indices of the ``n_corners`` sharpest corners of a drawing X (T, d), in drawing order.
-
-    The drawing is resampled to ``samples`` points uniformly in arc length; the turning angle at each
-    point is the angle between the chords to the points ``window`` (fraction of the length) before and
-    after it. Corners are picked greedily by largest turning angle, at least ``separation`` apart and not
-    within ``margin`` of either end (the box is drawn from one corner back to it: that corner is the
-    start and the end, which every method meets by construction). Returned as the nearest samples of X.
-    """
-    X = np.asarray(X, dtype=float)
-    R = metrics.resample_arclength(X, samples)
-    w = max(1, int(round(window * (samples - 1))))
-    a, b = R[w:-w] - R[:-2 * w], R[2 * w:] - R[w:-w]
-    cos = np.einsum("ij,ij->i", a, b) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-300)
-    turn = np.zeros(samples)
-    turn[w:-w] = np.arccos(np.clip(cos, -1.0, 1.0))
-    m = int(np.ceil(margin * (samples - 1)))
-    turn[:m] = turn[samples - m:] = -1.0
-    sep = int(round(separation * (samples - 1)))
-    picked = []
-    for _ in range(n_corners):
-        i = int(np.argmax(turn))
-        if turn[i] < 0:
-            break
-        picked.append(i)
-        turn[max(0, i - sep):i + sep + 1] = -1.0
-    return np.array(sorted(int(np.argmin(np.linalg.norm(X - R[i], axis=1))) for i in picked), dtype=int)
-
-
-def distance_to_polyline(points: np.ndarray, curve: np.ndarray) -> np.ndarray:
-    """Euclidean distance of each point (K, d) to the polyline ``curve`` (n, d) [data units]."""
-    P = np.atleast_2d(np.asarray(points, dtype=float))
-    A, B = curve[:-1], curve[1:]
-    AB = B - A
-    t = np.einsum("kjd,jd->kj", P[:, None, :] - A[None], AB) / np.maximum(np.einsum("jd,jd->j", AB, AB), 1e-300)
-    Q = A[None] + np.clip(t, 0.0, 1.0)[..., None] * AB[None]
-    return np.linalg.norm(P[:, None, :] - Q, axis=2).min(axis=1)
-
-
-@dataclass
-class Tuning:
-    """One panel of the box grid: method ("pastor-dmp", "dmp" or "elastic map"), its parameters, the
-    reproduction of the first demo, and per demo the Fréchet distance and the corner distances (K,)."""
-
-    method: str
-    params: dict
-    curve: np.ndarray
-    frechet: np.ndarray
-    corner_distances: list
-
-    @property
-    def label(self) -> str:
-        """A short label: DMP gains K, D or the map's lambda, mu."""
-        if self.method in DMP_METHODS:
-            K, D = self.params["K"], self.params["D"]
-            short = "DMP paper" if self.method == "pastor-dmp" else "DMP mp"
-            return f"{short} K={K:g}, D={D:.3g}" + (" (K/4)" if np.isclose(D, K / 4) else "")
-        return f"EM lambda={self.params['lam']:g}, mu={self.params['mu']:g}"
-
-    @property
-    def mean_corner(self) -> float:
-        """Mean corner distance on the first demonstration."""
-        return float(np.mean(self.corner_distances[0]))
-
-    @property
-    def max_corner(self) -> float:
-        """The largest corner distance on demonstration 0 [data units]."""
-        return float(np.max(self.corner_distances[0]))
-
-    @property
-    def mean_corner_all(self) -> float:
-        """Mean corner distance over all corners of all demonstrations."""
-        return float(np.mean(np.concatenate(self.corner_distances)))
-
-
-@dataclass
-class BoxGrid:
-    """Fig. 11 data: the box demonstrations, their corners (sample indices per demo), the tunings."""
-
-    demos: list
-    corners: list
-    tunings: list
-    settings: dict
-
-    def by_method(self, method: str) -> list:
-        """The tunings of one method, in grid order."""
-        return [t for t in self.tunings if t.method == method]
-
-    def find(self, method: str, **params) -> Tuning:
-        """The tuning of ``method`` whose parameters match ``params`` (KeyError if none)."""
-        for t in self.tunings:
-            if t.method == method and all(np.isclose(t.params[k], v) for k, v in params.items()):
-                return t
-        raise KeyError(f"no {method} tuning with {params}")
-
-    def markdown(self) -> str:
-        """One Markdown row per tuning: Fréchet and corner distances [data units]."""
-        m = len(self.demos)
-        header = ["tuning", "Fréchet (demo 0)", "corner distance mean (demo 0)", "corner distance max (demo 0)",
-                  f"corner distance mean ({m} demos)", f"Fréchet mean ({m} demos)"]
-        rows = [[t.label, f"{t.frechet[0]:.4f}", f"{t.mean_corner:.4f}", f"{t.max_corner:.4f}",
-                 f"{t.mean_corner_all:.4f}", f"{np.mean(t.frechet):.4f}"] for t in self.tunings]
-        return _markdown_table(header, rows)
-
-
-def box_grid(path: str | Path, demo_indices: Sequence[int] | None = None, n_nodes: int = 100,
-             dmp_tunings: Sequence[tuple] = BOX_DMP_TUNINGS, elmap_tunings: Sequence[tuple] = BOX_ELMAP_TUNINGS,
-             n_basis: int = 20, n_corners: int = 3, init: str = "distance", weights: str = "curvature",
-             sampling: str = "native", kind: str = "normalized", dmp_methods: Sequence[str] = DMP_METHODS,
-             progress: bool = False) -> BoxGrid:
-    """Reproduce the box drawing(s) with every DMP (K, D) and elastic-map (lambda, mu) tuning.
-
-    For each tuning and demonstration: the Fréchet distance to the demonstration and the distance of each
-    of its ``n_corners`` interior corners (:func:`find_corners`) to the reproduction polyline. DMPs have
-    ``n_basis`` basis functions, one set of tunings per formulation in ``dmp_methods``, and are taken as
-    ``sampling`` says (default: their native rollout at the demonstration's samples); maps have ``n_nodes`` nodes.
-    ``demo_indices`` None: every demonstration in the file (the figure shows the first).
-    """
-    demos = datasets.writing(path, kind=kind)
-    if demo_indices is not None:
-        demos = [datasets.writing(path, kind=kind, demo=int(k))[0] for k in demo_indices]
-    corners = [find_corners(d.positions, n_corners) for d in demos]
-    jobs = [(name, dict(K=float(K), D=float(K) / 4.0 if D is None else float(D)))
-            for name in dmp_methods for K, D in dmp_tunings]
-    jobs += [("elastic map", dict(lam=float(lam), mu=float(mu))) for lam, mu in elmap_tunings]
-    tunings = []
-    for method, p in tqdm(jobs, desc="box tunings", unit="tuning", disable=not progress):
-        curves = []
-        for d in demos:
-            if method in DMP_METHODS:
-                model = make_dmp(method, n_basis, **p).fit(d)
-                curves.append(baseline_curve(model, n_nodes, sampling))
-            else:
-                curves.append(fit(d, n_nodes=n_nodes, init=init, weights=weights, **p).nodes)
-        fr = np.array([metrics.frechet(d.positions, c) for d, c in zip(demos, curves)])
-        cd = [distance_to_polyline(d.positions[j], c) for d, j, c in zip(demos, corners, curves)]
-        tunings.append(Tuning(method, p, curves[0], fr, cd))
-    settings = dict(path=str(path), n_nodes=n_nodes, n_basis=n_basis, n_corners=n_corners, init=init,
-                    weights=weights, sampling=sampling, demos=[d.name for d in demos], dmp_methods=tuple(dmp_methods))
-    return BoxGrid(demos, corners, tunings, settings)
+    raw = np.stack(
+        [np.column_stack([score(d.positions, curves[m]) for d in demos]) for m in TABLE3_METHODS], axis=1
+    )  # (metrics, methods, demos)
+    settings = dict(
+        paths=[str(p) for p in paths],
+        n_samples=demos[0].n_samples,
+        n_nodes=n_nodes,
+        lam=lam,
+        mu=mu,
+        init=init,
+        weights=weights,
+        baseline_params=params,
+        sampling=sampling,
+    )
+    return Table3(normalise_table3(raw, normalisation), raw, demos, curves, settings, normalisation, seconds, rep)

@@ -37,14 +37,32 @@ def style() -> None:
     """Readable defaults: 9 pt text, 8 pt ticks, light grid, no top/right spines."""
     import matplotlib
 
-    matplotlib.rcParams.update({"font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9, "legend.fontsize": 8,
-                                "xtick.labelsize": 8, "ytick.labelsize": 8, "axes.grid": True,
-                                "grid.alpha": 0.3, "axes.spines.top": False, "axes.spines.right": False,
-                                "pdf.fonttype": 42, "svg.hashsalt": "elmap_cvx"})
+    matplotlib.rcParams.update(
+        {
+            "font.size": 9,
+            "axes.titlesize": 9,
+            "axes.labelsize": 9,
+            "legend.fontsize": 8,
+            "xtick.labelsize": 8,
+            "ytick.labelsize": 8,
+            "axes.grid": True,
+            "grid.alpha": 0.3,
+            "axes.spines.top": False,
+            "axes.spines.right": False,
+            "pdf.fonttype": 42,
+            "svg.hashsalt": "elmap_cvx",
+        }
+    )
 
 
-def save_figure(fig, stem: str | Path, formats: Sequence[str] | str = DEFAULT_FORMATS, dpi: int = MIN_DPI,
-                command: str = "", title: str = "") -> list[Path]:
+def save_figure(
+    fig,
+    stem: str | Path,
+    formats: Sequence[str] | str = DEFAULT_FORMATS,
+    dpi: int = MIN_DPI,
+    command: str = "",
+    title: str = "",
+) -> list[Path]:
     """Write ``fig`` to ``stem``.pdf / .png / .svg (as asked) with provenance metadata; returns the paths."""
     stem = Path(stem)
     if stem.suffix.lower().lstrip(".") in FORMATS:
@@ -54,8 +72,13 @@ def save_figure(fig, stem: str | Path, formats: Sequence[str] | str = DEFAULT_FO
     for fmt in check_formats(formats):
         path = stem.with_suffix("." + fmt)
         if fmt == "pdf":
-            md = {"Title": meta["Title"], "Subject": meta["Subject"], "Creator": meta["Creator"],
-                  "CreationDate": None, "Producer": None}
+            md = {
+                "Title": meta["Title"],
+                "Subject": meta["Subject"],
+                "Creator": meta["Creator"],
+                "CreationDate": None,
+                "Producer": None,
+            }
         elif fmt == "png":
             md = {"Title": meta["Title"], "Description": meta["Subject"], "Software": meta["Creator"]}
         else:

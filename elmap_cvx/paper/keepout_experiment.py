@@ -34,8 +34,8 @@ LASA_SETTINGS = dict(n_nodes=100, lam=0.1, mu=0.01, weights="curvature", init="d
 UR5E_SETTINGS = dict(n_nodes=100, lam=0.01, mu=0.01, weights="curvature", init="distance")
 RADIUS_FRACTION = 0.1
 MARGIN_FRACTION = 0.01
-UR5E_RADIUS = 0.03      # m
-UR5E_MARGIN = 0.005     # m
+UR5E_RADIUS = 0.03  # m
+UR5E_MARGIN = 0.005  # m
 
 
 @dataclass
@@ -58,8 +58,9 @@ def path_middle(X: np.ndarray) -> np.ndarray:
     return np.array(X[int(np.argmin(np.abs(s - 0.5 * s[-1])))])
 
 
-def disc_on_demo(X: np.ndarray, radius_fraction: float = RADIUS_FRACTION,
-                 margin_fraction: float = MARGIN_FRACTION) -> KeepOut:
+def disc_on_demo(
+    X: np.ndarray, radius_fraction: float = RADIUS_FRACTION, margin_fraction: float = MARGIN_FRACTION
+) -> KeepOut:
     """A sphere (a disc in 2-D) on the middle of the path X (T, d), radius a fraction of X's extent."""
     extent = float(np.max(X.max(axis=0) - X.min(axis=0)))
     return KeepOut(Sphere(path_middle(X), radius_fraction * extent), margin=margin_fraction * extent)
@@ -76,14 +77,24 @@ def run_case(name: str, X: np.ndarray, keep: KeepOut, settings: dict) -> KeepOut
     node, seg = clearances(rep.nodes, [keep])
     free_node, free_seg = clearances(free.nodes, [keep])
     e = rep.energies
-    row = {"case": name, "radius": getattr(keep.region, "radius", np.nan), "margin": keep.margin,
-           "node_clearance": float(node.min()), "segment_clearance": float(seg.min()),
-           "via_error": float(rep.max_constraint_error),
-           "energy_rise": float(np.max(np.diff(e), initial=-np.inf) / e[0]),
-           "iterations": rep.iterations, "re_solves": rep.keep_out["re_solves"],
-           "segment_planes": rep.keep_out["segment_planes"], "stop": rep.stop_reason,
-           "free_segment_clearance": float(min(free_node.min(), free_seg.min())),
-           "seconds": t1 - t0, "free_seconds": t2 - t1, "energy": float(e[-1]), "free_energy": float(free.energies[-1])}
+    row = {
+        "case": name,
+        "radius": getattr(keep.region, "radius", np.nan),
+        "margin": keep.margin,
+        "node_clearance": float(node.min()),
+        "segment_clearance": float(seg.min()),
+        "via_error": float(rep.max_constraint_error),
+        "energy_rise": float(np.max(np.diff(e), initial=-np.inf) / e[0]),
+        "iterations": rep.iterations,
+        "re_solves": rep.keep_out["re_solves"],
+        "segment_planes": rep.keep_out["segment_planes"],
+        "stop": rep.stop_reason,
+        "free_segment_clearance": float(min(free_node.min(), free_seg.min())),
+        "seconds": t1 - t0,
+        "free_seconds": t2 - t1,
+        "energy": float(e[-1]),
+        "free_energy": float(free.energies[-1]),
+    }
     return KeepOutCase(name, X, keep, rep, free, t1 - t0, t2 - t1, row)
 
 
@@ -107,19 +118,28 @@ def ur5e_case(path: str | Path) -> KeepOutCase:
 def holds(row: dict, tol: float = 1e-9) -> bool:
     """The issue's check for one case: nodes and segments outside by the margin, via-points exact,
     energy monotone (to ``tol`` relative)."""
-    return (row["node_clearance"] >= 0 and row["segment_clearance"] >= 0 and row["via_error"] == 0.0
-            and row["energy_rise"] <= tol)
+    return (
+        row["node_clearance"] >= 0
+        and row["segment_clearance"] >= 0
+        and row["via_error"] == 0.0
+        and row["energy_rise"] <= tol
+    )
 
 
 def markdown_table(rows: Sequence[dict]) -> list[str]:
     """One line per case: clearances [data units], via error, energy rise, iterations, times [ms]."""
-    lines = ["| case | radius | margin | least node clearance | least segment clearance | via error | "
-             "largest energy rise (rel.) | iterations | re-solves | ms with / without | holds | "
-             "map without it cuts the region |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| case | radius | margin | least node clearance | least segment clearance | via error | "
+        "largest energy rise (rel.) | iterations | re-solves | ms with / without | holds | "
+        "map without it cuts the region |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        lines.append(f"| {r['case']} | {r['radius']:.4g} | {r['margin']:.3g} | {r['node_clearance']:.3g} | "
-                     f"{r['segment_clearance']:.3g} | {r['via_error']:.1g} | {r['energy_rise']:.2g} | "
-                     f"{r['iterations']} | {r['re_solves']} | {1e3 * r['seconds']:.0f} / "
-                     f"{1e3 * r['free_seconds']:.0f} | {'yes' if holds(r) else 'NO'} | "
-                     f"{'yes' if r['free_segment_clearance'] < 0 else 'no'} |")
+        lines.append(
+            f"| {r['case']} | {r['radius']:.4g} | {r['margin']:.3g} | {r['node_clearance']:.3g} | "
+            f"{r['segment_clearance']:.3g} | {r['via_error']:.1g} | {r['energy_rise']:.2g} | "
+            f"{r['iterations']} | {r['re_solves']} | {1e3 * r['seconds']:.0f} / "
+            f"{1e3 * r['free_seconds']:.0f} | {'yes' if holds(r) else 'NO'} | "
+            f"{'yes' if r['free_segment_clearance'] < 0 else 'no'} |"
+        )
     return lines

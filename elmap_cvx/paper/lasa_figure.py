@@ -48,8 +48,9 @@ class ShapeFits:
 AUTHORS_SCALE = 1.3
 
 
-def authors_constraints(demos: Sequence, n_nodes: int = 100, scale: float = AUTHORS_SCALE,
-                        soft: bool = True) -> list[ViaPoint]:
+def authors_constraints(
+    demos: Sequence, n_nodes: int = 100, scale: float = AUTHORS_SCALE, soft: bool = True
+) -> list[ViaPoint]:
     """The authors' Fig. 6 via-points: G[0] x scale on node 0, G[M/2] x scale on node N/2, G[M-1] on node N-1.
 
     G interleaves the (equal-length) demonstrations: G[i m + k] = X^k[i]; scaling is about the origin.
@@ -58,8 +59,11 @@ def authors_constraints(demos: Sequence, n_nodes: int = 100, scale: float = AUTH
     m, T = X.shape[:2]
     mid = (m * T) // 2
     g_mid = X[mid % m, mid // m]
-    return [ViaPoint(scale * X[0, 0], node=0, soft=soft), ViaPoint(scale * g_mid, node=n_nodes // 2, soft=soft),
-            ViaPoint(np.array(X[m - 1, T - 1]), node=n_nodes - 1, soft=soft)]
+    return [
+        ViaPoint(scale * X[0, 0], node=0, soft=soft),
+        ViaPoint(scale * g_mid, node=n_nodes // 2, soft=soft),
+        ViaPoint(np.array(X[m - 1, T - 1]), node=n_nodes - 1, soft=soft),
+    ]
 
 
 def lasa_constraints(demos: Sequence, soft: bool = True) -> list[ViaPoint]:
@@ -67,8 +71,11 @@ def lasa_constraints(demos: Sequence, soft: bool = True) -> list[ViaPoint]:
     the earlier, non-deforming variant, kept for comparison."""
     first = demos[0].positions
     end = np.mean([d.positions[-1] for d in demos], axis=0)
-    return [ViaPoint(first[0], node=0, soft=soft), ViaPoint(first[len(first) // 2], phase=0.5, soft=soft),
-            ViaPoint(end, node=-1, soft=soft)]
+    return [
+        ViaPoint(first[0], node=0, soft=soft),
+        ViaPoint(first[len(first) // 2], phase=0.5, soft=soft),
+        ViaPoint(end, node=-1, soft=soft),
+    ]
 
 
 def fit_shape(shape: str, **settings) -> ShapeFits:
@@ -81,8 +88,12 @@ def fit_shape(shape: str, **settings) -> ShapeFits:
     return ShapeFits(shape, demos, cons, fits)
 
 
-def make_figure(out_dir: str | Path = "paper_figures", shapes: Sequence[str] | None = None,
-                progress: bool = True, command: str = "elmap-cvx demo") -> Path:
+def make_figure(
+    out_dir: str | Path = "paper_figures",
+    shapes: Sequence[str] | None = None,
+    progress: bool = True,
+    command: str = "elmap-cvx demo",
+) -> Path:
     """Fit the shapes, write ``lasa_fig6.png`` and ``lasa_fig6.md`` to ``out_dir``.
 
     Parameters
@@ -118,23 +129,27 @@ def make_figure(out_dir: str | Path = "paper_figures", shapes: Sequence[str] | N
             ax = axes[row, 3 * col0 + j]
             ax.set_axis_on()
             demos = r.demos[:1] if j == 0 else r.demos
-            draw_reproduction(ax, demos, rep.nodes, r.constraints if j == 2 else (),
-                              COLUMNS[j] if row == 0 else "")
+            draw_reproduction(ax, demos, rep.nodes, r.constraints if j == 2 else (), COLUMNS[j] if row == 0 else "")
             if j == 0:
                 ax.set_ylabel(r.shape, fontsize=9)
-    fig.suptitle("Elastic maps on LASA (N=100, λ=0.1, μ=0.01 unless stated, curvature weights, distance init)",
-                 fontsize=10)
+    fig.suptitle(
+        "Elastic maps on LASA (N=100, λ=0.1, μ=0.01 unless stated, curvature weights, distance init)", fontsize=10
+    )
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.6 / rows / 2.0))
     png = out / "lasa_fig6.png"
     save_figure(fig, png, ("png",), command=command, title="Fig. 6: elastic maps on LASA")
     plt.close(fig)
 
-    lines = ["# LASA reproductions (paper Fig. 6)", "",
-             f"Made by `{command}`. Constrained column: the authors' via-points (G[0] and G[M/2] "
-             f"x {AUTHORS_SCALE:g}, G[M-1]) as soft points at lambda = mu = 1e-5; `experiments/lasa_reproductions.py` "
-             "adds the same points as hard constraints.", "",
-             "| shape | EM iterations (1 / 7 / 7+c) | converged | max soft via-point residual [mm] |",
-             "|---|---|---|---|"]
+    lines = [
+        "# LASA reproductions (paper Fig. 6)",
+        "",
+        f"Made by `{command}`. Constrained column: the authors' via-points (G[0] and G[M/2] "
+        f"x {AUTHORS_SCALE:g}, G[M-1]) as soft points at lambda = mu = 1e-5; `experiments/lasa_reproductions.py` "
+        "adds the same points as hard constraints.",
+        "",
+        "| shape | EM iterations (1 / 7 / 7+c) | converged | max soft via-point residual [mm] |",
+        "|---|---|---|---|",
+    ]
     for r in results:
         its = " / ".join(str(f.iterations) for f in r.fits)
         conv = "yes" if all(f.converged for f in r.fits) else "no"

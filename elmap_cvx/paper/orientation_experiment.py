@@ -34,16 +34,21 @@ from scipy.spatial.transform import Rotation
 from .. import datasets, metrics
 from ..core.em import fit
 from ..core.keypoints import press_points, via_points_at_samples
-from ..core.orientation_map import (ToolAxisWithin, fit_orientation_map, geodesic_angles, rotate_into_cone,
-                                    unrolled_rotation_vectors)
+from ..core.orientation_map import (
+    ToolAxisWithin,
+    fit_orientation_map,
+    geodesic_angles,
+    rotate_into_cone,
+    unrolled_rotation_vectors,
+)
 from ..robot.orientation import orientations_from_demonstration
 from ..robot.pipeline import plan_demonstration
 
 DEFAULT_DATA = Path(__file__).resolve().parents[3] / "shared" / "data" / "ur5e"
 RECORDINGS = ("pressing.h5", "pushing_1.h5", "pushing_2.h5", "pushing_3.h5")
 SETTINGS: dict[str, Any] = dict(n_nodes=100, lam=0.01, mu=0.001)
-LENGTH_SCALE = 0.1    # [m/rad]: 1 rad of orientation error weighs like 10 cm of position error
-MAX_ANGLE = 3.0       # [deg] "tool vertical at the presses"
+LENGTH_SCALE = 0.1  # [m/rad]: 1 rad of orientation error weighs like 10 cm of position error
+MAX_ANGLE = 3.0  # [deg] "tool vertical at the presses"
 #: orientation stiffness of the map rows: stiffer than the positions' (0.01, 0.001), so that a turn the
 #: cone forces at a press spreads over the neighbouring nodes instead of one or two (IK joint steps)
 ROTATION_SETTINGS: dict[str, Any] = dict(lam_rot=0.1, mu_rot=1.0)
@@ -84,23 +89,37 @@ def _execute(rep, demo, quats, model=None):
     model = UR5e() if model is None else model
     try:
         plan = plan_demonstration(rep.nodes, demo, model, orientation=quats)
-    except Exception as exc:   # a failed IK or check is a result here, reported in the table
+    except Exception as exc:  # a failed IK or check is a result here, reported in the table
         return {"ik_ok": False, "why": f"{type(exc).__name__}: {str(exc).splitlines()[0][:120]}"}, None
-    return {"ik_ok": True, "ik_orientation_error_deg": float(np.degrees(plan.ik.orientation_error.max())),
-            "path_duration": float(plan.path_duration), "why": ""}, plan
+    return {
+        "ik_ok": True,
+        "ik_orientation_error_deg": float(np.degrees(plan.ik.orientation_error.max())),
+        "path_duration": float(plan.path_duration),
+        "why": "",
+    }, plan
 
 
-def compare_recording(path: Path, n_nodes: int = SETTINGS["n_nodes"], length_scale: float = LENGTH_SCALE,
-                      max_angle: float = MAX_ANGLE, robot: bool = True, every: int = 1,
-                      rotation_settings: dict | None = None) -> list[dict]:
+def compare_recording(
+    path: Path,
+    n_nodes: int = SETTINGS["n_nodes"],
+    length_scale: float = LENGTH_SCALE,
+    max_angle: float = MAX_ANGLE,
+    robot: bool = True,
+    every: int = 1,
+    rotation_settings: dict | None = None,
+) -> list[dict]:
     """Rows (one per method) for one recording; ``every`` > 1 keeps every n-th sample (for tests).
     Each row also holds the node orientations ``curve`` (N, 3, 3) and positions ``nodes`` (N, 3) [m]."""
     demo = datasets.ur5e(path)[0]
     if every > 1:
         from ..core.demonstration import Demonstration
 
-        demo = Demonstration(demo.positions[::every], demo.times[::every], demo.name,
-                             {k: np.asarray(v)[::every] for k, v in demo.extras.items()})
+        demo = Demonstration(
+            demo.positions[::every],
+            demo.times[::every],
+            demo.name,
+            {k: np.asarray(v)[::every] for k, v in demo.extras.items()},
+        )
     Q = demo.extras["quaternion_xyzw"]
     kw: dict[str, Any] = dict(SETTINGS, n_nodes=n_nodes)
     rkw: dict[str, Any] = dict(ROTATION_SETTINGS if rotation_settings is None else rotation_settings)
@@ -129,14 +148,23 @@ def compare_recording(path: Path, n_nodes: int = SETTINGS["n_nodes"], length_sca
         R_proj[idx] = rotate_into_cone(R_proj[idx], cone)
         fits.append(("slerp+project", pos, R_proj, t_pos))
         t0 = time.perf_counter()
-        ocone = fit_orientation_map(demo, constraints=vias, length_scale=length_scale,
-                                    orientation_constraints=[cone], **rkw, **kw)
+        ocone = fit_orientation_map(
+            demo, constraints=vias, length_scale=length_scale, orientation_constraints=[cone], **rkw, **kw
+        )
         fits.append(("map+cone", ocone, ocone.rotations, time.perf_counter() - t0))
     for method, rep, R, seconds in fits:
         mean, p95 = angular_error(demo, rep.nodes, R)
-        row = {"recording": Path(path).name, "method": method, "fit_seconds": seconds, "iterations": rep.iterations,
-               "curve": R, "nodes": rep.nodes,
-               "angular_error_mean_deg": mean, "angular_error_p95_deg": p95, "angular_jerk_rad": angular_jerk(R)}
+        row = {
+            "recording": Path(path).name,
+            "method": method,
+            "fit_seconds": seconds,
+            "iterations": rep.iterations,
+            "curve": R,
+            "nodes": rep.nodes,
+            "angular_error_mean_deg": mean,
+            "angular_error_p95_deg": p95,
+            "angular_jerk_rad": angular_jerk(R),
+        }
         if cone is not None:
             row["press_nodes"] = [int(k) for k in cone.node_indices(n_nodes)]
             row["press_angle_deg"] = np.degrees(cone.angles(R[row["press_nodes"]])).tolist()
@@ -154,8 +182,9 @@ def compare_recording(path: Path, n_nodes: int = SETTINGS["n_nodes"], length_sca
     return rows
 
 
-def orientation_comparison(data: Path = DEFAULT_DATA, recordings: Sequence[str] = RECORDINGS, progress=None,
-                           **options) -> list[dict]:
+def orientation_comparison(
+    data: Path = DEFAULT_DATA, recordings: Sequence[str] = RECORDINGS, progress=None, **options
+) -> list[dict]:
     """:func:`compare_recording` over the recordings (``progress``: a tqdm-like wrapper or None)."""
     items = list(recordings)
     it = progress(items) if progress is not None else items

@@ -43,8 +43,9 @@ def _dask_map(fn: Callable, items: Sequence, scheduler: Any, desc: str, progress
             client.close()
 
 
-def parallel_map(fn: Callable, items: Iterable, jobs: int = 1, scheduler: Any = None,
-                 desc: str = "fits", progress: bool = True) -> list:
+def parallel_map(
+    fn: Callable, items: Iterable, jobs: int = 1, scheduler: Any = None, desc: str = "fits", progress: bool = True
+) -> list:
     """``[fn(x) for x in items]`` locally (``jobs`` processes) or on a Dask cluster (``scheduler``).
 
     Parameters
@@ -74,6 +75,7 @@ def parallel_map(fn: Callable, items: Iterable, jobs: int = 1, scheduler: Any = 
         # compile the kernels here first: workers then load them from Numba's cache instead of each
         # compiling them at the same time in a fresh install (seconds each)
         from ..core import compiled
+
         compiled.warm_up()
     if scheduler is not None:
         return _dask_map(fn, items, scheduler, desc, progress)

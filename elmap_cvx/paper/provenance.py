@@ -18,8 +18,26 @@ __all__ = ["PACKAGES", "versions", "git_commit", "provenance", "markdown", "figu
 ROOT = Path(__file__).resolve().parents[2]
 
 #: distributions whose versions are recorded (absent ones are reported as "not installed")
-PACKAGES = ("numpy", "scipy", "cvxpy", "osqp", "piqp", "clarabel", "qpsolvers", "scs", "daqp", "proxsuite",
-            "highspy", "quadprog", "toppra", "pin", "numba", "movement_primitives", "gmr", "matplotlib")
+PACKAGES = (
+    "numpy",
+    "scipy",
+    "cvxpy",
+    "osqp",
+    "piqp",
+    "clarabel",
+    "qpsolvers",
+    "scs",
+    "daqp",
+    "proxsuite",
+    "highspy",
+    "quadprog",
+    "toppra",
+    "pin",
+    "numba",
+    "movement_primitives",
+    "gmr",
+    "matplotlib",
+)
 
 
 @functools.lru_cache(maxsize=1)
@@ -40,10 +58,16 @@ def versions() -> dict[str, str]:
 def git_commit() -> str:
     """Commit hash of the working tree (with "+dirty" when tracked package files differ), or "unknown"."""
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                              check=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", "elmap_cvx",
-                                "experiments"], cwd=ROOT, capture_output=True, text=True, timeout=10).stdout
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True, timeout=10
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", "elmap_cvx", "experiments"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return head + ("+dirty" if dirty.strip() else "")
@@ -61,8 +85,15 @@ def markdown(command: str = "") -> str:
     """A short Markdown paragraph: the command, the commit and the versions (one line)."""
     p = provenance()
     libs = ", ".join(f"{k} {v}" for k, v in p.items() if k != "git commit" and v != "not installed")
-    lines = ["", "<sub>Provenance: " + (f"`{command}`, " if command else "") + f"git {p['git commit'][:12]}"
-             + ("+dirty" if p["git commit"].endswith("+dirty") else "") + f"; {libs}.</sub>", ""]
+    lines = [
+        "",
+        "<sub>Provenance: "
+        + (f"`{command}`, " if command else "")
+        + f"git {p['git commit'][:12]}"
+        + ("+dirty" if p["git commit"].endswith("+dirty") else "")
+        + f"; {libs}.</sub>",
+        "",
+    ]
     return "\n".join(lines)
 
 

@@ -76,15 +76,29 @@ class Instance:
         tube_centres = np.vstack([t[1] for t in cs.tubes]) if cs.tubes else np.zeros((0, self.dim))
         tube_radius = np.concatenate([np.full(len(t[0]), t[2]) for t in cs.tubes]) if cs.tubes else np.zeros(0)
         np.savez_compressed(
-            path, name=self.name, source=self.source, kinds=self.kinds, band=self.band, v=self.v, c=self.c,
-            start=self.start, reference=self.reference, lower=box_bounds(cs)[0], upper=box_bounds(cs)[1],
+            path,
+            name=self.name,
+            source=self.source,
+            kinds=self.kinds,
+            band=self.band,
+            v=self.v,
+            c=self.c,
+            start=self.start,
+            reference=self.reference,
+            lower=box_bounds(cs)[0],
+            upper=box_bounds(cs)[1],
             pin_nodes=np.array(pins, dtype=int),
             pin_positions=np.array([cs.pins[k] for k in pins]).reshape(-1, self.dim),
-            hs_nodes=hs_nodes, hs_normals=hs_normals, hs_offsets=hs_offsets,
+            hs_nodes=hs_nodes,
+            hs_normals=hs_normals,
+            hs_offsets=hs_offsets,
             ball_nodes=np.array([b[0] for b in cs.balls], dtype=int),
             ball_centres=np.array([b[1] for b in cs.balls]).reshape(-1, self.dim),
             ball_radii=np.array([b[2] for b in cs.balls], dtype=float),
-            tube_nodes=tube_nodes, tube_centres=tube_centres, tube_radii=tube_radius)
+            tube_nodes=tube_nodes,
+            tube_centres=tube_centres,
+            tube_radii=tube_radius,
+        )
 
     @classmethod
     def load(cls, path: Path) -> "Instance":
@@ -93,14 +107,28 @@ class Instance:
             N, d = f["c"].shape
             cs = ConstraintSet(N, d, lower=f["lower"].copy(), upper=f["upper"].copy())
             cs.pins = {int(k): p.copy() for k, p in zip(f["pin_nodes"], f["pin_positions"])}
-            cs.halfspaces = [(np.array([int(i)]), n.copy(), float(h))
-                             for i, n, h in zip(f["hs_nodes"], f["hs_normals"], f["hs_offsets"])]
-            cs.balls = [(int(k), q.copy(), float(r)) for k, q, r in zip(f["ball_nodes"], f["ball_centres"],
-                                                                      f["ball_radii"])]
-            cs.tubes = [(np.array([int(i)]), q[None].copy(), float(r))
-                        for i, q, r in zip(f["tube_nodes"], f["tube_centres"], f["tube_radii"])]
-            return cls(str(f["name"]), str(f["source"]), str(f["kinds"]), f["band"].copy(), f["v"].copy(),
-                       f["c"].copy(), f["start"].copy(), cs, f["reference"].copy())
+            cs.halfspaces = [
+                (np.array([int(i)]), n.copy(), float(h))
+                for i, n, h in zip(f["hs_nodes"], f["hs_normals"], f["hs_offsets"])
+            ]
+            cs.balls = [
+                (int(k), q.copy(), float(r)) for k, q, r in zip(f["ball_nodes"], f["ball_centres"], f["ball_radii"])
+            ]
+            cs.tubes = [
+                (np.array([int(i)]), q[None].copy(), float(r))
+                for i, q, r in zip(f["tube_nodes"], f["tube_centres"], f["tube_radii"])
+            ]
+            return cls(
+                str(f["name"]),
+                str(f["source"]),
+                str(f["kinds"]),
+                f["band"].copy(),
+                f["v"].copy(),
+                f["c"].copy(),
+                f["start"].copy(),
+                cs,
+                f["reference"].copy(),
+            )
 
     # -- standard form ---------------------------------------------------------------------------------
 
@@ -165,8 +193,16 @@ def record(rec: Recording, reference_solver: str | None = None) -> list[Instance
     def keep(it, v, c, y_prev, nodes):
         steps.append((it, v.copy(), c.copy(), y_prev.copy(), nodes.copy()))
 
-    rep = fit(rec.demos, n_nodes=rec.n_nodes, lam=rec.lam, mu=rec.mu, weights="curvature",
-              constraints=list(rec.constraints), solver=reference_solver or "auto", callback=keep)
+    rep = fit(
+        rec.demos,
+        n_nodes=rec.n_nodes,
+        lam=rec.lam,
+        mu=rec.mu,
+        weights="curvature",
+        constraints=list(rec.constraints),
+        solver=reference_solver or "auto",
+        callback=keep,
+    )
     frame = frame_of(rep.data)
     if rep.hard_constraints is None:
         raise ValueError(f"recording {rec.source!r}: the fit has no hard constraints to record")
@@ -179,7 +215,7 @@ def record(rec: Recording, reference_solver: str | None = None) -> list[Instance
         c_unit = frame.centres(v, c)
         ref = frame.to_unit(nodes)
         cert = certify(cs, band, v, c_unit, ref)
-        if not cert.ok:   # the mapping back to data units rounds: certify what is stored
+        if not cert.ok:  # the mapping back to data units rounds: certify what is stored
             raise RuntimeError(f"{rec.source}: reference of iteration {it} fails its certificate: {cert.describe()}")
         name = f"{rec.source}-{rec.kinds}-N{rec.n_nodes}-d{c.shape[1]}-{label}"
         out.append(Instance(name, rec.source, rec.kinds, band, v, c_unit, frame.to_unit(y_prev), cs, ref))
@@ -227,11 +263,13 @@ def default_recordings(data_root: Path) -> list[Recording]:
     box = _cut_box(X, X[[0, -1]])
     oblique = _oblique(X, X[[0, -1]])
     ball = ViaPoint(X[500] + 0.05 * ext, phase=0.5, radius=0.02 * ext.max())
-    recs = [Recording("lasa-angle", "pins+box", X, 100, ends + (box,)),
-            Recording("lasa-angle", "pins+oblique", X, 100, ends + (oblique,)),
-            Recording("lasa-angle", "ball", X, 100, ends[:1] + (ball,)),
-            Recording("lasa-angle", "tube", X, 100, ends + (Tube(X, 0.01 * ext.max()),)),
-            Recording("lasa-angle7", "pins+box", angle, 1000, ends + (box,))]
+    recs = [
+        Recording("lasa-angle", "pins+box", X, 100, ends + (box,)),
+        Recording("lasa-angle", "pins+oblique", X, 100, ends + (oblique,)),
+        Recording("lasa-angle", "ball", X, 100, ends[:1] + (ball,)),
+        Recording("lasa-angle", "tube", X, 100, ends + (Tube(X, 0.01 * ext.max()),)),
+        Recording("lasa-angle7", "pins+box", angle, 1000, ends + (box,)),
+    ]
     # (a tube on all 7 Angle demonstrations at N = 1000 is not recorded: the polish of cvxpy:CLARABEL's
     #  inexact answers stalls there at a stationarity of ~1e-7 relative, and the fit raises SolverError)
     root = Path(data_root)
@@ -239,14 +277,24 @@ def default_recordings(data_root: Path) -> list[Recording]:
     if rail.exists():
         R = datasets.rail(rail)[0].positions
         rends = (ViaPoint(R[0], node=0), ViaPoint(R[-1], node=-1))
-        recs += [Recording("rail-pushing1", "pins+box", R, 100, rends + (_cut_box(R, R[[0, -1]]),)),
-                 Recording("rail-pushing1", "pins+oblique", R, 100, rends + (_oblique(R, R[[0, -1]]),))]
+        recs += [
+            Recording("rail-pushing1", "pins+box", R, 100, rends + (_cut_box(R, R[[0, -1]]),)),
+            Recording("rail-pushing1", "pins+oblique", R, 100, rends + (_oblique(R, R[[0, -1]]),)),
+        ]
     pressing = root / "ur5e" / "pressing.h5"
     if pressing.exists():
         P = datasets.ur5e(pressing)[0].positions
-        recs.append(Recording("ur5e-pressing", "pins+box", P, 1000,
-                              (ViaPoint(P[0], node=0), ViaPoint(P[-1], node=-1), _cut_box(P, P[[0, -1]])),
-                              0.01, 0.01))
+        recs.append(
+            Recording(
+                "ur5e-pressing",
+                "pins+box",
+                P,
+                1000,
+                (ViaPoint(P[0], node=0), ViaPoint(P[-1], node=-1), _cut_box(P, P[[0, -1]])),
+                0.01,
+                0.01,
+            )
+        )
     pushing = root / "ur5e" / "pushing_1.h5"
     if pushing.exists():
         import h5py
@@ -254,11 +302,23 @@ def default_recordings(data_root: Path) -> list[Recording]:
         with h5py.File(pushing, "r") as f:
             Q = np.array(f["demo1/joint_state_info/joint_positions"]).T
         Q = Q[::4]
-        recs += [Recording("ur5e-pushing1-joints", "pins+box", Q, 100,
-                           (ViaPoint(Q[0], node=0), ViaPoint(Q[-1], node=-1), _cut_box(Q, Q[[0, -1]]))),
-                 Recording("ur5e-pushing1-joints", "pins+oblique", Q, 100,
-                           (ViaPoint(Q[0], node=0), ViaPoint(Q[-1], node=-1), _oblique(Q, Q[[0, -1]]))),
-                 Recording("ur5e-pushing1-joints", "tube", Q, 100, (Tube(Q, 0.02),))]
+        recs += [
+            Recording(
+                "ur5e-pushing1-joints",
+                "pins+box",
+                Q,
+                100,
+                (ViaPoint(Q[0], node=0), ViaPoint(Q[-1], node=-1), _cut_box(Q, Q[[0, -1]])),
+            ),
+            Recording(
+                "ur5e-pushing1-joints",
+                "pins+oblique",
+                Q,
+                100,
+                (ViaPoint(Q[0], node=0), ViaPoint(Q[-1], node=-1), _oblique(Q, Q[[0, -1]])),
+            ),
+            Recording("ur5e-pushing1-joints", "tube", Q, 100, (Tube(Q, 0.02),)),
+        ]
     return recs
 
 

@@ -185,8 +185,10 @@ def load_scenario(scenario: Scenario, root: str | Path = DEFAULT_DATA) -> tuple[
     def slot_demo(user: int) -> Demonstration:
         demos = datasets.rail(_user_file(root, scenario.skill, user))
         if len(demos) != N_SLOTS:
-            raise ValueError(f"{_user_file(root, scenario.skill, user)}: expected {N_SLOTS} demonstrations "
-                             f"(3 starts x 2 object positions), found {len(demos)}")
+            raise ValueError(
+                f"{_user_file(root, scenario.skill, user)}: expected {N_SLOTS} demonstrations "
+                f"(3 starts x 2 object positions), found {len(demos)}"
+            )
         return demos[scenario.slot]
 
     demos = [slot_demo(u) for u in scenario.users]
@@ -194,8 +196,10 @@ def load_scenario(scenario: Scenario, root: str | Path = DEFAULT_DATA) -> tuple[
     ends = np.array([d.positions[-1] for d in demos + [held_out]])
     spread = float(np.max(np.linalg.norm(ends - ends.mean(axis=0), axis=1)))
     if spread > MAX_END_SPREAD:
-        raise ValueError(f"{scenario.label}: the demonstrations end up to {spread:.3f} m apart "
-                         f"(more than {MAX_END_SPREAD} m): not one object position")
+        raise ValueError(
+            f"{scenario.label}: the demonstrations end up to {spread:.3f} m apart "
+            f"(more than {MAX_END_SPREAD} m): not one object position"
+        )
     return demos, held_out
 
 
@@ -221,8 +225,9 @@ def constraints_for(start: np.ndarray, end: np.ndarray, soft: bool) -> list[ViaP
     return [ViaPoint(start, node=0, soft=soft), ViaPoint(end, node=-1, soft=soft)]
 
 
-def reproduce(demos: Sequence[Demonstration], start: np.ndarray, end: np.ndarray,
-              **settings) -> tuple[Reproduction, Reproduction]:
+def reproduce(
+    demos: Sequence[Demonstration], start: np.ndarray, end: np.ndarray, **settings
+) -> tuple[Reproduction, Reproduction]:
     """(hard, soft) reproductions from ``start`` to ``end``: kkt-pinned nodes, and the paper's soft points."""
     opts = {**PAPER_SETTINGS, **settings}
     hard = fit(demos, constraints=constraints_for(start, end, soft=False), solver="kkt", **opts)
@@ -242,9 +247,13 @@ def distance_from_segment(nodes: np.ndarray, a: np.ndarray, b: np.ndarray) -> fl
     return float(np.linalg.norm(rel - np.outer(rel @ u, u), axis=1).max())
 
 
-def follow_demos_settings(demos: Sequence[Demonstration], lambdas: Sequence[float] = VARIANT_LAMBDAS,
-                          mu_ratio: float = VARIANT_MU_RATIO, max_ratio: float = VARIANT_MAX_RATIO,
-                          **settings) -> dict:
+def follow_demos_settings(
+    demos: Sequence[Demonstration],
+    lambdas: Sequence[float] = VARIANT_LAMBDAS,
+    mu_ratio: float = VARIANT_MU_RATIO,
+    max_ratio: float = VARIANT_MAX_RATIO,
+    **settings,
+) -> dict:
     """The smallest lambda of ``lambdas`` (mu = mu_ratio lambda) whose unconstrained map is at most
     ``max_ratio`` times as long as the mean demonstration (the last one if none is); adds "length_ratio"."""
     opts = {**PAPER_SETTINGS, **settings}
@@ -252,8 +261,12 @@ def follow_demos_settings(demos: Sequence[Demonstration], lambdas: Sequence[floa
     chosen = {}
     for lam in lambdas:
         rep = fit(demos, **{**opts, "lam": float(lam), "mu": float(mu_ratio * lam)})
-        chosen = {**opts, "lam": float(lam), "mu": float(mu_ratio * lam),
-                  "length_ratio": length_ratio(rep.nodes, mean_demo)}
+        chosen = {
+            **opts,
+            "lam": float(lam),
+            "mu": float(mu_ratio * lam),
+            "length_ratio": length_ratio(rep.nodes, mean_demo),
+        }
         if chosen["length_ratio"] <= max_ratio:
             break
     return chosen
@@ -264,8 +277,14 @@ def _data_share(rep: Reproduction, n_soft: int) -> float:
     return float(w[: len(w) - n_soft].sum() / w.sum())
 
 
-def run_scenario(scenario: Scenario, root: str | Path = DEFAULT_DATA, shift: float = SHIFT,
-                 kinds: Sequence[str] = START_KINDS, variant: bool = False, **settings) -> ScenarioResult:
+def run_scenario(
+    scenario: Scenario,
+    root: str | Path = DEFAULT_DATA,
+    shift: float = SHIFT,
+    kinds: Sequence[str] = START_KINDS,
+    variant: bool = False,
+    **settings,
+) -> ScenarioResult:
     """Fit the scenario from each kind of new start (see the module docstring); returns the numbers.
     ``variant``: also the hard fits at :func:`follow_demos_settings` (in ``variant_runs``)."""
     demos, held_out = load_scenario(scenario, root)
@@ -287,25 +306,39 @@ def run_scenario(scenario: Scenario, root: str | Path = DEFAULT_DATA, shift: flo
             raise ValueError(f"kind must be one of {START_KINDS}, got {kind!r}")
         starts[kind] = start
         hard, soft = reproduce(demos, start, end, **settings)
-        result.runs.append(Generalisation(
-            kind=kind, how=how, start=start, end=end,
-            start_offset=float(np.linalg.norm(start - mean_start)),
-            hard=hard, soft=soft,
-            hard_residual=hard.max_constraint_error, hard_violation=hard.max_constraint_violation,
-            soft_residual=soft.max_constraint_error,
-            hard_start_error=float(np.linalg.norm(hard.nodes[0] - start)),
-            frechet_hard_mean=metrics.frechet(mean_demo, hard.nodes),
-            frechet_soft_mean=metrics.frechet(mean_demo, soft.nodes),
-            frechet_hard_held_out=metrics.frechet(held_out.positions, hard.nodes),
-            soft_data_share=_data_share(soft, 2),
-            hard_length_ratio=metrics.path_length(hard.nodes) / metrics.path_length(mean_demo)))
+        result.runs.append(
+            Generalisation(
+                kind=kind,
+                how=how,
+                start=start,
+                end=end,
+                start_offset=float(np.linalg.norm(start - mean_start)),
+                hard=hard,
+                soft=soft,
+                hard_residual=hard.max_constraint_error,
+                hard_violation=hard.max_constraint_violation,
+                soft_residual=soft.max_constraint_error,
+                hard_start_error=float(np.linalg.norm(hard.nodes[0] - start)),
+                frechet_hard_mean=metrics.frechet(mean_demo, hard.nodes),
+                frechet_soft_mean=metrics.frechet(mean_demo, soft.nodes),
+                frechet_hard_held_out=metrics.frechet(held_out.positions, hard.nodes),
+                soft_data_share=_data_share(soft, 2),
+                hard_length_ratio=metrics.path_length(hard.nodes) / metrics.path_length(mean_demo),
+            )
+        )
     if variant:
         chosen = follow_demos_settings(demos, **settings)
         result.variant_settings = chosen
         opts = {k: v for k, v in chosen.items() if k != "length_ratio"}
         for kind, start in starts.items():
             hard = fit(demos, constraints=constraints_for(start, end, soft=False), solver="kkt", **opts)
-            result.variant_runs.append((kind, hard, metrics.frechet(mean_demo, hard.nodes),
-                                        metrics.frechet(held_out.positions, hard.nodes),
-                                        length_ratio(hard.nodes, mean_demo)))
+            result.variant_runs.append(
+                (
+                    kind,
+                    hard,
+                    metrics.frechet(mean_demo, hard.nodes),
+                    metrics.frechet(held_out.positions, hard.nodes),
+                    length_ratio(hard.nodes, mean_demo),
+                )
+            )
     return result

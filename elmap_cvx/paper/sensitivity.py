@@ -28,8 +28,11 @@ __all__ = ["EM_GRID", "BASELINE_GRID", "Sensitivity", "table3_sensitivity"]
 #: elastic-map (lambda, mu) settings
 EM_GRID = ((0.01, 0.1), (0.01, 0.01), (0.01, 0.001), (0.1, 0.01), (0.001, 0.1), (0.1, 1.0), (0.001, 0.001))
 #: baseline settings: method -> (parameter name, values); the first value listed is the default
-BASELINE_GRID = {"gmr": ("n_components", (10, 5, 20)), "corrdmp": ("n_states", (15, 8, 25)),
-                 "promp": ("n_weights_per_dim", (20, 10, 30))}
+BASELINE_GRID = {
+    "gmr": ("n_components", (10, 5, 20)),
+    "corrdmp": ("n_states", (15, 8, 25)),
+    "promp": ("n_weights_per_dim", (20, 10, 30)),
+}
 
 
 @dataclass
@@ -70,10 +73,18 @@ class Sensitivity:
         return out
 
 
-def table3_sensitivity(paths: Sequence[str | Path], n_samples: int = 1000, n_nodes: int = 100,
-                       em_grid: Sequence[tuple] = EM_GRID, baseline_grid: dict | None = None,
-                       normalisation: str = "per-demo", sampling: str = "time", init: str = "distance",
-                       weights: str = "curvature", progress: bool = False) -> Sensitivity:
+def table3_sensitivity(
+    paths: Sequence[str | Path],
+    n_samples: int = 1000,
+    n_nodes: int = 100,
+    em_grid: Sequence[tuple] = EM_GRID,
+    baseline_grid: dict | None = None,
+    normalisation: str = "per-demo",
+    sampling: str = "time",
+    init: str = "distance",
+    weights: str = "curvature",
+    progress: bool = False,
+) -> Sensitivity:
     """Raw metrics of every method setting on the pushing demonstrations (see the module docstring)."""
     demos = load_pushing(paths, n_samples)
     grid = {**BASELINE_GRID, **(baseline_grid or {})}
@@ -88,8 +99,17 @@ def table3_sensitivity(paths: Sequence[str | Path], n_samples: int = 1000, n_nod
             model = baselines.make(method, **{grid[method][0]: setting}).fit(demos)
             curve = baseline_curve(model, n_nodes, sampling)
         raw[method][setting] = np.column_stack([score(d.positions, curve) for d in demos])
-    grids = {"elastic map": tuple(tuple(float(x) for x in lm) for lm in em_grid),
-             **{m: tuple(grid[m][1]) for m in ("gmr", "corrdmp", "promp")}}
-    settings = dict(paths=[str(p) for p in paths], n_samples=n_samples, n_nodes=n_nodes, normalisation=normalisation,
-                    sampling=sampling, grids=grids, parameter_names={m: grid[m][0] for m in grid})
+    grids = {
+        "elastic map": tuple(tuple(float(x) for x in lm) for lm in em_grid),
+        **{m: tuple(grid[m][1]) for m in ("gmr", "corrdmp", "promp")},
+    }
+    settings = dict(
+        paths=[str(p) for p in paths],
+        n_samples=n_samples,
+        n_nodes=n_nodes,
+        normalisation=normalisation,
+        sampling=sampling,
+        grids=grids,
+        parameter_names={m: grid[m][0] for m in grid},
+    )
     return Sensitivity(settings, raw)

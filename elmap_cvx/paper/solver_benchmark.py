@@ -40,8 +40,8 @@ __all__ = ["SETTINGS", "TOLERANCES", "Result", "run_instance", "summarise", "shi
 
 TOLERANCES = {"default": 1.0, "low_accuracy": 1e-3, "high_accuracy": 1e-9}
 SETTINGS = tuple(TOLERANCES)
-TIME_LIMIT = 10.0   # [s], charged to failures (qpbenchmark's default)
-SHIFT = 10.0        # [s], qpbenchmark's shift
+TIME_LIMIT = 10.0  # [s], charged to failures (qpbenchmark's default)
+SHIFT = 10.0  # [s], qpbenchmark's shift
 
 
 def _eps_settings(backend: str, eps: float) -> dict:
@@ -112,15 +112,38 @@ def run_instance(inst, backend: str, setting: str) -> Result:
         Z = np.asarray(b.solve(inst.v, inst.c, inst.start), dtype=float)
         seconds = time.perf_counter() - t0
     except (SolverError, InfeasibleConstraints, UnsupportedConstraint, ValueError) as exc:
-        return Result(inst.name, backend, setting, False, time.perf_counter() - t0, np.inf, np.inf, np.inf,
-                      np.inf, False, f"{type(exc).__name__}: {str(exc)[:120]}")
+        return Result(
+            inst.name,
+            backend,
+            setting,
+            False,
+            time.perf_counter() - t0,
+            np.inf,
+            np.inf,
+            np.inf,
+            np.inf,
+            False,
+            f"{type(exc).__name__}: {str(exc)[:120]}",
+        )
     if Z.shape != inst.c.shape or not np.isfinite(Z).all():
-        return Result(inst.name, backend, setting, False, seconds, np.inf, np.inf, np.inf, np.inf, False,
-                      "non-finite answer")
+        return Result(
+            inst.name, backend, setting, False, seconds, np.inf, np.inf, np.inf, np.inf, False, "non-finite answer"
+        )
     cert = certify(inst.constraints, inst.band, inst.v, inst.c, Z)
     status = (getattr(b, "last_info", None) or {}).get("status")
-    return Result(inst.name, backend, setting, True, seconds, cert.primal, cert.stationarity, cert.gap,
-                  float(np.abs(Z - inst.reference).max()), cert.ok, f"status {status}" if status else "")
+    return Result(
+        inst.name,
+        backend,
+        setting,
+        True,
+        seconds,
+        cert.primal,
+        cert.stationarity,
+        cert.gap,
+        float(np.abs(Z - inst.reference).max()),
+        cert.ok,
+        f"status {status}" if status else "",
+    )
 
 
 def shifted_geometric_mean(values, shift: float = SHIFT) -> float:
@@ -140,12 +163,16 @@ def summarise(results: list[Result], setting: str) -> dict:
         times = [r.seconds if r.success else TIME_LIMIT for r in rs]
         found = [r for r in rs if r.found]
         rows[backend] = dict(
-            n=len(rs), success=100.0 * np.mean([r.success for r in rs]),
-            certified=100.0 * np.mean([r.certified for r in rs]), shm=shifted_geometric_mean(times),
+            n=len(rs),
+            success=100.0 * np.mean([r.success for r in rs]),
+            certified=100.0 * np.mean([r.certified for r in rs]),
+            shm=shifted_geometric_mean(times),
             median_ms=1e3 * statistics.median(r.seconds for r in rs),
-            primal=max((r.primal for r in found), default=np.inf), dual=max((r.dual for r in found), default=np.inf),
+            primal=max((r.primal for r in found), default=np.inf),
+            dual=max((r.dual for r in found), default=np.inf),
             gap=max((abs(r.gap) for r in found), default=np.inf),
-            error=max((r.error for r in found), default=np.inf))
+            error=max((r.error for r in found), default=np.inf),
+        )
     best = min((float(row["shm"]) for row in rows.values()), default=1.0) or 1.0
     for row in rows.values():
         row["shm_ratio"] = row["shm"] / best

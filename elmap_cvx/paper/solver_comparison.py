@@ -51,8 +51,8 @@ def lasa_task(shape: str) -> Task:
     pts = np.array([v.position for v in vias])
     best = None  # (cut depth, coordinate, side)
     for k in range(X.shape[1]):
-        upper_cut = max(hi[k] - CUT * extent[k], pts[:, k].max())   # new upper bound
-        lower_cut = min(lo[k] + CUT * extent[k], pts[:, k].min())   # new lower bound
+        upper_cut = max(hi[k] - CUT * extent[k], pts[:, k].max())  # new upper bound
+        lower_cut = min(lo[k] + CUT * extent[k], pts[:, k].min())  # new lower bound
         for depth, side, bound in ((hi[k] - upper_cut, "upper", upper_cut), (lower_cut - lo[k], "lower", lower_cut)):
             if best is None or depth > best[0]:
                 best = (depth, k, side, bound)
@@ -82,7 +82,7 @@ class Run:
 def run(task: Task, solver: str, constrained: bool = True, soft: bool = False, **options) -> Run:
     """Fit ``task`` with ``solver`` (hard constraints, soft via-points or none) and measure it."""
     cons = task.soft() if soft else (task.hard if constrained else [])
-    compiled.warm_up()   # no timed fit loads the compiled kernels
+    compiled.warm_up()  # no timed fit loads the compiled kernels
     t0 = time.perf_counter()
     rep = fit(task.demo, constraints=cons, solver=solver, **{**SETTINGS, **options})
     seconds = time.perf_counter() - t0

@@ -39,7 +39,7 @@ class SweepResult:
 def sweep_point(item: tuple[str, int, dict]) -> tuple[float, float, int]:
     """One cell of the sweep: (seconds per fit, Fréchet distance, EM iterations) for (shape, N, settings)."""
     shape, n, settings = item
-    compiled.warm_up()   # once per process: no timed fit loads the compiled kernels
+    compiled.warm_up()  # once per process: no timed fit loads the compiled kernels
     X = datasets.lasa(shape)[0].positions
     t0 = time.perf_counter()
     if n == 1:
@@ -53,16 +53,23 @@ def sweep_point(item: tuple[str, int, dict]) -> tuple[float, float, int]:
     return seconds, metrics.frechet(X, nodes), iterations
 
 
-def n_sweep(shapes: Sequence[str] | None = None, n_nodes: Sequence[int] = range(1, 301), jobs: int = 1,
-            scheduler: Any = None, progress: bool = True, **settings) -> SweepResult:
+def n_sweep(
+    shapes: Sequence[str] | None = None,
+    n_nodes: Sequence[int] = range(1, 301),
+    jobs: int = 1,
+    scheduler: Any = None,
+    progress: bool = True,
+    **settings,
+) -> SweepResult:
     """Run the sweep (see module docstring); parallel over cells with ``jobs`` or a Dask ``scheduler``."""
     shapes = list(shapes) if shapes else datasets.lasa_shapes()
     Ns = np.array(list(n_nodes), dtype=int)
     if Ns.size == 0 or Ns.min() < 1:
         raise ValueError(f"n_nodes must be positive integers, got {list(Ns)}")
     items = [(s, int(n), dict(settings)) for s in shapes for n in Ns]
-    out = np.array(parallel_map(sweep_point, items, jobs=jobs, scheduler=scheduler, desc="N sweep",
-                                progress=progress), dtype=float).reshape(len(shapes), len(Ns), 3)
+    out = np.array(
+        parallel_map(sweep_point, items, jobs=jobs, scheduler=scheduler, desc="N sweep", progress=progress), dtype=float
+    ).reshape(len(shapes), len(Ns), 3)
     return SweepResult(shapes, Ns, out[..., 0], out[..., 1], out[..., 2].astype(int))
 
 

@@ -68,8 +68,14 @@ class Table1:
         return "\n".join(lines)
 
 
-def table1(shapes: Sequence[str] | None = None, conventions: str = "published", n_nodes: int = 100,
-           lam: float = 0.01, mu: float = 0.001, progress: bool = True) -> Table1:
+def table1(
+    shapes: Sequence[str] | None = None,
+    conventions: str = "published",
+    n_nodes: int = 100,
+    lam: float = 0.01,
+    mu: float = 0.001,
+    progress: bool = True,
+) -> Table1:
     """Compute Table I (see the module docstring).
 
     Parameters
@@ -95,7 +101,7 @@ def table1(shapes: Sequence[str] | None = None, conventions: str = "published", 
     shapes = list(shapes) if shapes else datasets.lasa_shapes()
     raw = {m: np.zeros((len(shapes), 3, 3)) for m in METRICS}
     iterations = np.zeros((len(shapes), 3, 3), dtype=int)
-    compiled.warm_up()   # the first timed fit must not load the compiled kernels
+    compiled.warm_up()  # the first timed fit must not load the compiled kernels
     for s, shape in enumerate(tqdm(shapes, desc="Table I", unit="shape", disable=not progress)):
         X = datasets.lasa(shape)[0].positions
         for i, wname in enumerate(WEIGHTINGS):

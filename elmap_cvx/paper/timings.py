@@ -18,8 +18,9 @@ def _path(out: str | Path, experiment: str) -> Path:
     return Path(out) / "timings" / f"{experiment}.json"
 
 
-def write(out: str | Path, experiment: str, seconds: dict[str, float], command: str = "",
-          notes: dict | None = None) -> Path:
+def write(
+    out: str | Path, experiment: str, seconds: dict[str, float], command: str = "", notes: dict | None = None
+) -> Path:
     """Write {name: seconds} of one run (plus the command, cores and load average) and return the path."""
     path = _path(out, experiment)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -29,9 +30,14 @@ def write(out: str | Path, experiment: str, seconds: dict[str, float], command: 
         load = []
     from .provenance import provenance
 
-    record = {"command": command, "cores": os.cpu_count(), "load_average": load,
-              "seconds": {k: round(float(v), 6) for k, v in seconds.items()}, **(notes or {}),
-              "provenance": provenance()}
+    record = {
+        "command": command,
+        "cores": os.cpu_count(),
+        "load_average": load,
+        "seconds": {k: round(float(v), 6) for k, v in seconds.items()},
+        **(notes or {}),
+        "provenance": provenance(),
+    }
     path.write_text(json.dumps(record, indent=1) + "\n")
     return path
 

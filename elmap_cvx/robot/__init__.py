@@ -31,8 +31,14 @@ Importing this package imports Pinocchio; ``import elmap_cvx`` alone does not im
 from .checks import TrajectoryCheckError, TrajectoryReport, check_trajectory, polyline_distance
 from .ik import IKError, IKResult, UnreachablePoseError, solve_path
 from .model import UR5E_ACCELERATION_LIMIT, UR5E_JOINT_NAMES, JointLimits, RobotModel, UR5e, ur5e_urdf
-from .orientation import (MATCH_METHODS, NodeOrientations, fixed_orientation, match_times,
-                          orientations_from_demonstration, slerp_quaternions)
+from .orientation import (
+    MATCH_METHODS,
+    NodeOrientations,
+    fixed_orientation,
+    match_times,
+    orientations_from_demonstration,
+    slerp_quaternions,
+)
 from .approach import concatenate, joint_move
 from .guards import SingularityWarning
 from .jerk import DEFAULT_JERK_LIMIT, jerk_limited
@@ -41,13 +47,40 @@ from .pipeline import TIMINGS, Plan, plan, plan_demonstration
 from .timing import MAX_SAMPLES, SAMPLE_RATE, JointTrajectory, TimeParameterizationError, time_parameterize
 
 __all__ = [
-    "UR5e", "RobotModel", "JointLimits", "ur5e_urdf", "UR5E_JOINT_NAMES", "UR5E_ACCELERATION_LIMIT",
-    "NodeOrientations", "MATCH_METHODS", "match_times", "slerp_quaternions", "orientations_from_demonstration",
+    "UR5e",
+    "RobotModel",
+    "JointLimits",
+    "ur5e_urdf",
+    "UR5E_JOINT_NAMES",
+    "UR5E_ACCELERATION_LIMIT",
+    "NodeOrientations",
+    "MATCH_METHODS",
+    "match_times",
+    "slerp_quaternions",
+    "orientations_from_demonstration",
     "fixed_orientation",
-    "solve_path", "IKResult", "IKError", "UnreachablePoseError",
-    "time_parameterize", "JointTrajectory", "TimeParameterizationError", "SAMPLE_RATE",
-    "check_trajectory", "TrajectoryReport", "TrajectoryCheckError", "polyline_distance",
-    "plan", "plan_demonstration", "Plan", "TIMINGS",
-    "jerk_limited", "DEFAULT_JERK_LIMIT", "joint_move", "concatenate", "SingularityWarning", "MAX_SAMPLES",
-    "ToolAxisCone", "OrientationLimitError",
+    "solve_path",
+    "IKResult",
+    "IKError",
+    "UnreachablePoseError",
+    "time_parameterize",
+    "JointTrajectory",
+    "TimeParameterizationError",
+    "SAMPLE_RATE",
+    "check_trajectory",
+    "TrajectoryReport",
+    "TrajectoryCheckError",
+    "polyline_distance",
+    "plan",
+    "plan_demonstration",
+    "Plan",
+    "TIMINGS",
+    "jerk_limited",
+    "DEFAULT_JERK_LIMIT",
+    "joint_move",
+    "concatenate",
+    "SingularityWarning",
+    "MAX_SAMPLES",
+    "ToolAxisCone",
+    "OrientationLimitError",
 ]

@@ -5,7 +5,7 @@ start differs from the recorded first joints by 1.3-2.8 mrad, a jump for a servo
 is a straight joint-space move from the current joints q_from to the path's first configuration, at
 rest at both ends, under the same limits and with the same timing law as the path (jerk-limited or
 TOPP-RA); the retreat is the same move from the path's last configuration to q_to. They are joined
-into one :class:`~elmap_cvx.robot.timing.JointTrajectory` by :func:`concatenate`: every part starts
+into one :class:`~elmap_cvx.robot.trajectory.JointTrajectory` by :func:`concatenate`: every part starts
 and ends at rest, so the joint is continuous in q, qd and qdd.
 """
 
@@ -23,8 +23,9 @@ __all__ = ["joint_move", "concatenate", "MIN_MOVE"]
 MIN_MOVE = 1e-9
 
 
-def joint_move(q_from: np.ndarray, q_to: np.ndarray, limits, *, timing: str = "jerk-limited",
-               **options) -> JointTrajectory | None:
+def joint_move(
+    q_from: np.ndarray, q_to: np.ndarray, limits, *, timing: str = "jerk-limited", **options
+) -> JointTrajectory | None:
     """Rest-to-rest straight joint-space move q_from -> q_to.
 
     Parameters
@@ -65,8 +66,9 @@ def joint_move(q_from: np.ndarray, q_to: np.ndarray, limits, *, timing: str = "j
     raise ValueError(f"unknown timing {timing!r}; expected 'jerk-limited' or 'toppra'")
 
 
-def concatenate(parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9,
-                main: int | None = None) -> tuple[JointTrajectory, list]:
+def concatenate(
+    parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9, main: int | None = None
+) -> tuple[JointTrajectory, list]:
     """One trajectory from parts played one after the other (None parts skipped).
 
     Each part must end at rest where the next starts at rest (zero velocity; and zero acceleration for
@@ -108,8 +110,9 @@ def concatenate(parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9,
             if np.abs(x.qd[i]).max() > 1e-9 or (smooth and np.abs(x.qdd[i]).max() > 1e-9):
                 raise ValueError(f"concatenate: the {name} {k if i == -1 else k + 1} is not at rest")
         if b.n_samples > 1 and abs(b.sample_period - dt) > 1e-12:
-            raise ValueError(f"concatenate: parts sampled at different rates ({1 / dt:g} and "
-                             f"{1 / b.sample_period:g} Hz)")
+            raise ValueError(
+                f"concatenate: parts sampled at different rates ({1 / dt:g} and {1 / b.sample_period:g} Hz)"
+            )
     ts, qs, qds, qdds, jerks, starts = [], [], [], [], [], []
     offset = 0.0
     has_jerk = all(p.qddd is not None for p in kept)
@@ -139,8 +142,18 @@ def concatenate(parts: Sequence[JointTrajectory | None], join_tol: float = 1e-9,
     info = dict(main_part.info)
     info["part_start_times"] = starts
     it = iter(starts)
-    out = JointTrajectory(np.concatenate(ts), np.vstack(qs), np.vstack(qds), np.vstack(qdds),
-                          starts[-1] + kept[-1].duration, main_part.joint_names, wt, lim("velocity_limit"),
-                          lim("acceleration_limit"), info, lim("jerk_limit"),
-                          np.vstack(jerks) if has_jerk else None)
+    out = JointTrajectory(
+        np.concatenate(ts),
+        np.vstack(qs),
+        np.vstack(qds),
+        np.vstack(qdds),
+        starts[-1] + kept[-1].duration,
+        main_part.joint_names,
+        wt,
+        lim("velocity_limit"),
+        lim("acceleration_limit"),
+        info,
+        lim("jerk_limit"),
+        np.vstack(jerks) if has_jerk else None,
+    )
     return out, [next(it) if p is not None else None for p in parts]

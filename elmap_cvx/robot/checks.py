@@ -75,21 +75,29 @@ class TrajectoryReport:
 
     def summary(self) -> str:
         """One line with every measured ratio and error."""
-        parts = [f"velocity {self.velocity_ratio:.4f}x", f"acceleration {self.acceleration_ratio:.4f}x",
-                 f"position outside limits {self.position_violation:.2g} rad",
-                 f"sample step {self.sample_step_ratio:.4f}x of v_max dt"]
+        parts = [
+            f"velocity {self.velocity_ratio:.4f}x",
+            f"acceleration {self.acceleration_ratio:.4f}x",
+            f"position outside limits {self.position_violation:.2g} rad",
+            f"sample step {self.sample_step_ratio:.4f}x of v_max dt",
+        ]
         if self.fd_jerk_ratio is not None:
-            parts.append(f"finite differences: velocity {self.fd_velocity_ratio:.4f}x, acceleration "
-                         f"{self.fd_acceleration_ratio:.4f}x, jerk {self.fd_jerk_ratio:.4f}x, largest "
-                         f"acceleration step {self.acceleration_step_ratio:.4f}x of jerk_limit dt")
+            parts.append(
+                f"finite differences: velocity {self.fd_velocity_ratio:.4f}x, acceleration "
+                f"{self.fd_acceleration_ratio:.4f}x, jerk {self.fd_jerk_ratio:.4f}x, largest "
+                f"acceleration step {self.acceleration_step_ratio:.4f}x of jerk_limit dt"
+            )
         if self.node_position_error is not None:
             parts.append(f"node position error {self.node_position_error * 1e3:.4f} mm")
         if self.node_orientation_error is not None:
             parts.append(f"node orientation error {self.node_orientation_error:.2e} rad")
         if self.path_deviation is not None:
             parts.append(f"path deviation {self.path_deviation * 1e3:.2f} mm")
-        return ("OK: " if self.ok else "FAILED: ") + ", ".join(parts) + (
-            "" if self.ok else " -- " + "; ".join(self.failures))
+        return (
+            ("OK: " if self.ok else "FAILED: ")
+            + ", ".join(parts)
+            + ("" if self.ok else " -- " + "; ".join(self.failures))
+        )
 
 
 def polyline_distance(points: np.ndarray, vertices: np.ndarray, chunk: int = 2048) -> np.ndarray:
@@ -119,19 +127,28 @@ def polyline_distance(points: np.ndarray, vertices: np.ndarray, chunk: int = 204
     L2 = np.where(L2 > 0, L2, 1.0)
     out = np.empty(P.shape[0])
     for start in range(0, P.shape[0], chunk):
-        p = P[start:start + chunk, None, :]
+        p = P[start : start + chunk, None, :]
         u = np.clip(np.einsum("mij,ij->mi", p - A[None], AB) / L2, 0.0, 1.0)
         closest = A[None] + u[..., None] * AB[None]
-        out[start:start + chunk] = np.linalg.norm(p - closest, axis=2).min(axis=1)
+        out[start : start + chunk] = np.linalg.norm(p - closest, axis=2).min(axis=1)
     return out
 
 
-def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray | None = None,
-                     orientations: OrientationLike | None = None, *, ratio_tol: float = 1.01,
-                     node_tolerance: float = 1e-3, orientation_tolerance: float = 1e-3,
-                     path_tolerance: float | None = None, raise_on_failure: bool = False,
-                     fd_tol: float = 1.02, step_tol: float = 1.05,
-                     path_window: tuple | None = None) -> TrajectoryReport:
+def check_trajectory(
+    traj: JointTrajectory,
+    model: RobotModel,
+    nodes: np.ndarray | None = None,
+    orientations: OrientationLike | None = None,
+    *,
+    ratio_tol: float = 1.01,
+    node_tolerance: float = 1e-3,
+    orientation_tolerance: float = 1e-3,
+    path_tolerance: float | None = None,
+    raise_on_failure: bool = False,
+    fd_tol: float = 1.02,
+    step_tol: float = 1.05,
+    path_window: tuple | None = None,
+) -> TrajectoryReport:
     """Check a sampled trajectory against the limits and (optionally) the task-space nodes (module docstring).
 
     Parameters
@@ -184,26 +201,29 @@ def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray
     if pos_violation > 1e-9:
         failures.append(f"joint positions leave their limits by {pos_violation:.3g} rad")
     if step_ratio > ratio_tol:
-        failures.append(f"a joint jumps {step_ratio:.3f}x the distance its velocity limit allows "
-                        f"between two samples")
+        failures.append(f"a joint jumps {step_ratio:.3f}x the distance its velocity limit allows between two samples")
 
     fd: list[float | None] = [None] * 5
     if traj.jerk_limit is not None and traj.n_samples > 1:
         jmax = traj.jerk_limit
         dt = np.diff(traj.t)[:, None]
         dqd, dqdd = np.diff(traj.qd, axis=0), np.diff(traj.qdd, axis=0)
-        r5 = [float((np.abs(np.diff(traj.q, axis=0)) / (vmax * dt)).max()),
-              float((np.abs(dqd) / (amax * dt)).max()), float((np.abs(dqdd) / (jmax * dt)).max()),
-              float((np.abs(dqdd) / (jmax * dt)).max()),
-              float(max(np.abs(traj.qd[[0, -1]]).max(), np.abs(traj.qdd[[0, -1]]).max()))]
+        r5 = [
+            float((np.abs(np.diff(traj.q, axis=0)) / (vmax * dt)).max()),
+            float((np.abs(dqd) / (amax * dt)).max()),
+            float((np.abs(dqdd) / (jmax * dt)).max()),
+            float((np.abs(dqdd) / (jmax * dt)).max()),
+            float(max(np.abs(traj.qd[[0, -1]]).max(), np.abs(traj.qdd[[0, -1]]).max())),
+        ]
         fd = [*r5]
         for label, r in (("velocity", r5[0]), ("acceleration", r5[1]), ("jerk", r5[2])):
             if r > fd_tol:
                 failures.append(f"finite-difference joint {label} reaches {r:.4f}x its limit (allowed {fd_tol}x)")
         if r5[3] > step_tol:
             k = int(np.unravel_index(np.argmax(np.abs(dqdd) / (jmax * dt)), dqdd.shape)[0])
-            failures.append(f"the acceleration steps by {r5[3]:.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s "
-                            f"(allowed {step_tol}x)")
+            failures.append(
+                f"the acceleration steps by {r5[3]:.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s (allowed {step_tol}x)"
+            )
         if r5[4] > 1e-9:
             failures.append(f"not at rest at the ends (|qd| or |qdd| = {r5[4]:.3g})")
 
@@ -216,8 +236,11 @@ def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray
         if not np.isfinite(Y).all():
             raise ValueError("nodes contain NaN or inf")
         Rs, P = model.rotations_batch(traj.q)
-        in_window = np.ones(traj.n_samples, dtype=bool) if path_window is None else (
-            (traj.t >= path_window[0] - 1e-12) & (traj.t <= path_window[1] + 1e-12))
+        in_window = (
+            np.ones(traj.n_samples, dtype=bool)
+            if path_window is None
+            else ((traj.t >= path_window[0] - 1e-12) & (traj.t <= path_window[1] + 1e-12))
+        )
         deviation = float(polyline_distance(P[in_window], Y).max()) if in_window.any() else 0.0
         wt = traj.waypoint_times
         if wt is not None and wt.shape[0] == Y.shape[0]:
@@ -227,12 +250,17 @@ def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray
             node_err = float(np.linalg.norm(Pn - Y, axis=1).max())
         else:
             if orientations is not None:
-                raise ValueError("orientations can only be checked with waypoint times matching the nodes "
-                                 f"(trajectory has {None if wt is None else wt.shape[0]} waypoint times, "
-                                 f"{Y.shape[0]} nodes)")
+                raise ValueError(
+                    "orientations can only be checked with waypoint times matching the nodes "
+                    f"(trajectory has {None if wt is None else wt.shape[0]} waypoint times, "
+                    f"{Y.shape[0]} nodes)"
+                )
             d = np.linalg.norm(P[None, :, :] - Y[:, None, :], axis=2) if P.shape[0] * Y.shape[0] <= 4e6 else None
-            node_err = float(d.min(axis=1).max()) if d is not None else float(
-                max(np.linalg.norm(P - y, axis=1).min() for y in Y))
+            node_err = (
+                float(d.min(axis=1).max())
+                if d is not None
+                else float(max(np.linalg.norm(P - y, axis=1).min() for y in Y))
+            )
         if node_err > node_tolerance:
             failures.append(f"tool misses a node by {node_err * 1e3:.3f} mm (allowed {node_tolerance * 1e3:g} mm)")
         if orientations is not None:
@@ -240,19 +268,36 @@ def check_trajectory(traj: JointTrajectory, model: RobotModel, nodes: np.ndarray
             ang = Rotation.from_matrix(np.einsum("nij,nkj->nik", Rt, Rn)).magnitude()
             ori_err = float(ang.max())
             if ori_err > orientation_tolerance:
-                failures.append(f"tool orientation misses a node by {ori_err:.3g} rad "
-                                f"(allowed {orientation_tolerance:g} rad)")
+                failures.append(
+                    f"tool orientation misses a node by {ori_err:.3g} rad (allowed {orientation_tolerance:g} rad)"
+                )
         if path_tolerance is not None and deviation > path_tolerance:
-            failures.append(f"tool leaves the node polyline by {deviation * 1e3:.2f} mm "
-                            f"(allowed {path_tolerance * 1e3:g} mm)")
+            failures.append(
+                f"tool leaves the node polyline by {deviation * 1e3:.2f} mm (allowed {path_tolerance * 1e3:g} mm)"
+            )
     elif orientations is not None:
         raise ValueError("orientations given without nodes")
 
-    report = TrajectoryReport(v_ratio, a_ratio, pos_violation, step_ratio, node_err, ori_err, deviation,
-                              at_times, dict(ratio_tol=ratio_tol, node_tolerance=node_tolerance,
-                                             orientation_tolerance=orientation_tolerance,
-                                             path_tolerance=path_tolerance, fd_tol=fd_tol, step_tol=step_tol),
-                              tuple(failures), *fd)
+    report = TrajectoryReport(
+        v_ratio,
+        a_ratio,
+        pos_violation,
+        step_ratio,
+        node_err,
+        ori_err,
+        deviation,
+        at_times,
+        dict(
+            ratio_tol=ratio_tol,
+            node_tolerance=node_tolerance,
+            orientation_tolerance=orientation_tolerance,
+            path_tolerance=path_tolerance,
+            fd_tol=fd_tol,
+            step_tol=step_tol,
+        ),
+        tuple(failures),
+        *fd,
+    )
     if raise_on_failure:
         report.raise_if_failed()
     return report

@@ -118,8 +118,10 @@ class CollisionReport:
 
     def summary(self) -> str:
         """One line: samples checked and the closest pair of bodies [mm]."""
-        return (f"none in {self.samples} samples; closest: {self.closest_pair[0]} - {self.closest_pair[1]} "
-                f"{self.min_distance * 1e3:.1f} mm")
+        return (
+            f"none in {self.samples} samples; closest: {self.closest_pair[0]} - {self.closest_pair[1]} "
+            f"{self.min_distance * 1e3:.1f} mm"
+        )
 
 
 # (name, link index in the chain, parent joint, kind, a, b, radius)
@@ -133,7 +135,6 @@ _UR5E_BODIES = (
     ("wrist_3", 5, 5, "cylinder", (0, 0, 0), (0, 0.0996, 0), 0.045),
 )
 _NOT_ON_TABLE = {"base", "shoulder"}
-
 
 
 def _segment_placement(a, b) -> pin.SE3:
@@ -177,8 +178,15 @@ class CollisionChecker:
     the tool frame's z (a gripper; 0: none). margin [m]: bodies closer than this count as colliding.
     """
 
-    def __init__(self, model, environment: Environment | None = None, *, tool_length: float = 0.0,
-                 tool_radius: float = 0.04, margin: float = 0.0) -> None:
+    def __init__(
+        self,
+        model,
+        environment: Environment | None = None,
+        *,
+        tool_length: float = 0.0,
+        tool_radius: float = 0.04,
+        margin: float = 0.0,
+    ) -> None:
         import coal
 
         self.model = model
@@ -219,8 +227,9 @@ class CollisionChecker:
             z = frame.placement.rotation[:, 2]
             a = frame.placement.translation
             shape = coal.Cylinder(float(tool_radius), float(tool_length))
-            gm.addGeometryObject(pin.GeometryObject("tool", frame.parentJoint,
-                                                    _segment_placement(a, a + tool_length * z), shape))
+            gm.addGeometryObject(
+                pin.GeometryObject("tool", frame.parentJoint, _segment_placement(a, a + tool_length * z), shape)
+            )
             links["tool"] = last_link + 1
         robot_bodies = [g.name for g in gm.geometryObjects]
         # the environment, moved from the base frame to the URDF root
@@ -244,7 +253,7 @@ class CollisionChecker:
         ids = {g.name: k for k, g in enumerate(gm.geometryObjects)}
         pairs = []
         for i, a in enumerate(robot_bodies):
-            for b in robot_bodies[i + 1:]:
+            for b in robot_bodies[i + 1 :]:
                 if abs(links[a] - links[b]) >= 2 and frozenset((a, b)) not in _TOUCHING:
                     pairs.append((a, b))
         for e in env_bodies:
@@ -303,9 +312,17 @@ class CollisionChecker:
                 return k
         return None
 
-    def check_trajectory(self, traj, *, waypoint_times=None, via_points: Sequence = (), stride: int = 1,
-                         distance_stride: int = 25, raise_on_collision: bool = True,
-                         path_window: tuple | None = None) -> CollisionReport:
+    def check_trajectory(
+        self,
+        traj,
+        *,
+        waypoint_times=None,
+        via_points: Sequence = (),
+        stride: int = 1,
+        distance_stride: int = 25,
+        raise_on_collision: bool = True,
+        path_window: tuple | None = None,
+    ) -> CollisionReport:
         """Check every ``stride``-th sample (and the last); a collision raises :class:`CollisionError`
         naming the time, the nearest node (by waypoint time), the via-point on or near that node and the
         bodies. The report holds the closest pair over every ``distance_stride``-th sample."""
@@ -338,8 +355,10 @@ class CollisionChecker:
                     ref = name_via_point(via_points, node)
             via = f", caused by {ref.describe()}" if ref is not None else ""
             p = self.model.fk(Q[k])[0]
-            msg = (f"collision at t = {t:.3f} s{where}{via}: {pair[0]} hits {pair[1]} "
-                   f"(tool at {np.round(p, 4).tolist()} m, joints {np.round(Q[k], 4).tolist()} rad)")
+            msg = (
+                f"collision at t = {t:.3f} s{where}{via}: {pair[0]} hits {pair[1]} "
+                f"(tool at {np.round(p, 4).tolist()} m, joints {np.round(Q[k], 4).tolist()} rad)"
+            )
             if raise_on_collision:
                 raise CollisionError(msg, t, node, ref, pair)
             return CollisionReport(int(idx.size), pair, -1.0, {"collision": msg})

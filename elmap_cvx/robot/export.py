@@ -1,4 +1,4 @@
-"""Exports of a :class:`~elmap_cvx.robot.timing.JointTrajectory` a UR user or a ROS 2 stack can load.
+"""Exports of a :class:`~elmap_cvx.robot.trajectory.JointTrajectory` a UR user or a ROS 2 stack can load.
 
 * **URScript** (``.script``): ``set_tcp``/``set_payload`` when given, a ``movej`` to the first sample
   (slow: ``a`` = 0.5 rad/s^2, ``v`` = 0.25 rad/s; a no-op when the arm is already there), then one
@@ -32,11 +32,21 @@ import numpy as np
 
 from .timing import JointTrajectory
 
-__all__ = ["to_urscript", "read_urscript", "to_joint_trajectory_yaml", "read_joint_trajectory_yaml",
-           "save_trajectory", "write_mcap", "read_mcap", "EXPORT_FORMATS", "SERVOJ_LOOKAHEAD", "SERVOJ_GAIN"]
+__all__ = [
+    "to_urscript",
+    "read_urscript",
+    "to_joint_trajectory_yaml",
+    "read_joint_trajectory_yaml",
+    "save_trajectory",
+    "write_mcap",
+    "read_mcap",
+    "EXPORT_FORMATS",
+    "SERVOJ_LOOKAHEAD",
+    "SERVOJ_GAIN",
+]
 
 PathLike = Union[str, Path]
-SERVOJ_LOOKAHEAD = 0.1   # [s]
+SERVOJ_LOOKAHEAD = 0.1  # [s]
 SERVOJ_GAIN = 300
 #: File extensions :func:`save_trajectory` writes.
 EXPORT_FORMATS = (".csv", ".npz", ".script", ".yaml", ".mcap")
@@ -53,14 +63,24 @@ def _check_pose6(tcp, what: str) -> list[float] | None:
         return None
     arr = np.asarray(tcp, dtype=float).reshape(-1)
     if arr.shape != (6,) or not np.isfinite(arr).all():
-        raise ValueError(f"{what} must be 6 finite numbers x, y, z [m], rx, ry, rz [rad] (a UR pose), "
-                         f"got {np.asarray(tcp).tolist()}")
+        raise ValueError(
+            f"{what} must be 6 finite numbers x, y, z [m], rx, ry, rz [rad] (a UR pose), got {np.asarray(tcp).tolist()}"
+        )
     return arr.tolist()
 
 
-def to_urscript(traj: JointTrajectory, *, mode: str = "servoj", lookahead_time: float = SERVOJ_LOOKAHEAD,
-                gain: float = SERVOJ_GAIN, tcp: Sequence[float] | None = None, payload: float | None = None,
-                stride: int = 50, blend_radius: float = 0.01, name: str = "elmap_trajectory") -> str:
+def to_urscript(
+    traj: JointTrajectory,
+    *,
+    mode: str = "servoj",
+    lookahead_time: float = SERVOJ_LOOKAHEAD,
+    gain: float = SERVOJ_GAIN,
+    tcp: Sequence[float] | None = None,
+    payload: float | None = None,
+    stride: int = 50,
+    blend_radius: float = 0.01,
+    name: str = "elmap_trajectory",
+) -> str:
     """The trajectory as a URScript program (see the module docstring). tcp: the tool centre point
     (x, y, z, rx, ry, rz) [m, rad] for ``set_tcp``; payload [kg] for ``set_payload``."""
     if mode not in ("servoj", "movej"):
@@ -75,9 +95,11 @@ def to_urscript(traj: JointTrajectory, *, mode: str = "servoj", lookahead_time: 
         raise ValueError(f"name must be a URScript identifier, got {name!r}")
     tcp_v = _check_pose6(tcp, "tcp")
     dt = traj.sample_period if traj.n_samples > 1 else 0.002
-    lines = [f"def {name}():",
-             f"  # {traj.n_samples} samples at {1.0 / dt:.0f} Hz, {traj.duration:.3f} s; joints "
-             f"{', '.join(traj.joint_names)} [rad]"]
+    lines = [
+        f"def {name}():",
+        f"  # {traj.n_samples} samples at {1.0 / dt:.0f} Hz, {traj.duration:.3f} s; joints "
+        f"{', '.join(traj.joint_names)} [rad]",
+    ]
     if traj.velocity_limit is not None:
         lines.append(f"  # planned under velocity limit {_vec(traj.velocity_limit)} rad/s")
     if traj.acceleration_limit is not None:
@@ -148,16 +170,26 @@ def _duration(t: float) -> str:
 
 def to_joint_trajectory_yaml(traj: JointTrajectory, frame_id: str = "base") -> str:
     """A ROS 2 ``trajectory_msgs/msg/JointTrajectory`` as YAML (one point per sample, 17 digits)."""
+
     def vec(a):
         return "[" + ", ".join(repr(float(x)) for x in a) + "]"
 
-    out = ["header:", "  stamp: {sec: 0, nanosec: 0}", f"  frame_id: '{frame_id}'",
-           "joint_names: [" + ", ".join(f"'{n}'" for n in traj.joint_names) + "]", "points:"]
+    out = [
+        "header:",
+        "  stamp: {sec: 0, nanosec: 0}",
+        f"  frame_id: '{frame_id}'",
+        "joint_names: [" + ", ".join(f"'{n}'" for n in traj.joint_names) + "]",
+        "points:",
+    ]
     t0 = float(traj.t[0])
     for k in range(traj.n_samples):
-        out += [f"- positions: {vec(traj.q[k])}", f"  velocities: {vec(traj.qd[k])}",
-                f"  accelerations: {vec(traj.qdd[k])}", "  effort: []",
-                f"  time_from_start: {_duration(float(traj.t[k]) - t0)}"]
+        out += [
+            f"- positions: {vec(traj.q[k])}",
+            f"  velocities: {vec(traj.qd[k])}",
+            f"  accelerations: {vec(traj.qdd[k])}",
+            "  effort: []",
+            f"  time_from_start: {_duration(float(traj.t[k]) - t0)}",
+        ]
     return "\n".join(out) + "\n"
 
 

@@ -20,13 +20,21 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["MAX_NODE_STEP", "PATH_TOLERANCE", "MIN_SINGULAR_VALUE", "SingularityWarning", "ViaPointRef",
-           "via_point_refs", "name_via_point", "manipulability"]
+__all__ = [
+    "MAX_NODE_STEP",
+    "PATH_TOLERANCE",
+    "MIN_SINGULAR_VALUE",
+    "SingularityWarning",
+    "ViaPointRef",
+    "via_point_refs",
+    "name_via_point",
+    "manipulability",
+]
 
-MAX_NODE_STEP = 0.5           # [rad]
-PATH_TOLERANCE = 10e-3        # [m]
-MIN_SINGULAR_VALUE = 0.02     # [m/rad, rad/rad] smallest singular value of the tool Jacobian
-_NEAR_NODES = 3               # a failure within this many nodes of a via-point's node is blamed on it
+MAX_NODE_STEP = 0.5  # [rad]
+PATH_TOLERANCE = 10e-3  # [m]
+MIN_SINGULAR_VALUE = 0.02  # [m/rad, rad/rad] smallest singular value of the tool Jacobian
+_NEAR_NODES = 3  # a failure within this many nodes of a via-point's node is blamed on it
 
 
 class SingularityWarning(UserWarning):
@@ -99,7 +107,11 @@ def warn_singular(model, Q: np.ndarray, threshold: float, refs: Sequence[ViaPoin
         i = int(low[np.argmin(sv[low])])
         ref = name_via_point(refs, i)
         via = f" (near {ref.describe()})" if ref else ""
-        warnings.warn(f"node {i}{via}: the tool Jacobian's smallest singular value is {sv[i]:.3g} "
-                      f"(< {threshold:g}): close to a singularity ({low.size} node(s) below); joint speeds "
-                      f"grow and the timing slows down there", SingularityWarning, stacklevel=3)
+        warnings.warn(
+            f"node {i}{via}: the tool Jacobian's smallest singular value is {sv[i]:.3g} "
+            f"(< {threshold:g}): close to a singularity ({low.size} node(s) below); joint speeds "
+            f"grow and the timing slows down there",
+            SingularityWarning,
+            stacklevel=3,
+        )
     return sv

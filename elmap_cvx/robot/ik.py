@@ -111,10 +111,12 @@ class IKResult:
     def summary(self) -> str:
         """One line: nodes, iterations, largest errors and joint step."""
         ori = "position only" if self.position_only else f"max orientation error {self.max_orientation_error:.2e} rad"
-        return (f"IK: {self.n_nodes} nodes, {int(self.iterations.sum())} iterations "
-                f"(max {int(self.iterations.max())} per node), max position error "
-                f"{self.max_position_error:.2e} m, {ori}, largest joint step {self.max_joint_step:.4f} rad "
-                f"(between nodes {self.max_joint_step_index} and {self.max_joint_step_index + 1})")
+        return (
+            f"IK: {self.n_nodes} nodes, {int(self.iterations.sum())} iterations "
+            f"(max {int(self.iterations.max())} per node), max position error "
+            f"{self.max_position_error:.2e} m, {ori}, largest joint step {self.max_joint_step:.4f} rad "
+            f"(between nodes {self.max_joint_step_index} and {self.max_joint_step_index + 1})"
+        )
 
 
 def _check_positions(positions: np.ndarray) -> np.ndarray:
@@ -129,10 +131,20 @@ def _check_positions(positions: np.ndarray) -> np.ndarray:
     return P
 
 
-def solve_path(model: RobotModel, positions: np.ndarray, orientations: OrientationLike | None,
-               q_seed: np.ndarray, *, tol_position: float = 1e-6, tol_orientation: float = 1e-5,
-               max_iter: int = 100, damping: float = 1e-3, max_step: float = 0.5,
-               max_node_step: float | None = None, extrapolate: bool = True) -> IKResult:
+def solve_path(
+    model: RobotModel,
+    positions: np.ndarray,
+    orientations: OrientationLike | None,
+    q_seed: np.ndarray,
+    *,
+    tol_position: float = 1e-6,
+    tol_orientation: float = 1e-5,
+    max_iter: int = 100,
+    damping: float = 1e-3,
+    max_step: float = 0.5,
+    max_node_step: float | None = None,
+    extrapolate: bool = True,
+) -> IKResult:
     """IK of tool poses (N targets) along a path, warm-started node to node (see module docstring).
 
     Parameters
@@ -169,8 +181,12 @@ def solve_path(model: RobotModel, positions: np.ndarray, orientations: Orientati
     N = P.shape[0]
     position_only = orientations is None
     Rt = None if position_only else as_rotation_matrices(orientations, N)
-    for name, v in (("tol_position", tol_position), ("tol_orientation", tol_orientation),
-                    ("damping", damping), ("max_step", max_step)):
+    for name, v in (
+        ("tol_position", tol_position),
+        ("tol_orientation", tol_orientation),
+        ("damping", damping),
+        ("max_step", max_step),
+    ):
         if not (np.isfinite(v) and v > 0) and not (name == "damping" and v == 0):
             raise ValueError(f"{name} must be positive, got {v}")
     if max_iter < 1:
@@ -182,8 +198,10 @@ def solve_path(model: RobotModel, positions: np.ndarray, orientations: Orientati
     outside = lim.violation(q0)
     if np.any(outside > 1e-12):
         j = int(np.argmax(outside))
-        raise ValueError(f"q_seed joint {j} ({model.joint_names[j]}) = {q0[j]:.6g} rad lies outside its "
-                         f"limits [{lim.lower[j]:.6g}, {lim.upper[j]:.6g}]")
+        raise ValueError(
+            f"q_seed joint {j} ({model.joint_names[j]}) = {q0[j]:.6g} rad lies outside its "
+            f"limits [{lim.lower[j]:.6g}, {lim.upper[j]:.6g}]"
+        )
 
     # reach test before iterating: |p* - p_joint1| > reach is certainly unreachable
     centre = model.first_joint_position()
@@ -194,13 +212,15 @@ def solve_path(model: RobotModel, positions: np.ndarray, orientations: Orientati
         far_err = UnreachablePoseError(
             f"node {i}: target position {np.round(P[i], 4).tolist()} m is {dist[i]:.3f} m from the first "
             f"joint, beyond the arm's reach of {model.reach:.3f} m ({far.size} node(s) out of reach, "
-            f"nodes {int(far[0])}-{int(far[-1])})", i)
+            f"nodes {int(far[0])}-{int(far[-1])})",
+            i,
+        )
         far_err.nodes = far.copy()  # every node out of reach (a via-point that pulled the path out is among them)
         far_err.distances = dist[far].copy()
         raise far_err
 
     n = model.n_joints
-    damping2 = damping ** 2
+    damping2 = damping**2
     eye_r = np.eye(3 if position_only else 6)
     Q = np.empty((N, n))
     iterations = np.zeros(N, dtype=np.int64)
@@ -257,30 +277,40 @@ def solve_path(model: RobotModel, positions: np.ndarray, orientations: Orientati
         if R_star is not None:
             oerr[i] = eo_norm
         if not converged:
-            at_limit = [model.joint_names[j] for j in range(n)
-                        if q[j] <= lower[j] + 1e-9 or q[j] >= upper[j] - 1e-9]
+            at_limit = [model.joint_names[j] for j in range(n) if q[j] <= lower[j] + 1e-9 or q[j] >= upper[j] - 1e-9]
             model._root_pose(q)
             J_end = model._root_jacobian_at_last_pose()
             sv_min = float(np.linalg.svd(J_end if R_star is not None else J_end[:3], compute_uv=False)[-1])
             if sv_min < _SINGULAR:
                 # near a singularity the joints it leaves free wander to their limits: say so first
-                hint = (f"; the arm is at a singularity there (smallest singular value of the tool Jacobian "
-                        f"{sv_min:.2g}; e.g. wrist_2 near 0 aligns wrist_1 and wrist_3)")
+                hint = (
+                    f"; the arm is at a singularity there (smallest singular value of the tool Jacobian "
+                    f"{sv_min:.2g}; e.g. wrist_2 near 0 aligns wrist_1 and wrist_3)"
+                )
                 if at_limit:
                     hint += f"; joints at a position limit: {', '.join(at_limit)}"
             else:
-                hint = (f"; joints at a position limit: {', '.join(at_limit)}" if at_limit else
-                        "; the pose may be outside the workspace or need another arm configuration")
+                hint = (
+                    f"; joints at a position limit: {', '.join(at_limit)}"
+                    if at_limit
+                    else "; the pose may be outside the workspace or need another arm configuration"
+                )
             ori = "" if R_star is None else f", orientation error {eo_norm:.3g} rad (tol {tol_orientation:g})"
-            raise IKError(f"node {i}: IK did not reach the tolerance in {max_iter} iterations (position "
-                          f"error {ep_norm:.3g} m (tol {tol_position:g}){ori}) for target "
-                          f"{np.round(P[i], 4).tolist()} m{hint}", i)
+            raise IKError(
+                f"node {i}: IK did not reach the tolerance in {max_iter} iterations (position "
+                f"error {ep_norm:.3g} m (tol {tol_position:g}){ori}) for target "
+                f"{np.round(P[i], 4).tolist()} m{hint}",
+                i,
+            )
         Q[i] = q
         if max_node_step is not None and i >= 1:
             step = np.abs(Q[i] - Q[i - 1])
             if step.max() > max_node_step:
                 j = int(np.argmax(step))
-                raise IKError(f"node {i}: joint {model.joint_names[j]} moves {step[j]:.3f} rad from node "
-                              f"{i - 1}, more than max_node_step = {max_node_step:g} rad (a branch change?)", i)
+                raise IKError(
+                    f"node {i}: joint {model.joint_names[j]} moves {step[j]:.3f} rad from node "
+                    f"{i - 1}, more than max_node_step = {max_node_step:g} rad (a branch change?)",
+                    i,
+                )
     steps = np.abs(np.diff(Q, axis=0)).max(axis=1) if N > 1 else np.zeros(0)
     return IKResult(Q, iterations, perr, oerr, steps, position_only)

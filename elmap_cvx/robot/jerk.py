@@ -56,8 +56,16 @@ import numpy as np
 from scipy.ndimage import minimum_filter1d
 
 from .model import JointLimits, RobotModel
-from .timing import (MAX_SAMPLES, SAMPLE_RATE, JointTrajectory, TimeParameterizationError, check_samples,
-                     check_scale, joint_spline, time_parameterize)
+from .timing import (
+    MAX_SAMPLES,
+    SAMPLE_RATE,
+    JointTrajectory,
+    TimeParameterizationError,
+    check_samples,
+    check_scale,
+    joint_spline,
+    time_parameterize,
+)
 
 __all__ = ["DEFAULT_JERK_LIMIT", "jerk_limited", "jerk_limit_vector"]
 
@@ -91,7 +99,7 @@ class _Profile:
         self.u = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
         self.gs, self.sd = gs, sd
         h = np.diff(self.ts)
-        self.Scum = np.concatenate([[0.0], np.cumsum(gs[:-1] * h + sd[:-1] * h ** 2 / 2 + self.u * h ** 3 / 6)])
+        self.Scum = np.concatenate([[0.0], np.cumsum(gs[:-1] * h + sd[:-1] * h**2 / 2 + self.u * h**3 / 6)])
         self.T = float(self.ts[-1])
 
     def __call__(self, t: np.ndarray):
@@ -99,10 +107,10 @@ class _Profile:
         ts, gs, sd, u = self.ts, self.gs, self.sd, self.u
         k = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(u) - 1)
         tau = np.clip(t, 0.0, self.T) - ts[k]
-        s = gs[k] + sd[k] * tau + 0.5 * u[k] * tau ** 2
+        s = gs[k] + sd[k] * tau + 0.5 * u[k] * tau**2
         v = sd[k] + u[k] * tau
         a = u[k].copy()
-        S = self.Scum[k] + gs[k] * tau + sd[k] * tau ** 2 / 2 + u[k] * tau ** 3 / 6
+        S = self.Scum[k] + gs[k] * tau + sd[k] * tau**2 / 2 + u[k] * tau**3 / 6
         before, after = t < 0.0, t > self.T
         s = np.where(before, gs[0], np.where(after, gs[-1], s))
         v = np.where(before | after, 0.0, v)
@@ -123,33 +131,48 @@ def _joint_derivatives(path, s, v, a, j) -> tuple[np.ndarray, np.ndarray, np.nda
     d1, d2 = path(s, 1), path(s, 2)
     d3 = path.cspl(s, 3)
     qd = d1 * v[:, None]
-    qdd = d2 * (v ** 2)[:, None] + d1 * a[:, None]
-    qddd = d3 * (v ** 3)[:, None] + 3.0 * d2 * (v * a)[:, None] + d1 * j[:, None]
+    qdd = d2 * (v**2)[:, None] + d1 * a[:, None]
+    qddd = d3 * (v**3)[:, None] + 3.0 * d2 * (v * a)[:, None] + d1 * j[:, None]
     return qd, qdd, qddd
 
 
 def _ratios(qd, qdd, qddd, vmax, amax, jmax) -> tuple[float, float, float]:
-    return (float((np.abs(qd) / vmax).max()), float((np.abs(qdd) / amax).max()),
-            float((np.abs(qddd) / jmax).max()))
+    return (float((np.abs(qd) / vmax).max()), float((np.abs(qdd) / amax).max()), float((np.abs(qddd) / jmax).max()))
 
 
 def _sample_ratios(qd, qdd, qddd, vmax, amax, jmax) -> np.ndarray:
     """Per sample, the largest ratio over the joints in time-scale units: max(v, sqrt(a), cbrt(j))."""
-    return np.maximum.reduce([(np.abs(qd) / vmax).max(axis=1), np.sqrt((np.abs(qdd) / amax).max(axis=1)),
-                              np.cbrt((np.abs(qddd) / jmax).max(axis=1))])
+    return np.maximum.reduce(
+        [
+            (np.abs(qd) / vmax).max(axis=1),
+            np.sqrt((np.abs(qdd) / amax).max(axis=1)),
+            np.cbrt((np.abs(qddd) / jmax).max(axis=1)),
+        ]
+    )
 
 
 def _scale_for(rv: float, ra: float, rj: float) -> float:
     return max(rv, math.sqrt(ra), rj ** (1.0 / 3.0))
 
 
-def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
-                 jerk_limit: float | Sequence[float] | None = None, velocity_scale: float = 1.0,
-                 acceleration_scale: float = 1.0, jerk_scale: float = 1.0, sample_rate: float = SAMPLE_RATE,
-                 knots: str = "centripetal", acceleration_factors: Sequence[float] = (1.0, 0.7, 0.5),
-                 window_factors: Sequence[float] = (1.0, 1.5, 2.0, 3.0), max_samples: int = MAX_SAMPLES,
-                 joint_names: Sequence[str] | None = None, jerk_share: float = 0.7,
-                 local_iterations: int = 3, **toppra_options) -> JointTrajectory:
+def jerk_limited(
+    q_waypoints: np.ndarray,
+    limits: RobotModel | JointLimits,
+    *,
+    jerk_limit: float | Sequence[float] | None = None,
+    velocity_scale: float = 1.0,
+    acceleration_scale: float = 1.0,
+    jerk_scale: float = 1.0,
+    sample_rate: float = SAMPLE_RATE,
+    knots: str = "centripetal",
+    acceleration_factors: Sequence[float] = (1.0, 0.7, 0.5),
+    window_factors: Sequence[float] = (1.0, 1.5, 2.0, 3.0),
+    max_samples: int = MAX_SAMPLES,
+    joint_names: Sequence[str] | None = None,
+    jerk_share: float = 0.7,
+    local_iterations: int = 3,
+    **toppra_options,
+) -> JointTrajectory:
     """Rest-to-rest trajectory through joint waypoints within velocity, acceleration and jerk limits,
     with continuous acceleration (see the module docstring).
 
@@ -209,12 +232,21 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
 
     best = None
     dt_fine = 1.0 / (_FINE * float(sample_rate))
-    reference = time_parameterize(Q, limits, velocity_scale=vs, acceleration_scale=acs, sample_rate=sample_rate,
-                                  knots=knots, max_samples=max_samples, joint_names=joint_names, **toppra_options)
+    reference = time_parameterize(
+        Q,
+        limits,
+        velocity_scale=vs,
+        acceleration_scale=acs,
+        sample_rate=sample_rate,
+        knots=knots,
+        max_samples=max_samples,
+        joint_names=joint_names,
+        **toppra_options,
+    )
     knots = reference.info["knots"]  # chord when centripetal knots failed (time_parameterize's fallback)
     path = joint_spline(Q, knots)[0]
     # the third derivative is constant on each spline piece: |d3_j| sd^3 <= share j_j caps the path speed
-    d3 = np.abs(6.0 * path.cspl.c[0])                                  # (pieces, n)
+    d3 = np.abs(6.0 * path.cspl.c[0])  # (pieces, n)
     with np.errstate(divide="ignore"):
         piece_cap = ((jerk_share * jmax) / d3).min(axis=1) ** (1.0 / 3.0)
     knots_s = np.asarray(path.ss_waypoints)
@@ -225,10 +257,19 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
         return np.minimum(piece_cap[k], piece_cap[k0])
 
     for f in factors:
-        topp = time_parameterize(Q, limits, velocity_scale=vs, acceleration_scale=acs * f, sample_rate=sample_rate,
-                                 knots=knots, knots_fallback=False, max_samples=max_samples,
-                                 joint_names=joint_names, path_speed_limit=speed_cap if jerk_share > 0 else None,
-                                 **toppra_options)
+        topp = time_parameterize(
+            Q,
+            limits,
+            velocity_scale=vs,
+            acceleration_scale=acs * f,
+            sample_rate=sample_rate,
+            knots=knots,
+            knots_fallback=False,
+            max_samples=max_samples,
+            joint_names=joint_names,
+            path_speed_limit=speed_cap if jerk_share > 0 else None,
+            **toppra_options,
+        )
         profile = _Profile(topp.info["grid"], topp.info["path_velocity"])
         for wf in windows:
             w = wf * w0
@@ -269,10 +310,19 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
             return np.minimum(speed_cap(x), np.interp(x, ls, lc))
 
         try:
-            t2 = time_parameterize(Q, limits, velocity_scale=vs, acceleration_scale=acs * f,
-                                   sample_rate=sample_rate, knots=knots, knots_fallback=False,
-                                   max_samples=max_samples, joint_names=joint_names, path_speed_limit=capped,
-                                   **toppra_options)
+            t2 = time_parameterize(
+                Q,
+                limits,
+                velocity_scale=vs,
+                acceleration_scale=acs * f,
+                sample_rate=sample_rate,
+                knots=knots,
+                knots_fallback=False,
+                max_samples=max_samples,
+                joint_names=joint_names,
+                path_speed_limit=capped,
+                **toppra_options,
+            )
         except TimeParameterizationError:
             break
         p2 = _Profile(t2.info["grid"], t2.info["path_velocity"])
@@ -292,20 +342,23 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
         theta = np.minimum(t, T) / c
         s, v, a, j = _smoothed(profile, w, theta)
         qd, qdd, qddd = _joint_derivatives(path, s, v, a, j)
-        qd, qdd, qddd = qd / c, qdd / c ** 2, qddd / c ** 3
+        qd, qdd, qddd = qd / c, qdd / c**2, qddd / c**3
         q = path(s)
         qd[-1] = qdd[-1] = 0.0
         # finite differences of the samples against the limits (what check_trajectory measures)
-        fd = (float((np.abs(np.diff(q, axis=0)) / (vmax * dt)).max()),
-              float((np.abs(np.diff(qd, axis=0)) / (amax * dt)).max()),
-              float((np.abs(np.diff(qdd, axis=0)) / (jmax * dt)).max()))
+        fd = (
+            float((np.abs(np.diff(q, axis=0)) / (vmax * dt)).max()),
+            float((np.abs(np.diff(qd, axis=0)) / (amax * dt)).max()),
+            float((np.abs(np.diff(qdd, axis=0)) / (jmax * dt)).max()),
+        )
         analytic = _ratios(qd, qdd, qddd, vmax, amax, jmax)
         worst = _scale_for(*(max(x, y) for x, y in zip(fd, analytic)))
         if worst <= 1.0:
             break
         if attempt == _RETRIES:
-            raise TimeParameterizationError(f"jerk-limited timing: the samples stay {worst:.4f}x over the limits "
-                                            f"after {_RETRIES} rescalings")
+            raise TimeParameterizationError(
+                f"jerk-limited timing: the samples stay {worst:.4f}x over the limits after {_RETRIES} rescalings"
+            )
         c *= worst * 1.001
 
     # waypoint times: s_w(theta) = ss_i by bisection (s_w is non-decreasing)
@@ -319,9 +372,16 @@ def jerk_limited(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
         lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
     waypoint_times = (c * hi)[kept_index]
     waypoint_times[0] = 0.0
-    info = {"method": "TOPP-RA + moving average + time scale", "window": w, "time_scale": c,
-            "toppra_acceleration_factor": f, "toppra_duration": reference.duration,
-            "duration_ratio": T / reference.duration,
-            "ratios": dict(zip(("velocity", "acceleration", "jerk"), analytic)),
-            "grid": topp.info["grid"], "path_velocity": topp.info["path_velocity"], "knots": knots}
+    info = {
+        "method": "TOPP-RA + moving average + time scale",
+        "window": w,
+        "time_scale": c,
+        "toppra_acceleration_factor": f,
+        "toppra_duration": reference.duration,
+        "duration_ratio": T / reference.duration,
+        "ratios": dict(zip(("velocity", "acceleration", "jerk"), analytic)),
+        "grid": topp.info["grid"],
+        "path_velocity": topp.info["path_velocity"],
+        "knots": knots,
+    }
     return JointTrajectory(t, q, qd, qdd, T, topp.joint_names, waypoint_times, vmax, amax, info, jmax, qddd)

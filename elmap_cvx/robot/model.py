@@ -31,14 +31,18 @@ from scipy.spatial.transform import Rotation
 
 from .ik import solve_path
 
-__all__ = ["JointLimits", "RobotModel", "UR5e", "ur5e_urdf", "UR5E_JOINT_NAMES",
-           "UR5E_ACCELERATION_LIMIT"]
+__all__ = ["JointLimits", "RobotModel", "UR5e", "ur5e_urdf", "UR5E_JOINT_NAMES", "UR5E_ACCELERATION_LIMIT"]
 
 PathLike = Union[str, Path]
 
 UR5E_JOINT_NAMES: tuple[str, ...] = (
-    "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-    "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
 #: Default joint acceleration limit of the UR5e [rad/s^2] (UR's planning configuration; conservative).
 UR5E_ACCELERATION_LIMIT = 5.0
 _UR5E_VELOCITY_LIMIT = math.pi  # 180 deg/s [rad/s]
@@ -68,13 +72,14 @@ class JointLimits:
                 raise ValueError(f"joint limits: {name} has {arr.shape[0]} entries, expected {n}")
         if np.any(arrays["upper"] <= arrays["lower"]):
             j = int(np.flatnonzero(arrays["upper"] <= arrays["lower"])[0])
-            raise ValueError(f"joint limits: joint {j} has upper position limit {arrays['upper'][j]} "
-                             f"<= lower limit {arrays['lower'][j]}")
+            raise ValueError(
+                f"joint limits: joint {j} has upper position limit {arrays['upper'][j]} "
+                f"<= lower limit {arrays['lower'][j]}"
+            )
         for name in ("velocity", "acceleration"):
             if np.any(arrays[name] <= 0):
                 j = int(np.flatnonzero(arrays[name] <= 0)[0])
-                raise ValueError(f"joint limits: {name} limit of joint {j} is {arrays[name][j]}, "
-                                 f"must be positive")
+                raise ValueError(f"joint limits: {name} limit of joint {j} is {arrays[name][j]}, must be positive")
         for name, arr in arrays.items():
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
@@ -88,10 +93,13 @@ class JointLimits:
         """Limits with velocity * velocity_scale and acceleration * acceleration_scale (scales in (0, 1] usually)."""
         for name, s in (("velocity_scale", velocity_scale), ("acceleration_scale", acceleration_scale)):
             if not (isinstance(s, (int, float, np.floating, np.integer)) and math.isfinite(s) and s > 0):
-                raise ValueError(f"{name} must be a positive finite number, got {s!r} "
-                                 f"(a zero or negative limit makes every motion infeasible)")
-        return replace(self, velocity=self.velocity * velocity_scale,
-                       acceleration=self.acceleration * acceleration_scale)
+                raise ValueError(
+                    f"{name} must be a positive finite number, got {s!r} "
+                    f"(a zero or negative limit makes every motion infeasible)"
+                )
+        return replace(
+            self, velocity=self.velocity * velocity_scale, acceleration=self.acceleration * acceleration_scale
+        )
 
     def violation(self, q: np.ndarray) -> np.ndarray:
         """How far each q (..., n) lies outside the interval (lower, upper) [rad], 0 inside."""
@@ -136,28 +144,46 @@ def ur5e_urdf(acceleration_limit: float | None = None) -> str:
         ("wrist_3-flange", "wrist_3_link", "flange", (0, 0, 0), (0, -pi / 2, -pi / 2)),
         ("flange-tool0", "flange", "tool0", (0, 0, 0), (pi / 2, 0, pi / 2)),
     ]
-    links = ["base_link", "base_link_inertia", "base", "shoulder_link", "upper_arm_link",
-             "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link", "flange", "tool0"]
+    links = [
+        "base_link",
+        "base_link_inertia",
+        "base",
+        "shoulder_link",
+        "upper_arm_link",
+        "forearm_link",
+        "wrist_1_link",
+        "wrist_2_link",
+        "wrist_3_link",
+        "flange",
+        "tool0",
+    ]
 
     def origin(xyz, rpy) -> str:
-        return (f'<origin xyz="{" ".join(_fmt(v) for v in xyz)}" '
-                f'rpy="{" ".join(_fmt(v) for v in rpy)}"/>')
+        return f'<origin xyz="{" ".join(_fmt(v) for v in xyz)}" rpy="{" ".join(_fmt(v) for v in rpy)}"/>'
 
     lines = ['<?xml version="1.0"?>', '<robot name="ur5e">']
     if acceleration_limit is not None:
         lines.append(f"  <!-- acceleration limit (not a URDF field): {_fmt(acceleration_limit)} rad/s^2 -->")
     lines += [f'  <link name="{name}"/>' for name in links]
     for (name, parent, child, xyz, rpy), lim, eff in zip(joints, _UR5E_POSITION_LIMIT, _UR5E_EFFORT):
-        lines += [f'  <joint name="{name}" type="revolute">',
-                  f'    <parent link="{parent}"/>', f'    <child link="{child}"/>',
-                  f"    {origin(xyz, rpy)}", '    <axis xyz="0 0 1"/>',
-                  f'    <limit lower="{_fmt(-lim)}" upper="{_fmt(lim)}" '
-                  f'velocity="{_fmt(_UR5E_VELOCITY_LIMIT)}" effort="{_fmt(eff)}"/>',
-                  "  </joint>"]
+        lines += [
+            f'  <joint name="{name}" type="revolute">',
+            f'    <parent link="{parent}"/>',
+            f'    <child link="{child}"/>',
+            f"    {origin(xyz, rpy)}",
+            '    <axis xyz="0 0 1"/>',
+            f'    <limit lower="{_fmt(-lim)}" upper="{_fmt(lim)}" '
+            f'velocity="{_fmt(_UR5E_VELOCITY_LIMIT)}" effort="{_fmt(eff)}"/>',
+            "  </joint>",
+        ]
     for name, parent, child, xyz, rpy in fixed:
-        lines += [f'  <joint name="{name}" type="fixed">',
-                  f'    <parent link="{parent}"/>', f'    <child link="{child}"/>',
-                  f"    {origin(xyz, rpy)}", "  </joint>"]
+        lines += [
+            f'  <joint name="{name}" type="fixed">',
+            f'    <parent link="{parent}"/>',
+            f'    <child link="{child}"/>',
+            f"    {origin(xyz, rpy)}",
+            "  </joint>",
+        ]
     lines.append("</robot>")
     return "\n".join(lines) + "\n"
 
@@ -182,9 +208,14 @@ class RobotModel:
     (for error messages).
     """
 
-    def __init__(self, urdf_xml: str, base_frame: str = "base", tool_frame: str = "tool0",
-                 acceleration_limits: float | Sequence[float] = UR5E_ACCELERATION_LIMIT,
-                 source: str = "<URDF string>") -> None:
+    def __init__(
+        self,
+        urdf_xml: str,
+        base_frame: str = "base",
+        tool_frame: str = "tool0",
+        acceleration_limits: float | Sequence[float] = UR5E_ACCELERATION_LIMIT,
+        source: str = "<URDF string>",
+    ) -> None:
         if not isinstance(urdf_xml, str) or not urdf_xml.strip():
             raise ValueError(f"{source}: URDF text is empty")
         try:
@@ -201,16 +232,20 @@ class RobotModel:
             raise ValueError(f"{source}: the URDF has no movable joints")
         if model.nq != model.nv:
             odd = [name for name, j in zip(model.names[1:], model.joints[1:]) if j.nq != j.nv]
-            raise ValueError(f"{source}: joints {odd} are not one-dimensional (a 'continuous' joint has a "
-                             f"2-D configuration in Pinocchio); declare them 'revolute' with limits")
+            raise ValueError(
+                f"{source}: joints {odd} are not one-dimensional (a 'continuous' joint has a "
+                f"2-D configuration in Pinocchio); declare them 'revolute' with limits"
+            )
         self.base_frame = base_frame
         self.tool_frame = tool_frame
         self._base_id = self._frame_id(base_frame, "base_frame")
         self._tool_id = self._frame_id(tool_frame, "tool_frame")
         if model.frames[self._base_id].parentJoint != 0:
-            raise ValueError(f"{source}: base frame {base_frame!r} moves with joint "
-                             f"{model.names[model.frames[self._base_id].parentJoint]!r}; it must be fixed "
-                             f"to the root link")
+            raise ValueError(
+                f"{source}: base frame {base_frame!r} moves with joint "
+                f"{model.names[model.frames[self._base_id].parentJoint]!r}; it must be fixed "
+                f"to the root link"
+            )
         if model.frames[self._tool_id].parentJoint == 0:
             raise ValueError(f"{source}: tool frame {tool_frame!r} is fixed to the root (no joint moves it)")
         lower = np.array(model.lowerPositionLimit, dtype=float)
@@ -219,18 +254,24 @@ class RobotModel:
         for name, arr in (("lower position", lower), ("upper position", upper), ("velocity", velocity)):
             if not np.isfinite(arr).all():
                 j = int(np.flatnonzero(~np.isfinite(arr))[0])
-                raise ValueError(f"{source}: joint {self.joint_names[j]!r} has no finite {name} limit "
-                                 f"(add a <limit> tag)")
+                raise ValueError(
+                    f"{source}: joint {self.joint_names[j]!r} has no finite {name} limit (add a <limit> tag)"
+                )
         if np.any(velocity <= 0):
             j = int(np.flatnonzero(velocity <= 0)[0])
-            raise ValueError(f"{source}: joint {self.joint_names[j]!r} has velocity limit {velocity[j]} "
-                             f"(missing or zero in the URDF's <limit> tag)")
+            raise ValueError(
+                f"{source}: joint {self.joint_names[j]!r} has velocity limit {velocity[j]} "
+                f"(missing or zero in the URDF's <limit> tag)"
+            )
         if np.any(upper <= lower):
             j = int(np.flatnonzero(upper <= lower)[0])
-            raise ValueError(f"{source}: joint {self.joint_names[j]!r} has no position range "
-                             f"(lower {lower[j]}, upper {upper[j]}); add lower/upper to its <limit> tag")
-        self.limits = JointLimits(lower, upper, velocity,
-                                  _as_limit_vector(acceleration_limits, n, "acceleration_limits"))
+            raise ValueError(
+                f"{source}: joint {self.joint_names[j]!r} has no position range "
+                f"(lower {lower[j]}, upper {upper[j]}); add lower/upper to its <limit> tag"
+            )
+        self.limits = JointLimits(
+            lower, upper, velocity, _as_limit_vector(acceleration_limits, n, "acceleration_limits")
+        )
         # base <- root; the base frame is fixed, so one FK at any configuration gives it
         pin.framesForwardKinematics(model, self.data, pin.neutral(model))
         oMb = self.data.oMf[self._base_id]
@@ -243,8 +284,13 @@ class RobotModel:
 
     # ------------------------------------------------------------------------------------------
     @classmethod
-    def from_urdf(cls, path: PathLike, base_frame: str = "base", tool_frame: str = "tool0",
-                  acceleration_limits: float | Sequence[float] = UR5E_ACCELERATION_LIMIT) -> "RobotModel":
+    def from_urdf(
+        cls,
+        path: PathLike,
+        base_frame: str = "base",
+        tool_frame: str = "tool0",
+        acceleration_limits: float | Sequence[float] = UR5E_ACCELERATION_LIMIT,
+    ) -> "RobotModel":
         """Model from a URDF file; limits from its ``<limit>`` tags, acceleration limits [rad/s^2] given.
 
         Parameters
@@ -271,8 +317,9 @@ class RobotModel:
     def _frame_id(self, name: str, what: str) -> int:
         if not isinstance(name, str) or not self.model.existFrame(name):
             names = sorted({f.name for f in self.model.frames})
-            raise ValueError(f"{self._source}: {what} {name!r} is not a frame of the model "
-                             f"(frames: {', '.join(names)})")
+            raise ValueError(
+                f"{self._source}: {what} {name!r} is not a frame of the model (frames: {', '.join(names)})"
+            )
         return int(self.model.getFrameId(name))
 
     def _reach_bound(self) -> float:
@@ -324,8 +371,7 @@ class RobotModel:
         """q as a fresh float array (n,) or (T, n); a wrong shape or NaN is a ValueError."""
         arr = np.array(q, dtype=float, copy=True)
         if arr.ndim not in (1, 2) or arr.shape[-1] != self.n_joints:
-            raise ValueError(f"{what} must have shape ({self.n_joints},) or (T, {self.n_joints}), "
-                             f"got {arr.shape}")
+            raise ValueError(f"{what} must have shape ({self.n_joints},) or (T, {self.n_joints}), got {arr.shape}")
         if not np.isfinite(arr).all():
             idx = np.argwhere(~np.isfinite(arr))[0]
             raise ValueError(f"{what} contains NaN or inf (at index {tuple(int(i) for i in idx)})")
@@ -433,8 +479,10 @@ class RobotModel:
         return solve_path(self, positions, orientations, q_seed, **options)
 
     def __repr__(self) -> str:
-        return (f"{type(self).__name__}(source={self._source!r}, joints={self.n_joints}, "
-                f"base={self.base_frame!r}, tool={self.tool_frame!r})")
+        return (
+            f"{type(self).__name__}(source={self._source!r}, joints={self.n_joints}, "
+            f"base={self.base_frame!r}, tool={self.tool_frame!r})"
+        )
 
 
 class UR5e(RobotModel):

@@ -39,9 +39,16 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from ..core.demonstration import Demonstration
 
-__all__ = ["NodeOrientations", "MATCH_METHODS", "as_rotation_matrices", "match_times",
-           "slerp_quaternions", "orientations_from_demonstration", "fixed_orientation",
-           "continuous_quaternions"]
+__all__ = [
+    "NodeOrientations",
+    "MATCH_METHODS",
+    "as_rotation_matrices",
+    "match_times",
+    "slerp_quaternions",
+    "orientations_from_demonstration",
+    "fixed_orientation",
+    "continuous_quaternions",
+]
 
 MATCH_METHODS = ("monotone", "nearest", "phase")
 MatchMethod = Literal["monotone", "nearest", "phase"]
@@ -105,11 +112,15 @@ def _quats_from_array(arr: np.ndarray, what: str) -> np.ndarray:
         det = np.linalg.det(R)
         bad = np.flatnonzero((err > 1e-6) | (det < 0))
         if bad.size:
-            raise ValueError(f"{what}: matrix {int(bad[0])} is not a rotation (R R^T - I up to "
-                             f"{err[bad[0]]:.2g}, det {det[bad[0]]:.3g})")
+            raise ValueError(
+                f"{what}: matrix {int(bad[0])} is not a rotation (R R^T - I up to "
+                f"{err[bad[0]]:.2g}, det {det[bad[0]]:.3g})"
+            )
         return Rotation.from_matrix(R).as_quat()
-    raise ValueError(f"{what} must be a quaternion xyzw (4,) or (N, 4), or rotation matrices (3, 3) or "
-                     f"(N, 3, 3), got shape {arr.shape}")
+    raise ValueError(
+        f"{what} must be a quaternion xyzw (4,) or (N, 4), or rotation matrices (3, 3) or "
+        f"(N, 3, 3), got shape {arr.shape}"
+    )
 
 
 def as_rotation_matrices(orientations: OrientationLike, n: int, what: str = "orientations") -> np.ndarray:
@@ -198,12 +209,13 @@ def _refine(Y: np.ndarray, X: np.ndarray, t: np.ndarray, k: np.ndarray) -> np.nd
         else:
             nearer = dist < best_d
             best_t = np.where(nearer, cand, best_t)
-    assert best_t is not None   # the loop ran twice
+    assert best_t is not None  # the loop ran twice
     return np.maximum.accumulate(best_t)
 
 
-def match_times(nodes: np.ndarray, demo: Demonstration,
-                method: MatchMethod = "monotone") -> tuple[np.ndarray, np.ndarray]:
+def match_times(
+    nodes: np.ndarray, demo: Demonstration, method: MatchMethod = "monotone"
+) -> tuple[np.ndarray, np.ndarray]:
     """Times t_i (N,) [s] of the demonstration matched to the nodes (N, d), and the nearest sample index (N,).
 
     See the module docstring for the methods; times are non-decreasing for all of them. A demonstration
@@ -253,13 +265,16 @@ def slerp_quaternions(times: np.ndarray, quaternions_xyzw: np.ndarray, at: np.nd
     return continuous_quaternions(out)
 
 
-def orientations_from_demonstration(nodes: np.ndarray, demo: Demonstration, method: MatchMethod = "monotone",
-                                    key: str = "quaternion_xyzw") -> NodeOrientations:
+def orientations_from_demonstration(
+    nodes: np.ndarray, demo: Demonstration, method: MatchMethod = "monotone", key: str = "quaternion_xyzw"
+) -> NodeOrientations:
     """Orientation of each node (N, d) from the demonstration's recorded quaternions ``extras[key]``
     (T, 4, xyzw), Slerp-interpolated at the times :func:`match_times` gives (``method``)."""
     if key not in demo.extras:
-        raise ValueError(f"demonstration {demo.name!r} has no {key!r} in extras "
-                         f"(has: {sorted(demo.extras)}); give a fixed orientation instead")
+        raise ValueError(
+            f"demonstration {demo.name!r} has no {key!r} in extras "
+            f"(has: {sorted(demo.extras)}); give a fixed orientation instead"
+        )
     Q = np.asarray(demo.extras[key], dtype=float)
     if Q.ndim != 2 or Q.shape[1] != 4:
         raise ValueError(f"demonstration {demo.name!r}: extras[{key!r}] must be (T, 4), got {Q.shape}")

@@ -43,8 +43,11 @@ class ToolAxisCone:
     tolerance: float = 0.5
 
     def __post_init__(self) -> None:
-        if isinstance(self.max_angle, bool) or not isinstance(self.max_angle, (int, float, np.floating)) \
-                or not 0.0 <= float(self.max_angle) < 180.0:
+        if (
+            isinstance(self.max_angle, bool)
+            or not isinstance(self.max_angle, (int, float, np.floating))
+            or not 0.0 <= float(self.max_angle) < 180.0
+        ):
             raise ValueError(f"max_angle must be in [0, 180) degrees, got {self.max_angle!r}")
         if not (math.isfinite(self.tolerance) and self.tolerance >= 0):
             raise ValueError(f"tolerance must be >= 0 degrees, got {self.tolerance!r}")
@@ -85,5 +88,6 @@ class ToolAxisCone:
         if raise_on_failure and ang[k] > self.max_angle + self.tolerance:
             raise OrientationLimitError(
                 f"the tool axis is {ang[k]:.2f} deg from {list(self.direction)} at t = {traj.t[k]:.3f} s, "
-                f"more than the {self.max_angle:g} deg allowed (+{self.tolerance:g} deg between nodes)")
+                f"more than the {self.max_angle:g} deg allowed (+{self.tolerance:g} deg between nodes)"
+            )
         return float(ang[k])

@@ -26,15 +26,20 @@ from scipy.spatial.transform import Rotation
 from ..core.demonstration import Demonstration
 from .approach import concatenate, joint_move
 from .checks import TrajectoryReport, check_trajectory
-from .guards import (MAX_NODE_STEP, MIN_SINGULAR_VALUE, PATH_TOLERANCE, name_via_point, via_point_refs,
-                     warn_singular)
+from .guards import MAX_NODE_STEP, MIN_SINGULAR_VALUE, PATH_TOLERANCE, name_via_point, via_point_refs, warn_singular
 from .ik import IKError, IKResult, solve_path
 from .jerk import jerk_limited
 from .model import RobotModel, UR5e
-from .orientation import (MATCH_METHODS, MatchMethod, NodeOrientations, OrientationLike, as_rotation_matrices,
-                          continuous_quaternions, orientations_from_demonstration)
-from .timing import (MAX_SAMPLES, SAMPLE_RATE, JointTrajectory, TimeParameterizationError, check_scale,
-                     time_parameterize)
+from .orientation import (
+    MATCH_METHODS,
+    MatchMethod,
+    NodeOrientations,
+    OrientationLike,
+    as_rotation_matrices,
+    continuous_quaternions,
+    orientations_from_demonstration,
+)
+from .timing import MAX_SAMPLES, SAMPLE_RATE, JointTrajectory, TimeParameterizationError, check_scale, time_parameterize
 
 if TYPE_CHECKING:
     from .collision import CollisionReport
@@ -89,13 +94,18 @@ class Plan:
         """A few lines: IK, timing (durations, samples), approach and retreat, collisions and checks."""
         tr = self.trajectory
         name = "TOPP-RA" if self.timing == "toppra" else "jerk-limited"
-        lines = [self.ik.summary(),
-                 f"{name}: duration {tr.duration:.3f} s, {tr.n_samples} samples at {1.0 / tr.sample_period:.0f} Hz"
-                 + (f"; path {self.path_duration:.3f} s vs TOPP-RA {self.toppra_duration:.3f} s "
-                    f"({self.path_duration / self.toppra_duration:.2f}x)"
-                    if self.timing != "toppra" and self.toppra_duration else "")
-                 + (f"; approach {self.approach_duration:.3f} s" if self.approach_duration else "")
-                 + (f"; retreat {self.retreat_duration:.3f} s" if self.retreat_duration else "")]
+        lines = [
+            self.ik.summary(),
+            f"{name}: duration {tr.duration:.3f} s, {tr.n_samples} samples at {1.0 / tr.sample_period:.0f} Hz"
+            + (
+                f"; path {self.path_duration:.3f} s vs TOPP-RA {self.toppra_duration:.3f} s "
+                f"({self.path_duration / self.toppra_duration:.2f}x)"
+                if self.timing != "toppra" and self.toppra_duration
+                else ""
+            )
+            + (f"; approach {self.approach_duration:.3f} s" if self.approach_duration else "")
+            + (f"; retreat {self.retreat_duration:.3f} s" if self.retreat_duration else ""),
+        ]
         if self.collisions is not None:
             lines.append("collisions: " + self.collisions.summary())
         if self.report is not None:
@@ -115,14 +125,33 @@ def _nodes_of(nodes) -> np.ndarray:
     return Y
 
 
-def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model: RobotModel | None = None, *,
-         velocity_scale: float = 1.0, acceleration_scale: float = 1.0, start_at_rest: bool = True,
-         end_at_rest: bool = True, sample_rate: float = SAMPLE_RATE, check: bool = True,
-         ik_options: dict | None = None, timing_options: dict | None = None, timing: str = "toppra",
-         jerk_limit=None, jerk_scale: float = 1.0, q_start: np.ndarray | None = None, retreat=None,
-         via_points=None, max_node_step: float | None = MAX_NODE_STEP,
-         path_tolerance: float | None = PATH_TOLERANCE, min_singular_value: float | None = MIN_SINGULAR_VALUE,
-         collision=None, max_samples: int = MAX_SAMPLES, orientation_limit=None) -> Plan:
+def plan(
+    nodes,
+    orientations: OrientationLike | None,
+    q_seed: np.ndarray,
+    model: RobotModel | None = None,
+    *,
+    velocity_scale: float = 1.0,
+    acceleration_scale: float = 1.0,
+    start_at_rest: bool = True,
+    end_at_rest: bool = True,
+    sample_rate: float = SAMPLE_RATE,
+    check: bool = True,
+    ik_options: dict | None = None,
+    timing_options: dict | None = None,
+    timing: str = "toppra",
+    jerk_limit=None,
+    jerk_scale: float = 1.0,
+    q_start: np.ndarray | None = None,
+    retreat=None,
+    via_points=None,
+    max_node_step: float | None = MAX_NODE_STEP,
+    path_tolerance: float | None = PATH_TOLERANCE,
+    min_singular_value: float | None = MIN_SINGULAR_VALUE,
+    collision=None,
+    max_samples: int = MAX_SAMPLES,
+    orientation_limit=None,
+) -> Plan:
     """IK along the nodes, time parameterisation, and the checks; a failed check raises
     :class:`~elmap_cvx.robot.checks.TrajectoryCheckError` (``check=False`` skips them).
 
@@ -153,8 +182,11 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
     model = UR5e() if model is None else model
     if timing not in TIMINGS:
         raise ValueError(f"timing must be one of {', '.join(TIMINGS)}, got {timing!r}")
-    for name, v in (("velocity_scale", velocity_scale), ("acceleration_scale", acceleration_scale),
-                    ("jerk_scale", jerk_scale)):
+    for name, v in (
+        ("velocity_scale", velocity_scale),
+        ("acceleration_scale", acceleration_scale),
+        ("jerk_scale", jerk_scale),
+    ):
         check_scale(name, v)
     refs = via_point_refs(via_points, Y.shape[0])
     qs, qr = _approach_ends(model, q_start, retreat, start_at_rest, end_at_rest)
@@ -184,8 +216,9 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
         if far is not None and refs:  # the via-point farthest out among the nodes out of reach
             inside = [r for r in refs if r.node in set(int(k) for k in far)]
             if inside:
-                ref = max(inside, key=lambda r: float(np.linalg.norm(np.asarray(r.position)
-                                                                     - model.first_joint_position())))
+                ref = max(
+                    inside, key=lambda r: float(np.linalg.norm(np.asarray(r.position) - model.first_joint_position()))
+                )
         if ref is None:
             ref = name_via_point(refs, exc.node, Y[exc.node] if 0 <= exc.node < Y.shape[0] else None)
         if ref is None:
@@ -195,17 +228,23 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
         raise err from None
     sv = warn_singular(model, ik.q, min_singular_value, refs) if min_singular_value is not None else None
     t_kw = dict(timing_options or {})
-    common: dict[str, Any] = dict(velocity_scale=velocity_scale, acceleration_scale=acceleration_scale,
-                                  sample_rate=sample_rate, max_samples=max_samples)
+    common: dict[str, Any] = dict(
+        velocity_scale=velocity_scale,
+        acceleration_scale=acceleration_scale,
+        sample_rate=sample_rate,
+        max_samples=max_samples,
+    )
     if timing == "toppra":
-        path_traj = time_parameterize(ik.q, model, start_at_rest=start_at_rest, end_at_rest=end_at_rest,
-                                      **common, **t_kw)
+        path_traj = time_parameterize(
+            ik.q, model, start_at_rest=start_at_rest, end_at_rest=end_at_rest, **common, **t_kw
+        )
         reference = path_traj.duration
         move_kw = dict(common)
     else:
         if not (start_at_rest and end_at_rest):
-            raise ValueError('timing="jerk-limited" plans rest-to-rest trajectories (start_at_rest and '
-                             'end_at_rest must be True)')
+            raise ValueError(
+                'timing="jerk-limited" plans rest-to-rest trajectories (start_at_rest and end_at_rest must be True)'
+            )
         path_traj = jerk_limited(ik.q, model, jerk_limit=jerk_limit, jerk_scale=jerk_scale, **common, **t_kw)
         reference = float(path_traj.info["toppra_duration"])
         move_kw = dict(common, jerk_limit=jerk_limit, jerk_scale=jerk_scale)
@@ -216,19 +255,30 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
         retreat_traj = joint_move(ik.q[-1], qr, model, timing=timing, **move_kw)
     total = sum(p.n_samples for p in (approach, path_traj, retreat_traj) if p is not None)
     if total > max_samples:  # before the parts are joined into one (large) array
-        raise TimeParameterizationError(f"approach, path and retreat need {total} samples together, more than "
-                                        f"max_samples = {max_samples}")
+        raise TimeParameterizationError(
+            f"approach, path and retreat need {total} samples together, more than max_samples = {max_samples}"
+        )
     traj, starts = concatenate([approach, path_traj, retreat_traj], main=1)
     path_start = starts[1]
     path_end = path_start + path_traj.duration
     report = None
     if check:
-        report = check_trajectory(traj, model, Y, node_ori, path_tolerance=path_tolerance,
-                                  path_window=(path_start, path_start + path_traj.t[-1]))
+        report = check_trajectory(
+            traj,
+            model,
+            Y,
+            node_ori,
+            path_tolerance=path_tolerance,
+            path_window=(path_start, path_start + path_traj.t[-1]),
+        )
         if not report.ok:
             hint = ""
-            if report.path_deviation is not None and path_tolerance is not None and \
-                    report.path_deviation > path_tolerance and refs:
+            if (
+                report.path_deviation is not None
+                and path_tolerance is not None
+                and report.path_deviation > path_tolerance
+                and refs
+            ):
                 hint = " (fitted to " + "; ".join(r.describe() for r in refs) + ")"
             report.raise_if_failed() if not hint else _raise_with(report, hint)
     if orientation_limit is not None and check:
@@ -238,11 +288,24 @@ def plan(nodes, orientations: OrientationLike | None, q_seed: np.ndarray, model:
         from .collision import CollisionChecker
 
         checker = collision if isinstance(collision, CollisionChecker) else CollisionChecker(model, collision)
-        collisions = checker.check_trajectory(traj, waypoint_times=traj.waypoint_times, via_points=refs,
-                                              raise_on_collision=True)
-    return Plan(traj, ik, Y, node_ori, report, timing, reference, path_start, path_end,
-                0.0 if approach is None else approach.duration,
-                0.0 if retreat_traj is None else retreat_traj.duration, sv, collisions)
+        collisions = checker.check_trajectory(
+            traj, waypoint_times=traj.waypoint_times, via_points=refs, raise_on_collision=True
+        )
+    return Plan(
+        traj,
+        ik,
+        Y,
+        node_ori,
+        report,
+        timing,
+        reference,
+        path_start,
+        path_end,
+        0.0 if approach is None else approach.duration,
+        0.0 if retreat_traj is None else retreat_traj.duration,
+        sv,
+        collisions,
+    )
 
 
 def _approach_ends(model: RobotModel, q_start, retreat, start_at_rest: bool, end_at_rest: bool):
@@ -274,8 +337,10 @@ def _within_limits(model: RobotModel, q: np.ndarray, what: str) -> None:
     outside = model.limits.violation(q)
     if np.any(outside > 1e-12):
         j = int(np.argmax(outside))
-        raise ValueError(f"{what}: joint {j} ({model.joint_names[j]}) = {q[j]:.6g} rad lies outside its limits "
-                         f"[{model.limits.lower[j]:.6g}, {model.limits.upper[j]:.6g}]")
+        raise ValueError(
+            f"{what}: joint {j} ({model.joint_names[j]}) = {q[j]:.6g} rad lies outside its limits "
+            f"[{model.limits.lower[j]:.6g}, {model.limits.upper[j]:.6g}]"
+        )
 
 
 def _raise_with(report: TrajectoryReport, hint: str):
@@ -284,9 +349,16 @@ def _raise_with(report: TrajectoryReport, hint: str):
     raise TrajectoryCheckError("trajectory check failed: " + "; ".join(report.failures) + hint)
 
 
-def plan_demonstration(nodes, demo: Demonstration, model: RobotModel | None = None, *,
-                       orientation: str | OrientationLike | None = "monotone",
-                       q_seed: np.ndarray | None = None, q_start="demonstration", **kwargs) -> Plan:
+def plan_demonstration(
+    nodes,
+    demo: Demonstration,
+    model: RobotModel | None = None,
+    *,
+    orientation: str | OrientationLike | None = "monotone",
+    q_seed: np.ndarray | None = None,
+    q_start="demonstration",
+    **kwargs,
+) -> Plan:
     """:func:`plan` for nodes reproducing a UR5e demonstration (from :func:`elmap_cvx.datasets.ur5e`).
 
     orientation: ``"monotone"`` (default, the paper's method), ``"nearest"`` or ``"phase"`` (recorded
@@ -307,19 +379,24 @@ def plan_demonstration(nodes, demo: Demonstration, model: RobotModel | None = No
     if isinstance(q_start, str):
         if q_start != "demonstration":
             raise ValueError(f'q_start must be "demonstration", joint angles or None, got {q_start!r}')
-        q_start = (np.asarray(demo.extras["joint_positions"][0], dtype=float)
-                   if "joint_positions" in demo.extras else None)
+        q_start = (
+            np.asarray(demo.extras["joint_positions"][0], dtype=float) if "joint_positions" in demo.extras else None
+        )
     ori: NodeOrientations | OrientationLike
     if isinstance(orientation, str) and orientation == "map":
         quats = getattr(nodes, "quaternions_xyzw", None)
         if quats is None:
-            raise ValueError('orientation="map" needs nodes from fit_orientation_map (a map with orientations); '
-                             f"got {type(nodes).__name__}")
+            raise ValueError(
+                'orientation="map" needs nodes from fit_orientation_map (a map with orientations); '
+                f"got {type(nodes).__name__}"
+            )
         ori = NodeOrientations(continuous_quaternions(np.asarray(quats, dtype=float)), method="map")
     elif isinstance(orientation, str):
         if orientation not in MATCH_METHODS:
-            raise ValueError(f"orientation {orientation!r}: expected one of {', '.join(MATCH_METHODS)}, \"map\", "
-                             f"an orientation array or None")
+            raise ValueError(
+                f'orientation {orientation!r}: expected one of {", ".join(MATCH_METHODS)}, "map", '
+                f"an orientation array or None"
+            )
         ori = orientations_from_demonstration(Y, demo, cast(MatchMethod, orientation))
     else:
         ori = orientation  # None (position only), one orientation or one per node: plan() handles them

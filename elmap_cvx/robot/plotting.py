@@ -11,8 +11,13 @@ import numpy as np
 from .pipeline import Plan
 
 
-def save_plan_figure(path: str | os.PathLike[str], plan: Plan, demo_positions: np.ndarray | None = None,
-                     via_points: Sequence = (), title: str = "") -> None:
+def save_plan_figure(
+    path: str | os.PathLike[str],
+    plan: Plan,
+    demo_positions: np.ndarray | None = None,
+    via_points: Sequence = (),
+    title: str = "",
+) -> None:
     """Four panels: task-space path (demo grey, nodes red, tool path of the samples blue, via-points
     black), then joint positions, velocities and accelerations over time with their limits dashed."""
     import matplotlib
@@ -37,8 +42,10 @@ def save_plan_figure(path: str | os.PathLike[str], plan: Plan, demo_positions: n
     ax.legend(fontsize=7)
     names = traj.joint_names or tuple(f"q{j}" for j in range(traj.n_joints))
     panels: list[tuple[np.ndarray | None, np.ndarray | None, str]] = [
-        (traj.q, None, "q [rad]"), (traj.qd, traj.velocity_limit, "qd [rad/s]"),
-        (traj.qdd, traj.acceleration_limit, "qdd [rad/s^2]")]
+        (traj.q, None, "q [rad]"),
+        (traj.qd, traj.velocity_limit, "qd [rad/s]"),
+        (traj.qdd, traj.acceleration_limit, "qdd [rad/s^2]"),
+    ]
     if jerk:
         panels.append((traj.qddd, traj.jerk_limit, "jerk [rad/s^3]"))
     path_end = plan.path_end if plan.path_end is not None else traj.duration
@@ -51,7 +58,7 @@ def save_plan_figure(path: str | os.PathLike[str], plan: Plan, demo_positions: n
         if path_end < traj.t[-1] - 1e-9:
             a.axvspan(path_end, traj.t[-1], color="0.9", lw=0)
         for j in range(data.shape[1]):
-            line, = a.plot(traj.t, data[:, j], lw=1, label=names[j])
+            (line,) = a.plot(traj.t, data[:, j], lw=1, label=names[j])
             if limit is not None:
                 a.axhline(limit[j], color=line.get_color(), ls="--", lw=0.6)
                 a.axhline(-limit[j], color=line.get_color(), ls="--", lw=0.6)

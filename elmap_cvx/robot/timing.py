@@ -37,21 +37,25 @@ parameterisation at min(t_k, T), so the last sample is the end state (T = ``dura
 
 from __future__ import annotations
 
-import csv
-import io
 import math
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, NoReturn, Sequence, Union
+from typing import NoReturn, Sequence
 
 import numpy as np
 
 from .model import JointLimits, RobotModel
+from .trajectory import JointTrajectory
 
-__all__ = ["JointTrajectory", "TimeParameterizationError", "time_parameterize", "SAMPLE_RATE", "MAX_SAMPLES",
-           "MAX_GRIDPOINTS", "check_scale", "duration_lower_bound"]
+__all__ = [
+    "JointTrajectory",
+    "TimeParameterizationError",
+    "time_parameterize",
+    "SAMPLE_RATE",
+    "MAX_SAMPLES",
+    "MAX_GRIDPOINTS",
+    "check_scale",
+    "duration_lower_bound",
+]
 
-PathLike = Union[str, Path]
 #: The UR controller's rate [Hz].
 SAMPLE_RATE = 500.0
 _MERGE_TOL = 1e-12
@@ -70,174 +74,6 @@ class TimeParameterizationError(ValueError):
     """TOPP-RA found no parameterisation, or the request cannot have one."""
 
 
-def _readonly(arr: np.ndarray | Sequence[Any], dtype: Any = float) -> np.ndarray:
-    """A read-only copy of ``arr`` as ``dtype``."""
-    out = np.array(arr, dtype=dtype, copy=True)
-    out.setflags(write=False)
-    return out
-
-
-@dataclass(frozen=True)
-class JointTrajectory:
-    """A time-parameterised joint trajectory sampled at a fixed rate.
-
-    t (K,) [s]; q (K, n) [rad]; qd (K, n) [rad/s]; qdd (K, n) [rad/s^2]. duration: T [s], the end of
-    the parameterisation (t[-1] is the first sample time >= T). joint_names: n names.
-    waypoint_times (N,) [s]: when it passes each input waypoint (None if unknown, e.g. from a CSV).
-    velocity_limit, acceleration_limit (n,): the (scaled) limits it was planned with. info: how it was
-    made (TOPP-RA grid, refinements, ``path_velocity`` ...; not saved). Arrays are read-only copies.
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    duration: float
-    joint_names: tuple = ()
-    waypoint_times: np.ndarray | None = None
-    velocity_limit: np.ndarray | None = None
-    acceleration_limit: np.ndarray | None = None
-    info: dict = field(default_factory=dict)
-    jerk_limit: np.ndarray | None = None
-    qddd: np.ndarray | None = None
-
-    def __post_init__(self) -> None:
-        t = _readonly(self.t).reshape(-1)
-        K = t.shape[0]
-        if K == 0:
-            raise ValueError("JointTrajectory: no samples")
-        arrays = {}
-        for name in ("q", "qd", "qdd"):
-            a = _readonly(getattr(self, name))
-            if a.ndim == 1:
-                a = _readonly(a.reshape(-1, 1))
-            if a.ndim != 2 or a.shape[0] != K:
-                raise ValueError(f"JointTrajectory: {name} must have shape (K={K}, n), got {a.shape}")
-            arrays[name] = a
-        n = arrays["q"].shape[1]
-        if arrays["qd"].shape[1] != n or arrays["qdd"].shape[1] != n:
-            raise ValueError("JointTrajectory: q, qd and qdd must have the same number of joints")
-        for name, a in (("t", t), *arrays.items()):
-            if not np.isfinite(a).all():
-                raise ValueError(f"JointTrajectory: {name} contains NaN or inf")
-        if K > 1 and np.any(np.diff(t) <= 0):
-            raise ValueError("JointTrajectory: sample times must be increasing")
-        names = (tuple(str(x) for x in self.joint_names) if self.joint_names
-                 else tuple(f"joint_{j + 1}" for j in range(n)))
-        if len(names) != n:
-            raise ValueError(f"JointTrajectory: {len(names)} joint names for {n} joints")
-        object.__setattr__(self, "t", t)
-        for name, a in arrays.items():
-            object.__setattr__(self, name, a)
-        object.__setattr__(self, "joint_names", names)
-        object.__setattr__(self, "duration", float(self.duration))
-        for name in ("waypoint_times", "velocity_limit", "acceleration_limit", "jerk_limit"):
-            v = getattr(self, name)
-            object.__setattr__(self, name, None if v is None else _readonly(v).reshape(-1))
-        if self.qddd is not None:
-            j = _readonly(self.qddd)
-            if j.shape != arrays["q"].shape or not np.isfinite(j).all():
-                raise ValueError(f"JointTrajectory: qddd must be finite with shape {arrays['q'].shape}, got {j.shape}")
-            object.__setattr__(self, "qddd", j)
-        object.__setattr__(self, "info", dict(self.info))
-
-    @property
-    def n_samples(self) -> int:
-        """Number of samples K."""
-        return self.t.shape[0]
-
-    @property
-    def n_joints(self) -> int:
-        """Number of joints n."""
-        return self.q.shape[1]
-
-    @property
-    def sample_period(self) -> float:
-        """Time between samples [s] (the median step)."""
-        return float(np.median(np.diff(self.t))) if self.n_samples > 1 else 0.0
-
-    def state_at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """q, qd, qdd at arbitrary times (M,) [s] by a second-order Taylor step from the sample before each:
-        q(t) ~ q_k + qd_k tau + qdd_k tau^2 / 2, tau = t - t_k (exact for piecewise-constant acceleration)."""
-        tt = np.clip(np.asarray(times, dtype=float).reshape(-1), self.t[0], self.t[-1])
-        k = np.clip(np.searchsorted(self.t, tt, side="right") - 1, 0, self.n_samples - 1)
-        tau = (tt - self.t[k])[:, None]
-        q = self.q[k] + self.qd[k] * tau + 0.5 * self.qdd[k] * tau ** 2
-        qd = self.qd[k] + self.qdd[k] * tau
-        return q, qd, self.qdd[k].copy()
-
-    def save(self, path: PathLike) -> Path:
-        """Write to ``.csv`` or ``.npz`` (by extension); returns the path. URScript, ROS 2 YAML and MCAP:
-        :func:`elmap_cvx.robot.export.save_trajectory`, which takes every extension."""
-        p = Path(path)
-        suffix = p.suffix.lower()
-        if suffix == ".csv":
-            return self.save_csv(p)
-        if suffix == ".npz":
-            return self.save_npz(p)
-        raise ValueError(f"{p}: unknown extension {p.suffix!r}; use .csv or .npz (or "
-                         f"elmap_cvx.robot.export.save_trajectory for .script, .yaml, .mcap)")
-
-    def save_csv(self, path: PathLike) -> Path:
-        """CSV, one sample a row: t, q_<joint>..., qd_<joint>..., qdd_<joint>... (full double precision;
-        only the samples: NPZ keeps the waypoint times and limits too)."""
-        p = Path(path)
-        header = (["t"] + [f"q_{n}" for n in self.joint_names] + [f"qd_{n}" for n in self.joint_names]
-                  + [f"qdd_{n}" for n in self.joint_names])
-        data = np.column_stack([self.t, self.q, self.qd, self.qdd])
-        buf = io.StringIO()
-        buf.write(",".join(header) + "\n")
-        np.savetxt(buf, data, delimiter=",", fmt="%.17g")
-        p.write_text(buf.getvalue())
-        return p
-
-    def save_npz(self, path: PathLike) -> Path:
-        """NPZ with t, q, qd, qdd, duration, joint_names and (when known) waypoint_times, the limits it was
-        planned under (velocity_limit, acceleration_limit, jerk_limit, per joint) and qddd."""
-        p = Path(path)
-        arrays: dict[str, Any] = dict(t=self.t, q=self.q, qd=self.qd, qdd=self.qdd, duration=np.array(self.duration),
-                      joint_names=np.array(self.joint_names))
-        for name in ("waypoint_times", "velocity_limit", "acceleration_limit", "jerk_limit", "qddd"):
-            v = getattr(self, name)
-            if v is not None:
-                arrays[name] = v
-        with open(p, "wb") as fh:
-            np.savez(fh, **arrays)
-        return p
-
-    @classmethod
-    def load(cls, path: PathLike) -> "JointTrajectory":
-        """Read a trajectory written by :meth:`save` (``.csv`` or ``.npz``)."""
-        p = Path(path)
-        if not p.is_file():
-            raise FileNotFoundError(f"no such file: {p}")
-        suffix = p.suffix.lower()
-        if suffix == ".npz":
-            with np.load(p, allow_pickle=False) as z:
-                missing = [k for k in ("t", "q", "qd", "qdd") if k not in z.files]
-                if missing:
-                    raise ValueError(f"{p}: not a joint trajectory (missing {', '.join(missing)})")
-                opt = {k: z[k] for k in ("waypoint_times", "velocity_limit", "acceleration_limit", "jerk_limit",
-                                         "qddd") if k in z.files}
-                names = tuple(z["joint_names"].tolist()) if "joint_names" in z.files else ()
-                duration = float(z["duration"]) if "duration" in z.files else float(z["t"][-1] - z["t"][0])
-                return cls(z["t"], z["q"], z["qd"], z["qdd"], duration, names, **opt)
-        if suffix == ".csv":
-            with open(p, newline="") as fh:
-                header = next(csv.reader(fh), None)
-            if not header or header[0] != "t" or (len(header) - 1) % 3:
-                raise ValueError(f"{p}: not a joint trajectory CSV (header must be t, q_*, qd_*, qdd_*)")
-            n = (len(header) - 1) // 3
-            names = tuple(h[2:] for h in header[1:1 + n])
-            data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
-            if data.shape[1] != 1 + 3 * n:
-                raise ValueError(f"{p}: rows have {data.shape[1]} columns, header has {1 + 3 * n}")
-            t = data[:, 0]
-            return cls(t, data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:],
-                       float(t[-1] - t[0]), names)
-        raise ValueError(f"{p}: unknown extension {p.suffix!r}; use .csv or .npz")
-
-
 def _limits_of(limits: RobotModel | JointLimits) -> tuple[JointLimits, tuple]:
     if isinstance(limits, RobotModel):
         return limits.limits, limits.joint_names
@@ -253,7 +89,7 @@ def _grid(ss: np.ndarray, grid_step: float) -> tuple[np.ndarray, np.ndarray]:
     starts = np.concatenate([[0], np.cumsum(pieces)])
     grid = np.empty(starts[-1] + 1)
     for k in range(len(pieces)):
-        grid[starts[k]:starts[k + 1]] = ss[k] + (ss[k + 1] - ss[k]) * np.arange(pieces[k]) / pieces[k]
+        grid[starts[k] : starts[k + 1]] = ss[k] + (ss[k + 1] - ss[k]) * np.arange(pieces[k]) / pieces[k]
     grid[-1] = ss[-1]
     return grid, starts
 
@@ -264,10 +100,15 @@ def _fail(message: str) -> NoReturn:
 
 def check_scale(name: str, value) -> float:
     """The one rule for every limit scale (API, CLI, task files): a number with 0 < scale <= 1."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-            or not math.isfinite(value) or not 0.0 < value <= 1.0:
-        raise TimeParameterizationError(f"{name} must be a number with 0 < {name} <= 1 (a fraction of the "
-                                        f"robot's limits), got {value!r}")
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.floating, np.integer))
+        or not math.isfinite(value)
+        or not 0.0 < value <= 1.0
+    ):
+        raise TimeParameterizationError(
+            f"{name} must be a number with 0 < {name} <= 1 (a fraction of the robot's limits), got {value!r}"
+        )
     return float(value)
 
 
@@ -284,8 +125,10 @@ def check_samples(duration: float, sample_rate: float, max_samples: int, what: s
     finite = math.isfinite(duration) and duration < 1e15
     K = int(math.ceil(duration / (1.0 / sample_rate) - 1e-9)) if finite else max_samples + 1
     if K + 1 > max_samples:
-        _fail(f"{what} would last {duration:.6g} s, {K + 1} samples at {sample_rate:g} Hz, more than "
-              f"max_samples = {max_samples}: raise the velocity/acceleration scales or max_samples")
+        _fail(
+            f"{what} would last {duration:.6g} s, {K + 1} samples at {sample_rate:g} Hz, more than "
+            f"max_samples = {max_samples}: raise the velocity/acceleration scales or max_samples"
+        )
     return K
 
 
@@ -329,8 +172,9 @@ def joint_spline(Q: np.ndarray, knots: str):
     return ta.SplineInterpolator(ss, Qk), ss, keep
 
 
-def _solve(algo, constraints, path, grid, wp_grid, kept_index, scaled: JointLimits,
-           start_at_rest: bool, end_at_rest: bool):
+def _solve(
+    algo, constraints, path, grid, wp_grid, kept_index, scaled: JointLimits, start_at_rest: bool, end_at_rest: bool
+):
     """One TOPP-RA solve on ``grid``: (gridpoints, sd (G,), sd_start, sd_end, duration of toppra's own
     constant-acceleration trajectory [s]); errors say why it failed."""
     instance = algo.TOPPRA(constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
@@ -349,16 +193,20 @@ def _solve(algo, constraints, path, grid, wp_grid, kept_index, scaled: JointLimi
         L = instance.compute_reachable_sets(0.0, start_max)
         if np.isnan(L).any():
             bad = int(np.flatnonzero(np.isnan(L).any(axis=1))[0])
-            _fail(f"the path end cannot be reached: no reachable path velocity at grid point {bad} "
-                  f"(near waypoint {near_waypoint(bad)})")
+            _fail(
+                f"the path end cannot be reached: no reachable path velocity at grid point {bad} "
+                f"(near waypoint {near_waypoint(bad)})"
+            )
         sd_end = math.sqrt(max(L[-1, 1], 0.0)) * (1.0 - _END_MARGIN)
     sd_start = 0.0
     if not start_at_rest:
         K = instance.compute_controllable_sets(sd_end, sd_end)
         if np.isnan(K).any():
             bad = int(np.flatnonzero(np.isnan(K).any(axis=1)).max())
-            _fail(f"the path is not controllable: no path velocity at grid point {bad} "
-                  f"(near waypoint {near_waypoint(bad)}) reaches the requested end")
+            _fail(
+                f"the path is not controllable: no path velocity at grid point {bad} "
+                f"(near waypoint {near_waypoint(bad)}) reaches the requested end"
+            )
         sd_start = math.sqrt(max(K[0, 1], 0.0)) * (1.0 - _END_MARGIN)
     out = instance.compute_trajectory(sd_start, sd_end)
     if out is None:
@@ -368,10 +216,12 @@ def _solve(algo, constraints, path, grid, wp_grid, kept_index, scaled: JointLimi
         if K is not None and np.isnan(K).any():
             bad = int(np.flatnonzero(np.isnan(K).any(axis=1)).max())
             where = f"; the controllable set is empty at grid point {bad} (near waypoint {near_waypoint(bad)})"
-        _fail(f"TOPP-RA found no time parameterisation ({data.return_code.value}){where}: the path cannot be "
-              f"followed within velocity limits {np.round(scaled.velocity, 4).tolist()} rad/s and "
-              f"acceleration limits {np.round(scaled.acceleration, 4).tolist()} rad/s^2 "
-              f"(start at rest: {start_at_rest}, end at rest: {end_at_rest})")
+        _fail(
+            f"TOPP-RA found no time parameterisation ({data.return_code.value}){where}: the path cannot be "
+            f"followed within velocity limits {np.round(scaled.velocity, 4).tolist()} rad/s and "
+            f"acceleration limits {np.round(scaled.acceleration, 4).tolist()} rad/s^2 "
+            f"(start at rest: {start_at_rest}, end at rest: {end_at_rest})"
+        )
     sd = np.asarray(instance.problem_data.sd_vec, dtype=float)
     gs = np.asarray(instance.problem_data.gridpoints, dtype=float)
     if not np.isfinite(sd).all() or np.any(sd < 0):
@@ -379,8 +229,10 @@ def _solve(algo, constraints, path, grid, wp_grid, kept_index, scaled: JointLimi
     v_sum = sd[:-1] + sd[1:]
     if np.any(v_sum <= 0):
         k = int(np.flatnonzero(v_sum <= 0)[0])
-        _fail(f"TOPP-RA stops on the path at grid point {k} (near waypoint {near_waypoint(k)}): "
-              f"the limits admit no motion there")
+        _fail(
+            f"TOPP-RA stops on the path at grid point {k} (near waypoint {near_waypoint(k)}): "
+            f"the limits admit no motion there"
+        )
     return gs, sd, sd_start, sd_end, float(out.duration)
 
 
@@ -398,8 +250,9 @@ _MAX_PIECES = 16
 _AIM = 0.5  # split until the bulge of a quadratic would be this fraction of refine_tol
 
 
-def _refinement(path, gs: np.ndarray, sd: np.ndarray, us: np.ndarray, lim: JointLimits,
-                tol: float) -> tuple[np.ndarray, float]:
+def _refinement(
+    path, gs: np.ndarray, sd: np.ndarray, us: np.ndarray, lim: JointLimits, tol: float
+) -> tuple[np.ndarray, float]:
     """How many pieces to split each grid interval into (G-1,) (1: keep), and the largest ratio
     r = max(|qd| / v_max, |qdd| / a_max) inside any interval.
 
@@ -411,11 +264,11 @@ def _refinement(path, gs: np.ndarray, sd: np.ndarray, us: np.ndarray, lim: Joint
     pieces (the bulge of a quadratic shrinks as 1 / m^2).
     """
     ds = np.diff(gs)
-    s = gs[:-1, None] + ds[:, None] * _SIGMA[None, :]            # (G-1, 9)
+    s = gs[:-1, None] + ds[:, None] * _SIGMA[None, :]  # (G-1, 9)
     x = np.maximum(sd[:-1, None] ** 2 + 2.0 * us[:, None] * (s - gs[:-1, None]), 0.0)
     d1 = path(s.reshape(-1), 1).reshape(s.shape + (-1,))
     qd = (np.abs(d1) * np.sqrt(x)[..., None] / lim.velocity).max(axis=(1, 2))
-    ends = (0, len(_SIGMA) // 2, len(_SIGMA) - 1)                 # sigma = 0, 1/2, 1
+    ends = (0, len(_SIGMA) // 2, len(_SIGMA) - 1)  # sigma = 0, 1/2, 1
     d2 = path(s[:, ends].reshape(-1), 2).reshape((s.shape[0], 3, -1))
     f = (d2 * x[:, ends, None] + d1[:, ends] * us[:, None, None]) / lim.acceleration  # (G-1, 3, n)
     f0, fm, f1 = f[:, 0], f[:, 1], f[:, 2]
@@ -423,7 +276,7 @@ def _refinement(path, gs: np.ndarray, sd: np.ndarray, us: np.ndarray, lim: Joint
     B = f1 - f0 - A
     with np.errstate(divide="ignore", invalid="ignore"):
         sig_v = np.where(A != 0, -B / (2.0 * A), -1.0)
-        f_v = np.where((sig_v > 0) & (sig_v < 1), f0 + B * sig_v + A * sig_v ** 2, 0.0)
+        f_v = np.where((sig_v > 0) & (sig_v < 1), f0 + B * sig_v + A * sig_v**2, 0.0)
     qdd = np.maximum(np.maximum(np.abs(f0), np.abs(f1)), np.abs(f_v)).max(axis=1)
     worst = np.maximum(qd, qdd)
     m = np.ceil(np.sqrt(np.maximum(worst - 1.0, 0.0) / (_AIM * tol)))
@@ -438,8 +291,15 @@ def _split(grid: np.ndarray, wp_grid: np.ndarray, pieces: np.ndarray) -> tuple[n
     new = np.sort(np.concatenate([grid] + extra))
     return new, np.searchsorted(new, grid[wp_grid])
 
-def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *, knots: str = "centripetal",
-                      knots_fallback: bool = True, **options) -> JointTrajectory:
+
+def time_parameterize(
+    q_waypoints: np.ndarray,
+    limits: RobotModel | JointLimits,
+    *,
+    knots: str = "centripetal",
+    knots_fallback: bool = True,
+    **options,
+) -> JointTrajectory:
     """Fastest trajectory through joint waypoints (N, n) [rad] within the joint limits (TOPP-RA).
 
     Parameters
@@ -464,8 +324,13 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
     try:
         return _time_parameterize(q_waypoints, limits, knots=knots, **options)
     except TimeParameterizationError as first:
-        if knots != "centripetal" or not knots_fallback or "outside its position limits" in str(first) \
-                or "max_samples" in str(first) or "no length" in str(first):
+        if (
+            knots != "centripetal"
+            or not knots_fallback
+            or "outside its position limits" in str(first)
+            or "max_samples" in str(first)
+            or "no length" in str(first)
+        ):
             raise
         try:
             traj = _time_parameterize(q_waypoints, limits, knots="chord", **options)
@@ -475,13 +340,24 @@ def time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits,
         return traj
 
 
-def _time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits, *,
-                      velocity_scale: float = 1.0, acceleration_scale: float = 1.0,
-                      start_at_rest: bool = True, end_at_rest: bool = True,
-                      sample_rate: float = SAMPLE_RATE, knots: str = "centripetal",
-                      grid_points: int = 100, refine_tol: float = 0.005, max_refinements: int = 8,
-                      joint_names: Sequence[str] | None = None, max_samples: int = MAX_SAMPLES,
-                      max_gridpoints: int = MAX_GRIDPOINTS, path_speed_limit=None) -> JointTrajectory:
+def _time_parameterize(
+    q_waypoints: np.ndarray,
+    limits: RobotModel | JointLimits,
+    *,
+    velocity_scale: float = 1.0,
+    acceleration_scale: float = 1.0,
+    start_at_rest: bool = True,
+    end_at_rest: bool = True,
+    sample_rate: float = SAMPLE_RATE,
+    knots: str = "centripetal",
+    grid_points: int = 100,
+    refine_tol: float = 0.005,
+    max_refinements: int = 8,
+    joint_names: Sequence[str] | None = None,
+    max_samples: int = MAX_SAMPLES,
+    max_gridpoints: int = MAX_GRIDPOINTS,
+    path_speed_limit=None,
+) -> JointTrajectory:
     """Fastest trajectory through joint waypoints (N, n) [rad] within the joint limits (TOPP-RA).
 
     limits: a :class:`RobotModel` (its limits and joint names) or :class:`JointLimits`.
@@ -522,34 +398,43 @@ def _time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits
             raise ValueError(f"{name} must be positive, got {v!r}")
     if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) or max_samples < 2:
         raise ValueError(f"max_samples must be an integer >= 2, got {max_samples!r}")
-    scaled = lim.scaled(check_scale("velocity_scale", velocity_scale),
-                        check_scale("acceleration_scale", acceleration_scale))
+    scaled = lim.scaled(
+        check_scale("velocity_scale", velocity_scale), check_scale("acceleration_scale", acceleration_scale)
+    )
     outside = lim.violation(Q)
     if np.any(outside > 1e-9):
         i, j = (int(v) for v in np.unravel_index(np.argmax(outside), outside.shape))
         jn = names[j] if names else f"joint {j}"
-        _fail(f"waypoint {i}: {jn} = {Q[i, j]:.6g} rad lies outside its position limits "
-              f"[{lim.lower[j]:.6g}, {lim.upper[j]:.6g}] ({int((outside > 1e-9).any(axis=1).sum())} "
-              f"waypoint(s) outside)")
+        _fail(
+            f"waypoint {i}: {jn} = {Q[i, j]:.6g} rad lies outside its position limits "
+            f"[{lim.lower[j]:.6g}, {lim.upper[j]:.6g}] ({int((outside > 1e-9).any(axis=1).sum())} "
+            f"waypoint(s) outside)"
+        )
 
     # merge repeated waypoints; kept_index maps every input waypoint to the kept one it merged into
     path, ss, keep = joint_spline(Q, knots)
     kept_index = np.cumsum(keep) - 1
     if start_at_rest and end_at_rest:
-        check_samples(duration_lower_bound(Q, scaled.velocity, scaled.acceleration), sample_rate, max_samples,
-                      "at these limits, the trajectory")
+        check_samples(
+            duration_lower_bound(Q, scaled.velocity, scaled.acceleration),
+            sample_rate,
+            max_samples,
+            "at these limits, the trajectory",
+        )
     grid, wp_grid = _grid(ss, ss[-1] / grid_points)
     pc_vel = constraint.JointVelocityConstraint(scaled.velocity)
     if path_speed_limit is not None:
         pc_vel = _speed_capped_velocity(constraint, scaled.velocity, path_speed_limit)
     pc_acc = constraint.JointAccelerationConstraint(
-        scaled.acceleration, discretization_scheme=constraint.DiscretizationType.Interpolation)
+        scaled.acceleration, discretization_scheme=constraint.DiscretizationType.Interpolation
+    )
 
     refinements = retries = 0
     while True:
         try:
             gs, sd, sd_start, sd_end, toppra_duration = _solve(
-                algo, [pc_vel, pc_acc], path, grid, wp_grid, kept_index, scaled, start_at_rest, end_at_rest)
+                algo, [pc_vel, pc_acc], path, grid, wp_grid, kept_index, scaled, start_at_rest, end_at_rest
+            )
         except TimeParameterizationError:
             # toppra's stage-wise LPs occasionally fail on a badly conditioned grid; a finer one helps
             if retries >= _RETRIES:
@@ -579,20 +464,28 @@ def _time_parameterize(q_waypoints: np.ndarray, limits: RobotModel | JointLimits
     idx = np.clip(np.searchsorted(ts, te, side="right") - 1, 0, len(us) - 1)
     tau = te - ts[idx]
     u = us[idx]
-    s = np.clip(gs[idx] + sd[idx] * tau + 0.5 * u * tau ** 2, gs[0], gs[-1])
+    s = np.clip(gs[idx] + sd[idx] * tau + 0.5 * u * tau**2, gs[0], gs[-1])
     s_dot = np.maximum(sd[idx] + u * tau, 0.0)
     dq = path(s, 1)
     q = path(s)
     qd = dq * s_dot[:, None]
-    qdd = path(s, 2) * (s_dot ** 2)[:, None] + dq * u[:, None]
+    qdd = path(s, 2) * (s_dot**2)[:, None] + dq * u[:, None]
     if end_at_rest:
         qd[-1] = 0.0
         qdd[-1] = 0.0  # held at rest: the deceleration ended at T
     waypoint_times = ts[wp_grid][kept_index]
-    info = {"gridpoints": int(gs.size), "refinements": refinements, "retries": retries,
-            "max_interior_ratio": worst,
-            "slowed_uniformly": bool(slowed), "toppra_duration": toppra_duration,
-            "sd_start": sd_start, "sd_end": sd_end, "merged_waypoints": int((~keep).sum()), "knots": knots,
-            "grid": gs, "path_velocity": sd}
-    return JointTrajectory(t_samples, q, qd, qdd, T, names, waypoint_times, scaled.velocity,
-                           scaled.acceleration, info)
+    info = {
+        "gridpoints": int(gs.size),
+        "refinements": refinements,
+        "retries": retries,
+        "max_interior_ratio": worst,
+        "slowed_uniformly": bool(slowed),
+        "toppra_duration": toppra_duration,
+        "sd_start": sd_start,
+        "sd_end": sd_end,
+        "merged_waypoints": int((~keep).sum()),
+        "knots": knots,
+        "grid": gs,
+        "path_velocity": sd,
+    }
+    return JointTrajectory(t_samples, q, qd, qdd, T, names, waypoint_times, scaled.velocity, scaled.acceleration, info)

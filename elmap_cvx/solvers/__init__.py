@@ -46,9 +46,25 @@ def available() -> list[str]:
 #: every hard constraint (closed-form without constraints, kkt for pins, active-set for pins, boxes and
 #: axis-aligned half-spaces), then general QP backends (oblique half-spaces), then conic ones (balls,
 #: tubes, custom CVXPY constraints).
-PREFERENCE = ("closed-form", "kkt", "active-set", "osqp", "piqp", "qpsolvers:clarabel", "qpsolvers:quadprog",
-              "qpsolvers:proxqp", "qpsolvers:daqp", "qpsolvers:highs", "qpsolvers:piqp", "qpsolvers:osqp",
-              "qpsolvers:scs", "cvxpy:CLARABEL", "cvxpy:SCS", "cvxpy:ECOS", "cvxpy:MOSEK")
+PREFERENCE = (
+    "closed-form",
+    "kkt",
+    "active-set",
+    "osqp",
+    "piqp",
+    "qpsolvers:clarabel",
+    "qpsolvers:quadprog",
+    "qpsolvers:proxqp",
+    "qpsolvers:daqp",
+    "qpsolvers:highs",
+    "qpsolvers:piqp",
+    "qpsolvers:osqp",
+    "qpsolvers:scs",
+    "cvxpy:CLARABEL",
+    "cvxpy:SCS",
+    "cvxpy:ECOS",
+    "cvxpy:MOSEK",
+)
 
 
 def candidates(problem: MStepProblem) -> list[str]:
@@ -64,11 +80,13 @@ def candidates(problem: MStepProblem) -> list[str]:
             continue
         if name == "active-set" and problem.constraints.halfspaces:
             if any(np.count_nonzero(normal) != 1 for _, normal, _ in problem.constraints.halfspaces):
-                continue   # active-set takes axis-aligned half-spaces only
+                continue  # active-set takes axis-aligned half-spaces only
         out.append(name)
     if not out:
-        raise UnsupportedConstraint(f"no installed M-step solver enforces these constraint kinds together: "
-                                    f"{', '.join(sorted(kinds))}; installed: {', '.join(available())}")
+        raise UnsupportedConstraint(
+            f"no installed M-step solver enforces these constraint kinds together: "
+            f"{', '.join(sorted(kinds))}; installed: {', '.join(available())}"
+        )
     return out
 
 
@@ -88,5 +106,16 @@ def get(name: str) -> type[MStepSolver]:
 
 _discover()
 
-__all__ = ["MStepProblem", "MStepSolver", "SolverError", "SolverNotFound", "UnsupportedConstraint",
-           "PREFERENCE", "available", "candidates", "choose", "get", "register"]
+__all__ = [
+    "MStepProblem",
+    "MStepSolver",
+    "SolverError",
+    "SolverNotFound",
+    "UnsupportedConstraint",
+    "PREFERENCE",
+    "available",
+    "candidates",
+    "choose",
+    "get",
+    "register",
+]

@@ -51,6 +51,7 @@ COMPILED = numba is not None
 class ActiveSet(MStepSolver):
     """Exact M-step with pins, boxes and axis-aligned half-spaces: the primal-dual active-set method of the module
     docstring, per coordinate, warm-started across EM iterations."""
+
     name = "active-set"
     supports = frozenset({"pins", "bounds", "halfspaces"})
     options = {"max_active_set_iter": 50}
@@ -64,7 +65,8 @@ class ActiveSet(MStepSolver):
             if axes.size != 1:
                 raise UnsupportedConstraint(
                     f"solver 'active-set' handles only axis-aligned half-spaces (normal along one coordinate); "
-                    f"got normal {normal.tolist()}: use a cvxpy:* or qpsolvers:* solver")
+                    f"got normal {normal.tolist()}: use a cvxpy:* or qpsolvers:* solver"
+                )
             k = int(axes[0])
             bound = offset / normal[k]
             if normal[k] > 0:
@@ -77,13 +79,15 @@ class ActiveSet(MStepSolver):
             outside = (pos < lower[nodes] - 1e-12) | (pos > upper[nodes] + 1e-12)
             if outside.any():
                 k = int(nodes[np.argmax(outside.any(axis=1))])
-                raise InfeasibleConstraints(f"via-point on node {k} violates a bound or half-space: "
-                                            + ", ".join(repr(o) for o in cs.objects))
+                raise InfeasibleConstraints(
+                    f"via-point on node {k} violates a bound or half-space: " + ", ".join(repr(o) for o in cs.objects)
+                )
             lower[nodes], upper[nodes], pinned[nodes] = pos, pos, True
         if np.any(lower > upper):
             k = int(np.argwhere(lower > upper)[0, 0])
-            raise InfeasibleConstraints(f"the bounds and half-spaces on node {k} do not intersect: "
-                                        + ", ".join(repr(o) for o in cs.objects))
+            raise InfeasibleConstraints(
+                f"the bounds and half-spaces on node {k} do not intersect: " + ", ".join(repr(o) for o in cs.objects)
+            )
         self.lower, self.upper = lower, upper
         # a coordinate with lower == upper is held like a pin
         self._held = pinned[:, None] | (lower == upper)
@@ -103,10 +107,21 @@ class ActiveSet(MStepSolver):
         if COMPILED:
             f = np.ascontiguousarray(c, dtype=float)
             status = np.zeros(c.shape[1], dtype=np.int64)
-            self.guesses += int(_active_set_kernel(ab, f, self.lower, self.upper, self._held, self._at_lower,
-                                                   self._at_upper, int(self.settings["max_active_set_iter"]),
-                                                   Y, status))
-            todo = np.flatnonzero(status).tolist()   # singular or unsettled: the NumPy method below
+            self.guesses += int(
+                _active_set_kernel(
+                    ab,
+                    f,
+                    self.lower,
+                    self.upper,
+                    self._held,
+                    self._at_lower,
+                    self._at_upper,
+                    int(self.settings["max_active_set_iter"]),
+                    Y,
+                    status,
+                )
+            )
+            todo = np.flatnonzero(status).tolist()  # singular or unsettled: the NumPy method below
         for k in todo:
             Y[:, k] = self._solve_coordinate(ab, c[:, k], k, v <= 0, y_prev[:, k])
         self.multipliers = c - band_matvec(ab, Y)
@@ -114,8 +129,9 @@ class ActiveSet(MStepSolver):
         self.multipliers[free] = 0.0
         return Y
 
-    def _solve_coordinate(self, ab: np.ndarray, f: np.ndarray, k: int, empty: np.ndarray,
-                          previous: np.ndarray) -> np.ndarray:
+    def _solve_coordinate(
+        self, ab: np.ndarray, f: np.ndarray, k: int, empty: np.ndarray, previous: np.ndarray
+    ) -> np.ndarray:
         lo, hi, held = self.lower[:, k], self.upper[:, k], self._held[:, k]
         at_lo, at_hi = self._at_lower[:, k].copy(), self._at_upper[:, k].copy()
         scale = float(np.mean(ab[2]))  # s in the update rule, in the units of A
@@ -139,8 +155,9 @@ class ActiveSet(MStepSolver):
         return y
 
     @staticmethod
-    def _bounded_least_squares(ab: np.ndarray, f: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                               held: np.ndarray) -> np.ndarray:
+    def _bounded_least_squares(
+        ab: np.ndarray, f: np.ndarray, lo: np.ndarray, hi: np.ndarray, held: np.ndarray
+    ) -> np.ndarray:
         """Fallback: min ||R y - R^-T f||^2 over lo <= y <= hi with A = R^T R (dense BVLS)."""
         y = np.where(held, lo, 0.0)
         free = ~held
@@ -160,9 +177,18 @@ class ActiveSet(MStepSolver):
         return y
 
 
-def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, held: np.ndarray,
-                       at_lower: np.ndarray, at_upper: np.ndarray, max_iter: int, Y: np.ndarray,
-                       status: np.ndarray) -> int:
+def _active_set_kernel(
+    ab: np.ndarray,
+    f: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    held: np.ndarray,
+    at_lower: np.ndarray,
+    at_upper: np.ndarray,
+    max_iter: int,
+    Y: np.ndarray,
+    status: np.ndarray,
+) -> int:
     """Compiled :meth:`ActiveSet._solve_coordinate` for every column of f (N, d): Y (N, d) and the
     guesses at_lower / at_upper (the warm start, updated in place) for the settled columns; status[k] = 1
     where column k needs the NumPy method (free block not positive definite: the minimum-norm step; or
@@ -170,10 +196,10 @@ def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: 
     N, d = f.shape
     idx = np.empty(N, dtype=np.int64)
     r = np.empty(N)
-    u0 = np.empty(N)     # U[j-2, j] of the free block's upper Cholesky factor U (A_FF = U^T U)
-    u1 = np.empty(N)     # U[j-1, j]
-    u2 = np.empty(N)     # U[j, j]
-    y = np.empty((N, 1))   # a column: (A y)_i by numerics.residual's _band_row
+    u0 = np.empty(N)  # U[j-2, j] of the free block's upper Cholesky factor U (A_FF = U^T U)
+    u1 = np.empty(N)  # U[j-1, j]
+    u2 = np.empty(N)  # U[j, j]
+    y = np.empty((N, 1))  # a column: (A y)_i by numerics.residual's _band_row
     at_lo = np.empty(N, dtype=np.bool_)
     at_hi = np.empty(N, dtype=np.bool_)
     scale = 0.0
@@ -200,7 +226,7 @@ def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: 
             for j in range(n):
                 r[j] = f[idx[j], k] - _band_row(ab, y, idx[j], 0)
             ok = True
-            for j in range(n):               # banded Cholesky of A_FF, bandwidth 2
+            for j in range(n):  # banded Cholesky of A_FF, bandwidth 2
                 i = idx[j]
                 a0 = 0.0
                 a1 = 0.0
@@ -217,14 +243,14 @@ def _active_set_kernel(ab: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: 
                 u0[j], u1[j], u2[j] = t0, t1, np.sqrt(diag)
             if not ok:
                 break
-            for j in range(n):               # U^T z = r
+            for j in range(n):  # U^T z = r
                 z = r[j]
                 if j >= 1:
                     z -= u1[j] * r[j - 1]
                 if j >= 2:
                     z -= u0[j] * r[j - 2]
                 r[j] = z / u2[j]
-            for j in range(n - 1, -1, -1):   # U y_F = z
+            for j in range(n - 1, -1, -1):  # U y_F = z
                 z = r[j]
                 if j + 1 < n:
                     z -= u1[j + 1] * r[j + 1]

@@ -56,8 +56,14 @@ def _pbsv(ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return x
 
 
-def solve_with_fixed(ab: np.ndarray, rhs: np.ndarray, fixed: np.ndarray, values: np.ndarray,
-                     empty: np.ndarray | None = None, previous: np.ndarray | None = None) -> np.ndarray:
+def solve_with_fixed(
+    ab: np.ndarray,
+    rhs: np.ndarray,
+    fixed: np.ndarray,
+    values: np.ndarray,
+    empty: np.ndarray | None = None,
+    previous: np.ndarray | None = None,
+) -> np.ndarray:
     """Minimise y^T A y - 2 rhs^T y with the rows in mask ``fixed`` held at ``values``.
 
     The free rows F solve A_FF y_F = rhs_F - A_F,fixed y_fixed (banded). rhs and values are (N,) or

@@ -68,11 +68,14 @@ class MStepSolver(ABC):
                 f"solver {self.name!r} cannot enforce {culprit} as a hard constraint "
                 f"(it supports: {', '.join(sorted(self.supports)) or 'no constraints'}); "
                 "use soft=True for via-points to insert them as heavy data points as the paper does, "
-                "or choose another solver (elmap_cvx.solvers.available())")
+                "or choose another solver (elmap_cvx.solvers.available())"
+            )
         unknown = set(problem.options) - set(self.options)
         if unknown:
-            raise ValueError(f"solver_options: {sorted(unknown)} not accepted by solver {self.name!r} "
-                             f"(accepted: {', '.join(sorted(self.options)) or 'none'})")
+            raise ValueError(
+                f"solver_options: {sorted(unknown)} not accepted by solver {self.name!r} "
+                f"(accepted: {', '.join(sorted(self.options)) or 'none'})"
+            )
         self.problem = problem
         self.settings = {**self.options, **problem.options}
 
@@ -85,10 +88,14 @@ class MStepSolver(ABC):
 def _first_of_kind(cs: ConstraintSet, kind: str) -> str:
     from ..constraints import Box, CvxpyConstraint, HalfSpace, Tube, ViaPoint
 
-    match = {"pins": lambda c: isinstance(c, ViaPoint) and not c.soft and c.radius == 0,
-             "balls": lambda c: isinstance(c, ViaPoint) and not c.soft and c.radius > 0,
-             "bounds": lambda c: isinstance(c, Box), "halfspaces": lambda c: isinstance(c, HalfSpace),
-             "tubes": lambda c: isinstance(c, Tube), "custom": lambda c: isinstance(c, CvxpyConstraint)}[kind]
+    match = {
+        "pins": lambda c: isinstance(c, ViaPoint) and not c.soft and c.radius == 0,
+        "balls": lambda c: isinstance(c, ViaPoint) and not c.soft and c.radius > 0,
+        "bounds": lambda c: isinstance(c, Box),
+        "halfspaces": lambda c: isinstance(c, HalfSpace),
+        "tubes": lambda c: isinstance(c, Tube),
+        "custom": lambda c: isinstance(c, CvxpyConstraint),
+    }[kind]
     return next((repr(c) for c in cs.objects if match(c)), kind)
 
 

@@ -99,9 +99,11 @@ class Certificate:
 
     def describe(self) -> str:
         """The residuals in one line, each with the scale it is relative to."""
-        return (f"primal violation {self.primal:.2e}, stationarity {self.stationarity:.2e}, "
-                f"complementarity {self.complementarity:.2e} (relative to gradient scale {self.scale:.2e}), "
-                f"duality gap {self.gap:.2e} (energy scale {self.energy_scale:.2e})")
+        return (
+            f"primal violation {self.primal:.2e}, stationarity {self.stationarity:.2e}, "
+            f"complementarity {self.complementarity:.2e} (relative to gradient scale {self.scale:.2e}), "
+            f"duality gap {self.gap:.2e} (energy scale {self.energy_scale:.2e})"
+        )
 
 
 def objective(band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray) -> float:
@@ -154,8 +156,15 @@ class Prepared:
         self.pin_grid[self.pins] = self.pin_pos
 
 
-def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
-            tol: Tolerances = DEFAULT_TOLERANCES, prepared: Prepared | None = None) -> Certificate:
+def certify(
+    cs: ConstraintSet,
+    band: np.ndarray,
+    v: np.ndarray,
+    c: np.ndarray,
+    Z: np.ndarray,
+    tol: Tolerances = DEFAULT_TOLERANCES,
+    prepared: Prepared | None = None,
+) -> Certificate:
     """The certificate of nodes Z (N, d) for the M-step (band, v, c) under constraints ``cs``, all
     in the unit-free frame (module docstring). ``prepared``: :class:`Prepared` of ``cs``, to reuse
     over many calls."""
@@ -180,11 +189,11 @@ def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z
         primal = max(primal, float(np.sqrt(((Z[pr.pins] - pr.pin_pos) ** 2).sum(axis=1).max())))
     at_lo = pr.lo_fin & (lo_slack <= tol.active)
     at_hi = pr.hi_fin & (hi_slack <= tol.active) & ~at_lo
-    bound_mult = np.where(at_hi, np.maximum(-grad, 0.0), 0.0)    # r + lambda e = 0 at an upper bound
-    bound_mult -= np.where(at_lo, np.maximum(grad, 0.0), 0.0)    # r - lambda e = 0 at a lower bound
-    s = grad + bound_mult              # stationarity residual
+    bound_mult = np.where(at_hi, np.maximum(-grad, 0.0), 0.0)  # r + lambda e = 0 at an upper bound
+    bound_mult -= np.where(at_lo, np.maximum(grad, 0.0), 0.0)  # r - lambda e = 0 at a lower bound
+    s = grad + bound_mult  # stationarity residual
     comp = 0.0
-    lam_sum = 0.0                      # sum_j lambda_j (-g_j), the complementarity part of the gap
+    lam_sum = 0.0  # sum_j lambda_j (-g_j), the complementarity part of the gap
     diag_extra: np.ndarray | None = None  # D/2: the cones' lambda / (2 r), per node
     row_mult: dict[RowKey, float] = {}
     if pr.has_rows:
@@ -227,26 +236,33 @@ def certify(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z
     comp = max(comp, float(np.abs(prod).max()))
     lam_sum += float(prod.sum())
     pin_mult = np.zeros((N, d))
-    if pr.pins.size:                   # a pin's multiplier takes the whole residual of its node
+    if pr.pins.size:  # a pin's multiplier takes the whole residual of its node
         pin_mult[pr.pins] = -grad[pr.pins]
         s[pr.pins] = 0.0
         bound_mult[pr.pins] = 0.0
     stationarity = float(np.abs(s).max())
-    gap = lam_sum + _stationarity_gap(band, v if diag_extra is None else v + diag_extra, s, pr,
-                                      1e-3 * tol.gap * energy_scale)
+    gap = lam_sum + _stationarity_gap(
+        band, v if diag_extra is None else v + diag_extra, s, pr, 1e-3 * tol.gap * energy_scale
+    )
     primal = primal if pr.checkable else 0.0
-    ok = (primal <= tol.primal and stationarity <= tol.dual * scale and comp <= tol.dual * scale
-          and abs(gap) <= tol.gap * energy_scale)
+    ok = (
+        primal <= tol.primal
+        and stationarity <= tol.dual * scale
+        and comp <= tol.dual * scale
+        and abs(gap) <= tol.gap * energy_scale
+    )
     mult = {"pins": pin_mult, "bounds": bound_mult, "rows": row_mult}
     return Certificate(primal, stationarity, comp, gap, scale, energy_scale, bool(ok), bool(cs.custom), mult)
 
 
-def _certify_bounds(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
-                    tol: Tolerances, pr: Prepared) -> Certificate:
+def _certify_bounds(
+    cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray, tol: Tolerances, pr: Prepared
+) -> Certificate:
     """:func:`certify` for pins and bounds only, in one compiled pass
     (:func:`~elmap_cvx.numerics.residual.bound_terms`)."""
     (primal, stat, comp, lam_sum, scale, energy_scale, ssq, vmin), grad, bound_mult = bound_terms(
-        band, v, c, Z, *box_bounds(cs), pr.pin_grid, pr.pinned, tol.active)
+        band, v, c, Z, *box_bounds(cs), pr.pin_grid, pr.pinned, tol.active
+    )
     scale, energy_scale = scale or 1.0, energy_scale or 1.0
     negligible = 1e-3 * tol.gap * energy_scale
     if vmin > 0 and 0.25 * ssq / vmin <= negligible:
@@ -257,16 +273,21 @@ def _certify_bounds(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.nd
         stat_gap = _stationarity_gap(band, v, s, pr, negligible)
     gap = lam_sum + stat_gap
     primal = primal if pr.checkable else 0.0
-    ok = (primal <= tol.primal and stat <= tol.dual * scale and comp <= tol.dual * scale
-          and abs(gap) <= tol.gap * energy_scale)
+    ok = (
+        primal <= tol.primal
+        and stat <= tol.dual * scale
+        and comp <= tol.dual * scale
+        and abs(gap) <= tol.gap * energy_scale
+    )
     pin_mult = np.zeros((cs.n_nodes, cs.dim))
     pin_mult[pr.pins] = -grad[pr.pins]
     mult = {"pins": pin_mult, "bounds": bound_mult, "rows": {}}
     return Certificate(primal, stat, comp, gap, scale, energy_scale, bool(ok), bool(cs.custom), mult)
 
 
-def _stationarity_gap(band: np.ndarray, diag: np.ndarray, s: np.ndarray, pr: Prepared,
-                      negligible: float = 0.0) -> float:
+def _stationarity_gap(
+    band: np.ndarray, diag: np.ndarray, s: np.ndarray, pr: Prepared, negligible: float = 0.0
+) -> float:
     """(1/4) s^T (A + D/2)^-1 s, with pinned nodes removed (their multipliers absorb s there).
 
     When every kept node has data (v_i > 0), A + D/2 >= diag(v) (E, S, D are PSD), so the term is at
@@ -302,8 +323,9 @@ def _stationarity_gap(band: np.ndarray, diag: np.ndarray, s: np.ndarray, pr: Pre
 # polish
 
 
-def _equality_rows(cs: ConstraintSet, Z: np.ndarray, held: Held
-                   ) -> tuple[list[list[int]], list[list[float]], list[float], list[tuple[HeldKey | None, float]]]:
+def _equality_rows(
+    cs: ConstraintSet, Z: np.ndarray, held: Held
+) -> tuple[list[list[int]], list[list[float]], list[float], list[tuple[HeldKey | None, float]]]:
     """The held constraints as equality rows: (columns, values, right-hand side, key, sign) lists,
     sign such that sign * nu >= 0 is the right sign of the multiplier nu of the row."""
     N, d = Z.shape
@@ -354,8 +376,9 @@ def _hessian(band: np.ndarray, v: np.ndarray, d: int) -> sp.csc_matrix:
     return (2.0 * H).tocsc()
 
 
-def _kkt_solve(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
-               held: Held) -> tuple[np.ndarray, dict[HeldKey, float]]:
+def _kkt_solve(
+    cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray, held: Held
+) -> tuple[np.ndarray, dict[HeldKey, float]]:
     """min f(Z) s.t. the held constraints as equalities (cones linearised at Z), by a sparse KKT
     solve for the step from Z (minimum-norm least squares if the KKT matrix is singular). Returns
     the nodes and the signed multipliers (sign * nu, >= 0 when right) of the held inequalities."""
@@ -402,9 +425,16 @@ def _project_cones(cs: ConstraintSet, Z: np.ndarray, held: Held) -> np.ndarray:
     return Z
 
 
-def polish(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray,
-           tol: Tolerances = DEFAULT_TOLERANCES, threshold: float = 1e-5, rounds: int = 20
-           ) -> tuple[np.ndarray, Certificate]:
+def polish(
+    cs: ConstraintSet,
+    band: np.ndarray,
+    v: np.ndarray,
+    c: np.ndarray,
+    Z: np.ndarray,
+    tol: Tolerances = DEFAULT_TOLERANCES,
+    threshold: float = 1e-5,
+    rounds: int = 20,
+) -> tuple[np.ndarray, Certificate]:
     """An exact solution on the active set of Z (module docstring) and its certificate; the best
     answer found (by its worst residual over tolerance) is returned if none meets the tolerances."""
     Z = np.asarray(Z, dtype=float)
@@ -416,7 +446,7 @@ def polish(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z:
     for _ in range(rounds):
         W = Z
         signed: dict[HeldKey, float] = {}
-        for _inner in range(8 if has_cones else 1):    # cones: linearise, solve, project, until settled
+        for _inner in range(8 if has_cones else 1):  # cones: linearise, solve, project, until settled
             W_new, signed = _kkt_solve(cs, band, v, c, W, held)
             W_new = _project_cones(cs, W_new, held)
             settled = np.abs(W_new - W).max() <= 1e-15 * (1.0 + np.abs(W).max())
@@ -436,8 +466,12 @@ def polish(cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z:
 
 def _badness(cert: Certificate, tol: Tolerances) -> float:
     """The worst residual as a multiple of its tolerance (< 1 for a certified answer)."""
-    return max(cert.primal / tol.primal, cert.stationarity / (tol.dual * cert.scale),
-               cert.complementarity / (tol.dual * cert.scale), abs(cert.gap) / (tol.gap * cert.energy_scale))
+    return max(
+        cert.primal / tol.primal,
+        cert.stationarity / (tol.dual * cert.scale),
+        cert.complementarity / (tol.dual * cert.scale),
+        abs(cert.gap) / (tol.gap * cert.energy_scale),
+    )
 
 
 def _active_at(cs: ConstraintSet, Z: np.ndarray, threshold: float) -> Held:
@@ -455,14 +489,15 @@ def _active_at(cs: ConstraintSet, Z: np.ndarray, threshold: float) -> Held:
     return {"bounds": bounds, "rows": rows}
 
 
-def _update_active(cs: ConstraintSet, Z: np.ndarray, held: Held, signed: dict[HeldKey, float], cert: Certificate,
-                   tol: Tolerances) -> bool:
+def _update_active(
+    cs: ConstraintSet, Z: np.ndarray, held: Held, signed: dict[HeldKey, float], cert: Certificate, tol: Tolerances
+) -> bool:
     """One primal active-set update: hold the most violated constraint, else release the held one
     whose multiplier has the most wrong sign. True if the set changed."""
     pinned = set(cs.pins)
     lower, upper = box_bounds(cs)
     worst = tol.primal
-    add: tuple[str, Any, int | None] | None = None    # ("bounds", (node, coordinate), side) or ("rows", RowKey, None)
+    add: tuple[str, Any, int | None] | None = None  # ("bounds", (node, coordinate), side) or ("rows", RowKey, None)
     for bound, side, viol in ((upper, +1, Z - upper), (lower, -1, lower - Z)):
         viol = np.where(np.isfinite(bound), viol, -np.inf)
         i, j = (int(x) for x in np.unravel_index(int(np.argmax(viol)), viol.shape))

@@ -62,15 +62,21 @@ class CertifiedMStep:
     """Backend ``name`` (a registered M-step solver class ``cls``) on the M-step ``problem`` (data
     units), posed in ``frame``; :meth:`solve` has the signature of :meth:`MStepSolver.solve`."""
 
-    def __init__(self, name: str, cls: type[MStepSolver], problem: MStepProblem,
-                 frame: Union[Frame, Callable[[], Frame]], tolerances: Tolerances = DEFAULT_TOLERANCES,
-                 fallbacks: Sequence[str] = ()) -> None:
+    def __init__(
+        self,
+        name: str,
+        cls: type[MStepSolver],
+        problem: MStepProblem,
+        frame: Union[Frame, Callable[[], Frame]],
+        tolerances: Tolerances = DEFAULT_TOLERANCES,
+        fallbacks: Sequence[str] = (),
+    ) -> None:
         self.name = name
         #: registered backend names to switch to, in order, when this one raises SolverError
         #: (``solver="auto"``); each switch is recorded in ``switches`` as (EM iteration, from, to, why)
         self.fallbacks = list(fallbacks)
         self.switches: list[tuple[int, str, str, str]] = []
-        self._frame = frame          # a Frame, or a function that makes it when first needed
+        self._frame = frame  # a Frame, or a function that makes it when first needed
         self.problem = problem
         self.tolerances = tolerances
         self._unit: tuple[ConstraintSet, Prepared] | None = None  # (constraints in the frame, their Prepared)
@@ -90,8 +96,11 @@ class CertifiedMStep:
         if self.in_data_units:
             self.backend = cls(self.problem)
         else:
-            self.backend = cls(MStepProblem(self.problem.stiffness_band, self.problem.dim, self.unit_constraints,
-                                            dict(self.problem.options)))
+            self.backend = cls(
+                MStepProblem(
+                    self.problem.stiffness_band, self.problem.dim, self.unit_constraints, dict(self.problem.options)
+                )
+            )
         self.backend.accept_inexact = True
 
     @property
@@ -147,17 +156,20 @@ class CertifiedMStep:
             Y, Z = None, np.asarray(self.backend.solve(v, f.centres(v, c), f.to_unit(y_prev)), dtype=float)
         return self._certified(v, c, Y, Z, t0, time.perf_counter())
 
-    def _certified(self, v: np.ndarray, c: np.ndarray, Y: np.ndarray | None, Z: np.ndarray | None,
-                   t0: float, t1: float) -> np.ndarray:
+    def _certified(
+        self, v: np.ndarray, c: np.ndarray, Y: np.ndarray | None, Z: np.ndarray | None, t0: float, t1: float
+    ) -> np.ndarray:
         """Certify a backend's answer (Y in data units, or Z in the frame), polish or refuse it, record
         the diagnostics; returns the nodes in data units."""
         f, cs = self.frame, self.unit_constraints
         answer = Y if Z is None else Z
         assert answer is not None, "the callers pass the answer in data units (Y) or in the frame (Z)"
         if answer.shape != c.shape or not np.isfinite(answer).all():
-            raise SolverError(f"solver {self.name!r} returned "
-                              f"{'non-finite nodes' if answer.shape == c.shape else 'shape ' + str(answer.shape)}"
-                              f" at EM iteration {len(self.diagnostics) + 1}")
+            raise SolverError(
+                f"solver {self.name!r} returned "
+                f"{'non-finite nodes' if answer.shape == c.shape else 'shape ' + str(answer.shape)}"
+                f" at EM iteration {len(self.diagnostics) + 1}"
+            )
         c_unit = f.centres(v, c)
         if Z is None:
             Z = f.to_unit(answer)
@@ -172,9 +184,21 @@ class CertifiedMStep:
         if Y is None or polished:
             Y = self._to_data_units(Z)
         info = getattr(self.backend, "last_info", None) or {}
-        self.diagnostics.append(MStepDiagnostics(
-            len(self.diagnostics) + 1, info.get("status"), info.get("iterations"), cert.primal,
-            cert.stationarity, cert.complementarity, cert.gap, polished, t1 - t0, t2 - t1, t3 - t2))
+        self.diagnostics.append(
+            MStepDiagnostics(
+                len(self.diagnostics) + 1,
+                info.get("status"),
+                info.get("iterations"),
+                cert.primal,
+                cert.stationarity,
+                cert.complementarity,
+                cert.gap,
+                polished,
+                t1 - t0,
+                t2 - t1,
+                t3 - t2,
+            )
+        )
         self.last_certificate, self._last_Z = cert, Z
         return Y
 
@@ -186,18 +210,32 @@ class CertifiedMStep:
         Y = np.asarray(self.backend.solve(v, c, y_prev), dtype=float)
         t1 = time.perf_counter()
         if Y.shape != c.shape:
-            raise SolverError(f"solver {self.name!r} returned shape {Y.shape} at EM iteration "
-                              f"{len(self.diagnostics) + 1}")
+            raise SolverError(
+                f"solver {self.name!r} returned shape {Y.shape} at EM iteration {len(self.diagnostics) + 1}"
+            )
         # (non-finite nodes give a non-finite residual: the general path refuses them)
         stationarity, ssq, scale, energy_scale, vmin = stationarity_terms(self._band, v, c, Y)
         scale, energy_scale = scale or 1.0, energy_scale or 1.0
         gap = 0.25 * ssq / vmin if vmin > 0 else np.inf
         tol = self.tolerances
         if not (stationarity <= tol.dual * scale and gap <= 1e-3 * tol.gap * energy_scale):
-            return self._certified(v, c, Y, None, t0, t1)   # empty clusters or a large residual
-        self.diagnostics.append(MStepDiagnostics(len(self.diagnostics) + 1, None, None, 0.0, stationarity,
-                                                 0.0, gap, False, t1 - t0, time.perf_counter() - t1, 0.0))
-        self.last_certificate, self._last_Z = None, None    # no constraints: no multipliers
+            return self._certified(v, c, Y, None, t0, t1)  # empty clusters or a large residual
+        self.diagnostics.append(
+            MStepDiagnostics(
+                len(self.diagnostics) + 1,
+                None,
+                None,
+                0.0,
+                stationarity,
+                0.0,
+                gap,
+                False,
+                t1 - t0,
+                time.perf_counter() - t1,
+                0.0,
+            )
+        )
+        self.last_certificate, self._last_Z = None, None  # no constraints: no multipliers
         return Y
 
     def _to_data_units(self, Z: np.ndarray) -> np.ndarray:
@@ -214,10 +252,12 @@ class CertifiedMStep:
         if cert.primal > self.tolerances.primal and self._infeasible():
             raise InfeasibleConstraints(
                 f"solver {self.name!r}: the hard constraints cannot all hold (an LP feasibility check on "
-                f"them finds no feasible point): " + ", ".join(repr(o) for o in self.problem.constraints.objects))
-        raise SolverError(f"solver {self.name!r}: the M-step answer at EM iteration {it} fails its "
-                          f"certificate even after polishing ({cert.describe()})"
-                          + (f"; backend status {status!r}" if status else ""))
+                f"them finds no feasible point): " + ", ".join(repr(o) for o in self.problem.constraints.objects)
+            )
+        raise SolverError(
+            f"solver {self.name!r}: the M-step answer at EM iteration {it} fails its "
+            f"certificate even after polishing ({cert.describe()})" + (f"; backend status {status!r}" if status else "")
+        )
 
     def _infeasible(self) -> bool:
         cs = self.unit_constraints
@@ -250,7 +290,7 @@ class CertifiedMStep:
         data_lower, data_upper = box_bounds(cs_data)
         m = cert.multipliers
         rows = m["rows"]
-        half = {}   # (node, rounded unit normal) -> (scaled offset, lambda)
+        half = {}  # (node, rounded unit normal) -> (scaled offset, lambda)
         for (kind, (a, b)), lam in rows.items():
             if kind == "halfspace":
                 nodes, unit, h = cs_unit.halfspaces[a]
@@ -268,8 +308,12 @@ class CertifiedMStep:
                 bm = m["bounds"][idx]
                 lower_hit = obj.lower == data_lower[idx]
                 upper_hit = obj.upper == data_upper[idx]
-                out.append({"lower": np.where(lower_hit, L * np.maximum(-bm, 0.0), 0.0),
-                            "upper": np.where(upper_hit, -L * np.maximum(bm, 0.0), 0.0)})
+                out.append(
+                    {
+                        "lower": np.where(lower_hit, L * np.maximum(-bm, 0.0), 0.0),
+                        "upper": np.where(upper_hit, -L * np.maximum(bm, 0.0), 0.0),
+                    }
+                )
             elif isinstance(obj, HalfSpace):
                 idx = obj.node_indices(N)
                 norm = float(np.linalg.norm(obj.normal))
@@ -278,8 +322,9 @@ class CertifiedMStep:
                 vals = []
                 for i in idx:
                     h, lam = half.get((int(i), unit), (None, 0.0))
-                    vals.append(-L * lam / norm if h is not None and np.isclose(h, h_unit, rtol=1e-12, atol=1e-15)
-                                else 0.0)
+                    vals.append(
+                        -L * lam / norm if h is not None and np.isclose(h, h_unit, rtol=1e-12, atol=1e-15) else 0.0
+                    )
                 out.append(np.array(vals))
             elif isinstance(obj, Tube):
                 idx = obj.node_indices(N)

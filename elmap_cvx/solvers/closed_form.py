@@ -18,6 +18,7 @@ from .base import MStepSolver
 
 class ClosedForm(MStepSolver):
     """The unconstrained M-step: one banded Cholesky solve (module docstring)."""
+
     name = "closed-form"
 
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:

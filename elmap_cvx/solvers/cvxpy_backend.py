@@ -77,7 +77,7 @@ from ..numerics.bands import band_matvec
 from .base import MStepProblem, MStepSolver, SolverError, SolverNotFound, UnsupportedConstraint, box_bounds
 from .qpsolvers_backend import _quiet_stdout, _refused, check_settings
 
-if TYPE_CHECKING:    # CVXPY is imported when a backend is built (module docstring)
+if TYPE_CHECKING:  # CVXPY is imported when a backend is built (module docstring)
     import cvxpy
     from cvxpy.constraints.constraint import Constraint
 
@@ -110,18 +110,24 @@ QP_KINDS = frozenset({"pins", "bounds", "halfspaces", "custom"})
 CONIC_KINDS = QP_KINDS | {"balls", "tubes"}
 
 DEFAULT_SETTINGS: dict[str, dict[str, Any]] = {
-    "CLARABEL": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10,
-                 "max_iter": 200},
+    "CLARABEL": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10, "max_iter": 200},
     "SCS": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 100_000},
     "ECOS": {"abstol": 1e-10, "reltol": 1e-10, "feastol": 1e-10},
-    "OSQP": {"eps_abs": 1e-9, "eps_rel": 1e-9, "polishing": True, "polish_refine_iter": 10,
-             "max_iter": 100_000},
-    "PIQP": {"eps_abs": 1e-12, "eps_rel": 1e-12, "eps_duality_gap_abs": 1e-12,
-             "eps_duality_gap_rel": 1e-12, "max_iter": 250},
+    "OSQP": {"eps_abs": 1e-9, "eps_rel": 1e-9, "polishing": True, "polish_refine_iter": 10, "max_iter": 100_000},
+    "PIQP": {
+        "eps_abs": 1e-12,
+        "eps_rel": 1e-12,
+        "eps_duality_gap_abs": 1e-12,
+        "eps_duality_gap_rel": 1e-12,
+        "max_iter": 250,
+    },
     "PROXQP": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 100_000},
     "DAQP": {"primal_tol": 1e-10},
-    "HIGHS": {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10,
-              "qp_regularization_value": 1e-10},
+    "HIGHS": {
+        "primal_feasibility_tolerance": 1e-10,
+        "dual_feasibility_tolerance": 1e-10,
+        "qp_regularization_value": 1e-10,
+    },
     "QPALM": {"eps_abs": 1e-10, "eps_rel": 1e-10},
 }
 
@@ -134,12 +140,12 @@ NEEDS_ROWS = frozenset({"SCS"})
 STIFFNESS_FORMS = ("quad_form", "differences")
 
 _OPTIONS: dict[str, Any] = {
-    "settings": {},            # passed to the solver, over DEFAULT_SETTINGS[solver]
+    "settings": {},  # passed to the solver, over DEFAULT_SETTINGS[solver]
     "warm_start": True,
-    "rebuild": False,          # build and compile a new CVXPY problem at every solve
-    "scale": None,             # objective factor in unit-free coordinates; None: N
-    "frame": None,             # "centred" Y = o + L Z, "scaled" Y = L Z, "data" Y = Z; None: per solver
-    "stiffness": None,         # "quad_form" or "differences"; None: what the solver takes best
+    "rebuild": False,  # build and compile a new CVXPY problem at every solve
+    "scale": None,  # objective factor in unit-free coordinates; None: N
+    "frame": None,  # "centred" Y = o + L Z, "scaled" Y = L Z, "data" Y = Z; None: per solver
+    "stiffness": None,  # "quad_form" or "differences"; None: what the solver takes best
     "accept_inaccurate": False,
     "verbose": False,
 }
@@ -156,10 +162,10 @@ def difference_weights(band: np.ndarray, rtol: float = 1e-12) -> tuple[np.ndarra
     """Per-edge lambda (N-1,) and per-rib mu (N-2,) >= 0 with band = D1^T diag(lambda) D1 +
     D2^T diag(mu) D2 (upper banded storage), or None when the band is not of that form."""
     n = band.shape[1]
-    mu = band[0, 2:].copy()                                  # K[i, i+2] = mu_i
-    mu_prev = np.concatenate([[0.0], mu])[: n - 1]           # mu_{i-1} for edge i
-    mu_next = np.concatenate([mu, [0.0]])[: n - 1]           # mu_i for edge i
-    lam = -(band[1, 1:] + 2.0 * mu_prev + 2.0 * mu_next)     # K[i, i+1] = -lam_i - 2 mu_{i-1} - 2 mu_i
+    mu = band[0, 2:].copy()  # K[i, i+2] = mu_i
+    mu_prev = np.concatenate([[0.0], mu])[: n - 1]  # mu_{i-1} for edge i
+    mu_next = np.concatenate([mu, [0.0]])[: n - 1]  # mu_i for edge i
+    lam = -(band[1, 1:] + 2.0 * mu_prev + 2.0 * mu_next)  # K[i, i+1] = -lam_i - 2 mu_{i-1} - 2 mu_i
     tol = rtol * max(float(np.abs(band).max()), np.finfo(float).tiny)
     if (lam < -tol).any() or (mu < -tol).any():
         return None
@@ -170,7 +176,7 @@ def difference_weights(band: np.ndarray, rtol: float = 1e-12) -> tuple[np.ndarra
         for p in range(len(stencil)):
             for q in range(p, len(stencil)):
                 if rows > 0:
-                    rebuilt[2 - (q - p), q:q + rows] += coeff * stencil[p] * stencil[q]
+                    rebuilt[2 - (q - p), q : q + rows] += coeff * stencil[p] * stencil[q]
     if np.abs(rebuilt - band).max() > 8 * tol:
         return None
     return lam, mu
@@ -189,8 +195,9 @@ def _difference_operator(n: int, stencil: tuple[float, ...], weights: np.ndarray
 
 def _band_to_sparse(band: np.ndarray) -> sp.csc_matrix:
     n = band.shape[1]
-    return sp.diags([band[2], band[1, 1:], band[1, 1:], band[0, 2:], band[0, 2:]], [0, 1, -1, 2, -2],
-                    shape=(n, n), format="csc")
+    return sp.diags(
+        [band[2], band[1, 1:], band[1, 1:], band[0, 2:], band[0, 2:]], [0, 1, -1, 2, -2], shape=(n, n), format="csc"
+    )
 
 
 class CvxpyMStep(MStepSolver):
@@ -206,16 +213,19 @@ class CvxpyMStep(MStepSolver):
         except ImportError:
             raise SolverNotFound(f"solver {self.name!r} needs CVXPY: pip install cvxpy") from None
         if self.cvxpy_solver not in cp.installed_solvers():
-            raise SolverNotFound(f"solver {self.name!r}: CVXPY does not find {self.cvxpy_solver} "
-                                 f"(it finds: {', '.join(cp.installed_solvers())})")
+            raise SolverNotFound(
+                f"solver {self.name!r}: CVXPY does not find {self.cvxpy_solver} "
+                f"(it finds: {', '.join(cp.installed_solvers())})"
+            )
         self._cp = cp
         opts = self.settings
         if not isinstance(opts["settings"], dict):
             raise ValueError(f"solver_options['settings'] must be a dict, got {opts['settings']!r}")
         package = {"CLARABEL": "clarabel", "OSQP": "osqp", "PIQP": "piqp"}.get(self.cvxpy_solver)
         # keys CVXPY itself takes from solver_opts before the rest reach the solver
-        check_settings(opts["settings"], self.name, package, extra=("use_quad_obj", "accept_unknown", "backend",
-                                                                     "polish"))
+        check_settings(
+            opts["settings"], self.name, package, extra=("use_quad_obj", "accept_unknown", "backend", "polish")
+        )
         self.solver_settings = {**DEFAULT_SETTINGS.get(self.cvxpy_solver, {}), **opts["settings"]}
         n = problem.n_nodes
         scale = float(n) if opts["scale"] is None else opts["scale"]
@@ -235,18 +245,18 @@ class CvxpyMStep(MStepSolver):
         custom_is_qp = self._check_custom()
         self.stiffness = opts["stiffness"] or self._default_stiffness(custom_is_qp)
         if self.stiffness not in STIFFNESS_FORMS:
-            raise ValueError(f"solver_options['stiffness'] must be one of {STIFFNESS_FORMS}, "
-                             f"got {self.stiffness!r}")
+            raise ValueError(f"solver_options['stiffness'] must be one of {STIFFNESS_FORMS}, got {self.stiffness!r}")
         if self.stiffness == "differences" and self._weights is None:
-            raise ValueError("solver_options['stiffness']='differences' needs a band of the form "
-                             "D1^T diag(lambda) D1 + D2^T diag(mu) D2 with lambda, mu >= 0")
-        self.hard_objects = tuple(c for c in problem.constraints.objects
-                                  if not (isinstance(c, ViaPoint) and c.soft))
-        self.origin: np.ndarray | None = None    # o (d,) of Y = o + L Z, fixed at the first solve
-        self.length: float | None = None         # L
+            raise ValueError(
+                "solver_options['stiffness']='differences' needs a band of the form "
+                "D1^T diag(lambda) D1 + D2^T diag(mu) D2 with lambda, mu >= 0"
+            )
+        self.hard_objects = tuple(c for c in problem.constraints.objects if not (isinstance(c, ViaPoint) and c.soft))
+        self.origin: np.ndarray | None = None  # o (d,) of Y = o + L Z, fixed at the first solve
+        self.length: float | None = None  # L
         self.objective_scale: float | None = None
         self.cvx_problem: cvxpy.Problem | None = None
-        self.node_expression: cvxpy.Expression | None = None   # Y as a CVXPY expression of the Variable
+        self.node_expression: cvxpy.Expression | None = None  # Y as a CVXPY expression of the Variable
         self.last_status: str | None = None
         self.n_builds = 0
 
@@ -277,7 +287,8 @@ class CvxpyMStep(MStepSolver):
                 if "balls" not in self.supports:
                     raise UnsupportedConstraint(
                         f"solver {self.name!r} cannot enforce {c!r}: it is not linear and this solver "
-                        "takes linear constraints only; use a conic solver such as 'cvxpy:CLARABEL'")
+                        "takes linear constraints only; use a conic solver such as 'cvxpy:CLARABEL'"
+                    )
         return linear
 
     @staticmethod
@@ -329,7 +340,7 @@ class CvxpyMStep(MStepSolver):
         # a power of two, so that scaling by L or 1/L adds no rounding of its own
         self.length = 1.0 if self.frame == "data" else float(2.0 ** np.round(np.log2(half)))
         self.origin = origin
-        self.objective_scale = self.scale / self.length ** 2
+        self.objective_scale = self.scale / self.length**2
 
     def _build(self) -> None:
         cp = self._cp
@@ -349,8 +360,11 @@ class CvxpyMStep(MStepSolver):
         else:
             assert self._weights is not None, "__init__ allows 'differences' only with lambda, mu recovered"
             lam, mu = self._weights
-            ops = [op for op in (_difference_operator(n, (-1.0, 1.0), lam),
-                                 _difference_operator(n, (1.0, -2.0, 1.0), mu)) if op is not None]
+            ops = [
+                op
+                for op in (_difference_operator(n, (-1.0, 1.0), lam), _difference_operator(n, (1.0, -2.0, 1.0), mu))
+                if op is not None
+            ]
             stiff = sum((cp.sum_squares(sp.kron(eye, op, format="csr") @ z) for op in ops), cp.Constant(0.0))
         # tr(Z^T (diag v + K) Z) + 2 tr(G^T Z), G = (A o - c) / L, is the energy in Z up to a constant
         objective = self.scale * (stiff + vd @ cp.square(z) + 2.0 * (g @ z))
@@ -383,7 +397,7 @@ class CvxpyMStep(MStepSolver):
         for c in cs.custom:
             cons.extend(self._call_custom(c, Y))
         if not cons and self.cvxpy_solver in NEEDS_ROWS:
-            cons.append(0 * z[0] <= 1)   # a zero row, always true
+            cons.append(0 * z[0] <= 1)  # a zero row, always true
         prob = cp.Problem(cp.Minimize(objective), cons)
         if not prob.is_dcp(dpp=True):
             raise ValueError(f"solver {self.name!r}: the M-step problem is not DPP (a custom constraint?)")
@@ -401,8 +415,10 @@ class CvxpyMStep(MStepSolver):
         c = np.asarray(c, dtype=float)
         y_prev = np.asarray(y_prev, dtype=float)
         if v.shape != (n,) or c.shape != (n, d) or y_prev.shape != (n, d):
-            raise ValueError(f"solver {self.name!r}: expected v ({n},), c and y_prev ({n}, {d}); got "
-                             f"{v.shape}, {c.shape}, {y_prev.shape}")
+            raise ValueError(
+                f"solver {self.name!r}: expected v ({n},), c and y_prev ({n}, {d}); got "
+                f"{v.shape}, {c.shape}, {y_prev.shape}"
+            )
         if not (np.isfinite(v).all() and np.isfinite(c).all()) or (v < 0).any():
             raise ValueError(f"solver {self.name!r}: v must be finite and >= 0, c finite")
         if self.origin is None:
@@ -413,19 +429,23 @@ class CvxpyMStep(MStepSolver):
         prob, Y = self.cvx_problem, self.node_expression
         assert o is not None and L is not None and prob is not None and Y is not None, "set by _set_frame, _build"
         G = v[:, None] * o[None, :] - c
-        if self._weights is None and o.any():     # difference operators annihilate constants: K o = 0
+        if self._weights is None and o.any():  # difference operators annihilate constants: K o = 0
             G = G + band_matvec(self._band, np.repeat(o[None, :], n, axis=0))
         self._vd.value = np.tile(v, d)
         self._g.value = (G / L).T.ravel()
         if np.isfinite(y_prev).all():
-            self._z.value = ((y_prev - o) / L).T.ravel()   # for solvers that start from variable values
+            self._z.value = ((y_prev - o) / L).T.ravel()  # for solvers that start from variable values
         cp = self._cp
         verbose = bool(self.settings["verbose"])
         try:
             # HiGHS prints its banner and OSQP "Polishing not needed" from C whatever their verbosity
             with _quiet_stdout(not verbose):
-                prob.solve(solver=self.cvxpy_solver, warm_start=bool(self.settings["warm_start"]),
-                           verbose=verbose, **dict(self.solver_settings))
+                prob.solve(
+                    solver=self.cvxpy_solver,
+                    warm_start=bool(self.settings["warm_start"]),
+                    verbose=verbose,
+                    **dict(self.solver_settings),
+                )
         except cp.error.SolverError as exc:
             self.last_status = "solver_error"
             raise SolverError(f"solver {self.name!r} failed: {exc}") from exc
@@ -439,15 +459,14 @@ class CvxpyMStep(MStepSolver):
         if status == cp.OPTIMAL or (status == cp.OPTIMAL_INACCURATE and inexact_ok):
             value = Y.value
             if value is None or not np.isfinite(value).all():
-                raise SolverError(f"solver {self.name!r} reported status {status!r} "
-                                  "but returned no finite nodes")
+                raise SolverError(f"solver {self.name!r} reported status {status!r} but returned no finite nodes")
             return np.array(value, dtype=float).reshape(n, d)
         if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE, cp.settings.INFEASIBLE_OR_UNBOUNDED):
             listed = "; ".join(repr(x) for x in self.hard_objects) or "none"
-            raise InfeasibleConstraints(f"solver {self.name!r} reports status {status!r}: the hard "
-                                        f"constraints cannot all hold: {listed}")
-        hint = (" (allow it with solver_options={'accept_inaccurate': True})"
-                if status == cp.OPTIMAL_INACCURATE else "")
+            raise InfeasibleConstraints(
+                f"solver {self.name!r} reports status {status!r}: the hard constraints cannot all hold: {listed}"
+            )
+        hint = " (allow it with solver_options={'accept_inaccurate': True})" if status == cp.OPTIMAL_INACCURATE else ""
         raise SolverError(f"solver {self.name!r} returned status {status!r}{hint}")
 
 
@@ -462,11 +481,17 @@ def _registry() -> tuple[dict[str, type[MStepSolver]], dict[str, str]]:
         elif not _installed(module):
             missing[name] = f"pip install {package}"
         else:
-            solvers[name] = type(f"Cvxpy{solver.title()}", (CvxpyMStep,), {
-                "name": name, "cvxpy_solver": solver,
-                "supports": CONIC_KINDS if kind == "conic" else QP_KINDS,
-                "__doc__": f"M-step by CVXPY with {solver} "
-                           f"({'cones too' if kind == 'conic' else 'linear constraints only'})."})
+            solvers[name] = type(
+                f"Cvxpy{solver.title()}",
+                (CvxpyMStep,),
+                {
+                    "name": name,
+                    "cvxpy_solver": solver,
+                    "supports": CONIC_KINDS if kind == "conic" else QP_KINDS,
+                    "__doc__": f"M-step by CVXPY with {solver} "
+                    f"({'cones too' if kind == 'conic' else 'linear constraints only'}).",
+                },
+            )
     return solvers, missing
 
 

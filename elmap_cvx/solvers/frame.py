@@ -97,7 +97,7 @@ def scaled_constraints(cs: ConstraintSet, frame: Frame) -> ConstraintSet:
     out.upper = (cs.upper - o) / L
     out.lower[pinned] = -np.inf
     out.upper[pinned] = np.inf
-    seen: dict[tuple[Any, ...], int] = {}   # (unit normal..., (nodes...)) -> index in out.halfspaces
+    seen: dict[tuple[Any, ...], int] = {}  # (unit normal..., (nodes...)) -> index in out.halfspaces
     for nodes, normal, offset in cs.halfspaces:
         norm = float(np.linalg.norm(normal))
         unit = np.asarray(normal, dtype=float) / norm

@@ -16,6 +16,7 @@ from .base import MStepProblem, MStepSolver
 
 class KKT(MStepSolver):
     """Exact M-step with pinned nodes (via-points): the pinned rows eliminated, one banded solve."""
+
     name = "kkt"
     supports = frozenset({"pins"})
 

@@ -28,12 +28,17 @@ from .base import MStepProblem
 QP_KINDS = frozenset({"pins", "bounds", "halfspaces"})
 
 #: (G, h, A, b, lb, ub) of G x <= h, A x = b, lb <= x <= ub, each None when absent (G, A sparse or dense)
-QPConstraints = tuple["sp.spmatrix | np.ndarray | None", "np.ndarray | None", "sp.spmatrix | np.ndarray | None",
-                      "np.ndarray | None", "np.ndarray | None", "np.ndarray | None"]
+QPConstraints = tuple[
+    "sp.spmatrix | np.ndarray | None",
+    "np.ndarray | None",
+    "sp.spmatrix | np.ndarray | None",
+    "np.ndarray | None",
+    "np.ndarray | None",
+    "np.ndarray | None",
+]
 
 
-def _stiffness_csc(band: np.ndarray, dim: int, factor: float, upper_only: bool
-                   ) -> tuple[sp.csc_matrix, np.ndarray]:
+def _stiffness_csc(band: np.ndarray, dim: int, factor: float, upper_only: bool) -> tuple[sp.csc_matrix, np.ndarray]:
     """factor (K kron I_d) as CSC with the full pentadiagonal pattern (explicit zeros kept), or
     only its upper triangle; also the positions of the diagonal entries in the data array, in x order."""
     n_nodes = band.shape[1]
@@ -50,7 +55,7 @@ def _stiffness_csc(band: np.ndarray, dim: int, factor: float, upper_only: bool
     indices = (row_node[:, None, :] * dim + np.arange(dim)[None, :, None])[mask]
     data = factor * np.broadcast_to(vals[:, None, :], mask.shape)[mask]
     indptr = np.concatenate([[0], np.cumsum(mask.sum(axis=2).reshape(-1))])
-    n_below = (valid & (offsets[None, :] < 0)).sum(axis=1)      # entries above the diagonal, per column
+    n_below = (valid & (offsets[None, :] < 0)).sum(axis=1)  # entries above the diagonal, per column
     diag_pos = indptr[:-1] + np.repeat(n_below, dim)
     P = sp.csc_matrix((data, indices.astype(np.int64), indptr.astype(np.int64)), shape=(n, n))
     return P, diag_pos
@@ -148,26 +153,35 @@ class QPForm:
         if self._P_dense is None:
             self._P_dense = self._P_full.toarray()
         P = self._P_dense.copy()
-        P.flat[::self.n + 1] += self.diagonal(v)
+        P.flat[:: self.n + 1] += self.diagonal(v)
         return P, self.q(c)
 
     def dense_constraints(self) -> QPConstraints:
         """(G, h, A, b, lb, ub) with dense matrices."""
-        return (None if self.G is None else self.G.toarray(), self.h,
-                None if self.A is None else self.A.toarray(), self.b, self.lb, self.ub)
+        return (
+            None if self.G is None else self.G.toarray(),
+            self.h,
+            None if self.A is None else self.A.toarray(),
+            self.b,
+            self.lb,
+            self.ub,
+        )
 
-    def shifted(self, P: sp.spmatrix | np.ndarray, q: np.ndarray, x0: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    def shifted(
+        self, P: sp.spmatrix | np.ndarray, q: np.ndarray, x0: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
         """The same QP in dx = x - x0: q + P x0, h - G x0, b - A x0, lb - x0, ub - x0 (P, G, A unchanged).
 
         Near the solution its optimal value is small instead of ~ -s |Y|^2, which is what limits the
         attainable accuracy of interior-point solvers (their gap tolerances are relative to it)."""
         x0 = np.asarray(x0, dtype=float).reshape(-1)
-        return (q + P @ x0,
-                None if self.G is None else self.h - self.G @ x0,
-                None if self.A is None else self.b - self.A @ x0,
-                None if self.lb is None else self.lb - x0,
-                None if self.ub is None else self.ub - x0)
+        return (
+            q + P @ x0,
+            None if self.G is None else self.h - self.G @ x0,
+            None if self.A is None else self.b - self.A @ x0,
+            None if self.lb is None else self.lb - x0,
+            None if self.ub is None else self.ub - x0,
+        )
 
     def is_feasible(self) -> bool | None:
         """Whether some x satisfies G x <= h, A x = b, lb <= x <= ub (an LP with zero cost, HiGHS);
@@ -176,8 +190,15 @@ class QPForm:
 
         lb = np.full(self.n, -np.inf) if self.lb is None else self.lb
         ub = np.full(self.n, np.inf) if self.ub is None else self.ub
-        res = linprog(np.zeros(self.n), A_ub=self.G, b_ub=self.h, A_eq=self.A, b_eq=self.b,
-                      bounds=np.column_stack([lb, ub]), method="highs")
+        res = linprog(
+            np.zeros(self.n),
+            A_ub=self.G,
+            b_ub=self.h,
+            A_eq=self.A,
+            b_eq=self.b,
+            bounds=np.column_stack([lb, ub]),
+            method="highs",
+        )
         if res.status == 0:
             return True
         if res.status == 2:

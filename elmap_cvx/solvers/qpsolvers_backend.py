@@ -1,4 +1,5 @@
-"""``qpsolvers:<solver>``, ``osqp`` and ``piqp``: the M-step as a quadratic program for general QP solvers.
+"""``qpsolvers:<solver>`` (here) and ``osqp``, ``piqp`` (:mod:`~elmap_cvx.solvers.native_qp`): the M-step as a
+quadratic program for general QP solvers.
 
 The M-step with pins, boxes and half-spaces is the QP of :mod:`elmap_cvx.solvers.qp_form`
 
@@ -63,7 +64,6 @@ import warnings
 from typing import Any, Iterator
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..constraints import InfeasibleConstraints, ViaPoint
 from .base import MStepProblem, MStepSolver, SolverError
@@ -74,24 +74,23 @@ try:
 except ImportError:  # the module must import without it: the solvers are then listed as missing
     qpsolvers = None  # type: ignore[assignment]
 
-try:
-    import osqp as _osqp
-    from osqp import SolverStatus as _OSQPStatus  # osqp >= 1.0
-except ImportError:
-    _osqp = None
-
-try:
-    import piqp as _piqp
-    if tuple(int(p) for p in _piqp.__version__.split(".")[:2]) < (0, 6):  # setup(..., h_l, h_u, ...) API
-        _piqp = None
-except (ImportError, AttributeError, ValueError):
-    _piqp = None
-
 #: pip package of each qpsolvers solver, for install hints.
 PIP_PACKAGES = {
-    "clarabel": "clarabel", "cvxopt": "cvxopt", "daqp": "daqp", "ecos": "ecos", "gurobi": "gurobipy",
-    "highs": "highspy", "kvxopt": "kvxopt", "mosek": "mosek", "osqp": "osqp", "piqp": "piqp",
-    "proxqp": "proxsuite", "qpalm": "qpalm", "qpswift": "qpSWIFT", "quadprog": "quadprog", "scs": "scs",
+    "clarabel": "clarabel",
+    "cvxopt": "cvxopt",
+    "daqp": "daqp",
+    "ecos": "ecos",
+    "gurobi": "gurobipy",
+    "highs": "highspy",
+    "kvxopt": "kvxopt",
+    "mosek": "mosek",
+    "osqp": "osqp",
+    "piqp": "piqp",
+    "proxqp": "proxsuite",
+    "qpalm": "qpalm",
+    "qpswift": "qpSWIFT",
+    "quadprog": "quadprog",
+    "scs": "scs",
 }
 
 #: Tolerances per qpsolvers solver name (see the module docstring); user settings override them.
@@ -101,8 +100,11 @@ DEFAULT_SETTINGS: dict[str, dict[str, Any]] = {
     "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-11, "eps_duality_gap_abs": 1e-12, "eps_duality_gap_rel": 1e-14},
     "proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0},
     "scs": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 1_000_000},
-    "highs": {"primal_feasibility_tolerance": 1e-9, "dual_feasibility_tolerance": 1e-9,
-              "qp_regularization_value": 1e-12},
+    "highs": {
+        "primal_feasibility_tolerance": 1e-9,
+        "dual_feasibility_tolerance": 1e-9,
+        "qp_regularization_value": 1e-12,
+    },
     "daqp": {"primal_tol": 1e-9},
     "quadprog": {},
 }
@@ -120,11 +122,17 @@ _CHATTY = frozenset({"osqp", "highs"})
 
 #: Solvers that solve for the step dx = x - y_prev by default (``recentre="auto"``): interior-point
 #: and other methods whose accuracy is limited by gap tolerances relative to the objective value.
-RECENTRED = frozenset({"clarabel", "piqp", "scs", "cvxopt", "kvxopt", "ecos", "mosek", "gurobi",
-                       "copt", "qpswift", "hpipm"})
+RECENTRED = frozenset(
+    {"clarabel", "piqp", "scs", "cvxopt", "kvxopt", "ecos", "mosek", "gurobi", "copt", "qpswift", "hpipm"}
+)
 
-COMMON_OPTIONS: dict[str, Any] = {"settings": {}, "objective_scale": "auto", "warm_start": True,
-                                  "recentre": "auto", "verbose": False}
+COMMON_OPTIONS: dict[str, Any] = {
+    "settings": {},
+    "objective_scale": "auto",
+    "warm_start": True,
+    "recentre": "auto",
+    "verbose": False,
+}
 
 
 def _flush_c_stdout() -> None:
@@ -170,16 +178,21 @@ def _objective_scale(value: Any, n_nodes: int) -> float:
         if value != "auto":
             raise ValueError(f"objective_scale must be 'auto' or a positive number, got {value!r}")
         return float(n_nodes)
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
-            or not np.isfinite(value) or value <= 0:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.number))
+        or not np.isfinite(value)
+        or value <= 0
+    ):
         raise ValueError(f"objective_scale must be 'auto' or a positive number, got {value!r}")
     return float(value)
 
 
 def _user_settings(value: Any, solver: str, package: str | None = None) -> dict[str, Any]:
     if not isinstance(value, dict):
-        raise ValueError(f"solver {solver!r}: solver_options['settings'] must be a dict of solver "
-                         f"settings, got {value!r}")
+        raise ValueError(
+            f"solver {solver!r}: solver_options['settings'] must be a dict of solver settings, got {value!r}"
+        )
     check_settings(value, solver, package)
     return dict(value)
 
@@ -196,12 +209,15 @@ def known_settings(package: str) -> frozenset[str] | None:
     try:
         if package == "osqp":
             import osqp
+
             names = dir(osqp.OSQP().ext.OSQPSettings())
         elif package == "clarabel":
             import clarabel
+
             names = [k for k in dir(clarabel.DefaultSettings()) if k != "default"]
         elif package == "piqp":
             import piqp
+
             names = dir(piqp.SparseSolver().settings)
         else:
             return None
@@ -212,8 +228,9 @@ def known_settings(package: str) -> frozenset[str] | None:
 
 def _is_tolerance(name: str) -> bool:
     n = name.lower()
-    return n.startswith(("eps", "tol_", "reduced_tol")) or n.endswith(("_tol", "tolerance", "abstol", "reltol",
-                                                                      "feastol"))
+    return n.startswith(("eps", "tol_", "reduced_tol")) or n.endswith(
+        ("_tol", "tolerance", "abstol", "reltol", "feastol")
+    )
 
 
 def check_settings(settings: dict[str, Any], solver: str, package: str | None, extra: tuple[str, ...] = ()) -> None:
@@ -233,7 +250,8 @@ def check_settings(settings: dict[str, Any], solver: str, package: str | None, e
         if _is_tolerance(name) and not (number and np.isfinite(value) and value >= 0):
             raise ValueError(f"{where}: a tolerance must be a non-negative number, got {value!r}")
         if name.lower() in ("max_iter", "max_iters", "maxiter") and not (
-                number and float(value).is_integer() and value >= 1):
+            number and float(value).is_integer() and value >= 1
+        ):
             raise ValueError(f"{where}: an iteration cap must be a positive integer, got {value!r}")
 
 
@@ -241,8 +259,10 @@ def _refused(solver: str, exc: Exception, user: Any) -> SolverError:
     """A solver exception, with the user's settings named when there are any (they are the usual cause)."""
     text = f"solver {solver!r} raised {type(exc).__name__}: {exc}"
     if isinstance(user, dict) and user:
-        text += (f"; check solver_options['settings'] ({', '.join(f'{k}={v!r}' for k, v in user.items())}): "
-                 f"the solver refused one of them")
+        text += (
+            f"; check solver_options['settings'] ({', '.join(f'{k}={v!r}' for k, v in user.items())}): "
+            f"the solver refused one of them"
+        )
     return SolverError(text)
 
 
@@ -294,8 +314,10 @@ class _QPBackend(MStepSolver):
         # copy: several solvers return views into memory they reuse on the next solve
         x = np.array(x, dtype=float, copy=True).reshape(-1)
         if x.shape != (self.form.n,) or not np.isfinite(x).all():
-            raise SolverError(f"solver {self.name!r} reported success but returned "
-                              f"{'non-finite values' if x.size == self.form.n else 'shape ' + str(x.shape)}")
+            raise SolverError(
+                f"solver {self.name!r} reported success but returned "
+                f"{'non-finite values' if x.size == self.form.n else 'shape ' + str(x.shape)}"
+            )
         return x.reshape(self.form.n_nodes, self.form.dim)
 
     def _inexact(self, x: Any, status: str) -> np.ndarray | None:
@@ -318,7 +340,8 @@ class _QPBackend(MStepSolver):
                 how += "; an LP feasibility check on the constraints alone finds no feasible point"
         if verdict:
             raise InfeasibleConstraints(
-                f"solver {self.name!r}: the hard constraints cannot all hold ({how}): {_hard_objects(self.problem)}")
+                f"solver {self.name!r}: the hard constraints cannot all hold ({how}): {_hard_objects(self.problem)}"
+            )
         raise SolverError(f"solver {self.name!r} failed: {how}{'; ' + detail if detail else ''}")
 
 
@@ -334,9 +357,10 @@ class QpsolversSolver(_QPBackend):
     def __init__(self, problem: MStepProblem) -> None:
         super().__init__(problem)
         s = self.qp_solver
-        self.solver_settings = {**DEFAULT_SETTINGS.get(s, {}),
-                                **_user_settings(self.settings["settings"], self.name,
-                                                 s if s in ("osqp", "clarabel", "piqp") else None)}
+        self.solver_settings = {
+            **DEFAULT_SETTINGS.get(s, {}),
+            **_user_settings(self.settings["settings"], self.name, s if s in ("osqp", "clarabel", "piqp") else None),
+        }
         if s == "highs":
             # HiGHS's QP solver refuses problems with a null space larger than this (default 4000)
             self.solver_settings.setdefault("qp_nullspace_limit", max(4000, self.form.n + 1))
@@ -362,14 +386,16 @@ class QpsolversSolver(_QPBackend):
         qp = qpsolvers.Problem(P, q, G, h, A, b, lb, ub)
         initvals = None
         if self.warm and self.qp_solver in WARM_STARTED:
-            initvals = np.zeros(self.form.n) if x0 is not None else \
-                np.array(y_prev, dtype=float, copy=True).reshape(-1)
-        with warnings.catch_warnings(record=True) as caught, \
-                _quiet_stdout(self.qp_solver in _CHATTY and not self.verbose):
+            initvals = np.zeros(self.form.n) if x0 is not None else np.array(y_prev, dtype=float, copy=True).reshape(-1)
+        with (
+            warnings.catch_warnings(record=True) as caught,
+            _quiet_stdout(self.qp_solver in _CHATTY and not self.verbose),
+        ):
             warnings.simplefilter("always")
             try:
-                sol = qpsolvers.solve_problem(qp, solver=self.qp_solver, initvals=initvals,
-                                              verbose=self.verbose, **self.solver_settings)
+                sol = qpsolvers.solve_problem(
+                    qp, solver=self.qp_solver, initvals=initvals, verbose=self.verbose, **self.solver_settings
+                )
             except Exception as exc:  # the solvers raise all sorts (ValueError, ProblemError, panics)
                 raise _refused(self.name, exc, self.settings["settings"]) from exc
         status = _solution_status(sol)
@@ -377,8 +403,11 @@ class QpsolversSolver(_QPBackend):
         if not sol.found or sol.x is None:
             x = self._inexact(sol.x, status)
             if x is None:
-                notes = [str(w.message) for w in caught if not issubclass(w.category, (DeprecationWarning,
-                                                                                      PendingDeprecationWarning))]
+                notes = [
+                    str(w.message)
+                    for w in caught
+                    if not issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning))
+                ]
                 self._fail(status, "; ".join(notes))
             return self._output(x if x0 is None else x0 + x)
         return self._output(sol.x if x0 is None else x0 + sol.x)
@@ -398,8 +427,12 @@ def _solution_iterations(sol: Any) -> int | None:
     """The solver's iteration count from a qpsolvers Solution, where its wrapper keeps one."""
     extras = sol.extras if isinstance(sol.extras, dict) else {}
     info = extras.get("info")
-    for value in (extras.get("iter"), extras.get("iterations"), getattr(info, "iter", None),
-                  getattr(info, "iterations", None)):
+    for value in (
+        extras.get("iter"),
+        extras.get("iterations"),
+        getattr(info, "iter", None),
+        getattr(info, "iterations", None),
+    ):
         if isinstance(value, (int, np.integer)):
             return int(value)
     return None
@@ -407,145 +440,16 @@ def _solution_iterations(sol: Any) -> int | None:
 
 def _make_qpsolvers_class(solver: str) -> type[QpsolversSolver]:
     sparse = solver in qpsolvers.sparse_solvers
-    doc = (f"``qpsolvers:{solver}``: the M-step QP solved by {solver} through qpsolvers "
-           f"({'sparse' if sparse else 'dense'} matrices, "
-           f"{'warm-started' if solver in WARM_STARTED else 'cold start'}).")
-    return type(f"Qpsolvers_{solver}", (QpsolversSolver,),
-                {"name": f"qpsolvers:{solver}", "qp_solver": solver, "sparse": sparse, "__doc__": doc})
-
-
-class OSQPSolver(_QPBackend):
-    """``osqp``: OSQP set up once per fit; each iteration updates diag(P) and q and warm-starts."""
-
-    name = "osqp"
-
-    def __init__(self, problem: MStepProblem) -> None:
-        super().__init__(problem)
-        f = self.form
-        self.solver_settings = {**DEFAULT_SETTINGS["osqp"], "verbose": self.verbose,
-                                "warm_starting": self.warm,
-                                **_user_settings(self.settings["settings"], self.name, "osqp")}
-        # l <= C x <= u: pins (l = u), half-spaces (l = -inf) and one identity row per bounded coordinate
-        blocks: list[sp.csc_matrix] = []
-        lower: list[np.ndarray] = []
-        upper: list[np.ndarray] = []
-        if f.A is not None and f.b is not None:     # (QPForm sets A and b together, G and h, lb and ub)
-            blocks.append(f.A)
-            lower.append(f.b)
-            upper.append(f.b)
-        if f.G is not None and f.h is not None:
-            blocks.append(f.G)
-            lower.append(np.full(f.h.shape, -np.inf))
-            upper.append(f.h)
-        if f.lb is not None and f.ub is not None:
-            rows = np.flatnonzero(np.isfinite(f.lb) | np.isfinite(f.ub))
-            blocks.append(sp.csc_matrix((np.ones(rows.size), (np.arange(rows.size), rows)), shape=(rows.size, f.n)))
-            lower.append(f.lb[rows])
-            upper.append(f.ub[rows])
-        self._C: sp.csc_matrix | None
-        self._l: np.ndarray | None
-        self._u: np.ndarray | None
-        if blocks:
-            self._C = sp.vstack(blocks, format="csc")
-            self._l, self._u = np.concatenate(lower), np.concatenate(upper)
-        else:
-            self._C = self._l = self._u = None
-            # nothing to polish without constraints, and OSQP would say so on stdout at every solve
-            self.solver_settings["polishing"] = False
-        self._diag_idx = f.diag_positions(upper=True)
-        self._diag_base = f.P_template(upper=True).data[self._diag_idx]
-        self._solver: _osqp.OSQP | None = None
-
-    def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
-        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
-        previous nodes, is the warm start. Returns the nodes (N, d)."""
-        q = self.form.q(c)
-        l, u = self._l, self._u
-        x0 = self._origin(y_prev)
-        if x0 is not None:
-            q = q + self.form.cost(v, c)[0] @ x0
-            if self._C is not None and l is not None and u is not None:
-                Cx0 = self._C @ x0
-                l, u = l - Cx0, u - Cx0
-        with _quiet_stdout(not self.verbose and bool(self.solver_settings.get("polishing"))):
-            try:
-                if self._solver is None:
-                    P, _ = self.form.cost(v, c, upper=True)
-                    self._solver = _osqp.OSQP()
-                    self._solver.setup(P=P, q=q, A=self._C, l=l, u=u, **self.solver_settings)
-                else:
-                    extra = {"l": l, "u": u} if x0 is not None and self._C is not None else {}
-                    self._solver.update(Px=self.form.diagonal(v) + self._diag_base, Px_idx=self._diag_idx,
-                                        q=q, **extra)
-                if self.warm:
-                    start = np.zeros(self.form.n) if x0 is not None else \
-                        np.array(y_prev, dtype=float, copy=True).reshape(-1)
-                    self._solver.warm_start(x=start)
-                res = self._solver.solve(raise_error=False)
-            except Exception as exc:
-                raise _refused(self.name, exc, self.settings["settings"]) from exc
-        self.last_info = {"status": str(res.info.status), "iterations": int(res.info.iter)}
-        if res.info.status_val != _OSQPStatus.OSQP_SOLVED:
-            code = next((m.name for m in _OSQPStatus if m.value == res.info.status_val), res.info.status_val)
-            status = f"{res.info.status!r} ({code})"
-            x = self._inexact(res.x, f"{res.info.status} {code}")
-            if x is None:
-                self._fail(f"{status} after {res.info.iter} iterations, primal residual "
-                           f"{res.info.prim_res:.2e}, dual residual {res.info.dual_res:.2e}")
-            return self._output(x if x0 is None else x0 + x)
-        return self._output(res.x if x0 is None else x0 + res.x)
-
-
-class PIQPSolver(_QPBackend):
-    """``piqp``: PIQP's sparse solver set up once per fit; each iteration updates P and c in place."""
-
-    name = "piqp"
-
-    def __init__(self, problem: MStepProblem) -> None:
-        super().__init__(problem)
-        self.solver_settings = {**DEFAULT_SETTINGS["piqp"], "verbose": self.verbose,
-                                **_user_settings(self.settings["settings"], self.name, "piqp")}
-        unknown = [k for k in self.solver_settings if not hasattr(_piqp.SparseSolver().settings, k)]
-        if unknown:
-            raise ValueError(f"solver {self.name!r}: unknown PIQP settings {unknown}")
-        self._solver: _piqp.SparseSolver | None = None
-        self._P = self.form.P_template(upper=True)
-        self._P_full = self.form.P_template(upper=False)
-
-    def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
-        """The M-step for cluster shares v (N,) and weighted centres c (N, d) [data units]; y_prev (N, d), the
-        previous nodes, is the warm start. Returns the nodes (N, d)."""
-        f = self.form
-        # P in the fixed upper-triangular pattern; PIQP reads only the upper triangle
-        self._P.data[:] = f.P_values(v, upper=True)
-        q, h, b, lb, ub = f.q(c), f.h, f.b, f.lb, f.ub
-        x0 = self._origin(y_prev)
-        if x0 is not None:
-            self._P_full.data[:] = f.P_values(v, upper=False)
-            q, h, b, lb, ub = f.shifted(self._P_full, q, x0)
-        try:
-            if self._solver is None:
-                self._solver = _piqp.SparseSolver()
-                for key, value in self.solver_settings.items():
-                    setattr(self._solver.settings, key, value)
-                self._solver.setup(self._P, q, A=f.A, b=b, G=f.G, h_u=h, x_l=lb, x_u=ub)
-            elif x0 is None:
-                self._solver.update(P=self._P, c=q)
-            else:
-                self._solver.update(P=self._P, c=q, b=b, h_u=h, x_l=lb, x_u=ub)
-            status = self._solver.solve()
-        except Exception as exc:
-            raise SolverError(f"solver {self.name!r} raised {type(exc).__name__}: {exc}") from exc
-        info = self._solver.result.info
-        self.last_info = {"status": status.name, "iterations": int(info.iter)}
-        if status != _piqp.PIQP_SOLVED:
-            x = self._inexact(self._solver.result.x, status.name)
-            if x is None:
-                self._fail(f"{status.name} after {info.iter} iterations, primal residual {info.primal_res:.2e}, "
-                           f"dual residual {info.dual_res:.2e}")
-            return self._output(x if x0 is None else x0 + x)
-        x = self._solver.result.x  # a view into PIQP's memory: _output copies it
-        return self._output(x if x0 is None else x0 + x)
+    doc = (
+        f"``qpsolvers:{solver}``: the M-step QP solved by {solver} through qpsolvers "
+        f"({'sparse' if sparse else 'dense'} matrices, "
+        f"{'warm-started' if solver in WARM_STARTED else 'cold start'})."
+    )
+    return type(
+        f"Qpsolvers_{solver}",
+        (QpsolversSolver,),
+        {"name": f"qpsolvers:{solver}", "qp_solver": solver, "sparse": sparse, "__doc__": doc},
+    )
 
 
 SOLVERS: dict[str, type[MStepSolver]] = {}
@@ -560,12 +464,3 @@ else:
     for _name, _pkg in PIP_PACKAGES.items():
         if _name not in qpsolvers.available_solvers:
             MISSING[f"qpsolvers:{_name}"] = f"pip install {_pkg}"
-
-if _osqp is not None:
-    SOLVERS["osqp"] = OSQPSolver
-else:
-    MISSING["osqp"] = "pip install 'osqp>=1'"
-if _piqp is not None:
-    SOLVERS["piqp"] = PIQPSolver
-else:
-    MISSING["piqp"] = "pip install 'piqp>=0.6'"

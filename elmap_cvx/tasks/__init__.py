@@ -17,9 +17,20 @@ from :mod:`~elmap_cvx.tasks.solver_choice`, the robot from :mod:`~elmap_cvx.task
 """
 
 from .commands import cli_check, cli_run, main
-from .errors import (ERROR_TYPES, ConstraintConflict, DataError, FitError, MissingFileError, RobotError,
-                     RobotModelError, SolverUnavailable, SolverUnsupported, TaskError, TaskFileError,
-                     UnreachableError)
+from .errors import (
+    ERROR_TYPES,
+    ConstraintConflict,
+    DataError,
+    FitError,
+    MissingFileError,
+    RobotError,
+    RobotModelError,
+    SolverUnavailable,
+    SolverUnsupported,
+    TaskError,
+    TaskFileError,
+    UnreachableError,
+)
 from .resolve import CheckedTask
 from .runner import TaskResult
 from .schema import parse_task
@@ -27,7 +38,26 @@ from .solver_choice import SOLVER_PREFERENCE
 from .task import Task
 from .toml_writer import to_toml
 
-__all__ = ["Task", "CheckedTask", "TaskResult", "parse_task", "to_toml", "SOLVER_PREFERENCE", "ERROR_TYPES",
-           "TaskError", "TaskFileError", "MissingFileError", "DataError", "ConstraintConflict",
-           "SolverUnavailable", "SolverUnsupported", "RobotModelError", "UnreachableError", "RobotError",
-           "FitError", "cli_run", "cli_check", "main"]
+__all__ = [
+    "Task",
+    "CheckedTask",
+    "TaskResult",
+    "parse_task",
+    "to_toml",
+    "SOLVER_PREFERENCE",
+    "ERROR_TYPES",
+    "TaskError",
+    "TaskFileError",
+    "MissingFileError",
+    "DataError",
+    "ConstraintConflict",
+    "SolverUnavailable",
+    "SolverUnsupported",
+    "RobotModelError",
+    "UnreachableError",
+    "RobotError",
+    "FitError",
+    "cli_run",
+    "cli_check",
+    "main",
+]

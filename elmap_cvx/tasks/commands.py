@@ -47,8 +47,13 @@ def cli_check(path: Union[str, Path], *, stdout: Optional[TextIO] = None, stderr
     return 0
 
 
-def cli_run(argv_path: Union[str, Path], out_dir: Union[str, Path, None] = None, *,
-            stdout: Optional[TextIO] = None, stderr: Optional[TextIO] = None) -> int:
+def cli_run(
+    argv_path: Union[str, Path],
+    out_dir: Union[str, Path, None] = None,
+    *,
+    stdout: Optional[TextIO] = None,
+    stderr: Optional[TextIO] = None,
+) -> int:
     """``elmap-cvx run TASK.toml [--out DIR]``: check, fit, robot step, write the outputs; print what was done.
 
     Parameters
@@ -74,11 +79,17 @@ def cli_run(argv_path: Union[str, Path], out_dir: Union[str, Path, None] = None,
     except _CLI_ERRORS as exc:
         return _error(exc, stderr)
     rep, m = result.reproduction, result.metrics
-    print(f"task {task.name}: {len(result.checked.demos)} demonstration(s), M = {result.checked.n_data} points, "
-          f"{len(result.checked.constraints)} constraint(s), solver {result.checked.solver}", file=stdout)
-    print(f"fit: N = {rep.n_nodes}, {rep.iterations} EM iterations ({rep.stop_reason}), energy "
-          f"{rep.energies[-1]:.6g}, max constraint violation {m['max_constraint_violation']:.3g}, "
-          f"{1e3 * rep.timings['total']:.0f} ms", file=stdout)
+    print(
+        f"task {task.name}: {len(result.checked.demos)} demonstration(s), M = {result.checked.n_data} points, "
+        f"{len(result.checked.constraints)} constraint(s), solver {result.checked.solver}",
+        file=stdout,
+    )
+    print(
+        f"fit: N = {rep.n_nodes}, {rep.iterations} EM iterations ({rep.stop_reason}), energy "
+        f"{rep.energies[-1]:.6g}, max constraint violation {m['max_constraint_violation']:.3g}, "
+        f"{1e3 * rep.timings['total']:.0f} ms",
+        file=stdout,
+    )
     if result.plan is not None:
         print(result.plan.summary(), file=stdout)
     for name, p in result.files.items():
@@ -102,6 +113,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return exc.code if isinstance(exc.code, int) else 2
     from .outputs import guarded
 
-    return guarded(lambda: cli_run(args.task, args.out) if args.command == "run" else cli_check(args.task),
-                   debug=args.debug)
-
+    return guarded(
+        lambda: cli_run(args.task, args.out) if args.command == "run" else cli_check(args.task), debug=args.debug
+    )

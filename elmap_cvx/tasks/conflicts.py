@@ -13,7 +13,7 @@ from .errors import ConstraintConflict, TaskError
 def _first_failing(objs: Sequence, fails: Callable[[list], Optional[Exception]]) -> tuple:
     """(j, i): j the first index whose prefix objs[:j+1] fails, i < j an earlier index that fails
     together with j alone (None if j fails alone or only with several of the earlier ones)."""
-    j = next((j for j in range(len(objs)) if fails(list(objs[:j + 1])) is not None), None)
+    j = next((j for j in range(len(objs)) if fails(list(objs[: j + 1])) is not None), None)
     if j is None:
         return None, None
     if fails([objs[j]]) is not None:

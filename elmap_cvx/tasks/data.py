@@ -21,8 +21,15 @@ if TYPE_CHECKING:
 
 
 _LOAD_ERRORS = (ValueError, OSError, KeyError, IndexError, TypeError, EOFError, UnicodeError, AttributeError)
-_SUFFIXES = {"ur5e": (".h5", ".hdf5"), "writing": (".h5", ".hdf5"), "rail": (".mat",), "lasa": (".mat",),
-             "csv": (".csv",), "npy": (".npy",), "npz": (".npz",)}
+_SUFFIXES = {
+    "ur5e": (".h5", ".hdf5"),
+    "writing": (".h5", ".hdf5"),
+    "rail": (".mat",),
+    "lasa": (".mat",),
+    "csv": (".csv",),
+    "npy": (".npy",),
+    "npz": (".npz",),
+}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -46,13 +53,17 @@ def _load_source(task: Task, i: int) -> list:
     p = Path(src)
     if not p.exists():
         where = task.source.name if task.source is not None else "the task"
-        raise MissingFileError(key, f"no such file: {p} (written as {show(spec.files[i])}; relative paths are "
-                                    f"relative to the folder of {where}, {task.base_dir})")
+        raise MissingFileError(
+            key,
+            f"no such file: {p} (written as {show(spec.files[i])}; relative paths are "
+            f"relative to the folder of {where}, {task.base_dir})",
+        )
     if p.is_dir():
         raise DataError(key, f"{p} is a folder, not a data file")
     if fmt != "auto" and p.suffix.lower() not in _SUFFIXES[fmt]:
-        raise DataError(key, f'{p}: format "{fmt}" needs a {" or ".join(_SUFFIXES[fmt])} file, '
-                             f'got {p.suffix or "no extension"!r}')
+        raise DataError(
+            key, f'{p}: format "{fmt}" needs a {" or ".join(_SUFFIXES[fmt])} file, got {p.suffix or "no extension"!r}'
+        )
     try:
         if fmt == "ur5e":
             demos = datasets.ur5e(p)
@@ -68,8 +79,9 @@ def _load_source(task: Task, i: int) -> list:
         raise MissingFileError(key, str(exc)) from None
     except TypeError as exc:
         if kind is not None:
-            raise TaskError("demonstrations.writing_kind", f"applies to writing .h5 files only, and {p} is "
-                                                           f"not one") from None
+            raise TaskError(
+                "demonstrations.writing_kind", f"applies to writing .h5 files only, and {p} is not one"
+            ) from None
         raise DataError(key, str(exc)) from None
     except _LOAD_ERRORS as exc:
         raise DataError(key, str(exc)) from None
@@ -88,15 +100,19 @@ def _load_demos(task: Task) -> tuple[list, list]:
         demos = _load_source(task, i)
         for d in demos:
             if not np.ptp(d.positions, axis=0).max() > 0:
-                raise DataError(f"demonstrations.files[{i}]", f"demonstration {d.name!r} does not move (all "
-                                                               f"{d.n_samples} samples coincide): nothing to fit")
+                raise DataError(
+                    f"demonstrations.files[{i}]",
+                    f"demonstration {d.name!r} does not move (all {d.n_samples} samples coincide): nothing to fit",
+                )
         loaded += demos
         origin += [i] * len(demos)
     if spec.demos is not None:
         for j, k in enumerate(spec.demos):
             if k >= len(loaded):
-                raise TaskError(f"demonstrations.demos[{j}]", f"index {k} is out of range: the files hold "
-                                                              f"{len(loaded)} demonstration(s) (0..{len(loaded) - 1})")
+                raise TaskError(
+                    f"demonstrations.demos[{j}]",
+                    f"index {k} is out of range: the files hold {len(loaded)} demonstration(s) (0..{len(loaded) - 1})",
+                )
         loaded = [loaded[k] for k in spec.demos]
         origin = [origin[k] for k in spec.demos]
     dims = {d.dim for d in loaded}
@@ -107,6 +123,8 @@ def _load_demos(task: Task) -> tuple[list, list]:
         detail = ", ".join(f"files[{i}] has d = {dim}" for dim, i in sorted(by_file.items()))
         raise DataError("demonstrations", f"the demonstrations have different dimensions ({detail})")
     if spec.reference >= len(loaded):
-        raise TaskError("demonstrations.reference", f"index {spec.reference} is out of range: "
-                                                    f"{len(loaded)} demonstration(s) are selected")
+        raise TaskError(
+            "demonstrations.reference",
+            f"index {spec.reference} is out of range: {len(loaded)} demonstration(s) are selected",
+        )
     return loaded, origin

@@ -76,15 +76,24 @@ class FitError(TaskError, SolverError):
 
 #: (class, when it is raised) for the documentation table.
 ERROR_TYPES = (
-    (TaskError, "a key or value of the task is wrong: unknown key, wrong type, out of range, "
-                "missing required key, keys that exclude each other, a selection index out of range, an option "
-                "the solver does not take; an output figure that cannot be drawn"),
+    (
+        TaskError,
+        "a key or value of the task is wrong: unknown key, wrong type, out of range, "
+        "missing required key, keys that exclude each other, a selection index out of range, an option "
+        "the solver does not take; an output figure that cannot be drawn",
+    ),
     (TaskFileError, "the task file cannot be read, is not valid TOML, or needs tomli on Python 3.10"),
     (MissingFileError, "a data file, tube reference file or URDF does not exist"),
-    (DataError, "a data file cannot be loaded or used: empty, not numeric, wrong array shape, NaN/inf, "
-                "zero-length or non-moving demonstration, mixed dimensions"),
-    (ConstraintConflict, "the hard constraints contradict each other (two via-points on one node, a "
-                         "via-point outside a box or half-space, empty box), found before or while fitting"),
+    (
+        DataError,
+        "a data file cannot be loaded or used: empty, not numeric, wrong array shape, NaN/inf, "
+        "zero-length or non-moving demonstration, mixed dimensions",
+    ),
+    (
+        ConstraintConflict,
+        "the hard constraints contradict each other (two via-points on one node, a "
+        "via-point outside a box or half-space, empty box), found before or while fitting",
+    ),
     (SolverUnavailable, "solver.name is not an installed M-step solver"),
     (SolverUnsupported, "the solver cannot enforce a hard constraint (or no installed solver can, for auto)"),
     (RobotModelError, "the URDF does not load, lacks the base or tool frame, or has unusable limits"),

@@ -33,8 +33,19 @@ import traceback
 from pathlib import Path
 from typing import Callable, Iterable, Iterator, Optional, Sequence, TextIO
 
-__all__ = ["Interrupted", "signals_deferred", "check_output", "check_distinct", "inside_folder", "guarded", "test_hook",
-           "BAD_INPUT", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
+__all__ = [
+    "Interrupted",
+    "signals_deferred",
+    "check_output",
+    "check_distinct",
+    "inside_folder",
+    "guarded",
+    "test_hook",
+    "BAD_INPUT",
+    "EXIT_OK",
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERNAL",
+]
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -80,6 +91,7 @@ def signals_deferred() -> Iterator[None]:
     Python-level handlers, because a process-directed signal reaches any thread that does not block
     it (BLAS threads, ...), so blocking it in the main thread alone does not defer it. Outside the main
     thread the block runs as it is."""
+
     def record(signum, frame):
         _DEFERRED.append(signum)
 
@@ -106,8 +118,7 @@ def check_output(path: str, suffixes: Sequence[str], option: str) -> Path:
     suffix = p.suffix.lower()
     if suffix not in suffixes:
         got = f"unknown extension {p.suffix!r}" if p.suffix else "no extension"
-        raise ValueError(f"{option} {path}: {got}; the format comes from the extension: use "
-                         f"{', '.join(suffixes)}")
+        raise ValueError(f"{option} {path}: {got}; the format comes from the extension: use {', '.join(suffixes)}")
     if p.is_dir():
         raise ValueError(f"{option} {path}: is a folder, not a file")
     folder = p.parent
@@ -144,8 +155,10 @@ def inside_folder(folder: Path, name: str, key: str) -> None:
     if probe != target and os.path.lexists(target):
         real = target.resolve()
     if real != root and root not in real.parents:
-        raise ValueError(f"{key}: {name} leads out of the output folder {folder} (through the symlink to "
-                         f"{real}); outputs must stay inside it")
+        raise ValueError(
+            f"{key}: {name} leads out of the output folder {folder} (through the symlink to "
+            f"{real}); outputs must stay inside it"
+        )
     if os.path.islink(target):
         raise ValueError(f"{key}: {target} is a symlink; outputs replace files, not links: remove it")
 
@@ -166,8 +179,9 @@ def _written() -> list:
     return list(COMMITTED)
 
 
-def guarded(command: Callable[[], int], *, debug: bool = False, stderr: Optional[TextIO] = None,
-            prog: str = "elmap-cvx") -> int:
+def guarded(
+    command: Callable[[], int], *, debug: bool = False, stderr: Optional[TextIO] = None, prog: str = "elmap-cvx"
+) -> int:
     """Run ``command()`` with the exit-code rules of the module docstring; returns the exit status."""
     stderr = stderr or sys.stderr
     COMMITTED.clear()  # what this command writes
@@ -183,8 +197,9 @@ def guarded(command: Callable[[], int], *, debug: bool = False, stderr: Optional
         if debug:
             traceback.print_exc(file=stderr)
         done = _written()
-        what = "nothing written" if not done else \
-            f"the outputs were already written ({', '.join(str(p) for p in done)})"
+        what = (
+            "nothing written" if not done else f"the outputs were already written ({', '.join(str(p) for p in done)})"
+        )
         print(f"{prog}: interrupted by {signal.Signals(signum).name}; {what}", file=stderr)
         return 128 + int(signum)
     except _INTERNAL as exc:
@@ -192,7 +207,7 @@ def guarded(command: Callable[[], int], *, debug: bool = False, stderr: Optional
             traceback.print_exc(file=stderr)
         return _internal(exc, stderr, prog)
     except BAD_INPUT as exc:
-        if debug:   # the traceback as well, the exit status the same (scripts branch on it)
+        if debug:  # the traceback as well, the exit status the same (scripts branch on it)
             traceback.print_exc(file=stderr)
         print(f"{prog}: error: {_one_line(exc)}", file=stderr)
         return EXIT_BAD_INPUT
@@ -206,6 +221,9 @@ def guarded(command: Callable[[], int], *, debug: bool = False, stderr: Optional
 
 
 def _internal(exc: BaseException, stderr: TextIO, prog: str) -> int:
-    print(f"{prog}: internal error: {type(exc).__name__}: {_one_line(exc)} (a bug: rerun with --debug for the "
-          f"traceback and report it with the command line)", file=stderr)
+    print(
+        f"{prog}: internal error: {type(exc).__name__}: {_one_line(exc)} (a bug: rerun with --debug for the "
+        f"traceback and report it with the command line)",
+        file=stderr,
+    )
     return EXIT_INTERNAL

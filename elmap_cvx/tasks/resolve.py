@@ -84,23 +84,29 @@ class CheckedTask:
         """A few lines for ``elmap-cvx check``."""
         t = self.task
         m = t.map
-        lines = [f"{t.source or t.name}: OK",
-                 f"  demonstrations: {len(self.demos)} selected ({', '.join(d.name for d in self.demos[:4])}"
-                 f"{', ...' if len(self.demos) > 4 else ''}), {self.n_samples} samples each, d = {self.dim}, "
-                 f"M = {self.n_data} data points",
-                 f"  map: N = {m.n_nodes}, lambda = {_fmt_coeff(m.lam)}, mu = {_fmt_coeff(m.mu)}, init = {m.init}, "
-                 f"weights = {m.weights}"]
+        lines = [
+            f"{t.source or t.name}: OK",
+            f"  demonstrations: {len(self.demos)} selected ({', '.join(d.name for d in self.demos[:4])}"
+            f"{', ...' if len(self.demos) > 4 else ''}), {self.n_samples} samples each, d = {self.dim}, "
+            f"M = {self.n_data} data points",
+            f"  map: N = {m.n_nodes}, lambda = {_fmt_coeff(m.lam)}, mu = {_fmt_coeff(m.mu)}, init = {m.init}, "
+            f"weights = {m.weights}",
+        ]
         if m.orientations:
-            lines.append(f"  orientations: fitted (length scale {m.length_scale:g} m/rad, lambda_rot = "
-                         f"{_fmt_coeff(m.lam if m.lam_rot is None else m.lam_rot)}, mu_rot = "
-                         f"{_fmt_coeff(m.mu if m.mu_rot is None else m.mu_rot)}, E-step {m.estep}), "
-                         f"{len(self.orientation_constraints)} orientation constraint(s)")
+            lines.append(
+                f"  orientations: fitted (length scale {m.length_scale:g} m/rad, lambda_rot = "
+                f"{_fmt_coeff(m.lam if m.lam_rot is None else m.lam_rot)}, mu_rot = "
+                f"{_fmt_coeff(m.mu if m.mu_rot is None else m.mu_rot)}, E-step {m.estep}), "
+                f"{len(self.orientation_constraints)} orientation constraint(s)"
+            )
         kinds: dict = {}
         for c in self.constraints:
             label = _describe(c)
             kinds[label] = kinds.get(label, 0) + 1
-        lines.append(f"  constraints: {len(self.constraints)}"
-                     + (" (" + ", ".join(f"{k}: {n}" for k, n in kinds.items()) + ")" if kinds else ""))
+        lines.append(
+            f"  constraints: {len(self.constraints)}"
+            + (" (" + ", ".join(f"{k}: {n}" for k, n in kinds.items()) + ")" if kinds else "")
+        )
         for key, samples in self.presses.items():
             lines.append(f"    {key}: {len(samples)} presses at samples {list(map(int, samples))}")
         lines.append(f"  solver: {self.solver}" + (" (auto)" if self.solver_auto else ""))
@@ -108,13 +114,17 @@ class CheckedTask:
             lines.append("  robot: none (no robot step)")
         else:
             r = t.robot
-            ori = {"slerp": f"Slerp of the recorded quaternions ({r.match} matching)",
-                   "fixed": f"fixed {list(r.quaternion_xyzw or ())}",
-                   "position-only": "position-only IK",
-                   "map": "the orientation map's node orientations"}[r.orientation]
+            ori = {
+                "slerp": f"Slerp of the recorded quaternions ({r.match} matching)",
+                "fixed": f"fixed {list(r.quaternion_xyzw or ())}",
+                "position-only": "position-only IK",
+                "map": "the orientation map's node orientations",
+            }[r.orientation]
             assert self.q_seed is not None, "a task with a robot step has a joint seed"
-            lines.append(f"  robot: {self.model!r}, {ori}, seed {np.round(self.q_seed, 4).tolist()}, "
-                         f"velocity x{r.velocity_scale:g}, acceleration x{r.acceleration_scale:g}")
+            lines.append(
+                f"  robot: {self.model!r}, {ori}, seed {np.round(self.q_seed, 4).tolist()}, "
+                f"velocity x{r.velocity_scale:g}, acceleration x{r.acceleration_scale:g}"
+            )
         files = ", ".join(t.outputs.files().values()) or "none"
         lines.append(f"  outputs -> {t.output_dir()}: {files}")
         return "\n".join(lines)
@@ -131,8 +141,11 @@ def _node_arg(sel, key: str, n_nodes: int):
         return s
     for j, k in enumerate(sel):
         if not -n_nodes <= k < n_nodes:
-            raise TaskError(f"{key}.nodes[{j}]", f"node {k} is out of range for a map of {n_nodes} nodes "
-                                                 f"(valid: 0..{n_nodes - 1}, or negative from the end)")
+            raise TaskError(
+                f"{key}.nodes[{j}]",
+                f"node {k} is out of range for a map of {n_nodes} nodes "
+                f"(valid: 0..{n_nodes - 1}, or negative from the end)",
+            )
     return list(sel)
 
 
@@ -159,8 +172,11 @@ def _resolve_constraints(task: Task, ref: Demonstration, dim: int, Y0: np.ndarra
                 pos = np.array(c.position)
             if c.node is not None:
                 if not -N <= c.node < N:
-                    raise TaskError(f"{k}.node", f"node {c.node} is out of range for a map of {N} nodes "
-                                                 f"(valid: 0..{N - 1}, or negative from the end)")
+                    raise TaskError(
+                        f"{k}.node",
+                        f"node {c.node} is out of range for a map of {N} nodes "
+                        f"(valid: 0..{N - 1}, or negative from the end)",
+                    )
                 obj = ViaPoint(pos, node=c.node, radius=c.radius, soft=c.soft, weight=c.weight)
             elif c.phase is not None:
                 obj = ViaPoint(pos, phase=c.phase, radius=c.radius, soft=c.soft, weight=c.weight)
@@ -181,11 +197,17 @@ def _resolve_constraints(task: Task, ref: Demonstration, dim: int, Y0: np.ndarra
             name = "xyz"[c.axis] if c.axis < 3 else f"coordinate {c.axis}"
             if samples.size == 0:
                 span = float(np.ptp(ref.positions[:, c.axis]))
-                raise TaskError(k, f"no presses found: no local minimum of {name} in {ref.name!r} stands out by "
-                                   f"prominence = {c.prominence:g} (its {name} range is {span:.4g})")
+                raise TaskError(
+                    k,
+                    f"no presses found: no local minimum of {name} in {ref.name!r} stands out by "
+                    f"prominence = {c.prominence:g} (its {name} range is {span:.4g})",
+                )
             if c.expect is not None and samples.size != c.expect:
-                raise TaskError(f"{k}.expect", f"expected {c.expect} presses, found {samples.size} at samples "
-                                               f"{samples.tolist()} (change prominence or expect)")
+                raise TaskError(
+                    f"{k}.expect",
+                    f"expected {c.expect} presses, found {samples.size} at samples "
+                    f"{samples.tolist()} (change prominence or expect)",
+                )
             presses[k] = samples
             for j in samples:
                 label = f"{k} (press at sample {int(j)})"
@@ -195,8 +217,9 @@ def _resolve_constraints(task: Task, ref: Demonstration, dim: int, Y0: np.ndarra
         elif isinstance(c, BoxSpec):
             _check_dim(c.lower, f"{k}.lower", dim, "entries")
             _check_dim(c.upper, f"{k}.upper", dim, "entries")
-            objs.append(Box(np.asarray(c.lower, dtype=float), np.asarray(c.upper, dtype=float),
-                            _node_arg(c.nodes, k, N)))
+            objs.append(
+                Box(np.asarray(c.lower, dtype=float), np.asarray(c.upper, dtype=float), _node_arg(c.nodes, k, N))
+            )
             keys.append(k)
         elif isinstance(c, HalfSpaceSpec):
             _check_dim(c.normal, f"{k}.normal", dim, "entries")
@@ -218,7 +241,7 @@ def _resolve_constraints(task: Task, ref: Demonstration, dim: int, Y0: np.ndarra
             objs.append(_keep_out(c, dim))
             keys.append(k)
         elif isinstance(c, (ToolAxisWithinSpec, OrientationViaPointSpec)):
-            continue   # node orientations: resolved by _orientation_constraints
+            continue  # node orientations: resolved by _orientation_constraints
         else:  # pragma: no cover - parse_task only makes the types above
             raise TaskError(k, f"unknown constraint {c!r}")
     for slot, label, pos, c in pending:
@@ -236,7 +259,7 @@ def _keep_out(c: KeepOutSpec, dim: int) -> KeepOut:
     names = {"sphere": ("centre",), "capsule": ("a", "b"), "box": ("lower", "upper")}[c.shape]
     for n in names:
         _check_dim(getattr(c, n), f"{c.key}.{n}", dim, "entries")
-    vec = {n: np.asarray(getattr(c, n), dtype=float) for n in names}   # the schema filled these for the shape
+    vec = {n: np.asarray(getattr(c, n), dtype=float) for n in names}  # the schema filled these for the shape
     region: Sphere | Capsule | Box
     if c.shape == "sphere":
         assert c.radius is not None, "the schema requires a sphere's radius"
@@ -261,8 +284,10 @@ def _tube_reference(task: Task, c: TubeSpec) -> np.ndarray:
     except _LOAD_ERRORS as exc:
         raise DataError(key, str(exc)) from None
     if c.reference_demo >= len(demos):
-        raise TaskError(f"{c.key}.reference_demo", f"index {c.reference_demo} is out of range: {p} holds "
-                                                   f"{len(demos)} demonstration(s)")
+        raise TaskError(
+            f"{c.key}.reference_demo",
+            f"index {c.reference_demo} is out of range: {p} holds {len(demos)} demonstration(s)",
+        )
     return np.asarray(demos[c.reference_demo].positions, dtype=float)
 
 
@@ -276,10 +301,14 @@ def _orientation_constraints(task: Task, demos: list, dim: int, objs, keys, pres
         raise TaskError("map.orientations", f"an orientation map needs 3-D positions [m], the data is {dim}-D")
     for d in demos:
         if "quaternion_xyzw" not in d.extras:
-            raise TaskError("map.orientations", f"demonstration {d.name!r} has no recorded orientations "
-                                                f"(extras['quaternion_xyzw']; UR5e .h5 files have them)")
-    press_nodes = sorted(o.node_index(N) for o, k in zip(objs, keys)
-                         if any(k.startswith(f"{p} (press") for p in presses))
+            raise TaskError(
+                "map.orientations",
+                f"demonstration {d.name!r} has no recorded orientations "
+                f"(extras['quaternion_xyzw']; UR5e .h5 files have them)",
+            )
+    press_nodes = sorted(
+        o.node_index(N) for o, k in zip(objs, keys) if any(k.startswith(f"{p} (press") for p in presses)
+    )
     out: list = []
     out_keys: list = []
     for c in task.constraints:
@@ -287,8 +316,11 @@ def _orientation_constraints(task: Task, demos: list, dim: int, objs, keys, pres
         try:
             if isinstance(c, OrientationViaPointSpec):
                 if not -N <= c.node < N:
-                    raise TaskError(f"{k}.node", f"node {c.node} is out of range for a map of {N} nodes "
-                                                 f"(valid: 0..{N - 1}, or negative from the end)")
+                    raise TaskError(
+                        f"{k}.node",
+                        f"node {c.node} is out of range for a map of {N} nodes "
+                        f"(valid: 0..{N - 1}, or negative from the end)",
+                    )
                 out.append(OrientationViaPoint(np.asarray(c.quaternion_xyzw, dtype=float), node=c.node))
             elif isinstance(c, ToolAxisWithinSpec):
                 nodes = None
@@ -313,17 +345,21 @@ def _orientation_constraints(task: Task, demos: list, dim: int, objs, keys, pres
         if isinstance(o, OrientationViaPoint):
             n = o.node_index(N)
             if n in pinned and geodesic_angles(pinned[n][0].rotation[None], o.rotation[None])[0] > 1e-12:
-                raise ConstraintConflict(k, f"conflicts with {pinned[n][1]}: both fix node {n}, to different "
-                                            f"orientations")
+                raise ConstraintConflict(
+                    k, f"conflicts with {pinned[n][1]}: both fix node {n}, to different orientations"
+                )
             pinned[n] = (o, k)
     for o, k in zip(out, out_keys):
         if isinstance(o, ToolAxisWithin):
             for n in sorted(set(o.node_indices(N).tolist()) & set(pinned)):
                 phi = float(np.degrees(o.angles(pinned[n][0].rotation)[0]))
                 if phi > o.max_angle + 1e-10:
-                    raise ConstraintConflict(k, f"conflicts with {pinned[n][1]}: it fixes node {n} with the tool "
-                                                f"axis {phi:.3f} deg from the direction, beyond max_angle = "
-                                                f"{o.max_angle:g}")
+                    raise ConstraintConflict(
+                        k,
+                        f"conflicts with {pinned[n][1]}: it fixes node {n} with the tool "
+                        f"axis {phi:.3f} deg from the direction, beyond max_angle = "
+                        f"{o.max_angle:g}",
+                    )
     return tuple(out), tuple(out_keys)
 
 
@@ -337,20 +373,30 @@ def _check_orientation_solver(solver: Optional[str], ori_objs: tuple, ori_keys: 
     N = emap.n_nodes
     probe: list = []
     for o, k in zip(ori_objs, ori_keys):
-        probe += ([ViaPoint(np.zeros(3), node=0)] if isinstance(o, OrientationViaPoint) else
-                  [Box(-np.ones(3), np.ones(3), nodes=[1]), HalfSpace(np.ones(3), 1.0, nodes=[1])])
+        probe += (
+            [ViaPoint(np.zeros(3), node=0)]
+            if isinstance(o, OrientationViaPoint)
+            else [Box(-np.ones(3), np.ones(3), nodes=[1]), HalfSpace(np.ones(3), 1.0, nodes=[1])]
+        )
         try:
-            able = solver_registry.candidates(solver_registry.MStepProblem(
-                emap.stiffness_band(), 3, compile_constraints(probe, N, 3), {}))
+            able = solver_registry.candidates(
+                solver_registry.MStepProblem(emap.stiffness_band(), 3, compile_constraints(probe, N, 3), {})
+            )
         except solver_registry.UnsupportedConstraint:
             able = []
         if solver is None and not able:
-            raise SolverUnsupported(k, "no installed M-step solver can solve its orientation M-steps (pins, boxes "
-                                       "and oblique half-spaces; e.g. osqp, piqp)")
+            raise SolverUnsupported(
+                k,
+                "no installed M-step solver can solve its orientation M-steps (pins, boxes "
+                "and oblique half-spaces; e.g. osqp, piqp)",
+            )
         if solver is not None and solver not in able:
-            raise SolverUnsupported("solver.name", f"solver {solver!r} cannot solve the orientation M-steps of "
-                                                   f"{k} (pins, boxes and oblique half-spaces); installed solvers "
-                                                   f"that can: {', '.join(able) or 'none'} [{k}]")
+            raise SolverUnsupported(
+                "solver.name",
+                f"solver {solver!r} cannot solve the orientation M-steps of "
+                f"{k} (pins, boxes and oblique half-spaces); installed solvers "
+                f"that can: {', '.join(able) or 'none'} [{k}]",
+            )
 
 
 def _check(task: Task) -> CheckedTask:
@@ -378,7 +424,7 @@ def _check(task: Task) -> CheckedTask:
     objs, keys, presses = _resolve_constraints(task, ref, dim, Y0)
     hard = _compile(objs, keys, N, dim)
     solver, auto = _choose_solver(task, objs, keys, hard, emap.stiffness_band(), dim)
-    if hard.keep_outs:   # the M-steps get oblique tangent half-spaces: a solver that takes them
+    if hard.keep_outs:  # the M-steps get oblique tangent half-spaces: a solver that takes them
         from ..core.keepout import linearised_solvers
         from ..solvers.base import MStepProblem
 
@@ -386,14 +432,34 @@ def _check(task: Task) -> CheckedTask:
         if auto:
             solver = able[0]
         elif solver not in able:
-            raise SolverUnsupported("solver.name", f"solver {solver!r} cannot enforce the tangent half-spaces of "
-                                                   "keep-out constraints; installed solvers that can: "
-                                                   + ", ".join(able))
+            raise SolverUnsupported(
+                "solver.name",
+                f"solver {solver!r} cannot enforce the tangent half-spaces of "
+                "keep-out constraints; installed solvers that can: " + ", ".join(able),
+            )
     model = q_seed = orientation = None
     if task.robot is not None:
         model, q_seed, orientation = _build_robot(task, ref, dim, objs, keys)
     ori_objs, ori_keys = _orientation_constraints(task, demos, dim, objs, keys, presses, N)
     if ori_objs:
         _check_orientation_solver(None if auto else solver, ori_objs, ori_keys, emap)
-    return CheckedTask(task, demos, ref, dim, common[0].n_samples, M, Y0, objs, keys, hard, solver, auto,
-                       model, q_seed, orientation, presses, ori_objs, ori_keys)
+    return CheckedTask(
+        task,
+        demos,
+        ref,
+        dim,
+        common[0].n_samples,
+        M,
+        Y0,
+        objs,
+        keys,
+        hard,
+        solver,
+        auto,
+        model,
+        q_seed,
+        orientation,
+        presses,
+        ori_objs,
+        ori_keys,
+    )

@@ -42,7 +42,7 @@ ROBOT_MODELS = ("ur5e", "urdf")
 ORIENTATIONS = ("slerp", "fixed", "position-only", "map")
 MATCH_METHODS = ("monotone", "nearest", "phase")
 
-ORIENTATION_TYPES = ("tool-axis-within", "orientation-via-point")   # constraints of node orientations
+ORIENTATION_TYPES = ("tool-axis-within", "orientation-via-point")  # constraints of node orientations
 ORIENTATION_CONSTRAINT_KEYS = {
     "tool-axis-within": ("type", "max_angle", "direction", "tool_axis", "at"),
     "orientation-via-point": ("type", "node", "quaternion_xyzw"),
@@ -84,10 +84,33 @@ class RobotSpec:
     tool_down_within: Optional[float] = None
 
 
-_ROBOT_KEYS = ("enabled", "model", "urdf", "base_frame", "tool_frame", "acceleration_limit", "velocity_scale",
-               "acceleration_scale", "q_seed", "orientation", "match", "quaternion_xyzw", "check", "timing",
-               "jerk_limit", "jerk_scale", "from_joints", "retreat", "max_node_step", "path_tolerance",
-               "collision_check", "table_z", "obstacles", "tool_length", "tool_down_within")
+_ROBOT_KEYS = (
+    "enabled",
+    "model",
+    "urdf",
+    "base_frame",
+    "tool_frame",
+    "acceleration_limit",
+    "velocity_scale",
+    "acceleration_scale",
+    "q_seed",
+    "orientation",
+    "match",
+    "quaternion_xyzw",
+    "check",
+    "timing",
+    "jerk_limit",
+    "jerk_scale",
+    "from_joints",
+    "retreat",
+    "max_node_step",
+    "path_tolerance",
+    "collision_check",
+    "table_z",
+    "obstacles",
+    "tool_length",
+    "tool_down_within",
+)
 
 
 def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
@@ -106,15 +129,18 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
         raise TaskError(_join(key, "urdf"), 'applies to model = "urdf" only (the built-in UR5e needs no file)')
     for name in ("base_frame", "tool_frame"):
         if name in t and model == "ur5e":
-            raise TaskError(_join(key, name), 'applies to model = "urdf" only (the UR5e\'s frames are '
-                                              '"base" and "tool0")')
+            raise TaskError(
+                _join(key, name), 'applies to model = "urdf" only (the UR5e\'s frames are "base" and "tool0")'
+            )
     base_frame = _string(t.get("base_frame", d.base_frame), _join(key, "base_frame"))
     tool_frame = _string(t.get("tool_frame", d.tool_frame), _join(key, "tool_frame"))
-    acc = _number_or_vector(t.get("acceleration_limit", d.acceleration_limit), _join(key, "acceleration_limit"),
-                            minimum=0, open_min=True)
+    acc = _number_or_vector(
+        t.get("acceleration_limit", d.acceleration_limit), _join(key, "acceleration_limit"), minimum=0, open_min=True
+    )
     vs = _number(t.get("velocity_scale", 1.0), _join(key, "velocity_scale"), minimum=0, maximum=1, open_min=True)
-    acs = _number(t.get("acceleration_scale", 1.0), _join(key, "acceleration_scale"), minimum=0, maximum=1,
-                  open_min=True)
+    acs = _number(
+        t.get("acceleration_scale", 1.0), _join(key, "acceleration_scale"), minimum=0, maximum=1, open_min=True
+    )
     q_seed_v = t.get("q_seed", "demonstration")
     q_seed: str | tuple
     if isinstance(q_seed_v, str):
@@ -125,24 +151,41 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
     match = d.match
     if "match" in t:
         if orientation != "slerp":
-            raise TaskError(_join(key, "match"), f'applies to orientation = "slerp" only, got orientation = '
-                                                 f'"{orientation}"')
+            raise TaskError(
+                _join(key, "match"), f'applies to orientation = "slerp" only, got orientation = "{orientation}"'
+            )
         match = _string(t["match"], _join(key, "match"), MATCH_METHODS)
     quat = None
     if orientation == "fixed":
         if "quaternion_xyzw" not in t:
-            raise TaskError(_join(key, "quaternion_xyzw"), 'required with orientation = "fixed" '
-                                                           '(the tool orientation [x, y, z, w] in the base frame)')
+            raise TaskError(
+                _join(key, "quaternion_xyzw"),
+                'required with orientation = "fixed" (the tool orientation [x, y, z, w] in the base frame)',
+            )
         quat = _vector(t["quaternion_xyzw"], _join(key, "quaternion_xyzw"), length=4)
         if math.sqrt(sum(q * q for q in quat)) < 1e-9:
             raise TaskError(_join(key, "quaternion_xyzw"), "must not be the zero quaternion")
     elif "quaternion_xyzw" in t:
-        raise TaskError(_join(key, "quaternion_xyzw"), f'applies to orientation = "fixed" only, got '
-                                                       f'orientation = "{orientation}"')
+        raise TaskError(
+            _join(key, "quaternion_xyzw"), f'applies to orientation = "fixed" only, got orientation = "{orientation}"'
+        )
     check = _boolean(t.get("check", True), _join(key, "check"))
-    return RobotSpec(enabled, model, urdf, base_frame, tool_frame, acc, vs, acs, q_seed, orientation, match,
-                     quat, check, **_parse_robot_motion(t, key, d))
-
+    return RobotSpec(
+        enabled,
+        model,
+        urdf,
+        base_frame,
+        tool_frame,
+        acc,
+        vs,
+        acs,
+        q_seed,
+        orientation,
+        match,
+        quat,
+        check,
+        **_parse_robot_motion(t, key, d),
+    )
 
 
 @dataclass(frozen=True)
@@ -178,8 +221,7 @@ def _parse_orientation_constraint(t: dict, key: str, ctype: str, allowed: tuple)
             raise TaskError(_join(key, "quaternion_xyzw"), "must not be the zero quaternion")
         return OrientationViaPointSpec(key, node, quat)
     _check_keys(t, key, allowed, required=("max_angle",))
-    max_angle = _number(t["max_angle"], _join(key, "max_angle"), minimum=0, maximum=180, open_min=True,
-                        open_max=True)
+    max_angle = _number(t["max_angle"], _join(key, "max_angle"), minimum=0, maximum=180, open_min=True, open_max=True)
     d = ToolAxisWithinSpec(key, max_angle)
     vecs = {}
     for name in ("direction", "tool_axis"):
@@ -195,8 +237,9 @@ def _parse_orientation_constraint(t: dict, key: str, ctype: str, allowed: tuple)
         elif isinstance(v, (list, tuple)) and v:
             at = tuple(_integer(x, _item(_join(key, "at"), i)) for i, x in enumerate(v))
         else:
-            raise TaskError(_join(key, "at"), f'must be "all", "presses" or a non-empty array of node indices, '
-                                              f"got {show(v)}")
+            raise TaskError(
+                _join(key, "at"), f'must be "all", "presses" or a non-empty array of node indices, got {show(v)}'
+            )
     return ToolAxisWithinSpec(key, max_angle, vecs["direction"], vecs["tool_axis"], at)
 
 
@@ -205,17 +248,25 @@ def _check_orientation_use(m: MapSpec, constraints: tuple, solver: SolverSpec, r
     orientation map takes hard position constraints without keep-outs, and no solver options."""
     for c in constraints:
         if c.type in ORIENTATION_TYPES and not m.orientations:
-            raise TaskError(_join(c.key, "type"), f'a {c.type} constraint needs an orientation map '
-                                                  f'(set map.orientations = true)')
+            raise TaskError(
+                _join(c.key, "type"), f"a {c.type} constraint needs an orientation map (set map.orientations = true)"
+            )
         if m.orientations and getattr(c, "soft", False):
-            raise TaskError(_join(c.key, "soft"), "an orientation map takes hard position constraints only "
-                                                  "(fit_orientation_map has no soft via-points)")
+            raise TaskError(
+                _join(c.key, "soft"),
+                "an orientation map takes hard position constraints only (fit_orientation_map has no soft via-points)",
+            )
         if m.orientations and c.type == "keep-out":
-            raise TaskError(_join(c.key, "type"), "a keep-out is not available with map.orientations = true "
-                                                  "(fit_orientation_map has no tangent half-space updates)")
+            raise TaskError(
+                _join(c.key, "type"),
+                "a keep-out is not available with map.orientations = true "
+                "(fit_orientation_map has no tangent half-space updates)",
+            )
     if robot is not None and robot.orientation == "map" and not m.orientations:
-        raise TaskError("robot.orientation", '"map" takes the node orientations of an orientation map: set '
-                                             'map.orientations = true, or use "slerp"')
+        raise TaskError(
+            "robot.orientation",
+            '"map" takes the node orientations of an orientation map: set map.orientations = true, or use "slerp"',
+        )
     if m.orientations and solver.options:
         raise TaskError("solver.options", "fit_orientation_map takes no solver options (map.orientations = true)")
 
@@ -225,12 +276,18 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
     if spec is None:
         raise TaskError("robot", "the task has no [robot] table")
     if dim != 3:
-        raise TaskError("robot", f"the robot step needs 3-D task-space data (x, y, z in metres), the "
-                                 f"demonstrations are {dim}-D; remove the [robot] table or set enabled = false")
+        raise TaskError(
+            "robot",
+            f"the robot step needs 3-D task-space data (x, y, z in metres), the "
+            f"demonstrations are {dim}-D; remove the [robot] table or set enabled = false",
+        )
     from .. import robot as robot_pkg
 
-    acc: float | tuple[float, ...] = (tuple(float(a) for a in spec.acceleration_limit)
-                                      if isinstance(spec.acceleration_limit, tuple) else float(spec.acceleration_limit))
+    acc: float | tuple[float, ...] = (
+        tuple(float(a) for a in spec.acceleration_limit)
+        if isinstance(spec.acceleration_limit, tuple)
+        else float(spec.acceleration_limit)
+    )
     model: robot_pkg.RobotModel
     try:
         if spec.model == "ur5e":
@@ -255,35 +312,48 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
     # seed
     if spec.q_seed == "demonstration":
         if "joint_positions" not in ref.extras:
-            raise TaskError("robot.q_seed", f"the reference demonstration {ref.name!r} has no recorded joint "
-                                            f"angles; give q_seed = [{', '.join(['...'] * model.n_joints)}] "
-                                            f"({model.n_joints} joint angles in rad)")
+            raise TaskError(
+                "robot.q_seed",
+                f"the reference demonstration {ref.name!r} has no recorded joint "
+                f"angles; give q_seed = [{', '.join(['...'] * model.n_joints)}] "
+                f"({model.n_joints} joint angles in rad)",
+            )
         q_seed = np.asarray(ref.extras["joint_positions"][0], dtype=float)
         if q_seed.shape != (model.n_joints,):
-            raise TaskError("robot.q_seed", f"the recorded joint angles have {q_seed.size} entries but the "
-                                            f"model has {model.n_joints} joints")
+            raise TaskError(
+                "robot.q_seed",
+                f"the recorded joint angles have {q_seed.size} entries but the model has {model.n_joints} joints",
+            )
     else:
         q_seed = np.array(spec.q_seed, dtype=float)
         if q_seed.shape != (model.n_joints,):
-            raise TaskError("robot.q_seed", f"has {q_seed.size} entries but the model has {model.n_joints} "
-                                            f"joints ({', '.join(model.joint_names)})")
+            raise TaskError(
+                "robot.q_seed",
+                f"has {q_seed.size} entries but the model has {model.n_joints} joints ({', '.join(model.joint_names)})",
+            )
     outside = model.limits.violation(q_seed)
     if np.any(outside > 1e-12):
         j = int(np.argmax(outside))
-        raise TaskError("robot.q_seed", f"joint {j} ({model.joint_names[j]}) = {q_seed[j]:.6g} rad lies outside "
-                                        f"its limits [{model.limits.lower[j]:.6g}, {model.limits.upper[j]:.6g}]")
+        raise TaskError(
+            "robot.q_seed",
+            f"joint {j} ({model.joint_names[j]}) = {q_seed[j]:.6g} rad lies outside "
+            f"its limits [{model.limits.lower[j]:.6g}, {model.limits.upper[j]:.6g}]",
+        )
     # orientation
     if spec.orientation == "slerp":
         if "quaternion_xyzw" not in ref.extras:
-            raise TaskError("robot.orientation", f'"slerp" needs recorded quaternions, and the reference '
-                                                 f"demonstration {ref.name!r} has none; use orientation = "
-                                                 f'"fixed" with quaternion_xyzw, or "position-only"')
+            raise TaskError(
+                "robot.orientation",
+                f'"slerp" needs recorded quaternions, and the reference '
+                f"demonstration {ref.name!r} has none; use orientation = "
+                f'"fixed" with quaternion_xyzw, or "position-only"',
+            )
         orientation: Any = spec.match
     elif spec.orientation == "fixed":
         q = np.array(spec.quaternion_xyzw, dtype=float)
         orientation = q / np.linalg.norm(q)
     elif spec.orientation == "map":
-        orientation = "map"   # the node orientations of the orientation elastic map (map.orientations = true)
+        orientation = "map"  # the node orientations of the orientation elastic map (map.orientations = true)
     else:
         orientation = None
     # reach of every via-point
@@ -293,8 +363,11 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
             dist = float(np.linalg.norm(obj.position - centre))
             if dist > reach + obj.radius:
                 label = key if "(press" in key else f"{key}.position"
-                raise UnreachableError(label, f"{np.round(obj.position, 4).tolist()} m is {dist:.3f} m from the "
-                                              f"arm's first joint, beyond its reach of {reach:.3f} m")
+                raise UnreachableError(
+                    label,
+                    f"{np.round(obj.position, 4).tolist()} m is {dist:.3f} m from the "
+                    f"arm's first joint, beyond its reach of {reach:.3f} m",
+                )
     # a hard via-point inside the table or an obstacle: the tool would have to be there (cheap, before fitting)
     if spec.collision_check is not False:
         for obj, key in zip(objs, keys):
@@ -303,13 +376,17 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
             p = np.asarray(obj.position, dtype=float)
             label = key if "(press" in key else f"{key}.position"
             if spec.table_z is not None and p[2] + obj.radius < spec.table_z:
-                raise ConstraintConflict(label, f"{np.round(p, 4).tolist()} m lies below the table plane z = "
-                                                f"{spec.table_z:g} m (robot.table_z): the tool would be inside "
-                                                f"the table")
+                raise ConstraintConflict(
+                    label,
+                    f"{np.round(p, 4).tolist()} m lies below the table plane z = "
+                    f"{spec.table_z:g} m (robot.table_z): the tool would be inside "
+                    f"the table",
+                )
             for i, (lo, hi, name) in enumerate(spec.obstacles):
                 if obj.radius == 0 and np.all(p >= np.asarray(lo)) and np.all(p <= np.asarray(hi)):
-                    raise ConstraintConflict(label, f"{np.round(p, 4).tolist()} m lies inside obstacle {name!r} "
-                                                    f"(robot.obstacles[{i}])")
+                    raise ConstraintConflict(
+                        label, f"{np.round(p, 4).tolist()} m lies inside obstacle {name!r} (robot.obstacles[{i}])"
+                    )
     return model, q_seed, orientation
 
 
@@ -325,10 +402,10 @@ def _parse_robot_motion(t: dict, key: str, d) -> dict:
     """The [robot] keys of timing, approach/retreat, guards and collisions (issue 13)."""
     out: dict = {}
     out["timing"] = _string(t.get("timing", d.timing), _join(key, "timing"), ROBOT_TIMINGS)
-    out["jerk_limit"] = _number_or_vector(t.get("jerk_limit", d.jerk_limit), _join(key, "jerk_limit"),
-                                          minimum=0, open_min=True)
-    out["jerk_scale"] = _number(t.get("jerk_scale", 1.0), _join(key, "jerk_scale"), minimum=0, maximum=1,
-                                open_min=True)
+    out["jerk_limit"] = _number_or_vector(
+        t.get("jerk_limit", d.jerk_limit), _join(key, "jerk_limit"), minimum=0, open_min=True
+    )
+    out["jerk_scale"] = _number(t.get("jerk_scale", 1.0), _join(key, "jerk_scale"), minimum=0, maximum=1, open_min=True)
     if out["timing"] == "toppra":
         for name in ("jerk_limit", "jerk_scale"):
             if name in t:
@@ -343,8 +420,9 @@ def _parse_robot_motion(t: dict, key: str, d) -> dict:
         raise TaskError(_join(key, "retreat"), 'moves back to from_joints, which is "none"')
     out["max_node_step"] = _off_or_number(t, "max_node_step", key, d.max_node_step, minimum=0, open_min=True)
     out["path_tolerance"] = _off_or_number(t, "path_tolerance", key, d.path_tolerance, minimum=0, open_min=True)
-    out["collision_check"] = (_boolean(t["collision_check"], _join(key, "collision_check"))
-                              if "collision_check" in t else None)
+    out["collision_check"] = (
+        _boolean(t["collision_check"], _join(key, "collision_check")) if "collision_check" in t else None
+    )
     if out["collision_check"] is False:
         for name in ("table_z", "obstacles", "tool_length"):
             if name in t:
@@ -353,8 +431,10 @@ def _parse_robot_motion(t: dict, key: str, d) -> dict:
     out["tool_length"] = _number(t.get("tool_length", 0.0), _join(key, "tool_length"), minimum=0)
     obstacles = t.get("obstacles", [])
     if not isinstance(obstacles, list):
-        raise TaskError(_join(key, "obstacles"), f"must be an array of tables {{lower = [x, y, z], upper = "
-                                                 f"[x, y, z]}}, got {type(obstacles).__name__}")
+        raise TaskError(
+            _join(key, "obstacles"),
+            f"must be an array of tables {{lower = [x, y, z], upper = [x, y, z]}}, got {type(obstacles).__name__}",
+        )
     boxes = []
     for i, ob in enumerate(obstacles):
         k = f"{_join(key, 'obstacles')}[{i}]"
@@ -364,12 +444,15 @@ def _parse_robot_motion(t: dict, key: str, d) -> dict:
         hi = _vector(ot["upper"], _join(k, "upper"), length=3)
         bad = [j for j in range(3) if hi[j] <= lo[j]]
         if bad:
-            raise TaskError(_join(k, "upper"), f"must exceed lower in every coordinate, got upper {list(hi)} "
-                                               f"and lower {list(lo)}")
+            raise TaskError(
+                _join(k, "upper"), f"must exceed lower in every coordinate, got upper {list(hi)} and lower {list(lo)}"
+            )
         name = _string(ot.get("name", f"obstacles[{i}]"), _join(k, "name"))
         boxes.append((lo, hi, name))
     out["obstacles"] = tuple(boxes)
-    out["tool_down_within"] = (None if "tool_down_within" not in t else
-                               _number(t["tool_down_within"], _join(key, "tool_down_within"), minimum=0,
-                                       maximum=180, open_max=True))
+    out["tool_down_within"] = (
+        None
+        if "tool_down_within" not in t
+        else _number(t["tool_down_within"], _join(key, "tool_down_within"), minimum=0, maximum=180, open_max=True)
+    )
     return out

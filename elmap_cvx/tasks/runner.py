@@ -47,7 +47,7 @@ class TaskResult:
 
     task: Task
     checked: CheckedTask
-    reproduction: Any   # Reproduction or OrientationReproduction
+    reproduction: Any  # Reproduction or OrientationReproduction
     plan: Any
     out_dir: Path
     files: dict
@@ -66,13 +66,26 @@ def _fit(task: Task, checked: CheckedTask) -> Any:
     if m.orientations:
         return _fit_orientations(task, checked)
     try:
-        return fit(checked.demos, n_nodes=m.n_nodes, lam=_coeff(m.lam), mu=_coeff(m.mu), init=m.init,
-                   weights=m.weights, constraints=checked.constraints, solver=checked.solver, bending=m.bending,
-                   stop=m.stop, tol=m.tol, max_iter=m.max_iter, solver_options=dict(task.solver.options),
-                   assignment=m.assignment)
+        return fit(
+            checked.demos,
+            n_nodes=m.n_nodes,
+            lam=_coeff(m.lam),
+            mu=_coeff(m.mu),
+            init=m.init,
+            weights=m.weights,
+            constraints=checked.constraints,
+            solver=checked.solver,
+            bending=m.bending,
+            stop=m.stop,
+            tol=m.tol,
+            max_iter=m.max_iter,
+            solver_options=dict(task.solver.options),
+            assignment=m.assignment,
+        )
     except InfeasibleConstraints as exc:
-        raise ConstraintConflict("constraints", f"solver {checked.solver!r} found the hard constraints "
-                                                f"infeasible: {exc}") from None
+        raise ConstraintConflict(
+            "constraints", f"solver {checked.solver!r} found the hard constraints infeasible: {exc}"
+        ) from None
     except solver_registry.SolverError as exc:
         raise FitError("solver.name", f"the M-step failed: {exc}") from None
     except ValueError as exc:
@@ -85,15 +98,25 @@ def _fit_orientations(task: Task, checked: CheckedTask):
     m = task.map
     try:
         return fit_orientation_map(
-            checked.demos, n_nodes=m.n_nodes, lam=_coeff(m.lam), mu=_coeff(m.mu), init=m.init, weights=m.weights,
-            constraints=checked.constraints, orientation_constraints=checked.orientation_constraints,
-            length_scale=m.length_scale, lam_rot=None if m.lam_rot is None else _coeff(m.lam_rot),
-            mu_rot=None if m.mu_rot is None else _coeff(m.mu_rot), estep=m.estep,
-            solver="auto" if checked.solver_auto else checked.solver,   # auto: per problem (positions, chart)
-            max_iter=m.max_iter)
+            checked.demos,
+            n_nodes=m.n_nodes,
+            lam=_coeff(m.lam),
+            mu=_coeff(m.mu),
+            init=m.init,
+            weights=m.weights,
+            constraints=checked.constraints,
+            orientation_constraints=checked.orientation_constraints,
+            length_scale=m.length_scale,
+            lam_rot=None if m.lam_rot is None else _coeff(m.lam_rot),
+            mu_rot=None if m.mu_rot is None else _coeff(m.mu_rot),
+            estep=m.estep,
+            solver="auto" if checked.solver_auto else checked.solver,  # auto: per problem (positions, chart)
+            max_iter=m.max_iter,
+        )
     except InfeasibleConstraints as exc:
-        raise ConstraintConflict("constraints", f"solver {checked.solver!r} found the hard constraints "
-                                                f"infeasible: {exc}") from None
+        raise ConstraintConflict(
+            "constraints", f"solver {checked.solver!r} found the hard constraints infeasible: {exc}"
+        ) from None
     except solver_registry.SolverError as exc:
         raise FitError("solver.name", f"the M-step failed: {exc}") from None
     except OrientationMapError as exc:
@@ -105,14 +128,21 @@ def _fit_orientations(task: Task, checked: CheckedTask):
 def _fit_numbers(checked: CheckedTask, rep) -> dict:
     """Energy terms, the largest hard-constraint violation and via-point residual, for either kind of map."""
     if isinstance(rep, Reproduction):
-        return {"energy_terms": {"approximation": rep.energy.approximation, "stretching": rep.energy.stretching,
-                                 "bending": rep.energy.bending},
-                "max_constraint_violation": rep.max_constraint_violation,
-                "max_via_point_residual": rep.max_constraint_error}
+        return {
+            "energy_terms": {
+                "approximation": rep.energy.approximation,
+                "stretching": rep.energy.stretching,
+                "bending": rep.energy.bending,
+            },
+            "max_constraint_violation": rep.max_constraint_violation,
+            "max_via_point_residual": rep.max_constraint_error,
+        }
     res = np.asarray(rep.constraint_residuals, dtype=float)
-    return {"energy_terms": dict(rep.energy),
-            "max_constraint_violation": checked.hard_constraints.violation(rep.nodes),
-            "max_via_point_residual": float(res.max()) if res.size else 0.0}
+    return {
+        "energy_terms": dict(rep.energy),
+        "max_constraint_violation": checked.hard_constraints.violation(rep.nodes),
+        "max_via_point_residual": float(res.max()) if res.size else 0.0,
+    }
 
 
 def _orientation_rows(checked: CheckedTask, rep) -> list:
@@ -127,8 +157,15 @@ def _orientation_rows(checked: CheckedTask, rep) -> list:
             rows.append({"key": key, "type": "orientation via-point", "node": k, "angle_error_deg": err})
         else:
             ang = next(cones)
-            rows.append({"key": key, "type": "tool axis within", "nodes": obj.node_indices(rep.n_nodes).tolist(),
-                         "max_angle": obj.max_angle, "achieved_max_angle_deg": float(np.max(ang))})
+            rows.append(
+                {
+                    "key": key,
+                    "type": "tool axis within",
+                    "nodes": obj.node_indices(rep.n_nodes).tolist(),
+                    "max_angle": obj.max_angle,
+                    "achieved_max_angle_deg": float(np.max(ang)),
+                }
+            )
     return rows
 
 
@@ -144,13 +181,13 @@ def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
     if spec.from_joints == "none":
         q_start = None
     elif spec.from_joints == "demonstration":
-        q_start = (np.asarray(ref.extras["joint_positions"][0], dtype=float)
-                   if "joint_positions" in ref.extras else None)
+        q_start = np.asarray(ref.extras["joint_positions"][0], dtype=float) if "joint_positions" in ref.extras else None
     else:
         q_start = np.array(spec.from_joints, dtype=float)
         if q_start.shape != (checked.model.n_joints,):
-            raise TaskError("robot.from_joints", f"has {q_start.size} entries but the model has "
-                                                 f"{checked.model.n_joints} joints")
+            raise TaskError(
+                "robot.from_joints", f"has {q_start.size} entries but the model has {checked.model.n_joints} joints"
+            )
     collision: CollisionChecker | None = None
     auto = spec.collision_check is None
     if auto and not isinstance(checked.model, robot_pkg.UR5e) and "<collision" not in checked.model.urdf:
@@ -161,17 +198,33 @@ def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
             collision = CollisionChecker(checked.model, env, tool_length=spec.tool_length)
         except ValueError as exc:
             raise TaskError("robot.collision_check", str(exc)) from None
-    vias = [(k, obj) for obj, k in zip(checked.constraints, checked.constraint_keys)
-            if isinstance(obj, ViaPoint) and not obj.soft]
-    jerk = (np.asarray(spec.jerk_limit, dtype=np.float64) if isinstance(spec.jerk_limit, tuple) else spec.jerk_limit)
+    vias = [
+        (k, obj)
+        for obj, k in zip(checked.constraints, checked.constraint_keys)
+        if isinstance(obj, ViaPoint) and not obj.soft
+    ]
+    jerk = np.asarray(spec.jerk_limit, dtype=np.float64) if isinstance(spec.jerk_limit, tuple) else spec.jerk_limit
     try:
         return robot_pkg.plan_demonstration(
-            rep, ref, checked.model, orientation=checked.orientation, q_seed=checked.q_seed,
-            velocity_scale=spec.velocity_scale, acceleration_scale=spec.acceleration_scale, check=spec.check,
-            timing=spec.timing, jerk_limit=jerk, jerk_scale=spec.jerk_scale, q_start=q_start,
-            retreat=True if spec.retreat else None, via_points=vias, max_node_step=spec.max_node_step,
-            path_tolerance=spec.path_tolerance, collision=collision,
-            orientation_limit=None if spec.tool_down_within is None else ToolAxisCone(spec.tool_down_within))
+            rep,
+            ref,
+            checked.model,
+            orientation=checked.orientation,
+            q_seed=checked.q_seed,
+            velocity_scale=spec.velocity_scale,
+            acceleration_scale=spec.acceleration_scale,
+            check=spec.check,
+            timing=spec.timing,
+            jerk_limit=jerk,
+            jerk_scale=spec.jerk_scale,
+            q_start=q_start,
+            retreat=True if spec.retreat else None,
+            via_points=vias,
+            max_node_step=spec.max_node_step,
+            path_tolerance=spec.path_tolerance,
+            collision=collision,
+            orientation_limit=None if spec.tool_down_within is None else ToolAxisCone(spec.tool_down_within),
+        )
     except robot_pkg.UnreachablePoseError as exc:
         key = "robot"
         via = getattr(exc, "via_point", None)
@@ -186,8 +239,7 @@ def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
     except CollisionError as exc:
         key = exc.via_point.label if exc.via_point is not None and exc.via_point.label else "robot"
         raise RobotError(key, str(exc)) from None
-    except (robot_pkg.IKError, robot_pkg.TimeParameterizationError, robot_pkg.TrajectoryCheckError,
-            ValueError) as exc:
+    except (robot_pkg.IKError, robot_pkg.TimeParameterizationError, robot_pkg.TrajectoryCheckError, ValueError) as exc:
         raise RobotError("robot", str(exc)) from None
 
 
@@ -198,8 +250,12 @@ def _constraint_rows(checked: CheckedTask, Y: np.ndarray) -> list:
         row: dict = {"key": key, "type": _describe(obj)}
         if isinstance(obj, ViaPoint):
             k = obj.node_index(N)
-            row.update(node=k, position=obj.position.tolist(), radius=obj.radius,
-                       residual=float(np.linalg.norm(Y[k] - obj.position)))
+            row.update(
+                node=k,
+                position=obj.position.tolist(),
+                radius=obj.radius,
+                residual=float(np.linalg.norm(Y[k] - obj.position)),
+            )
         if isinstance(obj, ViaPoint) and obj.soft:
             row["violation"] = None
         else:
@@ -233,8 +289,14 @@ def _metrics(task: Task, checked: CheckedTask, rep: Reproduction, plan, files: d
         "samples_per_demonstration": checked.n_samples,
         "dim": checked.dim,
         "data_points": checked.n_data,
-        "map": {"n_nodes": m.n_nodes, "lam": m.lam, "mu": m.mu, "init": m.init, "weights": m.weights,
-                "bending": m.bending},
+        "map": {
+            "n_nodes": m.n_nodes,
+            "lam": m.lam,
+            "mu": m.mu,
+            "init": m.init,
+            "weights": m.weights,
+            "bending": m.bending,
+        },
         "solver": checked.solver,
         "iterations": rep.iterations,
         "stop_reason": rep.stop_reason,
@@ -252,9 +314,12 @@ def _metrics(task: Task, checked: CheckedTask, rep: Reproduction, plan, files: d
     }
     if m.orientations:
         out["orientation_map"] = {
-            "length_scale": m.length_scale, "lam_rot": m.lam if m.lam_rot is None else m.lam_rot,
-            "mu_rot": m.mu if m.mu_rot is None else m.mu_rot, "estep": m.estep,
-            "orientation_constraints": _orientation_rows(checked, rep)}
+            "length_scale": m.length_scale,
+            "lam_rot": m.lam if m.lam_rot is None else m.lam_rot,
+            "mu_rot": m.mu if m.mu_rot is None else m.mu_rot,
+            "estep": m.estep,
+            "orientation_constraints": _orientation_rows(checked, rep),
+        }
     if plan is not None:
         traj, rpt = plan.trajectory, plan.report
         out["robot"] = {
@@ -294,8 +359,9 @@ def _figure_bytes(draw: Callable[[Any], None], suffix: str, key: str) -> bytes:
         with matplotlib.rc_context({"savefig.format": suffix.lstrip(".").lower()}):
             draw(buf)
     except Exception as exc:  # noqa: BLE001 - any plotting failure, reported with the output's key
-        raise TaskError(key, f"the figure could not be drawn ({type(exc).__name__}: {exc}); set {key} = false "
-                             f"to skip it") from exc
+        raise TaskError(
+            key, f"the figure could not be drawn ({type(exc).__name__}: {exc}); set {key} = false to skip it"
+        ) from exc
     return buf.getvalue()
 
 
@@ -348,11 +414,13 @@ def _run(task: Task, out_dir) -> TaskResult:
         elif name == "figure":
             from ..plotting import save_reproduction
 
-            blobs[name] = _figure_bytes(lambda f: save_reproduction(f, checked.demos, rep.nodes, via, title), suffix,
-                                        "outputs.figure")
+            blobs[name] = _figure_bytes(
+                lambda f: save_reproduction(f, checked.demos, rep.nodes, via, title), suffix, "outputs.figure"
+            )
         elif name == "summary":
-            blobs[name] = _figure_bytes(lambda f: _summary_figure(f, task, checked, rep, plan, metrics), suffix,
-                                        "outputs.summary")
+            blobs[name] = _figure_bytes(
+                lambda f: _summary_figure(f, task, checked, rep, plan, metrics), suffix, "outputs.summary"
+            )
         elif name == "robot_figure":
             from ..robot.plotting import save_plan_figure
 
@@ -363,7 +431,9 @@ def _run(task: Task, out_dir) -> TaskResult:
             rtitle = f"{task.name}: IK + TOPP-RA, {plan.trajectory.duration:.2f} s"
             blobs[name] = _figure_bytes(
                 lambda f: save_plan_figure(f, robot_plan, checked.reference.positions, via, rtitle),
-                suffix, "outputs.robot_figure")
+                suffix,
+                "outputs.robot_figure",
+            )
     try:
         out.mkdir(parents=True, exist_ok=True)
         files = {}

@@ -53,12 +53,15 @@ def _choose_solver(task: Task, objs, keys, hard: ConstraintSet, band: np.ndarray
             except Exception:  # noqa: BLE001 - only the two kinds above matter for the culprit search
                 return None
             return None
+
         return fails
 
     if spec.name == "auto":
         if spec.options:
-            raise TaskError("solver.options", 'need an explicit solver.name: with name = "auto" the solver is only '
-                                              "known after the check")
+            raise TaskError(
+                "solver.options",
+                'need an explicit solver.name: with name = "auto" the solver is only known after the check',
+            )
         tried = []
         for name in _solver_order():
             cls = solver_registry.get(name)
@@ -90,18 +93,24 @@ def _choose_solver(task: Task, objs, keys, hard: ConstraintSet, band: np.ndarray
         if culprit is not None:
             obj, key = culprit
             hint = "; use soft = true to insert it as a heavy data point" if isinstance(obj, ViaPoint) else ""
-            raise SolverUnsupported(key, f"no installed M-step solver can enforce {obj!r} as a hard constraint "
-                                         f"(installed: {', '.join(solver_registry.available())}){hint}")
-        raise SolverUnsupported("solver.name", "no installed M-step solver can enforce these constraints together: "
-                                               + "; ".join(tried))
+            raise SolverUnsupported(
+                key,
+                f"no installed M-step solver can enforce {obj!r} as a hard constraint "
+                f"(installed: {', '.join(solver_registry.available())}){hint}",
+            )
+        raise SolverUnsupported(
+            "solver.name", "no installed M-step solver can enforce these constraints together: " + "; ".join(tried)
+        )
     try:
         cls = solver_registry.get(spec.name)
     except SolverNotFound as exc:
         raise SolverUnavailable("solver.name", str(exc)) from None
     unknown = sorted(set(spec.options) - set(cls.options))
     if unknown:
-        raise TaskError(f"solver.options.{unknown[0]}", f"not accepted by solver {spec.name!r} (accepted: "
-                                                        f"{', '.join(sorted(cls.options)) or 'none'})")
+        raise TaskError(
+            f"solver.options.{unknown[0]}",
+            f"not accepted by solver {spec.name!r} (accepted: {', '.join(sorted(cls.options)) or 'none'})",
+        )
     try:
         cls(problem(hard, spec.options))
     except InfeasibleConstraints as exc:

@@ -28,8 +28,8 @@ def _bounds(demos, nodes) -> tuple:
 
 
 def _draw_box(ax, box: Box, lo, hi, three_d: bool) -> None:
-    a = np.where(np.isfinite(box.lower), box.lower, lo[:box.dim])
-    b = np.where(np.isfinite(box.upper), box.upper, hi[:box.dim])
+    a = np.where(np.isfinite(box.lower), box.lower, lo[: box.dim])
+    b = np.where(np.isfinite(box.upper), box.upper, hi[: box.dim])
     style = dict(color="tab:blue", lw=0.9, alpha=0.8)
     if not three_d:
         xs = [a[0], b[0], b[0], a[0], a[0]]
@@ -91,8 +91,14 @@ def _task_space_1d(ax, checked: CheckedTask, rep: Reproduction) -> None:
     ax.plot(u, rep.nodes[:, 0], color="tab:red", lw=1.6, marker=".", ms=2.5, label="elastic map")
     for c in checked.constraints:
         if isinstance(c, ViaPoint):
-            ax.scatter([c.node_index(N) / (N - 1)], c.position[:1], s=22, zorder=5,
-                       facecolor="white" if c.soft else "black", edgecolor="black")
+            ax.scatter(
+                [c.node_index(N) / (N - 1)],
+                c.position[:1],
+                s=22,
+                zorder=5,
+                facecolor="white" if c.soft else "black",
+                edgecolor="black",
+            )
         elif isinstance(c, Box):
             for v in (c.lower[0], c.upper[0]):
                 if np.isfinite(v):
@@ -112,7 +118,7 @@ def _task_space(ax, checked: CheckedTask, rep: Reproduction, plan) -> None:
     cols = 3 if three_d else 2
     for i, d in enumerate(checked.demos):
         ax.plot(*d.positions[:, :cols].T, color="0.6", lw=0.9, label="demonstrations" if i == 0 else None)
-    initial = getattr(rep, "initial_nodes", checked.initial_nodes)   # an orientation map keeps none
+    initial = getattr(rep, "initial_nodes", checked.initial_nodes)  # an orientation map keeps none
     ax.plot(*initial[:, :cols].T, color="tab:orange", lw=0.8, ls=":", label="initial map")
     ax.plot(*rep.nodes[:, :cols].T, color="tab:red", lw=1.6, marker=".", ms=2.5, label="elastic map")
     lo, hi = _bounds(checked.demos, rep.nodes)
@@ -174,8 +180,9 @@ def _other_panels(fig, task: Task, checked: CheckedTask, rep: Reproduction, plan
         names = traj.joint_names or tuple(f"q{j}" for j in range(traj.n_joints))
         for j in range(traj.n_joints):
             ax3.plot(traj.t, np.abs(traj.qd[:, j]) / vmax[j], lw=1.0, label=names[j])
-        ax3.plot(traj.t, (np.abs(traj.qdd) / amax).max(axis=1), lw=0.5, color="black", alpha=0.45,
-                 label="max |qdd| / limit")
+        ax3.plot(
+            traj.t, (np.abs(traj.qdd) / amax).max(axis=1), lw=0.5, color="black", alpha=0.45, label="max |qdd| / limit"
+        )
         ax3.axhline(1.0, color="black", lw=0.8, ls="--")
         ax3.set_xlabel("t [s]")
         ax3.set_ylabel("|qd| / velocity limit")
@@ -197,56 +204,81 @@ def _other_panels(fig, task: Task, checked: CheckedTask, rep: Reproduction, plan
 
     ax4 = fig.add_subplot(2, 2, 4)
     ax4.axis("off")
-    ax4.text(0.0, 1.0, "\n".join(_summary_lines(task, checked, rep, metrics)), family="monospace", fontsize=7.2,
-             va="top", ha="left", transform=ax4.transAxes)
+    ax4.text(
+        0.0,
+        1.0,
+        "\n".join(_summary_lines(task, checked, rep, metrics)),
+        family="monospace",
+        fontsize=7.2,
+        va="top",
+        ha="left",
+        transform=ax4.transAxes,
+    )
 
 
 def _summary_lines(task: Task, checked: CheckedTask, rep: Reproduction, metrics: dict) -> list:
     m = task.map
-    lines = [f"demonstrations   {len(checked.demos)} x {checked.n_samples} samples, d = {checked.dim}, "
-             f"M = {checked.n_data}",
-             f"map              N = {m.n_nodes}, lambda = {_fmt_coeff(m.lam)}, mu = {_fmt_coeff(m.mu)}",
-             f"                 init = {m.init}, weights = {m.weights}",
-             f"solver           {checked.solver}" + (" (auto)" if checked.solver_auto else ""),
-             f"EM               {rep.iterations} iterations, stop: {rep.stop_reason}",
-             *_energy_lines(rep.energies[-1], metrics["energy_terms"]),
-             f"Frechet to ref.  {metrics['frechet_to_reference']:.4g}",
-             f"max violation    {metrics['max_constraint_violation']:.3g} (hard constraints)",
-             "", "constraints"]
+    lines = [
+        f"demonstrations   {len(checked.demos)} x {checked.n_samples} samples, d = {checked.dim}, M = {checked.n_data}",
+        f"map              N = {m.n_nodes}, lambda = {_fmt_coeff(m.lam)}, mu = {_fmt_coeff(m.mu)}",
+        f"                 init = {m.init}, weights = {m.weights}",
+        f"solver           {checked.solver}" + (" (auto)" if checked.solver_auto else ""),
+        f"EM               {rep.iterations} iterations, stop: {rep.stop_reason}",
+        *_energy_lines(rep.energies[-1], metrics["energy_terms"]),
+        f"Frechet to ref.  {metrics['frechet_to_reference']:.4g}",
+        f"max violation    {metrics['max_constraint_violation']:.3g} (hard constraints)",
+        "",
+        "constraints",
+    ]
     rows = metrics["constraints"]
     for row in rows[:14]:
         where = f"node {row['node']:>3}" if "node" in row else "        "
-        val = (f"residual {row['residual']:.3g}" if "residual" in row else
-               f"violation {row['violation']:.3g}" if row["violation"] is not None else "")
+        val = (
+            f"residual {row['residual']:.3g}"
+            if "residual" in row
+            else f"violation {row['violation']:.3g}"
+            if row["violation"] is not None
+            else ""
+        )
         lines.append(f"  {row['key'][:40]:<40} {row['type'][:17]:<17} {where}  {val}")
     if len(rows) > 14:
         lines.append(f"  ... and {len(rows) - 14} more")
     for row in (metrics.get("orientation_map") or {}).get("orientation_constraints", [])[:4]:
-        val = (f"angle error {row['angle_error_deg']:.3g} deg" if "angle_error_deg" in row else
-               f"max {row['achieved_max_angle_deg']:.3g} <= {row['max_angle']:g} deg")
+        val = (
+            f"angle error {row['angle_error_deg']:.3g} deg"
+            if "angle_error_deg" in row
+            else f"max {row['achieved_max_angle_deg']:.3g} <= {row['max_angle']:g} deg"
+        )
         lines.append(f"  {row['key'][:40]:<40} {row['type'][:17]:<17}           {val}")
     r = metrics.get("robot")
     if r:
-        lines += ["", "robot",
-                  f"  {r['model'][:70]}",
-                  f"  orientation {r['orientation']}, duration {r['duration']:.3f} s, {r['samples']} samples",
-                  f"  peak speed / limit {_opt(r['velocity_ratio'], '.3f')}, "
-                  f"peak acceleration / limit {_opt(r['acceleration_ratio'], '.3f')}",
-                  f"  FK at nodes {_opt(r['node_position_error'], '.2e')} m, "
-                  f"path deviation {_opt(r['path_deviation'], '.2e')} m",
-                  f"  checks: {r['checks'] if isinstance(r['checks'], str) else 'FAILED'}"]
+        lines += [
+            "",
+            "robot",
+            f"  {r['model'][:70]}",
+            f"  orientation {r['orientation']}, duration {r['duration']:.3f} s, {r['samples']} samples",
+            f"  peak speed / limit {_opt(r['velocity_ratio'], '.3f')}, "
+            f"peak acceleration / limit {_opt(r['acceleration_ratio'], '.3f')}",
+            f"  FK at nodes {_opt(r['node_position_error'], '.2e')} m, "
+            f"path deviation {_opt(r['path_deviation'], '.2e')} m",
+            f"  checks: {r['checks'] if isinstance(r['checks'], str) else 'FAILED'}",
+        ]
     return lines
 
 
 def _energy_lines(total: float, e: dict) -> list:
     """The energy and its terms (positions [data units^2]; an orientation map's rotations [rad^2] too)."""
     if "approximation" in e:
-        return [f"energy           {total:.6g} (fit {e['approximation']:.3g}, stretch {e['stretching']:.3g}, "
-                f"bend {e['bending']:.3g})"]
-    return [f"energy           {total:.6g} (positions: fit {e['position_data']:.3g}, stretch "
-            f"{e['position_stretching']:.3g}, bend {e['position_bending']:.3g}",
-            f"                 rotations [rad^2]: fit {e['rotation_data']:.3g}, stretch "
-            f"{e['rotation_stretching']:.3g}, bend {e['rotation_bending']:.3g})"]
+        return [
+            f"energy           {total:.6g} (fit {e['approximation']:.3g}, stretch {e['stretching']:.3g}, "
+            f"bend {e['bending']:.3g})"
+        ]
+    return [
+        f"energy           {total:.6g} (positions: fit {e['position_data']:.3g}, stretch "
+        f"{e['position_stretching']:.3g}, bend {e['position_bending']:.3g}",
+        f"                 rotations [rad^2]: fit {e['rotation_data']:.3g}, stretch "
+        f"{e['rotation_stretching']:.3g}, bend {e['rotation_bending']:.3g})",
+    ]
 
 
 def _opt(x, fmt: str) -> str:

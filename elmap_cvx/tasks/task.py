@@ -143,8 +143,14 @@ class Task:
         return cls.from_dict(data, p.resolve().parent, name=p.stem, source=p.resolve())
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], base_dir: Union[str, Path, None] = None, *,
-                  name: Optional[str] = None, source: Optional[Path] = None) -> "Task":
+    def from_dict(
+        cls,
+        data: Mapping[str, Any],
+        base_dir: Union[str, Path, None] = None,
+        *,
+        name: Optional[str] = None,
+        source: Optional[Path] = None,
+    ) -> "Task":
         """Validate a task given as a dict (the TOML table); relative paths are resolved against
         ``base_dir`` (default: the current folder). ``name`` is the default task name ("task").
 

@@ -1,5 +1,4 @@
-"""Writing a task as TOML text (:func:`to_toml`), the inverse of the parser for the values a task holds.
-"""
+"""Writing a task as TOML text (:func:`to_toml`), the inverse of the parser for the values a task holds."""
 
 from __future__ import annotations
 

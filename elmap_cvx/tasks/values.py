@@ -19,7 +19,7 @@ from .errors import TaskError
 def show(value: Any, limit: int = 60) -> str:
     """A value as TOML would write it (strings in double quotes, true/false, [..], {..}), shortened."""
     text = _show(value)
-    return text if len(text) <= limit else text[:limit - 3] + "..."
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _show(value: Any) -> str:
@@ -59,7 +59,6 @@ def _kind(value: Any) -> str:
     return f"a {type(value).__name__}"
 
 
-
 def _join(key: str, name: str) -> str:
     return f"{key}.{name}" if key else name
 
@@ -89,8 +88,16 @@ def _check_keys(table: Mapping, key: str, allowed: tuple, required: tuple = ()) 
             raise TaskError(_join(key, name), "required key is missing")
 
 
-def _number(value: Any, key: str, *, minimum: Optional[float] = None, maximum: Optional[float] = None,
-            open_min: bool = False, open_max: bool = False, allow_inf: bool = False) -> float:
+def _number(
+    value: Any,
+    key: str,
+    *,
+    minimum: Optional[float] = None,
+    maximum: Optional[float] = None,
+    open_min: bool = False,
+    open_max: bool = False,
+    allow_inf: bool = False,
+) -> float:
     if minimum == 0 and maximum is None:
         what = "a positive number" if open_min else "a non-negative number"
     elif minimum is not None and maximum is not None:
@@ -179,14 +186,14 @@ def _nodes(value: Any, key: str) -> Union[None, tuple, str]:
                 if len(nums) == 3 and nums[2] == 0:
                     raise TaskError(key, f"slice step must not be 0, got {show(value)}")
                 return value
-        raise TaskError(key, f'must be "all", a slice "start:stop[:step]" or an array of node indices, '
-                             f"got {show(value)}")
+        raise TaskError(
+            key, f'must be "all", a slice "start:stop[:step]" or an array of node indices, got {show(value)}'
+        )
     if isinstance(value, (list, tuple)):
         if not value:
             raise TaskError(key, "must select at least one node, got an empty array")
         return tuple(_integer(v, _item(key, i)) for i, v in enumerate(value))
-    raise TaskError(key, f'must be "all", a slice "start:stop[:step]" or an array of node indices, '
-                         f"got {show(value)}")
+    raise TaskError(key, f'must be "all", a slice "start:stop[:step]" or an array of node indices, got {show(value)}')
 
 
 def node_slice(text: str) -> slice:

@@ -1,0 +1,152 @@
+"""``elmap-cvx execute`` (a UR5e recording as a joint trajectory) and ``elmap-cvx demo`` (the LASA
+figure of ``make demo``)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from .. import datasets
+from ..core.em import fit
+from ..tasks.atomic import AtomicBatch
+from .outputs import _check_outputs, _floats, _parse_point
+
+
+def _cmd_execute(args: argparse.Namespace) -> int:
+    from .. import robot
+    from ..core.keypoints import press_points, via_points_at_positions
+    from ..robot.collision import DEFAULT_TABLE_Z, CollisionChecker, Environment, ObstacleBox
+    from ..robot.export import EXPORT_FORMATS, save_trajectory
+    from ..robot.plotting import save_plan_figure
+    from ..robot.timing import check_scale
+
+    for name in ("velocity_scale", "acceleration_scale", "jerk_scale"):
+        check_scale("--" + name.replace("_", "-"), getattr(args, name))
+    _check_outputs(args, EXPORT_FORMATS)
+    suffix = Path(args.out).suffix.lower()
+    export_options = {}
+    if args.tcp is not None or args.payload is not None or args.script_mode is not None:
+        if suffix != ".script":
+            raise ValueError("--tcp, --payload and --script-mode go into a URScript export: use --out FILE.script")
+        if args.script_mode is not None:
+            export_options["mode"] = args.script_mode
+        if args.tcp is not None:
+            export_options["tcp"] = _floats(args.tcp, 6, "--tcp")
+        if args.payload is not None:
+            export_options["payload"] = args.payload
+    demo = datasets.ur5e(args.input)[0]
+    labelled: list[tuple[str, list[float]]] = []
+    for k, v in enumerate(args.via):
+        labelled.append((f"--via {k} ({v})", _parse_point(v)))
+    if args.via_file:
+        arr = np.loadtxt(args.via_file, delimiter=",", ndmin=2)
+        if arr.shape[1] != 3:
+            raise ValueError(f"--via-file {args.via_file}: expected 3 columns x,y,z, got {arr.shape[1]}")
+        labelled += [(f"--via-file row {k}", row) for k, row in enumerate(arr.tolist())]
+    if args.presses:
+        labelled += [(f"press {k}", p) for k, p in enumerate(demo.positions[press_points(demo)].tolist())]
+    points = np.array([p for _, p in labelled], dtype=float).reshape(-1, 3)
+    vias = via_points_at_positions(demo, points, args.nodes, with_ends=not args.no_ends)
+    labels = [name for name, _ in labelled]
+    if not args.no_ends:
+        labels = ["start of the recording"] + labels + ["end of the recording"]
+    solver = args.solver or ("kkt" if vias else "closed-form")
+    rep = fit(demo, n_nodes=args.nodes, lam=args.lam, mu=args.mu, constraints=vias, solver=solver)
+    print(
+        f"fit: {rep.iterations} EM iterations ({rep.stop_reason}), {len(vias)} via-points, "
+        f"max via-point error {rep.max_constraint_error:.2e} m"
+    )
+    model = robot.RobotModel.from_urdf(args.urdf) if args.urdf else None
+    q_start: str | np.ndarray | None
+    if args.from_joints is None:
+        q_start = "demonstration"
+    elif args.from_joints.strip().lower() == "none":
+        q_start = None
+    else:
+        n = 6 if model is None else model.n_joints
+        q_start = np.array(_floats(args.from_joints, n, "--from-joints"))
+    if args.retreat and q_start is None:
+        raise ValueError("--retreat moves back to --from-joints; it cannot be 'none'")
+    collision: Environment | CollisionChecker | None = None
+    if not args.no_collision_check:
+        if args.no_table and args.table_z is not None:
+            raise ValueError("--no-table and --table-z exclude each other")
+        boxes = []
+        for k, text in enumerate(args.obstacle):
+            v = _floats(text, 6, f"--obstacle {k}")
+            boxes.append(ObstacleBox(tuple(v[:3]), tuple(v[3:]), f"obstacle {k}"))
+        table = None if args.no_table else (DEFAULT_TABLE_Z if args.table_z is None else args.table_z)
+        collision = Environment(table, tuple(boxes))
+        if model is not None and "<collision" not in model.urdf:
+            print(f"collision check skipped: {args.urdf} has no <collision> geometry")
+            collision = None
+        elif model is not None or args.tool_length:
+            collision = CollisionChecker(model or robot.UR5e(), collision, tool_length=args.tool_length)
+    elif args.obstacle or args.table_z is not None:
+        raise ValueError("--obstacle/--table-z need the collision check (remove --no-collision-check)")
+    orientation = None if args.orientation == "position-only" else args.orientation
+    if args.fixed_orientation is not None:
+        quat = np.array(_floats(args.fixed_orientation, 4, "--fixed-orientation"))
+        if np.linalg.norm(quat) < 1e-9:
+            raise ValueError("--fixed-orientation must not be the zero quaternion")
+        orientation = quat / np.linalg.norm(quat)
+    limit = None
+    if args.tool_down_within is not None:
+        from ..robot.orientation_limits import ToolAxisCone
+
+        limit = ToolAxisCone(args.tool_down_within)
+    plan = robot.plan_demonstration(
+        rep,
+        demo,
+        model,
+        orientation=orientation,
+        orientation_limit=limit,
+        velocity_scale=args.velocity_scale,
+        acceleration_scale=args.acceleration_scale,
+        timing=args.timing,
+        jerk_limit=args.jerk_limit,
+        jerk_scale=args.jerk_scale,
+        q_start=q_start,
+        retreat=True if args.retreat else None,
+        via_points=list(zip(labels, vias)),
+        max_node_step=args.max_node_step,
+        path_tolerance=args.path_tolerance,
+        collision=collision,
+    )
+    print(plan.summary())
+    with AtomicBatch() as batch:
+        save_trajectory(plan.trajectory, batch.path(args.out), **export_options)
+        if args.plot:
+            save_plan_figure(
+                batch.path(args.plot), plan, demo.positions, vias, f"{args.input}: {plan.trajectory.duration:.2f} s"
+            )
+    print(f"trajectory written to {args.out}")
+    if args.plot:
+        print(f"figure written to {args.plot}")
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from ..paper.lasa_figure import make_figure
+
+    shapes = [s.strip() for s in args.shapes.split(",")] if args.shapes is not None else None
+    if shapes is not None:
+        known = datasets.lasa_shapes()
+        bad = [s for s in shapes if s not in known]
+        if bad or not shapes:
+            import difflib
+
+            close = difflib.get_close_matches(bad[0], known, n=1) if bad else []
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(
+                f"--shapes: unknown LASA shape {bad[0] if bad else ''!r}{hint}; valid shapes: {', '.join(known)}"
+            )
+    if not args.out.strip():
+        raise ValueError("--out: give an output folder")
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out}: exists and is not a folder")
+    png = make_figure(args.out, shapes, progress=not args.quiet)
+    print(f"figure written to {png}")
+    return 0

@@ -1,0 +1,200 @@
+"""``elmap-cvx fit``: one input, its stiffness defaults, via-points and keep-out regions from the
+command line, the zig-zag warning."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+import numpy as np
+
+from .. import datasets
+from ..core.em import fit
+from ..constraints import Box, Capsule, KeepOut, Sphere, ViaPoint
+from ..tasks.atomic import AtomicBatch
+from .outputs import _check_outputs, _floats, _select, _write_nodes
+from .parser import NODE_FORMATS, ZIGZAG_FACTOR
+
+
+def default_stiffness(n_demos: int) -> tuple[float, float]:
+    """(lambda, mu) for a fit of ``n_demos`` demonstrations: the paper's (0.01, 0.001) for one, (0.1, 0.01) for more.
+
+    Measured on the 26 LASA shapes (100 nodes, curvature weights): one demonstration at (0.01, 0.001) gives
+    maps 0.98 (median) of the demonstration's length; two to seven at (0.1, 0.01) give 0.94-0.95 (median,
+    at most 1.29), where (0.01, 0.001) gives 1.17 for seven (at most 2.31: the map hops between demos).
+
+    Parameters
+    ----------
+    n_demos : int
+        Number D >= 1 of demonstrations in the fit.
+
+    Returns
+    -------
+    tuple of float
+        (lambda, mu), the stretching and bending stiffness of eqs. (2)-(3).
+    """
+    if n_demos < 1:
+        raise ValueError(f"n_demos must be at least 1, got {n_demos}")
+    return (0.01, 0.001) if n_demos == 1 else (0.1, 0.01)
+
+
+def length_ratio(nodes: np.ndarray, demos: Sequence) -> float:
+    """Polyline length of the map over the demonstrations' mean polyline length: sum_i |y_{i+1} - y_i| / mean L_d.
+
+    Parameters
+    ----------
+    nodes : (N, d) array
+        The map's nodes [data units].
+    demos : sequence of Demonstration
+        The demonstrations it was fitted to.
+
+    Returns
+    -------
+    float
+        The ratio (dimensionless); above :data:`ZIGZAG_FACTOR` the map zig-zags.
+    """
+
+    def length(x: np.ndarray) -> float:
+        return float(np.linalg.norm(np.diff(x, axis=0), axis=1).sum())
+
+    mean = float(np.mean([length(np.asarray(d.positions)) for d in demos]))
+    return length(np.asarray(nodes)) / mean if mean > 0 else float("inf")
+
+
+def _parse_via(text: str, n_nodes: int, dim: int) -> ViaPoint:
+    """``NODE:X,Y[,Z]`` -> ViaPoint(position, node=NODE), checked against N nodes in d dimensions."""
+    node_text, sep, point_text = text.partition(":")
+    if not sep:
+        raise ValueError(f"--via must be NODE:X,Y[,Z] (node index, then the point), got {text!r}")
+    try:
+        node = int(node_text)
+    except ValueError:
+        raise ValueError(f"--via {text!r}: the node {node_text!r} is not an integer index") from None
+    if not -n_nodes <= node < n_nodes:
+        raise ValueError(
+            f"--via {text!r}: node {node} out of range for --nodes {n_nodes} "
+            f"(0..{n_nodes - 1}, or -{n_nodes}..-1 from the end)"
+        )
+    point = _floats(point_text, dim, f"--via {text!r}: the point (the demonstrations have d={dim} coordinates)")
+    if not np.isfinite(point).all():
+        raise ValueError(f"--via {text!r}: the point must be finite")
+    return ViaPoint(np.array(point), node=node % n_nodes)
+
+
+KEEP_OUT_KINDS = ("sphere", "capsule", "box")
+
+
+def _parse_keep_out(text: str, dim: int) -> KeepOut:
+    """``sphere:C,R[,MARGIN]``, ``capsule:A,B,R[,MARGIN]`` or ``box:L,U[,MARGIN]`` (d coordinates per point)."""
+    kind, sep, values_text = text.partition(":")
+    kind = kind.strip().lower()
+    if not sep or kind not in KEEP_OUT_KINDS:
+        raise ValueError(f"--keep-out must be KIND:VALUES with KIND one of {', '.join(KEEP_OUT_KINDS)}, got {text!r}")
+    try:
+        v = [float(x) for x in values_text.split(",")]
+    except ValueError:
+        raise ValueError(f"--keep-out {text!r}: the values must be comma-separated numbers") from None
+    if not np.isfinite(v).all():
+        raise ValueError(f"--keep-out {text!r}: the values must be finite")
+    size = {"sphere": dim + 1, "capsule": 2 * dim + 1, "box": 2 * dim}[kind]
+    layout = {"sphere": "C1..Cd,R", "capsule": "A1..Ad,B1..Bd,R", "box": "L1..Ld,U1..Ud"}[kind]
+    if len(v) not in (size, size + 1):
+        raise ValueError(
+            f"--keep-out {text!r}: {kind} takes {layout}[,MARGIN] with d={dim}: {size} or "
+            f"{size + 1} numbers, got {len(v)}"
+        )
+    margin = v[size] if len(v) > size else 0.0
+    region: Sphere | Capsule | Box
+    if kind == "sphere":
+        region = Sphere(np.array(v[:dim]), v[dim])
+    elif kind == "capsule":
+        region = Capsule(np.array(v[:dim]), np.array(v[dim : 2 * dim]), v[2 * dim])
+    else:
+        region = Box(np.array(v[:dim]), np.array(v[dim : 2 * dim]))
+    return KeepOut(region, margin=margin)
+
+
+def _check_solver(name: str) -> None:
+    from ..solvers import available
+
+    known = ["auto", *available()]
+    if name not in known:
+        import difflib
+
+        close = difflib.get_close_matches(name, known, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ValueError(f"--solver: unknown solver {name!r}{hint}; installed: {', '.join(known)}")
+
+
+def _cmd_fit(args: argparse.Namespace) -> int:
+    _check_outputs(args, NODE_FORMATS)
+    if args.nodes < 2:
+        raise ValueError(f"--nodes: n_nodes must be at least 2, got {args.nodes}")
+    if args.max_iter < 1:
+        raise ValueError(f"--max-iter: must be at least 1, got {args.max_iter}")
+    for flag in ("lam", "mu"):
+        value = getattr(args, flag)
+        if value is not None and not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"--{flag} must be a finite number >= 0, got {value}")
+    _check_solver(args.solver)
+    demos = _select(datasets.load(args.input), args.demos)
+    dim = int(np.asarray(demos[0].positions).shape[1])
+    T = max(int(np.asarray(d.positions).shape[0]) for d in demos)
+    if args.nodes > len(demos) * T:  # (demonstrations of different lengths are resampled to the longest)
+        raise ValueError(
+            f"--nodes: {args.nodes} exceeds the number of data points M = {len(demos) * T} "
+            f"(read as {len(demos)} demonstration(s) of {T} samples in {dim}-D)"
+        )
+    vias: list[object] = [_parse_via(text, args.nodes, dim) for text in args.via]
+    keep_out = [_parse_keep_out(text, dim) for text in args.keep_out]
+    lam0, mu0 = default_stiffness(len(demos))
+    lam = lam0 if args.lam is None else args.lam
+    mu = mu0 if args.mu is None else args.mu
+    if not (np.isfinite(args.energy_tol) and args.energy_tol >= 0):
+        raise ValueError(f"--energy-tol must be a finite number >= 0, got {args.energy_tol}")
+    rep = fit(
+        demos,
+        n_nodes=args.nodes,
+        lam=lam,
+        mu=mu,
+        init=args.init,
+        weights=args.weights,
+        max_iter=args.max_iter,
+        constraints=vias + keep_out,
+        solver=args.solver,
+        stop=args.stop,
+        energy_tol=args.energy_tol,
+        accelerate=args.accelerate,
+    )
+    print(
+        f"{len(demos)} demonstration(s), M={rep.data.shape[0]} points, N={rep.n_nodes} nodes, "
+        f"lambda={lam:g}, mu={mu:g}: {rep.iterations} EM iterations ({rep.stop_reason}), "
+        f"energy {rep.energies[-1]:.6g}, {1e3 * rep.timings['total']:.1f} ms"
+    )
+    if vias:
+        print(f"{len(vias)} via-point(s), solver {rep.solver}, largest via-point error {rep.max_constraint_error:.2e}")
+    if keep_out:
+        print(f"{len(keep_out)} keep-out region(s), solver {rep.solver}: nodes and segments outside by the margin")
+    ratio = length_ratio(rep.nodes, demos)
+    if ratio > ZIGZAG_FACTOR:
+        print(
+            f"elmap-cvx: warning: the map is {ratio:.2f} times as long as the demonstrations on average "
+            f"(more than {ZIGZAG_FACTOR:g}): it zig-zags; try stiffer settings, e.g. --lam {3 * lam:.3g} "
+            f"--mu {3 * mu:.3g}",
+            file=sys.stderr,
+        )
+    if not (args.out or args.plot):
+        return 0
+    with AtomicBatch() as batch:
+        if args.out:
+            _write_nodes(batch.path(args.out), rep.nodes)
+        if args.plot:
+            from ..plotting import save_reproduction
+
+            save_reproduction(batch.path(args.plot), demos, rep.nodes, title=f"{args.input}, N={rep.n_nodes}")
+    if args.out:
+        print(f"nodes written to {args.out}")
+    if args.plot:
+        print(f"figure written to {args.plot}")
+    return 0

@@ -1,0 +1,67 @@
+"""What the subcommands share: picking demonstrations, reading numbers from option values, checking
+and writing output files."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..tasks.outputs import check_distinct, check_output
+from .parser import FIGURE_FORMATS
+
+
+def _select(demos: list, which: str | None) -> list:
+    if which is None:
+        return demos
+    try:
+        idx = [int(k) for k in which.split(",")]
+    except ValueError:
+        raise ValueError(f"--demos must be comma-separated integers, got {which!r}") from None
+    bad = [k for k in idx if not 0 <= k < len(demos)]
+    if bad:
+        raise ValueError(f"--demos: index {bad[0]} out of range, the input has {len(demos)} demonstrations")
+    return [demos[k] for k in idx]
+
+
+def _write_nodes(tmp: Path, nodes: np.ndarray) -> None:
+    """Nodes in the format of the extension (.csv, .npy or .npz) of ``tmp`` (a batch's temporary file)."""
+    suffix = tmp.suffix.lower()
+    if suffix == ".npy":
+        np.save(tmp, nodes)
+    elif suffix == ".npz":
+        np.savez(tmp, nodes=nodes)
+    else:
+        header = ",".join("xyz"[k] if nodes.shape[1] <= 3 else f"x{k}" for k in range(nodes.shape[1]))
+        np.savetxt(tmp, nodes, delimiter=",", header=header, comments="", fmt="%.17g")
+
+
+def _check_outputs(args: argparse.Namespace, out_formats: Sequence[str]) -> None:
+    """Every output path and format, before anything is loaded or computed."""
+    if args.out is not None:
+        check_output(args.out, out_formats, "--out")
+    if args.plot is not None:
+        check_output(args.plot, FIGURE_FORMATS, "--plot")
+    check_distinct([("--out", args.out), ("--plot", args.plot)])
+
+
+def _parse_point(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.replace(";", ",").split(",")]
+    except ValueError:
+        raise ValueError(f"--via must be x,y,z in metres, got {text!r}") from None
+    if len(values) != 3:
+        raise ValueError(f"--via must have 3 coordinates x,y,z, got {text!r}")
+    return values
+
+
+def _floats(text: str, n: int, what: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.replace(";", ",").split(",")]
+    except ValueError:
+        raise ValueError(f"{what} must be {n} comma-separated numbers, got {text!r}") from None
+    if len(values) != n:
+        raise ValueError(f"{what} must have {n} numbers, got {len(values)} in {text!r}")
+    return values
