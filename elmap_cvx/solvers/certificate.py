@@ -242,7 +242,7 @@ def certify(
         bound_mult[pr.pins] = 0.0
     stationarity = float(np.abs(s).max())
     gap = lam_sum + _stationarity_gap(
-        band, v if diag_extra is None else v + diag_extra, s, pr, 1e-3 * tol.gap * energy_scale
+        band, v if diag_extra is None else v + diag_extra, s, pr, 1e-3 * tol.gap * energy_scale, tol.dual * scale
     )
     primal = primal if pr.checkable else 0.0
     ok = (
@@ -270,7 +270,7 @@ def _certify_bounds(
     else:
         s = grad + bound_mult
         s[pr.pins] = 0.0
-        stat_gap = _stationarity_gap(band, v, s, pr, negligible)
+        stat_gap = _stationarity_gap(band, v, s, pr, negligible, tol.dual * scale)
     gap = lam_sum + stat_gap
     primal = primal if pr.checkable else 0.0
     ok = (
@@ -286,13 +286,24 @@ def _certify_bounds(
 
 
 def _stationarity_gap(
-    band: np.ndarray, diag: np.ndarray, s: np.ndarray, pr: Prepared, negligible: float = 0.0
+    band: np.ndarray,
+    diag: np.ndarray,
+    s: np.ndarray,
+    pr: Prepared,
+    negligible: float = 0.0,
+    residual_tol: float = 0.0,
 ) -> float:
     """(1/4) s^T (A + D/2)^-1 s, with pinned nodes removed (their multipliers absorb s there).
 
     When every kept node has data (v_i > 0), A + D/2 >= diag(v) (E, S, D are PSD), so the term is at
     most |s|^2 / (4 min v): returned as it is when that bound is below 1e-16 (the exact backends'
-    residuals), which spares the banded solve; the gap stays an upper bound."""
+    residuals), which spares the banded solve; the gap stays an upper bound.
+
+    A singular A + D/2 (nodes without data and lambda = 0): s is split into its part in the range of
+    the matrix (least squares, giving the gap) and the rest. The rest is round-off in any direction
+    when s is round-off, so it is accepted when it is below ``residual_tol`` (the stationarity
+    tolerance, the same bound s itself is held to); larger, the Lagrangian is unbounded below at
+    these multipliers and the gap is inf."""
     if not pr.keep.any():
         return 0.0
     vk = diag[pr.keep] if pr.pins.size else diag
@@ -314,7 +325,7 @@ def _stationarity_gap(
     except LinAlgError:
         A = band_to_dense(ab)
         x = np.linalg.lstsq(A, s, rcond=None)[0]
-        if np.abs(A @ x - s).max() > 1e-9 * (np.abs(s).max() + 1e-300):
+        if np.abs(A @ x - s).max() > max(1e-9 * (np.abs(s).max() + 1e-300), residual_tol):
             return np.inf  # the Lagrangian is unbounded below: no dual bound at these multipliers
     return 0.25 * float((s * x).sum())
 
