@@ -82,6 +82,7 @@ class ViaPoint:
 
     @property
     def dim(self) -> int:
+        """Dimension d of the data (the length of ``position``)."""
         return self.position.shape[0]
 
     def node_index(self, n_nodes: int) -> int:
@@ -125,9 +126,12 @@ class Box:
 
     @property
     def dim(self) -> int:
+        """Dimension d of the data (the length of ``lower`` and ``upper``)."""
         return self.lower.shape[0]
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
+        """Indices (n,) of the nodes this constraint acts on, for a map of ``n_nodes`` nodes (all when
+        ``nodes`` is None; negative indices count from the end)."""
         return select_nodes(self.nodes, n_nodes, repr(self))
 
     def __repr__(self) -> str:
@@ -152,9 +156,12 @@ class HalfSpace:
 
     @property
     def dim(self) -> int:
+        """Dimension d of the data (the length of ``normal``)."""
         return self.normal.shape[0]
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
+        """Indices (n,) of the nodes this constraint acts on, for a map of ``n_nodes`` nodes (all when
+        ``nodes`` is None; negative indices count from the end)."""
         return select_nodes(self.nodes, n_nodes, repr(self))
 
     def __repr__(self) -> str:
@@ -184,9 +191,12 @@ class Tube:
 
     @property
     def dim(self) -> int:
+        """Dimension d of the data (the columns of ``reference``)."""
         return self.reference.shape[1]
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
+        """Indices (n,) of the nodes this constraint acts on, for a map of ``n_nodes`` nodes (all when
+        ``nodes`` is None; negative indices count from the end)."""
         return select_nodes(self.nodes, n_nodes, repr(self))
 
     def centres(self, n_nodes: int) -> np.ndarray:
@@ -234,6 +244,7 @@ class Sphere:
 
     @property
     def dim(self) -> int:
+        """Dimension d of the space the ball lives in."""
         return self.centre.shape[0]
 
     def signed_distance(self, X: np.ndarray) -> np.ndarray:
@@ -261,6 +272,7 @@ class Capsule:
 
     @property
     def dim(self) -> int:
+        """Dimension d of the space the capsule lives in."""
         return self.a.shape[0]
 
     def axis_points(self, X: np.ndarray) -> np.ndarray:
@@ -299,6 +311,7 @@ class KeepOut:
 
     @property
     def dim(self) -> int:
+        """Dimension d of the region."""
         return self.region.dim
 
     def clearance(self, X: np.ndarray) -> np.ndarray:
@@ -353,6 +366,7 @@ class ConstraintSet:
 
     @property
     def has_bounds(self) -> bool:
+        """True when some node has a finite lower or upper bound (a box or an axis-aligned half-space)."""
         return bool(np.isfinite(self.lower).any() or np.isfinite(self.upper).any())
 
     def kinds(self) -> set[str]:
@@ -370,9 +384,11 @@ class ConstraintSet:
 
     @property
     def pinned_nodes(self) -> np.ndarray:
+        """The pinned node indices (p,), ascending."""
         return np.array(sorted(self.pins), dtype=int)
 
     def pinned_positions(self) -> np.ndarray:
+        """The pinned positions (p, d) [data units], in the order of :attr:`pinned_nodes`."""
         return np.array([self.pins[k] for k in sorted(self.pins)], dtype=float).reshape(-1, self.dim)
 
     def halfspace_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
