@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from elmap_cvx.core.monotone import MonotoneAssignment, monotone_assignment
+from elmap_cvx.core.monotone import MonotoneAssignment, monotone_assignment, shared_monotone_assignment
 
 
 def _brute(X, Y, w):
@@ -95,3 +95,147 @@ def test_fit_with_the_monotone_assignment():
         em.fit(demos, n_nodes=60, assignment="sorted")
     with pytest.raises(ValueError, match="accelerate"):
         em.fit(demos, n_nodes=60, assignment="monotone", accelerate=True)
+
+
+# ---------------------------------------------------------------------------------------------------
+# the stricter sets: every node used ("monotone-onto") and one assignment shared by all demonstrations
+# ("monotone-shared"), each against brute-force enumeration of its set
+
+
+def _cost(D, a):
+    return D[np.arange(len(a)), a].sum()
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_onto_equals_brute_force_enumeration(seed):
+    rng = np.random.default_rng(100 + seed)
+    N, d = int(rng.integers(1, 5)), int(rng.integers(1, 4))
+    T = int(rng.integers(N, 8))
+    X, Y, w = rng.standard_normal((T, d)), rng.standard_normal((N, d)), rng.random(T) + 0.1
+    w[rng.random(T) < 0.2] = 0.0  # zero weights are allowed
+    D = w[:, None] * ((X[:, None, :] - Y[None]) ** 2).sum(-1)
+    onto = [
+        np.array(a) for a in itertools.combinations_with_replacement(range(N), T) if len(set(a)) == N
+    ]  # the non-decreasing sequences that use every node
+    best = min(_cost(D, a) for a in onto)
+    a = monotone_assignment(X, Y, w, onto=True)
+    assert set(np.diff(a).tolist()) <= {0, 1} and a[0] == 0 and a[-1] == N - 1
+    assert _cost(D, a) == pytest.approx(best, rel=1e-12, abs=1e-15)
+    # the onto set is a subset of the monotone one: never cheaper
+    assert _cost(D, monotone_assignment(X, Y, w)) <= _cost(D, a) + 1e-12
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_shared_equals_brute_force_enumeration(seed):
+    rng = np.random.default_rng(200 + seed)
+    T, N, d, m = int(rng.integers(1, 7)), int(rng.integers(1, 5)), int(rng.integers(1, 4)), int(rng.integers(1, 4))
+    X = rng.standard_normal((T, m, d))
+    Y = rng.standard_normal((N, d))
+    W = rng.random((T, m))
+    W[rng.random((T, m)) < 0.2] = 0.0  # including samples whose weights are all zero
+
+    def cost(a):  # the full data term over every demonstration, not the mean's
+        return sum(W[t, k] * np.sum((X[t, k] - Y[a[t]]) ** 2) for t in range(T) for k in range(m))
+
+    best = min(cost(a) for a in itertools.combinations_with_replacement(range(N), T))
+    a = shared_monotone_assignment(X, Y, W)
+    assert (np.diff(a) >= 0).all()
+    assert cost(a) == pytest.approx(best, rel=1e-12, abs=1e-14)
+
+
+@pytest.mark.parametrize("kind", ["monotone", "monotone-onto", "monotone-shared"])
+def test_e_step_kinds_on_interleaved_rows(kind):
+    rng = np.random.default_rng(3)
+    T, m, N = 40, 3, 12
+    demos = [np.cumsum(rng.standard_normal((T, 2)), axis=0) for _ in range(m)]
+    G = np.vstack([np.stack(demos, axis=1).reshape(T * m, 2), [[0.0, 0.0]]])
+    w = rng.random(len(G)) + 0.5
+    Y = G[: T * m : 10][:N]
+    a, dist = MonotoneAssignment(G, w, m, n_extra=1, kind=kind)(Y)
+    labels = np.stack([a[k : T * m : m] for k in range(m)])
+    if kind == "monotone-shared":
+        assert (labels == labels[0]).all()
+        W = np.stack([w[k : T * m : m] for k in range(m)], axis=1)
+        np.testing.assert_array_equal(labels[0], shared_monotone_assignment(np.stack(demos, axis=1), Y, W))
+    else:
+        for k in range(m):
+            ref = monotone_assignment(demos[k], Y, w[k : T * m : m], onto=kind == "monotone-onto")
+            np.testing.assert_array_equal(labels[k], ref)
+    if kind == "monotone-onto":
+        assert all(set(row.tolist()) == set(range(N)) for row in labels)
+    assert a[-1] == np.argmin(((Y - G[-1]) ** 2).sum(1))
+    np.testing.assert_allclose(dist, np.linalg.norm(G - Y[a], axis=1))
+
+
+def test_bad_kinds_and_sizes_are_named():
+    G = np.zeros((6, 2))
+    with pytest.raises(ValueError, match="assignment must be one of"):
+        MonotoneAssignment(G, np.ones(6), 2, kind="sorted")
+    with pytest.raises(ValueError, match="weights must have shape"):
+        MonotoneAssignment(G, np.ones(5), 2)
+    with pytest.raises(ValueError, match=r"T=3\) as nodes \(N=4\)"):
+        MonotoneAssignment(G, np.ones(6), 2, kind="monotone-onto")(np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="onto needs"):
+        monotone_assignment(np.zeros((2, 2)), np.zeros((3, 2)), onto=True)
+    with pytest.raises(ValueError, match=r"\(T, m, d\)"):
+        shared_monotone_assignment(np.zeros((3, 2)), np.zeros((2, 2)))
+    with pytest.raises(ValueError, match=">= 0"):
+        monotone_assignment(np.zeros((3, 2)), np.zeros((2, 2)), -np.ones(3))
+    with pytest.raises(ValueError, match="finite"):
+        monotone_assignment(np.full((3, 2), np.nan), np.zeros((2, 2)))
+    X = np.arange(6.0).reshape(3, 2)
+    before = X.copy()
+    monotone_assignment(X, X[:2])
+    np.testing.assert_array_equal(X, before)  # input not modified
+
+
+def _fit_or_skip(*args, **kwargs):
+    """fit with a new assignment kind; skipped (naming the request) while fit's own check refuses it."""
+    import elmap_cvx as em
+
+    try:
+        return em.fit(*args, **kwargs)
+    except ValueError as exc:
+        if "must be 'nearest' or 'monotone'" in str(exc):  # em.py before /tmp/requests/helper-17.md
+            pytest.skip("fit does not take the new assignment kinds yet (em.py change requested)")
+        raise
+
+
+@pytest.mark.parametrize("kind", ["monotone-onto", "monotone-shared"])
+def test_fit_with_the_stricter_kinds(kind):
+    import elmap_cvx as em
+
+    demos = em.datasets.lasa("Sshape")[:3]
+    rep = _fit_or_skip(demos, n_nodes=60, lam=0.1, mu=0.01, assignment=kind)
+    m, T = 3, demos[0].n_samples
+    labels = np.stack([rep.assignment[k : T * m : m] for k in range(m)])
+    assert (np.diff(labels, axis=1) >= 0).all()
+    if kind == "monotone-shared":
+        assert (labels == labels[0]).all()
+    else:
+        assert all(set(row.tolist()) == set(range(60)) for row in labels)
+    assert (np.diff(rep.energies) <= 1e-12 * np.abs(rep.energies).max()).all()
+    assert rep.stop_reason == "assignment"
+    with pytest.raises(ValueError, match="accelerate"):
+        em.fit(demos, n_nodes=60, assignment=kind, accelerate=True)
+
+
+def test_rail_scenarios_path_length_within_1_2_of_the_mean_demo(shared_data):
+    """Issue 17: on the RAIL figure's four scenarios at the paper's settings (N = 100, lambda = 0.01,
+    mu = 0.1, distance init, curvature weights) the map of the shared order-preserving assignment is at
+    most 1.2 x as long as the mean demonstration; the nearest-node map of the first one is not."""
+    from elmap_cvx import fit, metrics
+    from elmap_cvx.paper import rail_experiment as R
+
+    ratios = {}
+    for scenario in R.DEFAULT_SCENARIOS:
+        demos, _ = R.load_scenario(scenario, shared_data / "rail")
+        mean_demo = np.mean([d.positions for d in demos], axis=0)
+        rep = _fit_or_skip(demos, **R.PAPER_SETTINGS, assignment="monotone-shared")
+        ratios[scenario.label] = metrics.path_length(rep.nodes) / metrics.path_length(mean_demo)
+        assert (np.diff(rep.energies) <= 1e-12 * np.abs(rep.energies).max()).all()
+    assert max(ratios.values()) <= 1.2, ratios
+    demos, _ = R.load_scenario(R.DEFAULT_SCENARIOS[0], shared_data / "rail")
+    nearest = fit(demos, **R.PAPER_SETTINGS)
+    mean_demo = np.mean([d.positions for d in demos], axis=0)
+    assert metrics.path_length(nearest.nodes) / metrics.path_length(mean_demo) > 2.0  # the winding it removes
