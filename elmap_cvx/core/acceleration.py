@@ -104,6 +104,8 @@ METHODS = ("overrelax", "anderson")
 def options(given: dict[str, Any] | None) -> dict[str, Any]:
     """DEFAULTS updated with ``given``; unknown keys are errors."""
     opts = dict(DEFAULTS)
+    if not given:  # the defaults (checked once, at import, below)
+        return opts
     for key, value in (given or {}).items():
         if key not in DEFAULTS:
             raise ValueError(f"acceleration_options: unknown key {key!r} (known: {sorted(DEFAULTS)})")
@@ -119,6 +121,9 @@ def options(given: dict[str, Any] | None) -> dict[str, Any]:
     if not np.isfinite(opts["regularisation"]) or opts["regularisation"] < 0:
         raise ValueError("acceleration_options['regularisation'] must be a non-negative number")
     return opts
+
+
+options(dict(DEFAULTS))  # the defaults pass the checks that options(None) skips
 
 
 @dataclass
@@ -264,11 +269,13 @@ def later_stop(
     energy_window: int,
     new_assignment: np.ndarray,
     seen: set[bytes],
+    key: bytes | None = None,
 ) -> str | None:
     """The stopping rules checked after the published one (an unchanged assignment), shared by the
     plain and the accelerated loop: "movement" (no node moved more than ``tol``), "energy"
     (:func:`energy_stalled`), "cycle" (an assignment seen before, which ``seen`` records), or None.
-    ``moved`` may be None unless ``stop="movement"``."""
+    ``moved`` may be None unless ``stop="movement"``; ``key``: ``new_assignment.tobytes()`` when the
+    caller has it already."""
     if stop == "movement":
         if moved is None:
             raise ValueError("later_stop: stop='movement' needs the largest node movement, got None")
@@ -276,7 +283,8 @@ def later_stop(
             return "movement"
     if stop == "energy" and energy_stalled(energies, energy_tol, energy_window):
         return "energy"
-    key = new_assignment.tobytes()
+    if key is None:
+        key = new_assignment.tobytes()
     if key in seen:
         return "cycle"
     seen.add(key)

@@ -231,7 +231,8 @@ def fit(
         Y0[ins.nodes] = ins.points
         G = np.vstack([G, ins.points])
         w = np.concatenate([w, ins.weights])
-    Y0, initial_feasible = hard_set.make_feasible(Y0)
+    # (no constraint objects: nothing to move the map into, and make_feasible would return a copy)
+    Y0, initial_feasible = hard_set.make_feasible(Y0) if constraints else (Y0, True)
     b = float(np.sum(w))
 
     problem = solver_registry.MStepProblem(emap.stiffness_band(), dim, hard_set, dict(solver_options or {}))
@@ -285,7 +286,8 @@ def fit(
     labels, dist = timed_e_step(Y)  # the assignment: node index of every data row
     # an initial map that breaks the hard constraints has no energy in the constrained problem
     energies = [total_energy(Y, dist) if initial_feasible else np.nan]
-    seen = {labels.tobytes()}
+    key = labels.tobytes()  # the E-step's assignments share one dtype and length: equal bytes = equal arrays
+    seen = {key}
     stop_reason, iterations = "max_iter", 0
     acc_stats = {}
     if accelerate:
@@ -344,14 +346,23 @@ def fit(
         Y = Y_new
         new_labels, dist = timed_e_step(Y)
         energies.append(total_energy(Y, dist))
-        if settled and np.array_equal(new_labels, labels):
+        new_key = new_labels.tobytes()
+        if settled and new_key == key:
             # a fixed point: the next M-step would return the same nodes, whatever the rule
             stop_reason = "assignment"
             break
-        labels = new_labels
+        labels, key = new_labels, new_key
         # with keep-outs a repeated assignment is no cycle (the planes move): a fresh set skips that rule
         reason = _acc.later_stop(
-            stop, moved, tol, energies, energy_tol, energy_window, new_labels, set() if keep is not None else seen
+            stop,
+            moved,
+            tol,
+            energies,
+            energy_tol,
+            energy_window,
+            new_labels,
+            set() if keep is not None else seen,
+            key=new_key,
         )
         if reason is not None:
             stop_reason = reason

@@ -38,27 +38,52 @@ def _check_demo(X: ArrayLike, min_samples: int, what: str, name: str = "X") -> n
     return arr
 
 
+def _column_means(X: np.ndarray) -> np.ndarray:
+    """X.mean(axis=0) (d,) of samples X (T, d), bit for bit, about twice as fast for C-ordered d >= 2.
+
+    NumPy sums axis 0 of a C-ordered (T, d >= 2) array row after row (no pairwise summation: that is
+    only along contiguous memory, as for d = 1 or Fortran order); ``cumsum`` adds in that same order, so
+    its last row over T is the same mean (tests/test_weights.py holds the two equal)."""
+    if X.ndim == 2 and X.shape[0] > 0 and X.shape[1] >= 2 and X.flags.c_contiguous:
+        return np.cumsum(X, axis=0)[-1] / X.shape[0]
+    return X.mean(axis=0)
+
+
 def _stencil_norm(X: np.ndarray, coefficients: Sequence[float]) -> np.ndarray:
     """||sum_r c_r x_{j - h + r}|| for the interior samples j = h..T-1-h, h = len(c) // 2."""
     # the coefficients sum to zero, so centring changes nothing but the rounding: far from the origin
     # (X + 1e9) the differences of centred samples keep the digits that uncentred ones lose
-    return _centred_stencil_norm(X - X.mean(axis=0), coefficients)
+    return _centred_stencil_norm(X - _column_means(X), coefficients)
 
 
 def _centred_stencil_norm(X: np.ndarray, coefficients: Sequence[float]) -> np.ndarray:
     """:func:`_stencil_norm` of samples X already centred on their mean."""
     n = len(coefficients)
     T = X.shape[0]
-    acc = np.zeros((T - n + 1, X.shape[1]))
+    acc: np.ndarray | None = None
     for r, c in enumerate(coefficients):
         if c != 0.0:
-            acc += c * X[r : T - n + 1 + r]
+            term = X[r : T - n + 1 + r]
+            if acc is None:  # 0 + c x is c x: the first product starts the sum (same values, C order)
+                acc = np.multiply(term, c, order="C")
+            elif c == 1.0:
+                acc += term
+            elif c == -1.0:
+                acc -= term
+            else:
+                acc += c * term
+    if acc is None:
+        acc = np.zeros((T - n + 1, X.shape[1]))
     return row_norms(acc)
 
 
 def _pad_ends(interior: np.ndarray, half: int) -> np.ndarray:
     """Full-length weights with the first/last ``half`` values copied from the nearest interior one."""
-    return np.concatenate([np.full(half, interior[0]), interior, np.full(half, interior[-1])])
+    out = np.empty(interior.shape[0] + 2 * half)
+    out[half : out.shape[0] - half] = interior
+    out[:half] = interior[0]
+    out[out.shape[0] - half :] = interior[-1]
+    return out
 
 
 def uniform(X: ArrayLike, h: float = 1.0) -> np.ndarray:
@@ -202,6 +227,10 @@ def _as_demo_arrays(demos: Any) -> list[np.ndarray]:
 
 def _check_weights(w: np.ndarray, m: int, zero_hint: str | None, name: str, zero_level: float = 0.0) -> np.ndarray:
     """Finite, non-negative weights with max w > zero_level (so sum w > 0); indices in G order."""
+    if w.size:  # the common case in two reductions (NaN fails both comparisons, +-inf one of them)
+        lo, hi = w.min(), w.max()
+        if lo >= 0.0 and hi > zero_level and hi < np.inf:
+            return w
     bad = ~np.isfinite(w)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
@@ -260,8 +289,9 @@ def data_weights(method: WeightMethod, demos: Any, M: int | None = None) -> np.n
         # the arrays are checked already: the stencil of the public functions on the samples centred
         # once (the same values as curvature(X) etc., without a second check and a second mean)
         coefficients, half = _STENCILS[key]
-        centred = [X - X.mean(axis=0) for X in arrays]
-        w = interleave([_pad_ends(_centred_stencil_norm(Xc, coefficients), half) for Xc in centred]).astype(float)
+        centred = [X - _column_means(X) for X in arrays]
+        per_demo = [_pad_ends(_centred_stencil_norm(Xc, coefficients), half) for Xc in centred]
+        w = per_demo[0] if m == 1 else interleave(per_demo)  # float, a new array either way
         # On a straight, uniformly sampled demo the stencils give rounding noise, not exact zeros;
         # such weights would be arbitrary, so they count as zero.
         # (relative to each demonstration's extent about its mean, and at least the stencil of the
