@@ -36,6 +36,7 @@ from .constraint_specs import (  # noqa: F401 - the position constraints' specs 
     _CONSTRAINT_KEYS,
     _parse_constraints,
 )
+from ..core.monotone import KINDS as MONOTONE_KINDS
 from .errors import TaskError
 from .robot_setup import (  # noqa: F401 - the [robot] spec and the orientation-map constraints live there
     MATCH_METHODS,
@@ -71,6 +72,8 @@ INIT_METHODS = ("distance", "distance-interpolated", "naive", "douglas-peucker",
 WEIGHT_METHODS = ("curvature", "uniform", "jerk", "jerk-published")
 BENDING = ("eq3", "printed")
 STOP_RULES = ("assignment", "movement", "energy")
+#: map.assignment: the paper's nearest-node E-step or an order-preserving one (elmap_cvx.core.monotone)
+ASSIGNMENTS = ("nearest",) + MONOTONE_KINDS
 ESTEPS = ("combined", "position")
 
 
@@ -106,7 +109,7 @@ class MapSpec:
     lam_rot: Union[None, float, tuple] = None  # None: lam
     mu_rot: Union[None, float, tuple] = None  # None: mu
     estep: str = "combined"
-    assignment: str = "nearest"  # the E-step: "nearest" (the paper) or "monotone" (order-preserving)
+    assignment: str = "nearest"  # the E-step: "nearest" (the paper) or an order-preserving kind (ASSIGNMENTS)
 
 
 @dataclass(frozen=True)
@@ -272,7 +275,7 @@ def _parse_map(value: Any) -> MapSpec:
     stop = _string(t.get("stop", d.stop), _join(key, "stop"), STOP_RULES)
     tol = _number(t.get("tol", d.tol), _join(key, "tol"), minimum=0)
     max_iter = _integer(t.get("max_iter", d.max_iter), _join(key, "max_iter"), minimum=1)
-    assignment = _string(t.get("assignment", d.assignment), _join(key, "assignment"), ("nearest", "monotone"))
+    assignment = _string(t.get("assignment", d.assignment), _join(key, "assignment"), ASSIGNMENTS)
     if orientations and assignment != "nearest":
         raise TaskError(_join(key, "assignment"), "an orientation map uses the nearest-node E-step")
     if orientations and bending != "eq3":
