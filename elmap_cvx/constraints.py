@@ -1,33 +1,16 @@
 """Constraints on the nodes of an elastic map, and their compiled form for the M-step solvers.
 
-Every constraint works in any dimension d and names the nodes it acts on:
+Every constraint works in any dimension d and names the nodes it acts on (each class below gives its equation):
+:class:`ViaPoint` (through a point, or within a ball), :class:`Box` (a workspace), :class:`HalfSpace` (a table, a
+wall), :class:`Tube` (around a reference), :class:`KeepOut` (outside a :class:`Sphere`, :class:`Capsule` or bounded
+:class:`Box`), :class:`CvxpyConstraint` (convex CVXPY constraints). ``nodes`` is None (all nodes), a slice, or a
+sequence of indices (negative from the end).
 
-- :class:`ViaPoint` ``(position, node=k | phase=s, radius=0)``: node k (or node round(s (N-1)) for a
-  phase s in [0, 1]; ``node=-1`` counts from the end) passes through ``position``; with ``radius > 0``
-  it only has to stay within that ball (a second-order cone).
-- :class:`Box` ``(lower, upper, nodes=None)``: lower <= y_i <= upper coordinate-wise (a workspace);
-  +-inf leaves a side open.
-- :class:`HalfSpace` ``(normal, offset, nodes=None)``: normal . y_i <= offset (a table, a wall). For a
-  table at height z0 that the path must stay above: ``HalfSpace([0, 0, -1], -z0)``.
-- :class:`Tube` ``(reference, radius, nodes=None)``: ||y_i - p_i|| <= radius, p_i the reference polyline
-  resampled to N points uniformly in arc length (a convex, node-wise tube; the distance to a whole
-  polyline is not convex).
-- :class:`KeepOut` ``(region, margin=0)``: every node and every segment between nodes stays outside
-  ``region`` (a :class:`Sphere`, :class:`Capsule` or a bounded :class:`Box`) by ``margin``; not convex,
-  so EM replaces it by tangent half-spaces before every M-step (:mod:`elmap_cvx.core.keepout`).
-- :class:`CvxpyConstraint` ``(function)``: ``function(Y)`` receives the (N, d) CVXPY expression of the
-  nodes (an affine function of the backend's unit-free Variable, used like a Variable) and returns a
-  list of CVXPY constraints (only the ``cvxpy:*`` solvers take it).
-
-``nodes`` is None (all nodes), a slice, or a sequence of indices (negative from the end).
-
-Soft constraints (``ViaPoint(..., soft=True)``) are what the paper does (Sec. IV-B and its published
-code): node k of the initial map is moved onto the point, and the point is inserted into the data G
-with a heavy weight, by default the published rule ``w_c = (M + n) d`` (M demonstration points, n the
-number of constraint points inserted so far, this one included, d the dimension: 2002 for one 1000 x 2
-demo). The point then pulls on whichever node is nearest, so it is met only approximately. Hard
-constraints (the default) are enforced exactly by the M-step solver at every EM iteration.
-"""
+Soft constraints (``ViaPoint(..., soft=True)``) are what the paper does (Sec. IV-B and its published code): node k of
+the initial map is moved onto the point, and the point is inserted into the data G with a heavy weight, by default the
+published rule ``w_c = (M + n) d`` (M demonstration points, n the number of constraint points inserted so far, this one
+included, d the dimension: 2002 for one 1000 x 2 demo). The point then pulls on whichever node is nearest, so it is met
+only approximately. Hard constraints (the default) are enforced exactly by the M-step solver at every EM iteration."""
 
 from __future__ import annotations
 
@@ -52,8 +35,17 @@ class InfeasibleConstraints(ValueError):
 
 @dataclass(frozen=True, repr=False)
 class ViaPoint:
-    """Node ``node`` (or the node at ``phase``) passes through ``position`` (d,) [data units],
-    exactly (radius 0) or within ``radius``; ``soft=True`` inserts it as data the way the paper does."""
+    """Node k passes through ``position``, exactly (radius 0) or within ``radius`` (a second-order cone).
+
+    Parameters
+    ----------
+    position : (d,) array_like [data units]
+    node, phase : int or float
+        Give exactly one: node k (``node=-1`` counts from the end), or a phase s in [0, 1]: k = round(s (N-1)).
+    radius : float >= 0 [data units]; > 0: the node only has to stay within that ball around position
+    soft : bool; True inserts the point as heavy-weight data the way the paper does (module docstring)
+    weight : float or None; a soft point's weight, None: the published rule (M + n) d
+    """
 
     position: np.ndarray
     node: int | None = None
@@ -106,7 +98,13 @@ class ViaPoint:
 
 @dataclass(frozen=True, repr=False)
 class Box:
-    """lower <= y_i <= upper for the selected nodes (coordinate-wise, [data units]; +-inf allowed)."""
+    """lower <= y_i <= upper coordinate-wise for the selected nodes (a workspace).
+
+    Parameters
+    ----------
+    lower, upper : (d,) array_like [data units]; -inf / +inf leaves a side open
+    nodes : None, slice or sequence of int
+    """
 
     lower: np.ndarray
     upper: np.ndarray
@@ -130,8 +128,7 @@ class Box:
         return self.lower.shape[0]
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
-        """Indices (n,) of the nodes this constraint acts on, for a map of ``n_nodes`` nodes (all when
-        ``nodes`` is None; negative indices count from the end)."""
+        """Indices (n,) of the nodes this acts on in a map of ``n_nodes`` nodes (None: all; negative: from the end)."""
         return select_nodes(self.nodes, n_nodes, repr(self))
 
     def __repr__(self) -> str:
@@ -140,7 +137,15 @@ class Box:
 
 @dataclass(frozen=True, repr=False)
 class HalfSpace:
-    """normal . y_i <= offset for the selected nodes (normal (d,), offset [data units x |normal|])."""
+    """normal . y_i <= offset for the selected nodes (a table, a wall). For a table at height z0 that the path
+    must stay above: ``HalfSpace([0, 0, -1], -z0)``.
+
+    Parameters
+    ----------
+    normal : (d,) array_like, not zero
+    offset : float [data units x |normal|]
+    nodes : None, slice or sequence of int
+    """
 
     normal: np.ndarray
     offset: float
@@ -160,8 +165,7 @@ class HalfSpace:
         return self.normal.shape[0]
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
-        """Indices (n,) of the nodes this constraint acts on, for a map of ``n_nodes`` nodes (all when
-        ``nodes`` is None; negative indices count from the end)."""
+        """Indices (n,) of the nodes this acts on in a map of ``n_nodes`` nodes (None: all; negative: from the end)."""
         return select_nodes(self.nodes, n_nodes, repr(self))
 
     def __repr__(self) -> str:
@@ -170,7 +174,15 @@ class HalfSpace:
 
 @dataclass(frozen=True, repr=False)
 class Tube:
-    """||y_i - p_i|| <= radius, p_i the reference polyline (R, d) resampled to N points by arc length."""
+    """||y_i - p_i|| <= radius, p_i the reference polyline resampled to N points uniformly in arc length (a
+    convex, node-wise tube; the distance to a whole polyline is not convex).
+
+    Parameters
+    ----------
+    reference : (R, d) array_like or Demonstration, R >= 2 [data units]
+    radius : float > 0 [data units]
+    nodes : None, slice or sequence of int
+    """
 
     reference: np.ndarray
     radius: float
@@ -195,8 +207,7 @@ class Tube:
         return self.reference.shape[1]
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
-        """Indices (n,) of the nodes this constraint acts on, for a map of ``n_nodes`` nodes (all when
-        ``nodes`` is None; negative indices count from the end)."""
+        """Indices (n,) of the nodes this acts on in a map of ``n_nodes`` nodes (None: all; negative: from the end)."""
         return select_nodes(self.nodes, n_nodes, repr(self))
 
     def centres(self, n_nodes: int) -> np.ndarray:
@@ -214,9 +225,15 @@ class Tube:
 
 @dataclass(frozen=True, repr=False)
 class CvxpyConstraint:
-    """Extra constraints written in CVXPY: ``function(Y)`` gets the (N, d) node expression (affine in the
-    backend's Variable; index and combine it like a Variable) and returns a list of CVXPY constraints.
-    They must be DPP-compliant and convex; only ``cvxpy:*`` solvers take them."""
+    """Extra constraints written in CVXPY, DPP-compliant and convex; only ``cvxpy:*`` solvers take them.
+
+    Parameters
+    ----------
+    function : callable
+        ``function(Y)`` gets the (N, d) node expression (affine in the backend's unit-free Variable; index and
+        combine it like a Variable) and returns a list of CVXPY constraints.
+    name : str, a label for messages
+    """
 
     function: Callable
     name: str = ""
@@ -291,8 +308,14 @@ class Capsule:
 
 @dataclass(frozen=True, repr=False)
 class KeepOut:
-    """Every node and every segment of the map stays at least ``margin`` >= 0 [data units] outside
-    ``region`` (a :class:`Sphere`, :class:`Capsule` or bounded :class:`Box` without ``nodes``)."""
+    """Every node and every segment between nodes stays at least ``margin`` outside ``region``; not convex, so
+    EM replaces it by tangent half-spaces before every M-step (:mod:`elmap_cvx.core.keepout`).
+
+    Parameters
+    ----------
+    region : Sphere, Capsule or Box (bounded, without nodes)
+    margin : float >= 0 [data units]
+    """
 
     region: Union[Sphere, Capsule, Box]
     margin: float = 0.0
@@ -339,12 +362,11 @@ CONSTRAINT_TYPES = (ViaPoint, Box, HalfSpace, Tube, KeepOut, CvxpyConstraint)
 class ConstraintSet:
     """Hard constraints resolved for a map of N nodes in d dimensions, in the form solvers consume.
 
-    pins: node -> exact position (d,) (via-points with radius 0, merged when two pin the same node to
-    the same place). balls: (node, centre (d,), radius). lower, upper (N, d): intersection of all boxes
-    (+-inf where free). halfspaces: (nodes (n,), normal (d,), offset). tubes: (nodes (n,), centres (n, d),
-    radius). custom: CvxpyConstraint objects. keep_outs: KeepOut objects (EM turns them into half-spaces,
-    so they count as "halfspaces" in :meth:`kinds`). objects: the user's constraint objects.
-    """
+    pins: node -> exact position (d,) (via-points with radius 0, merged when two pin the same node to the same place).
+    balls: (node, centre (d,), radius). lower, upper (N, d): intersection of all boxes (+-inf where free). halfspaces:
+    (nodes (n,), normal (d,), offset). tubes: (nodes (n,), centres (n, d), radius). custom: CvxpyConstraint objects.
+    keep_outs: KeepOut objects (EM turns them into half-spaces, so they count as "halfspaces" in :meth:`kinds`).
+    objects: the user's constraint objects."""
 
     n_nodes: int
     dim: int
