@@ -26,7 +26,7 @@ import contextlib
 import sys
 from abc import ABC, abstractmethod
 from numbers import Integral, Real
-from typing import Any, ClassVar, Iterable, Sequence, Tuple
+from typing import Any, ClassVar, Iterable, Sequence, Tuple, TypeVar
 
 import numpy as np
 
@@ -36,6 +36,9 @@ __all__ = ["Baseline", "ViaPointLike", "DEFAULT_DURATION"]
 
 #: Execution time [s] assumed for demonstrations without time stamps.
 DEFAULT_DURATION = 1.0
+
+#: a fitted model is the same object: ``fit`` returns self, typed as its own class
+_B = TypeVar("_B", bound="Baseline")
 
 #: a via-point: (phase s in [0, 1], position (d,)), or an elmap_cvx ViaPoint given by ``phase``
 ViaPointLike = Tuple[float, Any]
@@ -182,7 +185,7 @@ class Baseline(ABC):
     _params: dict[str, Any]
     supports_via_points: ClassVar[bool] = False
 
-    def fit(self, demos: DemoLike | Iterable[DemoLike]) -> "Baseline":
+    def fit(self: _B, demos: DemoLike | Iterable[DemoLike]) -> _B:
         """Learn from one or several demonstrations (see the module docstring); returns ``self``.
 
         Parameters

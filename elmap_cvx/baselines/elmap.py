@@ -1,11 +1,24 @@
 """Elastic maps behind the baselines' interface: ``baselines.make("elmap").fit(demos).reproduce(goal=g)``.
 
 :class:`ElasticMapModel` learns a map with :func:`elmap_cvx.fit` (Algorithm 1) and reproduces it under
-new conditions by fitting again from the learned map (warm start: the learned nodes are the initial
-map), with the conditions as **hard** constraints solved by the certified M-step: ``start`` on node 0,
-``goal`` on node N-1, each via-point ``(s, p)`` on the node at phase s, plus any ``constraints`` given
-to the model or to :meth:`reproduce` (boxes, half-spaces, tubes, ...). The start and goal are met
-exactly (to rounding).
+new conditions by fitting again, with the conditions as **hard** constraints solved by the certified
+M-step: ``start`` on node 0, ``goal`` on node N-1, each via-point ``(s, p)`` on the node at phase s,
+plus any ``constraints`` given to the model or to :meth:`~ElasticMapModel.reproduce` (boxes,
+half-spaces, tubes, ...). The start and goal are met exactly (they are copied into the pinned nodes).
+
+Re-planning (``warm_start=True``, the default). EM starts from the learned map moved onto the new end
+points by :func:`retarget_map`, not from the learned map with only its end nodes moved: at the fixed
+point of a re-plan the nodes near a moved end run on a straight line to it, about one map edge apart,
+and the rest of the map slides back along the data; EM from the learned map builds that line one node
+per iteration or so (a median of 20 EM iterations over the 26 LASA shapes for a goal moved by 10 % of
+the shape's extent, up to 49), from the retargeted map in a median of 4, to a lower energy
+(``benchmarks/results_replanning.md``). The data weights of the learned fit are reused. With
+``warm_start=False`` every reproduction is a fit from the initialisation ``init``, as the paper fits a
+constrained map (slower, independent of the learned map).
+
+:meth:`~ElasticMapModel.reproduce_map` returns the map itself (a :class:`~elmap_cvx.core.em.Reproduction`:
+N nodes, energies, constraint residuals); :meth:`~ElasticMapModel.reproduce` samples it like the other
+baselines.
 
 Time. A map has nodes, not times. Each node gets the phase of the demonstration samples it fitted:
 the mean normalised time s = t / (T - 1) of the data points assigned to it (its cluster K_i), made
@@ -25,10 +38,14 @@ import numpy as np
 
 from ..constraints import ViaPoint
 from ..core.demonstration import Demonstration
-from ..core.em import fit
-from .base import Baseline, ViaPointLike, check_float, check_int
+from ..core.em import Reproduction, fit
+from .base import Baseline, ViaPointLike, check_float, check_int, single_threaded_blas
 
-__all__ = ["ElasticMapModel", "node_phases", "sample_at_phases"]
+__all__ = ["ElasticMapModel", "RETARGET_SPACING", "node_phases", "retarget_map", "sample_at_phases"]
+
+#: spacing of the nodes :func:`retarget_map` puts on the segment to a moved end, in mean edge lengths of
+#: the learned map
+RETARGET_SPACING = 1.25
 
 
 def node_phases(assignment: np.ndarray, n_nodes: int, n_demos: int, n_samples: int) -> np.ndarray:
@@ -57,14 +74,75 @@ def sample_at_phases(nodes: np.ndarray, phases: np.ndarray, n: int) -> np.ndarra
     return out
 
 
+def _segment_nodes(n_moved: int, distance: float, edge: float, limit: int) -> int:
+    """How many nodes go on the segment to a moved end: round(distance / (RETARGET_SPACING edge)), at most
+    ``limit``."""
+    if distance <= 0.0 or edge <= 0.0:
+        return 0
+    return min(int(round(distance / (RETARGET_SPACING * edge))), limit, n_moved)
+
+
+def retarget_map(nodes: np.ndarray, start: np.ndarray | None = None, goal: np.ndarray | None = None) -> np.ndarray:
+    """The learned map moved onto a new start and/or goal: the initial map of a re-plan.
+
+    With N nodes y_0..y_{N-1} and mean edge length h, a moved goal g gets k_g = round(|g - y_{N-1}| /
+    (1.25 h)) nodes equally spaced on the segment from y_{N-1} to g (the last one at g), a moved start
+    likewise k_s nodes on the segment from the start to y_0 (the first one at the start), each at most
+    N // 4; the learned map, resampled at equal steps of the node index (so its spacing along the curve is
+    kept), fills the N - k_s - k_g nodes in between. Without a start or goal the map is returned as a copy.
+
+    The spacing 1.25 h: moving k nodes off the data onto a segment of length L costs
+    lambda L^2 / k in stretching (eq. 2) and frees them from the data; with equal edges everywhere (the
+    stretching energy alone) k = L / h, and the approximation term (eq. 1) favours fewer nodes off the
+    data. Over the 26 LASA shapes with the end moved by 2-30 % of the extent, the k of least energy
+    among k = 0..40 was within one of this rule.
+
+    Parameters
+    ----------
+    nodes : (N, d) ndarray
+        The learned map [data units].
+    start, goal : (d,) ndarray, optional
+        The new end points [data units].
+
+    Returns
+    -------
+    (N, d) ndarray
+        A new map with node 0 at ``start`` and node N-1 at ``goal`` where given.
+    """
+    Y = np.array(nodes, dtype=float, copy=True)
+    N = Y.shape[0]
+    if N < 2 or (start is None and goal is None):
+        return Y
+    edge = float(np.mean(np.linalg.norm(np.diff(Y, axis=0), axis=1)))
+    limit = N // 4
+    k_s = 0 if start is None else _segment_nodes(N, float(np.linalg.norm(Y[0] - start)), edge, limit)
+    k_g = 0 if goal is None else _segment_nodes(N, float(np.linalg.norm(goal - Y[-1])), edge, limit)
+    u = np.linspace(0.0, N - 1.0, N - k_s - k_g)  # the learned map at equal steps of the node index
+    i = np.minimum(u.astype(int), N - 2)
+    f = (u - i)[:, None]
+    parts = [(1.0 - f) * Y[i] + f * Y[i + 1]]
+    if k_s:
+        parts.insert(0, start + (np.arange(k_s) / k_s)[:, None] * (Y[0] - start))
+    if k_g:
+        parts.append(Y[-1] + (np.arange(1, k_g + 1) / k_g)[:, None] * (goal - Y[-1]))
+    out = np.vstack(parts)
+    if start is not None:
+        out[0] = start
+    if goal is not None:
+        out[-1] = goal
+    return out
+
+
 class ElasticMapModel(Baseline):
     """An elastic map (Hertel et al., IROS 2022) as a learning-from-demonstration model.
 
     Parameters: ``n_nodes`` N, ``lam`` and ``mu`` (stretching and bending stiffness), ``init`` and
-    ``weights`` (as :func:`elmap_cvx.fit`), ``solver`` (M-step backend, "auto" by default) and
-    ``constraints``: hard constraints kept in every reproduction. After :meth:`fit`:
-    ``reproduction_`` (the :class:`~elmap_cvx.core.em.Reproduction` of the learned map), ``nodes_``
-    (N, d) and ``phases_`` (N,).
+    ``weights`` (as :func:`elmap_cvx.fit`), ``solver`` (M-step backend, "auto" by default),
+    ``constraints``: hard constraints kept in every reproduction, and ``warm_start``: re-plan from the
+    learned map (True, default) or fit every reproduction from ``init`` (False), see the module
+    docstring. After :meth:`fit`: ``reproduction_`` (the :class:`~elmap_cvx.core.em.Reproduction` of the
+    learned map), ``nodes_`` (N, d) and ``phases_`` (N,); after a conditioned reproduction,
+    ``last_reproduction_``.
     """
 
     name = "elmap"
@@ -81,12 +159,16 @@ class ElasticMapModel(Baseline):
         weights: str = "curvature",
         solver: str = "auto",
         constraints: Sequence[object] = (),
+        warm_start: bool = True,
     ) -> None:
         self.n_nodes = check_int(n_nodes, "n_nodes", 2)
         self.lam = check_float(lam, "lam", nonnegative=True)
         self.mu = check_float(mu, "mu", nonnegative=True)
+        if not isinstance(warm_start, (bool, np.bool_)):
+            raise ValueError(f"warm_start must be True or False, got {warm_start!r}")
         self.init, self.weights, self.solver = init, weights, solver
         self.constraints = tuple(constraints)
+        self.warm_start = bool(warm_start)
         self._params = dict(
             n_nodes=self.n_nodes,
             lam=self.lam,
@@ -95,6 +177,7 @@ class ElasticMapModel(Baseline):
             weights=weights,
             solver=solver,
             constraints=self.constraints,
+            warm_start=self.warm_start,
         )
 
     def _fit(self, demos: list[Demonstration]) -> None:
@@ -111,8 +194,10 @@ class ElasticMapModel(Baseline):
         )
         self.nodes_ = self.reproduction_.nodes.copy()
         self.phases_ = self._phases(self.reproduction_)
+        # the data weights as computed (soft via-points' rows come after the M data rows): a re-plan reuses them
+        self._data_weights = self.reproduction_.weights[: len(demos) * demos[0].n_samples].copy()
 
-    def _phases(self, rep) -> np.ndarray:
+    def _phases(self, rep: Reproduction) -> np.ndarray:
         return node_phases(rep.assignment, rep.n_nodes, len(self.demos_), self.demos_[0].n_samples)
 
     def reproduce(
@@ -123,13 +208,81 @@ class ElasticMapModel(Baseline):
         via_points: Sequence[ViaPointLike] = (),
         constraints: Sequence[object] = (),
     ) -> np.ndarray:
-        """The map under new conditions (module docstring), sampled at ``n_samples`` phases (n, d)
-        [data units]; ``constraints``: extra hard constraints for this reproduction only."""
+        """The map under new conditions (module docstring), sampled at ``n_samples`` phases.
+
+        Parameters
+        ----------
+        n_samples : int, optional
+            Number of positions n (default T, the demonstrations' length).
+        start, goal : (d,) array_like, optional
+            New first and last positions [data units], hard constraints on nodes 0 and N-1.
+        via_points : sequence of (float, (d,) array_like)
+            (phase s in [0, 1], position) pairs, hard constraints on the node at phase s.
+        constraints : sequence of constraint objects
+            Extra hard constraints for this reproduction only (:mod:`elmap_cvx.constraints`).
+
+        Returns
+        -------
+        (n, d) ndarray
+            The reproduction at phases s = linspace(0, 1, n) [data units].
+        """
         self._extra = tuple(constraints)
         try:
             return super().reproduce(n_samples, start, goal, via_points)
         finally:
             self._extra = ()
+
+    def reproduce_map(
+        self,
+        start: object = None,
+        goal: object = None,
+        via_points: Sequence[ViaPointLike] = (),
+        constraints: Sequence[object] = (),
+    ) -> Reproduction:
+        """The map itself under new conditions (those of :meth:`reproduce`): its N nodes, not samples.
+
+        Returns
+        -------
+        Reproduction
+            The learned map's (``reproduction_``) without conditions, else the re-planned map's
+            (also kept as ``last_reproduction_``): ``.nodes`` (N, d) [data units], energies, residuals.
+        """
+        _, start_v, goal_v, vias = self._check_conditions(None, start, goal, via_points)
+        with single_threaded_blas():
+            return self._map(start_v, goal_v, vias, tuple(constraints))
+
+    def _map(
+        self,
+        start: np.ndarray | None,
+        goal: np.ndarray | None,
+        via_points: list[tuple[float, np.ndarray]],
+        extra: tuple,
+    ) -> Reproduction:
+        conditions = list(extra)
+        if start is not None:
+            conditions.append(ViaPoint(start, node=0))
+        if goal is not None:
+            conditions.append(ViaPoint(goal, node=-1))
+        conditions += [ViaPoint(p, phase=float(s)) for s, p in via_points]
+        if not conditions:
+            return self.reproduction_
+        init: str | np.ndarray = self.init
+        n_nodes: int | None = self.reproduction_.n_nodes
+        weights: str | np.ndarray = self.weights
+        if self.warm_start:
+            init, n_nodes, weights = retarget_map(self.nodes_, start, goal), None, self._data_weights
+        rep = fit(
+            self.demos_,
+            n_nodes=n_nodes,
+            lam=self.lam,
+            mu=self.mu,
+            init=init,
+            weights=weights,
+            constraints=list(self.constraints) + conditions,
+            solver=self.solver,
+        )
+        self.last_reproduction_ = rep
+        return rep
 
     def _reproduce(
         self,
@@ -138,23 +291,7 @@ class ElasticMapModel(Baseline):
         goal: np.ndarray | None,
         via_points: list[tuple[float, np.ndarray]],
     ) -> np.ndarray:
-        conditions = list(getattr(self, "_extra", ()))
-        if start is not None:
-            conditions.append(ViaPoint(start, node=0))
-        if goal is not None:
-            conditions.append(ViaPoint(goal, node=-1))
-        conditions += [ViaPoint(p, phase=float(s)) for s, p in via_points]
-        if not conditions:
+        rep = self._map(start, goal, via_points, getattr(self, "_extra", ()))
+        if rep is self.reproduction_:
             return sample_at_phases(self.nodes_, self.phases_, n_samples)
-        rep = fit(
-            self.demos_,
-            n_nodes=None,
-            lam=self.lam,
-            mu=self.mu,
-            init=self.nodes_,
-            weights=self.weights,
-            constraints=list(self.constraints) + conditions,
-            solver=self.solver,
-        )
-        self.last_reproduction_ = rep
         return sample_at_phases(rep.nodes, self._phases(rep), n_samples)
