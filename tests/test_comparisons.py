@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import elmap_cvx as em
 from elmap_cvx.paper import box_tunings as bt
 from elmap_cvx.paper import comparisons as cmp
 
@@ -86,6 +87,17 @@ def test_table2_elastic_map_meets_its_hard_via_points(table2):
     assert 0 < cons[1].node < held.n_nodes - 1
 
 
+def test_table2_elastic_maps_through_make_are_the_functional_fits(table2):
+    """make("elmap") is how Table II gets its maps; they are fit()'s nodes bit for bit (unconstrained, and
+    refitted from the initialisation under the scenario's hard via-points)."""
+    opts = cmp.TABLE2_ELMAP
+    free = em.fit(table2.demo, **opts)
+    held = em.fit(table2.demo, constraints=table2.scenario.constraints, solver="kkt", **opts)
+    np.testing.assert_array_equal(table2.curves[("unconstrained", "elastic map")], free.nodes)
+    np.testing.assert_array_equal(table2.curves[("constrained", "elastic map")], held.nodes)
+    assert table2.fits["held"].iterations == held.iterations
+
+
 def test_table2_dmp_starts_at_and_reaches_its_new_goal(table2):
     dmp = table2.curves[("constrained", "dmp")]
     sc = table2.scenario
@@ -153,6 +165,12 @@ def test_table3_shape_and_per_demo_normalisation(table3):
         assert t.curves[m].shape == (100, 3)
     row_max = cmp.normalise_table3(t.raw, "row-max")
     _check_normalised(row_max)
+
+
+def test_table3_elastic_map_through_make_is_the_functional_fit(table3):
+    rep = em.fit(table3.demos, **cmp.TABLE3_ELMAP)
+    np.testing.assert_array_equal(table3.curves["elastic map"], rep.nodes)
+    assert table3.elastic_map is not None and table3.elastic_map.iterations == rep.iterations
 
 
 def test_table3_reproduces_the_published_orderings_with_time_sampling(table3):

@@ -13,8 +13,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .. import datasets, metrics
-from ..core.em import fit
-from .comparisons import DMP_METHODS, _markdown_table, baseline_curve, make_dmp
+from .comparisons import DMP_METHODS, _markdown_table, baseline_curve, make_dmp, make_map, map_curve
 
 
 #: DMP tunings of the box grid (Fig. 11): (K, D); D None means K / 4
@@ -219,7 +218,7 @@ def box_grid(
                 model = make_dmp(method, n_basis, **p).fit(d)
                 curves.append(baseline_curve(model, n_nodes, sampling))
             else:
-                curves.append(fit(d, n_nodes=n_nodes, init=init, weights=weights, **p).nodes)
+                curves.append(map_curve(make_map(n_nodes=n_nodes, init=init, weights=weights, **p).fit(d)))
         fr = np.array([metrics.frechet(d.positions, c) for d, c in zip(demos, curves)])
         cd = [distance_to_polyline(d.positions[j], c) for d, j, c in zip(demos, corners, curves)]
         tunings.append(Tuning(method, p, curves[0], fr, cd))

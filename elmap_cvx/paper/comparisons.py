@@ -8,7 +8,9 @@ and ProMP. Figs. 10-11 (the DMP and elastic-map tunings on the ``box`` drawing) 
 
 Metrics (as for Table I, :mod:`elmap_cvx.metrics`): discrete Fréchet distance between the demonstration
 and the reproduction, angular dissimilarity, and total jerk of the reproduction (the 2022 code's stencil,
-about 8 x path length). Every reproduction is compared as ``n_nodes`` points. The map's are its N nodes,
+about 8 x path length). Every method is a :func:`elmap_cvx.baselines.make` model, the elastic map included
+(``make("elmap")``). Every reproduction is compared as ``n_nodes`` points. The map's are its N nodes
+(:func:`map_curve`),
 spread along the path (distance-based initialisation spaces them evenly by arc length). The baselines
 are time-indexed, so ``sampling="time"`` (the default) takes them at N instants equally spaced in time --
 their natural output, and what reproduces the published Table III pattern (see below).
@@ -47,7 +49,7 @@ from .. import baselines, datasets, metrics
 from ..core import compiled
 from ..constraints import ViaPoint
 from ..core.demonstration import Demonstration
-from ..core.em import Reproduction, fit
+from ..core.em import Reproduction
 from ..core.keypoints import via_points_at_positions
 
 METRICS = ("frechet", "angular", "jerk")
@@ -110,6 +112,19 @@ def baseline_curve(model, n_points: int, sampling: str = "time", **conditions) -
         raise ValueError(f"sampling must be one of {SAMPLINGS}, got {sampling!r}")
     dense = model.reproduce(max(model.n_samples_, n_points), **conditions)
     return metrics.resample_arclength(dense, n_points)
+
+
+def make_map(**params: Any) -> baselines.ElasticMapModel:
+    """``baselines.make("elmap", **params)``, typed as the elastic-map model it is."""
+    model = baselines.make("elmap", **params)
+    assert isinstance(model, baselines.ElasticMapModel), "the registry's elmap is ElasticMapModel"
+    return model
+
+
+def map_curve(model: baselines.ElasticMapModel, **conditions: Any) -> np.ndarray:
+    """A fitted elastic-map model's curve as the comparisons score it: the map's N nodes
+    (:meth:`~elmap_cvx.baselines.ElasticMapModel.reproduce_map`), spread along the path, not samples at phases."""
+    return model.reproduce_map(**conditions).nodes
 
 
 def make_dmp(method: str, n_basis: int = 20, K: float = 50.0, D: float | None = None):
@@ -275,8 +290,10 @@ def table2(
     X = demo.positions
     em_opts: dict[str, Any] = dict(n_nodes=n_nodes, lam=lam, mu=mu, init=init, weights=weights)
     sc = constrained_scenario(X, n_nodes, start_offset, goal_offset, via, init)
-    free = fit(demo, **em_opts)
-    held = fit(demo, constraints=sc.constraints, solver=solver, **em_opts)
+    # the map is refitted from the initialisation under the constraints (warm_start=False), as the paper does
+    elmap = make_map(solver=solver, warm_start=False, **em_opts).fit(demo)
+    free = elmap.reproduce_map()
+    held = elmap.reproduce_map(constraints=sc.constraints)
     dmp_name = dmp
     dmp_model = make_dmp(dmp_name, n_basis, K, D).fit(demo)
     curves = {
@@ -423,7 +440,8 @@ def table3(
     for method in tqdm(TABLE3_METHODS, desc="Table III", unit="method", disable=not progress):
         t0 = time.perf_counter()
         if method == "elastic map":
-            rep = fit(demos, n_nodes=n_nodes, lam=lam, mu=mu, init=init, weights=weights)
+            elmap = make_map(n_nodes=n_nodes, lam=lam, mu=mu, init=init, weights=weights).fit(demos)
+            rep = elmap.reproduce_map()
             curves[method] = rep.nodes
         else:
             model = baselines.make(method, **params[method]).fit(demos)

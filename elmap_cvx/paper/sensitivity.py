@@ -20,8 +20,16 @@ import numpy as np
 from tqdm import tqdm
 
 from .. import baselines
-from ..core.em import fit
-from .comparisons import PUBLISHED_TABLE3, TABLE3_METHODS, baseline_curve, load_pushing, normalise_table3, score
+from .comparisons import (
+    PUBLISHED_TABLE3,
+    TABLE3_METHODS,
+    baseline_curve,
+    load_pushing,
+    make_map,
+    map_curve,
+    normalise_table3,
+    score,
+)
 
 __all__ = ["EM_GRID", "BASELINE_GRID", "Sensitivity", "table3_sensitivity"]
 
@@ -94,7 +102,7 @@ def table3_sensitivity(
     for method, setting in tqdm(jobs, desc="Table III sensitivity", unit="setting", disable=not progress):
         if method == "elastic map":
             lam, mu = setting
-            curve = fit(demos, n_nodes=n_nodes, lam=lam, mu=mu, init=init, weights=weights).nodes
+            curve = map_curve(make_map(n_nodes=n_nodes, lam=lam, mu=mu, init=init, weights=weights).fit(demos))
         else:
             model = baselines.make(method, **{grid[method][0]: setting}).fit(demos)
             curve = baseline_curve(model, n_nodes, sampling)
