@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
+import os
+
 import numpy as np
 import pytest
 
@@ -13,6 +16,37 @@ from elmap_cvx.core.demonstration import Demonstration
 from elmap_cvx.metrics import frechet, rmse
 
 NAMES = sorted(BASELINES)
+
+#: the baselines that wrap a package of the [baselines] extra: name -> the module they import
+EXTRA_MODULES = {"dmp": "movement_primitives.dmp", "promp": "movement_primitives.promp", "gmr": "gmr"}
+
+
+def _baselines_used(node) -> set[str]:
+    """The extra-backed baselines a test uses: its ``name`` / ``cls`` parameter, or its name (test_dmp_...)."""
+    params = getattr(node, "callspec", None)
+    params = params.params if params is not None else {}
+    used = {params.get("name"), getattr(params.get("cls"), "name", None)}
+    used |= {n for n in EXTRA_MODULES if node.originalname.startswith(f"test_{n}_")}
+    return used & set(EXTRA_MODULES)
+
+
+@pytest.fixture(autouse=True)
+def _needs_the_baselines_extra(request):
+    """A DMP / ProMP / GMR test skips when the [baselines] extra is missing, except in CI (CI=true), where
+    a missing extra fails the test (the project rule for tests that skip on a missing dependency).
+    Constructor checks (``test_bad_parameters...``, ``test_registry...``) need no library and always run."""
+    if request.node.originalname in ("test_bad_parameters_raise_value_error", "test_registry_and_make"):
+        return
+    for name in sorted(_baselines_used(request.node)):
+        try:
+            importlib.import_module(EXTRA_MODULES[name])
+        except ImportError as exc:
+            what = f"the {name!r} baseline needs the [baselines] extra ({exc})"
+            if os.environ.get("CI") == "true":
+                pytest.fail(f"{what}: it must be installed in CI")
+            pytest.skip(f"{what}: pip install 'elmap_cvx[baselines]'")
+
+
 #: RMSE bound relative to the bounding-box diagonal for one demonstration (Frechet: twice that);
 #: GMR approximates the curve piecewise-linearly in the phase with 10 components, hence looser
 SINGLE_RMSE = {
