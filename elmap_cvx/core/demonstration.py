@@ -26,12 +26,27 @@ MIN_SAMPLES = 3
 
 @dataclass(frozen=True)
 class Demonstration:
-    """One demonstrated trajectory: ``positions`` (T, d), optional ``times`` (T,) in seconds.
+    """One demonstrated trajectory: T positions in d dimensions, optionally time-stamped.
 
     The arrays are copied on construction and made read-only, so a demonstration never shares memory
     with the caller and cannot be changed behind the caller's back.
-    ``name`` is free text (e.g. ``"lasa:Angle#0"``); ``extras`` holds optional per-sample data a loader
-    found (joint angles, quaternions ...), each an array with T rows.
+
+    Parameters
+    ----------
+    positions : (T, d) array_like
+        The samples x_1 ... x_T [data units: LASA millimetres, the robot recordings metres], T >= 3; a 1-D
+        array is one coordinate.
+    times : (T,) array_like, optional
+        Time stamps [s], finite, non-decreasing, spanning a positive duration; None: untimed.
+    name : str
+        Free text, e.g. ``"lasa:Angle#0"``.
+    extras : dict of str to array_like
+        Optional per-sample data a loader found (joint angles, quaternions ...), each an array with T rows.
+
+    Raises
+    ------
+    ValueError
+        Too few samples, NaN or inf, or ``times`` / ``extras`` that do not match T or are not ordered.
     """
 
     positions: np.ndarray
@@ -147,7 +162,23 @@ def interleave(arrays: Sequence[np.ndarray]) -> np.ndarray:
 
 
 def stack(demos: Sequence[Demonstration]) -> np.ndarray:
-    """The time-ordered data matrix G (M x d) of the paper from equal-length demonstrations."""
+    """The time-ordered data matrix G (M x d) of the paper: ``G[i*m + k] = X^k[i]`` (module docstring).
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        m demonstrations of one dimension d; different lengths are first resampled to the longest, T.
+
+    Returns
+    -------
+    G : (M, d) ndarray
+        M = m T rows [data units], interleaved in time.
+
+    Raises
+    ------
+    ValueError
+        The demonstrations have different dimensions.
+    """
     demos = common_length(demos)
     return interleave([d.positions for d in demos])
 

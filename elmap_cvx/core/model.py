@@ -78,6 +78,17 @@ class ElasticMap:
     """A polyline elastic map: N nodes, per-edge lambda_i (N-1,) and per-rib mu_i (N-2,).
 
     Build it with :meth:`create`, which accepts scalars or arrays and validates them.
+
+    Parameters
+    ----------
+    n_nodes : int
+        N >= 2, the number of nodes.
+    lam : (N-1,) ndarray
+        Stretching stiffness lambda_i of each edge, >= 0 (dimensionless; U_E of eq. (2)).
+    mu : (N-2,) ndarray
+        Bending stiffness mu_i of each rib, >= 0, with the 1/4 already applied for ``bending="printed"``.
+    bending : {"eq3", "printed"}
+        Which S: eq. (3)'s D2^T diag(mu) D2, or the paper's printed matrix (mu / 4).
     """
 
     n_nodes: int
@@ -87,8 +98,30 @@ class ElasticMap:
 
     @classmethod
     def create(cls, n_nodes: int, lam: ArrayLike = 0.01, mu: ArrayLike = 0.001, bending: str = "eq3") -> "ElasticMap":
-        """The map of ``n_nodes`` nodes with stretching ``lam`` (scalar or per-edge (N-1,)) and bending ``mu``
-        (scalar or per-rib (N-2,)), >= 0; ``bending`` "eq3" (S = mu D2^T D2) or "printed" (mu/4)."""
+        """The map of ``n_nodes`` nodes with validated stiffnesses.
+
+        Parameters
+        ----------
+        n_nodes : int
+            N >= 2.
+        lam : float or (N-1,) array_like
+            Stretching stiffness lambda, a scalar or one per edge, >= 0.
+        mu : float or (N-2,) array_like
+            Bending stiffness mu, a scalar or one per rib, >= 0.
+        bending : {"eq3", "printed"}
+            "eq3": S = D2^T diag(mu) D2 as eq. (3) implies; "printed": the paper's printed S (mu / 4).
+
+        Returns
+        -------
+        ElasticMap
+            The map (arrays are copies).
+
+        Raises
+        ------
+        ValueError
+            ``n_nodes`` not an integer >= 2, an unknown ``bending``, or stiffnesses of the wrong shape,
+            negative or not finite.
+        """
         if isinstance(n_nodes, bool) or not isinstance(n_nodes, (int, np.integer)):
             raise ValueError(f"n_nodes must be an integer, got {n_nodes!r}")
         if n_nodes < 2:
