@@ -96,8 +96,28 @@ PREFERRED = ("piqp",)
 
 class KeepOutError(RuntimeError):
     """Keep-out regions could not be honoured (no initial map around them, a wrong M-step, or EM did not
-    settle within max_iter). ``nodes`` (N, d) is the closest iterate: the last feasible one (or the
-    routed initial map), ``iteration`` its EM iteration, ``energy`` its energy (NaN when unknown)."""
+    settle within max_iter).
+
+    Parameters
+    ----------
+    message : str
+        What went wrong.
+    nodes : (N, d) array_like
+        The closest iterate: the last feasible one (or the routed initial map) [data units]; kept as a copy.
+    iteration : int
+        Its EM iteration.
+    energy : float
+        Its energy [data units^2] (NaN when unknown).
+
+    Attributes
+    ----------
+    nodes : (N, d) ndarray
+        As given.
+    iteration : int
+        As given.
+    energy : float
+        As given.
+    """
 
     def __init__(self, message: str, nodes: np.ndarray, iteration: int = 0, energy: float = np.nan) -> None:
         super().__init__(message)

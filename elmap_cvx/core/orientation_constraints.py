@@ -19,7 +19,20 @@ __all__ = ["OrientationViaPoint", "ToolAxisWithin", "rotate_into_cone"]
 
 @dataclass(frozen=True)
 class OrientationViaPoint:
-    """Node ``node`` has exactly the orientation ``rotation`` (quaternion xyzw (4,) or matrix (3, 3))."""
+    """Node ``node`` has exactly the orientation ``rotation``.
+
+    Parameters
+    ----------
+    rotation : (4,) or (3, 3) array_like
+        One orientation: a quaternion xyzw or a rotation matrix (stored as the matrix, read-only).
+    node : int
+        The node index (negative counts from the end).
+
+    Raises
+    ------
+    ValueError
+        Not one valid rotation, or ``node`` not an integer.
+    """
 
     rotation: np.ndarray
     node: int
@@ -43,8 +56,24 @@ class OrientationViaPoint:
 
 @dataclass(frozen=True)
 class ToolAxisWithin:
-    """The tool axis R_k t (t = ``tool_axis`` in the tool frame) within ``max_angle`` [deg] of
-    ``direction`` (base frame) at the nodes ``nodes`` (indices; None: all nodes)."""
+    """The tool axis R_k t within ``max_angle`` of ``direction`` at the nodes ``nodes``: angle(R_k t, d) <= theta.
+
+    Parameters
+    ----------
+    max_angle : float
+        theta [deg], in (0, 180).
+    direction : (3,) tuple of float
+        d in the base frame (normalised on construction); default straight down.
+    tool_axis : (3,) tuple of float
+        t in the tool frame (normalised on construction); default the tool's z axis.
+    nodes : tuple of int, optional
+        The node indices (negative from the end); None: all nodes.
+
+    Raises
+    ------
+    ValueError
+        ``max_angle`` outside (0, 180), a zero or non-finite vector, or non-integer ``nodes``.
+    """
 
     max_angle: float
     direction: tuple = (0.0, 0.0, -1.0)
@@ -88,8 +117,21 @@ class ToolAxisWithin:
 
 
 def rotate_into_cone(R: np.ndarray, cone: ToolAxisWithin) -> np.ndarray:
-    """Rotations R (n, 3, 3) each turned by the smallest rotation that brings its tool axis into the
-    cone (about abar x direction; unchanged if inside): the naive per-node fix, for comparisons."""
+    """Each rotation turned by the smallest rotation that brings its tool axis into the cone (about
+    abar x direction; unchanged if inside): the naive per-node fix, for comparisons.
+
+    Parameters
+    ----------
+    R : (n, 3, 3) or (n, 4) array_like
+        Rotations (matrices, or quaternions xyzw).
+    cone : ToolAxisWithin
+        The cone.
+
+    Returns
+    -------
+    (n, 3, 3) ndarray
+        The rotated matrices.
+    """
     R = rotation_matrices(R, "R")
     return np.array([_rotate_towards(r, cone, math.radians(cone.max_angle)) for r in R])
 

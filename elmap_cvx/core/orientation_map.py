@@ -1,49 +1,43 @@
-"""Orientation elastic maps (beyond the paper, issue 17 item 2): each node carries a position y_i [m]
-and an orientation R_i in SO(3), fitted together by EM.
+"""Orientation elastic maps (beyond the paper, issue 17 item 2): each node carries a position y_i [m] and an orientation
+R_i in SO(3), fitted together by EM.
 
-Energy (one length scale s [m/rad] turns radians into metres: the map is a 6-D elastic map of
-z_i = (y_i, s * rotation)):
+Energy (one length scale s [m/rad] turns radians into metres: the map is a 6-D elastic map of z_i = (y_i, s *
+rotation)):
 
     U = U_pos(Y) + s^2 U_rot(R)
     U_pos = (1/b) sum_j w_j ||g_j - y_a(j)||^2 + sum_i lam_i ||y_{i+1} - y_i||^2
             + sum_i mu_i ||y_i - 2 y_{i+1} + y_{i+2}||^2                               eqs. (1)-(3)
     U_rot = (1/b) sum_j w_j theta(Q_j, R_a(j))^2 + sum_i lam_i |d_i|^2 + sum_i mu_i |d_{i+1} - d_i|^2
 
-with Q_j the recorded orientations, theta(A, B) = |log(A B^T)| the geodesic angle [rad] and
-d_i = log(R_{i+1} R_i^T) (N-1, 3) the spatial rotation vector from node i to node i+1 [rad]. Every term
-is invariant to a global rotation of the data (positions and orientations rotated together), and the
-data enter as rotation matrices (quaternions are recomputed from those), so a quaternion and its
-negative give bit-identical fits.
+with Q_j the recorded orientations, theta(A, B) = |log(A B^T)| the geodesic angle [rad] and d_i = log(R_{i+1} R_i^T)
+(N-1, 3) the spatial rotation vector from node i to node i+1 [rad]. Every term is invariant to a global rotation of the
+data (positions and orientations rotated together), and the data enter as rotation matrices (quaternions are recomputed
+from those), so a quaternion and its negative give bit-identical fits.
 
-E-step (``estep``): ``"combined"`` (default) assigns g_j to the node minimising
-||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2 (exactly: candidates pruned by position, exact angles), the
-data term of U, so EM never increases U;
-``"position"`` is the paper's E-step (nearest node by position alone; the positions are then exactly
-those of :func:`elmap_cvx.fit`, and s plays no part).
+E-step (``estep``): ``"combined"`` (default) assigns g_j to the node minimising ||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2
+(exactly: candidates pruned by position, exact angles), the data term of U, so EM never increases U; ``"position"`` is
+the paper's E-step (nearest node by position alone; the positions are then exactly those of :func:`elmap_cvx.fit`, and
+s plays no part).
 
-M-step: positions by the M-step of :func:`elmap_cvx.fit` (the same certified solvers and hard
-constraints). Orientations in the tangent chart at the current nodes (Riemannian EM, re-centred every
-iteration): R_i = exp(w_i) Rbar_i, with the unrolled chart coordinates z_i = a_i + w_i,
-a_0 = 0, a_{i+1} = a_i + log(Rbar_{i+1} Rbar_i^T), and data u_j = a_a(j) + log(Q_j Rbar_a(j)^T). Then
-stretching ||z_{i+1} - z_i||^2, bending ||z_i - 2 z_{i+1} + z_{i+2}||^2 and data ||u_j - z_a(j)||^2 equal the
-terms of U_rot exactly at w = 0, and the chart problem is the ordinary elastic-map M-step in 3-D,
-solved by the same backends. Data and stretching are also exact to first order; bending is made so by
-a linear term (the exact gradient through the Jacobians of log, minus the chart's), so a chart step of
-zero means a stationary point of U_rot (with cones: a KKT point of the cones tightened by ``margin``).
-A step t w (t = 1, 1/2, 1/4, ...) is accepted only if U_rot (exact, for the fixed assignment) does not
-increase and every orientation constraint holds exactly; so every accepted iterate is feasible and U
-never increases.
+M-step: positions by the M-step of :func:`elmap_cvx.fit` (the same certified solvers and hard constraints).
+Orientations in the tangent chart at the current nodes (Riemannian EM, re-centred every iteration): R_i = exp(w_i)
+Rbar_i, with the unrolled chart coordinates z_i = a_i + w_i, a_0 = 0, a_{i+1} = a_i + log(Rbar_{i+1} Rbar_i^T), and
+data u_j = a_a(j) + log(Q_j Rbar_a(j)^T). Then stretching ||z_{i+1} - z_i||^2, bending ||z_i - 2 z_{i+1} + z_{i+2}||^2
+and data ||u_j - z_a(j)||^2 equal the terms of U_rot exactly at w = 0, and the chart problem is the ordinary
+elastic-map M-step in 3-D, solved by the same backends. Data and stretching are also exact to first order; bending is
+made so by a linear term (the exact gradient through the Jacobians of log, minus the chart's), so a chart step of zero
+means a stationary point of U_rot (with cones: a KKT point of the cones tightened by ``margin``). A step t w (t = 1,
+1/2, 1/4, ...) is accepted only if U_rot (exact, for the fixed assignment) does not increase and every orientation
+constraint holds exactly; so every accepted iterate is feasible and U never increases.
 
-Orientation constraints: :class:`OrientationViaPoint` (R_k = R, a pinned chart node: exact, bit for
-bit); :class:`ToolAxisWithin` ("tool axis within theta of a direction", a non-convex cone) by
-sequential convex programming: at the current orientation (axis abar = Rbar_k t at angle phibar from the
-direction) the cone becomes the half-space phibar - n . w_k <= theta - margin (n = abar x dir / |.|) inside
-a trust box |w_k|_inf <= trust [rad]; far inside (phibar < theta / 2) only the box
-|w_k|_inf <= (theta - phibar) / sqrt(3), an inner approximation (the axis moves by at most |w_k|).
-The half-space is exact to first order only: a node that the step leaves outside the cone by the
-second-order excess is turned back to theta - margin by the smallest rotation (restoration), and then
-the step must pass the energy test. The true angle of every accepted iterate is checked.
-"""
+Orientation constraints: :class:`OrientationViaPoint` (R_k = R, a pinned chart node: exact, bit for bit);
+:class:`ToolAxisWithin` ("tool axis within theta of a direction", a non-convex cone) by sequential convex programming:
+at the current orientation (axis abar = Rbar_k t at angle phibar from the direction) the cone becomes the half-space
+phibar - n . w_k <= theta - margin (n = abar x dir / |.|) inside a trust box |w_k|_inf <= trust [rad]; far inside
+(phibar < theta / 2) only the box |w_k|_inf <= (theta - phibar) / sqrt(3), an inner approximation (the axis moves by at
+most |w_k|). The half-space is exact to first order only: a node that the step leaves outside the cone by the
+second-order excess is turned back to theta - margin by the smallest rotation (restoration), and then the step must
+pass the energy test. The true angle of every accepted iterate is checked."""
 
 from __future__ import annotations
 
@@ -126,14 +120,32 @@ def _rotation_energy(emap, R, qR, qQ, w, assignment) -> tuple[float, float, floa
 class OrientationReproduction:
     """The result of :func:`fit_orientation_map`.
 
-    nodes (N, 3) [m]; rotations (N, 3, 3); length_scale s [m/rad]; assignment (M,); energies
-    (iterations + 1,): U = U_pos + s^2 U_rot after each iteration [m^2] (never increasing with
-    estep="combined"); energy: the terms (position data/stretching/bending [m^2], rotation
-    data/stretching/bending [rad^2]); elastic_map, rotation_map: the stiffnesses of positions and of
-    orientations; data (M, 3), data_rotations (M, 3, 3), weights (M,);
-    stop_reason "assignment" (assignment unchanged and no orientation step above ``rot_tol``) or
-    "max_iter"; line_search: counts of step halvings and of iterations where no step was accepted;
-    cone_angles: per ToolAxisWithin, the achieved angles [deg] at its nodes; timings [s].
+    Attributes
+    ----------
+    nodes : (N, 3) ndarray [m]
+    rotations : (N, 3, 3) ndarray; the node orientations R_i
+    length_scale : float; s [m/rad]
+    assignment : (M,) ndarray of int; the node of each data point
+    iterations : int; EM iterations run
+    energies : (iterations + 1,) ndarray [m^2]
+        U = U_pos + s^2 U_rot after each iteration (never increasing with estep="combined").
+    converged : bool; stop_reason == "assignment"
+    stop_reason : str; "assignment" (assignment unchanged, no orientation step above rot_tol) or "max_iter"
+    energy : dict
+        The terms: position data/stretching/bending [m^2], rotation data/stretching/bending [rad^2].
+    data : (M, 3) ndarray [m]; the stacked positions G
+    data_rotations : (M, 3, 3) ndarray; the stacked orientations Q_j
+    weights : (M,) ndarray; the data weights w
+    elastic_map : ElasticMap of the positions' stiffnesses
+    rotation_map : ElasticMap of the orientations' stiffnesses
+    estep : str; "combined" or "position"
+    solver : str; the position M-step backend
+    constraints : tuple; the hard position constraints
+    orientation_constraints : tuple of OrientationViaPoint and ToolAxisWithin
+    constraint_residuals : ndarray [m]; ||y_k - c|| of each position via-point
+    cone_angles : tuple of ndarray [deg]; per ToolAxisWithin the achieved angles at its nodes
+    line_search : dict; counts of step halvings and of iterations where no step was accepted
+    timings : dict [s]
     """
 
     nodes: np.ndarray
@@ -356,15 +368,39 @@ def fit_orientation_map(
 ) -> OrientationReproduction:
     """Fit positions and orientations of an elastic map of ``n_nodes`` nodes (see the module docstring).
 
-    demos: Demonstration(s) or (T, 3) arrays [m]; orientations: per demonstration quaternions xyzw
-    (T, 4) (either sign) or matrices (T, 3, 3), default each demonstration's ``extras[key]``.
-    lam, mu: stiffness of positions; lam_rot, mu_rot: of orientations (times s^2 in U; default lam,
-    mu: one 6-D map); length_scale s [m/rad]: 1 rad of orientation counts as s metres; estep:
-    "combined" or "position". init, weights, constraints (position constraints: ViaPoint, Box,
-    HalfSpace, ...), solver: as in :func:`elmap_cvx.fit`.
-    orientation_constraints: :class:`OrientationViaPoint`, :class:`ToolAxisWithin`. max_iter: EM
-    iterations; rot_tol [rad]: an orientation step below it counts as none; trust [rad]: the SCP trust
-    box; margin [rad]: the linearised cone is tightened by it.
+    Parameters
+    ----------
+    demos : Demonstration, (T, 3) array_like, or a sequence of them [m]
+    orientations : sequence of (T, 4) or (T, 3, 3) array_like, optional
+        Per demonstration quaternions xyzw (either sign) or matrices; None: each demonstration's ``extras[key]``.
+    n_nodes : int; N in [2, M]
+    lam : float or (N-1,) array_like; the positions' stretching stiffness (as in elmap_cvx.fit)
+    mu : float or (N-2,) array_like; the positions' bending stiffness
+    length_scale : float; s > 0 [m/rad]: 1 rad of orientation counts as s metres
+    lam_rot : float or array_like or None; the orientations' stretching (times s^2 in U), None: lam (one 6-D map)
+    mu_rot : float or array_like or None; the orientations' bending (times s^2 in U), None: mu
+    estep : {"combined", "position"}
+    init : str; as in elmap_cvx.fit
+    weights : str or array_like; as in elmap_cvx.fit
+    solver : str; as in elmap_cvx.fit
+    constraints : sequence of ViaPoint, Box, HalfSpace, ... (hard position constraints, no soft via-points)
+    orientation_constraints : sequence of OrientationViaPoint and ToolAxisWithin
+    max_iter : int >= 1; EM iterations
+    rot_tol : float >= 0 [rad]; an orientation step below it counts as none
+    trust : float > 0 [rad]; the SCP trust box
+    margin : float >= 0 [rad]; the linearised cone is tightened by it
+    key : str; the extras entry of the recorded quaternions
+
+    Returns
+    -------
+    OrientationReproduction
+
+    Raises
+    ------
+    ValueError
+        Bad input: not 3-D, an out-of-range number, conflicting orientation via-points, a via-point outside a cone.
+    OrientationMapError
+        An orientation constraint does not hold on the result (never returned).
     """
     t_start = time.perf_counter()
     originals = as_demonstrations(demos)
