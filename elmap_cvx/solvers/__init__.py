@@ -31,14 +31,33 @@ def _discover() -> None:
 
 
 def register(name: str, cls: type[MStepSolver]) -> None:
-    """Add a user-defined M-step backend under ``name``."""
+    """Add a user-defined M-step backend under ``name`` (replacing one of that name).
+
+    Parameters
+    ----------
+    name : str
+        The name ``fit(..., solver=name)`` asks for.
+    cls : type
+        A subclass of :class:`MStepSolver`.
+
+    Raises
+    ------
+    ValueError
+        ``cls`` is not an MStepSolver subclass.
+    """
     if not (isinstance(cls, type) and issubclass(cls, MStepSolver)):
         raise ValueError(f"register: {cls!r} is not an MStepSolver subclass")
     _REGISTRY[name] = cls
 
 
 def available() -> list[str]:
-    """Names of the M-step solvers that work on this machine."""
+    """Names of the M-step solvers that work on this machine.
+
+    Returns
+    -------
+    list of str
+        The registered names, sorted (a new list each call).
+    """
     return sorted(_REGISTRY)
 
 
@@ -68,9 +87,24 @@ PREFERENCE = (
 
 
 def candidates(problem: MStepProblem) -> list[str]:
-    """Every installed backend that enforces all hard constraints of ``problem``, in the order of
-    :data:`PREFERENCE` (then any other installed one); raises :class:`UnsupportedConstraint` naming
-    the constraint kinds when there is none."""
+    """Every installed backend that enforces all hard constraints of ``problem``.
+
+    Parameters
+    ----------
+    problem : MStepProblem
+        The fit's M-step problem (its compiled constraints decide).
+
+    Returns
+    -------
+    list of str
+        Names in the order of :data:`PREFERENCE`, then any other installed one (active-set only with
+        axis-aligned half-spaces).
+
+    Raises
+    ------
+    UnsupportedConstraint
+        No installed backend enforces these constraint kinds together (the message names them).
+    """
     kinds = problem.constraints.kinds()
     names = [n for n in PREFERENCE if n in _REGISTRY] + sorted(set(_REGISTRY) - set(PREFERENCE))
     out = []
@@ -91,12 +125,44 @@ def candidates(problem: MStepProblem) -> list[str]:
 
 
 def choose(problem: MStepProblem) -> str:
-    """The first of :func:`candidates`: what ``solver="auto"`` starts with."""
+    """The first of :func:`candidates`: what ``solver="auto"`` starts with.
+
+    Parameters
+    ----------
+    problem : MStepProblem
+        The fit's M-step problem.
+
+    Returns
+    -------
+    str
+        A solver name.
+
+    Raises
+    ------
+    UnsupportedConstraint
+        No installed backend enforces the problem's constraints.
+    """
     return candidates(problem)[0]
 
 
 def get(name: str) -> type[MStepSolver]:
-    """The solver class registered as ``name``."""
+    """The solver class registered as ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A name of :func:`available`, e.g. ``"closed-form"``, ``"osqp"``, ``"cvxpy:CLARABEL"``.
+
+    Returns
+    -------
+    type
+        The MStepSolver subclass.
+
+    Raises
+    ------
+    SolverNotFound
+        Unknown ``name``, or its package is not installed (the message gives the install hint).
+    """
     if name in _REGISTRY:
         return _REGISTRY[name]
     if name in _MISSING:

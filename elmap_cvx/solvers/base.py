@@ -35,8 +35,19 @@ class UnsupportedConstraint(ValueError):
 
 @dataclass(frozen=True)
 class MStepProblem:
-    """What is fixed over a whole fit: the stiffness band E + S (3, N), the dimension d, the hard
-    constraints compiled for N nodes (:class:`elmap_cvx.constraints.ConstraintSet`) and solver options."""
+    """What is fixed over a whole fit of the M-step of the module docstring.
+
+    Parameters
+    ----------
+    stiffness_band : (3, N) ndarray
+        E + S in LAPACK upper banded storage (:meth:`elmap_cvx.core.model.ElasticMap.stiffness_band`).
+    dim : int
+        The dimension d of the data.
+    constraints : ConstraintSet
+        The hard constraints compiled for N nodes (:func:`elmap_cvx.constraints.compile_constraints`).
+    options : dict
+        Solver options (names the backend's ``options`` accepts).
+    """
 
     stiffness_band: np.ndarray
     dim: int
@@ -50,9 +61,36 @@ class MStepProblem:
 
 
 class MStepSolver(ABC):
-    """Base class of the M-step backends. Subclasses set ``name``, ``supports`` (the constraint kinds
-    of :meth:`ConstraintSet.kinds` they enforce exactly) and ``options`` (accepted option names with
-    their defaults), and implement :meth:`solve`."""
+    """Base class of the M-step backends. Subclasses set ``name``, ``supports`` and ``options`` and implement
+    :meth:`solve`; one instance serves a whole fit.
+
+    Parameters
+    ----------
+    problem : MStepProblem
+        The fit's problem; ``problem.options`` override the class's ``options``.
+
+    Attributes
+    ----------
+    name : str
+        The registry name.
+    supports : frozenset of str
+        The constraint kinds of :meth:`ConstraintSet.kinds` the backend enforces exactly.
+    options : dict
+        Accepted option names with their defaults.
+    accept_inexact : bool
+        Set by CertifiedMStep, which certifies every answer itself: an inexact answer may be returned.
+    problem : MStepProblem
+        As given.
+    settings : dict
+        ``options`` updated by ``problem.options``.
+
+    Raises
+    ------
+    UnsupportedConstraint
+        The problem has a constraint kind outside ``supports`` (the message names the constraint).
+    ValueError
+        An option the backend does not accept.
+    """
 
     name: str = ""
     supports: frozenset[str] = frozenset()
@@ -81,8 +119,27 @@ class MStepSolver(ABC):
 
     @abstractmethod
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
-        """New nodes (N, d) from cluster shares v (N,), weighted centres c (N, d) and the previous
-        nodes y_prev (N, d, used for warm starts and for nodes the energy leaves undetermined)."""
+        """New nodes: the minimiser of the M-step problem for one EM iteration.
+
+        Parameters
+        ----------
+        v : (N,) ndarray
+            Cluster shares V_ii / b (dimensionless).
+        c : (N, d) ndarray
+            Weighted cluster centres C_i / b [data units].
+        y_prev : (N, d) ndarray
+            The previous nodes, for warm starts and for nodes the energy leaves undetermined.
+
+        Returns
+        -------
+        (N, d) ndarray
+            The new nodes Y [data units].
+
+        Raises
+        ------
+        SolverError
+            The backend failed (its status is in the message).
+        """
 
 
 def _first_of_kind(cs: ConstraintSet, kind: str) -> str:
