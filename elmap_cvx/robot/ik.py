@@ -50,8 +50,22 @@ _DAMPING_FADE = 1e-2  # error norm [m, rad] below which the damping fades as lam
 
 
 class IKError(ValueError):
-    """IK failed at a node; ``node`` is its index (0-based) in the path, ``via_point`` the via-point
-    that node carries (set by the pipeline when there is one)."""
+    """IK failed at a node.
+
+    Parameters
+    ----------
+    message : str
+        What failed.
+    node : int
+        The node's index (0-based) in the path.
+
+    Attributes
+    ----------
+    node : int
+        As given.
+    via_point : ViaPointRef or None
+        The via-point that node carries (set by the pipeline when there is one).
+    """
 
     via_point: ViaPointRef | None = None
 
@@ -61,7 +75,15 @@ class IKError(ValueError):
 
 
 class UnreachablePoseError(IKError):
-    """The target of a node lies outside the arm's reach; ``nodes``: all nodes out of reach (when known)."""
+    """The target of a node lies outside the arm's reach.
+
+    Attributes
+    ----------
+    nodes : ndarray of int or None
+        All nodes out of reach (when known).
+    distances : ndarray or None
+        Their distances from the first joint [m] (when known).
+    """
 
     nodes: np.ndarray | None = None
     distances: np.ndarray | None = None
@@ -71,9 +93,20 @@ class UnreachablePoseError(IKError):
 class IKResult:
     """Joint configurations along a path and how well they reach it.
 
-    q (N, n) [rad]; iterations (N,): DLS iterations per node; position_error (N,) [m] and
-    orientation_error (N,) [rad] (rotation angle; NaN in position-only mode) at the solution;
-    joint_steps (N-1,): max_j |q_{i+1,j} - q_{i,j}| [rad] between consecutive nodes.
+    Attributes
+    ----------
+    q : (N, n) ndarray
+        Joint angles at the nodes [rad].
+    iterations : (N,) ndarray of int
+        Damped least-squares iterations per node.
+    position_error : (N,) ndarray
+        ||p* - p(q)|| at the solution [m].
+    orientation_error : (N,) ndarray
+        Rotation angle |log3(R* R(q)^T)| at the solution [rad]; NaN in position-only mode.
+    joint_steps : (N-1,) ndarray
+        max_j |q_{i+1,j} - q_{i,j}| between consecutive nodes [rad].
+    position_only : bool
+        True when no orientations were given.
     """
 
     q: np.ndarray
@@ -158,8 +191,10 @@ def solve_path(
         rotation matrices, a scipy ``Rotation`` or :class:`~elmap_cvx.robot.orientation.NodeOrientations`).
     q_seed : (n,) array_like
         Start configuration [rad] within the joint limits (e.g. the first recorded joints).
-    tol_position, tol_orientation : float
-        Convergence tolerances [m] and [rad].
+    tol_position : float
+        Convergence tolerance on the position error [m].
+    tol_orientation : float
+        Convergence tolerance on the rotation angle [rad].
     max_iter : int
         Damped least-squares iterations per node.
     damping : float

@@ -52,7 +52,22 @@ _UR5E_POSITION_LIMIT = (2 * math.pi, 2 * math.pi, math.pi, 2 * math.pi, 2 * math
 
 @dataclass(frozen=True)
 class JointLimits:
-    """Box limits of every joint: position lower/upper [rad], |velocity| [rad/s], |acceleration| [rad/s^2]."""
+    """Box limits of every joint of an arm of n joints (read-only copies).
+
+    Parameters
+    ----------
+    lower, upper : (n,) array_like
+        Position limits [rad], lower < upper.
+    velocity : (n,) array_like
+        Limits on |velocity| [rad/s], > 0.
+    acceleration : (n,) array_like
+        Limits on |acceleration| [rad/s^2], > 0.
+
+    Raises
+    ------
+    ValueError
+        NaN or inf, lengths that differ, upper <= lower, or a velocity or acceleration limit <= 0.
+    """
 
     lower: np.ndarray
     upper: np.ndarray
@@ -90,7 +105,25 @@ class JointLimits:
         return self.lower.shape[0]
 
     def scaled(self, velocity_scale: float = 1.0, acceleration_scale: float = 1.0) -> "JointLimits":
-        """Limits with velocity * velocity_scale and acceleration * acceleration_scale (scales in (0, 1] usually)."""
+        """Limits with velocity * velocity_scale and acceleration * acceleration_scale.
+
+        Parameters
+        ----------
+        velocity_scale : float
+            Factor > 0 on the velocity limits (usually in (0, 1]).
+        acceleration_scale : float
+            Factor > 0 on the acceleration limits (usually in (0, 1]).
+
+        Returns
+        -------
+        JointLimits
+            A new object; the position limits are unchanged.
+
+        Raises
+        ------
+        ValueError
+            A scale that is not a positive finite number.
+        """
         for name, s in (("velocity_scale", velocity_scale), ("acceleration_scale", acceleration_scale)):
             if not (isinstance(s, (int, float, np.floating, np.integer)) and math.isfinite(s) and s > 0):
                 raise ValueError(
@@ -202,10 +235,42 @@ def _as_limit_vector(value: float | Sequence[float], n: int, what: str) -> np.nd
 class RobotModel:
     """A serial arm: Pinocchio model, joint limits, and the base and tool frames poses are given in.
 
-    ``urdf_xml``: the URDF text. ``base_frame``/``tool_frame``: frame names (links or joints) in it;
-    poses are those of the tool frame expressed in the base frame, which must be fixed to the root.
-    ``acceleration_limits``: [rad/s^2], a scalar or one per joint. ``source``: where the URDF came from
-    (for error messages).
+    Poses are those of the tool frame expressed in the base frame. Position and velocity limits come
+    from the URDF's ``<limit>`` tags.
+
+    Parameters
+    ----------
+    urdf_xml : str
+        The URDF text.
+    base_frame : str
+        Frame name (link or joint) of the base; it must be fixed to the root.
+    tool_frame : str
+        Frame name (link or joint) of the tool; some joint must move it.
+    acceleration_limits : float or sequence of float
+        Joint acceleration limits [rad/s^2], a scalar or one per joint (URDFs carry none).
+    source : str
+        Where the URDF came from (for error messages).
+
+    Attributes
+    ----------
+    model : pinocchio.Model
+        The Pinocchio model.
+    data : pinocchio.Data
+        Its workspace.
+    joint_names : tuple of str
+        The n joint names.
+    base_frame : str
+        As given.
+    tool_frame : str
+        As given.
+    limits : JointLimits
+        Position [rad], velocity [rad/s] and acceleration [rad/s^2] limits.
+
+    Raises
+    ------
+    ValueError
+        Empty or invalid URDF, no movable or a multi-dimensional joint, an unknown frame, a base frame that
+        moves or a tool frame that does not, a missing or zero limit.
     """
 
     def __init__(
@@ -473,9 +538,23 @@ class RobotModel:
         return Rs, P
 
     def ik(self, positions: np.ndarray, orientations, q_seed: np.ndarray, **options):
-        """IK along a path of tool poses (N, 3) [m] with orientations (None: position only), warm-started
-        from q_seed (n,) [rad] -> :class:`~elmap_cvx.robot.ik.IKResult`; see
-        :func:`elmap_cvx.robot.ik.solve_path` for the options."""
+        """IK along a path of tool poses: :func:`elmap_cvx.robot.ik.solve_path` on this model.
+
+        Parameters
+        ----------
+        positions : (N, 3) array_like
+            Tool positions in the base frame [m].
+        orientations : array_like or None
+            The tool orientations (as :func:`~elmap_cvx.robot.ik.solve_path` takes them); None: position only.
+        q_seed : (n,) array_like
+            Joint angles to warm-start from [rad].
+        **options
+            Further keyword arguments of :func:`~elmap_cvx.robot.ik.solve_path`.
+
+        Returns
+        -------
+        IKResult
+        """
         return solve_path(self, positions, orientations, q_seed, **options)
 
     def __repr__(self) -> str:
@@ -488,8 +567,12 @@ class RobotModel:
 class UR5e(RobotModel):
     """The UR5e from its published kinematics and limits (built-in URDF, see :func:`ur5e_urdf`).
 
-    ``acceleration_limit``: [rad/s^2], scalar or one per joint (default 5, UR's planning value).
     Frames: ``"base"`` (DH base, the frame of all poses) and ``"tool0"`` (flange).
+
+    Parameters
+    ----------
+    acceleration_limit : float or sequence of float
+        Joint acceleration limits [rad/s^2], a scalar or one per joint (default 5, UR's planning value).
     """
 
     def __init__(self, acceleration_limit: float | Sequence[float] = UR5E_ACCELERATION_LIMIT) -> None:

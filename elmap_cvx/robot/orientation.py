@@ -56,9 +56,20 @@ MatchMethod = Literal["monotone", "nearest", "phase"]
 
 @dataclass(frozen=True)
 class NodeOrientations:
-    """Orientations of N nodes: quaternions_xyzw (N, 4) (sign-continuous), and for demonstration-derived
-    ones the matched times (N,) [s] (or sample indices, for a demonstration without times),
-    the nearest sample index of each (N,), and the matching method."""
+    """Orientations of N nodes, fixed or derived from a demonstration.
+
+    Attributes
+    ----------
+    quaternions_xyzw : (N, 4) ndarray
+        Unit quaternions xyzw, sign-continuous.
+    times : (N,) ndarray or None
+        For demonstration-derived ones the matched times [s] (or sample indices, for a demonstration
+        without times); None for a fixed orientation.
+    sample_index : (N,) ndarray of int or None
+        The nearest sample index of each node (demonstration-derived ones).
+    method : str
+        The matching method (``"monotone"``, ``"nearest"``, ``"phase"``), or ``"fixed"``.
+    """
 
     quaternions_xyzw: np.ndarray
     times: np.ndarray | None = None
@@ -147,7 +158,25 @@ def as_rotation_matrices(orientations: OrientationLike, n: int, what: str = "ori
 
 
 def fixed_orientation(orientation: OrientationLike, n_nodes: int) -> NodeOrientations:
-    """One orientation (quaternion xyzw (4,), rotation matrix (3, 3) or ``Rotation``) for all n_nodes nodes."""
+    """One orientation for all ``n_nodes`` nodes.
+
+    Parameters
+    ----------
+    orientation : (4,) or (3, 3) array_like, or Rotation
+        A quaternion xyzw, a rotation matrix or a single scipy ``Rotation``.
+    n_nodes : int
+        N.
+
+    Returns
+    -------
+    NodeOrientations
+        N copies (method ``"fixed"``, first w >= 0).
+
+    Raises
+    ------
+    ValueError
+        Not a rotation (wrong shape, zero quaternion, a matrix that is not orthonormal with det +1, NaN).
+    """
     R = as_rotation_matrices(orientation, 1, "orientation")
     q = Rotation.from_matrix(R).as_quat()
     q = continuous_quaternions(q)
@@ -216,10 +245,31 @@ def _refine(Y: np.ndarray, X: np.ndarray, t: np.ndarray, k: np.ndarray) -> np.nd
 def match_times(
     nodes: np.ndarray, demo: Demonstration, method: MatchMethod = "monotone"
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Times t_i (N,) [s] of the demonstration matched to the nodes (N, d), and the nearest sample index (N,).
+    """Times t_i of the demonstration matched to the nodes, and the nearest sample index of each.
 
     See the module docstring for the methods; times are non-decreasing for all of them. A demonstration
     without time stamps uses the sample index as its time.
+
+    Parameters
+    ----------
+    nodes : (N, d) array_like
+        The nodes, in the demonstration's units and dimension d.
+    demo : Demonstration
+        The demonstration (positions (T, d), times [s] or none).
+    method : {"monotone", "nearest", "phase"}
+        The matching rule.
+
+    Returns
+    -------
+    times : (N,) ndarray
+        t_i [s] (sample indices without time stamps), non-decreasing.
+    sample_index : (N,) ndarray of int
+        The sample each node was matched to.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``method``, or nodes of the wrong shape or with NaN.
     """
     if method not in MATCH_METHODS:
         raise ValueError(f"unknown matching method {method!r}; expected one of {', '.join(MATCH_METHODS)}")
@@ -247,10 +297,29 @@ def match_times(
 
 
 def slerp_quaternions(times: np.ndarray, quaternions_xyzw: np.ndarray, at: np.ndarray) -> np.ndarray:
-    """Slerp of recorded quaternions (T, 4) at times ``times`` (T,) [s], evaluated at ``at`` (N,) [s].
+    """Slerp of recorded quaternions, evaluated at times ``at``.
 
     Repeated time stamps keep their first sample (Slerp needs increasing times); ``at`` is clipped to
-    the recorded range. Returns sign-continuous unit quaternions xyzw (N, 4).
+    the recorded range.
+
+    Parameters
+    ----------
+    times : (T,) array_like
+        The recording's time stamps [s], non-decreasing.
+    quaternions_xyzw : (T, 4) array_like
+        The recorded quaternions xyzw (any sign, normalised here).
+    at : (N,) array_like
+        Where to evaluate [s].
+
+    Returns
+    -------
+    (N, 4) ndarray
+        Sign-continuous unit quaternions xyzw.
+
+    Raises
+    ------
+    ValueError
+        A count of quaternions different from T, a zero quaternion, NaN.
     """
     t = np.asarray(times, dtype=float).reshape(-1)
     Q = _quats_from_array(np.array(quaternions_xyzw, dtype=float, copy=True), "quaternions")
@@ -268,8 +337,30 @@ def slerp_quaternions(times: np.ndarray, quaternions_xyzw: np.ndarray, at: np.nd
 def orientations_from_demonstration(
     nodes: np.ndarray, demo: Demonstration, method: MatchMethod = "monotone", key: str = "quaternion_xyzw"
 ) -> NodeOrientations:
-    """Orientation of each node (N, d) from the demonstration's recorded quaternions ``extras[key]``
-    (T, 4, xyzw), Slerp-interpolated at the times :func:`match_times` gives (``method``)."""
+    """Orientation of each node from the demonstration's recorded quaternions ``extras[key]`` (T, 4, xyzw),
+    Slerp-interpolated at the times :func:`match_times` gives (``method``).
+
+    Parameters
+    ----------
+    nodes : (N, d) array_like
+        The nodes, in the demonstration's units.
+    demo : Demonstration
+        A demonstration with recorded quaternions (e.g. from :func:`elmap_cvx.datasets.ur5e`).
+    method : {"monotone", "nearest", "phase"}
+        How nodes are matched to times (module docstring).
+    key : str
+        The ``extras`` entry holding the quaternions.
+
+    Returns
+    -------
+    NodeOrientations
+        With the matched times and sample indices.
+
+    Raises
+    ------
+    ValueError
+        No ``extras[key]``, or one that is not (T, 4); the errors of :func:`match_times`.
+    """
     if key not in demo.extras:
         raise ValueError(
             f"demonstration {demo.name!r} has no {key!r} in extras "

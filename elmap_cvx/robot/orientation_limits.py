@@ -35,7 +35,24 @@ def _unit(v, what: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ToolAxisCone:
-    """The tool axis within max_angle [deg] of direction (base frame); tolerance [deg] between nodes."""
+    """The tool axis a = R t within ``max_angle`` of ``direction``: angle(a, d) <= max_angle (module docstring).
+
+    Parameters
+    ----------
+    max_angle : float
+        The cone's half-angle [deg], in [0, 180).
+    direction : (3,) tuple of float
+        d in the base frame (normalised on construction); default straight down.
+    tool_axis : (3,) tuple of float
+        t in the tool frame (normalised on construction); default z, the flange normal of ``tool0``.
+    tolerance : float
+        How far [deg] the sampled trajectory may leave the cone between nodes, >= 0.
+
+    Raises
+    ------
+    ValueError
+        ``max_angle`` outside [0, 180), a negative ``tolerance``, or a zero or non-finite vector.
+    """
 
     max_angle: float
     direction: tuple = (0.0, 0.0, -1.0)
@@ -78,8 +95,29 @@ class ToolAxisCone:
         return out
 
     def check(self, traj, model, raise_on_failure: bool = True, window: tuple | None = None) -> float:
-        """The largest angle [deg] over the trajectory's samples (those in window (t0, t1) [s] if given);
-        above max_angle + tolerance it is an :class:`OrientationLimitError` naming the time."""
+        """The largest angle between the tool axis and the direction over the trajectory's samples.
+
+        Parameters
+        ----------
+        traj : JointTrajectory
+            The sampled trajectory (``t`` [s], ``q`` [rad]).
+        model : RobotModel
+            The arm, for the forward kinematics.
+        raise_on_failure : bool
+            Raise above max_angle + tolerance (else only return the angle).
+        window : (t0, t1) tuple of float, optional
+            Only the samples with t0 <= t <= t1 [s] count (None: all).
+
+        Returns
+        -------
+        float
+            The largest angle [deg].
+
+        Raises
+        ------
+        OrientationLimitError
+            The angle exceeds max_angle + tolerance (the message names the time).
+        """
         Rs, _ = model.rotations_batch(traj.q)
         ang = self.angles(Rs)
         if window is not None:

@@ -23,13 +23,39 @@ def _readonly(arr: np.ndarray | Sequence[Any], dtype: Any = float) -> np.ndarray
 
 @dataclass(frozen=True)
 class JointTrajectory:
-    """A time-parameterised joint trajectory sampled at a fixed rate.
+    """A time-parameterised joint trajectory sampled at a fixed rate. Arrays are read-only copies.
 
-    t (K,) [s]; q (K, n) [rad]; qd (K, n) [rad/s]; qdd (K, n) [rad/s^2]. duration: T [s], the end of
-    the parameterisation (t[-1] is the first sample time >= T). joint_names: n names.
-    waypoint_times (N,) [s]: when it passes each input waypoint (None if unknown, e.g. from a CSV).
-    velocity_limit, acceleration_limit (n,): the (scaled) limits it was planned with. info: how it was
-    made (TOPP-RA grid, refinements, ``path_velocity`` ...; not saved). Arrays are read-only copies.
+    Attributes
+    ----------
+    t : (K,) ndarray
+        Sample times [s], increasing.
+    q : (K, n) ndarray
+        Joint positions [rad] (a 1-D input is one joint).
+    qd : (K, n) ndarray
+        Joint velocities [rad/s].
+    qdd : (K, n) ndarray
+        Joint accelerations [rad/s^2].
+    duration : float
+        T [s], the end of the parameterisation (t[-1] is the first sample time >= T).
+    joint_names : tuple of str
+        n names (default ``joint_1`` ... ``joint_n``).
+    waypoint_times : (N,) ndarray or None
+        When it passes each input waypoint [s] (None if unknown, e.g. from a CSV).
+    velocity_limit : (n,) ndarray or None
+        The (scaled) velocity limits it was planned with [rad/s].
+    acceleration_limit : (n,) ndarray or None
+        The (scaled) acceleration limits it was planned with [rad/s^2].
+    info : dict
+        How it was made (TOPP-RA grid, refinements, ``path_velocity`` ...; not saved).
+    jerk_limit : (n,) ndarray or None
+        The jerk limits of a jerk-limited trajectory [rad/s^3].
+    qddd : (K, n) ndarray or None
+        Joint jerks [rad/s^3] (jerk-limited trajectories).
+
+    Raises
+    ------
+    ValueError
+        No samples, shapes that do not match, NaN or inf, times not increasing, or the wrong number of names.
     """
 
     t: np.ndarray
@@ -102,8 +128,19 @@ class JointTrajectory:
         return float(np.median(np.diff(self.t))) if self.n_samples > 1 else 0.0
 
     def state_at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """q, qd, qdd at arbitrary times (M,) [s] by a second-order Taylor step from the sample before each:
-        q(t) ~ q_k + qd_k tau + qdd_k tau^2 / 2, tau = t - t_k (exact for piecewise-constant acceleration)."""
+        """q, qd, qdd at arbitrary times by a second-order Taylor step from the sample before each:
+        q(t) ~ q_k + qd_k tau + qdd_k tau^2 / 2, tau = t - t_k (exact for piecewise-constant acceleration).
+
+        Parameters
+        ----------
+        times : (M,) array_like
+            Times [s], clipped to [t[0], t[-1]].
+
+        Returns
+        -------
+        q, qd, qdd : (M, n) ndarray
+            [rad], [rad/s], [rad/s^2].
+        """
         tt = np.clip(np.asarray(times, dtype=float).reshape(-1), self.t[0], self.t[-1])
         k = np.clip(np.searchsorted(self.t, tt, side="right") - 1, 0, self.n_samples - 1)
         tau = (tt - self.t[k])[:, None]
@@ -112,8 +149,24 @@ class JointTrajectory:
         return q, qd, self.qdd[k].copy()
 
     def save(self, path: PathLike) -> Path:
-        """Write to ``.csv`` or ``.npz`` (by extension); returns the path. URScript, ROS 2 YAML and MCAP:
-        :func:`elmap_cvx.robot.export.save_trajectory`, which takes every extension."""
+        """Write to ``.csv`` (:meth:`save_csv`) or ``.npz`` (:meth:`save_npz`) by extension. URScript, ROS 2
+        YAML and MCAP: :func:`elmap_cvx.robot.export.save_trajectory`, which takes every extension.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write.
+
+        Returns
+        -------
+        pathlib.Path
+            The path written.
+
+        Raises
+        ------
+        ValueError
+            Another extension.
+        """
         p = Path(path)
         suffix = p.suffix.lower()
         if suffix == ".csv":
@@ -164,7 +217,25 @@ class JointTrajectory:
 
     @classmethod
     def load(cls, path: PathLike) -> "JointTrajectory":
-        """Read a trajectory written by :meth:`save` (``.csv`` or ``.npz``)."""
+        """Read a trajectory written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A ``.csv`` or ``.npz`` file.
+
+        Returns
+        -------
+        JointTrajectory
+            From a CSV only the samples (duration t[-1] - t[0]); from an NPZ also the waypoint times and limits.
+
+        Raises
+        ------
+        FileNotFoundError
+            No such file.
+        ValueError
+            Another extension, or a file that is not a joint trajectory.
+        """
         p = Path(path)
         if not p.is_file():
             raise FileNotFoundError(f"no such file: {p}")
