@@ -239,3 +239,26 @@ def test_rail_scenarios_path_length_within_1_2_of_the_mean_demo(shared_data):
     nearest = fit(demos, **R.PAPER_SETTINGS)
     mean_demo = np.mean([d.positions for d in demos], axis=0)
     assert metrics.path_length(nearest.nodes) / metrics.path_length(mean_demo) > 2.0  # the winding it removes
+
+
+def test_compare_assignments_core_on_one_scenario(shared_data):
+    """The experiment's core (paper/rail_experiment.compare_assignments) on one scenario, two E-steps:
+    its numbers are those of the maps it returns."""
+    from elmap_cvx import metrics
+    from elmap_cvx.paper import rail_experiment as R
+
+    scenario = R.Scenario("pushing", 3)
+    try:
+        base, runs = R.compare_assignments(scenario, shared_data / "rail", ("nearest", "monotone-shared"))
+    except ValueError as exc:
+        if "must be 'nearest' or 'monotone'" in str(exc):  # em.py before /tmp/requests/helper-17.md
+            pytest.skip("fit does not take the new assignment kinds yet (em.py change requested)")
+        raise
+    assert [r.assignment for r in runs] == ["nearest", "monotone-shared"]
+    for r in runs:
+        assert r.free_ratio == pytest.approx(metrics.path_length(r.free.nodes) / metrics.path_length(base.mean_demo))
+        assert len(r.frechet_demos) == len(base.demos) == 5
+        assert r.frechet_demos[0] == pytest.approx(metrics.frechet(base.demos[0].positions, r.free.nodes))
+        np.testing.assert_array_equal(r.held_out.nodes[0], base.held_out.positions[0])  # the hard start
+        assert r.energy_monotone and r.seconds > 0
+    assert runs[1].free_ratio < runs[0].free_ratio

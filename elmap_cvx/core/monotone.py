@@ -37,7 +37,7 @@ try:
 except ImportError:  # pragma: no cover - exercised only where numba is not installed
     numba = None  # type: ignore[assignment]
 
-__all__ = ["KINDS", "monotone_assignment", "shared_monotone_assignment", "MonotoneAssignment"]
+__all__ = ["KINDS", "monotone_assignment", "shared_monotone_assignment", "MonotoneAssignment", "warm_up"]
 
 #: The order-preserving E-steps (``fit(assignment=...)``; "nearest" is the paper's).
 KINDS = ("monotone", "monotone-onto", "monotone-shared")
@@ -94,6 +94,14 @@ def _dp(X: np.ndarray, w: np.ndarray, Y: np.ndarray, back: np.ndarray, onto: boo
 
 
 _dp_compiled = numba.njit(cache=True, nogil=True)(_dp) if numba is not None else None
+
+
+def warm_up() -> None:
+    """Compile the dynamic programme (both step rules) now, so that timed fits do not include Numba's
+    compilation (about 1-3 s on first use; cached on disk afterwards)."""
+    X = np.zeros((2, 2))
+    monotone_assignment(X, X)
+    monotone_assignment(X, X, onto=True)
 
 
 def _checked(X: np.ndarray, Y: np.ndarray, w: np.ndarray | None, name: str) -> tuple:

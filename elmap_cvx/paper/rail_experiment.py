@@ -38,6 +38,11 @@ ratio for this experiment) whose unconstrained map is at most ``max_ratio`` (1.1
 mean demonstration, i.e. follows the bundle instead of winding between its members; the new starts are
 then fitted again with hard constraints at those settings. :func:`run_scenario` returns the numbers;
 nothing here draws or prints.
+
+Beyond the paper: :func:`compare_assignments` fits a scenario with each E-step of ``fit(assignment=...)``
+(the paper's nearest node and the order-preserving kinds of :mod:`elmap_cvx.core.monotone`) at the same
+settings, without constraints and from the held-out user's start, and returns the path lengths, Fréchet
+distances, iterations and times of each.
 """
 
 from __future__ import annotations
@@ -45,6 +50,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
+
+import time
 
 import numpy as np
 
@@ -342,3 +349,77 @@ def run_scenario(
                 )
             )
     return result
+
+
+#: The E-steps compared by :func:`compare_assignments` (the paper's first).
+ASSIGNMENTS = ("nearest", "monotone", "monotone-onto", "monotone-shared")
+
+
+@dataclass
+class AssignmentRun:
+    """One scenario fitted with one E-step (``assignment``) at the same settings.
+
+    ``free``: no constraints; ``held_out``: hard (kkt) start on the held-out user's start and the
+    demonstrated end. Ratios are path lengths over the mean demonstration's (``*_ratio``) and over the mean
+    of the demonstrations' own path lengths (``free_ratio_to_demos``). Fréchet distances [m]: from the free
+    map to each fitted demonstration (``frechet_demos``), to the sample-wise mean demo, and from the
+    held-out map to the held-out user's demonstration. ``seconds``: wall time of the free fit [s].
+    ``energy_monotone``: the free fit's energy never rose (relative 1e-12).
+    """
+
+    assignment: str
+    free: Reproduction
+    held_out: Reproduction
+    free_ratio: float
+    free_ratio_to_demos: float
+    held_out_ratio: float
+    frechet_demos: tuple
+    frechet_mean: float
+    frechet_held_out: float
+    seconds: float
+    energy_monotone: bool
+
+
+def compare_assignments(
+    scenario: Scenario,
+    root: str | Path = DEFAULT_DATA,
+    assignments: Sequence[str] = ASSIGNMENTS,
+    **settings,
+) -> tuple[ScenarioResult, list[AssignmentRun]]:
+    """The scenario's demonstrations (a :class:`ScenarioResult` without runs) and one
+    :class:`AssignmentRun` per E-step of ``assignments``, all at ``{**PAPER_SETTINGS, **settings}``."""
+    demos, held_out = load_scenario(scenario, root)
+    mean_demo = np.mean([d.positions for d in demos], axis=0)
+    base = ScenarioResult(scenario, demos, held_out, mean_demo)
+    mean_length = float(np.mean([metrics.path_length(d.positions) for d in demos]))
+    end = demonstrated_end(demos)
+    opts = {**PAPER_SETTINGS, **settings}
+    runs = []
+    for kind in assignments:
+        t0 = time.perf_counter()
+        free = fit(demos, assignment=kind, **opts)
+        seconds = time.perf_counter() - t0
+        held = fit(
+            demos,
+            constraints=constraints_for(held_out.positions[0], end, soft=False),
+            solver="kkt",
+            assignment=kind,
+            **opts,
+        )
+        e = free.energies
+        runs.append(
+            AssignmentRun(
+                assignment=kind,
+                free=free,
+                held_out=held,
+                free_ratio=length_ratio(free.nodes, mean_demo),
+                free_ratio_to_demos=metrics.path_length(free.nodes) / mean_length,
+                held_out_ratio=length_ratio(held.nodes, mean_demo),
+                frechet_demos=tuple(metrics.frechet(d.positions, free.nodes) for d in demos),
+                frechet_mean=metrics.frechet(mean_demo, free.nodes),
+                frechet_held_out=metrics.frechet(held_out.positions, held.nodes),
+                seconds=seconds,
+                energy_monotone=bool(np.all(np.diff(e) <= 1e-12 * np.max(np.abs(e)))),
+            )
+        )
+    return base, runs
