@@ -17,6 +17,8 @@ METHODS = [
     dict(method="anderson"),
     dict(method="anderson", window=2),
     dict(method="overrelax", growth=1.5, max_step=4.0),
+    dict(method="squarem"),
+    dict(method="squarem", max_step=2.0),
 ]
 
 
@@ -114,6 +116,46 @@ def test_rejected_candidates_fall_back_to_the_plain_step(name, kwargs, monkeypat
         np.testing.assert_array_equal(rep.energies, plain.energies)
 
 
+@pytest.mark.parametrize("name, kwargs", CASES, ids=[c[0] for c in CASES])
+def test_rejected_squarem_candidates_leave_plain_em(name, kwargs, monkeypatch):
+    """SQUAREM with every candidate far worse than the plain steps is plain EM, bit for bit (its E-step
+    calls on the candidates change the E-step's bounds, never its exact answer)."""
+
+    def bad(Y0, Y1, Y2, max_step):
+        return Y2 + 1e3 * np.sin(np.arange(Y2.size)).reshape(Y2.shape), -2.0
+
+    monkeypatch.setattr(acceleration, "squarem_step", bad)
+    plain = em.fit(**kwargs)
+    rep = em.fit(**kwargs, accelerate=True, acceleration_options=dict(method="squarem"))
+    assert rep.acceleration["accepted"] == 0 and rep.acceleration["proposed"] >= 1
+    assert rep.iterations == plain.iterations and rep.stop_reason == plain.stop_reason
+    np.testing.assert_array_equal(rep.nodes, plain.nodes)
+    np.testing.assert_array_equal(rep.energies, plain.energies)
+
+
+def test_squarem_step_solves_a_linear_contraction_in_one_step():
+    """F(x) = x* + rho (x - x*): S3's alpha = -1/(1 - rho) lands on x* from any x0; a cap on |alpha|
+    gives the capped step; alpha = -1 is the second plain step."""
+    rng = np.random.default_rng(3)
+    x_star, x0 = rng.standard_normal((20, 2)), rng.standard_normal((20, 2))
+    for rho in (0.5, 0.9, 0.97):
+        x1 = x_star + rho * (x0 - x_star)
+        x2 = x_star + rho * (x1 - x_star)
+        cand, alpha = acceleration.squarem_step(x0, x1, x2, max_step=1e6)
+        assert alpha == pytest.approx(-1.0 / (1.0 - rho))
+        np.testing.assert_allclose(cand, x_star, atol=1e-9)
+        capped, a = acceleration.squarem_step(x0, x1, x2, max_step=3.0)
+        r, v = x1 - x0, x2 - 2 * x1 + x0
+        assert a == (-3.0 if 1.0 / (1.0 - rho) > 3.0 else pytest.approx(-1.0 / (1.0 - rho)))
+        np.testing.assert_allclose(capped, x0 - 2 * a * r + a * a * v)
+    # a step that grows (rho > 1 or oscillation) clips to alpha = -1: the second plain step
+    x1 = x0 + 1.0
+    x2 = x1 + 10.0
+    cand, a = acceleration.squarem_step(x0, x1, x2, max_step=16.0)
+    assert a == -1.0
+    np.testing.assert_allclose(cand, x2)
+
+
 def test_projection_keeps_extrapolated_maps_in_the_box():
     """Over-relaxed steps leave a tight box unless projected: every accepted iterate is inside."""
     X = em.datasets.lasa("Sshape")[0].positions
@@ -179,7 +221,7 @@ def test_assigned_energy_matches_the_energy_of_an_assignment():
 @pytest.mark.parametrize(
     "bad",
     [
-        dict(method="squarem"),
+        dict(method="lbfgs"),
         dict(window=0),
         dict(growth=1.0),
         dict(max_step=1.5),

@@ -90,6 +90,7 @@ __all__ = [
     "assigned_energy",
     "energy_stalled",
     "later_stop",
+    "squarem_step",
     "DEFAULTS",
     "options",
 ]
@@ -98,7 +99,7 @@ __all__ = [
 DEFAULTS: dict[str, Any] = dict(
     method="overrelax", growth=2.0, max_step=16.0, window=5, regularisation=1e-10, restart_on_reject=False
 )
-METHODS = ("overrelax", "anderson")
+METHODS = ("overrelax", "anderson", "squarem")
 
 
 def options(given: dict[str, Any] | None) -> dict[str, Any]:
@@ -318,6 +319,24 @@ def accelerated_em(
     bound(Y_p, V, C) = E(Y_p | assignment);
     project(Y) -> (Z, feasible). Returns (Y, assignment, dist, energies, iterations, stop_reason, stats)
     with energies[t] the energy of the accepted iterate after t M-steps."""
+    if opts["method"] == "squarem":
+        return _squarem(
+            Y,
+            assignment,
+            dist,
+            energy0,
+            m_step=m_step,
+            e_step=e_step,
+            total_energy=total_energy,
+            bound=bound,
+            project=project,
+            stop=stop,
+            tol=tol,
+            energy_tol=energy_tol,
+            energy_window=energy_window,
+            max_iter=max_iter,
+            max_step=float(opts["max_step"]),
+        )
     stats = AccelerationStats()
     mixer: AndersonMixer | OverRelaxation
     if opts["method"] == "anderson":
@@ -375,6 +394,110 @@ def accelerated_em(
         energies.append(E)
         assignment = a_new
         reason = later_stop(stop, moved, tol, energies, energy_tol, energy_window, a_new, seen)
+        if reason is not None:
+            stop_reason = reason
+            break
+    return Y, assignment, dist, energies, iterations, stop_reason, stats
+
+
+def squarem_step(Y0: np.ndarray, Y1: np.ndarray, Y2: np.ndarray, max_step: float) -> tuple[np.ndarray, float]:
+    """The SQUAREM extrapolation (Varadhan & Roland 2008, scheme S3) from three successive iterates
+    Y0, Y1 = F(Y0), Y2 = F(Y1) (N, d): r = Y1 - Y0, v = Y2 - 2 Y1 + Y0, alpha = -|r| / |v| clipped to
+    [-max_step, -1], and Y0 - 2 alpha r + alpha^2 v (alpha = -1 gives Y2). Returns (candidate, alpha)."""
+    r = Y1 - Y0
+    v = (Y2 - Y1) - r
+    nr, nv = float(np.linalg.norm(r)), float(np.linalg.norm(v))
+    alpha = -nr / nv if nv > 0.0 else -max_step
+    alpha = min(max(alpha, -max_step), -1.0)
+    return Y0 - 2.0 * alpha * r + (alpha * alpha) * v, alpha
+
+
+def _squarem(
+    Y: np.ndarray,
+    assignment: np.ndarray,
+    dist: np.ndarray,
+    energy0: float,
+    *,
+    m_step: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
+    e_step: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    total_energy: Callable[[np.ndarray, np.ndarray], float],
+    bound: Callable[[np.ndarray, np.ndarray, np.ndarray], float],
+    project: Callable[[np.ndarray], tuple[np.ndarray, bool]],
+    stop: str,
+    tol: float,
+    energy_tol: float,
+    energy_window: int,
+    max_iter: int,
+    max_step: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float], int, str, AccelerationStats]:
+    """Safeguarded SQUAREM (``acceleration_options={"method": "squarem"}``), one cycle per two M-steps:
+
+    1. Y1 = M-step(a), its E-step a1; a1 = a ends the fit on the published rule (Y1 is a fixed point);
+    2. Y2 = M-step(a1) and its bound E(Y2 | a1) (no E-step);
+    3. the candidate :func:`squarem_step` (Y, Y1, Y2), moved into the hard constraints, with its E-step:
+       accepted when its energy is at most E(Y2 | a1) (<= E(Y1) <= E(Y)); otherwise Y2 with its own
+       E-step, where a2 = a1 ends the fit on the published rule.
+
+    So the energies of accepted iterates never rise, every accepted iterate is feasible, and the fit ends
+    on a fixed point of Algorithm 1 (or by the later rules, :func:`later_stop`). One E-step object serves
+    all calls (they come one after another, each near the last). Same returns as :func:`accelerated_em`."""
+    stats = AccelerationStats()
+    energies = [energy0]
+    seen = {assignment.tobytes()}
+    key = assignment.tobytes()
+    stop_reason, iterations = "max_iter", 0
+    while iterations < max_iter:
+        Y1, _, _ = m_step(assignment, Y)
+        iterations += 1
+        a1, d1 = e_step(Y1)
+        stats.e_steps += 1
+        E1 = total_energy(Y1, d1)
+        energies.append(E1)
+        key1 = a1.tobytes()
+        if key1 == key:  # the published rule: the next M-step would return Y1 again
+            Y, assignment, dist, stop_reason = Y1, a1, d1, "assignment"
+            break
+        if iterations >= max_iter:
+            moved = float(np.sqrt(np.max(np.sum((Y1 - Y) ** 2, axis=1))))
+            Y, assignment, dist, key = Y1, a1, d1, key1
+            stop_reason = (
+                later_stop(stop, moved, tol, energies, energy_tol, energy_window, a1, seen, key1) or stop_reason
+            )
+            break
+        Y2, V2, C2 = m_step(a1, Y1)
+        iterations += 1
+        upper = bound(Y2, V2, C2)
+        cand, alpha = squarem_step(Y, Y1, Y2, max_step)
+        new: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
+        if alpha < -1.0:
+            stats.proposed += 1
+            Z, feasible = project(cand)
+            if not feasible or not np.isfinite(Z).all():
+                stats.infeasible += 1
+            else:
+                a_c, d_c = e_step(Z)
+                stats.e_steps += 1
+                E_c = total_energy(Z, d_c)
+                if E_c <= min(upper, E1):
+                    new = (Z, a_c, d_c, E_c)
+                    stats.accepted += 1
+                else:
+                    stats.rejected += 1
+        if new is None:
+            a2, d2 = e_step(Y2)
+            stats.e_steps += 1
+            E2 = total_energy(Y2, d2)
+            if a2.tobytes() == key1:  # the published rule on the plain step
+                Y, assignment, dist, stop_reason = Y2, a2, d2, "assignment"
+                energies.append(E2)
+                break
+            new = (Y2, a2, d2, E2)
+        Z, a_new, d_new, E_new = new
+        moved = float(np.sqrt(np.max(np.sum((Z - Y1) ** 2, axis=1))))
+        Y, assignment, dist = Z, a_new, d_new
+        key = a_new.tobytes()
+        energies.append(E_new)
+        reason = later_stop(stop, moved, tol, energies, energy_tol, energy_window, a_new, seen, key)
         if reason is not None:
             stop_reason = reason
             break

@@ -186,8 +186,9 @@ def fit(
     M-step's data (cluster shares v (N,), weighted centres c (N, d) [data units], the nodes before and
     after), e.g. to record M-step instances.
     accelerate: safeguarded acceleration (:mod:`elmap_cvx.core.acceleration`; ``acceleration_options``:
-    method "overrelax" (default: growth, max_step) or "anderson" (window, regularisation,
-    restart_on_reject)). energy_tol, energy_window: the ``stop="energy"`` rule.
+    method "overrelax" (default: growth, max_step), "anderson" (window, regularisation,
+    restart_on_reject) or "squarem" (max_step: the largest |alpha|)). energy_tol, energy_window: the
+    ``stop="energy"`` rule.
     """
     t_start = time.perf_counter()
     demo_list = common_length(as_demonstrations(demos))
@@ -306,11 +307,13 @@ def fit(
                 callback(m_step_calls[0], V / b, C / b, Y_prev, Y_new)
             return Y_new, V, C
 
-        e_step_plain = nearest_nodes(G)
+        e_step_plain: list[EStep] = []  # made on first use (SQUAREM never uses it)
 
         def timed_e_step_plain(Y):
             t0 = time.perf_counter()
-            out = e_step_plain(Y)
+            if not e_step_plain:
+                e_step_plain.append(nearest_nodes(G))
+            out = e_step_plain[0](Y)
             timings["e_step"] += time.perf_counter() - t0
             return out
 
