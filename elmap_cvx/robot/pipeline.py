@@ -52,13 +52,37 @@ TIMINGS = ("toppra", "jerk-limited")
 
 @dataclass(frozen=True)
 class Plan:
-    """trajectory: the sampled joint trajectory (approach, path and retreat when asked for); ik: per-node
-    IK result (joint steps, errors); nodes (N, 3) [m]; orientations: the node orientations used (None:
-    position only); report: the checks (None if not run). timing: "toppra" or "jerk-limited";
-    toppra_duration: the time-optimal TOPP-RA duration of the path alone [s] (the reference);
-    path_start / path_end: when the path part starts and ends in ``trajectory`` [s];
-    approach_duration / retreat_duration [s] (0 without); singular_values (N,): the smallest singular
-    value of the tool Jacobian at every node; collisions: the collision report (None if not checked)."""
+    """The result of :func:`plan`: a joint trajectory and how it was made and checked.
+
+    Attributes
+    ----------
+    trajectory : JointTrajectory
+        The sampled joint trajectory (approach, path and retreat when asked for).
+    ik : IKResult
+        The per-node IK result (joint steps, errors).
+    nodes : (N, 3) ndarray
+        The task-space nodes [m].
+    orientations : NodeOrientations or None
+        The node orientations used (None: position only).
+    report : TrajectoryReport or None
+        The checks (None if not run).
+    timing : str
+        ``"toppra"`` or ``"jerk-limited"``.
+    toppra_duration : float or None
+        The time-optimal TOPP-RA duration of the path alone [s] (the reference).
+    path_start : float
+        When the path part starts in ``trajectory`` [s].
+    path_end : float or None
+        When the path part ends in ``trajectory`` [s].
+    approach_duration : float
+        Duration of the approach move [s] (0 without).
+    retreat_duration : float
+        Duration of the retreat move [s] (0 without).
+    singular_values : (N,) ndarray or None
+        The smallest singular value of the tool Jacobian at every node.
+    collisions : CollisionReport or None
+        The collision report (None if not checked).
+    """
 
     trajectory: JointTrajectory
     ik: IKResult
@@ -152,31 +176,85 @@ def plan(
     max_samples: int = MAX_SAMPLES,
     orientation_limit=None,
 ) -> Plan:
-    """IK along the nodes, time parameterisation, and the checks; a failed check raises
-    :class:`~elmap_cvx.robot.checks.TrajectoryCheckError` (``check=False`` skips them).
+    """IK along the nodes, time parameterisation, and the checks.
 
-    nodes (N, 3) [m] in the base frame (or a Reproduction); orientations: one for all nodes, one per
-    node, or None (position-only IK); q_seed (n,) [rad]; model: default :class:`UR5e`. velocity_scale,
-    acceleration_scale (0 < scale <= 1), start_at_rest, end_at_rest, sample_rate [Hz]: see
-    :func:`~elmap_cvx.robot.timing.time_parameterize`; ik_options / timing_options: further keyword
-    arguments of :func:`~elmap_cvx.robot.ik.solve_path` / the timing function.
+    Guards (on by default, None turns one off; :mod:`~elmap_cvx.robot.guards`) are ``max_node_step``,
+    ``path_tolerance`` and ``min_singular_value``.
 
-    timing: ``"toppra"`` (time-optimal, piecewise-constant acceleration) or ``"jerk-limited"``
-    (:func:`~elmap_cvx.robot.jerk.jerk_limited`: continuous acceleration, jerk_limit [rad/s^3] times
-    jerk_scale, rest at both ends). q_start (n,): the robot's current joints; a joint-space approach move
-    from there to the path start is prepended (:mod:`~elmap_cvx.robot.approach`). retreat: joints to move
-    to after the path, or True for back to q_start. via_points: the ViaPoints (or (label, ViaPoint)
-    pairs) the nodes were fitted to, so that errors name them. Guards (on by default, None turns one off;
-    :mod:`~elmap_cvx.robot.guards`): max_node_step [rad] between consecutive nodes (a branch flip),
-    path_tolerance [m] of the sampled tool path from the node polyline, min_singular_value (a
-    :class:`~elmap_cvx.robot.guards.SingularityWarning` below it). collision: a
-    :class:`~elmap_cvx.robot.collision.CollisionChecker` (or an environment for one) to check every sample
-    against; a collision raises :class:`~elmap_cvx.robot.collision.CollisionError`. max_samples: cap on
-    the samples (a longer trajectory is an error before it is sampled). orientation_limit: a
-    :class:`~elmap_cvx.robot.orientation_limits.ToolAxisCone` ("the tool points down within N degrees"):
-    node orientations are moved into the cone before IK (with orientations=None: the seed's orientation,
-    moved into the cone, for every node) and every sample of the path is checked against it (the
-    approach starts wherever the arm is).
+    Parameters
+    ----------
+    nodes : (N, 3) array_like or Reproduction
+        Tool positions in the base frame [m] (anything with a ``nodes`` attribute works).
+    orientations : OrientationLike or None
+        One orientation for all nodes, one per node, or None (position-only IK).
+    q_seed : (n,) array_like
+        The IK seed [rad].
+    model : RobotModel, optional
+        The arm; default :class:`UR5e`.
+    velocity_scale : float
+        Factor on the velocity limits, 0 < scale <= 1 (see :func:`~elmap_cvx.robot.timing.time_parameterize`).
+    acceleration_scale : float
+        Factor on the acceleration limits, 0 < scale <= 1.
+    start_at_rest : bool
+        Start with zero joint velocity.
+    end_at_rest : bool
+        End with zero joint velocity.
+    sample_rate : float
+        Samples per second [Hz].
+    check : bool
+        Run the checks; a failed one raises :class:`~elmap_cvx.robot.checks.TrajectoryCheckError`.
+    ik_options : dict, optional
+        Further keyword arguments of :func:`~elmap_cvx.robot.ik.solve_path`.
+    timing_options : dict, optional
+        Further keyword arguments of the timing function.
+    timing : {"toppra", "jerk-limited"}
+        ``"toppra"``: time-optimal, piecewise-constant acceleration; ``"jerk-limited"``
+        (:func:`~elmap_cvx.robot.jerk.jerk_limited`): continuous acceleration, rest at both ends.
+    jerk_limit : float or (n,) array_like, optional
+        Jerk limits [rad/s^3] of ``"jerk-limited"``, scalar or per joint (None:
+        :data:`~elmap_cvx.robot.jerk.DEFAULT_JERK_LIMIT`).
+    jerk_scale : float
+        Factor on ``jerk_limit``.
+    q_start : (n,) array_like, optional
+        The robot's current joints [rad]; a joint-space approach move from there to the path start is
+        prepended (:mod:`~elmap_cvx.robot.approach`).
+    retreat : (n,) array_like or True, optional
+        Joints to move to after the path [rad], or True for back to ``q_start``.
+    via_points : sequence of ViaPoint or of (label, ViaPoint), optional
+        The via-points the nodes were fitted to, so that errors name them.
+    max_node_step : float or None
+        Largest joint change between consecutive nodes [rad] (larger: a branch flip, an error).
+    path_tolerance : float or None
+        Largest distance of the sampled tool path from the node polyline [m].
+    min_singular_value : float or None
+        A :class:`~elmap_cvx.robot.guards.SingularityWarning` where the tool Jacobian's smallest singular
+        value falls below it.
+    collision : CollisionChecker or environment, optional
+        A :class:`~elmap_cvx.robot.collision.CollisionChecker` (or an environment for one) to check every
+        sample against.
+    max_samples : int
+        Cap on the samples (a longer trajectory is an error before it is sampled).
+    orientation_limit : ToolAxisCone, optional
+        "The tool points down within N degrees": node orientations are moved into the cone before IK (with
+        orientations=None: the seed's orientation, moved into the cone, for every node) and every sample of
+        the path is checked against it (the approach starts wherever the arm is).
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    ValueError
+        Bad input: nodes, orientations, ``timing``, scales, ``q_start`` / ``retreat`` shapes or limits.
+    IKError
+        A node cannot be reached (:class:`~elmap_cvx.robot.ik.UnreachablePoseError` beyond the reach).
+    TimeParameterizationError
+        The timing law fails, or the trajectory would exceed ``max_samples``.
+    TrajectoryCheckError
+        A check fails (``check=True``).
+    CollisionError
+        A sample collides (with ``collision``).
     """
     Y = _nodes_of(nodes)
     model = UR5e() if model is None else model
@@ -361,15 +439,38 @@ def plan_demonstration(
 ) -> Plan:
     """:func:`plan` for nodes reproducing a UR5e demonstration (from :func:`elmap_cvx.datasets.ur5e`).
 
-    orientation: ``"monotone"`` (default, the paper's method), ``"nearest"`` or ``"phase"`` (recorded
-    quaternions Slerp-ed at the matched times, see :mod:`elmap_cvx.robot.orientation`), ``"map"`` (the
-    node orientations of an orientation elastic map, ``nodes`` from
-    :func:`elmap_cvx.core.orientation_map.fit_orientation_map`), a fixed orientation (quaternion xyzw,
-    rotation matrix, ``Rotation``) or per-node orientations, or None (position-only IK).
-    q_seed: default the demonstration's first recorded joint angles ``extras["joint_positions"][0]``.
-    q_start: the robot's current joints for the approach move: ``"demonstration"`` (default: the
-    recording's first joint sample, when it has one), joints (n,), or None (no approach).
-    Other keyword arguments go to :func:`plan`.
+    Parameters
+    ----------
+    nodes : (N, 3) array_like, Reproduction or OrientationReproduction
+        The reproduction's nodes [m].
+    demo : Demonstration
+        The demonstration (its ``extras``: quaternions, joint angles).
+    model : RobotModel, optional
+        The arm; default :class:`UR5e`.
+    orientation : str, OrientationLike or None
+        ``"monotone"`` (default, the paper's method), ``"nearest"`` or ``"phase"`` (recorded quaternions
+        Slerp-ed at the matched times, see :mod:`elmap_cvx.robot.orientation`), ``"map"`` (the node
+        orientations of an orientation elastic map, ``nodes`` from
+        :func:`elmap_cvx.core.orientation_map.fit_orientation_map`), a fixed orientation (quaternion xyzw,
+        rotation matrix, ``Rotation``) or per-node orientations, or None (position-only IK).
+    q_seed : (n,) array_like, optional
+        The IK seed [rad]; default the demonstration's first recorded joint angles
+        ``extras["joint_positions"][0]``.
+    q_start : "demonstration", (n,) array_like or None
+        The robot's current joints for the approach move: ``"demonstration"`` (default: the recording's first
+        joint sample, when it has one), joints [rad], or None (no approach).
+    **kwargs
+        Other keyword arguments of :func:`plan`.
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    ValueError
+        No recorded joint angles and no ``q_seed``, an unknown ``orientation`` or ``q_start``, ``"map"``
+        without map orientations; and everything :func:`plan` raises.
     """
     Y = _nodes_of(nodes)
     if q_seed is None:
