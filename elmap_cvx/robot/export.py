@@ -81,8 +81,39 @@ def to_urscript(
     blend_radius: float = 0.01,
     name: str = "elmap_trajectory",
 ) -> str:
-    """The trajectory as a URScript program (see the module docstring). tcp: the tool centre point
-    (x, y, z, rx, ry, rz) [m, rad] for ``set_tcp``; payload [kg] for ``set_payload``."""
+    """The trajectory as a URScript program (see the module docstring).
+
+    Parameters
+    ----------
+    traj : JointTrajectory
+        A 6-joint trajectory.
+    mode : {"servoj", "movej"}
+        One ``servoj`` per sample, or a coarse ``movej`` through every ``stride``-th sample.
+    lookahead_time : float
+        servoj lookahead [s], in URScript's range [0.03, 0.2].
+    gain : float
+        servoj gain, in URScript's range [100, 2000].
+    tcp : sequence of 6 float, optional
+        The tool centre point (x, y, z, rx, ry, rz) [m, rad] for ``set_tcp``.
+    payload : float, optional
+        Payload [kg] for ``set_payload``, in [0, 5] (the UR5e's rated payload).
+    stride : int
+        ``mode="movej"``: samples between targets, >= 1.
+    blend_radius : float
+        ``mode="movej"``: blend radius [m] between targets (0 at the last).
+    name : str
+        The program's name, a URScript identifier.
+
+    Returns
+    -------
+    str
+        The program text.
+
+    Raises
+    ------
+    ValueError
+        Not 6 joints, an unknown ``mode``, or a value outside its range.
+    """
     if mode not in ("servoj", "movej"):
         raise ValueError(f"mode must be 'servoj' or 'movej', got {mode!r}")
     if traj.n_joints != 6:
@@ -137,8 +168,25 @@ _MOVEJ = re.compile(r"^\s*movej\(\[([^\]]*)\]")
 
 
 def read_urscript(text: str) -> tuple[np.ndarray, np.ndarray]:
-    """Parse a servoj program written by :func:`to_urscript`: times (K,) [s] and joints (K, 6) [rad]
-    (the first row: the movej target at t = 0; then one row per servoj, each t after the one before)."""
+    """Parse a servoj program written by :func:`to_urscript`.
+
+    Parameters
+    ----------
+    text : str
+        The program.
+
+    Returns
+    -------
+    times : (K,) ndarray
+        [s]: 0 for the movej target, then each servoj's t after the one before.
+    q : (K, 6) ndarray
+        Joint angles [rad]: the movej target, then one row per servoj.
+
+    Raises
+    ------
+    ValueError
+        No movej/servoj, or a servoj before the movej to the start.
+    """
     qs: list[list[float]] = []
     ts: list[float] = []
     t = 0.0
@@ -169,7 +217,20 @@ def _duration(t: float) -> str:
 
 
 def to_joint_trajectory_yaml(traj: JointTrajectory, frame_id: str = "base") -> str:
-    """A ROS 2 ``trajectory_msgs/msg/JointTrajectory`` as YAML (one point per sample, 17 digits)."""
+    """A ROS 2 ``trajectory_msgs/msg/JointTrajectory`` as YAML (one point per sample, 17 digits).
+
+    Parameters
+    ----------
+    traj : JointTrajectory
+        The trajectory; ``time_from_start`` counts from its first sample.
+    frame_id : str
+        The header's frame.
+
+    Returns
+    -------
+    str
+        The YAML text.
+    """
 
     def vec(a):
         return "[" + ", ".join(repr(float(x)) for x in a) + "]"
@@ -217,7 +278,29 @@ def _typestore():
 
 
 def write_mcap(traj: JointTrajectory, path: PathLike, topic: str = MCAP_TOPIC, frame_id: str = "base") -> Path:
-    """One ``trajectory_msgs/msg/JointTrajectory`` (all samples as points) in an MCAP file at ``path``."""
+    """One ``trajectory_msgs/msg/JointTrajectory`` (all samples as points) in an MCAP file at ``path``.
+
+    Parameters
+    ----------
+    traj : JointTrajectory
+        The trajectory.
+    path : str or os.PathLike
+        The ``.mcap`` file to write (replaced if it exists).
+    topic : str
+        The message's topic.
+    frame_id : str
+        The header's frame.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    ImportError
+        ``rosbags`` is not installed.
+    """
     import shutil
     import tempfile
 
@@ -250,7 +333,24 @@ def write_mcap(traj: JointTrajectory, path: PathLike, topic: str = MCAP_TOPIC, f
 
 
 def read_mcap(path: PathLike, topic: str = MCAP_TOPIC) -> JointTrajectory:
-    """The JointTrajectory message on ``topic`` of an MCAP file, as a :class:`JointTrajectory`."""
+    """The JointTrajectory message on ``topic`` of an MCAP file, as a :class:`JointTrajectory`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An MCAP file (e.g. from :func:`write_mcap`).
+    topic : str
+        The topic to read (its first message).
+
+    Returns
+    -------
+    JointTrajectory
+
+    Raises
+    ------
+    ValueError
+        The file has no such topic.
+    """
     from rosbags.highlevel import AnyReader
 
     with AnyReader([Path(path)], default_typestore=_typestore()) as reader:

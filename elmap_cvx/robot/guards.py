@@ -43,7 +43,19 @@ class SingularityWarning(UserWarning):
 
 @dataclass(frozen=True)
 class ViaPointRef:
-    """A via-point as the user gave it: its index in their list, position (3,) [m] and node."""
+    """A via-point as the user gave it, for error messages.
+
+    Attributes
+    ----------
+    index : int
+        Its index in the user's list.
+    position : tuple of float
+        Its position (3,) [m].
+    node : int
+        The node it acts on.
+    label : str
+        The user's label ("" for none).
+    """
 
     index: int
     position: tuple
@@ -57,7 +69,24 @@ class ViaPointRef:
 
 
 def via_point_refs(via_points, n_nodes: int) -> list[ViaPointRef]:
-    """ViaPointRefs from ViaPoint objects (``constraints.ViaPoint``), (label, ViaPoint) pairs, or refs."""
+    """ViaPointRefs from ViaPoint objects (``constraints.ViaPoint``), (label, ViaPoint) pairs, or refs.
+
+    Parameters
+    ----------
+    via_points : sequence of ViaPoint, (str, ViaPoint) or ViaPointRef, or None
+        The user's via-points (None: none).
+    n_nodes : int
+        N, to resolve phases and negative node indices.
+
+    Returns
+    -------
+    list of ViaPointRef
+
+    Raises
+    ------
+    TypeError
+        An entry that is not a via-point.
+    """
     refs = []
     for i, v in enumerate(via_points or ()):
         if isinstance(v, ViaPointRef):
@@ -74,8 +103,23 @@ def via_point_refs(via_points, n_nodes: int) -> list[ViaPointRef]:
 
 
 def name_via_point(refs: Sequence[ViaPointRef], node: int, target=None) -> ViaPointRef | None:
-    """The via-point behind a failure at ``node``: the one on that node, else the nearest one within
-    3 nodes, else one whose position is within 5 cm of the failing target (3,) [m]; None if none is."""
+    """The via-point behind a failure at ``node``.
+
+    Parameters
+    ----------
+    refs : sequence of ViaPointRef
+        The via-points.
+    node : int
+        The failing node.
+    target : (3,) array_like, optional
+        The failing target position [m].
+
+    Returns
+    -------
+    ViaPointRef or None
+        The one on that node, else the nearest one within 3 nodes, else one whose position is within 5 cm
+        of ``target``; None if none is.
+    """
     if not refs or node is None or node < 0:
         return None
     exact = [r for r in refs if r.node == node]
@@ -94,13 +138,44 @@ def name_via_point(refs: Sequence[ViaPointRef], node: int, target=None) -> ViaPo
 
 
 def manipulability(model, Q: np.ndarray) -> np.ndarray:
-    """Smallest singular value of the tool Jacobian at each configuration Q (N, n)."""
+    """Smallest singular value of the tool Jacobian at each configuration.
+
+    Parameters
+    ----------
+    model : RobotModel
+        The arm.
+    Q : (N, n) array_like
+        Joint configurations [rad].
+
+    Returns
+    -------
+    (N,) ndarray
+        sigma_min of the 6 x n Jacobian [m/rad and rad/rad mixed, as :data:`MIN_SINGULAR_VALUE`].
+    """
     Q = np.asarray(Q, dtype=float).reshape(-1, model.n_joints)
     return np.array([np.linalg.svd(model.jacobian(q), compute_uv=False)[-1] for q in Q])
 
 
 def warn_singular(model, Q: np.ndarray, threshold: float, refs: Sequence[ViaPointRef] = ()) -> np.ndarray:
-    """Warn (:class:`SingularityWarning`) when a node's smallest singular value is below threshold."""
+    """Warn (:class:`SingularityWarning`, naming the worst node) when a node's smallest singular value is
+    below ``threshold``.
+
+    Parameters
+    ----------
+    model : RobotModel
+        The arm.
+    Q : (N, n) array_like
+        Joint configurations at the nodes [rad].
+    threshold : float
+        The warning level (:data:`MIN_SINGULAR_VALUE` in :func:`~elmap_cvx.robot.pipeline.plan`).
+    refs : sequence of ViaPointRef
+        Via-points, so that the warning names the one near the node.
+
+    Returns
+    -------
+    (N,) ndarray
+        The smallest singular value at every node (:func:`manipulability`).
+    """
     sv = manipulability(model, Q)
     low = np.flatnonzero(sv < threshold)
     if low.size:

@@ -77,8 +77,29 @@ _RETRIES = 4
 
 
 def jerk_limit_vector(jerk_limit: float | Sequence[float] | None, n: int, jerk_scale: float = 1.0) -> np.ndarray:
-    """The jerk limit (n,) [rad/s^3]: default :data:`DEFAULT_JERK_LIMIT`, a scalar or one per joint,
-    times jerk_scale (0 < scale <= 1)."""
+    """The jerk limit of every joint, times ``jerk_scale``.
+
+    Parameters
+    ----------
+    jerk_limit : float, sequence of float or None
+        [rad/s^3], a scalar or one per joint; None: :data:`DEFAULT_JERK_LIMIT`.
+    n : int
+        The number of joints.
+    jerk_scale : float
+        Factor, 0 < scale <= 1.
+
+    Returns
+    -------
+    (n,) ndarray
+        [rad/s^3].
+
+    Raises
+    ------
+    ValueError
+        Wrong length, or a limit that is not positive and finite.
+    TimeParameterizationError
+        ``jerk_scale`` outside (0, 1].
+    """
     scale = check_scale("jerk_scale", jerk_scale)
     arr = np.array(DEFAULT_JERK_LIMIT if jerk_limit is None else jerk_limit, dtype=float, copy=True).reshape(-1)
     if arr.shape == (1,):

@@ -135,10 +135,27 @@ def _quats_from_array(arr: np.ndarray, what: str) -> np.ndarray:
 
 
 def as_rotation_matrices(orientations: OrientationLike, n: int, what: str = "orientations") -> np.ndarray:
-    """Any accepted orientation input as rotation matrices (n, 3, 3); a single one is repeated n times.
+    """Any accepted orientation input as rotation matrices; a single one is repeated n times.
 
-    Accepted: :class:`NodeOrientations`, a scipy ``Rotation`` (single or of length n), quaternions xyzw
-    (4,) or (n, 4), rotation matrices (3, 3) or (n, 3, 3).
+    Parameters
+    ----------
+    orientations : OrientationLike
+        :class:`NodeOrientations`, a scipy ``Rotation`` (single or of length n), quaternions xyzw (4,) or
+        (n, 4), rotation matrices (3, 3) or (n, 3, 3).
+    n : int
+        The number of nodes.
+    what : str
+        Its name, for the message.
+
+    Returns
+    -------
+    (n, 3, 3) ndarray
+
+    Raises
+    ------
+    ValueError
+        Not numeric, a count other than 1 or n, or not rotations (zero quaternion, not orthonormal with
+        det +1, NaN).
     """
     if isinstance(orientations, NodeOrientations):
         quats = orientations.quaternions_xyzw

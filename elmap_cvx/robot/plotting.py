@@ -19,7 +19,22 @@ def save_plan_figure(
     title: str = "",
 ) -> None:
     """Four panels: task-space path (demo grey, nodes red, tool path of the samples blue, via-points
-    black), then joint positions, velocities and accelerations over time with their limits dashed."""
+    black), then joint positions, velocities and accelerations over time with their limits dashed (and
+    jerks, for a jerk-limited plan).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The image file to write (the format from its extension).
+    plan : Plan
+        From :func:`~elmap_cvx.robot.pipeline.plan`.
+    demo_positions : (T, 3) array_like, optional
+        The demonstration's positions [m].
+    via_points : sequence of ViaPoint
+        Drawn as black points.
+    title : str
+        Figure title.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -99,7 +99,24 @@ def _fail(message: str) -> NoReturn:
 
 
 def check_scale(name: str, value) -> float:
-    """The one rule for every limit scale (API, CLI, task files): a number with 0 < scale <= 1."""
+    """The one rule for every limit scale (API, CLI, task files): a number with 0 < scale <= 1.
+
+    Parameters
+    ----------
+    name : str
+        The scale's name, for the message.
+    value : float
+        The scale.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    TimeParameterizationError
+        Not a number in (0, 1].
+    """
     if (
         isinstance(value, bool)
         or not isinstance(value, (int, float, np.floating, np.integer))
@@ -113,15 +130,52 @@ def check_scale(name: str, value) -> float:
 
 
 def duration_lower_bound(Q: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> float:
-    """A lower bound [s] on the duration of any rest-to-rest motion through the waypoints Q (N, n):
+    """A lower bound on the duration of any rest-to-rest motion through the waypoints Q:
     joint j travels at least its total variation L_j, so T >= L_j / v_j and T >= 2 sqrt(L_j / a_j)
-    (from rest to rest |qd_j(t)| <= a_j min(t, T - t), which integrates to a_j T^2 / 4)."""
+    (from rest to rest |qd_j(t)| <= a_j min(t, T - t), which integrates to a_j T^2 / 4).
+
+    Parameters
+    ----------
+    Q : (N, n) ndarray
+        Waypoints [rad].
+    velocity : (n,) ndarray
+        Velocity limits v_j [rad/s].
+    acceleration : (n,) ndarray
+        Acceleration limits a_j [rad/s^2].
+
+    Returns
+    -------
+    float
+        The bound [s].
+    """
     L = np.abs(np.diff(Q, axis=0)).sum(axis=0)
     return float(max((L / velocity).max(), (2.0 * np.sqrt(L / acceleration)).max()))
 
 
 def check_samples(duration: float, sample_rate: float, max_samples: int, what: str = "the trajectory") -> int:
-    """K + 1 samples for a duration [s] at sample_rate [Hz]; more than ``max_samples`` is an error."""
+    """K + 1 samples for a duration at ``sample_rate``; more than ``max_samples`` is an error.
+
+    Parameters
+    ----------
+    duration : float
+        [s].
+    sample_rate : float
+        [Hz].
+    max_samples : int
+        The cap on K + 1.
+    what : str
+        What is sampled, for the message.
+
+    Returns
+    -------
+    int
+        K = ceil(duration * sample_rate).
+
+    Raises
+    ------
+    TimeParameterizationError
+        More than ``max_samples`` samples (or an infinite duration).
+    """
     finite = math.isfinite(duration) and duration < 1e15
     K = int(math.ceil(duration / (1.0 / sample_rate) - 1e-9)) if finite else max_samples + 1
     if K + 1 > max_samples:
@@ -158,8 +212,29 @@ def _speed_capped_velocity(constraint, vel: np.ndarray, path_speed_limit):
 
 
 def joint_spline(Q: np.ndarray, knots: str):
-    """The cubic path q(s) through the waypoints (repeats within 1e-12 rad merged): (spline, knot
-    parameters ss of the kept waypoints, keep mask (N,))."""
+    """The cubic path q(s) through the waypoints (repeats within 1e-12 rad merged).
+
+    Parameters
+    ----------
+    Q : (N, n) ndarray
+        Waypoints [rad].
+    knots : str
+        A rule of :data:`KNOT_RULES` ("uniform", "centripetal", "chord"): knot spacing ||q_{i+1} - q_i||^alpha.
+
+    Returns
+    -------
+    spline : toppra.SplineInterpolator
+        q(s).
+    ss : ndarray
+        Knot parameters of the kept waypoints.
+    keep : (N,) ndarray of bool
+        Which waypoints were kept.
+
+    Raises
+    ------
+    TimeParameterizationError
+        All waypoints are the same configuration.
+    """
     import toppra as ta
 
     step = np.linalg.norm(np.diff(Q, axis=0), axis=1)
