@@ -167,7 +167,10 @@ def fit(
     assignment: "nearest" (the paper's E-step: every point to its nearest node) or "monotone" (each
     demonstration's points to non-decreasing node indices, the nearest such assignment, by dynamic
     programming: :mod:`elmap_cvx.core.monotone`; keeps several spread-out demonstrations from pulling
-    on the nodes out of order; not with ``accelerate``).
+    on the nodes out of order; not with ``accelerate``). "monotone-onto" (also every node gets points of
+    every demonstration) and "monotone-shared" (one non-decreasing assignment shared by all
+    demonstrations, sample t of each to the same node) are the stricter variants of
+    :mod:`elmap_cvx.core.monotone`.
 
     demos: a Demonstration, a (T, d) array or a list of them (different lengths are resampled to the
     longest, see :mod:`elmap_cvx.core.demonstration`). lam, mu: stretching and bending stiffness, scalars
@@ -252,14 +255,14 @@ def fit(
         m_solver = CertifiedMStep(
             solver, solver_registry.get(solver), problem, lambda: frame_of(G), fallbacks=fallbacks
         )
-    if assignment not in ("nearest", "monotone"):
-        raise ValueError(f"assignment must be 'nearest' or 'monotone', got {assignment!r}")
-    if assignment == "monotone":
-        if accelerate:
-            raise ValueError("assignment='monotone' does not combine with accelerate=True")
-        from .monotone import MonotoneAssignment
+    if assignment != "nearest":
+        from .monotone import KINDS, MonotoneAssignment
 
-        e_step: EStep = MonotoneAssignment(G, w, n_demos=len(demo_list), n_extra=len(soft))
+        if assignment not in KINDS:
+            raise ValueError(f"assignment must be one of {('nearest',) + KINDS}, got {assignment!r}")
+        if accelerate:
+            raise ValueError(f"assignment={assignment!r} does not combine with accelerate=True")
+        e_step: EStep = MonotoneAssignment(G, w, n_demos=len(demo_list), n_extra=len(soft), kind=assignment)
     else:
         e_step = nearest_nodes(G)
     timings = {
