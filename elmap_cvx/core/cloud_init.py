@@ -35,8 +35,25 @@ __all__ = ["cloud_nodes", "kmeans_centres", "longest_tree_path"]
 
 
 def kmeans_centres(S: np.ndarray, k: int, rng: np.random.Generator, iterations: int = 10) -> np.ndarray:
-    """k-means centres (<= k, empty clusters dropped) of the points S (n, d): k-means++ seeding
-    (Arthur & Vassilvitskii 2007), then ``iterations`` Lloyd steps (nearest centre, mean)."""
+    """k-means centres of the points S: k-means++ seeding (Arthur & Vassilvitskii 2007), then ``iterations``
+    Lloyd steps (nearest centre, mean).
+
+    Parameters
+    ----------
+    S : (n, d) ndarray
+        The points [data units].
+    k : int
+        The number of centres asked for.
+    rng : numpy.random.Generator
+        For the seeding.
+    iterations : int
+        Lloyd steps.
+
+    Returns
+    -------
+    (k', d) ndarray
+        k' <= k centres (empty clusters dropped).
+    """
     n = len(S)
     k = min(k, n)
     centres = np.empty((k, S.shape[1]))
@@ -90,9 +107,31 @@ def _resample(P: np.ndarray, n: int) -> np.ndarray:
 def cloud_nodes(
     G: np.ndarray, n_nodes: int, coarse: int | None = None, seed: int = 0, lloyd_iterations: int = 10
 ) -> np.ndarray:
-    """Initial nodes (n_nodes, d) [data units] for an unordered cloud G (M, d): the module docstring.
+    """Initial nodes for an unordered cloud: the module docstring.
 
-    coarse: number of k-means centres (default min(n_nodes, 100)); seed: the subsample and the seeding."""
+    Parameters
+    ----------
+    G : (M, d) array_like
+        The cloud, M >= 2 [data units].
+    n_nodes : int
+        N.
+    coarse : int, optional
+        Number of k-means centres, >= 2 (default min(n_nodes, 100)).
+    seed : int
+        Seed of the subsample and of the seeding.
+    lloyd_iterations : int
+        Lloyd steps of the k-means.
+
+    Returns
+    -------
+    (N, d) ndarray
+        The nodes [data units].
+
+    Raises
+    ------
+    ValueError
+        G not (M, d) with M >= 2, or ``coarse`` not an integer >= 2.
+    """
     G = np.asarray(G, dtype=float)
     if G.ndim != 2 or len(G) < 2:
         raise ValueError(f"init 'cloud': G must be (M, d) with M >= 2, got shape {G.shape}")

@@ -124,7 +124,23 @@ DemoLike = Union[Demonstration, np.ndarray, Sequence[Sequence[float]]]
 def as_demonstrations(data: DemoLike | Iterable[DemoLike], name: str = "demos") -> list[Demonstration]:
     """Normalise the inputs ``fit`` accepts to a non-empty list of Demonstration.
 
-    Accepted: one Demonstration, one (T, d) array, or a list/tuple of either.
+    Parameters
+    ----------
+    data : Demonstration, (T, d) array_like, (m, T, d) ndarray, or a list/tuple of them
+        One Demonstration, one (T, d) array (or nested list of numbers), a 3-D array of m demonstrations,
+        or a list/tuple of Demonstrations and arrays.
+    name : str
+        Prefix of the names given to arrays (``name[k]``) and of messages.
+
+    Returns
+    -------
+    list of Demonstration
+        Demonstrations are passed through, arrays wrapped (copied).
+
+    Raises
+    ------
+    ValueError
+        An empty list, another type, or arrays a Demonstration rejects.
     """
     if isinstance(data, Demonstration):
         return [data]

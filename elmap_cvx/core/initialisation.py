@@ -133,7 +133,17 @@ def _targets(G: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray, int]:
 
 
 def distance_indices(G: ArrayLike, n_nodes: int) -> np.ndarray:
-    """Row indices of G chosen by :func:`distance` (N,), non-decreasing, first 0 and last M-1."""
+    """Row indices of G chosen by :func:`distance`.
+
+    Parameters
+    ----------
+    G : (M, d) stacked data [data units].
+    n_nodes : N, number of nodes, 2 <= N <= M.
+
+    Returns
+    -------
+    (N,) ndarray of int, non-decreasing, first 0 and last M-1.
+    """
     G = _check_data(G)
     s, targets, N = _targets(G, n_nodes)
     idx = np.empty(N, dtype=np.intp)
@@ -340,7 +350,19 @@ def douglas_peucker(G: ArrayLike, n_nodes: int | None = None, epsilon: float | N
 def cloud(G: ArrayLike, n_nodes: int, coarse: int | None = None, seed: int = 0) -> np.ndarray:
     """For an unordered point cloud (no time order in the rows of G): k-means centres along the longest
     path of their minimum spanning tree, resampled to n_nodes at equal arc length
-    (:func:`elmap_cvx.core.cloud_init.cloud_nodes`; options ``coarse``, ``seed``)."""
+    (:func:`elmap_cvx.core.cloud_init.cloud_nodes`).
+
+    Parameters
+    ----------
+    G : (M, d) data, rows in any order [data units].
+    n_nodes : N, number of nodes, 2 <= N <= M.
+    coarse : number of k-means centres, >= 2 (None: min(N, 100)).
+    seed : seed of the subsample and of the k-means++ seeding.
+
+    Returns
+    -------
+    (N, d) initial nodes [data units], a new array.
+    """
     G = _check_data(G)
     n_nodes = _check_n_nodes(n_nodes, G.shape[0])
     return cloud_nodes(G, n_nodes, coarse=coarse, seed=seed)

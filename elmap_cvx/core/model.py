@@ -170,14 +170,41 @@ class ElasticMap:
 
 
 def approximation_energy(Y: np.ndarray, G: np.ndarray, w: np.ndarray, assignment: np.ndarray) -> float:
-    """U_Y of eq. (1): weighted mean squared distance of each data point to its assigned node."""
+    """U_Y of eq. (1): weighted mean squared distance of each data point to its assigned node.
+
+    Parameters
+    ----------
+    Y : (N, d) ndarray
+        Nodes [data units].
+    G : (M, d) ndarray
+        Data [data units].
+    w : (M,) ndarray
+        Data weights (b = sum w).
+    assignment : (M,) ndarray of int
+        The node of each data point.
+
+    Returns
+    -------
+    float
+        U_Y [data units^2].
+    """
     r = G - Y[assignment]
     return float(np.dot(w, np.einsum("ij,ij->i", r, r)) / np.sum(w))
 
 
 @dataclass(frozen=True)
 class EnergyTerms:
-    """The three energies of eqs. (1)-(3) and their sum."""
+    """The three energies of eqs. (1)-(3) and their sum.
+
+    Attributes
+    ----------
+    approximation : float
+        U_Y of eq. (1) [data units^2].
+    stretching : float
+        U_E of eq. (2) [data units^2].
+    bending : float
+        U_R of eq. (3) [data units^2].
+    """
 
     approximation: float
     stretching: float
@@ -190,7 +217,25 @@ class EnergyTerms:
 
 
 def energy_terms(emap: ElasticMap, Y: np.ndarray, G: np.ndarray, w: np.ndarray, assignment: np.ndarray) -> EnergyTerms:
-    """U_Y, U_E, U_R for nodes Y with the given assignment of data rows to nodes."""
+    """U_Y, U_E, U_R for nodes Y with the given assignment of data rows to nodes.
+
+    Parameters
+    ----------
+    emap : ElasticMap
+        The stiffnesses.
+    Y : (N, d) ndarray
+        Nodes [data units].
+    G : (M, d) ndarray
+        Data [data units].
+    w : (M,) ndarray
+        Data weights.
+    assignment : (M,) ndarray of int
+        The node of each data point.
+
+    Returns
+    -------
+    EnergyTerms
+    """
     return EnergyTerms(approximation_energy(Y, G, w, assignment), emap.stretching_energy(Y), emap.bending_energy(Y))
 
 
@@ -210,10 +255,31 @@ _COMPILED: ModuleType | None = None
 def cluster_sums(
     G: np.ndarray, w: np.ndarray, assignment: np.ndarray, n_nodes: int, wG: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """V_ii = sum_{j in K_i} w_j (N,) and C_i = sum_{j in K_i} w_j g_j (N, d); empty clusters give 0.
+    """V_ii = sum_{j in K_i} w_j and C_i = sum_{j in K_i} w_j g_j; empty clusters give 0.
 
-    ``wG`` = G * w[:, None] may be passed in when it is reused across EM iterations. With Numba
-    installed the sums run compiled (:mod:`elmap_cvx.core.compiled`, the same sums in the same order)."""
+    With Numba installed the sums run compiled (:mod:`elmap_cvx.core.compiled`, the same sums in the same
+    order).
+
+    Parameters
+    ----------
+    G : (M, d) ndarray
+        Data [data units].
+    w : (M,) ndarray
+        Data weights.
+    assignment : (M,) ndarray of int
+        The node of each data point (K_i: the points of node i).
+    n_nodes : int
+        N.
+    wG : (M, d) ndarray, optional
+        G * w[:, None], when it is reused across EM iterations.
+
+    Returns
+    -------
+    V : (N,) ndarray
+        Cluster weights.
+    C : (N, d) ndarray
+        Weighted cluster sums [data units].
+    """
     compiled = _compiled()
     if compiled is not None:
         return compiled.cluster_sums(G, w, assignment, n_nodes)
@@ -230,7 +296,26 @@ def cluster_sums(
 def energy_gradient(
     emap: ElasticMap, Y: np.ndarray, G: np.ndarray, w: np.ndarray, assignment: np.ndarray
 ) -> np.ndarray:
-    """dU/dY for a fixed assignment: 2 [(V/b + E + S) Y - C/b] (N, d)."""
+    """dU/dY for a fixed assignment: 2 [(V/b + E + S) Y - C/b].
+
+    Parameters
+    ----------
+    emap : ElasticMap
+        The stiffnesses (E + S).
+    Y : (N, d) ndarray
+        Nodes [data units].
+    G : (M, d) ndarray
+        Data [data units].
+    w : (M,) ndarray
+        Data weights (b = sum w).
+    assignment : (M,) ndarray of int
+        The node of each data point.
+
+    Returns
+    -------
+    (N, d) ndarray
+        The gradient [data units].
+    """
     b = float(np.sum(w))
     V, C = cluster_sums(G, w, assignment, emap.n_nodes)
     return 2.0 * (band_matvec(emap.stiffness_band(), Y) + (V / b)[:, None] * Y - C / b)

@@ -12,7 +12,19 @@ import numpy as np
 
 
 def dense_stretching(n_nodes: int, lam: float) -> np.ndarray:
-    """E = lambda * path Laplacian: diagonal [1, 2, ..., 2, 1], off-diagonals -1 (eq. 2)."""
+    """E = lambda * path Laplacian: diagonal [1, 2, ..., 2, 1], off-diagonals -1 (eq. 2).
+
+    Parameters
+    ----------
+    n_nodes : int
+        N.
+    lam : float
+        lambda, one stiffness for every edge.
+
+    Returns
+    -------
+    (N, N) ndarray
+    """
     E = np.zeros((n_nodes, n_nodes))
     for i in range(n_nodes - 1):
         E[i, i] += lam
@@ -23,7 +35,19 @@ def dense_stretching(n_nodes: int, lam: float) -> np.ndarray:
 
 
 def dense_bending(n_nodes: int, mu: float) -> np.ndarray:
-    """S = mu * D2^T D2, D2 the (N-2) x N second-difference matrix (eq. 3)."""
+    """S = mu * D2^T D2, D2 the (N-2) x N second-difference matrix (eq. 3).
+
+    Parameters
+    ----------
+    n_nodes : int
+        N.
+    mu : float
+        mu, one stiffness for every rib.
+
+    Returns
+    -------
+    (N, N) ndarray
+    """
     D2 = np.zeros((max(n_nodes - 2, 0), n_nodes))
     for r in range(n_nodes - 2):
         D2[r, r : r + 3] = (1.0, -2.0, 1.0)
@@ -33,7 +57,30 @@ def dense_bending(n_nodes: int, mu: float) -> np.ndarray:
 def algorithm1(
     G: np.ndarray, w: np.ndarray, Y0: np.ndarray, lam: float, mu: float, max_iter: int = 10_000
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """Run Algorithm 1 literally; returns (nodes, assignment, number of M-steps)."""
+    """Run Algorithm 1 literally: E-step by the full distance matrix, M-step (V/b + E + S) Y = C/b by a dense solve.
+
+    Parameters
+    ----------
+    G : (M, d) ndarray
+        Stacked data [data units].
+    w : (M,) ndarray
+        Data weights.
+    Y0 : (N, d) ndarray
+        Initial nodes [data units].
+    lam, mu : float
+        Stretching and bending stiffness (eqs. 2, 3).
+    max_iter : int
+        Cap on the M-steps.
+
+    Returns
+    -------
+    nodes : (N, d) ndarray
+        [data units].
+    assignment : (M,) ndarray of int
+        The nearest node of every data point.
+    iterations : int
+        The number of M-steps (the assignment was unchanged after the last, or ``max_iter``).
+    """
     N = Y0.shape[0]
     E, S = dense_stretching(N, lam), dense_bending(N, mu)
     b = np.sum(w)

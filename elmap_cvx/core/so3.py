@@ -15,8 +15,24 @@ __all__ = ["rotation_matrices", "geodesic_angles", "unrolled_rotation_vectors"]
 
 
 def rotation_matrices(orientations, what: str = "orientations") -> np.ndarray:
-    """Quaternions xyzw (T, 4) (either sign), rotation matrices (T, 3, 3) or a ``Rotation`` as
-    validated rotation matrices (T, 3, 3) (a new array)."""
+    """Orientations as validated rotation matrices (a new array).
+
+    Parameters
+    ----------
+    orientations : (T, 4) or (T, 3, 3) array_like, or Rotation
+        Quaternions xyzw (either sign; (4,) for one), rotation matrices ((3, 3) for one) or a scipy ``Rotation``.
+    what : str
+        Its name, for the message.
+
+    Returns
+    -------
+    (T, 3, 3) ndarray
+
+    Raises
+    ------
+    ValueError
+        Not numeric, NaN or inf, a wrong shape, a zero quaternion, or a matrix that is not a rotation.
+    """
     if isinstance(orientations, Rotation):
         return orientations.as_matrix().reshape(-1, 3, 3)
     try:
@@ -58,7 +74,18 @@ def quat(R: np.ndarray) -> np.ndarray:
 
 
 def qrel(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
-    """The quaternion of A B^T (n, 4) from those of A and B (xyzw): qa (x) conj(qb)."""
+    """The quaternion of A B^T from those of A and B: qa (x) conj(qb).
+
+    Parameters
+    ----------
+    qa, qb : (n, 4) ndarray
+        Unit quaternions xyzw of A and B.
+
+    Returns
+    -------
+    (n, 4) ndarray
+        xyzw of A_n B_n^T.
+    """
     ax, ay, az, aw = qa[:, 0], qa[:, 1], qa[:, 2], qa[:, 3]
     bx, by, bz, bw = qb[:, 0], qb[:, 1], qb[:, 2], qb[:, 3]
     out = np.empty((qa.shape[0], 4))
@@ -87,12 +114,36 @@ def qlog(q: np.ndarray) -> np.ndarray:
 
 
 def geodesic_angles(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """theta(A_n, B_n) = |log(A_n B_n^T)| [rad] for rotation matrices (n, 3, 3) (accurate near 0)."""
+    """theta(A_n, B_n) = |log(A_n B_n^T)|, the geodesic angle (accurate near 0).
+
+    Parameters
+    ----------
+    A, B : (n, 3, 3) ndarray
+        Rotation matrices.
+
+    Returns
+    -------
+    (n,) ndarray
+        Angles [rad], in [0, pi].
+    """
     return qangle(qrel(quat(A), quat(B)))
 
 
 def steps(R: np.ndarray, qR: np.ndarray | None = None) -> np.ndarray:
-    """d_i = log(R_{i+1} R_i^T) (N-1, 3) [rad]."""
+    """d_i = log(R_{i+1} R_i^T), the spatial rotation vector from node i to node i+1.
+
+    Parameters
+    ----------
+    R : (N, 3, 3) ndarray
+        Rotation matrices.
+    qR : (N, 4) ndarray, optional
+        Their quaternions xyzw, when already known.
+
+    Returns
+    -------
+    (N-1, 3) ndarray
+        [rad].
+    """
     if R.shape[0] < 2:
         return np.zeros((0, 3))
     q = quat(R) if qR is None else qR
