@@ -101,22 +101,16 @@ class KeepOutError(RuntimeError):
     Parameters
     ----------
     message : str
-        What went wrong.
     nodes : (N, d) array_like
         The closest iterate: the last feasible one (or the routed initial map) [data units]; kept as a copy.
-    iteration : int
-        Its EM iteration.
-    energy : float
-        Its energy [data units^2] (NaN when unknown).
+    iteration : int; its EM iteration
+    energy : float; its energy [data units^2] (NaN when unknown)
 
     Attributes
     ----------
     nodes : (N, d) ndarray
-        As given.
     iteration : int
-        As given.
     energy : float
-        As given.
     """
 
     def __init__(self, message: str, nodes: np.ndarray, iteration: int = 0, energy: float = np.nan) -> None:
@@ -129,8 +123,19 @@ class KeepOutError(RuntimeError):
 
 
 def support(region: object, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Nearest points P (k, d) of ``region`` to points X (k, d) outside or on it, and the outward unit
-    normals n (k, d) there: the plane n . (y - p) = 0 supports the region at p."""
+    """Nearest points of ``region`` to points X outside or on it, and the outward unit normals there: the
+    plane n . (y - p) = 0 supports the region at p. Another region type is a ValueError.
+
+    Parameters
+    ----------
+    region : Sphere, Capsule or Box
+    X : (k, d) array_like, points outside or on the region [data units]
+
+    Returns
+    -------
+    P : (k, d) ndarray, the nearest points [data units]
+    n : (k, d) ndarray, the outward unit normals
+    """
     X = np.atleast_2d(np.asarray(X, dtype=float))
     if isinstance(region, Sphere):
         diff = X - region.centre
@@ -159,11 +164,21 @@ def support(region: object, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def segment_nearest(keep: KeepOut, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For segments [A_s, B_s] (A, B (s, d)): the parameter t (s,) in [0, 1] of the point nearest the
-    region, and the clearance there (s,) (the least clearance along the segment [data units]).
+    """For segments [A_s, B_s]: the point nearest the region, and the clearance there.
 
     The signed distance to a convex set is convex along a segment: exact for a sphere (projection of
-    the centre), golden-section search to 1e-16 in t for capsules and boxes, both ends compared."""
+    the centre), golden-section search to 1e-16 in t for capsules and boxes, both ends compared.
+
+    Parameters
+    ----------
+    keep : KeepOut
+    A, B : (s, d) ndarray, the segments' ends [data units]
+
+    Returns
+    -------
+    t : (s,) ndarray, the parameter in [0, 1] of the nearest point A + t (B - A)
+    clearance : (s,) ndarray, the least clearance along each segment [data units]
+    """
     A, B = np.atleast_2d(A), np.atleast_2d(B)
     D = B - A
     if isinstance(keep.region, Sphere):
@@ -194,8 +209,19 @@ def segment_nearest(keep: KeepOut, A: np.ndarray, B: np.ndarray) -> tuple[np.nda
 
 
 def clearances(nodes: np.ndarray, keep_outs: Sequence[KeepOut]) -> tuple[np.ndarray, np.ndarray]:
-    """Least clearance over all regions of every node (N,) and of every segment (N-1,) [data units]:
-    dist(., K) - margin, >= 0 when the keep-outs hold (negative: how deep inside)."""
+    """Least clearance over all regions, dist(., K) - margin, of every node and of every segment: >= 0 when
+    the keep-outs hold (negative: how deep inside).
+
+    Parameters
+    ----------
+    nodes : (N, d) array_like [data units]
+    keep_outs : sequence of KeepOut
+
+    Returns
+    -------
+    node : (N,) ndarray [data units]
+    segment : (N-1,) ndarray [data units]
+    """
     Y = np.asarray(nodes, dtype=float)
     node = np.full(Y.shape[0], np.inf)
     seg = np.full(max(Y.shape[0] - 1, 0), np.inf)
@@ -226,7 +252,19 @@ def route_around(Y: np.ndarray, keep_outs: Sequence[KeepOut], pinned: Sequence[i
     two clean nodes at its ends, at radius R / cos(pi / 12), at most pi / 6 apart, so every new segment
     keeps distance >= R from c (a chord between points at radii >= R / cos(D / 2), D apart, does).
     Stretches are widened until their end nodes lie beyond that radius. Raises KeepOutError when a
-    stretch holds a pinned node or the whole map, when d = 1, or when the routed map still cuts a region."""
+    stretch holds a pinned node or the whole map, when d = 1, or when the routed map still cuts a region.
+
+    Parameters
+    ----------
+    Y : (N, d) ndarray, the initial map [data units]
+    keep_outs : sequence of KeepOut
+    pinned : sequence of int, nodes that must not move
+    length : float, the data's length scale L [data units] (stretches closer than DELTA L are routed)
+
+    Returns
+    -------
+    (N, d) ndarray, the routed map
+    """
     Y = np.array(Y, dtype=float, copy=True)
     N, dim = Y.shape
     held = set(int(k) for k in pinned)
@@ -391,7 +429,23 @@ class KeepOutMStep:
     def solve(self, v: np.ndarray, c: np.ndarray, y_prev: np.ndarray) -> np.ndarray:
         """Planes at y_prev for the nodes and segments near a region (previous clearance below the
         region's bounding radius; the planes of the others would not bind), solve, and where a node
-        or segment of the answer lies inside, add its plane from y_prev and solve again."""
+        or segment of the answer lies inside, add its plane from y_prev and solve again.
+
+        Parameters
+        ----------
+        v : (N,) ndarray, cluster shares V_ii / b
+        c : (N, d) ndarray, weighted cluster centres C_i / b [data units]
+        y_prev : (N, d) ndarray, the previous (feasible) map [data units]
+
+        Returns
+        -------
+        (N, d) ndarray, the new nodes, checked against every region
+
+        Raises
+        ------
+        KeepOutError
+            A node or segment stays inside although its plane was imposed (a wrong M-step answer).
+        """
         Yt = np.asarray(y_prev, dtype=float)
         rows: list = []  # (node, normal n, offset m, point p):  n . (y - p) >= m
         done: set = set()
@@ -497,9 +551,22 @@ class KeepOutMStep:
         return Y
 
     def settled(self, Y_prev: np.ndarray, Y: np.ndarray) -> bool:
-        """No node moved more than SETTLE L in the last M-step (Y_prev -> Y); raises KeepOutError when Y
-        moved more than that yet is back within 1e-3 of that step of the map before Y_prev (an
-        oscillation, not a damped one)."""
+        """No node moved more than SETTLE L in the last M-step (Y_prev -> Y).
+
+        Parameters
+        ----------
+        Y_prev, Y : (N, d) ndarray, the maps before and after the M-step [data units]
+
+        Returns
+        -------
+        bool
+
+        Raises
+        ------
+        KeepOutError
+            Y moved more than that yet is back within 1e-3 of that step of the map before Y_prev (an
+            oscillation, not a damped one).
+        """
 
         def moved(A: np.ndarray, B: np.ndarray) -> float:
             return float(np.sqrt(np.max(np.sum((A - B) ** 2, axis=1))))
