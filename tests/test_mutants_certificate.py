@@ -1,0 +1,311 @@
+"""Tests written for the mutants of elmap_cvx/solvers/certificate.py (issue 18, tests/MUTANTS.md): the
+certificate's residuals, multipliers and duality gap against answers known independently (the dense
+textbook QP of tests/qp_reference.py; with a zero stiffness band every node is its own problem and the
+minimiser is a projection in closed form, which covers balls and tubes), and the polish repairing
+perturbed answers to those minimisers. Small problems: each test runs in well under a second."""
+
+import numpy as np
+import pytest
+
+import elmap_cvx as em
+from elmap_cvx.constraints import compile_constraints
+from elmap_cvx.core.model import ElasticMap, band_matvec, band_to_dense
+from elmap_cvx.solvers import certificate as cert
+from elmap_cvx.solvers.certificate import DEFAULT_TOLERANCES, Prepared, Tolerances, certify, objective, polish
+
+from qp_reference import reference_mstep
+
+N, D = 10, 2
+LAM, MU = 0.05, 0.02
+
+
+def _data(seed=0, n=N, d=D):
+    rng = np.random.default_rng(seed)
+    v = rng.uniform(0.2, 1.0, n)
+    target = np.column_stack([np.linspace(-1.0, 1.0, n), np.sin(np.linspace(0, 3, n))] + [rng.normal(size=n)] * (d - 2))
+    return v, v[:, None] * target[:, :d]
+
+
+def _energy(band, v, c, Z):
+    A = band_to_dense(band) + np.diag(v)
+    return float(np.sum(Z * (A @ Z)) - 2.0 * np.sum(c * Z))
+
+
+def _banded_case(cons, seed=0):
+    v, c = _data(seed)
+    band = ElasticMap.create(N, LAM, MU).stiffness_band()
+    cs = compile_constraints(cons, N, D)
+    Z = reference_mstep(v, c, LAM, MU, cons, D)
+    return cs, band, v, c, Z
+
+
+LINEAR_CASES = {
+    "free": [],
+    "pins": [em.ViaPoint([0.3, -0.2], node=0), em.ViaPoint([0.5, 0.5], node=N - 1)],
+    "box": [em.Box([-0.5, -0.3], [0.4, 0.6])],
+    "halfspace": [em.HalfSpace([0.6, 0.8], 0.2)],
+    "mixed": [
+        em.ViaPoint([0.3, -0.2], node=2),
+        em.Box([-0.6, -np.inf], [np.inf, 0.5]),
+        em.HalfSpace([-1.0, 1.0], 0.3, nodes=[5, 6, 7]),
+    ],
+}
+
+
+@pytest.mark.parametrize("name", list(LINEAR_CASES))
+def test_the_reference_minimiser_is_certified_with_kkt_multipliers(name):
+    cs, band, v, c, Z = _banded_case(LINEAR_CASES[name])
+    cf = certify(cs, band, v, c, Z)
+    assert cf.ok, cf.describe()
+    assert cf.primal <= 1e-12 and cf.stationarity <= 1e-9 * cf.scale and abs(cf.gap) <= 1e-10 * cf.energy_scale
+    # the gradient scale and the energy scale by their definitions
+    KZ, VZ = band_matvec(band, Z), v[:, None] * Z
+    assert cf.scale == pytest.approx(2.0 * (np.abs(c).max() + np.abs(VZ).max() + np.abs(KZ).max()), rel=1e-12)
+    assert cf.energy_scale == pytest.approx(float((Z * (KZ + VZ)).sum()) + 2 * abs(float((c * Z).sum())), rel=1e-12)
+    # stationarity with the reported multipliers, rebuilt here: grad + pins + bounds + rows = 0 off the pins
+    grad = 2.0 * (KZ + VZ - c)
+    m = cf.multipliers
+    r = grad + m["bounds"]
+    for (kind, (hi, j)), lam in m["rows"].items():
+        assert kind == "halfspace" and lam >= 0.0
+        nodes, unit, _ = cs.halfspaces[hi]
+        r[nodes[j]] += lam * unit
+    pins = sorted(cs.pins)
+    np.testing.assert_allclose(m["pins"][pins], -grad[pins], rtol=1e-12, atol=0)
+    keep = np.ones(N, bool)
+    keep[pins] = False
+    assert np.abs(r[keep]).max() <= 1e-9 * cf.scale
+    assert not m["pins"][keep].any()
+    # bound multipliers: + at an upper bound, - at a lower one, zero off the bounds
+    lower, upper = cs.lower, cs.upper
+    at_up, at_lo = np.isclose(Z, upper, atol=1e-12), np.isclose(Z, lower, atol=1e-12)
+    assert (m["bounds"][at_up & keep[:, None]] >= 0).all() and (m["bounds"][at_lo & keep[:, None]] <= 0).all()
+    assert not m["bounds"][~(at_up | at_lo)].any()
+    if name in ("box", "mixed"):
+        assert np.abs(m["bounds"]).max() > 1e-3  # some bound is really active
+    if name in ("halfspace", "mixed"):
+        assert max(m["rows"].values()) > 1e-3
+    assert cf.partial is False
+
+
+@pytest.mark.parametrize("name", ["free", "far-halfspace", "far-box"])
+def test_the_gap_is_the_energy_above_the_minimum_when_nothing_is_active(name):
+    """Unconstrained (or constraints far away): the dual bound is the minimum itself, so the gap equals
+    f(Z) - f(Z*) exactly, for any Z: (1/4) s^T A^-1 s with s = 2 (A Z - c)."""
+    cons = {"free": [], "far-halfspace": [em.HalfSpace([1.0, 0.0], 50.0)], "far-box": [em.Box([-50, -50], [50, 50])]}
+    cs, band, v, c, Z = _banded_case(cons[name])
+    f_star = _energy(band, v, c, Z)
+    rng = np.random.default_rng(1)
+    for step in (1e-3, 0.1, 1.0):
+        W = Z + step * rng.normal(size=Z.shape)
+        cf = certify(cs, band, v, c, W)
+        assert cf.gap == pytest.approx(_energy(band, v, c, W) - f_star, rel=1e-9)
+        assert cf.complementarity == 0.0 and cf.primal == 0.0
+        grad = 2.0 * ((band_to_dense(band) + np.diag(v)) @ W - c)
+        assert cf.stationarity == pytest.approx(np.abs(grad).max(), rel=1e-12)
+        assert cf.ok is False  # these are not minimisers
+    assert objective(band, v, c, Z) == pytest.approx(f_star, rel=1e-13)
+
+
+def test_a_violated_answer_reports_its_violation():
+    cons = LINEAR_CASES["mixed"]
+    cs, band, v, c, Z = _banded_case(cons)
+    W = Z.copy()
+    W[2] += [3e-4, -4e-4]  # the pin missed by 5e-4
+    assert certify(cs, band, v, c, W).primal == pytest.approx(5e-4, rel=1e-9)
+    W = Z.copy()
+    W[4, 0] = -0.6 - 2e-3  # below the box's lower side
+    assert certify(cs, band, v, c, W).primal == pytest.approx(2e-3, rel=1e-9)
+    W = Z.copy()
+    W[3, 1] = 0.5 + 7e-4  # above the box's upper side
+    assert certify(cs, band, v, c, W).primal == pytest.approx(7e-4, rel=1e-9)
+    W = Z.copy()
+    W[6] = [0.0, 0.31]  # (-1, 1) . z <= 0.3 (the normal as given): 0.01 outside
+    cf = certify(cs, band, v, c, W)
+    assert cf.primal == pytest.approx(0.01, rel=1e-9)
+    assert not cf.ok and cf.describe().startswith("primal violation 1.00e-02")
+
+
+def _separable(cons, seed=0, d=D):
+    """A zero stiffness band: every node minimises v_i |z - c_i / v_i|^2 on its own."""
+    v, c = _data(seed, d=d)
+    band = np.zeros((3, N))
+    return compile_constraints(cons, N, d), band, v, c
+
+
+def _project_ball(p, q, r):
+    g = p - q
+    n = np.linalg.norm(g)
+    return p if n <= r else q + g * (r / n)
+
+
+@pytest.mark.parametrize("kind", ["ball", "tube", "box", "halfspace", "pin"])
+def test_separable_minimisers_in_closed_form_are_certified_and_polish_finds_them(kind):
+    v0, c0 = _data(0)
+    free = c0 / v0[:, None]  # the unconstrained minimiser of each node
+    if kind == "ball":
+        cons = [em.ViaPoint(free[4] + [0.3, 0.0], node=4, radius=0.1), em.ViaPoint(free[7], node=7, radius=0.2)]
+    elif kind == "tube":
+        ref = np.column_stack([np.linspace(-1, 1, 50), np.zeros(50)])
+        cons = [em.Tube(ref, 0.5)]  # the pull on every node outside is < 2 radii (see the xfail below)
+    elif kind == "box":
+        cons = [em.Box([-0.4, -0.1], [0.4, 0.1])]
+    elif kind == "halfspace":
+        cons = [em.HalfSpace([0.6, -0.8], 0.0)]
+    else:
+        cons = [em.ViaPoint([0.25, 0.5], node=3)]
+    cs, band, v, c = _separable(cons)
+    Zs = free.copy()
+    if kind == "ball":
+        Zs[4] = _project_ball(free[4], free[4] + [0.3, 0.0], 0.1)
+    elif kind == "tube":
+        centres = np.asarray(cs.tubes[0][1])
+        for i in range(N):
+            Zs[i] = _project_ball(free[i], centres[i], 0.5)
+    elif kind == "box":
+        Zs = np.clip(free, [-0.4, -0.1], [0.4, 0.1])
+    elif kind == "halfspace":
+        n = np.array([0.6, -0.8])
+        Zs = free - np.maximum(free @ n, 0.0)[:, None] * n
+    else:
+        Zs[3] = [0.25, 0.5]
+    cf = certify(cs, band, v, c, Zs)
+    assert cf.ok, cf.describe()
+    assert abs(cf.gap) <= 1e-12 * cf.energy_scale
+    # multipliers of cones: lambda = 2 v_i (|free_i - q| - r) on an active ball/tube node
+    if kind in ("ball", "tube"):
+        rows = cf.multipliers["rows"]
+        assert all(lam >= 0 for lam in rows.values()) and max(rows.values()) > 1e-3
+        if kind == "ball":
+            lam = rows[("ball", (0, 0))]
+            assert lam == pytest.approx(2 * v[4] * (np.linalg.norm(free[4] - (free[4] + [0.3, 0.0])) - 0.1), rel=1e-9)
+            assert rows.get(("ball", (1, 0)), 0.0) == 0.0
+    # a perturbed answer is not certified; polish brings it back to the minimiser
+    rng = np.random.default_rng(2)
+    W = Zs + 1e-4 * rng.normal(size=Zs.shape)
+    assert not certify(cs, band, v, c, W).ok
+    P, pc = polish(cs, band, v, c, W)
+    assert pc.ok, pc.describe()
+    np.testing.assert_allclose(P, Zs, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["box", "halfspace", "mixed", "pins"])
+def test_polish_repairs_a_perturbed_banded_answer(name):
+    cs, band, v, c, Z = _banded_case(LINEAR_CASES[name])
+    rng = np.random.default_rng(3)
+    for scale in (1e-6, 1e-3):
+        W = Z + scale * rng.normal(size=Z.shape)
+        P, pc = polish(cs, band, v, c, W)
+        assert pc.ok, (scale, pc.describe())
+        np.testing.assert_allclose(P, Z, rtol=0, atol=1e-9)
+    # an already certified answer comes back as it is
+    P, pc = polish(cs, band, v, c, Z)
+    assert pc.ok and np.abs(P - Z).max() <= 1e-12
+
+
+def test_polish_drops_a_wrongly_held_constraint_and_adds_a_violated_one():
+    """Start at a point where a half-space that is not active at the minimiser sits within the hold
+    threshold and another, active one is violated: the rounds must release the first, hold the second."""
+    cons = [em.HalfSpace([0.0, 1.0], 0.2, nodes=[3]), em.HalfSpace([0.0, -1.0], 2.0, nodes=[8])]
+    cs, band, v, c, Z = _banded_case(cons)
+    # the minimiser: node 3 pressed onto y = 0.2, node 8 well above y = -2
+    assert Z[3, 1] == pytest.approx(0.2, abs=1e-12) and Z[8, 1] > -1.9
+    W = Z.copy()
+    W[3, 1] = 0.2 + 1e-3  # violated
+    W[8, 1] = -2.0 + 1e-6  # within the threshold of a constraint that is slack at the minimiser
+    P, pc = polish(cs, band, v, c, W, threshold=1e-5)
+    assert pc.ok, pc.describe()
+    np.testing.assert_allclose(P, Z, rtol=0, atol=1e-9)
+
+
+def test_polish_returns_the_best_answer_when_rounds_run_out():
+    cs, band, v, c, Z = _banded_case(LINEAR_CASES["mixed"])
+    W = Z + 1e-2
+    P, pc = polish(cs, band, v, c, W, rounds=0)
+    np.testing.assert_array_equal(P, W)
+    assert not pc.ok
+    start = certify(cs, band, v, c, W)
+    assert cert._badness(pc, DEFAULT_TOLERANCES) == cert._badness(start, DEFAULT_TOLERANCES)
+
+
+def test_badness_is_the_worst_residual_over_its_tolerance():
+    tol = Tolerances(primal=1e-3, dual=1e-2, gap=1e-4)
+    c = cert.Certificate(
+        primal=2e-3, stationarity=0.5, complementarity=0.1, gap=-3e-4, scale=10.0, energy_scale=2.0, ok=False
+    )
+    # primal 2, stationarity 0.5 / 0.1 = 5, complementarity 1, gap 3e-4 / 2e-4 = 1.5
+    assert cert._badness(c, tol) == pytest.approx(5.0)
+    c2 = cert.Certificate(primal=0, stationarity=0, complementarity=0, gap=-3e-4, scale=1.0, energy_scale=2.0, ok=False)
+    assert cert._badness(c2, tol) == pytest.approx(1.5)
+    c3 = cert.Certificate(primal=0, stationarity=0, complementarity=0.2, gap=0, scale=1.0, energy_scale=1.0, ok=False)
+    assert cert._badness(c3, tol) == pytest.approx(20.0)
+    c4 = cert.Certificate(primal=5e-3, stationarity=0, complementarity=0, gap=0, scale=1.0, energy_scale=1.0, ok=False)
+    assert cert._badness(c4, tol) == pytest.approx(5.0)
+
+
+def test_describe_and_default_tolerances():
+    c = cert.Certificate(1e-10, 2e-9, 3e-9, -4e-12, 5.0, 6.0, True)
+    assert c.describe() == (
+        "primal violation 1.00e-10, stationarity 2.00e-09, complementarity 3.00e-09 (relative to gradient scale "
+        "5.00e+00), duality gap -4.00e-12 (energy scale 6.00e+00)"
+    )
+    assert DEFAULT_TOLERANCES == Tolerances(primal=1e-9, dual=1e-7, gap=1e-9, active=1e-9)
+    assert c.partial is False and c.multipliers is None
+
+
+def test_hessian_is_the_dense_kron():
+    v, _ = _data(0)
+    band = ElasticMap.create(N, LAM, MU).stiffness_band()
+    for d in (1, 2, 3):
+        H = cert._hessian(band, v, d).toarray()
+        np.testing.assert_allclose(H, 2.0 * np.kron(band_to_dense(band) + np.diag(v), np.eye(d)), rtol=1e-14, atol=0)
+
+
+def test_prepared_is_reused_only_for_its_own_constraint_set():
+    cs, band, v, c, Z = _banded_case(LINEAR_CASES["mixed"])
+    other = compile_constraints([], N, D)
+    pr = Prepared(other)
+    a = certify(cs, band, v, c, Z, prepared=pr)  # a Prepared of another set is ignored
+    b = certify(cs, band, v, c, Z, prepared=Prepared(cs))
+    assert a.ok and b.ok and a.gap == b.gap
+    assert pr.checkable is False and Prepared(cs).checkable is True
+    np.testing.assert_array_equal(Prepared(cs).pins, [2])
+    np.testing.assert_array_equal(Prepared(cs).pin_pos, [[0.3, -0.2]])
+
+
+def test_singular_systems_nodes_without_data():
+    """Nodes without data (v = 0) and no stiffness: A is singular; a stationarity residual in its range
+    is fine, one outside makes the dual bound -inf (gap inf)."""
+    cs = compile_constraints([em.HalfSpace([1.0, 0.0], 5.0)], N, D)
+    band = np.zeros((3, N))
+    v, c = _data(0)
+    v[5] = 0.0
+    c[5] = 0.0
+    Z = c / np.where(v > 0, v, 1.0)[:, None]
+    Z[5] = [0.7, 0.1]  # any position: no energy acts on node 5
+    cf = certify(cs, band, v, c, Z)
+    assert cf.ok and abs(cf.gap) <= 1e-12
+    c2 = c.copy()
+    c2[5] = [1.0, 0.0]  # now node 5 has a pull but no curvature: unbounded below
+    cf2 = certify(cs, band, v, c2, Z)
+    assert cf2.gap == np.inf and not cf2.ok
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="polish's cone step (linearise at Z, solve on the tangent plane, project back radially) is a "
+    "fixed-point iteration with factor |1 - rho / r| (rho: distance of the node's unconstrained optimum from "
+    "the centre), so it drifts away when rho > 2 r; certify refuses the result (no wrong answer), but the "
+    "repair fails (reported in tests/MUTANTS.md, 2026-12-23)",
+)
+def test_polish_of_a_narrow_tube_far_from_the_data():
+    v0, c0 = _data(0)
+    free = c0 / v0[:, None]
+    ref = np.column_stack([np.linspace(-1, 1, 50), np.zeros(50)])
+    cs, band, v, c = _separable([em.Tube(ref, 0.05)])  # rho / r up to 20
+    centres = np.asarray(cs.tubes[0][1])
+    Zs = np.array([_project_ball(free[i], centres[i], 0.05) for i in range(N)])
+    assert certify(cs, band, v, c, Zs).ok
+    W = Zs + 1e-7 * np.random.default_rng(2).normal(size=Zs.shape)
+    P, pc = polish(cs, band, v, c, W)
+    assert pc.ok and np.abs(P - Zs).max() <= 1e-9
