@@ -489,3 +489,54 @@ def test_a_negative_via_node_needs_no_equals_sign(capsys):
     assert main(["fit", "lasa:Angle", "--demos", "0", "--nodes", "30", "--via", "-1:0,0"]) == 0
     out = capsys.readouterr().out
     assert "largest via-point error 0.00e+00" in out
+
+
+def test_fit_makes_missing_output_folders_once_the_map_is_computed(tmp_path, capsys):
+    """Like run (outputs.dir) and demo (--out DIR): fit makes the folders of --out and --plot, after the fit."""
+    out, plot = tmp_path / "a" / "b" / "nodes.csv", tmp_path / "figs" / "fit.png"
+    assert main(["fit", "lasa:Angle", "--nodes", "20", "--out", str(out), "--plot", str(plot)]) == 0
+    assert np.loadtxt(out, delimiter=",", skiprows=1).shape == (20, 2)
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+    # a fit that fails makes no folder
+    line = tmp_path / "line.csv"
+    np.savetxt(line, np.arange(50.0)[:, None], header="x", comments="")
+    assert main(["fit", str(line), "--nodes", "5", "--out", str(tmp_path / "never" / "n.csv")]) == 2
+    assert not (tmp_path / "never").exists()
+    capsys.readouterr()
+
+
+def test_fit_messages_speak_the_command_line(tmp_path, capsys):
+    """fit's hints name the options (--weights uniform, --init cloud), not the Python arguments."""
+    line = tmp_path / "line.csv"
+    np.savetxt(line, np.arange(50.0)[:, None], header="x", comments="")  # one column: a straight line
+    assert main(["fit", str(line), "--nodes", "5"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("elmap-cvx: error: --weights")
+    assert "--weights uniform" in err and "weights='uniform'" not in err
+    cloud = tmp_path / "cloud.csv"
+    np.savetxt(cloud, np.random.default_rng(0).permutation(wavy_curve(300)), delimiter=",")
+    assert main(["fit", str(cloud), "--nodes", "20", "--weights", "uniform"]) == 0
+    err = capsys.readouterr().err
+    assert "elmap-cvx: warning: demonstration 0" in err and "--init cloud" in err and 'init="cloud"' not in err
+
+
+def test_demo_leaves_an_unchanged_figure_as_it_is(tmp_path, monkeypatch):
+    """make demo must not dirty the committed paper_figures/lasa_fig6.png: a figure whose picture is the
+    same is not rewritten though its metadata (the git commit) would differ; a changed picture is."""
+    import elmap_cvx.paper.provenance as provenance
+
+    argv = ["demo", "--out", str(tmp_path), "--shapes", "Angle", "--quiet"]
+    assert main(argv) == 0
+    png = tmp_path / "lasa_fig6.png"
+    first = png.read_bytes()
+    real = provenance.figure_metadata
+    monkeypatch.setattr(
+        provenance, "figure_metadata", lambda c, t: {**real(c, t), "Subject": "git commit: another one"}
+    )
+    import elmap_cvx.paper.figures as figures
+
+    monkeypatch.setattr(figures, "figure_metadata", provenance.figure_metadata)
+    assert main(argv) == 0
+    assert png.read_bytes() == first
+    assert main(["demo", "--out", str(tmp_path), "--shapes", "Worm", "--quiet"]) == 0
+    assert png.read_bytes() != first and b"another one" in png.read_bytes()

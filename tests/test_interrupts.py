@@ -184,3 +184,24 @@ def test_interrupt_before_any_output_exits_130_in_process(monkeypatch, tmp_path,
     err = capsys.readouterr().err.strip()
     assert err == "elmap-cvx: interrupted by SIGINT; nothing written"
     assert not list(tmp_path.iterdir())
+
+
+def test_interrupt_message_starts_its_own_line_after_a_progress_bar(monkeypatch, tmp_path, capsys):
+    """An interrupt inside a tqdm loop (here the demo's): the bar's line is ended before the message."""
+    import elmap_cvx.paper.lasa_figure as lasa_figure
+    from tqdm import tqdm
+
+    def fit_shape(k):
+        if k == 3:
+            raise KeyboardInterrupt
+
+    def interrupted(out_dir, shapes=None, progress=True, command=""):
+        # as in make_figure: the bar's iterator is an argument of the comprehension, which the traceback
+        # keeps alive, so the bar is still open when the message is printed
+        return [fit_shape(k) for k in tqdm(range(26), desc="LASA Fig. 6", file=sys.stderr)]
+
+    monkeypatch.setattr(lasa_figure, "make_figure", interrupted)
+    assert main(["demo", "--out", str(tmp_path)]) == 130
+    err = capsys.readouterr().err
+    assert "LASA Fig. 6" in err
+    assert err.endswith("\nelmap-cvx: interrupted by SIGINT; nothing written\n"), repr(err[-120:])

@@ -4,19 +4,22 @@
 Exit codes (every subcommand): 0 success; 2 bad input or an infeasible task, with one
 ``elmap-cvx: error: ...`` line; 1 an internal error, one line with a hint to report it; 130 / 143
 interrupted by SIGINT / SIGTERM, one line saying what was written. ``--debug`` shows the traceback
-instead. Every output path and format is checked before anything is computed, and the outputs of a
-command are written as one set (:class:`~elmap_cvx.tasks.atomic.AtomicBatch`): on an error or an
+instead. Every output path and format is checked before anything is computed; missing folders of an
+output are made once the results are computed (``fit`` and ``execute`` for ``--out`` / ``--plot``, as
+``run`` makes a task's outputs.dir and ``demo`` its ``--out`` folder: one rule for every subcommand). The
+outputs of a command are written as one set (:class:`~elmap_cvx.tasks.atomic.AtomicBatch`): on an error or an
 interrupt the previous files stay as they were and no temporary file is left.
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import re
 import signal
 import sys
-from typing import Sequence
+from typing import Sequence, TextIO, cast
 
 from ..tasks.outputs import guarded
 from .execute_command import _cmd_demo, _cmd_execute
@@ -60,7 +63,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = _parser().parse_args(_join_negative_vias(sys.argv[1:] if argv is None else list(argv)))
     except SystemExit as exc:  # argparse: usage error (2) or --help (0), already printed
         return exc.code if isinstance(exc.code, int) else 2
-    return guarded(lambda: _dispatch(args), debug=args.debug)
+    return guarded(lambda: _dispatch(args), debug=args.debug, stderr=cast(TextIO, _AfterProgressBars()))
+
+
+class _AfterProgressBars(io.TextIOBase):
+    """stderr for the one-line messages of :func:`~elmap_cvx.tasks.outputs.guarded`: a tqdm progress bar
+    still open (an interrupt or an error in its loop) is closed first, which ends its line, so the message
+    starts on a line of its own instead of after the bar."""
+
+    def write(self, text: str) -> int:
+        """Close the open progress bars, then write ``text`` to the current ``sys.stderr``."""
+        from tqdm import tqdm
+
+        for bar in list(getattr(tqdm, "_instances", ())):
+            if not getattr(bar, "disable", True):
+                bar.close()
+        return sys.stderr.write(text)
+
+    def flush(self) -> None:
+        """Flush the current ``sys.stderr``."""
+        sys.stderr.flush()
 
 
 def _join_negative_vias(argv: list[str]) -> list[str]:

@@ -11,7 +11,7 @@ import numpy as np
 from .. import datasets
 from ..core.em import fit
 from ..tasks.atomic import AtomicBatch
-from .outputs import _check_outputs, _floats, _parse_point
+from .outputs import _check_outputs, _floats, _make_folders, _parse_point
 
 
 def _cmd_execute(args: argparse.Namespace) -> int:
@@ -116,6 +116,7 @@ def _cmd_execute(args: argparse.Namespace) -> int:
         collision=collision,
     )
     print(plan.summary())
+    _make_folders(args)
     with AtomicBatch() as batch:
         save_trajectory(plan.trajectory, batch.path(args.out), **export_options)
         if args.plot:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from typing import Sequence
 
 import numpy as np
@@ -13,8 +14,28 @@ from .. import datasets
 from ..core.em import fit
 from ..constraints import Box, Capsule, KeepOut, Sphere, ViaPoint
 from ..tasks.atomic import AtomicBatch
-from .outputs import _check_outputs, _floats, _select, _write_nodes
+from .outputs import _check_outputs, _floats, _make_folders, _select, _write_nodes
 from .parser import NODE_FORMATS, ZIGZAG_FACTOR
+
+
+#: fit's argument names and values in its messages, as the command line spells them
+_CLI_SPELLING = (
+    ("weights='uniform'", "--weights uniform"),
+    ('init="cloud"', "--init cloud"),
+    ("init='cloud'", "--init cloud"),
+)
+
+
+def cli_spelling(message: str) -> str:
+    """A message of :func:`elmap_cvx.fit` in the options of ``elmap-cvx fit``: ``weights='uniform'`` as
+    ``--weights uniform``, ``init="cloud"`` as ``--init cloud``, a leading ``weights:`` or ``init:`` as
+    ``--weights:`` / ``--init:``."""
+    for python, cli in _CLI_SPELLING:
+        message = message.replace(python, cli)
+    for name in ("weights", "init"):
+        if message.startswith(f"{name}: "):
+            message = f"--{message}"
+    return message
 
 
 def default_stiffness(n_demos: int) -> tuple[float, float]:
@@ -153,20 +174,27 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     mu = mu0 if args.mu is None else args.mu
     if not (np.isfinite(args.energy_tol) and args.energy_tol >= 0):
         raise ValueError(f"--energy-tol must be a finite number >= 0, got {args.energy_tol}")
-    rep = fit(
-        demos,
-        n_nodes=args.nodes,
-        lam=lam,
-        mu=mu,
-        init=args.init,
-        weights=args.weights,
-        max_iter=args.max_iter,
-        constraints=vias + keep_out,
-        solver=args.solver,
-        stop=args.stop,
-        energy_tol=args.energy_tol,
-        accelerate=args.accelerate,
-    )
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            rep = fit(
+                demos,
+                n_nodes=args.nodes,
+                lam=lam,
+                mu=mu,
+                init=args.init,
+                weights=args.weights,
+                max_iter=args.max_iter,
+                constraints=vias + keep_out,
+                solver=args.solver,
+                stop=args.stop,
+                energy_tol=args.energy_tol,
+                accelerate=args.accelerate,
+            )
+    except ValueError as exc:
+        raise ValueError(cli_spelling(str(exc))) from None
+    for w in caught:
+        print(f"elmap-cvx: warning: {cli_spelling(str(w.message))}", file=sys.stderr)
     print(
         f"{len(demos)} demonstration(s), M={rep.data.shape[0]} points, N={rep.n_nodes} nodes, "
         f"lambda={lam:g}, mu={mu:g}: {rep.iterations} EM iterations ({rep.stop_reason}), "
@@ -186,6 +214,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         )
     if not (args.out or args.plot):
         return 0
+    _make_folders(args)
     with AtomicBatch() as batch:
         if args.out:
             _write_nodes(batch.path(args.out), rep.nodes)

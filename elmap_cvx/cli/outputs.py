@@ -4,6 +4,7 @@ and writing output files."""
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 from typing import Sequence
 
@@ -38,13 +39,39 @@ def _write_nodes(tmp: Path, nodes: np.ndarray) -> None:
         np.savetxt(tmp, nodes, delimiter=",", header=header, comments="", fmt="%.17g")
 
 
+def _check_output(path: str, suffixes: Sequence[str], option: str) -> None:
+    """One output file: :func:`~elmap_cvx.tasks.outputs.check_output` where its folder exists; a missing
+    folder is made before writing (:func:`_make_folders`, as ``run`` and ``demo`` make theirs), so then the
+    extension is checked and the nearest existing folder above it must be a writable folder."""
+    p = Path(path)
+    if p.parent.exists():
+        check_output(path, suffixes, option)
+        return
+    if p.suffix.lower() not in suffixes:
+        got = f"unknown extension {p.suffix!r}" if p.suffix else "no extension"
+        raise ValueError(f"{option} {path}: {got}; the format comes from the extension: use {', '.join(suffixes)}")
+    above = next(a for a in p.parent.parents if a.exists())  # "." or "/" at the latest
+    if not above.is_dir():
+        raise ValueError(f"{option} {path}: {above} is not a folder")
+    if not os.access(above, os.W_OK | os.X_OK):
+        raise ValueError(f"{option} {path}: cannot make the folder {p.parent}: {above} is not writable")
+
+
 def _check_outputs(args: argparse.Namespace, out_formats: Sequence[str]) -> None:
     """Every output path and format, before anything is loaded or computed."""
     if args.out is not None:
-        check_output(args.out, out_formats, "--out")
+        _check_output(args.out, out_formats, "--out")
     if args.plot is not None:
-        check_output(args.plot, FIGURE_FORMATS, "--plot")
+        _check_output(args.plot, FIGURE_FORMATS, "--plot")
     check_distinct([("--out", args.out), ("--plot", args.plot)])
+
+
+def _make_folders(args: argparse.Namespace) -> None:
+    """The missing folders of ``--out`` and ``--plot``, made once the results are computed, just before
+    they are written."""
+    for path in (args.out, args.plot):
+        if path:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
 
 
 def _parse_point(text: str) -> list[float]:

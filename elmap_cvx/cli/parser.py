@@ -120,7 +120,10 @@ def _parser() -> argparse.ArgumentParser:
         help="safeguarded over-relaxation of the EM iterates (fewer iterations, on LASA not less time)",
     )
     f.add_argument(
-        "--out", default=None, help="write the nodes to this file: .csv (header x,y[,z]), .npy or .npz (array 'nodes')"
+        "--out",
+        default=None,
+        help="write the nodes to this file: .csv (header x,y[,z]), .npy or .npz (array 'nodes'); missing folders "
+        "are made",
     )
     f.add_argument("--plot", default=None, help="write a figure of demos and map to this .png (.pdf, .svg)")
 
