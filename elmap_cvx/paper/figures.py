@@ -4,18 +4,23 @@
     paths = save_figure(fig, out / "n_sweep", formats=("pdf", "png"), command=cmd, title="Fig. 7")
 
 The provenance (command, git commit, library versions, :mod:`.provenance`) goes into the files'
-metadata, not into the figure's title. PDF creation dates are dropped so that re-running unchanged
-code does not change the file's metadata.
+metadata, not into the figure's title. PDF creation dates are dropped, and a file whose picture is
+unchanged is left as it is (its metadata then names the run that last changed the picture): re-running
+unchanged code, e.g. ``make demo`` after a commit, does not rewrite a committed figure just because the
+git hash in its metadata moved.
 """
 
 from __future__ import annotations
 
+import io
+import re
+import struct
 from pathlib import Path
 from typing import Iterable, Sequence
 
 from .provenance import figure_metadata
 
-__all__ = ["FORMATS", "DEFAULT_FORMATS", "MIN_DPI", "save_figure", "check_formats", "style"]
+__all__ = ["FORMATS", "DEFAULT_FORMATS", "MIN_DPI", "save_figure", "same_picture", "check_formats", "style"]
 
 FORMATS = ("pdf", "png", "svg")
 DEFAULT_FORMATS = ("pdf", "png")
@@ -83,6 +88,56 @@ def save_figure(
             md = {"Title": meta["Title"], "Description": meta["Subject"], "Software": meta["Creator"]}
         else:
             md = {"Title": meta["Title"], "Description": meta["Subject"], "Date": None}
-        fig.savefig(path, format=fmt, dpi=max(int(dpi), MIN_DPI), metadata=md, bbox_inches="tight")
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=fmt, dpi=max(int(dpi), MIN_DPI), metadata=md, bbox_inches="tight")
+        data = buffer.getvalue()
+        if not (path.is_file() and same_picture(path.read_bytes(), data, fmt)):
+            path.write_bytes(data)
         paths.append(path)
     return paths
+
+
+#: PNG chunks that hold metadata, not the picture
+_PNG_METADATA = {b"tEXt", b"zTXt", b"iTXt", b"tIME"}
+
+
+def _picture(data: bytes, fmt: str) -> bytes | None:
+    """The bytes of a saved figure without its metadata (PNG text chunks, the PDF Info dictionary, the
+    SVG metadata element); None when the file does not have the layout :func:`save_figure` writes."""
+    if fmt == "png":
+        if not data.startswith(b"\x89PNG\r\n\x1a\n"):
+            return None
+        out, pos = [], 8
+        while pos + 8 <= len(data):
+            (length,) = struct.unpack(">I", data[pos : pos + 4])
+            kind = data[pos + 4 : pos + 8]
+            if kind not in _PNG_METADATA:
+                out.append(data[pos : pos + 12 + length])
+            pos += 12 + length
+        return b"".join(out) if pos == len(data) else None
+    if fmt == "pdf":
+        body = data.rsplit(b"\nxref\n", 1)[0]
+        stripped, n = re.subn(rb"\n\d+ 0 obj\n<< /Creator \(.*?\nendobj", b"", body, count=1, flags=re.S)
+        return stripped if n == 1 else None
+    stripped, n = re.subn(rb"<metadata>.*?</metadata>", b"", data, count=1, flags=re.S)
+    return stripped if n == 1 else None
+
+
+def same_picture(old: bytes, new: bytes, fmt: str) -> bool:
+    """Whether two saved figures of format ``fmt`` ("pdf", "png", "svg") differ in their metadata only.
+
+    Parameters
+    ----------
+    old, new : bytes
+        The two files' contents.
+    fmt : str
+        Their format.
+
+    Returns
+    -------
+    bool
+        True when both have :func:`save_figure`'s layout and equal bytes apart from the metadata
+        (PNG text and time chunks, the PDF Info dictionary, the SVG ``<metadata>`` element).
+    """
+    a, b = _picture(old, fmt), _picture(new, fmt)
+    return a is not None and a == b
