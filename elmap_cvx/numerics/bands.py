@@ -23,7 +23,18 @@ def band_to_dense(ab: np.ndarray) -> np.ndarray:
 
 
 def band_matvec(ab: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """A @ Y for the symmetric pentadiagonal A stored as ``ab`` (3, N); Y is (N, d)."""
+    """A @ Y for the symmetric pentadiagonal A stored as ``ab``.
+
+    Parameters
+    ----------
+    ab : (3, N) ndarray
+        A in upper banded storage.
+    Y : (N, d) ndarray
+
+    Returns
+    -------
+    (N, d) ndarray
+    """
     out = ab[2][:, None] * Y
     for off in (1, 2):
         a = ab[2 - off, off:][:, None]

@@ -13,7 +13,20 @@ def row_norms(A: np.ndarray) -> np.ndarray:
 
 def scaled_norms(diff: np.ndarray, axis: int = -1) -> np.ndarray:
     """||t|| along ``axis`` as m sqrt(sum (t/m)^2), m = max |t|: no underflow of the squares (they are
-    subnormal below 2.2e-308 and vanish below 5e-324) and no overflow; 0 where t = 0."""
+    subnormal below 2.2e-308 and vanish below 5e-324) and no overflow; 0 where t = 0.
+
+    Parameters
+    ----------
+    diff : ndarray
+        The vectors t.
+    axis : int
+        The axis the norm runs along.
+
+    Returns
+    -------
+    ndarray
+        ``diff``'s shape without ``axis``.
+    """
     m = np.abs(diff).max(axis=axis, keepdims=True)
     safe = np.where(m > 0, m, 1.0)
     out = safe * np.sqrt(((diff / safe) ** 2).sum(axis=axis, keepdims=True))

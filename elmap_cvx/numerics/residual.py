@@ -24,7 +24,24 @@ __all__ = ["stationarity_terms", "stationarity_terms_numpy"]
 
 
 def stationarity_terms_numpy(band: np.ndarray, v: np.ndarray, c: np.ndarray, Y: np.ndarray) -> tuple:
-    """The reference implementation (NumPy)."""
+    """The reference implementation (NumPy) of :func:`stationarity_terms`.
+
+    Parameters
+    ----------
+    band : (3, N) ndarray
+        K = E + S in upper banded storage.
+    v : (N,) ndarray
+        Cluster shares (diag(v)).
+    c : (N, d) ndarray
+        Weighted cluster centres [data units].
+    Y : (N, d) ndarray
+        Nodes [data units].
+
+    Returns
+    -------
+    tuple of 5 float
+        |s|_inf, |s|_2^2, scale, energy scale, min_i v_i (module docstring).
+    """
     from .bands import band_matvec
 
     KY = band_matvec(band, Y)
@@ -92,7 +109,23 @@ _compiled_terms = numba.njit(cache=True, nogil=True)(_terms) if numba is not Non
 
 def stationarity_terms(band: np.ndarray, v: np.ndarray, c: np.ndarray, Y: np.ndarray) -> tuple:
     """(|s|_inf, |s|_2^2, scale, energy scale, min v) of the module docstring; compiled when Numba is
-    installed and every input is finite (else the NumPy version)."""
+    installed and every input is finite (else the NumPy version).
+
+    Parameters
+    ----------
+    band : (3, N) ndarray
+        K = E + S in upper banded storage.
+    v : (N,) ndarray
+        Cluster shares (diag(v)).
+    c : (N, d) ndarray
+        Weighted cluster centres [data units].
+    Y : (N, d) ndarray
+        Nodes [data units].
+
+    Returns
+    -------
+    tuple of 5 float
+    """
     if _compiled_terms is None:
         return stationarity_terms_numpy(band, v, c, Y)
     return _compiled_terms(
@@ -165,12 +198,39 @@ _compiled_bound_terms = numba.njit(cache=True, nogil=True)(_bound_terms) if numb
 
 
 def bound_terms(band, v, c, Z, lower, upper, pin_pos, pinned, active):
-    """Certificate terms of an M-step answer Z (N, d) with pins (``pinned`` (N,) mask, positions
-    ``pin_pos`` (N, d)) and bounds ``lower``/``upper`` (N, d, +-inf where open) only, in one pass:
-    (primal, stationarity, complementarity, sum lambda*slack, scale, energy scale, |s|^2 off the pins,
-    min v off the pins), plus the gradient 2 (A Z - c) (N, d) and the bound multipliers (N, d) (+ at
-    upper, - at lower). Bounds with slack <= ``active`` are active; their multipliers are the
-    closed-form non-negative least squares of a coordinate (``Certificate``'s definitions)."""
+    """Certificate terms of an M-step answer Z with pins and bounds only, in one pass. Bounds with slack
+    <= ``active`` are active; their multipliers are the closed-form non-negative least squares of a
+    coordinate (``Certificate``'s definitions).
+
+    Parameters
+    ----------
+    band : (3, N) ndarray
+        K = E + S in upper banded storage.
+    v : (N,) ndarray
+        Cluster shares.
+    c : (N, d) ndarray
+        Weighted cluster centres [data units].
+    Z : (N, d) ndarray
+        The answer [data units].
+    lower, upper : (N, d) ndarray
+        Bounds, +-inf where open [data units].
+    pin_pos : (N, d) ndarray
+        Pinned positions (read where ``pinned``).
+    pinned : (N,) ndarray of bool
+        The pinned nodes.
+    active : float
+        Slack at or below which a bound is active [data units].
+
+    Returns
+    -------
+    terms : tuple of 8 float
+        (primal, stationarity, complementarity, sum lambda*slack, scale, energy scale, |s|^2 off the pins,
+        min v off the pins).
+    grad : (N, d) ndarray
+        The gradient 2 (A Z - c).
+    mult : (N, d) ndarray
+        The bound multipliers (+ at upper, - at lower).
+    """
     N, d = Z.shape
     grad = np.empty((N, d))
     mult = np.empty((N, d))

@@ -30,11 +30,33 @@ def as_points(
     allow_1d: bool = False,
     copy: bool = False,
 ) -> np.ndarray:
-    """``x`` as a finite float (n, d) array, d >= 1 and n >= ``min_rows``; ValueError naming ``name``.
+    """``x`` as a finite float (n, d) array, d >= 1 and n >= ``min_rows``.
 
-    row: the word for a row in messages ("point", "sample", "row"); letter: the symbol of the row
-    count ("T", "M", "n"). allow_1d: a 1-D (n,) array is read as (n, 1) (else refused, with the hint).
-    copy: always return a new array (else only when a conversion was needed; never written to).
+    Parameters
+    ----------
+    x : array_like
+        The points.
+    name : str
+        Its name in messages.
+    min_rows : int
+        The least n.
+    row : str
+        The word for a row in messages ("point", "sample", "row").
+    letter : str
+        The symbol of the row count ("T", "M", "n").
+    allow_1d : bool
+        Read a 1-D (n,) array as (n, 1) (else refused, with the hint).
+    copy : bool
+        Always return a new array (else only when a conversion was needed; never written to).
+
+    Returns
+    -------
+    (n, d) ndarray of float
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``: not numeric, ragged, the wrong number of dimensions, too few rows, NaN or inf.
     """
     try:
         arr = np.array(x, copy=True) if copy else np.asarray(x)
@@ -127,7 +149,26 @@ def named_read_errors(kind: str):
 
 def finite_vector(value: object, name: str, allow_inf: bool = False) -> np.ndarray:
     """A read-only float copy of a numeric vector named ``name``: non-empty, finite (or only non-NaN
-    with ``allow_inf``, for open box sides)."""
+    with ``allow_inf``, for open box sides).
+
+    Parameters
+    ----------
+    value : array_like
+        The vector (any shape, flattened).
+    name : str
+        Its name in messages.
+    allow_inf : bool
+        Accept +-inf.
+
+    Returns
+    -------
+    (k,) ndarray, read-only
+
+    Raises
+    ------
+    ValueError
+        A string, not numeric, empty, NaN (or inf without ``allow_inf``).
+    """
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be a numeric vector, got the string {value!r}")
     try:
@@ -142,7 +183,28 @@ def finite_vector(value: object, name: str, allow_inf: bool = False) -> np.ndarr
 
 
 def checked_number(value: object, name: str, minimum: float = 0.0, strict: bool = False) -> float:
-    """``value`` as a float: a finite real number >= ``minimum`` (> with ``strict``); bools and strings refused."""
+    """``value`` as a float: a finite real number >= ``minimum`` (> with ``strict``); bools and strings refused.
+
+    Parameters
+    ----------
+    value : object
+        The number.
+    name : str
+        Its name in messages.
+    minimum : float
+        The least value allowed.
+    strict : bool
+        Refuse ``minimum`` itself.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Not a real number, not finite, or below the minimum.
+    """
     if isinstance(value, (str, bytes, bool)) or not isinstance(value, (int, float, np.number)):
         raise ValueError(f"{name} must be a number, got {value!r}")
     x = float(value)
@@ -152,7 +214,24 @@ def checked_number(value: object, name: str, minimum: float = 0.0, strict: bool 
 
 
 def check_node_selection(nodes: NodeSelection, name: str) -> NodeSelection:
-    """A node selection as given (None or a slice) or as a read-only integer array; ``name`` labels errors."""
+    """A node selection as given (None or a slice) or as a read-only integer array.
+
+    Parameters
+    ----------
+    nodes : None, slice or sequence of int
+        The selection.
+    name : str
+        Labels errors.
+
+    Returns
+    -------
+    None, slice or ndarray of int
+
+    Raises
+    ------
+    ValueError
+        Not None, a slice or a non-empty list of integers.
+    """
     if nodes is None or isinstance(nodes, slice):
         return nodes
     try:
@@ -167,7 +246,26 @@ def check_node_selection(nodes: NodeSelection, name: str) -> NodeSelection:
 
 
 def select_nodes(nodes: NodeSelection, n_nodes: int, label: str) -> np.ndarray:
-    """Node indices (sorted, unique) of a selection for a map of n_nodes nodes."""
+    """Node indices (sorted, unique) of a selection for a map of n_nodes nodes.
+
+    Parameters
+    ----------
+    nodes : None, slice or ndarray of int
+        A selection checked by :func:`check_node_selection` (None: all; negative: from the end).
+    n_nodes : int
+        N.
+    label : str
+        Labels errors.
+
+    Returns
+    -------
+    ndarray of int
+
+    Raises
+    ------
+    ValueError
+        A slice that selects nothing, or an index out of range.
+    """
     if nodes is None:
         return np.arange(n_nodes)
     if isinstance(nodes, slice):
