@@ -70,6 +70,11 @@ class RobotError(TaskError):
     """The robot step failed while running: IK did not converge, TOPP-RA or the trajectory checks failed."""
 
 
+class KeepOutCollision(RobotError):
+    """With ``robot.keep_out_links = true``, a link of the arm enters a keep-out region of the task
+    (``key``: that ``constraints[i]``); the keep-out constraint itself holds only for the tool point."""
+
+
 class FitError(TaskError, SolverError):
     """The M-step solver failed while fitting (its status is in the message)."""
 
@@ -99,5 +104,9 @@ ERROR_TYPES = (
     (RobotModelError, "the URDF does not load, lacks the base or tool frame, or has unusable limits"),
     (UnreachableError, "a via-point (check) or a node (run) is beyond the arm's reach"),
     (RobotError, "IK, TOPP-RA or the trajectory checks fail during run"),
+    (
+        KeepOutCollision,
+        "with robot.keep_out_links = true, a link of the arm passes through a keep-out region during run",
+    ),
     (FitError, "the M-step solver fails during the fit"),
 )

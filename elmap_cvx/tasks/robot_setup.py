@@ -82,6 +82,7 @@ class RobotSpec:
     obstacles: tuple = ()
     tool_length: float = 0.0
     tool_down_within: Optional[float] = None
+    keep_out_links: bool = False  # true: the task's 3-D keep-out regions are also obstacles for the arm's links
 
 
 _ROBOT_KEYS = (
@@ -110,6 +111,7 @@ _ROBOT_KEYS = (
     "obstacles",
     "tool_length",
     "tool_down_within",
+    "keep_out_links",
 )
 
 
@@ -387,6 +389,14 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
                     raise ConstraintConflict(
                         label, f"{np.round(p, 4).tolist()} m lies inside obstacle {name!r} (robot.obstacles[{i}])"
                     )
+    if spec.keep_out_links:
+        from ..constraints import KeepOut
+
+        if not any(isinstance(obj, KeepOut) for obj in objs):
+            raise TaskError(
+                "robot.keep_out_links",
+                'is true but the task has no keep-out constraint ([[constraints]] type = "keep-out")',
+            )
     return model, q_seed, orientation
 
 
@@ -424,7 +434,7 @@ def _parse_robot_motion(t: dict, key: str, d) -> dict:
         _boolean(t["collision_check"], _join(key, "collision_check")) if "collision_check" in t else None
     )
     if out["collision_check"] is False:
-        for name in ("table_z", "obstacles", "tool_length"):
+        for name in ("table_z", "obstacles", "tool_length", "keep_out_links"):
             if name in t:
                 raise TaskError(_join(key, name), "needs collision_check = true")
     out["table_z"] = _off_or_number(t, "table_z", key, d.table_z)
@@ -450,6 +460,7 @@ def _parse_robot_motion(t: dict, key: str, d) -> dict:
         name = _string(ot.get("name", f"obstacles[{i}]"), _join(k, "name"))
         boxes.append((lo, hi, name))
     out["obstacles"] = tuple(boxes)
+    out["keep_out_links"] = _boolean(t.get("keep_out_links", False), _join(key, "keep_out_links"))
     out["tool_down_within"] = (
         None
         if "tool_down_within" not in t

@@ -19,12 +19,13 @@ import numpy as np
 
 from .. import metrics as em_metrics
 from .. import solvers as solver_registry
-from ..constraints import InfeasibleConstraints, ViaPoint, compile_constraints
+from ..constraints import InfeasibleConstraints, KeepOut, ViaPoint, compile_constraints
 from ..core.em import Reproduction, fit
 from .atomic import AtomicBatch
 from .errors import (
     ConstraintConflict,
     FitError,
+    KeepOutCollision,
     RobotError,
     TaskError,
     UnreachableError,
@@ -190,11 +191,17 @@ def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
             )
     collision: CollisionChecker | None = None
     auto = spec.collision_check is None
+    # robot.keep_out_links: the task's keep-out regions are also obstacles for the links ("keep-out[i]")
+    region_keys = [k for obj, k in zip(checked.constraints, checked.constraint_keys) if isinstance(obj, KeepOut)]
+    regions = tuple(obj for obj in checked.constraints if isinstance(obj, KeepOut)) if spec.keep_out_links else ()
     if auto and not isinstance(checked.model, robot_pkg.UR5e) and "<collision" not in checked.model.urdf:
-        pass  # a URDF without collision geometry: nothing to check unless asked for (then it is an error)
+        if spec.keep_out_links:
+            raise TaskError("robot.keep_out_links", "the URDF has no <collision> geometry to check the links with")
+        # a URDF without collision geometry: nothing to check unless asked for (then it is an error)
     elif spec.collision_check is not False:
         try:
-            env = Environment(spec.table_z, tuple(ObstacleBox(lo, hi, name) for lo, hi, name in spec.obstacles))
+            boxes = tuple(ObstacleBox(lo, hi, name) for lo, hi, name in spec.obstacles)
+            env = Environment(spec.table_z, boxes, regions)
             collision = CollisionChecker(checked.model, env, tool_length=spec.tool_length)
         except ValueError as exc:
             raise TaskError("robot.collision_check", str(exc)) from None
@@ -237,6 +244,14 @@ def _plan(task: Task, checked: CheckedTask, rep: Reproduction):
                     break
         raise UnreachableError(key, f"IK: {exc}", exc.node) from None
     except CollisionError as exc:
+        hit = [b for b in exc.bodies if b.startswith("keep-out[")]
+        if hit:  # the n-th region of the environment is the n-th keep-out constraint
+            key = region_keys[int(hit[0][len("keep-out[") : -1])]
+            raise KeepOutCollision(
+                key,
+                f"{str(exc).replace(hit[0], f'the keep-out region {key}')} (robot.keep_out_links = true: "
+                "the region is an obstacle for the arm's links, not only for the tool point)",
+            ) from None
         key = exc.via_point.label if exc.via_point is not None and exc.via_point.label else "robot"
         raise RobotError(key, str(exc)) from None
     except (robot_pkg.IKError, robot_pkg.TimeParameterizationError, robot_pkg.TrajectoryCheckError, ValueError) as exc:
