@@ -255,7 +255,23 @@ def to_joint_trajectory_yaml(traj: JointTrajectory, frame_id: str = "base") -> s
 
 
 def read_joint_trajectory_yaml(text: str) -> JointTrajectory:
-    """Parse a JointTrajectory YAML (PyYAML) back into a :class:`JointTrajectory`."""
+    """Parse a JointTrajectory YAML (PyYAML) back into a :class:`JointTrajectory`.
+
+    Parameters
+    ----------
+    text : str
+        YAML as :func:`to_joint_trajectory_yaml` writes it.
+
+    Returns
+    -------
+    JointTrajectory
+        Missing velocities or accelerations read as 0.
+
+    Raises
+    ------
+    ValueError
+        Not a JointTrajectory message (no joint_names or points).
+    """
     import yaml
 
     msg = yaml.safe_load(text)

@@ -211,8 +211,10 @@ def jerk_limited(
         [Hz] (default 500).
     knots : str
         Spline knots of the joint path (:mod:`elmap_cvx.robot.timing`).
-    acceleration_factors, window_factors : sequence of float
-        The k_a and w / w_0 tried (step 1 and 2 of the module docstring); the shortest result is kept.
+    acceleration_factors : sequence of float
+        The k_a tried (step 1 of the module docstring); the shortest result is kept.
+    window_factors : sequence of float
+        The w / w_0 tried (step 2 of the module docstring); the shortest result is kept.
     max_samples : int
         Cap on the number of samples.
     joint_names : sequence of str, optional

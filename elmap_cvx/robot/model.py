@@ -135,7 +135,18 @@ class JointLimits:
         )
 
     def violation(self, q: np.ndarray) -> np.ndarray:
-        """How far each q (..., n) lies outside the interval (lower, upper) [rad], 0 inside."""
+        """How far each q lies outside the interval (lower, upper), 0 inside.
+
+        Parameters
+        ----------
+        q : (..., n) array_like
+            Joint angles [rad].
+
+        Returns
+        -------
+        (..., n) ndarray
+            The violation [rad], >= 0.
+        """
         q = np.asarray(q, dtype=float)
         return np.maximum(np.maximum(self.lower - q, q - self.upper), 0.0)
 
@@ -460,7 +471,25 @@ class RobotModel:
         return arr
 
     def pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Tool pose in the base frame: rotation R (3, 3), position p (3,) [m]."""
+        """Tool pose in the base frame.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            One configuration [rad].
+
+        Returns
+        -------
+        R : (3, 3) ndarray
+            Tool rotation.
+        p : (3,) ndarray
+            Tool position [m].
+
+        Raises
+        ------
+        ValueError
+            Not one configuration of n finite angles (use :meth:`fk_batch` for many).
+        """
         q = self.check_q(q)
         if q.ndim != 1:
             raise ValueError(f"pose takes one configuration ({self.n_joints},), got {q.shape}; use fk_batch")
@@ -510,7 +539,23 @@ class RobotModel:
         return R_ob @ R if R is not None else None, (p - self._p_bo) @ self._R_bo
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """Tool Jacobian (6, n) in base-frame axes: [v; omega] = J q_dot [m/s; rad/s]."""
+        """Tool Jacobian in base-frame axes: [v; omega] = J q_dot [m/s; rad/s].
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            One configuration [rad].
+
+        Returns
+        -------
+        (6, n) ndarray
+            Rows 0-2 [m/rad], rows 3-5 [rad/rad].
+
+        Raises
+        ------
+        ValueError
+            Not one configuration of n finite angles.
+        """
         q = self.check_q(q)
         if q.ndim != 1:
             raise ValueError(f"jacobian takes one configuration ({self.n_joints},), got {q.shape}")
@@ -533,7 +578,20 @@ class RobotModel:
         return p, Rotation.from_matrix(R).as_quat()
 
     def fk_batch(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """FK of many configurations Q (T, n): positions (T, 3) [m], quaternions xyzw (T, 4)."""
+        """FK of many configurations.
+
+        Parameters
+        ----------
+        Q : (T, n) or (n,) array_like
+            Configurations [rad].
+
+        Returns
+        -------
+        positions : (T, 3) ndarray
+            Tool positions in the base frame [m] ((3,) for one configuration).
+        quaternions : (T, 4) ndarray
+            Tool orientations xyzw ((4,) for one configuration).
+        """
         Q = self.check_q(Q, "Q")
         Q2 = Q.reshape(-1, self.n_joints)
         P = np.empty((Q2.shape[0], 3))
@@ -546,7 +604,20 @@ class RobotModel:
         return P, quats
 
     def rotations_batch(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """FK of Q (T, n) as rotation matrices (T, 3, 3) and positions (T, 3) [m]."""
+        """FK of many configurations as rotation matrices.
+
+        Parameters
+        ----------
+        Q : (T, n) array_like
+            Configurations [rad].
+
+        Returns
+        -------
+        R : (T, 3, 3) ndarray
+            Tool rotations in the base frame.
+        P : (T, 3) ndarray
+            Tool positions [m].
+        """
         Q = self.check_q(Q, "Q").reshape(-1, self.n_joints)
         P = np.empty((Q.shape[0], 3))
         Rs = np.empty((Q.shape[0], 3, 3))

@@ -89,7 +89,18 @@ OrientationLike = Union[NodeOrientations, Rotation, np.ndarray, list, tuple]
 
 
 def continuous_quaternions(quats: np.ndarray) -> np.ndarray:
-    """Quaternions (N, 4) with signs flipped so that consecutive ones have q_i . q_{i-1} >= 0, first w >= 0."""
+    """Quaternions with signs flipped so that consecutive ones have q_i . q_{i-1} >= 0, first w >= 0.
+
+    Parameters
+    ----------
+    quats : (N, 4) array_like
+        Quaternions xyzw (either sign).
+
+    Returns
+    -------
+    (N, 4) ndarray
+        A new array, the same rotations.
+    """
     q = np.array(quats, dtype=float, copy=True)
     if q.shape[0] == 0:
         return q

@@ -73,14 +73,36 @@ class ToolAxisCone:
         object.__setattr__(self, "tool_axis", tuple(_unit(self.tool_axis, "tool_axis").tolist()))
 
     def angles(self, R: np.ndarray) -> np.ndarray:
-        """Angle [deg] between the tool axis and the direction for rotations R (N, 3, 3) or (3, 3)."""
+        """Angle between the tool axis and the direction.
+
+        Parameters
+        ----------
+        R : (N, 3, 3) or (3, 3) array_like
+            Tool rotations in the base frame.
+
+        Returns
+        -------
+        (N,) ndarray
+            [deg].
+        """
         R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
         a = R @ np.asarray(self.tool_axis)
         c = np.clip(a @ np.asarray(self.direction), -1.0, 1.0)
         return np.degrees(np.arccos(c))
 
     def project(self, R: np.ndarray) -> np.ndarray:
-        """Each rotation (N, 3, 3) moved into the cone by the smallest rotation (a new array)."""
+        """Each rotation moved into the cone by the smallest rotation (module docstring).
+
+        Parameters
+        ----------
+        R : (N, 3, 3) or (3, 3) array_like
+            Tool rotations in the base frame.
+
+        Returns
+        -------
+        (N, 3, 3) ndarray
+            A new array; rotations already inside are unchanged.
+        """
         R = np.array(R, dtype=float, copy=True).reshape(-1, 3, 3)
         d = np.asarray(self.direction)
         a = R @ np.asarray(self.tool_axis)

@@ -180,7 +180,17 @@ class JointTrajectory:
 
     def save_csv(self, path: PathLike) -> Path:
         """CSV, one sample a row: t, q_<joint>..., qd_<joint>..., qdd_<joint>... (full double precision;
-        only the samples: NPZ keeps the waypoint times and limits too)."""
+        only the samples: NPZ keeps the waypoint times and limits too).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write.
+
+        Returns
+        -------
+        pathlib.Path
+        """
         p = Path(path)
         header = (
             ["t"]
@@ -197,7 +207,17 @@ class JointTrajectory:
 
     def save_npz(self, path: PathLike) -> Path:
         """NPZ with t, q, qd, qdd, duration, joint_names and (when known) waypoint_times, the limits it was
-        planned under (velocity_limit, acceleration_limit, jerk_limit, per joint) and qddd."""
+        planned under (velocity_limit, acceleration_limit, jerk_limit, per joint) and qddd.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write.
+
+        Returns
+        -------
+        pathlib.Path
+        """
         p = Path(path)
         arrays: dict[str, Any] = dict(
             t=self.t,
