@@ -56,12 +56,9 @@ class JointLimits:
 
     Parameters
     ----------
-    lower, upper : (n,) array_like
-        Position limits [rad], lower < upper.
-    velocity : (n,) array_like
-        Limits on |velocity| [rad/s], > 0.
-    acceleration : (n,) array_like
-        Limits on |acceleration| [rad/s^2], > 0.
+    lower, upper : (n,) array_like; position limits [rad], lower < upper
+    velocity : (n,) array_like; limits on |velocity| [rad/s], > 0
+    acceleration : (n,) array_like; limits on |acceleration| [rad/s^2], > 0
 
     Raises
     ------
@@ -109,20 +106,13 @@ class JointLimits:
 
         Parameters
         ----------
-        velocity_scale : float
-            Factor > 0 on the velocity limits (usually in (0, 1]).
-        acceleration_scale : float
-            Factor > 0 on the acceleration limits (usually in (0, 1]).
+        velocity_scale : float > 0 (usually in (0, 1])
+        acceleration_scale : float > 0 (usually in (0, 1])
 
         Returns
         -------
         JointLimits
-            A new object; the position limits are unchanged.
-
-        Raises
-        ------
-        ValueError
-            A scale that is not a positive finite number.
+            A new object; the position limits are unchanged (ValueError for a scale that is not positive).
         """
         for name, s in (("velocity_scale", velocity_scale), ("acceleration_scale", acceleration_scale)):
             if not (isinstance(s, (int, float, np.floating, np.integer)) and math.isfinite(s) and s > 0):
@@ -135,18 +125,7 @@ class JointLimits:
         )
 
     def violation(self, q: np.ndarray) -> np.ndarray:
-        """How far each q lies outside the interval (lower, upper), 0 inside.
-
-        Parameters
-        ----------
-        q : (..., n) array_like
-            Joint angles [rad].
-
-        Returns
-        -------
-        (..., n) ndarray
-            The violation [rad], >= 0.
-        """
+        """How far each q (..., n) lies outside the interval (lower, upper) [rad], 0 inside."""
         q = np.asarray(q, dtype=float)
         return np.maximum(np.maximum(self.lower - q, q - self.upper), 0.0)
 
@@ -251,31 +230,20 @@ class RobotModel:
 
     Parameters
     ----------
-    urdf_xml : str
-        The URDF text.
-    base_frame : str
-        Frame name (link or joint) of the base; it must be fixed to the root.
-    tool_frame : str
-        Frame name (link or joint) of the tool; some joint must move it.
-    acceleration_limits : float or sequence of float
-        Joint acceleration limits [rad/s^2], a scalar or one per joint (URDFs carry none).
-    source : str
-        Where the URDF came from (for error messages).
+    urdf_xml : str; the URDF text
+    base_frame : str; frame name (link or joint) of the base, fixed to the root
+    tool_frame : str; frame name (link or joint) of the tool, moved by some joint
+    acceleration_limits : float or sequence of float [rad/s^2]; a scalar or one per joint (URDFs carry none)
+    source : str; where the URDF came from (for error messages)
 
     Attributes
     ----------
     model : pinocchio.Model
-        The Pinocchio model.
-    data : pinocchio.Data
-        Its workspace.
-    joint_names : tuple of str
-        The n joint names.
+    data : pinocchio.Data; its workspace
+    joint_names : tuple of str; the n joint names
     base_frame : str
-        As given.
     tool_frame : str
-        As given.
-    limits : JointLimits
-        Position [rad], velocity [rad/s] and acceleration [rad/s^2] limits.
+    limits : JointLimits; position [rad], velocity [rad/s] and acceleration [rad/s^2] limits
 
     Raises
     ------
@@ -444,24 +412,7 @@ class RobotModel:
         return self._reach
 
     def check_q(self, q: np.ndarray, what: str = "q") -> np.ndarray:
-        """q as a fresh float array.
-
-        Parameters
-        ----------
-        q : (n,) or (T, n) array_like
-            Joint angles [rad].
-        what : str
-            Its name, for the message.
-
-        Returns
-        -------
-        (n,) or (T, n) ndarray
-
-        Raises
-        ------
-        ValueError
-            A wrong shape, NaN or inf.
-        """
+        """q as a fresh float array (n,) or (T, n); a wrong shape or NaN is a ValueError."""
         arr = np.array(q, dtype=float, copy=True)
         if arr.ndim not in (1, 2) or arr.shape[-1] != self.n_joints:
             raise ValueError(f"{what} must have shape ({self.n_joints},) or (T, {self.n_joints}), got {arr.shape}")
@@ -475,20 +426,12 @@ class RobotModel:
 
         Parameters
         ----------
-        q : (n,) array_like
-            One configuration [rad].
+        q : (n,) array_like; one configuration [rad] (ValueError otherwise: use fk_batch for many)
 
         Returns
         -------
-        R : (3, 3) ndarray
-            Tool rotation.
-        p : (3,) ndarray
-            Tool position [m].
-
-        Raises
-        ------
-        ValueError
-            Not one configuration of n finite angles (use :meth:`fk_batch` for many).
+        R : (3, 3) ndarray; tool rotation
+        p : (3,) ndarray; tool position [m]
         """
         q = self.check_q(q)
         if q.ndim != 1:
@@ -543,18 +486,11 @@ class RobotModel:
 
         Parameters
         ----------
-        q : (n,) array_like
-            One configuration [rad].
+        q : (n,) array_like; one configuration [rad] (ValueError otherwise)
 
         Returns
         -------
-        (6, n) ndarray
-            Rows 0-2 [m/rad], rows 3-5 [rad/rad].
-
-        Raises
-        ------
-        ValueError
-            Not one configuration of n finite angles.
+        (6, n) ndarray; rows 0-2 [m/rad], rows 3-5 [rad/rad]
         """
         q = self.check_q(q)
         if q.ndim != 1:
@@ -582,15 +518,12 @@ class RobotModel:
 
         Parameters
         ----------
-        Q : (T, n) or (n,) array_like
-            Configurations [rad].
+        Q : (T, n) or (n,) array_like [rad]
 
         Returns
         -------
-        positions : (T, 3) ndarray
-            Tool positions in the base frame [m] ((3,) for one configuration).
-        quaternions : (T, 4) ndarray
-            Tool orientations xyzw ((4,) for one configuration).
+        positions : (T, 3) ndarray; tool positions in the base frame [m] ((3,) for one configuration)
+        quaternions : (T, 4) ndarray; tool orientations xyzw ((4,) for one configuration)
         """
         Q = self.check_q(Q, "Q")
         Q2 = Q.reshape(-1, self.n_joints)
@@ -604,20 +537,7 @@ class RobotModel:
         return P, quats
 
     def rotations_batch(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """FK of many configurations as rotation matrices.
-
-        Parameters
-        ----------
-        Q : (T, n) array_like
-            Configurations [rad].
-
-        Returns
-        -------
-        R : (T, 3, 3) ndarray
-            Tool rotations in the base frame.
-        P : (T, 3) ndarray
-            Tool positions [m].
-        """
+        """FK of Q (T, n) as rotation matrices (T, 3, 3) and positions (T, 3) [m]."""
         Q = self.check_q(Q, "Q").reshape(-1, self.n_joints)
         P = np.empty((Q.shape[0], 3))
         Rs = np.empty((Q.shape[0], 3, 3))
@@ -630,12 +550,9 @@ class RobotModel:
 
         Parameters
         ----------
-        positions : (N, 3) array_like
-            Tool positions in the base frame [m].
-        orientations : array_like or None
-            The tool orientations (as :func:`~elmap_cvx.robot.ik.solve_path` takes them); None: position only.
-        q_seed : (n,) array_like
-            Joint angles to warm-start from [rad].
+        positions : (N, 3) array_like; tool positions in the base frame [m]
+        orientations : OrientationLike or None; as solve_path takes them, None: position only
+        q_seed : (n,) array_like; joint angles to warm-start from [rad]
         **options
             Further keyword arguments of :func:`~elmap_cvx.robot.ik.solve_path`.
 
@@ -659,8 +576,7 @@ class UR5e(RobotModel):
 
     Parameters
     ----------
-    acceleration_limit : float or sequence of float
-        Joint acceleration limits [rad/s^2], a scalar or one per joint (default 5, UR's planning value).
+    acceleration_limit : float or sequence of float [rad/s^2]; a scalar or one per joint (default 5, UR's value)
     """
 
     def __init__(self, acceleration_limit: float | Sequence[float] = UR5E_ACCELERATION_LIMIT) -> None:
