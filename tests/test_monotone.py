@@ -189,24 +189,12 @@ def test_bad_kinds_and_sizes_are_named():
     np.testing.assert_array_equal(X, before)  # input not modified
 
 
-def _fit_or_skip(*args, **kwargs):
-    """fit with a new assignment kind; skipped (naming the request) while fit's own check refuses it."""
-    import elmap_cvx as em
-
-    try:
-        return em.fit(*args, **kwargs)
-    except ValueError as exc:
-        if "must be 'nearest' or 'monotone'" in str(exc):  # em.py before /tmp/requests/helper-17.md
-            pytest.skip("fit does not take the new assignment kinds yet (em.py change requested)")
-        raise
-
-
 @pytest.mark.parametrize("kind", ["monotone-onto", "monotone-shared"])
 def test_fit_with_the_stricter_kinds(kind):
     import elmap_cvx as em
 
     demos = em.datasets.lasa("Sshape")[:3]
-    rep = _fit_or_skip(demos, n_nodes=60, lam=0.1, mu=0.01, assignment=kind)
+    rep = em.fit(demos, n_nodes=60, lam=0.1, mu=0.01, assignment=kind)
     m, T = 3, demos[0].n_samples
     labels = np.stack([rep.assignment[k : T * m : m] for k in range(m)])
     assert (np.diff(labels, axis=1) >= 0).all()
@@ -231,7 +219,7 @@ def test_rail_scenarios_path_length_within_1_2_of_the_mean_demo(shared_data):
     for scenario in R.DEFAULT_SCENARIOS:
         demos, _ = R.load_scenario(scenario, shared_data / "rail")
         mean_demo = np.mean([d.positions for d in demos], axis=0)
-        rep = _fit_or_skip(demos, **R.PAPER_SETTINGS, assignment="monotone-shared")
+        rep = fit(demos, **R.PAPER_SETTINGS, assignment="monotone-shared")
         ratios[scenario.label] = metrics.path_length(rep.nodes) / metrics.path_length(mean_demo)
         assert (np.diff(rep.energies) <= 1e-12 * np.abs(rep.energies).max()).all()
     assert max(ratios.values()) <= 1.2, ratios
@@ -248,12 +236,7 @@ def test_compare_assignments_core_on_one_scenario(shared_data):
     from elmap_cvx.paper import rail_experiment as R
 
     scenario = R.Scenario("pushing", 3)
-    try:
-        base, runs = R.compare_assignments(scenario, shared_data / "rail", ("nearest", "monotone-shared"))
-    except ValueError as exc:
-        if "must be 'nearest' or 'monotone'" in str(exc):  # em.py before /tmp/requests/helper-17.md
-            pytest.skip("fit does not take the new assignment kinds yet (em.py change requested)")
-        raise
+    base, runs = R.compare_assignments(scenario, shared_data / "rail", ("nearest", "monotone-shared"))
     assert [r.assignment for r in runs] == ["nearest", "monotone-shared"]
     for r in runs:
         assert r.free_ratio == pytest.approx(metrics.path_length(r.free.nodes) / metrics.path_length(base.mean_demo))

@@ -783,11 +783,6 @@ def test_map_assignment_monotone_reaches_fit_and_bad_values_are_named(tmp_path):
     with pytest.raises(TaskError, match=r"map\.assignment"):
         Task.from_dict(d, tmp_path)
     d["map"]["assignment"] = "monotone-shared"  # one assignment for every demonstration
-    try:
-        rep = Task.from_dict(d, tmp_path).run(tmp_path / "out2").reproduction
-    except TaskError as exc:
-        if "must be 'nearest' or 'monotone'" in str(exc):  # em.py before /tmp/requests/helper-17.md
-            pytest.skip("fit does not take the new assignment kinds yet (em.py change requested)")
-        raise
+    rep = Task.from_dict(d, tmp_path).run(tmp_path / "out2").reproduction
     labels = rep.assignment[: 3 * 300].reshape(300, 3)
     assert np.all(np.diff(labels, axis=0) >= 0) and np.all(labels == labels[:, :1])
