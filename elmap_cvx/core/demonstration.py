@@ -106,7 +106,18 @@ class Demonstration:
         return (self.times - self.times[0]) / (self.times[-1] - self.times[0])
 
     def resampled(self, n_samples: int) -> "Demonstration":
-        """This demonstration linearly interpolated at ``n_samples`` equally spaced phases."""
+        """This demonstration linearly interpolated at ``n_samples`` equally spaced phases.
+
+        Parameters
+        ----------
+        n_samples : int
+            The new T.
+
+        Returns
+        -------
+        Demonstration
+            ``self`` when T is unchanged; else a new one (times spread over the same span, no ``extras``).
+        """
         if n_samples == self.n_samples:
             return self
         s_new = np.linspace(0.0, 1.0, n_samples)
@@ -163,7 +174,22 @@ def as_demonstrations(data: DemoLike | Iterable[DemoLike], name: str = "demos") 
 
 
 def common_length(demos: Sequence[Demonstration]) -> list[Demonstration]:
-    """Resample all demonstrations to the length of the longest one (see module docstring)."""
+    """Resample all demonstrations to the length of the longest one (see module docstring).
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+
+    Returns
+    -------
+    list of Demonstration
+        All with T = the longest length.
+
+    Raises
+    ------
+    ValueError
+        The demonstrations have different dimensions.
+    """
     dims = {d.dim for d in demos}
     if len(dims) != 1:
         raise ValueError(f"demos: demonstrations have mismatched dimensions {sorted(dims)}")
@@ -172,7 +198,17 @@ def common_length(demos: Sequence[Demonstration]) -> list[Demonstration]:
 
 
 def interleave(arrays: Sequence[np.ndarray]) -> np.ndarray:
-    """Stack m equal-length arrays with T rows into one with m T rows: ``out[i*m + k] = arrays[k][i]``."""
+    """Stack m equal-length arrays with T rows into one with m T rows: ``out[i*m + k] = arrays[k][i]``.
+
+    Parameters
+    ----------
+    arrays : sequence of array_like
+        m arrays of shape (T, ...).
+
+    Returns
+    -------
+    (m T, ...) ndarray
+    """
     stacked = np.stack([np.asarray(a) for a in arrays], axis=1)  # (T, m, ...)
     return stacked.reshape((stacked.shape[0] * stacked.shape[1],) + stacked.shape[2:])
 

@@ -145,12 +145,32 @@ class ElasticMap:
         return self.stretching_band() + self.bending_band()
 
     def stretching_energy(self, Y: np.ndarray) -> float:
-        """U_E of eq. (2) [data units^2]."""
+        """U_E of eq. (2) [data units^2].
+
+        Parameters
+        ----------
+        Y : (N, d) ndarray
+            Nodes [data units].
+
+        Returns
+        -------
+        float
+        """
         return float(np.sum(self.lam * np.sum(np.diff(Y, axis=0) ** 2, axis=1)))
 
     def internal_energy(self, Y: np.ndarray) -> float:
-        """U_E + U_R of eqs. (2)-(3) in one pass over the differences [data units^2] (compiled where
-        Numba is installed)."""
+        """U_E + U_R of eqs. (2)-(3) in one pass over the differences (compiled where Numba is installed).
+
+        Parameters
+        ----------
+        Y : (N, d) ndarray
+            Nodes [data units].
+
+        Returns
+        -------
+        float
+            [data units^2].
+        """
         compiled = _compiled()
         if compiled is not None:
             return compiled.internal_energy(Y, self.lam, self.mu)
@@ -162,7 +182,17 @@ class ElasticMap:
         return energy
 
     def bending_energy(self, Y: np.ndarray) -> float:
-        """U_R of eq. (3) [data units^2]."""
+        """U_R of eq. (3) [data units^2].
+
+        Parameters
+        ----------
+        Y : (N, d) ndarray
+            Nodes [data units].
+
+        Returns
+        -------
+        float
+        """
         if self.n_nodes < 3:
             return 0.0
         ribs = Y[:-2] - 2.0 * Y[1:-1] + Y[2:]

@@ -48,7 +48,23 @@ class OrientationViaPoint:
             raise ValueError(f"OrientationViaPoint: node must be an integer index, got {self.node!r}")
 
     def node_index(self, n_nodes: int) -> int:
-        """The node index in a map of ``n_nodes`` nodes (negative counts from the end); ValueError out of range."""
+        """The node index in a map of ``n_nodes`` nodes (negative counts from the end).
+
+        Parameters
+        ----------
+        n_nodes : int
+            N.
+
+        Returns
+        -------
+        int
+            In 0..N-1.
+
+        Raises
+        ------
+        ValueError
+            ``node`` out of range.
+        """
         if not -n_nodes <= int(self.node) < n_nodes:
             raise ValueError(f"OrientationViaPoint: node {self.node} is out of range for {n_nodes} nodes")
         return int(self.node) % n_nodes
@@ -100,7 +116,23 @@ class ToolAxisWithin:
             object.__setattr__(self, "nodes", tuple(int(i) for i in idx))
 
     def node_indices(self, n_nodes: int) -> np.ndarray:
-        """The indices of the nodes the cone applies to, for a map of ``n_nodes`` nodes."""
+        """The indices of the nodes the cone applies to, for a map of ``n_nodes`` nodes.
+
+        Parameters
+        ----------
+        n_nodes : int
+            N.
+
+        Returns
+        -------
+        ndarray of int
+            Sorted, unique, in 0..N-1 (all nodes when ``nodes`` is None).
+
+        Raises
+        ------
+        ValueError
+            An index out of range.
+        """
         if self.nodes is None:
             return np.arange(n_nodes)
         idx = np.asarray(self.nodes)
@@ -109,7 +141,18 @@ class ToolAxisWithin:
         return np.unique(idx % n_nodes)
 
     def angles(self, R: np.ndarray) -> np.ndarray:
-        """Angle [rad] between the tool axis and the direction for rotations R (n, 3, 3)."""
+        """Angle between the tool axis and the direction (accurate at 0 and pi).
+
+        Parameters
+        ----------
+        R : (n, 3, 3) array_like
+            Rotations.
+
+        Returns
+        -------
+        (n,) ndarray
+            [rad].
+        """
         a = np.asarray(R).reshape(-1, 3, 3) @ np.asarray(self.tool_axis)
         d = np.asarray(self.direction)
         # atan2 of |a x d| and a . d: accurate at 0 and pi
