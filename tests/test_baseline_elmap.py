@@ -162,7 +162,13 @@ def test_reproduce_map_and_warm_start_false(angle):
     pins = [em.ViaPoint(g, node=-1)]
     np.testing.assert_array_equal(cold.reproduce_map(constraints=pins).nodes, em.fit(angle, constraints=pins).nodes)
     np.testing.assert_array_equal(cold.reproduce_map().nodes, em.fit(angle).nodes)
-    with pytest.raises(ValueError, match="warm_start"):
-        baselines.make("elmap", warm_start="yes")
+    # warm_start="learned": the previous re-plan, EM from the learned nodes with only the end moved
+    learned = baselines.make("elmap", warm_start="learned").fit(angle)
+    previous = em.fit(angle, n_nodes=None, init=learned.nodes_, constraints=pins)
+    np.testing.assert_array_equal(learned.reproduce_map(constraints=pins).nodes, previous.nodes)
+    assert baselines.make("elmap", warm_start=True).warm_start == "retarget"
+    for bad in ("yes", None, 1):
+        with pytest.raises(ValueError, match="warm_start"):
+            baselines.make("elmap", warm_start=bad)
     with pytest.raises(NotImplementedError):
         baselines.make("gmr").fit(angle).reproduce(goal=g)

@@ -6,15 +6,18 @@ M-step: ``start`` on node 0, ``goal`` on node N-1, each via-point ``(s, p)`` on 
 plus any ``constraints`` given to the model or to :meth:`~ElasticMapModel.reproduce` (boxes,
 half-spaces, tubes, ...). The start and goal are met exactly (they are copied into the pinned nodes).
 
-Re-planning (``warm_start=True``, the default). EM starts from the learned map moved onto the new end
-points by :func:`retarget_map`, not from the learned map with only its end nodes moved: at the fixed
-point of a re-plan the nodes near a moved end run on a straight line to it, about one map edge apart,
-and the rest of the map slides back along the data; EM from the learned map builds that line one node
-per iteration or so (a median of 20 EM iterations over the 26 LASA shapes for a goal moved by 10 % of
-the shape's extent, up to 49), from the retargeted map in a median of 4, to a lower energy
-(``benchmarks/results_replanning.md``). The data weights of the learned fit are reused. With
-``warm_start=False`` every reproduction is a fit from the initialisation ``init``, as the paper fits a
-constrained map (slower, independent of the learned map).
+Re-planning (``warm_start="retarget"``, the default; ``True`` means the same). EM starts from the
+learned map moved onto the new end points by :func:`retarget_map`, not from the learned map with only
+its end nodes moved: at the fixed point of a re-plan the nodes near a moved end run on a straight line
+to it, about one map edge apart, and the rest of the map slides back along the data; EM from the
+learned map builds that line one node per iteration or so (a median of 20 EM iterations over the 26
+LASA shapes for a goal moved by 10 % of the shape's extent, up to 49), from the retargeted map in a
+median of 4, to a lower energy on all 26 (``benchmarks/results_replanning.md``). Both are fixed points
+of EM, possibly different local optima: on the three UR5e pushing demonstrations (lambda 0.01, mu 0.1)
+with the start moved by 10 % the retargeted re-plan ends 8-9 % higher in energy (36 iterations against
+158); ``warm_start="learned"`` is the previous re-plan, EM from the learned nodes. The data weights of
+the learned fit are reused. With ``warm_start=False`` every reproduction is a fit from the
+initialisation ``init``, as the paper fits a constrained map (slower, independent of the learned map).
 
 :meth:`~ElasticMapModel.reproduce_map` returns the map itself (a :class:`~elmap_cvx.core.em.Reproduction`:
 N nodes, energies, constraint residuals); :meth:`~ElasticMapModel.reproduce` samples it like the other
@@ -139,10 +142,10 @@ class ElasticMapModel(Baseline):
     Parameters: ``n_nodes`` N, ``lam`` and ``mu`` (stretching and bending stiffness), ``init`` and
     ``weights`` (as :func:`elmap_cvx.fit`), ``solver`` (M-step backend, "auto" by default),
     ``constraints``: hard constraints kept in every reproduction, and ``warm_start``: re-plan from the
-    learned map (True, default) or fit every reproduction from ``init`` (False), see the module
-    docstring. After :meth:`fit`: ``reproduction_`` (the :class:`~elmap_cvx.core.em.Reproduction` of the
-    learned map), ``nodes_`` (N, d) and ``phases_`` (N,); after a conditioned reproduction,
-    ``last_reproduction_``.
+    retargeted learned map ("retarget" or True, default), from the learned nodes ("learned") or fit
+    every reproduction from ``init`` (False), see the module docstring. After :meth:`fit`:
+    ``reproduction_`` (the :class:`~elmap_cvx.core.em.Reproduction` of the learned map), ``nodes_``
+    (N, d) and ``phases_`` (N,); after a conditioned reproduction, ``last_reproduction_``.
     """
 
     name = "elmap"
@@ -159,16 +162,18 @@ class ElasticMapModel(Baseline):
         weights: str = "curvature",
         solver: str = "auto",
         constraints: Sequence[object] = (),
-        warm_start: bool = True,
+        warm_start: bool | str = "retarget",
     ) -> None:
         self.n_nodes = check_int(n_nodes, "n_nodes", 2)
         self.lam = check_float(lam, "lam", nonnegative=True)
         self.mu = check_float(mu, "mu", nonnegative=True)
-        if not isinstance(warm_start, (bool, np.bool_)):
-            raise ValueError(f"warm_start must be True or False, got {warm_start!r}")
+        if isinstance(warm_start, (bool, np.bool_)):
+            warm_start = "retarget" if warm_start else False
+        elif not isinstance(warm_start, str) or warm_start not in ("retarget", "learned"):
+            raise ValueError(f"warm_start must be 'retarget' (or True), 'learned' or False, got {warm_start!r}")
         self.init, self.weights, self.solver = init, weights, solver
         self.constraints = tuple(constraints)
-        self.warm_start = bool(warm_start)
+        self.warm_start: str | bool = warm_start
         self._params = dict(
             n_nodes=self.n_nodes,
             lam=self.lam,
@@ -269,8 +274,10 @@ class ElasticMapModel(Baseline):
         init: str | np.ndarray = self.init
         n_nodes: int | None = self.reproduction_.n_nodes
         weights: str | np.ndarray = self.weights
-        if self.warm_start:
+        if self.warm_start == "retarget":
             init, n_nodes, weights = retarget_map(self.nodes_, start, goal), None, self._data_weights
+        elif self.warm_start == "learned":
+            init, n_nodes, weights = self.nodes_, None, self._data_weights
         rep = fit(
             self.demos_,
             n_nodes=n_nodes,
