@@ -336,7 +336,7 @@ def douglas_peucker(G: ArrayLike, n_nodes: int | None = None, epsilon: float | N
 
     Returns
     -------
-    (K, d) initial nodes, rows of G in index order [data units]; K = N with ``n_nodes``.
+    (K, d) initial nodes, rows of G in index order [data units]; K = N with n_nodes.
     """
     G = _check_data(G)
     return G[douglas_peucker_indices(G, n_nodes=n_nodes, epsilon=epsilon)].copy()
@@ -410,7 +410,7 @@ def initial_nodes(method: InitMethod, G: ArrayLike, n_nodes: int | None, **optio
     G : (M, d) stacked data [data units].
     n_nodes : N, 2 <= N <= M. May be None for a user array (any N then) and for "douglas-peucker"
         with ``epsilon``.
-    **options : ``epsilon`` for "douglas-peucker", ``coarse`` and ``seed`` for "cloud"; nothing else
+    **options : epsilon for "douglas-peucker", coarse and seed for "cloud"; nothing else
         is accepted.
 
     Returns

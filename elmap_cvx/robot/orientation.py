@@ -6,7 +6,7 @@ An elastic map reproduces positions only. Each node y_i gets an orientation eith
 * from the demonstration: the recorded quaternions (x, y, z, w) interpolated with
   ``scipy.spatial.transform.Slerp`` at a time t_i matched to the node.
 
-Matching nodes to demonstration times (:func:`match_times`)
+Matching nodes to demonstration times (match_times)
 -----------------------------------------------------------
 ``"monotone"`` (default): the time-ordered samples x_1..x_T are aligned to the nodes y_1..y_N by the
 monotone assignment k_1 <= k_2 <= ... <= k_N minimising sum_i ||y_i - x_{k_i}|| (a dynamic programme,
