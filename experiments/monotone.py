@@ -103,19 +103,19 @@ def markdown(results, command: str) -> str:
         f"demonstrations' own lengths in brackets); issue 17 asks for at most {TARGET:g}. Fréchet [m]: discrete "
         "Fréchet distance from the free map to each fitted demonstration (largest / mean) and to the mean demo. "
         "Held-out: hard (kkt) start at the held-out user's start and the demonstrated end; Fréchet to that user's "
-        "demonstration. Time: one free fit on a shared 2-core machine.",
+        "demonstration. The time of each free fit is in `timings/monotone.json`.",
         "",
         "| scenario | assignment | path / mean demo, free | Fréchet to the demos, largest / mean | Fréchet to "
-        "mean demo | EM iterations | time [s] | energy monotone | held-out start: path / mean demo | held-out: "
+        "mean demo | EM iterations | energy monotone | held-out start: path / mean demo | held-out: "
         "Fréchet to its demo |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for base, runs in results:
         for r in runs:
             lines.append(
                 f"| {base.scenario.label} | `{r.assignment}` | {r.free_ratio:.2f} ({r.free_ratio_to_demos:.2f}) | "
                 f"{max(r.frechet_demos):.3f} / {np.mean(r.frechet_demos):.3f} | {r.frechet_mean:.3f} | "
-                f"{r.free.iterations} | {r.seconds:.2f} | {'yes' if r.energy_monotone else 'NO'} | "
+                f"{r.free.iterations} | {'yes' if r.energy_monotone else 'NO'} | "
                 f"{r.held_out_ratio:.2f} | {r.frechet_held_out:.3f} |"
             )
     kinds = [r.assignment for r in results[0][1]]
@@ -177,7 +177,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     plot(results, out / "monotone", command, formats)
     text = markdown(results, command) + provenance.markdown(command)
     (out / "monotone.md").write_text(text)
-    timings.write(out, "monotone", {"all scenarios": elapsed}, command)
+    seconds = {f"{base.scenario.label}, {r.assignment}": r.seconds for base, runs in results for r in runs}
+    timings.write(out, "monotone", {**seconds, "all scenarios": elapsed}, command)
     print(text)
 
 

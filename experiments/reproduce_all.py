@@ -62,8 +62,19 @@ EXPERIMENTS = [
      "beside ours (hard start, presses and end at the stated lambda = mu = 0.01), both planned on the UR5e. The "
      "authors' soft points miss by 1e-5 mm at their settings and by 0.44 mm at the stated ones (where the map "
      "also collapses); hard via-points are exact."),
-    ("keepout.py", ["--format", "{format}"], "keepout.md", "(beyond the paper) keep-out regions", "Not in the paper: a disc on the middle of each LASA demo and a sphere on a UR5e path, kept out by sequential convex programming (nodes and segments outside by the margin, via-points exact, energy monotone)."),
-    ("orientation_map.py", ["--format", "{format}"], "orientation_map.md", "(beyond the paper) orientation elastic maps", "Not in the paper (it Slerps recorded quaternions, Sec. V-D): node orientations fitted with the positions, against Slerp at matched times on the pressing and pushing recordings, and a tool-vertical cone at the presses."),
+    ("keepout.py", ["--format", "{format}"], "keepout.md", "(beyond the paper) keep-out regions",
+     "Not in the paper: a disc on the middle of each LASA demo and a sphere on a UR5e path, kept out by sequential "
+     "convex programming (nodes and segments outside by the margin, via-points exact, energy monotone)."),
+    ("orientation_map.py", ["--format", "{format}"], "orientation_map.md",
+     "(beyond the paper) orientation elastic maps",
+     "Not in the paper (it Slerps recorded quaternions, Sec. V-D): node orientations fitted with the positions, "
+     "against Slerp at matched times on the pressing and pushing recordings, and a tool-vertical cone at the "
+     "presses."),
+    ("monotone.py", ["--format", "{format}"], "monotone.md", "(beyond the paper) order-preserving assignment",
+     "Not in the paper (its E-step sends every point to its nearest node): on the Fig. 9 RAIL scenarios at the "
+     "paper's settings, exact order-preserving E-steps (each demonstration in order, also onto every node, or one "
+     "in-order assignment shared by all demonstrations) against the nearest node; only the shared one keeps the "
+     "map within 1.2 x the mean demonstration's length on all four scenarios."),
 ]
 
 #: the verdict table: (experiment, the paper's claim, ours, verdict, why, backed by a measurement)
