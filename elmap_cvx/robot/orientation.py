@@ -68,7 +68,8 @@ class NodeOrientations:
     sample_index : (N,) ndarray of int or None
         The nearest sample index of each node (demonstration-derived ones).
     method : str
-        The matching method (``"monotone"``, ``"nearest"``, ``"phase"``), or ``"fixed"``.
+        The matching method (``"monotone"``, ``"nearest"``, ``"phase"``), ``"fixed"``, or ``"map"`` (from an
+        orientation elastic map).
     """
 
     quaternions_xyzw: np.ndarray

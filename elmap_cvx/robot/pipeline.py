@@ -255,6 +255,13 @@ def plan(
         A check fails (``check=True``).
     CollisionError
         A sample collides (with ``collision``).
+    OrientationLimitError
+        A sample of the path leaves ``orientation_limit``'s cone by more than its tolerance (``check=True``).
+
+    Warns
+    -----
+    SingularityWarning
+        A node's smallest singular value is below ``min_singular_value``.
     """
     Y = _nodes_of(nodes)
     model = UR5e() if model is None else model
