@@ -59,9 +59,8 @@ def plot(results, stem: Path, command: str, formats) -> None:
                 lw=1.6 if r.assignment == "monotone-shared" else 1.0,
                 label=f'assignment="{r.assignment}"',
             )
-        ratios = ", ".join(f"{r.free_ratio:.2f}" for r in runs)
-        kinds = ", ".join(r.assignment.removeprefix("monotone-") for r in runs)
-        ax.set_title(f"{base.scenario.label}\npath / mean demo ({kinds}): {ratios}", fontsize=7)
+        ratios = ", ".join(f"{r.assignment.removeprefix('monotone-')} {r.free_ratio:.2f}" for r in runs)
+        ax.set_title(f"{base.scenario.label}\npath / mean demo: {ratios}", fontsize=6.5)
         for axis, name in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), "xyz"):
             axis(f"{name} [m]", fontsize=7)
         ax.tick_params(labelsize=6)
