@@ -80,7 +80,17 @@ def kmeans_centres(S: np.ndarray, k: int, rng: np.random.Generator, iterations: 
 
 
 def longest_tree_path(points: np.ndarray) -> np.ndarray:
-    """Indices of the longest path (by Euclidean length) of the minimum spanning tree of ``points``."""
+    """Indices of the longest path (by Euclidean length) of the minimum spanning tree of ``points``.
+
+    Parameters
+    ----------
+    points : (k, d) ndarray
+
+    Returns
+    -------
+    ndarray of int
+        The path's point indices, end to end (all points when k < 2).
+    """
     if len(points) < 2:
         return np.arange(len(points))
     tree = minimum_spanning_tree(squareform(pdist(points)))

@@ -59,17 +59,44 @@ def rotation_matrices(orientations, what: str = "orientations") -> np.ndarray:
 
 
 def log_matrices(R: np.ndarray) -> np.ndarray:
-    """Rotation vectors (n, 3) [rad] of rotation matrices (n, 3, 3) (angle in [0, pi])."""
+    """Rotation vectors of rotation matrices (angle in [0, pi]).
+
+    Parameters
+    ----------
+    R : (n, 3, 3) ndarray
+
+    Returns
+    -------
+    (n, 3) ndarray [rad]
+    """
     return Rotation.from_matrix(R).as_rotvec().reshape(-1, 3)
 
 
 def exp_vectors(w: np.ndarray) -> np.ndarray:
-    """Rotation matrices (n, 3, 3) of rotation vectors (n, 3) [rad]."""
+    """Rotation matrices of rotation vectors.
+
+    Parameters
+    ----------
+    w : (n, 3) array_like [rad]
+
+    Returns
+    -------
+    (n, 3, 3) ndarray
+    """
     return Rotation.from_rotvec(np.asarray(w).reshape(-1, 3)).as_matrix()
 
 
 def quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions xyzw (n, 4) of rotation matrices (n, 3, 3)."""
+    """Unit quaternions of rotation matrices.
+
+    Parameters
+    ----------
+    R : (n, 3, 3) ndarray
+
+    Returns
+    -------
+    (n, 4) ndarray, xyzw
+    """
     return Rotation.from_matrix(R).as_quat().reshape(-1, 4)
 
 
@@ -98,12 +125,30 @@ def qrel(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
 
 
 def qangle(q: np.ndarray) -> np.ndarray:
-    """Rotation angle in [0, pi] of quaternions (n, 4), either sign: 2 atan2(|v|, |s|) (accurate near 0)."""
+    """Rotation angle of quaternions, either sign: 2 atan2(|v|, |s|) (accurate near 0).
+
+    Parameters
+    ----------
+    q : (n, 4) ndarray, xyzw
+
+    Returns
+    -------
+    (n,) ndarray [rad], in [0, pi]
+    """
     return 2.0 * np.arctan2(np.linalg.norm(q[:, :3], axis=1), np.abs(q[:, 3]))
 
 
 def qlog(q: np.ndarray) -> np.ndarray:
-    """Rotation vectors (n, 3) [rad] of quaternions (n, 4), either sign (angle in [0, pi])."""
+    """Rotation vectors of quaternions, either sign (angle in [0, pi]).
+
+    Parameters
+    ----------
+    q : (n, 4) ndarray, xyzw
+
+    Returns
+    -------
+    (n, 3) ndarray [rad]
+    """
     q = np.where(q[:, 3:] < 0, -q, q)
     vn = np.linalg.norm(q[:, :3], axis=1)
     angle = 2.0 * np.arctan2(vn, q[:, 3])
@@ -151,22 +196,52 @@ def steps(R: np.ndarray, qR: np.ndarray | None = None) -> np.ndarray:
 
 
 def unrolled_rotation_vectors(R: np.ndarray) -> np.ndarray:
-    """a (N, 3) [rad]: a_0 = 0, a_{i+1} = a_i + log(R_{i+1} R_i^T), the orientation path unrolled into
-    one tangent space (the chart's offsets; a rotation about a fixed axis becomes a straight line)."""
+    """a_0 = 0, a_{i+1} = a_i + log(R_{i+1} R_i^T): the orientation path unrolled into one tangent space
+    (the chart's offsets; a rotation about a fixed axis becomes a straight line).
+
+    Parameters
+    ----------
+    R : (N, 3, 3) or (N, 4) array_like
+        Rotations (matrices or quaternions xyzw).
+
+    Returns
+    -------
+    a : (N, 3) ndarray [rad]
+    """
     R = rotation_matrices(R, "R")
     return np.vstack([np.zeros((1, 3)), np.cumsum(steps(R), axis=0)])
 
 
 def skew(v: np.ndarray) -> np.ndarray:
-    """[v]_x (..., 3, 3): the matrix with [v]_x u = v x u."""
+    """The cross-product matrix [v]_x with [v]_x u = v x u.
+
+    Parameters
+    ----------
+    v : (..., 3) ndarray
+
+    Returns
+    -------
+    (..., 3, 3) ndarray
+    """
     K = np.zeros(v.shape[:-1] + (3, 3))
     K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
     return K - np.swapaxes(K, -1, -2)
 
 
 def inverse_left_jacobians(phi: np.ndarray) -> np.ndarray:
-    """J_l^{-1}(phi) (n, 3, 3) = I - [phi]/2 + (1/t^2 - (1 + cos t)/(2 t sin t)) [phi]^2, t = |phi|:
-    log(exp(a) exp(phi)) = phi + J_l^{-1}(phi) a + O(|a|^2)."""
+    """J_l^{-1}(phi) = I - [phi]/2 + (1/t^2 - (1 + cos t)/(2 t sin t)) [phi]^2, t = |phi|:
+    log(exp(a) exp(phi)) = phi + J_l^{-1}(phi) a + O(|a|^2).
+
+    Parameters
+    ----------
+    phi : (n, 3) ndarray
+        Rotation vectors [rad].
+
+    Returns
+    -------
+    (n, 3, 3) ndarray
+        The inverse left Jacobians (series near t = 0).
+    """
     t = np.linalg.norm(phi, axis=1)
     safe = np.where(t < 1e-4, 1.0, t)
     c = np.where(

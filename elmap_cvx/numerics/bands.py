@@ -13,7 +13,16 @@ __all__ = ["band_matvec", "band_to_dense"]
 
 
 def band_to_dense(ab: np.ndarray) -> np.ndarray:
-    """The full symmetric matrix of an upper banded (3, N) array (for tests and references)."""
+    """The full symmetric matrix of an upper banded array (for tests and references).
+
+    Parameters
+    ----------
+    ab : (3, N) ndarray
+
+    Returns
+    -------
+    (N, N) ndarray
+    """
     n = ab.shape[1]
     A = np.diag(ab[2])
     for off in (1, 2):

@@ -6,8 +6,17 @@ import numpy as np
 
 
 def row_norms(A: np.ndarray) -> np.ndarray:
-    """||A_i|| for the rows of A (n, d): np.linalg.norm(A, axis=1) to rounding (the same values for
-    d = 2), 5x faster on (n, 2) arrays."""
+    """||A_i|| for the rows of A: np.linalg.norm(A, axis=1) to rounding (the same values for d = 2), 5x
+    faster on (n, 2) arrays.
+
+    Parameters
+    ----------
+    A : (n, d) ndarray
+
+    Returns
+    -------
+    (n,) ndarray
+    """
     return np.sqrt(np.einsum("ij,ij->i", A, A))
 
 

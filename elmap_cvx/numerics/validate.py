@@ -106,7 +106,23 @@ def _row_lengths(x: object) -> str:
 
 
 def existing_file(path: str | Path) -> Path:
-    """``path`` as a Path; FileNotFoundError if absent, ValueError if it is not a regular file."""
+    """``path`` as a Path.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        Not a regular file.
+    """
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"no such file: {p}")
@@ -116,7 +132,17 @@ def existing_file(path: str | Path) -> Path:
 
 
 def read_error_reason(exc: BaseException) -> str:
-    """A short cause for a file a library could not read (numpy's pickle advice is misleading here)."""
+    """A short cause for a file a library could not read (numpy's pickle advice is misleading here).
+
+    Parameters
+    ----------
+    exc : BaseException
+        What the library raised.
+
+    Returns
+    -------
+    str
+    """
     text = str(exc).strip() or type(exc).__name__
     if "pickled" in text or "allow_pickle" in text:
         return "no NumPy header: the file is not what its extension says"
@@ -126,7 +152,18 @@ def read_error_reason(exc: BaseException) -> str:
 def named_read_errors(kind: str):
     """Loader decorator: any exception a reading library raises on a garbage, empty or truncated file
     (scipy's MatReadError, h5py's OSError/KeyError, zipfile's BadZipFile, IndexError, ...) becomes a
-    ValueError that names the file; ValueError, TypeError and FileNotFoundError pass unchanged."""
+    ValueError that names the file; ValueError, TypeError, FileNotFoundError and ImportError pass unchanged.
+
+    Parameters
+    ----------
+    kind : str
+        What the file should be, for the message.
+
+    Returns
+    -------
+    callable
+        The decorator, for loaders ``fn(path, *args, **kwargs)``.
+    """
 
     def wrap(fn):
         @functools.wraps(fn)
@@ -283,7 +320,16 @@ def select_nodes(nodes: NodeSelection, n_nodes: int, label: str) -> np.ndarray:
 
 
 def nodes_repr(nodes: NodeSelection) -> str:
-    """The ``, nodes=...`` part of a constraint's repr (empty for all nodes)."""
+    """The ``, nodes=...`` part of a constraint's repr (empty for all nodes).
+
+    Parameters
+    ----------
+    nodes : None, slice or ndarray of int
+
+    Returns
+    -------
+    str
+    """
     if nodes is None:
         return ""
     if isinstance(nodes, slice):

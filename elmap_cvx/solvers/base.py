@@ -157,7 +157,17 @@ def _first_of_kind(cs: ConstraintSet, kind: str) -> str:
 
 
 def box_bounds(cs: ConstraintSet) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) (N, d) of ``cs``, +-inf where open; ConstraintSet fills both on construction."""
+    """The box bounds of ``cs``; ConstraintSet fills both on construction.
+
+    Parameters
+    ----------
+    cs : ConstraintSet
+
+    Returns
+    -------
+    lower, upper : (N, d) ndarray
+        +-inf where open [data units].
+    """
     lower, upper = cs.lower, cs.upper
     assert lower is not None and upper is not None, "ConstraintSet.__post_init__ fills lower and upper"
     return lower, upper
