@@ -23,6 +23,7 @@ Every time is the median of ``--repeats`` runs (C: one run); BLAS is pinned to o
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 import time
@@ -118,7 +119,8 @@ def med(rows, key, f):
 def report(rows, large, args, acc) -> str:
     lines = ["# Plain against accelerated EM (issue 14)", "",
              f"Command: `python benchmarks/bench_acceleration.py --repeats {args.repeats} --max-iter {args.max_iter}"
-             f"{' --skip-large' if args.skip_large else ''}`; accelerated with "
+             f"{' --skip-large' if args.skip_large else ''}{' --method ' + args.method if args.method else ''}`"
+             f" (load averages at the start and the end: {args.load_start}, {args.load_end}); accelerated with "
              f"`acceleration_options={acc or {}}` over the defaults "
              f"`{DEFAULTS}`. BLAS pinned to one thread; "
              f"{platform.processor() or platform.machine()}, Python {platform.python_version()}; medians of "
@@ -201,17 +203,19 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--max-iter", type=int, default=1000)
     ap.add_argument("--sizes", default="100,1000", help="N for workload C")
-    ap.add_argument("--method", default=None, help="acceleration method (overrelax, anderson)")
+    ap.add_argument("--method", default=None, help="acceleration method (overrelax, anderson, squarem)")
     ap.add_argument("--skip-large", action="store_true")
     ap.add_argument("--seeds", default="0,1,2,3,4", help="seeds of the cloud init in workload C")
     ap.add_argument("--out", default=str(Path(__file__).with_name("results_acceleration.md")))
     args = ap.parse_args()
     acc = dict(method=args.method) if args.method else None
     compiled.warm_up()
+    args.load_start = " / ".join(f"{x:.1f}" for x in os.getloadavg())  # 1, 5, 15 minutes
     with threadpool_limits(1):
         rows = bench_lasa(args.repeats, acc)
         large = [] if args.skip_large else bench_large(args.max_iter, acc, [int(s) for s in args.sizes.split(",")],
                                                          [int(s) for s in args.seeds.split(",")])
+    args.load_end = " / ".join(f"{x:.1f}" for x in os.getloadavg())
     text = report(rows, large, args, acc)
     Path(args.out).write_text(text)
     print(text)

@@ -156,19 +156,58 @@ def test_squarem_step_solves_a_linear_contraction_in_one_step():
     np.testing.assert_allclose(cand, x2)
 
 
-def test_projection_keeps_extrapolated_maps_in_the_box():
-    """Over-relaxed steps leave a tight box unless projected: every accepted iterate is inside."""
+@pytest.mark.parametrize("method", ["overrelax", "squarem"])
+def test_projection_keeps_extrapolated_maps_in_the_box(method):
+    """Extrapolated steps leave a tight box unless projected: every accepted iterate is inside."""
     X = em.datasets.lasa("Sshape")[0].positions
     lo, hi = X.min(axis=0), X.max(axis=0)
     box = em.Box(lo + 0.2 * (hi - lo), hi - 0.1 * (hi - lo))
     rep, iterates = _recording(
         dict(demos=X, constraints=[box], solver="active-set", **SETTINGS),
         accelerate=True,
-        acceleration_options=dict(method="overrelax", max_step=16.0),
+        acceleration_options=dict(method=method, max_step=16.0),
     )
     assert rep.acceleration["accepted"] >= 1
     for y_prev, _ in iterates:
         assert rep.hard_constraints.violation(y_prev) <= 1e-12 * _scale(X)
+
+
+@pytest.mark.parametrize("max_iter", [1, 2, 3, 4, 7])
+def test_squarem_counts_m_steps_and_respects_max_iter(max_iter):
+    """Two M-steps per SQUAREM cycle: max_iter is kept whatever its parity, energies has one entry per
+    M-step (plus the start) and never rises, and the counts add up."""
+    kwargs = dict(demos=[d.positions for d in em.datasets.lasa("Sshape")], **SETTINGS)
+    rep, iterates = _recording(kwargs, accelerate=True, acceleration_options=dict(method="squarem"), max_iter=max_iter)
+    assert rep.iterations == len(iterates) == len(rep.energies) - 1 <= max_iter
+    assert rep.stop_reason in ("assignment", "max_iter")
+    assert rep.stop_reason == "assignment" or rep.iterations == max_iter
+    assert np.all(np.diff(rep.energies) <= 1e-13 * abs(rep.energies[0]))
+    a = rep.acceleration
+    assert a["proposed"] == a["accepted"] + a["rejected"] + a["infeasible"]
+    full = em.fit(**kwargs)
+    assert rep.energies[-1] <= full.energies[0]
+
+
+@pytest.mark.parametrize("stop", ["movement", "energy"])
+def test_squarem_with_the_later_stopping_rules(stop):
+    X = np.vstack([wavy_curve(400, 2, seed=s) for s in range(4)])
+    X = X[np.random.default_rng(0).permutation(len(X))]
+    rep = em.fit(
+        X,
+        n_nodes=60,
+        init="naive",
+        weights="uniform",
+        stop=stop,
+        tol=3e-2,  # [data units]; the cloud spans 10 x 6
+        energy_tol=1e-3,
+        energy_window=3,
+        accelerate=True,
+        acceleration_options=dict(method="squarem"),
+        max_iter=400,
+    )
+    assert rep.stop_reason == stop  # before the published rule (38 and 42 M-steps when written)
+    assert rep.converged
+    assert np.all(np.diff(rep.energies) <= 1e-13 * abs(rep.energies[0]))
 
 
 def test_energy_stopping_rule():

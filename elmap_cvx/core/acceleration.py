@@ -1,5 +1,6 @@
-"""Safeguarded acceleration of the EM iteration (``fit(..., accelerate=True)``): adaptive over-relaxation
-or Anderson acceleration, energy-checked, projected onto the hard constraints, ending on the published rule.
+"""Safeguarded acceleration of the EM iteration (``fit(..., accelerate=True)``): adaptive over-relaxation,
+Anderson acceleration or SQUAREM, energy-checked, projected onto the hard constraints, ending on the
+published rule.
 
 Why this method
 ---------------
@@ -14,28 +15,40 @@ F is close to linear with a contraction factor near 1, which is the case the lit
   algorithm with an energy check (fall back to the Lloyd step when the accelerated iterate has higher
   energy) and report 2-10x fewer iterations; Henderson & Varadhan, *Damped Anderson Acceleration with
   Restarts and Monotonicity Control for Accelerating EM-like Algorithms* (JCGS 2019) do the same for EM.
-* **SQUAREM** (Varadhan & Roland, Scand. J. Stat. 2008) extrapolates with two F evaluations per step;
-  it needs two M-steps and two E-steps for one extrapolation, which doubles the cost of a step where the
-  E-step dominates (M = 1e5 points).
+* **SQUAREM** (Varadhan & Roland, Scand. J. Stat. 2008) extrapolates from two successive F steps with
+  the step length alpha = -|r| / |v| (their scheme S3; r and v the first and second differences):
+  two M-steps per cycle, and here two E-steps (the first plain step's, which the second M-step needs,
+  and the candidate's), because the second plain step is bounded in O(N d) without one (below).
 * **Over-relaxation** (Salakhutdinov & Roweis, ICML 2003) is the one-dimensional special case of AA
   and needs a step length schedule.
 
-Both AA and adaptive over-relaxation cost one M-step and one E-step per accepted iterate (the same
+AA and adaptive over-relaxation cost one M-step and one E-step per accepted iterate (the same
 as plain EM; a rejected candidate costs one more E-step), use every M-step answer (each one certified
-by :mod:`elmap_cvx.solvers.certified`), and share the same cheap safeguard, so both are implemented
-(``acceleration_options={"method": "overrelax" | "anderson"}``). The default is **adaptive
+by :mod:`elmap_cvx.solvers.certified`), and share the same cheap safeguard; SQUAREM (:func:`_squarem`)
+uses the same safeguard with the bound of its second plain step. All three are implemented
+(``acceleration_options={"method": "overrelax" | "anderson" | "squarem"}``). The default is **adaptive
 over-relaxation** (eta = 2, doubled after every accepted step up to 16, back to 2 after a rejected
-one) because it removed more iterations in the measurements (benchmarks/bench_acceleration.py and the
-tuning runs behind it, medians over the 26 LASA shapes): 7 demonstrations 1.9x fewer iterations
-(AA, window 5: 1.16x), hard constraints 1.5x (AA: 1.3x). SQUAREM was not implemented (two M-steps and
-two E-steps per extrapolation).
+one) because it removes the most iterations (benchmarks/bench_acceleration.py, medians over the 26
+LASA shapes): 7 demonstrations 1.9x fewer iterations (AA, window 5: 1.16x; SQUAREM 1.5x), hard
+constraints 1.5x (AA: 1.3x; SQUAREM 1.3x). **SQUAREM is the one that also saves time** on 7
+demonstrations (1.2x, where over-relaxation is 0.6-0.7x).
+
+Why over-relaxation loses time (measured on the 7-demonstration fits, medians over the 26 shapes, from
+``Reproduction.timings`` and ``Reproduction.acceleration``): it runs 1.48 E-steps per M-step (eta
+alternates 2 accepted, 4 rejected, and a rejected candidate costs a second E-step, of the plain
+step), and each E-step costs 2.4x a plain EM one, because the Hamerly bounds of
+:mod:`elmap_cvx.core.estep` shrink by the largest node movement since the object's last call, and
+both the extrapolated candidates and the plain steps seen only after a rejection move far: 3.6x the
+E-step cost per M-step against 1.9x fewer M-steps. SQUAREM runs 1.04 E-steps per M-step at 1.34x
+the plain cost each (its candidates are accepted ~90 % of the time: alpha is about -1.5 there).
 
 What it does not do (measured, see benchmarks/results_acceleration.md and results_scaling.md): it
 rarely saves *time*. EM's iterations end when the discrete assignment stops changing, and the map
 F(Y) = M-step(E-step(Y)) is piecewise constant in Y, so extrapolation removes at most ~2x of the
-iterations; and the E-step (:mod:`elmap_cvx.core.estep`) is cheap because its Hamerly bounds skip
-points whose nodes moved little since its last call, which an extrapolated step (larger moves, and
-rejected candidates) defeats: an accelerated iteration costs 2-4x a plain one. That is why
+iterations (on the 7-demonstration fits the last ~40 iterations move a few points per iteration, all to
+the next node in one direction: a slow discrete drift, not a linear mode); and the E-step
+(:mod:`elmap_cvx.core.estep`) is cheap because its Hamerly bounds skip points whose nodes moved little
+since its last call, which an extrapolated step (larger moves, and rejected candidates) defeats. That is why
 ``accelerate=False`` stays the default of :func:`elmap_cvx.core.em.fit`.
 
 Also measured, and not adopted (benchmarks/bench_acceleration_alternatives.py, 7-demonstration LASA fits,
