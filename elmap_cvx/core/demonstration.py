@@ -236,10 +236,20 @@ def stack(demos: Sequence[Demonstration]) -> np.ndarray:
 
 
 def rows_look_unordered(X: np.ndarray) -> bool:
-    """True when the rows of X (T, d) look like an unordered cloud rather than a time series: T >= 100 and
+    """Whether the rows of X look like an unordered cloud rather than a time series: T >= 100 and
     consecutive rows on average more than 0.1 x the data's extent apart (a demonstration's mean step is
     at most its path length / 99). Estimated from about 64 steps and rows spread over X (cheap enough
-    for every fit)."""
+    for every fit).
+
+    Parameters
+    ----------
+    X : (T, d) ndarray
+        The rows [data units].
+
+    Returns
+    -------
+    bool
+    """
     T = X.shape[0]
     if T < 100:
         return False
