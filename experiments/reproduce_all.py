@@ -103,7 +103,9 @@ VERDICTS = [
      "at those settings the soft map is a straight line (within 0.05 mm), the unconstrained map winds (path "
      "1.14-2.16 x the mean demo's); hard constraints meet the new starts exactly but wind (1.15-2.24 x)",
      "differs", "the authors' own 2022 EM gives the same path ratios (2.155 / 1.141 / 1.605 / 2.122) and the same "
-     "collapse on the same scenarios; a labelled variant with lambda, mu from the demos stays 1.02-1.31 x"),
+     "collapse on the same scenarios; a labelled variant with lambda, mu from the demos stays 1.02-1.31 x; beyond "
+     "the paper, at the stated settings, one order-preserving assignment shared by all demos keeps the "
+     "unconstrained map at 0.98-1.10 x (monotone.md)"),
     ("Table II (DMP)", "unconstrained: map better than DMP in Fréchet (0.15 vs 0.46), angular (0.03 vs 0.20), "
      "jerk (0.95 vs 0.97); constrained: map better except angular",
      "eel.h5, the paper's DMP at 1000 points: unconstrained 0.11 vs 0.31, 0.04 vs 0.81, 0.93 vs 0.93 (raw jerk "
