@@ -412,7 +412,13 @@ class RobotModel:
         return self._reach
 
     def check_q(self, q: np.ndarray, what: str = "q") -> np.ndarray:
-        """q as a fresh float array (n,) or (T, n); a wrong shape or NaN is a ValueError."""
+        """q as a fresh float array (n,) or (T, n); a wrong shape or NaN is a ValueError.
+
+        Parameters
+        ----------
+        q : (n,) or (T, n) array_like [rad]
+        what : str; its name in the message
+        """
         arr = np.array(q, dtype=float, copy=True)
         if arr.ndim not in (1, 2) or arr.shape[-1] != self.n_joints:
             raise ValueError(f"{what} must have shape ({self.n_joints},) or (T, {self.n_joints}), got {arr.shape}")
