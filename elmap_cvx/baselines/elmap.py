@@ -97,8 +97,9 @@ def retarget_map(nodes: np.ndarray, start: np.ndarray | None = None, goal: np.nd
     The spacing 1.25 h: moving k nodes off the data onto a segment of length L costs
     lambda L^2 / k in stretching (eq. 2) and frees them from the data; with equal edges everywhere (the
     stretching energy alone) k = L / h, and the approximation term (eq. 1) favours fewer nodes off the
-    data. Over the 26 LASA shapes with the end moved by 2-30 % of the extent, the k of least energy
-    among k = 0..40 was within one of this rule.
+    data. Over the 26 LASA shapes with the goal moved by 2-30 % of the extent in three directions (390
+    cases), the k whose initial map has the least energy (k = 0..40) was within one of this rule in 368,
+    at most three off, where the rule's map had at most 0.9 % more energy.
 
     Parameters
     ----------
