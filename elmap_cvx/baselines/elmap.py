@@ -99,7 +99,7 @@ def retarget_map(nodes: np.ndarray, start: np.ndarray | None = None, goal: np.nd
     stretching energy alone) k = L / h, and the approximation term (eq. 1) favours fewer nodes off the
     data. Over the 26 LASA shapes with the goal moved by 2-30 % of the extent in three directions (390
     cases), the k whose initial map has the least energy (k = 0..40) was within one of this rule in 368,
-    at most three off, where the rule's map had at most 0.9 % more energy.
+    at most three off; the rule's initial map had at most 2.9 % more energy than that k's (median 0).
 
     Parameters
     ----------
