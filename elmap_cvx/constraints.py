@@ -1,11 +1,6 @@
 """Constraints on the nodes of an elastic map, and their compiled form for the M-step solvers.
 
-Every constraint works in any dimension d and names the nodes it acts on (each class below gives its equation):
-:class:`ViaPoint` (through a point, or within a ball), :class:`Box` (a workspace), :class:`HalfSpace` (a table, a
-wall), :class:`Tube` (around a reference), :class:`KeepOut` (outside a :class:`Sphere`, :class:`Capsule` or bounded
-:class:`Box`), :class:`CvxpyConstraint` (convex CVXPY constraints). ``nodes`` is None (all nodes), a slice, or a
-sequence of indices (negative from the end).
-
+Every constraint works in any dimension d and names the nodes it acts on (each class below gives its equation).
 Soft constraints (``ViaPoint(..., soft=True)``) are what the paper does (Sec. IV-B and its published code): node k of
 the initial map is moved onto the point, and the point is inserted into the data G with a heavy weight, by default the
 published rule ``w_c = (M + n) d`` (M demonstration points, n the number of constraint points inserted so far, this one
@@ -40,8 +35,7 @@ class ViaPoint:
     Parameters
     ----------
     position : (d,) array_like [data units]
-    node, phase : int or float
-        Give exactly one: node k (``node=-1`` counts from the end), or a phase s in [0, 1]: k = round(s (N-1)).
+    node, phase : int (node k, -1: the last) or float (phase s in [0, 1], k = round(s (N-1))); give exactly one
     radius : float >= 0 [data units]; > 0: the node only has to stay within that ball around position
     soft : bool; True inserts the point as heavy-weight data the way the paper does (module docstring)
     weight : float or None; a soft point's weight, None: the published rule (M + n) d
@@ -103,7 +97,7 @@ class Box:
     Parameters
     ----------
     lower, upper : (d,) array_like [data units]; -inf / +inf leaves a side open
-    nodes : None, slice or sequence of int
+    nodes : None (all), slice or sequence of int (negative from the end)
     """
 
     lower: np.ndarray
@@ -137,14 +131,13 @@ class Box:
 
 @dataclass(frozen=True, repr=False)
 class HalfSpace:
-    """normal . y_i <= offset for the selected nodes (a table, a wall). For a table at height z0 that the path
-    must stay above: ``HalfSpace([0, 0, -1], -z0)``.
+    """normal . y_i <= offset for the selected nodes (a table, a wall).
 
     Parameters
     ----------
     normal : (d,) array_like, not zero
-    offset : float [data units x |normal|]
-    nodes : None, slice or sequence of int
+    offset : float [data units x |normal|]; a table at height z0 to stay above: HalfSpace([0, 0, -1], -z0)
+    nodes : None (all), slice or sequence of int (negative from the end)
     """
 
     normal: np.ndarray
@@ -174,14 +167,13 @@ class HalfSpace:
 
 @dataclass(frozen=True, repr=False)
 class Tube:
-    """||y_i - p_i|| <= radius, p_i the reference polyline resampled to N points uniformly in arc length (a
-    convex, node-wise tube; the distance to a whole polyline is not convex).
+    """||y_i - p_i|| <= radius, p_i the reference polyline resampled to N points uniformly in arc length.
 
     Parameters
     ----------
     reference : (R, d) array_like or Demonstration, R >= 2 [data units]
-    radius : float > 0 [data units]
-    nodes : None, slice or sequence of int
+    radius : float > 0 [data units]; a convex, node-wise tube (the distance to a whole polyline is not convex)
+    nodes : None (all), slice or sequence of int (negative from the end)
     """
 
     reference: np.ndarray
@@ -230,8 +222,8 @@ class CvxpyConstraint:
     Parameters
     ----------
     function : callable
-        ``function(Y)`` gets the (N, d) node expression (affine in the backend's unit-free Variable; index and
-        combine it like a Variable) and returns a list of CVXPY constraints.
+        ``function(Y)`` gets the (N, d) node expression (affine in the backend's unit-free Variable, used like
+        a Variable) and returns a list of CVXPY constraints.
     name : str, a label for messages
     """
 
@@ -250,7 +242,12 @@ class CvxpyConstraint:
 
 @dataclass(frozen=True, repr=False)
 class Sphere:
-    """The ball ||x - centre|| <= radius (centre (d,), radius > 0 [data units]); a disc in 2-D."""
+    """The ball ||x - centre|| <= radius; a disc in 2-D.
+
+    Parameters
+    ----------
+    centre : (d,) array_like [data units]
+    radius : float > 0 [data units]"""
 
     centre: np.ndarray
     radius: float
@@ -274,7 +271,12 @@ class Sphere:
 
 @dataclass(frozen=True, repr=False)
 class Capsule:
-    """Points within ``radius`` > 0 of the segment [a, b] (a, b (d,) [data units]): a rod, an arm link."""
+    """Points within ``radius`` of the segment [a, b]: a rod, an arm link.
+
+    Parameters
+    ----------
+    a, b : (d,) array_like [data units]
+    radius : float > 0 [data units]"""
 
     a: np.ndarray
     b: np.ndarray
@@ -308,13 +310,12 @@ class Capsule:
 
 @dataclass(frozen=True, repr=False)
 class KeepOut:
-    """Every node and every segment between nodes stays at least ``margin`` outside ``region``; not convex, so
-    EM replaces it by tangent half-spaces before every M-step (:mod:`elmap_cvx.core.keepout`).
+    """Every node and every segment between nodes stays at least ``margin`` outside ``region``.
 
     Parameters
     ----------
     region : Sphere, Capsule or Box (bounded, without nodes)
-    margin : float >= 0 [data units]
+    margin : float >= 0 [data units]; not convex: EM uses tangent half-spaces before every M-step (core.keepout)
     """
 
     region: Union[Sphere, Capsule, Box]
@@ -361,7 +362,6 @@ CONSTRAINT_TYPES = (ViaPoint, Box, HalfSpace, Tube, KeepOut, CvxpyConstraint)
 @dataclass
 class ConstraintSet:
     """Hard constraints resolved for a map of N nodes in d dimensions, in the form solvers consume.
-
     pins: node -> exact position (d,) (via-points with radius 0, merged when two pin the same node to the same place).
     balls: (node, centre (d,), radius). lower, upper (N, d): intersection of all boxes (+-inf where free). halfspaces:
     (nodes (n,), normal (d,), offset). tubes: (nodes (n,), centres (n, d), radius). custom: CvxpyConstraint objects.
