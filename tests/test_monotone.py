@@ -245,3 +245,22 @@ def test_compare_assignments_core_on_one_scenario(shared_data):
         np.testing.assert_array_equal(r.held_out.nodes[0], base.held_out.positions[0])  # the hard start
         assert r.energy_monotone and r.seconds > 0
     assert runs[1].free_ratio < runs[0].free_ratio
+
+
+def test_assignment_runs_without_a_held_out_demonstration():
+    """assignment_runs on demonstrations of different lengths (the UR5e case): the mean demonstration is
+    taken after resampling to a common length, and without a held-out one there is no hard fit."""
+    from elmap_cvx import metrics
+    from elmap_cvx.core.demonstration import Demonstration, common_length
+    from elmap_cvx.paper.rail_experiment import assignment_runs
+
+    demos = []
+    for k, T in enumerate((150, 190)):
+        s = np.linspace(0.0, 1.0, T)
+        demos.append(Demonstration(np.c_[s, np.sin(3 * s) + 0.05 * k, 0.1 * s], np.linspace(0.0, 2.0, T)))
+    runs = assignment_runs(demos, ("nearest", "monotone-shared"), n_nodes=30)
+    mean_demo = np.mean([d.positions for d in common_length(demos)], axis=0)
+    for r in runs:
+        assert r.held_out is None and np.isnan(r.held_out_ratio) and np.isnan(r.frechet_held_out)
+        assert r.free_ratio == pytest.approx(metrics.path_length(r.free.nodes) / metrics.path_length(mean_demo))
+        assert r.free.data.shape[0] == 2 * 190  # resampled to the longest

@@ -57,7 +57,7 @@ import numpy as np
 
 from .. import datasets, metrics
 from ..constraints import ViaPoint
-from ..core.demonstration import Demonstration
+from ..core.demonstration import Demonstration, common_length
 from ..core.em import Reproduction, fit
 
 #: The paper's settings for the RAIL experiment (Sec. V-D; N = 100 from Sec. V-B on).
@@ -357,19 +357,20 @@ ASSIGNMENTS = ("nearest", "monotone", "monotone-onto", "monotone-shared")
 
 @dataclass
 class AssignmentRun:
-    """One scenario fitted with one E-step (``assignment``) at the same settings.
+    """One set of demonstrations fitted with one E-step (``assignment``) at the same settings.
 
-    ``free``: no constraints; ``held_out``: hard (kkt) start on the held-out user's start and the
-    demonstrated end. Ratios are path lengths over the mean demonstration's (``*_ratio``) and over the mean
-    of the demonstrations' own path lengths (``free_ratio_to_demos``). Fréchet distances [m]: from the free
-    map to each fitted demonstration (``frechet_demos``), to the sample-wise mean demo, and from the
-    held-out map to the held-out user's demonstration. ``seconds``: wall time of the free fit [s].
-    ``energy_monotone``: the free fit's energy never rose (relative 1e-12).
+    ``free``: no constraints; ``held_out``: hard (kkt) start on the held-out demonstration's start and the
+    demonstrated end (None without a held-out demonstration). Ratios are path lengths over the mean
+    demonstration's (``*_ratio``; the sample-wise mean after resampling to a common length) and over the mean
+    of the demonstrations' own path lengths (``free_ratio_to_demos``). Fréchet distances [data units]: from the
+    free map to each fitted demonstration (``frechet_demos``), to the mean demo, and from the held-out map to
+    the held-out demonstration. ``seconds``: wall time of the free fit [s]. ``energy_monotone``: the free
+    fit's energy never rose (relative 1e-12).
     """
 
     assignment: str
     free: Reproduction
-    held_out: Reproduction
+    held_out: Reproduction | None
     free_ratio: float
     free_ratio_to_demos: float
     held_out_ratio: float
@@ -380,17 +381,15 @@ class AssignmentRun:
     energy_monotone: bool
 
 
-def compare_assignments(
-    scenario: Scenario,
-    root: str | Path = DEFAULT_DATA,
+def assignment_runs(
+    demos: Sequence[Demonstration],
     assignments: Sequence[str] = ASSIGNMENTS,
+    held_out: Demonstration | None = None,
     **settings,
-) -> tuple[ScenarioResult, list[AssignmentRun]]:
-    """The scenario's demonstrations (a :class:`ScenarioResult` without runs) and one
-    :class:`AssignmentRun` per E-step of ``assignments``, all at ``{**PAPER_SETTINGS, **settings}``."""
-    demos, held_out = load_scenario(scenario, root)
-    mean_demo = np.mean([d.positions for d in demos], axis=0)
-    base = ScenarioResult(scenario, demos, held_out, mean_demo)
+) -> list[AssignmentRun]:
+    """One :class:`AssignmentRun` per E-step of ``assignments`` for ``demos``, all at
+    ``{**PAPER_SETTINGS, **settings}``; with ``held_out``, also the hard fit from its start."""
+    mean_demo = np.mean([d.positions for d in common_length(list(demos))], axis=0)
     mean_length = float(np.mean([metrics.path_length(d.positions) for d in demos]))
     end = demonstrated_end(demos)
     opts = {**PAPER_SETTINGS, **settings}
@@ -399,13 +398,10 @@ def compare_assignments(
         t0 = time.perf_counter()
         free = fit(demos, assignment=kind, **opts)
         seconds = time.perf_counter() - t0
-        held = fit(
-            demos,
-            constraints=constraints_for(held_out.positions[0], end, soft=False),
-            solver="kkt",
-            assignment=kind,
-            **opts,
-        )
+        held = None
+        if held_out is not None:
+            pins = constraints_for(held_out.positions[0], end, soft=False)
+            held = fit(demos, constraints=pins, solver="kkt", assignment=kind, **opts)
         e = free.energies
         runs.append(
             AssignmentRun(
@@ -414,12 +410,30 @@ def compare_assignments(
                 held_out=held,
                 free_ratio=length_ratio(free.nodes, mean_demo),
                 free_ratio_to_demos=metrics.path_length(free.nodes) / mean_length,
-                held_out_ratio=length_ratio(held.nodes, mean_demo),
+                held_out_ratio=float("nan") if held is None else length_ratio(held.nodes, mean_demo),
                 frechet_demos=tuple(metrics.frechet(d.positions, free.nodes) for d in demos),
                 frechet_mean=metrics.frechet(mean_demo, free.nodes),
-                frechet_held_out=metrics.frechet(held_out.positions, held.nodes),
+                frechet_held_out=(
+                    float("nan")
+                    if held is None or held_out is None
+                    else metrics.frechet(held_out.positions, held.nodes)
+                ),
                 seconds=seconds,
                 energy_monotone=bool(np.all(np.diff(e) <= 1e-12 * np.max(np.abs(e)))),
             )
         )
-    return base, runs
+    return runs
+
+
+def compare_assignments(
+    scenario: Scenario,
+    root: str | Path = DEFAULT_DATA,
+    assignments: Sequence[str] = ASSIGNMENTS,
+    **settings,
+) -> tuple[ScenarioResult, list[AssignmentRun]]:
+    """The scenario's demonstrations (a :class:`ScenarioResult` without runs) and
+    :func:`assignment_runs` on them, with the held-out user's demonstration."""
+    demos, held_out = load_scenario(scenario, root)
+    mean_demo = np.mean([d.positions for d in demos], axis=0)
+    base = ScenarioResult(scenario, demos, held_out, mean_demo)
+    return base, assignment_runs(demos, assignments, held_out, **settings)
