@@ -205,7 +205,7 @@ def test_squarem_with_the_later_stopping_rules(stop):
         acceleration_options=dict(method="squarem"),
         max_iter=400,
     )
-    assert rep.stop_reason == stop  # before the published rule (38 and 42 M-steps when written)
+    assert rep.stop_reason == stop  # before the published rule
     assert rep.converged
     assert np.all(np.diff(rep.energies) <= 1e-13 * abs(rep.energies[0]))
 

@@ -24,14 +24,18 @@ F is close to linear with a contraction factor near 1, which is the case the lit
 
 AA and adaptive over-relaxation cost one M-step and one E-step per accepted iterate (the same
 as plain EM; a rejected candidate costs one more E-step), use every M-step answer (each one certified
-by :mod:`elmap_cvx.solvers.certified`), and share the same cheap safeguard; SQUAREM (:func:`_squarem`)
+by :mod:`elmap_cvx.solvers.certified`), and share the same cheap safeguard; SQUAREM (:func:`squarem_em`)
 uses the same safeguard with the bound of its second plain step. All three are implemented
-(``acceleration_options={"method": "overrelax" | "anderson" | "squarem"}``). The default is **adaptive
-over-relaxation** (eta = 2, doubled after every accepted step up to 16, back to 2 after a rejected
-one) because it removes the most iterations (benchmarks/bench_acceleration.py, medians over the 26
-LASA shapes): 7 demonstrations 1.9x fewer iterations (AA, window 5: 1.16x; SQUAREM 1.5x), hard
-constraints 1.5x (AA: 1.3x; SQUAREM 1.3x). **SQUAREM is the one that also saves time** on 7
-demonstrations (1.2x, where over-relaxation is 0.6-0.7x).
+(``acceleration_options={"method": "squarem" | "overrelax" | "anderson"}``). The default is **SQUAREM**
+because it is the only one that saves time (benchmarks/bench_acceleration.py, medians over the 26 LASA
+shapes of per-shape ratios plain / accelerated, one run each, machine load 5-9): 7 demonstrations 1.51x
+fewer iterations and 1.16x less time, where adaptive over-relaxation (eta = 2, doubled after every
+accepted step up to 16, back to 2 after a rejected one) removes more iterations (1.90x) but takes more
+time (0.67x); hard constraints 1.34x / 0.93x (over-relaxation 1.47x / 0.74x); single demonstrations
+1.13x / 0.85x (1.24x / 0.49x); AA (window 5) removed fewer iterations than either (1.16x on 7
+demonstrations). On 100,000 noisy points along a helix from ``init="cloud"`` (N = 1000, seeds 0-2)
+SQUAREM took 125-150 M-steps against plain EM's 205-243 and less time, over-relaxation fewer M-steps
+(95) and more time.
 
 Why over-relaxation loses time (measured on the 7-demonstration fits, medians over the 26 shapes, from
 ``Reproduction.timings`` and ``Reproduction.acceleration``): it runs 1.48 E-steps per M-step (eta
@@ -42,13 +46,14 @@ both the extrapolated candidates and the plain steps seen only after a rejection
 E-step cost per M-step against 1.9x fewer M-steps. SQUAREM runs 1.04 E-steps per M-step at 1.34x
 the plain cost each (its candidates are accepted ~90 % of the time: alpha is about -1.5 there).
 
-What it does not do (measured, see benchmarks/results_acceleration.md and results_scaling.md): it
-rarely saves *time*. EM's iterations end when the discrete assignment stops changing, and the map
-F(Y) = M-step(E-step(Y)) is piecewise constant in Y, so extrapolation removes at most ~2x of the
-iterations (on the 7-demonstration fits the last ~40 iterations move a few points per iteration, all to
-the next node in one direction: a slow discrete drift, not a linear mode); and the E-step
-(:mod:`elmap_cvx.core.estep`) is cheap because its Hamerly bounds skip points whose nodes moved little
-since its last call, which an extrapolated step (larger moves, and rejected candidates) defeats. That is why
+What it does not do (measured, see benchmarks/results_acceleration*.md and results_scaling.md): it
+saves little *time* (SQUAREM; over-relaxation and AA save none on LASA). EM's iterations end when the
+discrete assignment stops changing, and the map F(Y) = M-step(E-step(Y)) is piecewise constant in Y,
+so extrapolation removes at most ~2x of the iterations (on the 7-demonstration fits the last ~40
+iterations move a few points per iteration, all to the next node in one direction: a slow discrete
+drift, not a linear mode); and the E-step (:mod:`elmap_cvx.core.estep`) is cheap because its Hamerly
+bounds skip points whose nodes moved little since its last call, which an extrapolated step (larger
+moves, and rejected candidates) defeats. That is why
 ``accelerate=False`` stays the default of :func:`elmap_cvx.core.em.fit`.
 
 Also measured, and not adopted (benchmarks/bench_acceleration_alternatives.py, 7-demonstration LASA fits,
@@ -103,6 +108,7 @@ __all__ = [
     "assigned_energy",
     "energy_stalled",
     "later_stop",
+    "squarem_em",
     "squarem_step",
     "DEFAULTS",
     "options",
@@ -110,7 +116,7 @@ __all__ = [
 
 #: Options of ``fit(accelerate=True, acceleration_options=...)``.
 DEFAULTS: dict[str, Any] = dict(
-    method="overrelax", growth=2.0, max_step=16.0, window=5, regularisation=1e-10, restart_on_reject=False
+    method="squarem", growth=2.0, max_step=16.0, window=5, regularisation=1e-10, restart_on_reject=False
 )
 METHODS = ("overrelax", "anderson", "squarem")
 
@@ -333,7 +339,7 @@ def accelerated_em(
     project(Y) -> (Z, feasible). Returns (Y, assignment, dist, energies, iterations, stop_reason, stats)
     with energies[t] the energy of the accepted iterate after t M-steps."""
     if opts["method"] == "squarem":
-        return _squarem(
+        return squarem_em(
             Y,
             assignment,
             dist,
@@ -425,7 +431,7 @@ def squarem_step(Y0: np.ndarray, Y1: np.ndarray, Y2: np.ndarray, max_step: float
     return Y0 - 2.0 * alpha * r + (alpha * alpha) * v, alpha
 
 
-def _squarem(
+def squarem_em(
     Y: np.ndarray,
     assignment: np.ndarray,
     dist: np.ndarray,
@@ -448,8 +454,11 @@ def _squarem(
     1. Y1 = M-step(a), its E-step a1; a1 = a ends the fit on the published rule (Y1 is a fixed point);
     2. Y2 = M-step(a1) and its bound E(Y2 | a1) (no E-step);
     3. the candidate :func:`squarem_step` (Y, Y1, Y2), moved into the hard constraints, with its E-step:
-       accepted when its energy is at most E(Y2 | a1) (<= E(Y1) <= E(Y)); otherwise Y2 with its own
-       E-step, where a2 = a1 ends the fit on the published rule.
+       accepted when its energy is at most E(Y2 | a1) (<= E(Y1) <= E(Y)) and its assignment is not a1;
+       otherwise Y2 with its own E-step, where a2 = a1 ends the fit on the published rule.
+
+    The later rules (:func:`later_stop`) are checked on Y1 and on the accepted iterate of step 3, as on
+    every iterate of plain EM.
 
     So the energies of accepted iterates never rise, every accepted iterate is feasible, and the fit ends
     on a fixed point of Algorithm 1 (or by the later rules, :func:`later_stop`). One E-step object serves
@@ -470,12 +479,12 @@ def _squarem(
         if key1 == key:  # the published rule: the next M-step would return Y1 again
             Y, assignment, dist, stop_reason = Y1, a1, d1, "assignment"
             break
-        if iterations >= max_iter:
-            moved = float(np.sqrt(np.max(np.sum((Y1 - Y) ** 2, axis=1))))
+        # Y1 is an accepted iterate too: the later rules are checked on it as on every plain EM iterate
+        moved = float(np.sqrt(np.max(np.sum((Y1 - Y) ** 2, axis=1))))
+        reason = later_stop(stop, moved, tol, energies, energy_tol, energy_window, a1, seen, key1)
+        if reason is not None or iterations >= max_iter:
             Y, assignment, dist, key = Y1, a1, d1, key1
-            stop_reason = (
-                later_stop(stop, moved, tol, energies, energy_tol, energy_window, a1, seen, key1) or stop_reason
-            )
+            stop_reason = reason or stop_reason
             break
         Y2, V2, C2 = m_step(a1, Y1)
         iterations += 1
@@ -491,7 +500,8 @@ def _squarem(
                 a_c, d_c = e_step(Z)
                 stats.e_steps += 1
                 E_c = total_energy(Z, d_c)
-                if E_c <= min(upper, E1):
+                # (a candidate with Y1's assignment would lead back to Y2: the plain step is taken)
+                if E_c <= min(upper, E1) and a_c.tobytes() != key1:
                     new = (Z, a_c, d_c, E_c)
                     stats.accepted += 1
                 else:

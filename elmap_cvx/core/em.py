@@ -14,7 +14,7 @@ EM crawls). Either way ``max_iter`` M-steps at most; a return to an
 assignment seen earlier (not the last one) is reported as ``"cycle"``. ``energies[t]`` is the total
 energy of the nodes after t M-steps with their nearest-node assignment; EM never increases it.
 
-``accelerate=True`` runs the safeguarded over-relaxation (or Anderson acceleration) of
+``accelerate=True`` runs the safeguarded SQUAREM (or over-relaxation, or Anderson acceleration) of
 :mod:`elmap_cvx.core.acceleration`: the energy of every accepted iterate is no higher than the last
 one, every accepted iterate meets the hard constraints, and with ``stop="assignment"`` the result is a
 fixed point of Algorithm 1 (possibly a different local optimum from the plain iteration's).
@@ -189,8 +189,8 @@ def fit(
     M-step's data (cluster shares v (N,), weighted centres c (N, d) [data units], the nodes before and
     after), e.g. to record M-step instances.
     accelerate: safeguarded acceleration (:mod:`elmap_cvx.core.acceleration`; ``acceleration_options``:
-    method "overrelax" (default: growth, max_step), "anderson" (window, regularisation,
-    restart_on_reject) or "squarem" (max_step: the largest |alpha|)). energy_tol, energy_window: the
+    method "squarem" (the default; max_step: the largest |alpha|), "overrelax" (growth, max_step) or
+    "anderson" (window, regularisation, restart_on_reject)). energy_tol, energy_window: the
     ``stop="energy"`` rule.
     """
     t_start = time.perf_counter()
