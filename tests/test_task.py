@@ -786,3 +786,6 @@ def test_map_assignment_monotone_reaches_fit_and_bad_values_are_named(tmp_path):
     rep = Task.from_dict(d, tmp_path).run(tmp_path / "out2").reproduction
     labels = rep.assignment[: 3 * 300].reshape(300, 3)
     assert np.all(np.diff(labels, axis=0) >= 0) and np.all(labels == labels[:, :1])
+    d["map"].update(assignment="monotone-onto", n_nodes=400)  # 300 samples per demonstration cannot cover 400 nodes
+    with pytest.raises(TaskError, match=r"map\.assignment: .* \(300\) as nodes \(map\.n_nodes = 400\)"):
+        Task.from_dict(d, tmp_path).check()

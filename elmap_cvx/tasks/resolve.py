@@ -409,6 +409,12 @@ def _check(task: Task) -> CheckedTask:
     M, N = G.shape[0], task.map.n_nodes
     if N > M:
         raise TaskError("map.n_nodes", f"{N} nodes exceed the number of data points M = {M}")
+    if task.map.assignment == "monotone-onto" and common[0].n_samples < N:
+        raise TaskError(
+            "map.assignment",
+            f'"monotone-onto" gives every node points of every demonstration: it needs at least as many samples '
+            f"per demonstration ({common[0].n_samples}) as nodes (map.n_nodes = {N})",
+        )
     try:
         data_weights(task.map.weights, positions)
     except ValueError as exc:
