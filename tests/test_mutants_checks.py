@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from elmap_cvx.robot import JointTrajectory, UR5e, check_trajectory
-from elmap_cvx.robot.checks import TrajectoryCheckError, polyline_distance
+from elmap_cvx.robot.checks import TrajectoryCheckError, polyline_distance, stream_acceleration_steps
 
 
 @pytest.fixture(scope="module")
@@ -123,7 +123,10 @@ def test_jerk_limited_finite_differences_by_hand(arm):
     assert r.fd_velocity_ratio == pytest.approx(np.max(np.abs(np.diff(traj.q, axis=0)) / (vmax * dt)), rel=1e-12)
     assert r.fd_acceleration_ratio == pytest.approx(np.max(np.abs(np.diff(traj.qd, axis=0)) / (amax * dt)), rel=1e-12)
     assert r.fd_jerk_ratio == pytest.approx(1.0, rel=1e-12)
-    assert r.acceleration_step_ratio == pytest.approx(1.0, rel=1e-12)
+    # the acceleration step of the positions alone: |diff(q, 3)| / (jerk_limit dt^3) at this fixed rate
+    by_hand = np.abs(np.diff(traj.q, 3, axis=0)) / (jmax * 0.002**3)
+    assert r.acceleration_step_ratio == pytest.approx(by_hand.max(), rel=1e-6)
+    assert 0.98 < r.acceleration_step_ratio < 1.0  # the samples' third differences average the jerk
     assert r.end_speed == pytest.approx(max(np.abs(traj.qd[[0, -1]]).max(), np.abs(traj.qdd[[0, -1]]).max()), abs=1e-15)
     assert r.end_speed <= 1e-9 and r.ok
     assert "finite differences: velocity" in r.summary() and "jerk 1.0000x" in r.summary()
@@ -135,11 +138,14 @@ def test_jerk_limited_checks_fail_past_their_tolerances(arm):
     assert r.fd_jerk_ratio == pytest.approx(1.03, rel=1e-9)
     assert "finite-difference joint jerk reaches 1.0300x its limit (allowed 1.02x)" in r.failures
     assert not any(f.startswith("the acceleration steps") for f in r.failures)
-    traj, _, _ = _jerk_limited(arm, jerk_scale=1.06)
+    traj, _, jmax = _jerk_limited(arm, jerk_scale=1.08)
     r = check_trajectory(traj, arm)
-    assert any(
-        f.startswith("the acceleration steps by 1.060x jerk_limit dt at t = ") and f.endswith("s (allowed 1.05x)")
-        for f in r.failures
+    steps = np.abs(np.diff(traj.q, 3, axis=0)) / (jmax * 0.002**3)
+    assert r.acceleration_step_ratio == pytest.approx(steps.max(), rel=1e-6) and r.acceleration_step_ratio > 1.05
+    k = int(np.argmax(steps.max(axis=1)))
+    assert (
+        f"the acceleration of the positions steps by {steps.max():.3f}x jerk_limit dt at t = {traj.t[k + 1]:.3f} s "
+        "(allowed 1.05x)" in r.failures
     )
     traj, _, _ = _jerk_limited(arm, jerk_scale=1.015)
     assert check_trajectory(traj, arm).ok
@@ -325,6 +331,7 @@ def test_two_samples_and_one_sample_of_a_jerk_limited_trajectory(arm):
     r = check_trajectory(JointTrajectory([0.0, 0.002], q, z, z, 0.002, jerk_limit=np.full(6, 100.0)), arm)
     assert r.sample_step_ratio == pytest.approx(0.01 / (np.pi * 0.002))
     assert r.fd_velocity_ratio == pytest.approx(0.01 / (np.pi * 0.002)) and r.fd_jerk_ratio == 0.0
+    assert r.acceleration_step_ratio == 0.0  # two samples carry no acceleration step
     one = check_trajectory(JointTrajectory([0.0], q[:1], z[:1], z[:1], 0.0, jerk_limit=np.full(6, 100.0)), arm)
     assert one.ok and one.fd_jerk_ratio is None and one.end_speed is None
 
@@ -340,16 +347,61 @@ def test_a_small_end_speed_fails_the_rest_check(arm):
 
 def test_the_acceleration_step_is_placed_at_its_sample(arm):
     traj, _, jmax = _jerk_limited(arm)
-    qdd = traj.qdd.copy()
-    qdd[300, 2] += 2.0 * jmax[2] * 0.002  # a step of 2 jerk_limit dt into sample 300
-    r = check_trajectory(JointTrajectory(traj.t, traj.q, traj.qd, qdd, 1.0, jerk_limit=jmax), arm)
-    ratio = np.abs(np.diff(qdd, axis=0)) / (jmax * np.diff(traj.t)[:, None])
-    k = int(np.argmax(ratio.max(axis=1)))  # the sample the largest step starts from
-    assert k in (299, 300)
-    assert any(
-        f.startswith(f"the acceleration steps by {ratio.max():.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s")
-        for f in r.failures
+    q = traj.q.copy()
+    q[300:, 2] += 0.01 * (traj.t[300:] - traj.t[300])  # a kink of 0.01 rad/s at sample 300, in q alone
+    r = check_trajectory(JointTrajectory(traj.t, q, traj.qd, traj.qdd, 1.0, jerk_limit=jmax), arm)
+    ratio = np.abs(np.diff(q, 3, axis=0)) / (jmax * 0.002**3)
+    k = int(np.argmax(ratio.max(axis=1)))  # the step from a_k (at t_{k+1}) to a_{k+1}
+    assert k in (298, 299) and ratio.max() > 50
+    assert r.acceleration_step_ratio == pytest.approx(ratio.max(), rel=1e-6)
+    assert (
+        f"the acceleration of the positions steps by {ratio.max():.3f}x jerk_limit dt at t = {traj.t[k + 1]:.3f} s "
+        "(allowed 1.05x)" in r.failures
     )
+
+
+def test_positions_that_do_not_match_their_derivatives_fail_the_step_check(arm):
+    """The sampled qd and qdd are those of the smooth move, q has a kink: only the positions show it, and a
+    position-streaming controller sees only them. (Before 2026-12-23 the step ratio was computed from qdd,
+    the same number as the finite-difference jerk, and this trajectory passed every check.)"""
+    traj, _, jmax = _jerk_limited(arm)
+    q = traj.q.copy()
+    q[250:, 0] += 1e-3 * (traj.t[250:] - traj.t[250])  # 1 mrad/s: far inside every velocity check
+    r = check_trajectory(JointTrajectory(traj.t, q, traj.qd, traj.qdd, 1.0, jerk_limit=jmax), arm)
+    assert r.fd_jerk_ratio == pytest.approx(1.0, rel=1e-12) and r.fd_velocity_ratio < 0.5
+    assert r.acceleration_step_ratio > 5.0
+    assert len(r.failures) == 1 and r.failures[0].startswith("the acceleration of the positions steps by ")
+    assert not check_trajectory(JointTrajectory(traj.t, q, traj.qd, traj.qdd, 1.0, jerk_limit=jmax), arm).ok
+
+
+def test_stream_acceleration_steps_by_hand_on_uneven_samples():
+    rng = np.random.default_rng(5)
+    t = np.cumsum(rng.uniform(0.5e-3, 3e-3, 40))
+    jmax = np.array([50.0, 80.0])
+    # constant acceleration: a_k is exact on any grid, so no step at all
+    quad = np.column_stack([3.0 * t**2, -1.5 * t**2 + t])
+    ratios, times = stream_acceleration_steps(t, quad, jmax)
+    assert ratios.shape == (37, 2) and times.shape == (37,)
+    assert np.abs(ratios).max() < 1e-6
+    # any positions: the definition, one sample at a time
+    q = rng.normal(size=(40, 2))
+    ratios, times = stream_acceleration_steps(t, q, jmax)
+    for k in range(37):
+        v = [(q[i + 1] - q[i]) / (t[i + 1] - t[i]) for i in range(k, k + 3)]
+        m = [(t[i] + t[i + 1]) / 2 for i in range(k, k + 3)]
+        a0, a1 = (v[1] - v[0]) / (m[1] - m[0]), (v[2] - v[1]) / (m[2] - m[1])
+        c0, c1 = (m[0] + m[1]) / 2, (m[1] + m[2]) / 2
+        np.testing.assert_allclose(ratios[k], np.abs(a1 - a0) / (jmax * (c1 - c0)), rtol=1e-12)
+        assert times[k] == pytest.approx(c0, rel=1e-15)
+    # at a fixed rate: |diff(q, 3)| / (jerk_limit dt^3), the step starting at t_{k+1}
+    tu = np.arange(40) * 0.002
+    ratios, times = stream_acceleration_steps(tu, q, jmax)
+    np.testing.assert_allclose(ratios, np.abs(np.diff(q, 3, axis=0)) / (jmax * 0.002**3), rtol=1e-9)
+    np.testing.assert_allclose(times, tu[1:-2], rtol=1e-12)
+    # fewer than four samples: no step to measure
+    for K in (1, 2, 3):
+        ratios, times = stream_acceleration_steps(tu[:K], q[:K], jmax)
+        assert ratios.shape == (0, 2) and times.shape == (0,)
 
 
 def test_path_window_of_one_sample_and_the_path_message(arm):

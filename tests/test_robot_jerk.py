@@ -95,7 +95,25 @@ def test_check_trajectory_catches_an_acceleration_step(shared_data, arm):
         tr.jerk_limit,
     )
     rep_ = robot.check_trajectory(bad, arm)
-    assert not rep_.ok and any("acceleration steps" in f for f in rep_.failures)
+    assert not rep_.ok and any(f.startswith("finite-difference joint jerk reaches") for f in rep_.failures)
+    # the same kind of step in the positions alone (all a servoj stream carries): the step check
+    q = tr.q.copy()
+    q[k:] += 0.5 * (6.0 * DEFAULT_JERK_LIMIT * DT) * (tr.t[k:, None] - tr.t[k]) ** 2  # a_k jumps 6 jerk dt
+    bad_q = robot.JointTrajectory(
+        tr.t,
+        q,
+        tr.qd,
+        tr.qdd,
+        tr.duration,
+        tr.joint_names,
+        tr.waypoint_times,
+        tr.velocity_limit,
+        tr.acceleration_limit,
+        {},
+        tr.jerk_limit,
+    )
+    failures = robot.check_trajectory(bad_q, arm).failures
+    assert any(f.startswith("the acceleration of the positions steps by") for f in failures)
     # and TOPP-RA's own output would fail the jerk check (its acceleration jumps)
     topp = robot.time_parameterize(p.ik.q, arm)
     as_jerk = robot.JointTrajectory(

@@ -14,8 +14,12 @@
   nearest sampled tool position to each node is used instead.
 * jerk-limited trajectories (``traj.jerk_limit`` set): finite differences of the samples at their rate,
   velocity diff(q)/dt, acceleration diff(qd)/dt and jerk diff(qdd)/dt, each within ``fd_tol`` = 1.02 of
-  its limit; the acceleration continuous, no step |qdd_{k+1} - qdd_k| above jerk_limit dt ``step_tol``
-  (1.05); and at rest at both ends (|qd|, |qdd| <= 1e-9 at the first and last sample)
+  its limit; the acceleration the positions alone carry continuous (:func:`stream_acceleration_steps`:
+  a position-streaming controller such as servoj receives only q, and the acceleration it sees,
+  a_k = diff(q, 2)/dt^2, must not step by more than jerk_limit dt ``step_tol`` (1.05) between samples,
+  i.e. |diff(q, 3)| <= ``step_tol`` jerk_limit dt^3; this also catches positions that do not match the
+  sampled qd and qdd, which the finite differences of qd and qdd cannot see); and at rest at both ends
+  (|qd|, |qdd| <= 1e-9 at the first and last sample)
 * path deviation: the largest distance of a sampled tool position from the node polyline [m]
   (reported; a failure only if ``path_tolerance`` is given: between nodes the arm follows a joint-space
   spline, not the straight segment).
@@ -35,7 +39,13 @@ from .model import RobotModel
 from .orientation import OrientationLike, as_rotation_matrices
 from .timing import JointTrajectory
 
-__all__ = ["TrajectoryReport", "TrajectoryCheckError", "check_trajectory", "polyline_distance"]
+__all__ = [
+    "TrajectoryReport",
+    "TrajectoryCheckError",
+    "check_trajectory",
+    "polyline_distance",
+    "stream_acceleration_steps",
+]
 
 
 class TrajectoryCheckError(ValueError):
@@ -85,7 +95,7 @@ class TrajectoryReport:
             parts.append(
                 f"finite differences: velocity {self.fd_velocity_ratio:.4f}x, acceleration "
                 f"{self.fd_acceleration_ratio:.4f}x, jerk {self.fd_jerk_ratio:.4f}x, largest "
-                f"acceleration step {self.acceleration_step_ratio:.4f}x of jerk_limit dt"
+                f"acceleration step of the positions {self.acceleration_step_ratio:.4f}x of jerk_limit dt"
             )
         if self.node_position_error is not None:
             parts.append(f"node position error {self.node_position_error * 1e3:.4f} mm")
@@ -132,6 +142,39 @@ def polyline_distance(points: np.ndarray, vertices: np.ndarray, chunk: int = 204
         closest = A[None] + u[..., None] * AB[None]
         out[start : start + chunk] = np.linalg.norm(p - closest, axis=2).min(axis=1)
     return out
+
+
+def stream_acceleration_steps(t: np.ndarray, q: np.ndarray, jerk_limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Steps of the acceleration that the positions alone carry, as multiples of jerk_limit x dt.
+
+    A position-streaming controller (servoj) receives only q. From the samples (t_k, q_k):
+    v_k = (q_{k+1} - q_k) / (t_{k+1} - t_k) at m_k = (t_k + t_{k+1}) / 2, a_k = (v_{k+1} - v_k) /
+    (m_{k+1} - m_k) at c_k = (m_k + m_{k+1}) / 2, and the step ratio
+    |a_{k+1} - a_k| / (jerk_limit (c_{k+1} - c_k)); at a fixed rate |diff(q, 3)| / (jerk_limit dt^3).
+
+    Parameters
+    ----------
+    t : (K,) ndarray
+        Sample times [s], increasing.
+    q : (K, n) ndarray
+        Joint positions [rad].
+    jerk_limit : (n,) ndarray
+        Jerk limit per joint [rad/s^3].
+
+    Returns
+    -------
+    ratios : (K - 3, n) ndarray
+        The step ratios (empty for fewer than 4 samples).
+    times : (K - 3,) ndarray
+        c_k [s], where each step starts (t_{k+1} at a fixed rate).
+    """
+    dt = np.diff(t)
+    v = np.diff(q, axis=0) / dt[:, None]
+    m = 0.5 * (t[1:] + t[:-1])
+    a = np.diff(v, axis=0) / np.diff(m)[:, None]
+    c = 0.5 * (m[1:] + m[:-1])
+    ratios = np.abs(np.diff(a, axis=0)) / (jerk_limit * np.diff(c)[:, None])
+    return ratios, c[:-1]
 
 
 def check_trajectory(
@@ -208,11 +251,12 @@ def check_trajectory(
         jmax = traj.jerk_limit
         dt = np.diff(traj.t)[:, None]
         dqd, dqdd = np.diff(traj.qd, axis=0), np.diff(traj.qdd, axis=0)
+        steps, step_times = stream_acceleration_steps(traj.t, traj.q, jmax)
         r5 = [
             float((np.abs(np.diff(traj.q, axis=0)) / (vmax * dt)).max()),
             float((np.abs(dqd) / (amax * dt)).max()),
             float((np.abs(dqdd) / (jmax * dt)).max()),
-            float((np.abs(dqdd) / (jmax * dt)).max()),
+            float(steps.max()) if steps.size else 0.0,
             float(max(np.abs(traj.qd[[0, -1]]).max(), np.abs(traj.qdd[[0, -1]]).max())),
         ]
         fd = [*r5]
@@ -220,9 +264,10 @@ def check_trajectory(
             if r > fd_tol:
                 failures.append(f"finite-difference joint {label} reaches {r:.4f}x its limit (allowed {fd_tol}x)")
         if r5[3] > step_tol:
-            k = int(np.unravel_index(np.argmax(np.abs(dqdd) / (jmax * dt)), dqdd.shape)[0])
+            k = int(np.unravel_index(np.argmax(steps), steps.shape)[0])
             failures.append(
-                f"the acceleration steps by {r5[3]:.3f}x jerk_limit dt at t = {traj.t[k]:.3f} s (allowed {step_tol}x)"
+                f"the acceleration of the positions steps by {r5[3]:.3f}x jerk_limit dt at t = {step_times[k]:.3f} s "
+                f"(allowed {step_tol}x)"
             )
         if r5[4] > 1e-9:
             failures.append(f"not at rest at the ends (|qd| or |qdd| = {r5[4]:.3g})")
