@@ -309,3 +309,125 @@ def test_polish_of_a_narrow_tube_far_from_the_data():
     W = Zs + 1e-7 * np.random.default_rng(2).normal(size=Zs.shape)
     P, pc = polish(cs, band, v, c, W)
     assert pc.ok and np.abs(P - Zs).max() <= 1e-9
+
+
+def test_update_active_holds_the_most_violated_and_releases_the_most_wrong():
+    cons = [em.Box([-0.5, -0.3], [0.4, 0.6]), em.HalfSpace([0.0, 1.0], 0.5, nodes=[4])]
+    cs, band, v, c, Z = _banded_case(cons)
+    tol = DEFAULT_TOLERANCES
+    cf = certify(cs, band, v, c, Z)
+    W = Z.copy()
+    W[1, 0] = 0.4 + 1e-3  # an upper bound violated by 1e-3
+    W[2, 1] = -0.3 - 2e-3  # a lower bound violated by 2e-3: the worst, held at its lower side
+    held = {"bounds": {}, "rows": set()}
+    assert cert._update_active(cs, W, held, {}, cf, tol) is True
+    assert held == {"bounds": {(2, 1): -1}, "rows": set()}
+    assert cert._update_active(cs, W, held, {}, cf, tol) is True
+    assert held["bounds"] == {(2, 1): -1, (1, 0): +1}
+    W[4, 1] = 0.5 + 5e-3  # the half-space row now violated most (and above the box: 0.5 < 0.6)
+    assert cert._update_active(cs, W, held, {}, cf, tol) is True
+    assert held["rows"] == {("halfspace", (0, 0))}
+    assert cert._update_active(cs, W, held, {}, cf, tol) is False  # nothing more to add or drop
+    # release: the held constraint whose signed multiplier is the most negative (beyond the tolerance)
+    signed = {("bounds", (2, 1)): -1.0, ("bounds", (1, 0)): -3.0, ("rows", ("halfspace", (0, 0))): 0.5}
+    assert cert._update_active(cs, Z, held, signed, cf, tol) is True
+    assert held["bounds"] == {(2, 1): -1} and held["rows"] == {("halfspace", (0, 0))}
+    signed = {("bounds", (2, 1)): 0.1, ("rows", ("halfspace", (0, 0))): -2.0}
+    assert cert._update_active(cs, Z, held, signed, cf, tol) is True
+    assert held == {"bounds": {(2, 1): -1}, "rows": set()}
+    # a multiplier of the wrong sign within the dual tolerance is kept
+    small = -0.5 * tol.dual * cf.scale
+    assert cert._update_active(cs, Z, held, {("bounds", (2, 1)): small}, cf, tol) is False
+    assert held["bounds"] == {(2, 1): -1}
+    assert cert._update_active(cs, Z, held, {("bounds", (2, 1)): -2.0 * tol.dual * cf.scale}, cf, tol) is True
+    assert held["bounds"] == {}
+
+
+def test_update_active_leaves_pinned_nodes_and_held_constraints_alone():
+    cons = [em.ViaPoint([0.3, 0.4], node=1), em.Box([-0.5, -0.3], [0.4, 0.6]), em.HalfSpace([0.0, 1.0], 0.5)]
+    cs, band, v, c, Z = _banded_case(cons)
+    cf = certify(cs, band, v, c, Z)
+    W = Z.copy()
+    W[1] = [0.45, 0.7]  # the pinned node outside the box and the half-space: the pin decides there
+    held = {"bounds": {}, "rows": set()}
+    assert cert._update_active(cs, W, held, {}, cf, DEFAULT_TOLERANCES) is False
+    W[3, 0] = 0.4 + 1e-3
+    held = {"bounds": {(3, 0): +1}, "rows": set()}
+    assert cert._update_active(cs, W, held, {}, cf, DEFAULT_TOLERANCES) is False  # already held
+
+
+@pytest.mark.parametrize("kind", ["box", "halfspace"])
+def test_polish_adds_constraints_that_its_first_solve_violates(kind):
+    """Start with the active constraints well inside (slack 0.05, beyond the hold threshold): the first
+    KKT solve ignores them and violates them, the rounds must hold them one by one."""
+    cons = LINEAR_CASES[kind]
+    cs, band, v, c, Z = _banded_case(cons)
+    W = Z.copy()
+    if kind == "box":
+        W = np.clip(W, cs.lower + 0.05, cs.upper - 0.05)
+    else:
+        nodes, unit, h = cs.halfspaces[0]
+        un = unit / np.linalg.norm(unit)
+        slack = (h - W[nodes] @ unit) / np.linalg.norm(unit)
+        W[nodes] -= np.maximum(0.05 - slack, 0.0)[:, None] * un
+    assert cert._active_at(cs, W, 1e-5) == {"bounds": {}, "rows": set()}
+    P, pc = polish(cs, band, v, c, W)
+    assert pc.ok, pc.describe()
+    np.testing.assert_allclose(P, Z, rtol=0, atol=1e-9)
+
+
+def test_polish_releases_a_bound_the_minimiser_leaves():
+    """A box side that the start touches but the minimiser leaves (the data pull away from it)."""
+    cons = [em.Box([-10.0, -10.0], [10.0, 1.2])]
+    cs, band, v, c, Z = _banded_case(cons)
+    inside = Z[:, 1] < 1.15  # nodes well below the top side at the minimiser
+    assert inside.sum() >= 2 and Z[:, 1].max() < 1.2
+    W = Z.copy()
+    W[inside, 1] = 1.2 - 1e-7  # start them at the top side, within the hold threshold
+    held = cert._active_at(cs, W, 1e-5)
+    assert {(int(i), 1) for i in np.flatnonzero(inside)} <= set(held["bounds"])
+    P, pc = polish(cs, band, v, c, W)
+    assert pc.ok, pc.describe()
+    np.testing.assert_allclose(P, Z, rtol=0, atol=1e-9)
+
+
+def test_active_at_by_hand():
+    cons = [em.ViaPoint([0.3, 0.4], node=1), em.Box([-0.5, -0.3], [0.4, 0.6]), em.HalfSpace([0.0, 1.0], 0.5)]
+    cs = compile_constraints(cons, N, D)
+    Z = np.zeros((N, D))
+    Z[1] = [0.45, 0.7]  # pinned: left out even though it is outside
+    Z[2] = [0.4 - 1e-6, -0.3 + 1e-6]  # both sides of node 2 within the threshold
+    Z[3] = [-0.5 - 1.0, 0.0]  # violated lower side
+    Z[4] = [0.0, 0.5 - 1e-6]  # the half-space (and the box top at 0.6 is 0.1 away)
+    Z[5] = [0.0, 0.5 - 1e-3]  # beyond the threshold
+    held = cert._active_at(cs, Z, 1e-5)
+    assert held["bounds"] == {(2, 0): +1, (2, 1): -1, (3, 0): -1}
+    assert held["rows"] == {("halfspace", (0, 4))}
+    # a coordinate within the threshold of both sides (a flat box) is held at its upper side
+    flat = compile_constraints([em.Box([0.0, -1.0], [0.0, 1.0], nodes=[0])], N, D)
+    assert cert._active_at(flat, np.zeros((N, D)), 1e-5)["bounds"] == {(0, 0): +1}
+
+
+@pytest.mark.parametrize("kind", ["tube", "ball"])
+def test_polish_reaches_a_certified_cone_answer_with_stiffness(kind):
+    """With a stiffness band the cone M-step has no closed form; certify is the judge (it is held to the
+    closed forms above). Repeated polish from the projected data reaches a certified answer, and a
+    perturbed copy of it is polished back to the same nodes."""
+    v, c = _data(0)
+    free = c / v[:, None]
+    band = ElasticMap.create(N, LAM, MU).stiffness_band()
+    ref = np.column_stack([np.linspace(-1, 1, 50), np.zeros(50)])
+    cons = [em.Tube(ref, 0.5)] if kind == "tube" else [em.ViaPoint(free[4] + [0.15, 0.0], node=4, radius=0.1)]
+    cs = compile_constraints(cons, N, D)
+    P = cs.make_feasible(free)[0]
+    for _ in range(8):
+        P, pc = polish(cs, band, v, c, P)
+        if pc.ok:
+            break
+    assert pc.ok, pc.describe()
+    assert certify(cs, band, v, c, P).ok
+    assert max(pc.multipliers["rows"].values()) > 1e-3  # the cone is active
+    W = P + 1e-7 * np.random.default_rng(1).normal(size=P.shape)
+    P2, pc2 = polish(cs, band, v, c, W)
+    assert pc2.ok, pc2.describe()
+    np.testing.assert_allclose(P2, P, rtol=0, atol=1e-6)
