@@ -14,10 +14,19 @@ D. single LASA fits (first demonstration, M = 1,000): time.
 
 Every time is the median of ``--repeats`` runs (C: one run); BLAS is pinned to one thread
 (threadpoolctl), as in bench_fit.py. The accelerated fit uses the defaults of
-``elmap_cvx.core.acceleration.DEFAULTS`` unless ``--method`` says otherwise.
+``elmap_cvx.core.acceleration.DEFAULTS`` (SQUAREM since 5ef5902; results_acceleration.md was measured
+with the former default, over-relaxation) unless ``--method`` says otherwise. The load averages at the
+start and the end are written into the report.
 
-    python benchmarks/bench_acceleration.py [--repeats 3] [--max-iter 1000] [--skip-large]
+    python benchmarks/bench_acceleration.py [--repeats 3] [--max-iter 1000] [--skip-large] [--method M]
+        [--skip-lasa] [--cloud-only] [--sizes 100,1000] [--seeds 0,1,2,3,4]
         [--out benchmarks/results_acceleration.md]
+
+``--skip-lasa`` runs workload C only; ``--cloud-only`` leaves out C's runs from the distance init (1,000
+slow plain iterations each) and compares with plain EM from the same cloud init. Files:
+results_acceleration_small.md (``--skip-large``, default method), results_acceleration_overrelax_small.md
+(``--skip-large --method overrelax``), results_acceleration_cloud.md and ..._cloud_overrelax.md
+(``--skip-lasa --cloud-only``), results_acceleration.md (everything, over-relaxation, an earlier run).
 """
 
 from __future__ import annotations
@@ -90,14 +99,15 @@ def _cloud_init(seed):
     return lambda G, n: cloud_nodes(G, n, seed=seed)
 
 
-def bench_large(max_iter, acc, sizes, seeds):
+def bench_large(max_iter, acc, sizes, seeds, cloud_only=False):
     X = noisy_helix()
     out = []
     for N in sizes:
         runs = {}
-        cases = [("plain", dict(max_iter=max_iter)),
-                 ("plain, stop=energy", dict(max_iter=max_iter, stop="energy")),
-                 ("accelerated", dict(max_iter=max_iter, accelerate=True, acceleration_options=acc))]
+        cases = [] if cloud_only else [
+            ("plain", dict(max_iter=max_iter)),
+            ("plain, stop=energy", dict(max_iter=max_iter, stop="energy")),
+            ("accelerated", dict(max_iter=max_iter, accelerate=True, acceleration_options=acc))]
         for seed in seeds:
             cases += [(f"cloud init (seed {seed}), plain", dict(max_iter=max_iter, init=_cloud_init(seed))),
                       (f"cloud init (seed {seed}), accelerated",
@@ -119,13 +129,17 @@ def med(rows, key, f):
 def report(rows, large, args, acc) -> str:
     lines = ["# Plain against accelerated EM (issue 14)", "",
              f"Command: `python benchmarks/bench_acceleration.py --repeats {args.repeats} --max-iter {args.max_iter}"
-             f"{' --skip-large' if args.skip_large else ''}{' --method ' + args.method if args.method else ''}`"
+             f"{' --skip-large' if args.skip_large else ''}{' --method ' + args.method if args.method else ''}"
+             f"{' --skip-lasa' if args.skip_lasa else ''}{' --cloud-only' if args.cloud_only else ''}"
+             f"{' --sizes ' + args.sizes + ' --seeds ' + args.seeds if not args.skip_large else ''}`"
              f" (load averages at the start and the end: {args.load_start}, {args.load_end}); accelerated with "
              f"`acceleration_options={acc or {}}` over the defaults "
              f"`{DEFAULTS}`. BLAS pinned to one thread; "
              f"{platform.processor() or platform.machine()}, Python {platform.python_version()}; medians of "
              f"{args.repeats} runs per fit. Ratios are plain / accelerated (> 1: the accelerated fit is faster)"
              " unless said.", "", provenance_markdown("python benchmarks/bench_acceleration.py"), ""]
+    if not rows:  # --skip-lasa
+        return "\n".join(lines + report_large(large, args)) + "\n"
     angle = next(r for r in rows if r["shape"] == "Angle")
     lines += ["## A. Hard constraints (3 via-points + box, active-set) against the unconstrained fit", "",
               "| | plain | accelerated |", "|---|---|---|",
@@ -167,6 +181,14 @@ def report(rows, large, args, acc) -> str:
             v = r[key]
             cells += [f"{1e3 * v['tp']:.2f} ({v['ip']})", f"{1e3 * v['ta']:.2f} ({v['ia']})"]
         lines.append(f"| {r['shape']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines + report_large(large, args)) + "\n"
+
+
+def report_large(large, args) -> list:
+    """Workload C's tables (empty without it). With --cloud-only the reference of the energies and of the
+    iteration ratio is plain EM from the same cloud init (the first seed's energy, the seeds' median
+    iterations), not plain EM from the distance init."""
+    lines: list = []
     if large:
         lines += ["", "## C. 100,000 noisy 3-D points along a helix (shuffled, uniform weights)", "",
                   f"max_iter = {args.max_iter}; `stop=\"energy\"` with the defaults energy_tol = 1e-9, energy_window = 10. "
@@ -182,7 +204,9 @@ def report(rows, large, args, acc) -> str:
                    "| N | run | iterations, median (worst) | plain iterations / median | energy rel. to plain, worst | "
                    "all ended on the published rule |", "|---|---|---|---|---|---|"]
         for N, runs in large:
-            E0 = runs["plain"]["E"]
+            cloud_plain = [v for name, v in runs.items() if name.startswith("cloud init") and name.endswith("plain")]
+            E0 = runs["plain"]["E"] if "plain" in runs else cloud_plain[0]["E"]
+            it0 = runs["plain"]["it"] if "plain" in runs else statistics.median(v["it"] for v in cloud_plain)
             for name, v in runs.items():
                 lines.append(f"| {N} | {name} | {v['it']} | {v['stop']} | {v['t']:.2f} | {v['t'] / max(v['it'], 1):.4f} | "
                              f"{rel(v['E'], E0):+.2e} | {v['stats'] or ''} |")
@@ -191,11 +215,14 @@ def report(rows, large, args, acc) -> str:
                 if vs:
                     its = [v["it"] for v in vs]
                     summary.append(f"| {N} | cloud init, {kind} ({len(vs)} seeds) | {statistics.median(its):.0f} ({max(its)}) | "
-                                   f"{runs['plain']['it'] / statistics.median(its):.1f}x | "
+                                   f"{it0 / statistics.median(its):.1f}x | "
                                    f"{max(rel(v['E'], E0) for v in vs):+.2e} | "
                                    f"{all(v['stop'] == 'assignment' for v in vs)} |")
         lines += summary
-    return "\n".join(lines) + "\n"
+        if args.cloud_only:
+            lines += ["", "(--cloud-only: energies relative to the first seed's plain fit from the cloud init, "
+                      "iteration ratio against the median of the plain fits from the cloud init.)"]
+    return lines
 
 
 def main() -> None:
@@ -205,6 +232,9 @@ def main() -> None:
     ap.add_argument("--sizes", default="100,1000", help="N for workload C")
     ap.add_argument("--method", default=None, help="acceleration method (overrelax, anderson, squarem)")
     ap.add_argument("--skip-large", action="store_true")
+    ap.add_argument("--skip-lasa", action="store_true", help="workload C only")
+    ap.add_argument("--cloud-only", action="store_true", help="workload C from the cloud init only (no 1000-iteration"
+                    " plain runs from the distance init)")
     ap.add_argument("--seeds", default="0,1,2,3,4", help="seeds of the cloud init in workload C")
     ap.add_argument("--out", default=str(Path(__file__).with_name("results_acceleration.md")))
     args = ap.parse_args()
@@ -212,9 +242,9 @@ def main() -> None:
     compiled.warm_up()
     args.load_start = " / ".join(f"{x:.1f}" for x in os.getloadavg())  # 1, 5, 15 minutes
     with threadpool_limits(1):
-        rows = bench_lasa(args.repeats, acc)
+        rows = [] if args.skip_lasa else bench_lasa(args.repeats, acc)
         large = [] if args.skip_large else bench_large(args.max_iter, acc, [int(s) for s in args.sizes.split(",")],
-                                                         [int(s) for s in args.seeds.split(",")])
+                                                         [int(s) for s in args.seeds.split(",")], args.cloud_only)
     args.load_end = " / ".join(f"{x:.1f}" for x in os.getloadavg())
     text = report(rows, large, args, acc)
     Path(args.out).write_text(text)
