@@ -33,9 +33,9 @@ fewer iterations and 1.16x less time, where adaptive over-relaxation (eta = 2, d
 accepted step up to 16, back to 2 after a rejected one) removes more iterations (1.90x) but takes more
 time (0.67x); hard constraints 1.34x / 0.93x (over-relaxation 1.47x / 0.74x); single demonstrations
 1.13x / 0.85x (1.24x / 0.49x); AA (window 5) removed fewer iterations than either (1.16x on 7
-demonstrations). On 100,000 noisy points along a helix from ``init="cloud"`` (N = 1000, seeds 0-2)
-SQUAREM took 125-150 M-steps against plain EM's 205-243 and less time, over-relaxation fewer M-steps
-(95) and more time.
+demonstrations). On 100,000 noisy points along a helix from ``init="cloud"`` (seeds 0-4, medians of
+per-seed ratios; results_acceleration_cloud*.md) SQUAREM takes 1.74x fewer M-steps and 1.15x less time
+at N = 100, 1.42x and 0.99x at N = 1000; over-relaxation 2.14x / 0.90x and 2.55x / 0.53x.
 
 Why over-relaxation loses time (measured on the 7-demonstration fits, medians over the 26 shapes, from
 ``Reproduction.timings`` and ``Reproduction.acceleration``): it runs 1.48 E-steps per M-step (eta
