@@ -5,7 +5,8 @@ same or lower energy. ``fit(accelerate=True)`` (safeguarded over-relaxation) giv
 iterations and no time (results_acceleration.md). This script measures five other strategies on the
 same fits, so that the next attempt starts from numbers rather than from the same ideas:
 
-* ``overrelax``: ``fit(accelerate=True)`` as shipped.
+* ``overrelax``: ``fit(accelerate=True, acceleration_options={"method": "overrelax"})`` as shipped (the
+  default method until 5ef5902).
 * ``lbfgs``: limited-memory quasi-Newton on the true energy E(Y) = sum_j w_j min_i |g_j - y_i|^2 / b +
   internal, with the M-step matrix A = K + diag(v) / b as the initial inverse-Hessian (so its first step
   *is* the EM step: EM is gradient descent preconditioned by A^-1, the quasi-Newton pairs add the
@@ -19,16 +20,18 @@ same fits, so that the next attempt starts from numbers rather than from the sam
   decays in O(N^2) iterations, a coarse chain needs fewer).
 * ``mean-first``: EM on the mean demonstration (1/7 of the data), then on all seven.
 * ``squarem``: ``fit(accelerate=True, acceleration_options={"method": "squarem"})`` as shipped
-  (safeguarded SQUAREM, :mod:`elmap_cvx.core.acceleration`).
+  (safeguarded SQUAREM, :mod:`elmap_cvx.core.acceleration`, the default method since 5ef5902).
 * ``squarem-tangential``: SQUAREM with two step lengths, one for the part of the step along the map's
   tangent at each node (y_{i+1} - y_{i-1}) and one for the rest (the slow mode of principal-curve EM is
-  tangential sliding), same safeguard; ends with a plain fit from its map (the published rule).
+  tangential sliding), same safeguard; ends with a plain fit from its map (the published rule). Its
+  M-steps are raw banded solves (no certificate), so its time is flattered against ``fit``'s.
 * ``hartigan``: point-by-point reassignment (Hartigan's k-means, made exact for the elastic map): in G
   order, each point is moved to the nearest other node within 3 node indices when that lowers the
   *re-optimised* energy E*(a) = const - tr(c^T A^-1 c), computed exactly by Sherman-Morrison-Woodbury on
   the two changed diagonal entries of A and rows of c, with the nodes and A^-1 updated after each move
   (dense A^-1, N = 100); one sweep = one exact M-step, the sweep, one E-step; counted as one iteration
   (generous: a sweep is more than one pass). Ends with a plain fit from its map (the published rule).
+  Raw banded solves too (no certificate).
 
 Iterations are counted as full-data EM iterations: a level on a fraction f of the data counts f per
 iteration. Energies are relative to plain EM's final energy (negative: lower). BLAS pinned to one thread.
@@ -271,7 +274,7 @@ def strategies(P: list[np.ndarray]) -> dict:
         return r.iterations, r.energies[-1]
 
     def overrelax():
-        r = em.fit(P, N, LAM, MU, accelerate=True)
+        r = em.fit(P, N, LAM, MU, accelerate=True, acceleration_options={"method": "overrelax"})
         return r.iterations, r.energies[-1]
 
     def lbfgs():

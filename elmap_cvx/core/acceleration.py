@@ -27,12 +27,13 @@ as plain EM; a rejected candidate costs one more E-step), use every M-step answe
 by :mod:`elmap_cvx.solvers.certified`), and share the same cheap safeguard; SQUAREM (:func:`squarem_em`)
 uses the same safeguard with the bound of its second plain step. All three are implemented
 (``acceleration_options={"method": "squarem" | "overrelax" | "anderson"}``). The default is **SQUAREM**
-because it is the only one that saves time (benchmarks/bench_acceleration.py, medians over the 26 LASA
-shapes of per-shape ratios plain / accelerated, one run each, machine load 5-9): 7 demonstrations 1.51x
-fewer iterations and 1.16x less time, where adaptive over-relaxation (eta = 2, doubled after every
-accepted step up to 16, back to 2 after a rejected one) removes more iterations (1.90x) but takes more
-time (0.67x); hard constraints 1.34x / 0.93x (over-relaxation 1.47x / 0.74x); single demonstrations
-1.13x / 0.85x (1.24x / 0.49x); AA (window 5) removed fewer iterations than either (1.16x on 7
+because it loses the least time, and on 7 demonstrations none (benchmarks/bench_acceleration.py and
+bench_acceleration_alternatives.py, medians over the 26 LASA shapes of per-shape ratios plain /
+accelerated, machine load 4-9): 7 demonstrations 1.51x fewer iterations at 0.94-1.18x the speed over
+five runs, where adaptive over-relaxation (eta = 2, doubled after every accepted step up to 16, back to
+2 after a rejected one) removes more iterations (1.90x) but takes more time (0.63-0.76x); hard
+constraints 1.34x at 0.89-0.93x (over-relaxation 1.47x at 0.74x); single demonstrations 1.13x at
+0.64-0.85x (1.24x at 0.49-0.53x); AA (window 5) removed fewer iterations than either (1.16x on 7
 demonstrations). On 100,000 noisy points along a helix from ``init="cloud"`` (seeds 0-4, medians of
 per-seed ratios; results_acceleration_cloud*.md) SQUAREM takes 1.74x fewer M-steps and 1.15x less time
 at N = 100, 1.42x and 0.99x at N = 1000; over-relaxation 2.14x / 0.90x and 2.55x / 0.53x.
@@ -59,16 +60,20 @@ moves, and rejected candidates) defeats. That is why
 Also measured, and not adopted (benchmarks/bench_acceleration_alternatives.py, 7-demonstration LASA fits,
 medians over the 26 shapes of plain / method): L-BFGS on the true energy with the M-step matrix as the
 initial inverse Hessian (its first step is the EM step; quasi-Newton EM as in Jamshidian & Jennrich
-1997) 1.12x fewer iterations; coarse-to-fine in the data (every 16th, 4th, then every sample) 1.21x;
-coarse-to-fine in the nodes (N/8 to N, prolonged) 0.43x; the mean demonstration first 1.39x (1.70x
-time, energy +3.6e-3). On these fits EM's iterations are the map moving between the demonstrations
-(hundreds of points change node per iteration until the last few), not a slow linear mode that
-extrapolation or a coarse level could skip. Where EM *does* crawl for want of a start, an unordered
+1997) 1.00-1.12x fewer iterations; coarse-to-fine in the data (every 16th, 4th, then every sample) 1.21x;
+coarse-to-fine in the nodes (N/8 to N, prolonged) 0.43x; the mean demonstration first 1.39x (1.5-1.7x
+time, energy +3.6e-3); SQUAREM with separate step lengths along the map's tangents and across them
+1.53x (the tangential sliding is not a mode it can jump); Hartigan-style exact point-by-point
+reassignment (a point moves to a neighbouring node only when the re-optimised energy drops, by
+Sherman-Morrison-Woodbury on the M-step) 1.45x sweeps, 0.42x time, energy +5 % at worst. On these fits
+EM's iterations are the map moving between the demonstrations (hundreds of points change node per
+iteration until the last few), not a slow linear mode that extrapolation or a coarse level could skip. Where EM *does* crawl for want of a start, an unordered
 cloud walked in its random row order by the "distance" initialisation, the cure is the start:
 ``init="cloud"`` (:mod:`elmap_cvx.core.cloud_init`): on 100,000 noisy points along a helix the plain fit
 from "distance" has not converged after 1,000 iterations; from "cloud" it reaches the published fixed
-point in a median of 148 (N = 100) and 206 (N = 1000) iterations over five seeds, and with this
-acceleration in 91 and 87, at 31 % and 18 % lower energy (benchmarks/results_acceleration.md, workload C).
+point in a median of 148 (N = 100) and 206 (N = 1000) iterations over five seeds, and with
+over-relaxation in 91 and 87 (SQUAREM: 87 and 130), at 31 % and 18 % lower energy
+(benchmarks/results_acceleration.md, workload C; results_acceleration_cloud*.md).
 
 The iteration (one M-step per step)
 -----------------------------------
