@@ -264,3 +264,15 @@ def test_assignment_runs_without_a_held_out_demonstration():
         assert r.held_out is None and np.isnan(r.held_out_ratio) and np.isnan(r.frechet_held_out)
         assert r.free_ratio == pytest.approx(metrics.path_length(r.free.nodes) / metrics.path_length(mean_demo))
         assert r.free.data.shape[0] == 2 * 190  # resampled to the longest
+
+
+@pytest.mark.parametrize("onto", [False, True])
+def test_the_python_recursion_equals_the_compiled_one(onto):
+    """Without Numba the same function runs as Python: the same assignment as the compiled kernel."""
+    from elmap_cvx.core import monotone
+
+    rng = np.random.default_rng(7)
+    X, Y, w = rng.standard_normal((40, 3)), rng.standard_normal((9, 3)), rng.random(40)
+    back = np.empty((40, 9), dtype=np.int32)
+    a = monotone._dp(X, w, np.ascontiguousarray(Y.T), back, onto)
+    np.testing.assert_array_equal(a, monotone_assignment(X, Y, w, onto=onto))

@@ -43,20 +43,29 @@ __all__ = ["KINDS", "monotone_assignment", "shared_monotone_assignment", "Monoto
 KINDS = ("monotone", "monotone-onto", "monotone-shared")
 
 
-def _dp(X: np.ndarray, w: np.ndarray, Y: np.ndarray, back: np.ndarray, onto: bool) -> np.ndarray:
-    """Fill the back-pointers (T, N) for one demonstration and return its assignment (T,)."""
+def _dp(X: np.ndarray, w: np.ndarray, Yt: np.ndarray, back: np.ndarray, onto: bool) -> np.ndarray:
+    """Fill the back-pointers (T, N) for one demonstration X (T, d) and the transposed nodes Yt (d, N);
+    return its assignment (T,). Per sample, the squared distances to all nodes first (one pass per
+    coordinate, in coordinate order), then the recursion over the nodes."""
     T, d = X.shape
-    N = Y.shape[0]
+    N = Yt.shape[1]
     prev = np.empty(N)
     cur = np.empty(N)
-    for i in range(N):
-        s = 0.0
+    s = np.empty(N)
+    for t in range(T):
+        for i in range(N):
+            s[i] = 0.0
         for k in range(d):
-            diff = X[0, k] - Y[i, k]
-            s += diff * diff
-        prev[i] = w[0] * s if (i == 0 or not onto) else np.inf
-        back[0, i] = i
-    for t in range(1, T):
+            xk = X[t, k]
+            for i in range(N):
+                diff = xk - Yt[k, i]
+                s[i] += diff * diff
+        wt = w[t]
+        if t == 0:
+            for i in range(N):
+                prev[i] = wt * s[i] if (i == 0 or not onto) else np.inf
+                back[0, i] = i
+            continue
         best = np.inf
         arg = 0
         for i in range(N):
@@ -69,14 +78,9 @@ def _dp(X: np.ndarray, w: np.ndarray, Y: np.ndarray, back: np.ndarray, onto: boo
             elif prev[i] < best:  # running minimum of F[t-1, j] over j <= i (ties: smallest j)
                 best = prev[i]
                 arg = i
-            s = 0.0
-            for k in range(d):
-                diff = X[t, k] - Y[i, k]
-                s += diff * diff
-            cur[i] = w[t] * s + best
+            cur[i] = wt * s[i] + best
             back[t, i] = arg
-        for i in range(N):
-            prev[i] = cur[i]
+        prev, cur = cur, prev
     a = np.empty(T, dtype=np.int64)
     if onto:
         arg = N - 1
@@ -129,7 +133,7 @@ def monotone_assignment(X: np.ndarray, Y: np.ndarray, w: np.ndarray | None = Non
         raise ValueError(f"monotone_assignment: onto needs at least as many points (T={len(X)}) as nodes (N={len(Y)})")
     back = np.empty((len(X), len(Y)), dtype=np.int32)
     fn = _dp_compiled if _dp_compiled is not None else _dp
-    return fn(X, w, Y, back, bool(onto))
+    return fn(X, w, np.ascontiguousarray(Y.T), back, bool(onto))
 
 
 def shared_monotone_assignment(demos: np.ndarray, Y: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
