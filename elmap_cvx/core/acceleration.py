@@ -67,8 +67,9 @@ time, energy +3.6e-3); SQUAREM with separate step lengths along the map's tangen
 reassignment (a point moves to a neighbouring node only when the re-optimised energy drops, by
 Sherman-Morrison-Woodbury on the M-step) 1.45x sweeps, 0.42x time, energy +5 % at worst. On these fits
 EM's iterations are the map moving between the demonstrations (hundreds of points change node per
-iteration until the last few), not a slow linear mode that extrapolation or a coarse level could skip. Where EM *does* crawl for want of a start, an unordered
-cloud walked in its random row order by the "distance" initialisation, the cure is the start:
+iteration until the last few), not a slow linear mode that extrapolation or a coarse level could skip.
+Where EM *does* crawl for want of a start, an unordered cloud walked in its random row order by the
+"distance" initialisation, the cure is the start:
 ``init="cloud"`` (:mod:`elmap_cvx.core.cloud_init`): on 100,000 noisy points along a helix the plain fit
 from "distance" has not converged after 1,000 iterations; from "cloud" it reaches the published fixed
 point in a median of 148 (N = 100) and 206 (N = 1000) iterations over five seeds, and with
