@@ -276,3 +276,14 @@ def test_the_python_recursion_equals_the_compiled_one(onto):
     back = np.empty((40, 9), dtype=np.int32)
     a = monotone._dp(X, w, np.ascontiguousarray(Y.T), back, onto)
     np.testing.assert_array_equal(a, monotone_assignment(X, Y, w, onto=onto))
+
+
+def test_distances_are_numpys_row_norms_bit_for_bit():
+    """The E-step's distances (compiled where Numba is) equal sqrt(sum((G - Y[a])**2, axis=1)) exactly,
+    so the energies EM reports do not depend on which path computed them."""
+    rng = np.random.default_rng(11)
+    for d in (1, 2, 3, 7):
+        G = rng.standard_normal((300, d)) * 10.0 ** rng.integers(-3, 4)
+        Y = G[::30] + 1e-3 * rng.standard_normal((10, d))
+        a, dist = MonotoneAssignment(G, rng.random(300), 3)(Y)
+        np.testing.assert_array_equal(dist, np.sqrt(((G - Y[a]) ** 2).sum(axis=1)))

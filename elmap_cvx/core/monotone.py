@@ -97,7 +97,19 @@ def _dp(X: np.ndarray, w: np.ndarray, Yt: np.ndarray, back: np.ndarray, onto: bo
     return a
 
 
+def _row_distances(G: np.ndarray, Y: np.ndarray, a: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """out[j] = ||G[j] - Y[a[j]]|| (the coordinates summed in order, as NumPy's row sum does)."""
+    for j in range(G.shape[0]):
+        s = 0.0
+        for k in range(G.shape[1]):
+            diff = G[j, k] - Y[a[j], k]
+            s += diff * diff
+        out[j] = np.sqrt(s)
+    return out
+
+
 _dp_compiled = numba.njit(cache=True, nogil=True)(_dp) if numba is not None else None
+_row_distances_compiled = numba.njit(cache=True, nogil=True)(_row_distances) if numba is not None else None
 
 
 def warm_up() -> None:
@@ -106,6 +118,7 @@ def warm_up() -> None:
     X = np.zeros((2, 2))
     monotone_assignment(X, X)
     monotone_assignment(X, X, onto=True)
+    MonotoneAssignment(X, np.ones(2), 1)(X)  # the distances' kernel
 
 
 def _checked(X: np.ndarray, Y: np.ndarray, w: np.ndarray | None, name: str) -> tuple:
@@ -167,7 +180,7 @@ class MonotoneAssignment:
         if kind not in KINDS:
             raise ValueError(f"assignment must be one of {('nearest',) + KINDS}, got {kind!r}")
         self.kind = kind
-        self.G = np.asarray(G, dtype=float)
+        self.G = np.ascontiguousarray(G, dtype=float)
         self.w = np.asarray(w, dtype=float)
         self.m = int(n_demos)
         self.n_extra = int(n_extra)
@@ -176,31 +189,54 @@ class MonotoneAssignment:
             raise ValueError(f"MonotoneAssignment: {n_demo_rows} rows are not {self.m} interleaved demonstrations")
         if self.w.shape != (len(self.G),):
             raise ValueError(f"MonotoneAssignment: weights must have shape ({len(self.G)},), got {self.w.shape}")
+        if not (np.isfinite(self.G).all() and np.isfinite(self.w).all()) or (self.w < 0).any():
+            raise ValueError("MonotoneAssignment: G must be finite and the weights finite and >= 0")
         self.T = n_demo_rows // self.m
-        if kind == "monotone-shared":  # the weighted sample-wise mean and its weights, once
+        # what every call needs, once: each demonstration's rows (or the weighted mean) as contiguous arrays
+        if kind == "monotone-shared":
             X = self.G[:n_demo_rows].reshape(self.T, self.m, -1)
             W = self.w[:n_demo_rows].reshape(self.T, self.m)
             self._W = W.sum(axis=1)
             self._xbar = np.einsum("tk,tkd->td", W, X) / np.where(self._W > 0, self._W, 1.0)[:, None]
+            self._parts = [(np.ascontiguousarray(self._xbar), np.ascontiguousarray(self._W))]
+        else:
+            self._parts = [
+                (
+                    np.ascontiguousarray(self.G[k : n_demo_rows : self.m]),
+                    np.ascontiguousarray(self.w[k : n_demo_rows : self.m]),
+                )
+                for k in range(self.m)
+            ]
+        self._back = np.empty((self.T, 0), dtype=np.int32)
 
     def __call__(self, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Y = np.asarray(Y, dtype=float)
         M = len(self.G)
         n_rows = self.T * self.m
         a = np.empty(M, dtype=np.intp)
+        if Y.ndim != 2 or Y.shape[1] != self.G.shape[1] or len(Y) == 0 or not np.isfinite(Y).all():
+            raise ValueError(f"MonotoneAssignment: nodes must be finite, (N, {self.G.shape[1]}), got shape {Y.shape}")
+        onto = self.kind == "monotone-onto"
+        if onto and self.T < len(Y):
+            raise ValueError(
+                f"assignment='monotone-onto' needs at least as many samples per demonstration "
+                f"(T={self.T}) as nodes (N={len(Y)})"
+            )
+        if self._back.shape[1] != len(Y):
+            self._back = np.empty((self.T, len(Y)), dtype=np.int32)
+        Yt = np.ascontiguousarray(Y.T)
+        fn = _dp_compiled if _dp_compiled is not None else _dp
         if self.kind == "monotone-shared":
-            a[:n_rows] = np.repeat(monotone_assignment(self._xbar, Y, self._W), self.m)
+            X, w = self._parts[0]
+            a[:n_rows] = np.repeat(fn(X, w, Yt, self._back, False), self.m)
         else:
-            if self.kind == "monotone-onto" and self.T < len(Y):
-                raise ValueError(
-                    f"assignment='monotone-onto' needs at least as many samples per demonstration "
-                    f"(T={self.T}) as nodes (N={len(Y)})"
-                )
-            for k in range(self.m):
-                rows = np.arange(k, n_rows, self.m)
-                a[rows] = monotone_assignment(self.G[rows], Y, self.w[rows], onto=self.kind == "monotone-onto")
+            for k, (X, w) in enumerate(self._parts):
+                a[k : n_rows : self.m] = fn(X, w, Yt, self._back, onto)
         if self.n_extra:
             extra = self.G[M - self.n_extra :]
             a[M - self.n_extra :] = np.argmin(((extra[:, None, :] - Y[None]) ** 2).sum(-1), axis=1)
-        dist = np.sqrt(((self.G - Y[a]) ** 2).sum(axis=1))
+        if _row_distances_compiled is not None:
+            dist = _row_distances_compiled(self.G, np.ascontiguousarray(Y), a, np.empty(M))
+        else:
+            dist = np.sqrt(((self.G - Y[a]) ** 2).sum(axis=1))
         return a, dist
