@@ -26,6 +26,11 @@ assignment it is given) and each E-step minimises the data term over the same se
 such an assignment never increases. The demonstrations are the interleaved rows of G
 (G[t m + k] = X^k[t], :func:`elmap_cvx.core.demonstration.interleave`); soft constraint points appended
 after them keep their nearest node.
+
+Measured (``python experiments/monotone.py``, ``paper_figures/monotone.md``): on the four RAIL scenarios of
+Fig. 9 at the paper's settings the free map is 2.15 / 1.14 / 1.60 / 2.12 times as long as the mean
+demonstration with the nearest-node E-step, 2.12 / 1.13 / 1.48 / 1.88 with "monotone", 1.82 / 1.05 /
+1.32 / 1.57 with "monotone-onto" and 1.10 / 0.98 / 1.03 / 1.02 with "monotone-shared".
 """
 
 from __future__ import annotations
