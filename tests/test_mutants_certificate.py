@@ -431,3 +431,105 @@ def test_polish_reaches_a_certified_cone_answer_with_stiffness(kind):
     P2, pc2 = polish(cs, band, v, c, W)
     assert pc2.ok, pc2.describe()
     np.testing.assert_allclose(P2, P, rtol=0, atol=1e-6)
+
+
+def _dual_by_hand(cs, band, v, c, Z, m):
+    """f(Z) - q(lambda), q the Lagrangian's minimum for the certificate's multipliers ``m`` (dense, pinned
+    nodes held at their positions): the definition the gap must meet."""
+    n_, d = Z.shape
+    A = band_to_dense(band) + np.diag(v)
+    lin = np.zeros((n_, d))  # linear terms of the constraints in L
+    const = 0.0
+    diag = np.zeros(n_)  # cones (|z - q|^2 - r^2) / (2 r): lambda / (2 r) on A's diagonal
+    bm = m["bounds"]
+    up = np.where(bm > 0, cs.upper, 0.0)
+    lo = np.where(bm < 0, cs.lower, 0.0)
+    lin += bm
+    const -= float((bm * np.where(bm > 0, up, lo)).sum())
+    for (kind, (a, b)), lam in m["rows"].items():
+        if kind == "halfspace":
+            nodes, unit, h = cs.halfspaces[a]
+            lin[nodes[b]] += lam * unit
+            const -= lam * h
+        else:
+            if kind == "ball":
+                i, q, r = cs.balls[a]
+            else:
+                nodes, centres, r = cs.tubes[a]
+                i, q = int(nodes[b]), centres[b]
+            diag[i] += lam / (2 * r)
+            lin[i] -= lam * q / r
+            const += lam * (q @ q - r * r) / (2 * r)
+    keep = np.ones(n_, bool)
+    keep[sorted(cs.pins)] = False
+    H = A + np.diag(diag)
+    rhs = c - 0.5 * lin - H[:, ~keep] @ Z[~keep]
+    Y = Z.copy()
+    Y[keep] = np.linalg.solve(H[np.ix_(keep, keep)], rhs[keep])
+
+    def lagrangian(W):
+        return float(np.sum(W * (H @ W)) - 2 * np.sum(c * W) + np.sum(lin * W)) + const
+
+    return _energy(band, v, c, Z) - lagrangian(Y)
+
+
+CORNER = [em.Box([-np.inf, 0.3], [np.inf, np.inf]), em.HalfSpace([-1.0, 0.0], 0.8), em.HalfSpace([1.0, 0.0], 0.8)]
+
+
+@pytest.mark.parametrize("case", ["corner", "box", "pins-and-corner", "halfspace"])
+def test_the_gap_is_f_minus_the_dual_bound_of_its_own_multipliers(case):
+    """At feasible answers that are not optimal (so the multipliers, the complementarity terms and the
+    stationarity residual are all far from zero), gap = f(Z) - q(lambda) exactly, and it bounds f(Z) - f*."""
+    cons = {
+        "corner": CORNER,
+        "box": LINEAR_CASES["box"],
+        "pins-and-corner": [*CORNER, em.ViaPoint([0.1, 0.6], node=5)],
+        "halfspace": LINEAR_CASES["halfspace"],
+    }[case]
+    cs, band, v, c, Zs = _banded_case(cons)
+    cf = certify(cs, band, v, c, Zs)
+    assert cf.ok, cf.describe()
+    if case != "halfspace" and case != "box":
+        # nodes 0 and N - 1 sit in corners: a half-space and the lower bound both active on one node
+        assert Zs[0, 1] == pytest.approx(0.3, abs=1e-12) and Zs[0, 0] == pytest.approx(-0.8, abs=1e-12)
+        assert cf.multipliers["bounds"][0, 1] < -1e-3 and cf.multipliers["rows"][("halfspace", (0, 0))] > 1e-3
+    f_star = _energy(band, v, c, Zs)
+    rng = np.random.default_rng(4)
+    for step in (1e-3, 3e-2):
+        W = cs.make_feasible(Zs + step * rng.normal(size=Zs.shape))[0]
+        assert certify(cs, band, v, c, W).primal <= 1e-12
+        cw = certify(cs, band, v, c, W, tol=Tolerances(active=1e-2))
+        want = _dual_by_hand(cs, band, v, c, W, cw.multipliers)
+        assert cw.gap == pytest.approx(want, rel=1e-9, abs=1e-13)
+        assert cw.gap >= _energy(band, v, c, W) - f_star - 1e-12
+
+
+def test_the_gap_of_a_cone_answer_is_f_minus_its_dual_bound():
+    v0, c0 = _data(0)
+    free = c0 / v0[:, None]
+    band = ElasticMap.create(N, LAM, MU).stiffness_band()
+    cons = [em.ViaPoint(free[4] + [0.15, 0.0], node=4, radius=0.1), em.HalfSpace([0.0, 1.0], 0.9)]
+    cs = compile_constraints(cons, N, D)
+    W = cs.make_feasible(free)[0]
+    for active in (1e-9, 1e-1):
+        cw = certify(cs, band, v0, c0, W, tol=Tolerances(active=active))
+        assert cw.gap == pytest.approx(_dual_by_hand(cs, band, v0, c0, W, cw.multipliers), rel=1e-9, abs=1e-13)
+
+
+def test_scales_of_an_all_zero_problem_and_primal_of_interior_answers():
+    cs = compile_constraints([em.Box([-1.0, -1.0], [1.0, 1.0]), em.HalfSpace([1.0, 0.0], 5.0)], N, D)
+    band = np.zeros((3, N))
+    z = np.zeros((N, D))
+    cf = certify(cs, band, np.ones(N), z, z)
+    assert cf.scale == 1.0 and cf.energy_scale == 1.0 and cf.ok and cf.primal == 0.0
+    cs2 = compile_constraints([em.Box([-1.0, -1.0], [1.0, 1.0])], N, D)  # the compiled bounds-only pass
+    cf2 = certify(cs2, band, np.ones(N), z, z)
+    assert cf2.scale == 1.0 and cf2.energy_scale == 1.0 and cf2.ok and cf2.primal == 0.0
+    # two pins missed by different amounts: the primal violation is the larger miss
+    cs3 = compile_constraints([em.ViaPoint([0.0, 0.0], node=2), em.ViaPoint([0.0, 0.0], node=6)], N, D)
+    Z = np.zeros((N, D))
+    Z[2] = [3e-4, 4e-4]
+    Z[6] = [0.0, 2e-4]
+    for extra in ([], [em.HalfSpace([1.0, 0.0], 5.0)]):
+        cs3 = compile_constraints([em.ViaPoint([0.0, 0.0], node=2), em.ViaPoint([0.0, 0.0], node=6), *extra], N, D)
+        assert certify(cs3, band, np.ones(N), Z, Z).primal == pytest.approx(5e-4, rel=1e-12)

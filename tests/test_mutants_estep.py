@@ -157,3 +157,54 @@ def test_every_first_search_through_representatives_is_exact():
         for Y in em_like(G, 40, rng, 3):
             e = NearestNodes(G)
             assert_exact(G, Y, *e(Y))
+
+
+def test_later_calls_overflowing_jumps_non_finite_nodes_and_a_unit_move():
+    G = wavy_curve(300, 2)
+    e = NearestNodes(G)
+    Y = G[::10].copy()
+    assert_exact(G, Y, *e(Y))
+    # a move of exactly 1.0 in every node (the largest movement is 1): the distances must follow
+    Y1 = Y + [1.0, 0.0]
+    assert_exact(G, Y1, *e(Y1))
+    # a jump whose size overflows (finite nodes, infinite movement): start afresh, still exact
+    far = np.full_like(Y, -1e308)
+    a, dist = e(far)
+    assert (a == 0).all() or np.ptp(dist) == 0.0
+    back = np.full_like(Y, 1e308)
+    back[3] = [0.0, 0.0]
+    a, dist = e(back)
+    assert (a == 3).all()
+    assert_exact(G, Y, *e(Y))
+    # non-finite nodes in a later call: the message, and the object recovers
+    bad = Y.copy()
+    bad[2, 1] = np.nan
+    with pytest.raises(ValueError, match=r"^nodes must be finite$"):
+        e(bad)
+    assert_exact(G, Y1, *e(Y1))
+
+
+@pytest.mark.parametrize("window", [1, 2, 3])
+def test_first_search_through_representatives_with_small_windows(window):
+    """The dense first search of the representatives (its window bounds of offsets 2 .. W; none for
+    W = 1), on nodes that lie across the data so that many rows need those bounds."""
+    rng = np.random.default_rng(window)
+    G = wavy_curve(1200, 2, seed=window)
+    for Y in (G[::30].copy(), G[::30][rng.permutation(40)], G[::25] + 0.05 * rng.normal(size=(48, 2))):
+        e = NearestNodes(G, window=window)
+        assert_exact(G, Y, *e(Y))
+        assert_exact(G, Y + 0.01, *e(Y + 0.01))
+
+
+def test_constant_data_and_repeated_rows():
+    """Every row the same (the lag scores are all zero) and rows repeated in blocks."""
+    G = np.ones((100, 2))
+    e = NearestNodes(G)
+    Y = np.column_stack([np.linspace(0, 2, 9), np.ones(9)])
+    assert_exact(G, Y, *e(Y))
+    reps, rep_of, rep_e = representatives(G)
+    assert not rep_e.any()
+    G2 = np.repeat(wavy_curve(25, 3), 4, axis=0)
+    e2 = NearestNodes(G2)
+    Y2 = G2[::7].copy()
+    assert_exact(G2, Y2, *e2(Y2))
