@@ -171,10 +171,26 @@ def extent(points: np.ndarray) -> float:
 class Baseline(ABC):
     """A learning-from-demonstration method with a common ``fit`` / ``reproduce`` interface.
 
-    After :meth:`fit`: ``dim_`` (d), ``n_samples_`` (the common length T), ``duration_`` [s] (mean
-    demonstrated duration, 1.0 s without time stamps), ``demos_`` (the resampled demonstrations),
-    ``mean_demo_`` (T, d), the sample-wise mean of the resampled demonstrations [data units], and
-    ``extent_`` [data units], the bounding-box diagonal of all demonstrated points.
+    The attributes ending in ``_`` exist after :meth:`fit`.
+
+    Attributes
+    ----------
+    name : str
+        Registry name (class attribute), as given to :func:`elmap_cvx.baselines.make`.
+    supports_start, supports_goal, supports_via_points : bool
+        Whether :meth:`reproduce` can honour a start, a goal, via-points (class attributes).
+    dim_ : int
+        Dimension d of the demonstrations.
+    n_samples_ : int
+        The common length T of the resampled demonstrations.
+    duration_ : float
+        Mean demonstrated duration [s] (1.0 s without time stamps).
+    demos_ : list of Demonstration
+        The resampled demonstrations.
+    mean_demo_ : (T, d) ndarray
+        The sample-wise mean of the resampled demonstrations [data units].
+    extent_ : float
+        The bounding-box diagonal of all demonstrated points [data units].
     """
 
     #: registry name

@@ -140,13 +140,43 @@ def retarget_map(nodes: np.ndarray, start: np.ndarray | None = None, goal: np.nd
 class ElasticMapModel(Baseline):
     """An elastic map (Hertel et al., IROS 2022) as a learning-from-demonstration model.
 
-    Parameters: ``n_nodes`` N, ``lam`` and ``mu`` (stretching and bending stiffness), ``init`` and
-    ``weights`` (as :func:`elmap_cvx.fit`), ``solver`` (M-step backend, "auto" by default),
-    ``constraints``: hard constraints kept in every reproduction, and ``warm_start``: re-plan from the
-    retargeted learned map ("retarget" or True, default), from the learned nodes ("learned") or fit
-    every reproduction from ``init`` (False), see the module docstring. After :meth:`fit`:
-    ``reproduction_`` (the :class:`~elmap_cvx.core.em.Reproduction` of the learned map), ``nodes_``
-    (N, d) and ``phases_`` (N,); after a conditioned reproduction, ``last_reproduction_``.
+    Parameters
+    ----------
+    n_nodes : int
+        Number of nodes N (at most the number of demonstrated samples; fewer are used if there are fewer).
+    lam : float
+        Stretching stiffness lambda >= 0 (eq. 2).
+    mu : float
+        Bending stiffness mu >= 0 (eq. 3).
+    init : str
+        Initial map, as :func:`elmap_cvx.fit`.
+    weights : str
+        Data weights, as :func:`elmap_cvx.fit`.
+    solver : str
+        M-step backend ("auto" picks an installed one that enforces the constraints).
+    constraints : sequence of constraint objects
+        Hard constraints kept in every reproduction (:mod:`elmap_cvx.constraints`).
+    warm_start : bool or str
+        Re-plan from the retargeted learned map (``"retarget"`` or True, the default, see
+        :func:`retarget_map`), from the learned nodes (``"learned"``), or fit every reproduction from
+        ``init`` (False); see the module docstring.
+
+    Raises
+    ------
+    ValueError
+        If ``n_nodes`` is not an integer >= 2, ``lam`` or ``mu`` is negative or not finite, or
+        ``warm_start`` is none of the above.
+
+    Attributes
+    ----------
+    reproduction_ : Reproduction
+        The :class:`~elmap_cvx.core.em.Reproduction` of the learned map (after :meth:`fit`).
+    nodes_ : (N, d) ndarray
+        The learned nodes [data units].
+    phases_ : (N,) ndarray
+        The nodes' phases s in [0, 1].
+    last_reproduction_ : Reproduction
+        The re-planned map of the last conditioned reproduction.
     """
 
     name = "elmap"
@@ -246,6 +276,15 @@ class ElasticMapModel(Baseline):
         constraints: Sequence[object] = (),
     ) -> Reproduction:
         """The map itself under new conditions (those of :meth:`reproduce`): its N nodes, not samples.
+
+        Parameters
+        ----------
+        start, goal : (d,) array_like, optional
+            New first and last positions [data units], hard constraints on nodes 0 and N-1.
+        via_points : sequence of (float, (d,) array_like)
+            (phase s in [0, 1], position) pairs, hard constraints on the node at phase s.
+        constraints : sequence of constraint objects
+            Extra hard constraints for this re-plan only (:mod:`elmap_cvx.constraints`).
 
         Returns
         -------

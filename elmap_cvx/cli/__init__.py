@@ -104,7 +104,14 @@ def console_main() -> None:
     process ends without interpreter finalisation (``os._exit``, stdout and stderr flushed first): a
     worker thread of Numba, BLAS or tqdm still running at shutdown made Python abort ("PyThreadState_Get:
     the function must be called with the GIL held") about once in 30 interrupts. Nothing is lost: outputs
-    are written whole or not at all (:mod:`elmap_cvx.tasks.atomic`)."""
+    are written whole or not at all (:mod:`elmap_cvx.tasks.atomic`).
+
+    Raises
+    ------
+    SystemExit
+        Always, with :func:`main`'s exit status (0 ok, 2 bad input or infeasible, 1 internal error,
+        130 / 143 interrupted).
+    """
     code = main()
     if code in (128 + int(signal.SIGINT), 128 + int(signal.SIGTERM)):
         sys.stdout.flush()

@@ -98,7 +98,18 @@ def cli_run(
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """``python -m elmap_cvx.tasks run TASK.toml [--out DIR]`` or ``... check TASK.toml``."""
+    """``python -m elmap_cvx.tasks run TASK.toml [--out DIR]`` or ``... check TASK.toml``.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 ok, 2 bad input or infeasible, 1 internal error, 130 / 143 interrupted.
+    """
     ap = argparse.ArgumentParser(prog="python -m elmap_cvx.tasks", description="Run or check elmap_cvx task files.")
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="check, fit, robot step, write the outputs")

@@ -13,9 +13,24 @@ from ..solvers.base import SolverError, SolverNotFound, UnsupportedConstraint
 
 
 class TaskError(ValueError):
-    """A task is invalid or failed; ``key`` is the key path of the cause (``"map.lam"``,
-    ``"constraints[2].node"``; the task file's name for file-level errors), ``problem`` the rest.
-    ``str(error)`` is ``"<key>: <problem>"``."""
+    """A task is invalid or failed. ``str(error)`` is ``"<key>: <problem>"`` (``problem`` alone if
+    ``key`` is empty).
+
+    Parameters
+    ----------
+    key : str
+        The key path of the cause (``"map.lam"``, ``"constraints[2].node"``; the task file's name for
+        file-level errors).
+    problem : str
+        What is wrong, the rest of the message.
+
+    Attributes
+    ----------
+    key : str
+        As given.
+    problem : str
+        As given.
+    """
 
     def __init__(self, key: str, problem: str) -> None:
         self.key = key
@@ -28,35 +43,90 @@ class TaskError(ValueError):
 
 
 class TaskFileError(TaskError):
-    """The task file cannot be read, is not valid TOML, or is not a table."""
+    """The task file cannot be read, is not valid TOML, or is not a table.
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 class MissingFileError(TaskError, FileNotFoundError):
-    """A file the task names (data, tube reference, URDF) does not exist."""
+    """A file the task names (data, tube reference, URDF) does not exist.
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 class DataError(TaskError):
-    """A data file exists but cannot be used: unreadable, empty, wrong shapes, NaN, no motion."""
+    """A data file exists but cannot be used: unreadable, empty, wrong shapes, NaN, no motion.
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 class ConstraintConflict(TaskError, InfeasibleConstraints):
-    """The hard constraints cannot all hold (names the constraints in conflict)."""
+    """The hard constraints cannot all hold (names the constraints in conflict).
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 class SolverUnavailable(TaskError, SolverNotFound):
-    """The M-step solver is unknown or not installed."""
+    """The M-step solver is unknown or not installed.
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 class SolverUnsupported(TaskError, UnsupportedConstraint):
-    """The M-step solver (or, for ``name = "auto"``, every installed one) cannot enforce a constraint."""
+    """The M-step solver (or, for ``name = "auto"``, every installed one) cannot enforce a constraint.
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 class RobotModelError(TaskError):
-    """The robot model cannot be built: invalid URDF, missing frame, bad limits."""
+    """The robot model cannot be built: invalid URDF, missing frame, bad limits.
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 class UnreachableError(TaskError):
-    """A via-point or a node lies outside the arm's reach. ``node``: the node index, if known."""
+    """A via-point or a node lies outside the arm's reach.
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    node : int, optional
+        The node index, if known.
+
+    Attributes
+    ----------
+    node : int or None
+        As given.
+    """
 
     def __init__(self, key: str, problem: str, node: Optional[int] = None) -> None:
         super().__init__(key, problem)
@@ -67,16 +137,34 @@ class UnreachableError(TaskError):
 
 
 class RobotError(TaskError):
-    """The robot step failed while running: IK did not converge, TOPP-RA or the trajectory checks failed."""
+    """The robot step failed while running: IK did not converge, TOPP-RA or the trajectory checks failed.
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 class KeepOutCollision(RobotError):
     """With ``robot.keep_out_links = true``, a link of the arm enters a keep-out region of the task
-    (``key``: that ``constraints[i]``); the keep-out constraint itself holds only for the tool point."""
+    (``key``: that ``constraints[i]``); the keep-out constraint itself holds only for the tool point.
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 class FitError(TaskError, SolverError):
-    """The M-step solver failed while fitting (its status is in the message)."""
+    """The M-step solver failed while fitting (its status is in the message).
+
+    Parameters
+    ----------
+    key, problem : str
+        As :class:`TaskError`.
+    """
 
 
 #: (class, when it is raised) for the documentation table.

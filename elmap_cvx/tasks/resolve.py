@@ -53,13 +53,48 @@ if TYPE_CHECKING:
 
 @dataclass
 class CheckedTask:
-    """What :meth:`Task.check` established: the selected demonstrations (``demos``, reference
-    ``reference``), the stacked data size, the initial map ``initial_nodes``, the library constraint
-    objects with the key of the task entry each came from (``constraint_keys``), the compiled hard
-    constraints, the solver to use, and the robot model, seed and orientation argument (None without
-    a robot step). ``presses``: constraint key -> sample indices of the presses found.
-    ``orientation_constraints`` (with ``orientation_constraint_keys``): the ToolAxisWithin and
-    OrientationViaPoint objects of an orientation map (``map.orientations = true``)."""
+    """What :meth:`Task.check` established; the robot fields are None without a robot step.
+
+    Attributes
+    ----------
+    task : Task
+        The task checked.
+    demos : list of Demonstration
+        The selected demonstrations, as loaded.
+    reference : Demonstration
+        The reference demonstration (``demonstrations.reference``).
+    dim : int
+        Dimension d of the data.
+    n_samples : int
+        The common length T the demonstrations are resampled to.
+    n_data : int
+        The stacked data size M (all demonstrations' samples).
+    initial_nodes : (N, d) ndarray
+        The initial map (``map.init``) [data units].
+    constraints : tuple
+        The library constraint objects (:mod:`elmap_cvx.constraints`).
+    constraint_keys : tuple of str
+        The key of the task entry each constraint came from (``"constraints[i]"``).
+    hard_constraints : ConstraintSet
+        The compiled hard constraints.
+    solver : str
+        The M-step solver to use.
+    solver_auto : bool
+        Whether it was chosen by ``solver.name = "auto"``.
+    model : RobotModel or None
+        The robot model.
+    q_seed : (n_joints,) ndarray or None
+        The joint seed of the inverse kinematics [rad].
+    orientation : object or None
+        The orientation argument of the robot step.
+    presses : dict
+        Constraint key -> sample indices of the presses found.
+    orientation_constraints : tuple
+        The ToolAxisWithin and OrientationViaPoint objects of an orientation map
+        (``map.orientations = true``).
+    orientation_constraint_keys : tuple of str
+        Their task keys.
+    """
 
     task: Task
     demos: list

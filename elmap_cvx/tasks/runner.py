@@ -40,11 +40,26 @@ if TYPE_CHECKING:
 
 @dataclass
 class TaskResult:
-    """The outcome of :meth:`Task.run`: the reproduction (an
-    :class:`~elmap_cvx.core.orientation_map.OrientationReproduction` with ``map.orientations = true``,
-    node orientations in ``reproduction.rotations``), the robot plan (None without a robot step),
-    the output folder, the files written (output name -> path) and the key numbers (``metrics``, also
-    written as the JSON report)."""
+    """The outcome of :meth:`Task.run`.
+
+    Attributes
+    ----------
+    task : Task
+        The task run.
+    checked : CheckedTask
+        What :meth:`Task.check` established.
+    reproduction : Reproduction or OrientationReproduction
+        The fitted map (an :class:`~elmap_cvx.core.orientation_map.OrientationReproduction` with
+        ``map.orientations = true``, node orientations in ``reproduction.rotations``).
+    plan : object or None
+        The robot plan (None without a robot step).
+    out_dir : Path
+        The output folder.
+    files : dict
+        The files written: output name -> path.
+    metrics : dict
+        The key numbers, also written as the JSON report.
+    """
 
     task: Task
     checked: CheckedTask

@@ -157,7 +157,27 @@ TOP_KEYS = ("name", "description", "demonstrations", "map", "constraints", "solv
 
 
 def parse_task(data: Any, base_dir: Path, default_name: str = "task") -> TaskSpec:
-    """Validate a task table (as read from TOML) into a :class:`TaskSpec`; raises :class:`TaskError`."""
+    """Validate a task table (as read from TOML) into a :class:`TaskSpec`.
+
+    Parameters
+    ----------
+    data : Any
+        The task table, as read from TOML (a dict).
+    base_dir : Path
+        The folder relative paths of the task (data, tube references, URDF, outputs) are resolved against.
+    default_name : str
+        The task's name when the table has no ``name`` key.
+
+    Returns
+    -------
+    TaskSpec
+        The validated task.
+
+    Raises
+    ------
+    TaskError
+        For an unknown key, a wrong type or value, a missing required key (message: key path, problem).
+    """
     top = _table(data, "")
     if not top:
         raise TaskError("demonstrations", "required table is missing (the task is empty)")

@@ -60,8 +60,17 @@ if TYPE_CHECKING:
 @dataclass(frozen=True)
 class Task:
     """A validated task file (see the module docstring). Build it with :meth:`from_file` or
-    :meth:`from_dict`; ``spec`` holds the typed sections, ``base_dir`` is the folder relative paths
-    in the task were resolved against, ``source`` the task file (None for :meth:`from_dict`)."""
+    :meth:`from_dict`.
+
+    Attributes
+    ----------
+    spec : TaskSpec
+        The typed sections (also as the properties below).
+    base_dir : Path
+        The folder relative paths in the task were resolved against.
+    source : Path or None
+        The task file (None for :meth:`from_dict`).
+    """
 
     spec: TaskSpec
     base_dir: Path
@@ -116,7 +125,16 @@ class Task:
         Returns
         -------
         Task
-            The validated task; a wrong key or value is a TaskError naming its key path.
+            The validated task.
+
+        Raises
+        ------
+        MissingFileError
+            If the file does not exist.
+        TaskFileError
+            If it is a folder, cannot be read, is not UTF-8, is empty or is not valid TOML.
+        TaskError
+            For a wrong key or value (the message names its key path).
         """
         p = Path(path)
         label = str(path)
@@ -160,15 +178,20 @@ class Task:
             The task as the TOML table would give it.
         base_dir : str or os.PathLike, optional
             Folder relative paths are resolved against (default: the current folder).
-        name : str
-            Default task name.
-        source : str, optional
+        name : str, optional
+            Default task name, used when the table has no ``name`` key (default ``"task"``).
+        source : Path, optional
             Where the table came from, for messages.
 
         Returns
         -------
         Task
             The validated task.
+
+        Raises
+        ------
+        TaskError
+            For a wrong key or value (the message names its key path).
         """
         base = Path(base_dir).resolve() if base_dir is not None else Path.cwd()
         spec = parse_task(data, base, default_name=name or "task")
@@ -177,7 +200,18 @@ class Task:
     # ------------------------------------------------------------------------------------------
     def output_dir(self, out_dir: Union[str, Path, None] = None) -> Path:
         """Where :meth:`run` writes: ``out_dir`` if given, else ``outputs.dir`` (relative to the task
-        file), else ``out/<name>`` in the current folder."""
+        file), else ``out/<name>`` in the current folder.
+
+        Parameters
+        ----------
+        out_dir : str or os.PathLike, optional
+            An explicit output folder.
+
+        Returns
+        -------
+        Path
+            The output folder.
+        """
         if out_dir is not None:
             return Path(out_dir)
         if self.outputs.dir is not None:
@@ -197,8 +231,14 @@ class Task:
         Returns
         -------
         CheckedTask
-            Loaded demonstrations, compiled constraints, the chosen solver and robot set-up; a problem is a
-        TaskError naming its key.
+            Loaded demonstrations, compiled constraints, the chosen solver and robot set-up.
+
+        Raises
+        ------
+        TaskError
+            For any problem found (a subclass of :mod:`elmap_cvx.tasks.errors` where one fits: missing
+            file, unusable data, conflicting constraints, unavailable solver, unreachable via-point);
+            the message names its key.
         """
         return _check(self)
 
@@ -215,5 +255,11 @@ class Task:
         -------
         TaskResult
             The reproduction, the plan (with a robot step), the metrics and the files written.
+
+        Raises
+        ------
+        TaskError
+            As :meth:`check`, and :class:`~elmap_cvx.tasks.errors.FitError`,
+            :class:`~elmap_cvx.tasks.errors.RobotError` when the fit or the robot step fails.
         """
         return _run(self, out_dir)

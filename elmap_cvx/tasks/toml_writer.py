@@ -40,7 +40,22 @@ def _is_table_array(v: Any) -> bool:
 def to_toml(data: Mapping[str, Any]) -> str:
     """TOML text of a task table (the inverse of reading one): scalars and arrays first, then
     ``[tables]`` and ``[[arrays of tables]]``; nested tables inside those are written inline.
-    Covers what task files use (strings, numbers incl. +-inf, booleans, arrays, tables)."""
+
+    Parameters
+    ----------
+    data : Mapping
+        The table; covers what task files use (strings, numbers incl. +-inf, booleans, arrays, tables).
+
+    Returns
+    -------
+    str
+        The TOML text.
+
+    Raises
+    ------
+    TypeError
+        For a value of another type (the message names its key).
+    """
     lines: list = []
     scalars = {k: v for k, v in data.items() if not isinstance(v, Mapping) and not _is_table_array(v)}
     for k, v in scalars.items():
