@@ -124,9 +124,10 @@ def main() -> None:
         "",
         f"Command: `python benchmarks/bench_versions.py {' '.join(args.revisions)} --rounds {args.rounds} "
         f"--repeats {args.repeats}{' --stat min' if args.stat == 'min' else ''}` (load averages at the start "
-        f"and the end: {load_start}, {' / '.join(f'{x:.1f}' for x in os.getloadavg())}). 26 LASA shapes, first demonstration, N = 100, lambda = 0.01, mu = 0.001; "
-        "each revision in its own process, rounds interleaved; BLAS pinned to one thread. Time: median over "
-        "shapes of the per-shape median over rounds of the in-round statistic; ratio: median over shapes of (revision / first revision).",
+        f"and the end: {load_start}, {' / '.join(f'{x:.1f}' for x in os.getloadavg())}). 26 LASA shapes, "
+        "first demonstration, N = 100, lambda = 0.01, mu = 0.001; each revision in its own process, rounds "
+        "interleaved; BLAS pinned to one thread. Time: median over shapes of the per-shape median over rounds "
+        "of the in-round statistic; ratio: median over shapes of (revision / first revision).",
         "",
         provenance_markdown("python benchmarks/bench_versions.py"),
         "",
