@@ -53,16 +53,51 @@ STOP_RULES = ("assignment", "movement", "energy")
 class Reproduction:
     """The result of :func:`fit`.
 
-    nodes (N, d): the fitted map. data (M', d), weights (M',): the stacked data G and its weights, soft
-    constraint points appended last. assignment (M',): node index of each data row. iterations: number of
-    M-steps. energies (iterations + 1,): total energy after each M-step (index 0: the initial map).
-    converged: a stopping rule fired (not ``max_iter``). stop_reason: "assignment", "movement",
-    "energy", "cycle" or "max_iter". acceleration: counts of an accelerated fit (candidates proposed,
-    accepted, rejected, infeasible; E-steps), empty without. constraint_residuals: ||y_k - c|| per
-    via-point [data units].
-    keep_out: with KeepOut constraints, the least node and segment clearance [data units] and the SCP
-    counts (M-steps, re-solves, segment planes; :mod:`elmap_cvx.core.keepout`), empty without.
-    timings: seconds spent in "setup", "e_step", "m_step" and "total".
+    Attributes
+    ----------
+    nodes : (N, d) ndarray
+        The fitted map [data units].
+    assignment : (M',) ndarray of int
+        Node index of each data row (the last E-step).
+    iterations : int
+        The number of M-steps.
+    energies : (iterations + 1,) ndarray
+        Total energy (1)-(3) after each M-step, index 0 the initial map [data units^2].
+    converged : bool
+        A stopping rule fired (not ``max_iter``).
+    stop_reason : str
+        "assignment", "movement", "energy", "cycle" or "max_iter".
+    energy : EnergyTerms
+        The final energy's three terms.
+    data, weights : (M', d) and (M',) ndarray
+        The stacked data G [data units] and its weights, soft-constraint points appended last.
+    initial_nodes : (N, d) ndarray
+        The initial map (after it was moved into the feasible set).
+    elastic_map : ElasticMap
+        The stiffness of the fit (lambda, mu, bending).
+    solver : str
+        The M-step backend that made the last step.
+    constraints : tuple
+        The constraint objects the fit was given.
+    constraint_residuals : ndarray
+        ||y_k - c|| per via-point [data units].
+    hard_constraints : ConstraintSet or None
+        The compiled hard constraints.
+    timings : dict
+        Seconds spent in "setup", "e_step", "m_step" and "total".
+    multipliers : tuple
+        Per constraint object, the final M-step's sensitivity of the energy to its data
+        (:meth:`elmap_cvx.solvers.certified.CertifiedMStep.multipliers`).
+    m_steps : list
+        Per M-step diagnostics of the certified solve.
+    solver_switches : list
+        (EM iteration, from, to, why) for each fallback to another backend.
+    acceleration : dict
+        Counts of an accelerated fit (candidates proposed, accepted, rejected, infeasible; E-steps),
+        empty without.
+    keep_out : dict
+        With KeepOut constraints, the least node and segment clearance [data units] and the SCP counts
+        (M-steps, re-solves, segment planes; :mod:`elmap_cvx.core.keepout`), empty without.
     """
 
     nodes: np.ndarray
@@ -164,34 +199,92 @@ def fit(
 ) -> Reproduction:
     """Fit an elastic map of ``n_nodes`` nodes to one or more demonstrations (Algorithm 1).
 
-    assignment: "nearest" (the paper's E-step: every point to its nearest node) or "monotone" (each
-    demonstration's points to non-decreasing node indices, the nearest such assignment, by dynamic
-    programming: :mod:`elmap_cvx.core.monotone`; keeps several spread-out demonstrations from pulling
-    on the nodes out of order; not with ``accelerate``). "monotone-onto" (also every node gets points of
-    every demonstration) and "monotone-shared" (one non-decreasing assignment shared by all
-    demonstrations, sample t of each to the same node) are the stricter variants of
-    :mod:`elmap_cvx.core.monotone`.
+    EM on the energy U = U_approx + U_stretch + U_bend of eqs. (1)-(3): the E-step gives every data point
+    to a node, the M-step moves the nodes to the minimiser of U for that assignment (subject to the hard
+    ``constraints``); see the module docstring for the stopping rules.
 
-    demos: a Demonstration, a (T, d) array or a list of them (different lengths are resampled to the
-    longest, see :mod:`elmap_cvx.core.demonstration`). lam, mu: stretching and bending stiffness, scalars
-    or per-edge (N-1,) / per-rib (N-2,) arrays, >= 0. init: "naive", "distance", "distance-interpolated",
-    "douglas-peucker", an (N, d) array or a callable (G, N) -> (N, d); n_nodes may be None for an
-    array, or for "douglas-peucker" with ``init_options={"epsilon": tol}`` (the classic tolerance rule).
-    weights: "uniform", "curvature", "jerk", "jerk-published", an array over G or a callable per demo.
-    constraints: ViaPoint, Box, HalfSpace, Tube, KeepOut, CvxpyConstraint objects (:mod:`elmap_cvx.constraints`;
-    KeepOut regions by sequential convex programming, :mod:`elmap_cvx.core.keepout`, not with ``accelerate``);
-    soft via-points are inserted as heavy data points, hard constraints go to the M-step ``solver``
-    (a name from :func:`elmap_cvx.solvers.available`, with ``solver_options`` for it; ``"auto"``, the
-    default, takes the cheapest installed backend that enforces them all, see
-    :func:`elmap_cvx.solvers.choose`). Every M-step answer is certified (:mod:`elmap_cvx.solvers.certified`).
-    bending: "eq3" (S = mu D2^T D2) or "printed" (mu/4). See the module docstring for ``stop``.
-    callback: called after every M-step as ``callback(iteration, v, c, y_prev, nodes)`` with the
-    M-step's data (cluster shares v (N,), weighted centres c (N, d) [data units], the nodes before and
-    after), e.g. to record M-step instances.
-    accelerate: safeguarded acceleration (:mod:`elmap_cvx.core.acceleration`; ``acceleration_options``:
-    method "squarem" (the default; max_step: the largest |alpha|), "overrelax" (growth, max_step) or
-    "anderson" (window, regularisation, restart_on_reject)). energy_tol, energy_window: the
-    ``stop="energy"`` rule.
+    Parameters
+    ----------
+    demos : Demonstration, (T, d) array, or a sequence of them
+        The demonstrations [data units]; different lengths are resampled to the longest
+        (:mod:`elmap_cvx.core.demonstration`) and stacked into the data G (M = sum of T rows).
+    n_nodes : int or None
+        N, the number of nodes (2 <= N <= M); None with an (N, d) array ``init``, or with
+        ``init="douglas-peucker"`` and ``init_options={"epsilon": tol}`` (the classic tolerance rule).
+    lam : float or (N-1,) array
+        Stretching stiffness lambda >= 0 of eq. (2), one value or one per edge.
+    mu : float or (N-2,) array
+        Bending stiffness mu >= 0 of eq. (3), one value or one per rib.
+    init : str, (N, d) array or callable
+        The initial map: "naive", "distance", "distance-interpolated", "douglas-peucker", "cloud" (for
+        data without time order), an array, or a callable (G, N) -> (N, d); ``init_options`` for it.
+    weights : str, (M,) array or callable
+        The data weights w_j of eq. (1): "uniform", "curvature", "jerk", "jerk-published", an array over
+        G or a callable applied per demonstration.
+    constraints : sequence of constraint objects
+        ViaPoint, Box, HalfSpace, Tube, KeepOut, CvxpyConstraint (:mod:`elmap_cvx.constraints`). Soft
+        via-points are inserted as heavy data points; hard ones go to the M-step ``solver``; KeepOut
+        regions by sequential convex programming (:mod:`elmap_cvx.core.keepout`).
+    solver : str
+        The M-step backend, a name from :func:`elmap_cvx.solvers.available`; "auto" takes the cheapest
+        installed backend that enforces every hard constraint (:func:`elmap_cvx.solvers.choose`). Every
+        answer is certified (:mod:`elmap_cvx.solvers.certified`).
+    bending : {"eq3", "printed"}
+        "eq3": S = mu D2^T D2 as eq. (3) is printed; "printed": the authors' code's mu / 4.
+    stop : {"assignment", "movement", "energy"}
+        The stopping rule ("assignment" is the published one; module docstring).
+    tol : float
+        The ``stop="movement"`` threshold on the largest node movement [data units].
+    max_iter : int
+        The most M-steps.
+    init_options : dict, optional
+        Keyword options of the initialisation (e.g. ``{"epsilon": tol}``, ``{"coarse": k, "seed": s}``).
+    solver_options : dict, optional
+        Keyword options of the M-step backend.
+    callback : callable, optional
+        Called after every M-step as ``callback(iteration, v, c, y_prev, nodes)``: cluster shares v (N,),
+        weighted centres c (N, d) [data units], the nodes before and after (e.g. to record M-steps).
+    accelerate : bool
+        Safeguarded acceleration (:mod:`elmap_cvx.core.acceleration`); not with KeepOut constraints or an
+        order-preserving ``assignment``. False (the default) is the published iteration bit for bit.
+    acceleration_options : dict, optional
+        ``method``: "squarem" (the default; ``max_step``, the largest |alpha|), "overrelax" (``growth``,
+        ``max_step``) or "anderson" (``window``, ``regularisation``, ``restart_on_reject``).
+    energy_tol : float
+        The ``stop="energy"`` rule's relative energy decrease.
+    energy_window : int
+        The ``stop="energy"`` rule's window [iterations].
+    assignment : {"nearest", "monotone", "monotone-onto", "monotone-shared"}
+        The E-step. "nearest": every point to its nearest node (the paper). The order-preserving kinds
+        (:mod:`elmap_cvx.core.monotone`, exact by dynamic programming; keep several spread-out
+        demonstrations from pulling on the nodes out of order): "monotone", each demonstration's points
+        to non-decreasing node indices; "monotone-onto", also every node gets points of every
+        demonstration; "monotone-shared", one non-decreasing assignment shared by all demonstrations
+        (sample t of each to the same node).
+
+    Returns
+    -------
+    Reproduction
+        The fitted nodes (N, d) with the energies, assignment, stopping reason, constraint residuals,
+        multipliers and timings.
+
+    Raises
+    ------
+    ValueError
+        A malformed argument (the message names it), or options that do not combine.
+    InfeasibleConstraints
+        Hard constraints that no map can meet (found before the first iteration).
+    SolverNotFound, UnsupportedConstraint
+        The named backend is not installed, or no installed backend enforces the constraints together.
+    SolverError
+        An M-step answer failed its certificate and could not be repaired.
+    KeepOutError
+        A keep-out region that cannot be avoided, or SCP that does not settle (with the closest iterate).
+
+    Warns
+    -----
+    UserWarning
+        The rows of a demonstration look unordered while a time-order ``init`` is used (try "cloud").
     """
     t_start = time.perf_counter()
     demo_list = common_length(as_demonstrations(demos))
