@@ -102,8 +102,20 @@ SAMPLINGS = ("native", "time", "arclength")
 
 
 def baseline_curve(model, n_points: int, sampling: str = "time", **conditions) -> np.ndarray:
-    """A fitted baseline's reproduction as ``n_points`` points (see the module docstring on sampling);
-    ``sampling="native"``: as many points as the demonstration has samples, ``n_points`` ignored."""
+    """A fitted baseline's reproduction (n, d) [data units] as ``n_points`` points (module docstring).
+
+    Parameters
+    ----------
+    model : Baseline
+        A fitted baseline.
+    n_points : int
+        Number of points N.
+    sampling : str
+        ``"time"`` (N instants equally spaced in time), ``"arclength"`` (T time steps resampled to N
+        points uniformly in arc length) or ``"native"`` (the demonstration's T samples, ``n_points`` ignored).
+    **conditions
+        ``start``, ``goal``, ... passed to ``model.reproduce``.
+    """
     if sampling == "native":
         return model.reproduce(**conditions)
     if sampling == "time":
@@ -168,11 +180,18 @@ def arc_length_point(X: np.ndarray, fraction: float) -> np.ndarray:
 class ConstrainedScenario:
     """The constrained environment of Table II (Fig. 10 right).
 
-    start, goal: the new initial and final positions (the demonstration's, moved by ``start_offset`` /
-    ``goal_offset`` times the diagonal of its bounding box). via: the demonstration's sample at half its
-    arc length, which the elastic map must still pass (None without it). constraints: the elastic map's
-    hard via-points (start on node 0, via on the nearest free node of the initial map, goal on node N-1).
     The DMP gets start and goal only: it has no mechanism for via-points.
+
+    Attributes
+    ----------
+    start, goal : (d,) ndarray
+        The new initial and final positions: the demonstration's, moved by ``start_offset`` /
+        ``goal_offset`` times the diagonal of its bounding box [data units].
+    via : (d,) ndarray or None
+        The demonstration's sample at half its arc length, which the elastic map must still pass.
+    constraints : tuple of ViaPoint
+        The elastic map's hard via-points (start on node 0, via on the nearest free node of the initial
+        map, goal on node N-1).
     """
 
     start: np.ndarray
@@ -189,7 +208,23 @@ def constrained_scenario(
     via: bool = True,
     init: str = "distance",
 ) -> ConstrainedScenario:
-    """New start/goal and a via-point for a demonstration X (T, d), see :class:`ConstrainedScenario`."""
+    """New start/goal and a via-point for a demonstration X (T, d), see :class:`ConstrainedScenario`.
+
+    Parameters
+    ----------
+    X : (T, d) ndarray
+        The demonstration [data units].
+    n_nodes : int
+        Number of nodes N of the map (the via-point's node is the nearest free node of its initial map).
+    start_offset : sequence of float
+        Start shift, in units of the bounding-box diagonal.
+    goal_offset : sequence of float
+        Goal shift, in units of the bounding-box diagonal.
+    via : bool
+        Whether the map must pass the mid-arc-length via-point.
+    init : str
+        Initialisation of the map (as :func:`elmap_cvx.fit`).
+    """
     X = np.asarray(X, dtype=float)
     diag = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0)))
     start = X[0] + diag * np.asarray(start_offset, dtype=float)
@@ -208,8 +243,21 @@ def constrained_scenario(
 
 @dataclass
 class Table2:
-    """Table II: ``cells`` (3 metrics x 4 columns, normalised), ``raw`` (same, data units), the
-    reproductions ``curves[(scenario, method)]`` (N, d), the scenario, errors and settings."""
+    """Table II, the result of :func:`table2`.
+
+    Attributes
+    ----------
+    cells, raw : (3, 4) ndarray
+        Normalised and raw [data units] metrics, rows :data:`METRICS`, columns :data:`TABLE2_COLUMNS`.
+    curves : dict
+        The reproductions (N, d) by (scenario, method) [data units].
+    fits : dict
+        ``"free"`` and ``"held"`` (the map's Reproductions), ``"dmp"`` (the fitted DMP).
+    errors : dict
+        Constraint errors of the map, start/goal errors of the DMP [data units].
+    settings : dict
+        The arguments of :func:`table2`; ``demo``, ``scenario``, ``scope`` as used; ``seconds`` wall time [s].
+    """
 
     cells: np.ndarray
     raw: np.ndarray
@@ -278,10 +326,47 @@ def table2(
     Unconstrained: both methods reproduce the demonstration from its own start to its own goal.
     Constrained: :func:`constrained_scenario` (new start and goal; the elastic map also passes a hard
     via-point in the middle of the drawing, solved exactly by ``solver``; the DMP takes start and goal).
-    ``scope``: "table" (row maximum over all four cells, the published pattern) or "scenario".
-    ``dmp``: "pastor-dmp" (the paper's formulation, default) or "dmp" (movement_primitives);
-    ``sampling``: "native" (the DMP's rollout at the demonstration's T samples, default), "time" (N
-    instants equally spaced in time) or "arclength".
+
+    Parameters
+    ----------
+    demo_file : str or Path
+        A writing file (:func:`elmap_cvx.datasets.writing`), its coordinates ``kind``.
+    demo_index : int
+        Which demonstration of it.
+    n_nodes : int
+        Number of nodes N of the map; the DMP is scored as N points too.
+    lam : float
+        Stretching stiffness lambda of the map.
+    mu : float
+        Bending stiffness mu of the map.
+    init : str
+        Initialisation of the map.
+    weights : str
+        Data weights of the map.
+    n_basis : int
+        Number of basis functions of the DMP.
+    K : float
+        Spring constant of the DMP.
+    D : float, optional
+        Damping of the DMP (default K / 4).
+    start_offset, goal_offset : sequence of float
+        As :func:`constrained_scenario`; ``via`` too.
+    via : bool
+    solver : str
+        M-step solver of the constrained map.
+    scope : str
+        ``"table"`` (row maximum over all four cells, the published pattern) or ``"scenario"``.
+    sampling : str
+        ``"native"`` (the DMP's rollout at the demonstration's T samples), ``"time"`` (N instants
+        equally spaced in time) or ``"arclength"``.
+    kind : str
+    dmp : str
+        ``"pastor-dmp"`` (the paper's formulation) or ``"dmp"`` (movement_primitives).
+
+    Raises
+    ------
+    ValueError
+        If ``scope`` is neither ``"table"`` nor ``"scenario"``.
     """
     if scope not in ("table", "scenario"):
         raise ValueError(f"scope must be 'table' or 'scenario', got {scope!r}")
@@ -352,8 +437,23 @@ def table2(
 
 @dataclass
 class Table3:
-    """Table III: ``cells`` (3 metrics x 4 methods, normalised), ``raw`` (3 x 4 x m: each metric of each
-    method against each demonstration, data units), ``curves[method]`` (N, d), the resampled demos."""
+    """Table III, the result of :func:`table3`.
+
+    Attributes
+    ----------
+    cells : (3, 4) ndarray
+        The normalised metrics, rows :data:`METRICS`, columns :data:`TABLE3_METHODS`.
+    raw : (3, 4, m) ndarray
+        Each metric of each method against each demonstration [data units].
+    demos : list of Demonstration
+        The resampled demonstrations.
+    curves : dict
+        Each method's reproduction (N, d) [data units].
+    settings : dict
+        The arguments of :func:`table3`; ``normalisation`` as used.
+    fit_seconds : dict
+        Each method's fit and reproduction time [s]; ``elastic_map`` the map's Reproduction.
+    """
 
     cells: np.ndarray
     raw: np.ndarray
@@ -428,9 +528,30 @@ def table3(
 ) -> Table3:
     """Compute Table III on the demonstrations in ``paths`` (see the module docstring).
 
-    All methods learn from all demonstrations, resampled to ``n_samples`` each; the elastic map has
-    ``n_nodes`` nodes and the baselines are taken as ``n_nodes`` points (``sampling``). ``baseline_params``:
-    {"gmr": {...}, "corrdmp": {...}, "promp": {...}} constructor parameters (defaults otherwise).
+    All methods learn from all demonstrations.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        UR5e recordings (the first demonstration of each, :func:`load_pushing`).
+    n_samples : int, optional
+        Length each demonstration is resampled to (None: the longest's).
+    n_nodes : int
+        Number of nodes N of the map; the baselines are taken as N points (``sampling``).
+    lam : float
+        Stretching stiffness lambda of the map.
+    mu : float
+        Bending stiffness mu of the map.
+    init : str
+    weights : str
+    baseline_params : dict, optional
+        ``{"gmr": {...}, "corrdmp": {...}, "promp": {...}}`` constructor parameters (defaults otherwise).
+    normalisation : str
+        As :func:`normalise_table3`.
+    sampling : str
+        As :func:`baseline_curve`.
+    progress : bool
+        Show a progress bar.
     """
     demos = load_pushing(paths, n_samples)
     params = {"gmr": {}, "corrdmp": {}, "promp": {}, **(baseline_params or {})}

@@ -80,8 +80,24 @@ VARIANT_MAX_RATIO = 1.1
 
 @dataclass(frozen=True)
 class Scenario:
-    """One RAIL cell: ``skill``, ``slot`` (object ``slot % 2``, start region ``slot // 2``), the users
-    whose demonstration of that slot are fitted and the held-out user."""
+    """One RAIL cell (module docstring).
+
+    Parameters
+    ----------
+    skill : str
+        A RAIL skill of :data:`SKILLS`.
+    slot : int
+        The demonstration slot 0..5: object ``slot % 2``, start region ``slot // 2``.
+    users : tuple of int
+        The users whose demonstration of that slot are fitted.
+    held_out_user : int
+        The held-out user (not among ``users``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown skill, a slot out of range, no users, or the held-out user among them.
+    """
 
     skill: str
     slot: int
@@ -123,13 +139,29 @@ DEFAULT_SCENARIOS = tuple(Scenario(skill, slot) for skill in SKILLS for slot in 
 class Generalisation:
     """One new start of one scenario: the hard (kkt) and soft (paper) reproductions and their numbers.
 
-    Lengths in metres. ``hard_residual``/``soft_residual``: largest distance of the constrained nodes
-    (first, last) from their constraint points. ``frechet_*_mean``: discrete Fréchet distance from the
-    reproduction to the sample-wise mean of the fitted demos. ``frechet_hard_held_out``: to the held-out
-    user's demonstration (the reference for the "held-out" start; reported for both starts).
-    ``soft_data_share``: the demonstrations' share of the total weight b in the soft fit.
-    ``hard_length_ratio``: path length of the hard reproduction over that of the mean demo (1 = as long;
-    larger when the map winds between the demonstrations).
+    Attributes
+    ----------
+    kind : str
+        ``"shifted"`` or ``"held-out"``; ``how`` says how the start was made.
+    start, end : (3,) ndarray
+        The new start and the demonstrated end [m].
+    start_offset : float
+        Distance of the start from the mean demonstrated start [m].
+    hard, soft : Reproduction
+        The hard (kkt) and soft (the paper's heavy points) fits.
+    hard_residual, soft_residual : float
+        Largest distance of the constrained nodes (first, last) from their constraint points [m];
+        ``hard_violation`` the hard fit's largest constraint violation, ``hard_start_error`` |y_0 - start|.
+    frechet_hard_mean, frechet_soft_mean : float
+        Discrete Fréchet distance from the reproduction to the sample-wise mean of the fitted demos [m].
+    frechet_hard_held_out : float
+        The same to the held-out user's demonstration (the reference for the "held-out" start;
+        reported for both starts) [m].
+    soft_data_share : float
+        The demonstrations' share of the total weight b in the soft fit.
+    hard_length_ratio : float
+        Path length of the hard reproduction over that of the mean demo (1 = as long; larger when the map
+        winds between the demonstrations).
     """
 
     kind: str
@@ -162,7 +194,25 @@ class Generalisation:
 
 @dataclass
 class ScenarioResult:
-    """One RAIL scenario: the training demonstrations, the held-out one, their mean and the runs."""
+    """One RAIL scenario, the result of :func:`run_scenario`.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario.
+    demos : list of Demonstration
+        The fitted demonstrations; ``held_out`` the held-out user's, ``mean_demo`` (T, d) their
+        sample-wise mean [m].
+    runs : list of Generalisation
+        One per kind of new start.
+    free : Reproduction or None
+        The unconstrained fit; ``free_length_ratio`` its path length over the mean demo's.
+    variant_settings : dict
+        The :func:`follow_demos_settings` of the variant (empty without).
+    variant_runs : list of tuple
+        The hard fits at those settings: (kind, Reproduction, Fréchet to the mean demo, to the held-out
+        demo [m], length ratio).
+    """
 
     scenario: Scenario
     demos: list
@@ -187,7 +237,15 @@ def _user_file(root: str | Path, skill: str, user: int) -> Path:
 
 
 def load_scenario(scenario: Scenario, root: str | Path = DEFAULT_DATA) -> tuple[list[Demonstration], Demonstration]:
-    """The fitted demonstrations of a scenario (one per user) and the held-out user's demonstration."""
+    """The fitted demonstrations of a scenario (one per user) and the held-out user's demonstration.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The RAIL cell.
+    root : str or Path
+        The RAIL data folder (holding ``<skill>/<user>.mat``).
+    """
 
     def slot_demo(user: int) -> Demonstration:
         demos = datasets.rail(_user_file(root, scenario.skill, user))
@@ -217,7 +275,15 @@ def demonstrated_end(demos: Sequence[Demonstration]) -> np.ndarray:
 
 def shifted_start(demos: Sequence[Demonstration], shift: float = SHIFT) -> np.ndarray:
     """The mean demonstrated start moved ``shift`` [m] horizontally, perpendicular to (and left of) the
-    horizontal start-to-end direction."""
+    horizontal start-to-end direction.
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        The fitted demonstrations [m].
+    shift : float
+        The shift [m].
+    """
     start = np.mean([d.positions[0] for d in demos], axis=0)
     direction = demonstrated_end(demos) - start
     left = np.array([-direction[1], direction[0], 0.0])
@@ -228,14 +294,25 @@ def shifted_start(demos: Sequence[Demonstration], shift: float = SHIFT) -> np.nd
 
 
 def constraints_for(start: np.ndarray, end: np.ndarray, soft: bool) -> list[ViaPoint]:
-    """The new initial point on node 0 and the demonstrated end point on the last node."""
+    """The new initial point on node 0 and the demonstrated end point on the last node (``soft``: the
+    paper's heavy data points instead of hard via-points)."""
     return [ViaPoint(start, node=0, soft=soft), ViaPoint(end, node=-1, soft=soft)]
 
 
 def reproduce(
     demos: Sequence[Demonstration], start: np.ndarray, end: np.ndarray, **settings
 ) -> tuple[Reproduction, Reproduction]:
-    """(hard, soft) reproductions from ``start`` to ``end``: kkt-pinned nodes, and the paper's soft points."""
+    """(hard, soft) reproductions from ``start`` to ``end``: kkt-pinned nodes, and the paper's soft points.
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        The fitted demonstrations [m].
+    start, end : (d,) ndarray
+        The new start and the end [m].
+    **settings
+        :func:`elmap_cvx.fit` settings over :data:`PAPER_SETTINGS`.
+    """
     opts = {**PAPER_SETTINGS, **settings}
     hard = fit(demos, constraints=constraints_for(start, end, soft=False), solver="kkt", **opts)
     soft = fit(demos, constraints=constraints_for(start, end, soft=True), **opts)
@@ -248,7 +325,15 @@ def length_ratio(nodes: np.ndarray, mean_demo: np.ndarray) -> float:
 
 
 def distance_from_segment(nodes: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    """Largest distance [m] of the nodes from the straight line through a and b (0: a collapsed map)."""
+    """Largest distance [m] of the nodes from the straight line through a and b (0: a collapsed map).
+
+    Parameters
+    ----------
+    nodes : (N, d) ndarray
+        The map [m].
+    a, b : (d,) ndarray
+        Two points of the line [m].
+    """
     u = (b - a) / np.linalg.norm(b - a)
     rel = nodes - a
     return float(np.linalg.norm(rel - np.outer(rel @ u, u), axis=1).max())
@@ -262,7 +347,26 @@ def follow_demos_settings(
     **settings,
 ) -> dict:
     """The smallest lambda of ``lambdas`` (mu = mu_ratio lambda) whose unconstrained map is at most
-    ``max_ratio`` times as long as the mean demonstration (the last one if none is); adds "length_ratio"."""
+    ``max_ratio`` times as long as the mean demonstration (the last one if none is).
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        The fitted demonstrations.
+    lambdas : sequence of float
+        The grid of stretching stiffnesses lambda, tried in order.
+    mu_ratio : float
+        mu / lambda.
+    max_ratio : float
+        Largest accepted path length over the mean demonstration's.
+    **settings
+        Other :func:`elmap_cvx.fit` settings.
+
+    Returns
+    -------
+    dict
+        The chosen settings (``lam``, ``mu``, ...) and their map's ``"length_ratio"``.
+    """
     opts = {**PAPER_SETTINGS, **settings}
     mean_demo = np.mean([d.positions for d in demos], axis=0)
     chosen = {}
@@ -293,7 +397,22 @@ def run_scenario(
     **settings,
 ) -> ScenarioResult:
     """Fit the scenario from each kind of new start (see the module docstring); returns the numbers.
-    ``variant``: also the hard fits at :func:`follow_demos_settings` (in ``variant_runs``)."""
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The RAIL cell.
+    root : str or Path
+        The RAIL data folder.
+    shift : float
+        The shift of the ``"shifted"`` start [m].
+    kinds : sequence of str
+        Kinds of new start: ``"shifted"``, ``"held-out"``.
+    variant : bool
+        Also the hard fits at :func:`follow_demos_settings` (in ``variant_runs``).
+    **settings
+        :func:`elmap_cvx.fit` settings over :data:`PAPER_SETTINGS`.
+    """
     demos, held_out = load_scenario(scenario, root)
     mean_demo = np.mean([d.positions for d in demos], axis=0)
     mean_start = mean_demo[0]
@@ -359,13 +478,26 @@ ASSIGNMENTS = ("nearest", "monotone", "monotone-onto", "monotone-shared")
 class AssignmentRun:
     """One set of demonstrations fitted with one E-step (``assignment``) at the same settings.
 
-    ``free``: no constraints; ``held_out``: hard (kkt) start on the held-out demonstration's start and the
-    demonstrated end (None without a held-out demonstration). Ratios are path lengths over the mean
-    demonstration's (``*_ratio``; the sample-wise mean after resampling to a common length) and over the mean
-    of the demonstrations' own path lengths (``free_ratio_to_demos``). Fréchet distances [data units]: from the
-    free map to each fitted demonstration (``frechet_demos``), to the mean demo, and from the held-out map to
-    the held-out demonstration. ``seconds``: wall time of the free fit [s]. ``energy_monotone``: the free
-    fit's energy never rose (relative 1e-12).
+    Attributes
+    ----------
+    assignment : str
+        The E-step.
+    free : Reproduction
+        The fit without constraints.
+    held_out : Reproduction or None
+        Hard (kkt) start on the held-out demonstration's start and the demonstrated end (None without a
+        held-out demonstration).
+    free_ratio, held_out_ratio : float
+        Path lengths over the mean demonstration's (the sample-wise mean after resampling to a common length).
+    free_ratio_to_demos : float
+        The free map's path length over the mean of the demonstrations' own path lengths.
+    frechet_demos : tuple of float
+        Fréchet distances from the free map to each fitted demonstration [data units]; ``frechet_mean``
+        to the mean demo, ``frechet_held_out`` from the held-out map to the held-out demonstration.
+    seconds : float
+        Wall time of the free fit [s].
+    energy_monotone : bool
+        The free fit's energy never rose (relative 1e-12).
     """
 
     assignment: str
@@ -388,7 +520,19 @@ def assignment_runs(
     **settings,
 ) -> list[AssignmentRun]:
     """One :class:`AssignmentRun` per E-step of ``assignments`` for ``demos``, all at
-    ``{**PAPER_SETTINGS, **settings}``; with ``held_out``, also the hard fit from its start."""
+    ``{**PAPER_SETTINGS, **settings}``; with ``held_out``, also the hard fit from its start.
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        The fitted demonstrations.
+    assignments : sequence of str
+        The E-steps (``map.assignment`` kinds).
+    held_out : Demonstration, optional
+        A held-out demonstration.
+    **settings
+        :func:`elmap_cvx.fit` settings.
+    """
     mean_demo = np.mean([d.positions for d in common_length(list(demos))], axis=0)
     mean_length = float(np.mean([metrics.path_length(d.positions) for d in demos]))
     end = demonstrated_end(demos)
@@ -432,7 +576,19 @@ def compare_assignments(
     **settings,
 ) -> tuple[ScenarioResult, list[AssignmentRun]]:
     """The scenario's demonstrations (a :class:`ScenarioResult` without runs) and
-    :func:`assignment_runs` on them, with the held-out user's demonstration."""
+    :func:`assignment_runs` on them, with the held-out user's demonstration.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The RAIL cell.
+    root : str or Path
+        The RAIL data folder.
+    assignments : sequence of str
+        The E-steps.
+    **settings
+        :func:`elmap_cvx.fit` settings.
+    """
     demos, held_out = load_scenario(scenario, root)
     mean_demo = np.mean([d.positions for d in demos], axis=0)
     base = ScenarioResult(scenario, demos, held_out, mean_demo)
