@@ -69,7 +69,15 @@ STEP_FUNCTIONS = ("rk4", "euler", "rk4-cython", "euler-cython")
 
 
 def gains_to_library(K: float, D: float) -> tuple[float, float]:
-    """(alpha_y, beta_y) of ``movement_primitives`` for spring constant K and damping D: (D, K / D)."""
+    """(alpha_y, beta_y) of ``movement_primitives`` for spring constant K and damping D: (D, K / D).
+
+    Parameters
+    ----------
+    K : float
+        Spring constant (stiffness) of the transformation system.
+    D : float
+        Damping of the transformation system.
+    """
     return float(D), float(K) / float(D)
 
 

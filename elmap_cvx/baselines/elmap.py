@@ -54,7 +54,24 @@ RETARGET_SPACING = 1.25
 def node_phases(assignment: np.ndarray, n_nodes: int, n_demos: int, n_samples: int) -> np.ndarray:
     """Phase s_i in [0, 1] of each node: the mean normalised time of the demonstration samples assigned
     to it (rows r < n_demos * n_samples of the interleaved G have time index r // n_demos), made
-    non-decreasing, the ends at 0 and 1, empty clusters interpolated over the node index."""
+    non-decreasing, the ends at 0 and 1, empty clusters interpolated over the node index.
+
+    Parameters
+    ----------
+    assignment : (M',) ndarray of int
+        The node index of each row of G (soft via-points' rows after the M data rows are ignored).
+    n_nodes : int
+        Number of nodes N.
+    n_demos : int
+        Number of demonstrations m.
+    n_samples : int
+        Samples per demonstration T.
+
+    Returns
+    -------
+    (N,) ndarray
+        The phases s_i.
+    """
     rows = np.arange(n_demos * n_samples)
     s = (rows // n_demos) / max(n_samples - 1, 1)
     a = np.asarray(assignment)[rows]
@@ -70,7 +87,17 @@ def node_phases(assignment: np.ndarray, n_nodes: int, n_demos: int, n_samples: i
 
 def sample_at_phases(nodes: np.ndarray, phases: np.ndarray, n: int) -> np.ndarray:
     """Positions (n, d) at s = linspace(0, 1, n) by linear interpolation of the nodes over their phases;
-    the first and last samples are the end nodes exactly (a pinned start or goal stays exact)."""
+    the first and last samples are the end nodes exactly (a pinned start or goal stays exact).
+
+    Parameters
+    ----------
+    nodes : (N, d) ndarray
+        The map [data units].
+    phases : (N,) ndarray
+        The nodes' phases, non-decreasing from 0 to 1 (:func:`node_phases`).
+    n : int
+        Number of samples.
+    """
     s = np.linspace(0.0, 1.0, n)
     out = np.column_stack([np.interp(s, phases, nodes[:, k]) for k in range(nodes.shape[1])])
     out[0], out[-1] = nodes[0], nodes[-1]

@@ -69,7 +69,22 @@ RIDGE = 1e-10
 def kernel_centres_widths(
     n_kernels: int, cutoff: float = 0.001, activation: float = 0.1
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Centres c_i = exp(-alpha i / (n-1)) and widths h_i = (c_{i+1} - c_i)^2 / (-ln a), alpha = -ln cutoff."""
+    """Centres c_i = exp(-alpha i / (n-1)) and widths h_i = (c_{i+1} - c_i)^2 / (-ln a), alpha = -ln cutoff.
+
+    Parameters
+    ----------
+    n_kernels : int
+        Number of kernels n.
+    cutoff : float
+        Value of the phase at the end of the movement, exp(-alpha).
+    activation : float
+        Activation a of a kernel at its neighbour's centre.
+
+    Returns
+    -------
+    centres, widths : (n,) ndarray
+        c_i and h_i.
+    """
     alpha = -np.log(cutoff)
     c = np.exp(-alpha * np.arange(n_kernels + 1) / (n_kernels - 1))
     h = (c[1:] - c[:-1]) ** 2 / (-np.log(activation))
@@ -87,6 +102,18 @@ def five_point_derivatives(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.nda
     The recording is extended at rest (its first and last samples held for 4 more steps), the
     velocity is differenced on the extension (T + 4 values) and the acceleration on that velocity,
     so a demonstration that starts or ends while moving gets the acceleration of coming from rest.
+
+    Parameters
+    ----------
+    x : (T, ...) ndarray
+        The samples [data units].
+    dt : float
+        The time step [s].
+
+    Returns
+    -------
+    velocity, acceleration : (T, ...) ndarray
+        [data units/s] and [data units/s^2].
     """
     p = np.concatenate([np.repeat(x[:1], 4, axis=0), x, np.repeat(x[-1:], 4, axis=0)])
     v = _stencil(p, dt)  # T + 4 values, v[2:-2] at the recorded samples
@@ -194,6 +221,20 @@ class PastorDMP(Baseline):
         ``n_samples`` output samples over [0, tau] (default T, the demonstration's count), step
         tau / (n - 1) / substeps; ``periods`` > 1 integrates on past tau at the same step (the phase
         keeps decaying, f -> 0), e.g. to check convergence at the goal.
+
+        Parameters
+        ----------
+        start, goal : (d,) ndarray, optional
+            New start and goal [data units] (default: the demonstration's).
+        n_samples : int, optional
+            Number of output samples n over [0, tau] (default T).
+        periods : float
+            Integrate over periods * tau.
+
+        Returns
+        -------
+        t, x, dx : ndarray
+            Times (n,) [s], positions (n, d) [data units], velocities (n, d) [data units/s].
         """
         if not hasattr(self, "weights_"):
             raise RuntimeError("PastorDMP: call fit(demos) first")

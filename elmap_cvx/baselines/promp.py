@@ -193,7 +193,17 @@ class ProMP(Baseline):
     def variance(
         self, n_samples: int | None = None, start: object = None, goal: object = None, via_points=()
     ) -> np.ndarray:
-        """Per-coordinate variance (n, d) [data units^2] of the (conditioned) ProMP at the samples."""
+        """Per-coordinate variance (n, d) [data units^2] of the (conditioned) ProMP at the samples.
+
+        Parameters
+        ----------
+        n_samples : int, optional
+            Number of samples n (default T).
+        start, goal : (d,) array_like, optional
+            Conditions, as :meth:`reproduce` [data units].
+        via_points : sequence of (float, (d,) array_like)
+            (phase s, position) conditions, as :meth:`reproduce`.
+        """
         n, start_v, goal_v, vias = self._check_conditions(n_samples, start, goal, via_points)
         with single_threaded_blas():
             promp = self._conditioned(start_v, goal_v, vias)
