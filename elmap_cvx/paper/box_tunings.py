@@ -98,8 +98,21 @@ def distance_to_polyline(points: np.ndarray, curve: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Tuning:
-    """One panel of the box grid: method ("pastor-dmp", "dmp" or "elastic map"), its parameters, the
-    reproduction of the first demo, and per demo the Fréchet distance and the corner distances (K,)."""
+    """One panel of the box grid.
+
+    Attributes
+    ----------
+    method : str
+        ``"pastor-dmp"``, ``"dmp"`` or ``"elastic map"``.
+    params : dict
+        Its parameters ((K, D) or (lambda, mu)).
+    curve : (n, d) ndarray
+        The reproduction of the first demo [data units].
+    frechet : (m,) ndarray
+        Per demo the Fréchet distance [data units].
+    corner_distances : list of (K,) ndarray
+        Per demo the distances of its K interior corners to the reproduction [data units].
+    """
 
     method: str
     params: dict
@@ -134,7 +147,19 @@ class Tuning:
 
 @dataclass
 class BoxGrid:
-    """Fig. 11 data: the box demonstrations, their corners (sample indices per demo), the tunings."""
+    """Fig. 11 data, the result of :func:`box_grid`.
+
+    Attributes
+    ----------
+    demos : list of Demonstration
+        The box demonstrations.
+    corners : list of ndarray
+        Their interior corners (sample indices per demo).
+    tunings : list of Tuning
+        One per method and tuning.
+    settings : dict
+        The settings used (path, N, basis functions, corners, ...).
+    """
 
     demos: list
     corners: list
@@ -198,7 +223,35 @@ def box_grid(
     of its ``n_corners`` interior corners (:func:`find_corners`) to the reproduction polyline. DMPs have
     ``n_basis`` basis functions, one set of tunings per formulation in ``dmp_methods``, and are taken as
     ``sampling`` says (default: their native rollout at the demonstration's samples); maps have ``n_nodes`` nodes.
-    ``demo_indices`` None: every demonstration in the file (the figure shows the first).
+
+    Parameters
+    ----------
+    path : str or Path
+        The writing file holding the box drawing (:func:`elmap_cvx.datasets.writing`).
+    demo_indices : sequence of int, optional
+        Which demonstrations (None: every one in the file; the figure shows the first).
+    n_nodes : int
+        Number of nodes N of the maps.
+    dmp_tunings : sequence of tuple
+        DMP (K, D) tunings.
+    elmap_tunings : sequence of tuple
+        Elastic-map (lambda, mu) tunings.
+    n_basis : int
+        Number of basis functions of the DMPs.
+    n_corners : int
+        Number of interior corners per demonstration.
+    init : str
+        Initialisation of the maps.
+    weights : str
+        Data weights of the maps.
+    sampling : str
+        How the DMPs are taken, as :func:`~elmap_cvx.paper.comparisons.baseline_curve`.
+    kind : str
+        Which coordinates of the file (as :func:`elmap_cvx.datasets.writing`).
+    dmp_methods : sequence of str
+        DMP formulations (:data:`~elmap_cvx.paper.comparisons.DMP_METHODS`).
+    progress : bool
+        Show a progress bar.
     """
     demos = datasets.writing(path, kind=kind)
     if demo_indices is not None:

@@ -68,7 +68,28 @@ def save_figure(
     command: str = "",
     title: str = "",
 ) -> list[Path]:
-    """Write ``fig`` to ``stem``.pdf / .png / .svg (as asked) with provenance metadata; returns the paths."""
+    """Write ``fig`` to ``stem``.pdf / .png / .svg (as asked) with provenance metadata.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    stem : str or Path
+        Path without extension (a known extension is dropped).
+    formats : sequence of str or str
+        ``"pdf"``, ``"png"``, ``"svg"``.
+    dpi : int
+        Resolution of raster formats (at least :data:`MIN_DPI`).
+    command : str
+        The command that made the figure, for the metadata.
+    title : str
+        Title metadata.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     stem = Path(stem)
     if stem.suffix.lower().lstrip(".") in FORMATS:
         stem = stem.with_suffix("")

@@ -70,7 +70,17 @@ def down_axis(quaternions_xyzw: np.ndarray) -> tuple:
 
 def angular_error(demo, nodes: np.ndarray, rotations: np.ndarray) -> tuple[float, float]:
     """Mean and 95th percentile [deg] of the angle between each recorded orientation and that of the node
-    nearest to its recorded position."""
+    nearest to its recorded position.
+
+    Parameters
+    ----------
+    demo : Demonstration
+        The recording, quaternions in ``extras["quaternion_xyzw"]``.
+    nodes : (N, 3) ndarray
+        The node positions [m].
+    rotations : (N, 3, 3) ndarray
+        The node orientations.
+    """
     Q = Rotation.from_quat(demo.extras["quaternion_xyzw"]).as_matrix()
     k = cKDTree(nodes).query(demo.positions)[1]
     ang = np.degrees(geodesic_angles(Q, rotations[k]))
@@ -109,7 +119,25 @@ def compare_recording(
     rotation_settings: dict | None = None,
 ) -> list[dict]:
     """Rows (one per method) for one recording; ``every`` > 1 keeps every n-th sample (for tests).
-    Each row also holds the node orientations ``curve`` (N, 3, 3) and positions ``nodes`` (N, 3) [m]."""
+    Each row also holds the node orientations ``curve`` (N, 3, 3) and positions ``nodes`` (N, 3) [m].
+
+    Parameters
+    ----------
+    path : Path
+        A UR5e recording with quaternions.
+    n_nodes : int
+        Number of nodes N.
+    length_scale : float
+        Length scale of the orientation map [m/rad].
+    max_angle : float
+        Largest angle of the tool axis from straight down at the presses [deg].
+    robot : bool
+        Also run IK and TOPP-RA on the UR5e.
+    every : int
+        Keep every n-th sample.
+    rotation_settings : dict, optional
+        Orientation stiffness (default :data:`ROTATION_SETTINGS`).
+    """
     demo = datasets.ur5e(path)[0]
     if every > 1:
         from ..core.demonstration import Demonstration
@@ -185,7 +213,19 @@ def compare_recording(
 def orientation_comparison(
     data: Path = DEFAULT_DATA, recordings: Sequence[str] = RECORDINGS, progress=None, **options
 ) -> list[dict]:
-    """:func:`compare_recording` over the recordings (``progress``: a tqdm-like wrapper or None)."""
+    """:func:`compare_recording` over the recordings.
+
+    Parameters
+    ----------
+    data : Path
+        The folder of the recordings.
+    recordings : sequence of str
+        Their file names.
+    progress : callable, optional
+        A tqdm-like wrapper, or None.
+    **options
+        :func:`compare_recording` arguments.
+    """
     items = list(recordings)
     it = progress(items) if progress is not None else items
     rows = []

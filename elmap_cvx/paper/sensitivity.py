@@ -45,7 +45,15 @@ BASELINE_GRID = {
 
 @dataclass
 class Sensitivity:
-    """Raw metrics per method setting: ``raw[method][setting]`` is (3 metrics, m demos)."""
+    """Raw metrics per method setting, the result of :func:`table3_sensitivity`.
+
+    Attributes
+    ----------
+    settings : dict
+        The arguments of :func:`table3_sensitivity`.
+    raw : dict
+        ``raw[method][setting]``: (3 metrics, m demos) ndarray [data units].
+    """
 
     settings: dict
     raw: dict
@@ -93,7 +101,31 @@ def table3_sensitivity(
     weights: str = "curvature",
     progress: bool = False,
 ) -> Sensitivity:
-    """Raw metrics of every method setting on the pushing demonstrations (see the module docstring)."""
+    """Raw metrics of every method setting on the pushing demonstrations (see the module docstring).
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        UR5e recordings (the first demonstration of each).
+    n_samples : int
+        Length each demonstration is resampled to.
+    n_nodes : int
+        Number of nodes N of the maps; the baselines are taken as N points.
+    em_grid : sequence of tuple
+        Elastic-map (lambda, mu) settings.
+    baseline_grid : dict, optional
+        Method -> (parameter name, values), over :data:`BASELINE_GRID`.
+    normalisation : str
+        As :func:`~elmap_cvx.paper.comparisons.normalise_table3`.
+    sampling : str
+        As :func:`~elmap_cvx.paper.comparisons.baseline_curve`.
+    init : str
+        Initialisation of the maps.
+    weights : str
+        Data weights of the maps.
+    progress : bool
+        Show a progress bar.
+    """
     demos = load_pushing(paths, n_samples)
     grid = {**BASELINE_GRID, **(baseline_grid or {})}
     jobs = [("elastic map", tuple(float(x) for x in lm)) for lm in em_grid]

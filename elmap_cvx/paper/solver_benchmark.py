@@ -62,7 +62,20 @@ def _eps_settings(backend: str, eps: float) -> dict:
 
 
 def options_for(backend: str, setting: str) -> dict:
-    """The solver options of ``backend`` at tolerance ``setting`` ({} for the exact backends and 'default')."""
+    """The solver options of ``backend`` at tolerance ``setting`` ({} for the exact backends and 'default').
+
+    Parameters
+    ----------
+    backend : str
+        An M-step backend name.
+    setting : str
+        A key of :data:`TOLERANCES`.
+
+    Returns
+    -------
+    dict
+        Its absolute tolerances = eps, relative = 0 (qpbenchmark's table, module docstring).
+    """
     if setting == "default" or backend in ("active-set", "kkt", "closed-form"):
         return {}
     return _eps_settings(backend, TOLERANCES[setting])
@@ -70,7 +83,25 @@ def options_for(backend: str, setting: str) -> dict:
 
 @dataclass(frozen=True)
 class Result:
-    """One backend on one instance at one setting."""
+    """One backend on one instance at one setting (module docstring).
+
+    Attributes
+    ----------
+    instance, backend, setting : str
+        The instance's name, the M-step backend and the accuracy setting (a key of :data:`TOLERANCES`).
+    found : bool
+        The backend returned a finite answer of the right shape.
+    seconds : float
+        Wall time of set-up and solve [s].
+    primal, dual, gap : float
+        Primal residual, dual (stationarity) residual and duality gap of the raw answer (inf if none).
+    error : float
+        Largest node difference to the instance's reference solution (unit frame: half extents).
+    certified : bool
+        The answer passes the package's relative certificate as it is.
+    note : str
+        The error or the solver's status.
+    """
 
     instance: str
     backend: str
@@ -92,7 +123,15 @@ class Result:
 
 
 def supports(backend: str, inst) -> bool:
-    """Whether ``backend`` can enforce every constraint kind of instance ``inst``."""
+    """Whether ``backend`` can enforce every constraint kind of instance ``inst``.
+
+    Parameters
+    ----------
+    backend : str
+        An M-step backend name.
+    inst : Instance
+        A QP instance (:mod:`elmap_cvx.paper.qp_instances`).
+    """
     cls = solvers.get(backend)
     kinds = inst.constraints.kinds()
     if not kinds <= set(cls.supports):
@@ -103,7 +142,22 @@ def supports(backend: str, inst) -> bool:
 
 
 def run_instance(inst, backend: str, setting: str) -> Result:
-    """Build ``backend`` on the instance's M-step and solve it once (module docstring)."""
+    """Build ``backend`` on the instance's M-step and solve it once, cold (module docstring).
+
+    Parameters
+    ----------
+    inst : Instance
+        A QP instance (:mod:`elmap_cvx.paper.qp_instances`).
+    backend : str
+        An M-step backend name.
+    setting : str
+        A key of :data:`TOLERANCES`.
+
+    Returns
+    -------
+    Result
+        The measured answer; a solver error is a Result with ``found=False`` and the error in ``note``.
+    """
     problem = MStepProblem(inst.band, inst.dim, inst.constraints, options_for(backend, setting))
     t0 = time.perf_counter()
     try:
@@ -147,14 +201,35 @@ def run_instance(inst, backend: str, setting: str) -> Result:
 
 
 def shifted_geometric_mean(values, shift: float = SHIFT) -> float:
-    """exp(mean(log(v + shift))) - shift (qpbenchmark's shm)."""
+    """exp(mean(log(v + shift))) - shift (qpbenchmark's shm).
+
+    Parameters
+    ----------
+    values : array_like
+        Runtimes v [s].
+    shift : float
+        The shift [s].
+    """
     v = np.asarray(values, dtype=float)
     return float(np.exp(np.mean(np.log(v + shift))) - shift)
 
 
 def summarise(results: list[Result], setting: str) -> dict:
     """Per backend at ``setting``: success %, certified %, shm runtime (relative to the best), median
-    ms, worst residuals and error, over the instances it supports."""
+    ms, worst residuals and error, over the instances it supports.
+
+    Parameters
+    ----------
+    results : list of Result
+        The runs (of all settings).
+    setting : str
+        The setting summarised.
+
+    Returns
+    -------
+    dict
+        Backend -> {n, success, certified, shm, shm_ratio, median_ms, primal, dual, gap, error}.
+    """
     rows: dict[str, dict[str, Any]] = {}
     for backend in sorted({r.backend for r in results}):
         rs = [r for r in results if r.backend == backend and r.setting == setting]

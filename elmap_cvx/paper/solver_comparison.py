@@ -80,7 +80,26 @@ class Run:
 
 
 def run(task: Task, solver: str, constrained: bool = True, soft: bool = False, **options) -> Run:
-    """Fit ``task`` with ``solver`` (hard constraints, soft via-points or none) and measure it."""
+    """Fit ``task`` with ``solver`` (hard constraints, soft via-points or none) and measure it.
+
+    Parameters
+    ----------
+    task : Task
+        The shape and its constraints.
+    solver : str
+        The M-step solver.
+    constrained : bool
+        Fit with the constraints (else none).
+    soft : bool
+        Soft via-points instead of the hard constraints.
+    **options
+        :func:`elmap_cvx.fit` settings over :data:`SETTINGS`.
+
+    Returns
+    -------
+    Run
+        The fit, its time [s] and its largest violation of the hard constraints.
+    """
     cons = task.soft() if soft else (task.hard if constrained else [])
     compiled.warm_up()  # no timed fit loads the compiled kernels
     t0 = time.perf_counter()

@@ -27,7 +27,17 @@ SETTINGS: dict[str, Any] = dict(lam=0.01, mu=0.001, init="distance", weights="cu
 
 @dataclass
 class SweepResult:
-    """``time``, ``frechet``, ``iterations``: arrays (shapes, Ns)."""
+    """The result of :func:`n_sweep`.
+
+    Attributes
+    ----------
+    shapes : list of str
+        The LASA shapes.
+    n_nodes : ndarray
+        The N swept.
+    time, frechet, iterations : ndarray
+        (shapes, Ns) arrays: fit time [s], Fréchet distance [mm], EM iterations.
+    """
 
     shapes: list
     n_nodes: np.ndarray
@@ -61,7 +71,23 @@ def n_sweep(
     progress: bool = True,
     **settings,
 ) -> SweepResult:
-    """Run the sweep (see module docstring); parallel over cells with ``jobs`` or a Dask ``scheduler``."""
+    """Run the sweep (see module docstring); parallel over cells with ``jobs`` or a Dask ``scheduler``.
+
+    Parameters
+    ----------
+    shapes : sequence of str, optional
+        LASA shapes (default: all).
+    n_nodes : sequence of int
+        The N to sweep.
+    jobs : int
+        Worker processes.
+    scheduler : Any
+        A Dask scheduler, or None.
+    progress : bool
+        Show a progress bar.
+    **settings
+        :func:`elmap_cvx.fit` settings.
+    """
     shapes = list(shapes) if shapes else datasets.lasa_shapes()
     Ns = np.array(list(n_nodes), dtype=int)
     if Ns.size == 0 or Ns.min() < 1:
@@ -75,7 +101,15 @@ def n_sweep(
 
 def literal_sweep_seconds(shape: str, n: int) -> float:
     """Time of the literal Algorithm 1 (dense solve, full distance matrix) for one cell [s], the
-    stand-in for the published code (which runs about 2x faster than this literal version)."""
+    stand-in for the published code (which runs about 2x faster than this literal version).
+
+    Parameters
+    ----------
+    shape : str
+        A LASA shape.
+    n : int
+        Number of nodes N.
+    """
     X = datasets.lasa(shape)[0].positions
     rep = fit(X, n_nodes=max(n, 2), max_iter=1, **SETTINGS)  # only for the stacked data, weights, init
     t0 = time.perf_counter()
