@@ -208,3 +208,34 @@ def test_constant_data_and_repeated_rows():
     e2 = NearestNodes(G2)
     Y2 = G2[::7].copy()
     assert_exact(G2, Y2, *e2(Y2))
+
+
+def test_the_window_movement_covers_its_anchor_node():
+    """Window 2: the nearest node moves off the anchor (no re-centring), then the anchor node itself moves
+    onto the point. Its movement must shrink the bound on the window's other nodes."""
+    G = np.zeros((1, 1))
+    e = NearestNodes(G, window=2)
+    Y = np.array([10.0, 8.0, 6.0, 1.0, 6.5, 9.0, 12.0])[:, None]
+    steps = [Y, Y.copy(), Y.copy()]
+    steps[1][4] = 0.5  # node 4 becomes the nearest (one step from the anchor 3: no re-centring)
+    steps[2][4] = 0.5
+    steps[2][3] = 0.1  # then the anchor node 3 comes closest
+    got = []
+    for Yk in steps:
+        a, dist = e(Yk)
+        assert_exact(G, Yk, a, dist)
+        got.append(int(a[0]))
+    assert got == [3, 4, 3]
+
+
+def test_a_node_moving_by_exactly_one():
+    """Few nodes move (only the moved ones' distances are recomputed), one of them by exactly 1.0."""
+    G = np.array([[0.0], [30.0]])
+    Y = np.concatenate([[0.5], np.arange(5.0, 44.0)])[:, None]  # 40 nodes, node 0 nearest to the first point
+    e = NearestNodes(G)
+    assert_exact(G, Y, *e(Y))
+    Y2 = Y.copy()
+    Y2[0] = 1.5
+    a, dist = e(Y2)
+    assert_exact(G, Y2, a, dist)
+    assert dist[0] == 1.5
