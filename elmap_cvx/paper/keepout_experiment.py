@@ -40,7 +40,23 @@ UR5E_MARGIN = 0.005  # m
 
 @dataclass
 class KeepOutCase:
-    """One fit with a keep-out region and the same fit without it."""
+    """One fit with a keep-out region and the same fit without it.
+
+    Attributes
+    ----------
+    name : str
+        The case (a LASA shape).
+    demo : (T, d) ndarray
+        The demonstration [data units].
+    keep_out : KeepOut
+        The keep-out region.
+    fit, free : Reproduction
+        The fits with and without it (both with hard start and end via-points).
+    seconds, free_seconds : float
+        Their wall times [s].
+    row : dict
+        The measures of the guarantee (clearances, via error, energy rise, iterations, ...).
+    """
 
     name: str
     demo: np.ndarray
@@ -61,13 +77,35 @@ def path_middle(X: np.ndarray) -> np.ndarray:
 def disc_on_demo(
     X: np.ndarray, radius_fraction: float = RADIUS_FRACTION, margin_fraction: float = MARGIN_FRACTION
 ) -> KeepOut:
-    """A sphere (a disc in 2-D) on the middle of the path X (T, d), radius a fraction of X's extent."""
+    """A sphere (a disc in 2-D) on the middle of the path X (T, d), radius a fraction of X's extent.
+
+    Parameters
+    ----------
+    X : (T, d) ndarray
+        The path [data units].
+    radius_fraction : float
+        Radius over the extent (largest side of X's bounding box).
+    margin_fraction : float
+        Margin of the keep-out over the extent.
+    """
     extent = float(np.max(X.max(axis=0) - X.min(axis=0)))
     return KeepOut(Sphere(path_middle(X), radius_fraction * extent), margin=margin_fraction * extent)
 
 
 def run_case(name: str, X: np.ndarray, keep: KeepOut, settings: dict) -> KeepOutCase:
-    """Fit X with hard start and end via-points, with and without ``keep``; measure the guarantee."""
+    """Fit X with hard start and end via-points, with and without ``keep``; measure the guarantee.
+
+    Parameters
+    ----------
+    name : str
+        The case's name.
+    X : (T, d) ndarray
+        The demonstration [data units].
+    keep : KeepOut
+        The keep-out region.
+    settings : dict
+        :func:`elmap_cvx.fit` settings.
+    """
     vias = [ViaPoint(X[0], node=0), ViaPoint(X[-1], node=-1)]
     t0 = time.perf_counter()
     rep = fit(X, constraints=vias + [keep], **settings)
@@ -99,7 +137,15 @@ def run_case(name: str, X: np.ndarray, keep: KeepOut, settings: dict) -> KeepOut
 
 
 def lasa_cases(shapes: Sequence[str] | None = None, progress: bool = True) -> list[KeepOutCase]:
-    """The disc-on-the-middle case for each LASA shape (default: the 26 of the paper)."""
+    """The disc-on-the-middle case for each LASA shape.
+
+    Parameters
+    ----------
+    shapes : sequence of str, optional
+        LASA shapes (default: the 26 of the paper).
+    progress : bool
+        Show a progress bar.
+    """
     shapes = list(shapes) if shapes else datasets.lasa_shapes()
     out = []
     for s in tqdm(shapes, desc="keep-out LASA", unit="shape", disable=not progress):
@@ -117,7 +163,15 @@ def ur5e_case(path: str | Path) -> KeepOutCase:
 
 def holds(row: dict, tol: float = 1e-9) -> bool:
     """The issue's check for one case: nodes and segments outside by the margin, via-points exact,
-    energy monotone (to ``tol`` relative)."""
+    energy monotone (to ``tol`` relative).
+
+    Parameters
+    ----------
+    row : dict
+        A :attr:`KeepOutCase.row`.
+    tol : float
+        Relative energy rise tolerated.
+    """
     return (
         row["node_clearance"] >= 0
         and row["segment_clearance"] >= 0

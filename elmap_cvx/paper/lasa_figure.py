@@ -36,7 +36,19 @@ COLUMNS = ("1 demonstration", "7 demonstrations", "7 demos + soft via-points\n(a
 
 @dataclass
 class ShapeFits:
-    """One LASA shape of Fig. 6: its demonstrations, soft constraints and the three fits (1 demo, 7, 7 constrained)."""
+    """One LASA shape of Fig. 6.
+
+    Attributes
+    ----------
+    shape : str
+        The LASA shape.
+    demos : list of Demonstration
+        Its demonstrations.
+    constraints : list of ViaPoint
+        The soft constraints.
+    fits : tuple of Reproduction
+        The three fits: 1 demo, 7, 7 constrained.
+    """
 
     shape: str
     demos: list
@@ -54,6 +66,17 @@ def authors_constraints(
     """The authors' Fig. 6 via-points: G[0] x scale on node 0, G[M/2] x scale on node N/2, G[M-1] on node N-1.
 
     G interleaves the (equal-length) demonstrations: G[i m + k] = X^k[i]; scaling is about the origin.
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        The demonstrations.
+    n_nodes : int
+        Number of nodes N.
+    scale : float
+        The scale factor.
+    soft : bool
+        Soft via-points (the paper's) instead of hard ones.
     """
     X = np.stack([d.positions for d in demos])  # (m, T, d)
     m, T = X.shape[:2]
@@ -68,7 +91,15 @@ def authors_constraints(
 
 def lasa_constraints(demos: Sequence, soft: bool = True) -> list[ViaPoint]:
     """Via-points on the demonstrations (start of demo 1, its mid-point at phase 0.5, the mean end point):
-    the earlier, non-deforming variant, kept for comparison."""
+    the earlier, non-deforming variant, kept for comparison.
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        The demonstrations.
+    soft : bool
+        Soft via-points instead of hard ones.
+    """
     first = demos[0].positions
     end = np.mean([d.positions[-1] for d in demos], axis=0)
     return [

@@ -98,7 +98,20 @@ def markdown(command: str = "") -> str:
 
 
 def figure_metadata(command: str = "", title: str = "") -> dict[str, str]:
-    """Metadata keys for matplotlib's savefig (PDF Info / PNG text chunks) carrying the provenance."""
+    """Metadata keys for matplotlib's savefig (PDF Info / PNG text chunks) carrying the provenance.
+
+    Parameters
+    ----------
+    command : str
+        The command that made the figure.
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    dict
+        ``Title``, ``Subject`` (provenance) and ``Creator``.
+    """
     p = provenance(command)
     text = "; ".join(f"{k}: {v}" for k, v in p.items())
     return {"Title": title, "Subject": text, "Creator": f"elmap_cvx {p['elmap_cvx']}"}

@@ -38,7 +38,27 @@ __all__ = ["Instance", "record", "default_recordings", "load_all", "save_all"]
 
 @dataclass
 class Instance:
-    """One M-step QP in the unit-free frame (module docstring)."""
+    """One M-step QP in the unit-free frame (module docstring).
+
+    Attributes
+    ----------
+    name : str
+        ``<source>-<kinds>-N<N>-d<d>-<iteration>``.
+    source, kinds : str
+        Where it was recorded and its constraint kinds.
+    band : ndarray
+        The band of E + S.
+    v : (N,) ndarray
+        The total data weight of each node's cluster (the diag(v) term).
+    c : (N, d) ndarray
+        The linear term.
+    start : (N, d) ndarray
+        The previous nodes (the warm start).
+    constraints : ConstraintSet
+        The constraints, in the unit-free frame.
+    reference : (N, d) ndarray
+        The certified reference solution.
+    """
 
     name: str
     source: str
@@ -175,7 +195,23 @@ class Instance:
 
 @dataclass(frozen=True)
 class Recording:
-    """One fit to record: data (M, d) or demonstrations, map settings, constraints in data units."""
+    """One fit to record.
+
+    Attributes
+    ----------
+    source, kinds : str
+        Name of the data and of its constraint kinds.
+    demos : Any
+        Data (M, d) or demonstrations.
+    n_nodes : int
+        Number of nodes N.
+    constraints : tuple
+        Hard constraints in data units.
+    lam : float
+        Stretching stiffness lambda.
+    mu : float
+        Bending stiffness mu.
+    """
 
     source: str
     kinds: str
@@ -187,7 +223,22 @@ class Recording:
 
 
 def record(rec: Recording, reference_solver: str | None = None) -> list[Instance]:
-    """The first, middle and last M-step of the fit ``rec``, as instances with reference solutions."""
+    """The first, middle and last M-step of the fit ``rec``, as instances with reference solutions.
+
+    Parameters
+    ----------
+    rec : Recording
+        The fit.
+    reference_solver : str, optional
+        The backend of the recorded fit, whose M-step answers are the references (default ``"auto"``).
+
+    Raises
+    ------
+    ValueError
+        If the fit has no hard constraints.
+    RuntimeError
+        If a reference fails its certificate.
+    """
     steps = []
 
     def keep(it, v, c, y_prev, nodes):
@@ -323,7 +374,15 @@ def default_recordings(data_root: Path) -> list[Recording]:
 
 
 def save_all(instances: list[Instance], folder: Path) -> None:
-    """Write every instance to ``folder``/NAME.npz."""
+    """Write every instance to ``folder``/NAME.npz.
+
+    Parameters
+    ----------
+    instances : list of Instance
+        The instances.
+    folder : Path
+        The output folder.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for inst in instances:

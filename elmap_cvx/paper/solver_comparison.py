@@ -24,7 +24,19 @@ CUT = 0.15
 
 @dataclass
 class Task:
-    """One LASA shape with its hard via-points and box for the solver comparison."""
+    """One LASA shape with its hard via-points and box for the solver comparison.
+
+    Attributes
+    ----------
+    shape : str
+        The LASA shape.
+    demo : (T, 2) ndarray
+        Its demonstration [mm].
+    via_points : list of ViaPoint
+        The hard via-points.
+    box : Box
+        The box.
+    """
 
     shape: str
     demo: np.ndarray
@@ -65,7 +77,19 @@ def lasa_task(shape: str) -> Task:
 
 @dataclass
 class Run:
-    """One fit of one task with one backend."""
+    """One fit of one task with one backend.
+
+    Attributes
+    ----------
+    solver, shape : str
+        The backend and the LASA shape.
+    rep : Reproduction
+        The fit.
+    seconds : float
+        Its wall time [s].
+    violation : float
+        Its largest violation of the task's hard constraints.
+    """
 
     solver: str
     shape: str

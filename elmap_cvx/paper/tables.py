@@ -39,8 +39,19 @@ PUBLISHED_TABLE1 = {
 
 @dataclass
 class Table1:
-    """Normalised cells (3 x 3 per metric; rows weightings, columns initialisations) and raw values
-    ``raw[metric]`` of shape (shapes, 3, 3); ``iterations`` (shapes, 3, 3)."""
+    """Table I.
+
+    Attributes
+    ----------
+    cells : dict
+        Metric -> normalised (3, 3) cells (rows weightings, columns initialisations).
+    raw : dict
+        Metric -> raw values (shapes, 3, 3).
+    iterations : (shapes, 3, 3) ndarray
+        EM iterations.
+    shapes : list of str
+        The LASA shapes.
+    """
 
     cells: dict
     raw: dict

@@ -21,7 +21,26 @@ def _path(out: str | Path, experiment: str) -> Path:
 def write(
     out: str | Path, experiment: str, seconds: dict[str, float], command: str = "", notes: dict | None = None
 ) -> Path:
-    """Write {name: seconds} of one run (plus the command, cores and load average) and return the path."""
+    """Write {name: seconds} of one run (plus the command, cores and load average) as JSON.
+
+    Parameters
+    ----------
+    out : str or Path
+        The output folder (the file is ``out/timings/<experiment>.json``).
+    experiment : str
+        The experiment's name.
+    seconds : dict
+        Name -> wall time [s].
+    command : str
+        The command run.
+    notes : dict, optional
+        Other keys to record.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     path = _path(out, experiment)
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
@@ -43,13 +62,29 @@ def write(
 
 
 def read(out: str | Path, experiment: str) -> dict:
-    """The record :func:`write` wrote, or {} if there is none."""
+    """The record :func:`write` wrote, or {} if there is none.
+
+    Parameters
+    ----------
+    out : str or Path
+        The output folder.
+    experiment : str
+        The experiment's name.
+    """
     path = _path(out, experiment)
     return json.loads(path.read_text()) if path.exists() else {}
 
 
 def markdown(out: str | Path, experiment: str) -> str:
-    """One line: the timings of the last run, from the JSON file."""
+    """One line: the timings of the last run, from the JSON file.
+
+    Parameters
+    ----------
+    out : str or Path
+        The output folder.
+    experiment : str
+        The experiment's name.
+    """
     rec = read(out, experiment)
     if not rec:
         return ""
