@@ -46,8 +46,27 @@ AXES = {"x": 0, "y": 1, "z": 2}
 
 @dataclass(frozen=True)
 class ViaPointSpec:
-    """``type = "via-point"``: position (coordinates, or "start"/"end" of the reference demonstration)
-    on node ``node``, at ``phase``, or (neither given) on the nearest free node of the initial map."""
+    """``type = "via-point"`` (keys: examples/README.md).
+
+    Attributes
+    ----------
+    key : str
+        The entry's key path, ``constraints[i]``.
+    position : tuple of float or str
+        The point [data units], or "start"/"end" of the reference demonstration.
+    node : int or None
+        The node (negative from the end).
+    phase : float or None
+        Phase in [0, 1]: node round(phase (N - 1)); neither given: the nearest free node of the initial map.
+    radius : float
+        > 0: within a ball of that radius (hard only) [data units].
+    soft : bool
+        Soft via-point (a heavy data point, as in the paper).
+    weight : float or None
+        Weight of a soft via-point (None: the paper's (M + n) d).
+    type : str
+        ``"via-point"``.
+    """
 
     key: str
     position: Union[tuple, str]
@@ -61,8 +80,28 @@ class ViaPointSpec:
 
 @dataclass(frozen=True)
 class PressesSpec:
-    """``type = "presses"``: one via-point per press of the reference demonstration (local minima of
-    coordinate ``axis`` standing out by ``prominence``), each on the nearest free node."""
+    """``type = "presses"``: one via-point per press of the reference demonstration, each on the
+    nearest free node.
+
+    Attributes
+    ----------
+    key : str
+        The entry's key path, ``constraints[i]``.
+    axis : int
+        The coordinate whose local minima are presses.
+    prominence : float
+        How far a minimum must stand out [data units].
+    expect : int or None
+        Fail unless exactly this many presses are found.
+    radius : float
+        As :class:`ViaPointSpec`.
+    soft : bool
+        As :class:`ViaPointSpec`.
+    weight : float or None
+        As :class:`ViaPointSpec`.
+    type : str
+        ``"presses"``.
+    """
 
     key: str
     axis: int = 2
@@ -76,7 +115,19 @@ class PressesSpec:
 
 @dataclass(frozen=True)
 class BoxSpec:
-    """``type = "box"``: lower <= y_i <= upper coordinate-wise [data units] on ``nodes`` (None: all)."""
+    """``type = "box"``: lower <= y_i <= upper coordinate-wise on the selected nodes.
+
+    Attributes
+    ----------
+    key : str
+        The entry's key path, ``constraints[i]``.
+    lower, upper : tuple of float
+        The bounds [data units] (infinite allowed).
+    nodes : tuple of int, str or None
+        The node selection: indices, a slice ``"start:stop[:step]"`` or None (all).
+    type : str
+        ``"box"``.
+    """
 
     key: str
     lower: tuple
@@ -87,7 +138,21 @@ class BoxSpec:
 
 @dataclass(frozen=True)
 class HalfSpaceSpec:
-    """``type = "half-space"``: normal . y_i <= offset on ``nodes`` (None: all), e.g. a table plane."""
+    """``type = "half-space"``: normal . y_i <= offset on the selected nodes, e.g. a table plane.
+
+    Attributes
+    ----------
+    key : str
+        The entry's key path, ``constraints[i]``.
+    normal : tuple of float
+        The normal (not all 0).
+    offset : float
+        The offset [data units].
+    nodes : tuple of int, str or None
+        The node selection: indices, a slice ``"start:stop[:step]"`` or None (all).
+    type : str
+        ``"half-space"``.
+    """
 
     key: str
     normal: tuple
@@ -98,8 +163,24 @@ class HalfSpaceSpec:
 
 @dataclass(frozen=True)
 class TubeSpec:
-    """``type = "tube"``: reference "demonstration" (the reference demonstration) or a file (first
-    demonstration in it, or ``reference_demo``), resampled to N points by arc length."""
+    """``type = "tube"``: each selected node y_i within ``radius`` of p_i, the reference resampled to N
+    points by arc length.
+
+    Attributes
+    ----------
+    key : str
+        The entry's key path, ``constraints[i]``.
+    reference : str
+        ``"demonstration"`` (the reference demonstration) or a data file.
+    radius : float
+        The tube's radius [data units].
+    reference_demo : int
+        Which demonstration of the reference file.
+    nodes : tuple of int, str or None
+        The node selection: indices, a slice ``"start:stop[:step]"`` or None (all).
+    type : str
+        ``"tube"``.
+    """
 
     key: str
     reference: str
@@ -111,8 +192,23 @@ class TubeSpec:
 
 @dataclass(frozen=True)
 class KeepOutSpec:
-    """``type = "keep-out"``: nodes and segments stay ``margin`` outside a ``shape`` = "sphere" (centre,
-    radius), "capsule" (a, b, radius) or "box" (lower, upper, finite), in data units."""
+    """``type = "keep-out"``: nodes and segments stay ``margin`` outside a region [data units].
+
+    Attributes
+    ----------
+    key : str
+        The entry's key path, ``constraints[i]``.
+    shape : str
+        ``"sphere"`` (centre, radius), ``"capsule"`` (a, b, radius) or ``"box"`` (lower, upper, finite).
+    centre, a, b, lower, upper : tuple of float or None
+        The points of the shape [data units] (None where the shape has none).
+    radius : float or None
+        The sphere's or capsule's radius [data units].
+    margin : float
+        The least distance kept from the region [data units].
+    type : str
+        ``"keep-out"``.
+    """
 
     key: str
     shape: str

@@ -79,9 +79,24 @@ ESTEPS = ("combined", "position")
 
 @dataclass(frozen=True)
 class DemonstrationsSpec:
-    """``[demonstrations]``: files (as written), sources (resolved paths or ``lasa:`` names), format,
-    demos (indices into all loaded demonstrations, None: all), writing_kind, reference (index into the
-    selected demonstrations: gives "start"/"end", presses, the tube reference, orientations, IK seed)."""
+    """``[demonstrations]`` (keys: examples/README.md).
+
+    Attributes
+    ----------
+    files : tuple of str
+        The files, as written.
+    sources : tuple
+        Resolved paths or ``lasa:`` names.
+    format : str
+        The file format (``"auto"``: by extension).
+    demos : tuple of int or None
+        Indices into all loaded demonstrations (None: all).
+    writing_kind : str or None
+        Group of a writing ``.h5`` file.
+    reference : int
+        Index into the selected demonstrations: gives "start"/"end", presses, the tube reference,
+        orientations, IK seed.
+    """
 
     files: tuple
     sources: tuple
@@ -93,7 +108,41 @@ class DemonstrationsSpec:
 
 @dataclass(frozen=True)
 class MapSpec:
-    """``[map]``: the elastic map and EM settings of :func:`elmap_cvx.fit`."""
+    """``[map]``: the elastic map and EM settings of :func:`elmap_cvx.fit` (keys: examples/README.md).
+
+    Attributes
+    ----------
+    n_nodes : int
+        Number of nodes N.
+    lam : float or tuple of float
+        Stretching stiffness lambda (per edge if N - 1 numbers).
+    mu : float or tuple of float
+        Bending stiffness mu (per rib if N - 2 numbers).
+    init : str
+        Initial map.
+    weights : str
+        Data weights.
+    bending : str
+        ``"eq3"`` (mu D2^T D2) or ``"printed"`` (the printed mu/4).
+    stop : str
+        EM stopping rule: ``"assignment"``, ``"movement"`` or ``"energy"``.
+    tol : float
+        Node movement for ``stop = "movement"`` [data units].
+    max_iter : int
+        Largest number of EM iterations.
+    orientations : bool
+        Fit an orientation map (:func:`elmap_cvx.fit_orientation_map`: positions and orientations).
+    length_scale : float
+        s [m/rad]: 1 rad of orientation counts as s metres.
+    lam_rot : float or tuple of float or None
+        Stretching stiffness of the orientations (None: ``lam``).
+    mu_rot : float or tuple of float or None
+        Bending stiffness of the orientations (None: ``mu``).
+    estep : str
+        Orientation-map E-step: ``"combined"`` or ``"position"``.
+    assignment : str
+        The E-step: ``"nearest"`` (the paper) or an order-preserving kind.
+    """
 
     n_nodes: int = 100
     lam: Union[float, tuple] = 0.01
@@ -114,8 +163,15 @@ class MapSpec:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    """``[solver]``: the M-step backend ``name`` (a name of elmap_cvx.solvers.available(), or "auto") and
-    its ``options``."""
+    """``[solver]``: the M-step backend.
+
+    Attributes
+    ----------
+    name : str
+        A name of ``elmap_cvx.solvers.available()``, or ``"auto"``.
+    options : dict
+        Its options.
+    """
 
     name: str = "auto"
     options: dict = field(default_factory=dict)
@@ -123,7 +179,25 @@ class SolverSpec:
 
 @dataclass(frozen=True)
 class OutputsSpec:
-    """``[outputs]``: folder and file names (None: not written)."""
+    """``[outputs]``: folder and file names (None: not written).
+
+    Attributes
+    ----------
+    dir : str or None
+        The output folder.
+    nodes : str or None
+        The nodes (CSV).
+    figure : str or None
+        The fit's figure.
+    summary : str or None
+        The summary figure.
+    report : str or None
+        The JSON report.
+    trajectory : str or None
+        The joint trajectory (with a robot step).
+    robot_figure : str or None
+        The robot figure (with a robot step).
+    """
 
     dir: Optional[str] = None
     nodes: Optional[str] = "nodes.csv"
@@ -141,7 +215,25 @@ class OutputsSpec:
 
 @dataclass(frozen=True)
 class TaskSpec:
-    """A whole task file, parsed and checked for form: name, description and one spec per table."""
+    """A whole task file, parsed and checked for form (:func:`parse_task`).
+
+    Attributes
+    ----------
+    name, description : str
+        The task's name and description.
+    demonstrations : DemonstrationsSpec
+        ``[demonstrations]``.
+    map : MapSpec
+        ``[map]``.
+    constraints : tuple
+        The ``[[constraints]]`` entries (:mod:`elmap_cvx.tasks.constraint_specs`), in file order.
+    solver : SolverSpec
+        ``[solver]``.
+    robot : RobotSpec or None
+        ``[robot]`` (None without one).
+    outputs : OutputsSpec
+        ``[outputs]``.
+    """
 
     name: str
     description: str
