@@ -187,7 +187,22 @@ class AtomicBatch:
         return tmp
 
     def write(self, target: PathLike, data: Union[str, bytes], encoding: str = "utf-8") -> Path:
-        """Queue ``data`` (str or bytes) for ``target``."""
+        """Queue ``data`` for ``target``.
+
+        Parameters
+        ----------
+        target : str or os.PathLike
+            The file it replaces on commit.
+        data : str or bytes
+            The contents.
+        encoding : str
+            Encoding of a str.
+
+        Returns
+        -------
+        Path
+            The temporary file written.
+        """
         tmp = self.path(target)
         tmp.write_bytes(data.encode(encoding) if isinstance(data, str) else bytes(data))
         return tmp

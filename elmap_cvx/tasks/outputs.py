@@ -60,7 +60,18 @@ HOOK_POINTS = ("before-write", "staged", "commit", "after-write")
 
 
 class Interrupted(KeyboardInterrupt):
-    """SIGTERM (or SIGINT) received; ``signum`` says which."""
+    """SIGTERM (or SIGINT) received.
+
+    Parameters
+    ----------
+    signum : int
+        The signal's number.
+
+    Attributes
+    ----------
+    signum : int
+        As given: which signal.
+    """
 
     def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
@@ -113,7 +124,27 @@ def signals_deferred() -> Iterator[None]:
 
 def check_output(path: str, suffixes: Sequence[str], option: str) -> Path:
     """Validate an output path before anything is computed: a known extension, an existing folder, not
-    an existing folder itself. Returns the path; raises ValueError naming ``option``."""
+    an existing folder itself.
+
+    Parameters
+    ----------
+    path : str
+        The output path.
+    suffixes : sequence of str
+        The accepted extensions (with the dot).
+    option : str
+        The option or key that gave it, for the message.
+
+    Returns
+    -------
+    Path
+        The path.
+
+    Raises
+    ------
+    ValueError
+        Naming ``option``: unknown extension, a folder, a missing or unwritable folder.
+    """
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in suffixes:
@@ -145,7 +176,22 @@ def check_distinct(paths: Iterable[tuple]) -> None:
 
 def inside_folder(folder: Path, name: str, key: str) -> None:
     """Refuse an output ``folder / name`` whose existing part resolves outside ``folder`` (a symlinked
-    subfolder or a symlink in place of the file leading elsewhere). Raises ValueError naming ``key``."""
+    subfolder or a symlink in place of the file leading elsewhere).
+
+    Parameters
+    ----------
+    folder : Path
+        The output folder.
+    name : str
+        The output's name inside it.
+    key : str
+        The task key that gave it, for the message.
+
+    Raises
+    ------
+    ValueError
+        Naming ``key``, if the output resolves outside ``folder``.
+    """
     root = folder.resolve()
     target = folder / name
     probe = target
@@ -182,7 +228,24 @@ def _written() -> list:
 def guarded(
     command: Callable[[], int], *, debug: bool = False, stderr: Optional[TextIO] = None, prog: str = "elmap-cvx"
 ) -> int:
-    """Run ``command()`` with the exit-code rules of the module docstring; returns the exit status."""
+    """Run ``command()`` with the exit-code rules of the module docstring.
+
+    Parameters
+    ----------
+    command : callable
+        The command, returning its exit status.
+    debug : bool
+        Also print the traceback of an error.
+    stderr : TextIO, optional
+        Where the messages go (default ``sys.stderr``).
+    prog : str
+        The program name the messages start with.
+
+    Returns
+    -------
+    int
+        The exit status: the command's, 2 bad input, 1 internal error, 130 / 143 interrupted.
+    """
     stderr = stderr or sys.stderr
     COMMITTED.clear()  # what this command writes
     previous = None

@@ -55,7 +55,63 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """``[robot]``: model ("ur5e" or "urdf" with a file), frames, limits, seed, orientation."""
+    """``[robot]``: model, frames, limits, seed, orientation (keys: examples/README.md).
+
+    Attributes
+    ----------
+    enabled : bool
+        False keeps the table but skips the step.
+    model : str
+        ``"ur5e"`` (built in) or ``"urdf"``.
+    urdf : str or None
+        The URDF file (``model = "urdf"``).
+    base_frame : str
+        Base frame of the URDF.
+    tool_frame : str
+        Tool frame of the URDF.
+    acceleration_limit : float or tuple of float
+        Joint acceleration limit(s) [rad/s^2].
+    velocity_scale : float
+        Fraction of the velocity limits, in (0, 1].
+    acceleration_scale : float
+        Fraction of the acceleration limits, in (0, 1].
+    q_seed : str or tuple of float
+        IK seed [rad], or ``"demonstration"`` (the first recorded joints).
+    orientation : str
+        ``"slerp"``, ``"fixed"``, ``"position-only"`` or ``"map"``.
+    match : str
+        How nodes are matched to recorded times: ``"monotone"``, ``"nearest"``, ``"phase"``.
+    quaternion_xyzw : tuple of float or None
+        The tool orientation of ``"fixed"``.
+    check : bool
+        Check the trajectory (limits, jumps, jerk, rest at the ends, FK within 1 mm of the nodes).
+    timing : str
+        ``"jerk-limited"`` or ``"toppra"`` (time-optimal).
+    jerk_limit : float or tuple of float
+        Joint jerk limit(s) [rad/s^3] (``jerk-limited`` only).
+    jerk_scale : float
+        Fraction of the jerk limit, in (0, 1].
+    from_joints : str or tuple of float
+        The current joints [rad] the approach move starts from, ``"demonstration"`` or ``"none"``.
+    retreat : bool
+        End with the move back to ``from_joints``.
+    max_node_step : float or None
+        Largest joint change between consecutive nodes [rad] (None: unchecked).
+    path_tolerance : float or None
+        Largest distance of the sampled tool path from the node polyline [m] (None: unchecked).
+    collision_check : bool or None
+        Collision check (None: on for the UR5e and for a URDF with collision geometry).
+    table_z : float or None
+        The table plane z [m] in the base frame (None: no table).
+    obstacles : tuple
+        Axis-aligned box obstacles [m].
+    tool_length : float
+        Length of a tool cylinder along the tool z [m], in the collision check.
+    tool_down_within : float or None
+        Keep the tool axis within this many degrees of straight down on the path [deg].
+    keep_out_links : bool
+        The task's 3-D keep-out regions are also obstacles for the arm's links.
+    """
 
     enabled: bool = True
     model: str = "ur5e"
@@ -192,8 +248,24 @@ def _parse_robot(value: Any, base_dir: Path) -> RobotSpec:
 
 @dataclass(frozen=True)
 class ToolAxisWithinSpec:
-    """``type = "tool-axis-within"``: the tool axis R_k t within ``max_angle`` [deg] of ``direction`` at
-    the nodes ``at`` ("all", "presses": the nodes of the presses, or node indices)."""
+    """``type = "tool-axis-within"``: the tool axis R_k t within ``max_angle`` of ``direction`` at the
+    nodes ``at``.
+
+    Attributes
+    ----------
+    key : str
+        The entry's key path, ``constraints[i]``.
+    max_angle : float
+        The cone's half angle [deg], in (0, 180).
+    direction : tuple of float
+        The cone's axis in the base frame.
+    tool_axis : tuple of float
+        t, in the tool frame.
+    at : str or tuple of int
+        ``"all"``, ``"presses"`` (the nodes of the presses) or node indices.
+    type : str
+        ``"tool-axis-within"``.
+    """
 
     key: str
     max_angle: float
@@ -205,7 +277,19 @@ class ToolAxisWithinSpec:
 
 @dataclass(frozen=True)
 class OrientationViaPointSpec:
-    """``type = "orientation-via-point"``: node ``node`` has exactly the orientation ``quaternion_xyzw``."""
+    """``type = "orientation-via-point"``: node ``node`` has exactly the orientation ``quaternion_xyzw``.
+
+    Attributes
+    ----------
+    key : str
+        The entry's key path, ``constraints[i]``.
+    node : int
+        Node k (negative from the end).
+    quaternion_xyzw : tuple of float
+        The orientation [x, y, z, w] in the base frame (normalised).
+    type : str
+        ``"orientation-via-point"``.
+    """
 
     key: str
     node: int

@@ -17,7 +17,15 @@ from .errors import TaskError
 
 
 def show(value: Any, limit: int = 60) -> str:
-    """A value as TOML would write it (strings in double quotes, true/false, [..], {..}), shortened."""
+    """A value as TOML would write it (strings in double quotes, true/false, [..], {..}), shortened.
+
+    Parameters
+    ----------
+    value : Any
+        The value.
+    limit : int
+        Longest text returned (longer ends in ``...``).
+    """
     text = _show(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
