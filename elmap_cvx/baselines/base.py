@@ -50,7 +50,22 @@ ViaPointLike = Tuple[float, Any]
 
 
 def check_int(value: object, name: str, minimum: int) -> int:
-    """``value`` as an int >= ``minimum`` (bools and floats rejected), else ValueError naming ``name``."""
+    """``value`` as an int >= ``minimum`` (bools and floats rejected).
+
+    Parameters
+    ----------
+    value : object
+        The value.
+    name : str
+        Its name, for the message.
+    minimum : int
+        The least value accepted.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, if ``value`` is not such an integer.
+    """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, Integral):
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
     if int(value) < minimum:
@@ -59,7 +74,24 @@ def check_int(value: object, name: str, minimum: int) -> int:
 
 
 def check_float(value: object, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
-    """``value`` as a finite float (optionally > 0 or >= 0), else ValueError naming ``name``."""
+    """``value`` as a finite float (optionally > 0 or >= 0).
+
+    Parameters
+    ----------
+    value : object
+        The value (a real number; bools rejected).
+    name : str
+        Its name, for the message.
+    positive : bool
+        Require > 0.
+    nonnegative : bool
+        Require >= 0.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, if ``value`` is not such a number.
+    """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real):
         raise ValueError(f"{name} must be a real number, got {value!r}")
     v = float(value)
@@ -73,7 +105,22 @@ def check_float(value: object, name: str, *, positive: bool = False, nonnegative
 
 
 def check_vector(value: object, name: str, dim: int) -> np.ndarray:
-    """A finite float copy of ``value`` with shape (dim,), else ValueError naming ``name``."""
+    """A finite float copy of ``value`` with shape (dim,).
+
+    Parameters
+    ----------
+    value : object
+        The vector (a scalar is accepted for dim = 1).
+    name : str
+        Its name, for the message.
+    dim : int
+        The dimension d.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, if ``value`` is not numeric, has another shape, or holds NaN or inf.
+    """
     try:
         arr = np.array(value, dtype=float, copy=True)
     except (TypeError, ValueError) as exc:
@@ -88,7 +135,20 @@ def check_vector(value: object, name: str, dim: int) -> np.ndarray:
 
 
 def check_via_points(via_points: object, dim: int) -> list[tuple[float, np.ndarray]]:
-    """Validate ``via_points`` into a list of (s, position (dim,)) with s in [0, 1]."""
+    """Validate ``via_points`` into a list of (s, position (dim,)) with s in [0, 1].
+
+    Parameters
+    ----------
+    via_points : object
+        None, or a sequence of (s, position) pairs or ViaPoints given by ``phase``.
+    dim : int
+        The dimension d.
+
+    Raises
+    ------
+    ValueError
+        Naming the entry (``via_points[k]``) that is not a valid pair.
+    """
     if via_points is None:
         return []
     if isinstance(via_points, np.ndarray) or not isinstance(via_points, Iterable):

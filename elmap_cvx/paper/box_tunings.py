@@ -65,6 +65,26 @@ def find_corners(
     after it. Corners are picked greedily by largest turning angle, at least ``separation`` apart and not
     within ``margin`` of either end (the box is drawn from one corner back to it: that corner is the
     start and the end, which every method meets by construction). Returned as the nearest samples of X.
+
+    Parameters
+    ----------
+    X : (T, d) ndarray
+        The drawing [data units].
+    n_corners : int
+        Number of corners.
+    window : float
+        Chord length before and after, as a fraction of the drawing's length.
+    separation : float
+        Least distance between corners, as a fraction of the length.
+    margin : float
+        Least distance from either end, as a fraction of the length.
+    samples : int
+        Number of arc-length samples.
+
+    Returns
+    -------
+    (K,) ndarray of int
+        Sample indices into X, in drawing order (K <= n_corners: fewer if no point is left to pick).
     """
     X = np.asarray(X, dtype=float)
     R = metrics.resample_arclength(X, samples)
@@ -87,7 +107,20 @@ def find_corners(
 
 
 def distance_to_polyline(points: np.ndarray, curve: np.ndarray) -> np.ndarray:
-    """Euclidean distance of each point (K, d) to the polyline ``curve`` (n, d) [data units]."""
+    """Euclidean distance of each point to the polyline ``curve`` [data units].
+
+    Parameters
+    ----------
+    points : (K, d) ndarray
+        The points [data units].
+    curve : (n, d) ndarray
+        The polyline [data units].
+
+    Returns
+    -------
+    (K,) ndarray
+        The distances [data units].
+    """
     P = np.atleast_2d(np.asarray(points, dtype=float))
     A, B = curve[:-1], curve[1:]
     AB = B - A
@@ -171,7 +204,20 @@ class BoxGrid:
         return [t for t in self.tunings if t.method == method]
 
     def find(self, method: str, **params) -> Tuning:
-        """The tuning of ``method`` whose parameters match ``params`` (KeyError if none)."""
+        """The tuning of ``method`` whose parameters match ``params``.
+
+        Parameters
+        ----------
+        method : str
+            ``"pastor-dmp"``, ``"dmp"`` or ``"elastic map"``.
+        **params
+            ``K``, ``D`` or ``lam``, ``mu``.
+
+        Raises
+        ------
+        KeyError
+            If there is no such tuning.
+        """
         for t in self.tunings:
             if t.method == method and all(np.isclose(t.params[k], v) for k, v in params.items()):
                 return t

@@ -110,7 +110,15 @@ def lasa_constraints(demos: Sequence, soft: bool = True) -> list[ViaPoint]:
 
 
 def fit_shape(shape: str, **settings) -> ShapeFits:
-    """The three fits of Fig. 6 for one LASA shape."""
+    """The three fits of Fig. 6 for one LASA shape.
+
+    Parameters
+    ----------
+    shape : str
+        The LASA shape.
+    **settings
+        :func:`elmap_cvx.fit` settings over :data:`PAPER_SETTINGS`.
+    """
     opts = {**PAPER_SETTINGS, **settings}
     demos = datasets.lasa(shape)
     cons = authors_constraints(demos, opts["n_nodes"])

@@ -63,7 +63,15 @@ class Table1:
         return {m: self.cells[m] - PUBLISHED_TABLE1[m] for m in METRICS}
 
     def markdown(self, with_published: bool = True, metrics: Sequence[str] = METRICS) -> str:
-        """The cells of ``metrics`` as a Markdown table, ours (published)."""
+        """The cells of ``metrics`` as a Markdown table, ours (published).
+
+        Parameters
+        ----------
+        with_published : bool
+            Put the paper's value beside each cell.
+        metrics : sequence of str
+            Which metrics.
+        """
         head = "| metric | weighting | " + " | ".join(INITIALISATIONS) + " |"
         lines = [head, "|---|---|" + "---|" * len(INITIALISATIONS)]
         for m in metrics:
