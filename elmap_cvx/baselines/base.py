@@ -175,7 +175,23 @@ def check_via_points(via_points: object, dim: int) -> list[tuple[float, np.ndarr
 
 
 def prepare_demos(demos: DemoLike | Iterable[DemoLike]) -> list[Demonstration]:
-    """Demonstrations as equal-length :class:`Demonstration` objects; ValueError prefixed ``demos:``."""
+    """Demonstrations as equal-length :class:`Demonstration` objects (see the module docstring).
+
+    Parameters
+    ----------
+    demos : Demonstration, array_like or a sequence of them
+        One or several demonstrations.
+
+    Returns
+    -------
+    list of Demonstration
+        Resampled to the length T of the longest.
+
+    Raises
+    ------
+    ValueError
+        With the message prefixed ``demos:``, for input that is not demonstrations.
+    """
     try:
         demo_list = common_length(as_demonstrations(demos, name="demos"))
     except ValueError as exc:
@@ -185,7 +201,13 @@ def prepare_demos(demos: DemoLike | Iterable[DemoLike]) -> list[Demonstration]:
 
 
 def demo_duration(demos: Sequence[Demonstration]) -> float:
-    """Mean duration t_end - t_0 [s] of the demonstrations that have time stamps, else 1.0 s."""
+    """Mean duration t_end - t_0 [s] of the demonstrations that have time stamps, else 1.0 s.
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        The demonstrations.
+    """
     durations = [float(d.times[-1] - d.times[0]) for d in demos if d.times is not None]
     return float(np.mean(durations)) if durations else DEFAULT_DURATION
 
@@ -218,7 +240,13 @@ def single_threaded_blas() -> contextlib.AbstractContextManager:
 
 
 def extent(points: np.ndarray) -> float:
-    """Diagonal of the axis-aligned bounding box of ``points`` (n, d) [data units]; 1.0 if zero."""
+    """Diagonal of the axis-aligned bounding box of ``points`` [data units]; 1.0 if zero.
+
+    Parameters
+    ----------
+    points : (n, d) ndarray
+        The points [data units].
+    """
     diag = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
     return diag if diag > 0.0 else 1.0
 

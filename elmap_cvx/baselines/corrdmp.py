@@ -161,7 +161,18 @@ class CorrDMP(Baseline):
     # -- model -------------------------------------------------------------------------------------
 
     def weights(self, u: np.ndarray) -> np.ndarray:
-        """Normalised kernel weights h_i(u), shape (len(u), K), eq. (3)."""
+        """Normalised kernel weights h_i(u), eq. (3).
+
+        Parameters
+        ----------
+        u : array_like
+            Normalised times u = t / tau in [0, 1].
+
+        Returns
+        -------
+        (len(u), K) ndarray
+            h_i(u), each row summing to 1.
+        """
         u = np.atleast_1d(np.asarray(u, dtype=float))
         log_g = -0.5 * ((u[:, None] - self.centres[None, :]) / self.sigma_t) ** 2
         log_g -= log_g.max(axis=1, keepdims=True)  # stable normalisation far from all centres

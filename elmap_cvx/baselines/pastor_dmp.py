@@ -177,16 +177,49 @@ class PastorDMP(Baseline):
     # -- the model ---------------------------------------------------------------------------------
 
     def phase(self, t: np.ndarray) -> np.ndarray:
-        """s(t) = exp(-alpha t / tau) for times t [s] (tau = the demonstrated duration)."""
+        """s(t) = exp(-alpha t / tau) for times t [s] (tau = the demonstrated duration).
+
+        Parameters
+        ----------
+        t : ndarray
+            Times [s].
+
+        Returns
+        -------
+        ndarray
+            The phases s, same shape as ``t``.
+        """
         return np.exp(-self.alpha * np.asarray(t, dtype=float) / self.duration_)
 
     def kernels(self, s: np.ndarray) -> np.ndarray:
-        """psi_i(s) = exp(-(s - c_i)^2 / h_i), shape (len(s), n_kernels)."""
+        """psi_i(s) = exp(-(s - c_i)^2 / h_i).
+
+        Parameters
+        ----------
+        s : ndarray
+            Phases s.
+
+        Returns
+        -------
+        (len(s), n_kernels) ndarray
+            The kernel activations.
+        """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         return np.exp(-((s[:, None] - self.centres_[None]) ** 2) / self.widths_[None])
 
     def forcing(self, s: np.ndarray) -> np.ndarray:
-        """f(s) = s sum_i psi_i w_i / sum_i psi_i, shape (len(s), d); 0 where the kernels vanish."""
+        """f(s) = s sum_i psi_i w_i / sum_i psi_i; 0 where the kernels vanish.
+
+        Parameters
+        ----------
+        s : ndarray
+            Phases s.
+
+        Returns
+        -------
+        (len(s), d) ndarray
+            The forcing term.
+        """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         psi = self.kernels(s)
         total = psi.sum(axis=1, keepdims=True)

@@ -153,7 +153,23 @@ class Instance:
     # -- standard form ---------------------------------------------------------------------------------
 
     def qp(self, sparse: bool = True) -> tuple:
-        """(P, q, G, h, A, b, lb, ub) of a QP-expressible instance (None for absent parts)."""
+        """(P, q, G, h, A, b, lb, ub) of a QP-expressible instance (None for absent parts).
+
+        Parameters
+        ----------
+        sparse : bool
+            P, G and A as SciPy sparse matrices (else dense arrays).
+
+        Returns
+        -------
+        tuple
+            1/2 x^T P x + q^T x, G x <= h, A x = b, lb <= x <= ub, x = Z.reshape(-1) (module docstring).
+
+        Raises
+        ------
+        ValueError
+            If the instance has second-order cone constraints (no QP form).
+        """
         if not self.is_qp:
             raise ValueError(f"instance {self.name} has second-order cone constraints: no QP form")
         N, d = self.c.shape

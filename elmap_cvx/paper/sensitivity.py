@@ -59,7 +59,13 @@ class Sensitivity:
     raw: dict
 
     def cells(self, choice: dict) -> np.ndarray:
-        """Table III cells (3 x 4) for one setting per method, ``choice = {method: setting}``."""
+        """Table III cells (3 x 4) for one setting per method.
+
+        Parameters
+        ----------
+        choice : dict
+            ``{method: setting}``.
+        """
         stack = np.stack([self.raw[m][choice[m]] for m in TABLE3_METHODS], axis=1)  # (3, 4, m)
         return normalise_table3(stack, self.settings["normalisation"])
 
