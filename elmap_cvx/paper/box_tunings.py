@@ -200,7 +200,13 @@ class BoxGrid:
     settings: dict
 
     def by_method(self, method: str) -> list:
-        """The tunings of one method, in grid order."""
+        """The tunings of one method, in grid order.
+
+        Parameters
+        ----------
+        method : str
+            ``"pastor-dmp"``, ``"dmp"`` or ``"elastic map"``.
+        """
         return [t for t in self.tunings if t.method == method]
 
     def find(self, method: str, **params) -> Tuning:

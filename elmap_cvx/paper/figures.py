@@ -29,7 +29,23 @@ MIN_DPI = 200
 
 
 def check_formats(formats: str | Iterable[str]) -> tuple[str, ...]:
-    """Formats from "pdf,png" or a sequence; ValueError for an unknown one."""
+    """Formats from "pdf,png" or a sequence.
+
+    Parameters
+    ----------
+    formats : str or iterable of str
+        Comma-separated text or a sequence of names.
+
+    Returns
+    -------
+    tuple of str
+        The formats.
+
+    Raises
+    ------
+    ValueError
+        If one is not in :data:`FORMATS`, or none is given.
+    """
     items = formats.split(",") if isinstance(formats, str) else list(formats)
     out = tuple(f.strip().lower().lstrip(".") for f in items if f.strip())
     bad = [f for f in out if f not in FORMATS]

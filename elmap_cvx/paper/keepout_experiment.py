@@ -69,7 +69,13 @@ class KeepOutCase:
 
 
 def path_middle(X: np.ndarray) -> np.ndarray:
-    """The sample of X (T, d) nearest half of its arc length (the middle of the path, not of the time)."""
+    """The sample of X nearest half of its arc length (the middle of the path, not of the time).
+
+    Parameters
+    ----------
+    X : (T, d) ndarray
+        The path [data units].
+    """
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))])
     return np.array(X[int(np.argmin(np.abs(s - 0.5 * s[-1])))])
 
@@ -155,7 +161,13 @@ def lasa_cases(shapes: Sequence[str] | None = None, progress: bool = True) -> li
 
 
 def ur5e_case(path: str | Path) -> KeepOutCase:
-    """The sphere-on-the-path case on a UR5e recording (first demo group of ``path``)."""
+    """The sphere-on-the-path case on a UR5e recording.
+
+    Parameters
+    ----------
+    path : str or Path
+        A UR5e ``.h5`` recording (its first demo group is used).
+    """
     X = datasets.ur5e(path)[0].positions
     keep = KeepOut(Sphere(path_middle(X), UR5E_RADIUS), margin=UR5E_MARGIN)
     return run_case(f"ur5e:{Path(path).stem}", X, keep, UR5E_SETTINGS)
@@ -181,7 +193,18 @@ def holds(row: dict, tol: float = 1e-9) -> bool:
 
 
 def markdown_table(rows: Sequence[dict]) -> list[str]:
-    """One line per case: clearances [data units], via error, energy rise, iterations, times [ms]."""
+    """One line per case: clearances [data units], via error, energy rise, iterations, times [ms].
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The cases' :attr:`KeepOutCase.row`.
+
+    Returns
+    -------
+    list of str
+        The Markdown table's lines, header first.
+    """
     lines = [
         "| case | radius | margin | least node clearance | least segment clearance | via error | "
         "largest energy rise (rel.) | iterations | re-solves | ms with / without | holds | "

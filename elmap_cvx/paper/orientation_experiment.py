@@ -56,7 +56,18 @@ DOWN = (0.0, 0.0, -1.0)
 
 
 def down_axis(quaternions_xyzw: np.ndarray) -> tuple:
-    """The tool-frame axis (+-x, +-y, +-z) with the smallest median angle to straight down."""
+    """The tool-frame axis (+-x, +-y, +-z) with the smallest median angle to straight down.
+
+    Parameters
+    ----------
+    quaternions_xyzw : (T, 4) ndarray
+        The recorded tool orientations [x, y, z, w] in the base frame.
+
+    Returns
+    -------
+    tuple of float
+        The axis, e.g. (0.0, 1.0, 0.0).
+    """
     R = Rotation.from_quat(quaternions_xyzw).as_matrix()
     best: tuple[float, tuple[float, ...]] | None = None
     for k in range(3):
@@ -88,7 +99,13 @@ def angular_error(demo, nodes: np.ndarray, rotations: np.ndarray) -> tuple[float
 
 
 def angular_jerk(rotations: np.ndarray) -> float:
-    """Sum of |third differences| of the unrolled node orientations [rad]."""
+    """Sum of |third differences| of the unrolled node orientations [rad].
+
+    Parameters
+    ----------
+    rotations : (N, 3, 3) ndarray
+        The node orientations.
+    """
     return metrics.total_jerk(unrolled_rotation_vectors(rotations), stencil="third-difference")
 
 

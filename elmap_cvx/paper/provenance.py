@@ -74,7 +74,13 @@ def git_commit() -> str:
 
 
 def provenance(command: str = "") -> dict[str, str]:
-    """{command, git commit, versions...} for a generated file."""
+    """{command, git commit, versions...} for a generated file.
+
+    Parameters
+    ----------
+    command : str
+        The command that generated it (left out if empty).
+    """
     out = {"command": command} if command else {}
     out["git commit"] = git_commit()
     out.update(versions())
@@ -82,7 +88,13 @@ def provenance(command: str = "") -> dict[str, str]:
 
 
 def markdown(command: str = "") -> str:
-    """A short Markdown paragraph: the command, the commit and the versions (one line)."""
+    """A short Markdown paragraph: the command, the commit and the versions (one line).
+
+    Parameters
+    ----------
+    command : str
+        The command that generated the file.
+    """
     p = provenance()
     libs = ", ".join(f"{k} {v}" for k, v in p.items() if k != "git commit" and v != "not installed")
     lines = [

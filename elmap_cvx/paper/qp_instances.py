@@ -88,7 +88,13 @@ class Instance:
     # -- files -----------------------------------------------------------------------------------------
 
     def save(self, path: Path) -> None:
-        """Write the instance to ``path`` as a compressed ``.npz`` (no pickles)."""
+        """Write the instance to ``path`` as a compressed ``.npz`` (no pickles).
+
+        Parameters
+        ----------
+        path : Path
+            The file.
+        """
         cs = self.constraints
         pins = sorted(cs.pins)
         hs_nodes, hs_normals, hs_offsets = cs.halfspace_rows()
@@ -319,7 +325,13 @@ def _oblique(X: np.ndarray, keep: np.ndarray, cut: float = 0.1) -> HalfSpace:
 def default_recordings(data_root: Path) -> list[Recording]:
     """The recordings of the benchmark: LASA (2-D, in the package), RAIL pushing (3-D, metres), the UR5e
     pressing recording (3-D, metres) and UR5e pushing joint angles (6-D, radians) from ``data_root``
-    (../shared/data)."""
+    (../shared/data).
+
+    Parameters
+    ----------
+    data_root : Path
+        The folder holding ``rail/`` and ``ur5e/``.
+    """
     from .. import datasets
 
     angle = datasets.lasa("Angle")
@@ -406,5 +418,11 @@ def save_all(instances: list[Instance], folder: Path) -> None:
 
 
 def load_all(folder: Path) -> list[Instance]:
-    """Every instance of ``folder``, in file-name order."""
+    """Every instance of ``folder``, in file-name order.
+
+    Parameters
+    ----------
+    folder : Path
+        A folder of ``.npz`` instances (:func:`save_all`).
+    """
     return [Instance.load(p) for p in sorted(Path(folder).glob("*.npz"))]

@@ -54,7 +54,13 @@ class Task:
 
 
 def lasa_task(shape: str) -> Task:
-    """The constrained task for one LASA shape (see the module docstring)."""
+    """The constrained task for one LASA shape (see the module docstring).
+
+    Parameters
+    ----------
+    shape : str
+        The LASA shape.
+    """
     X = datasets.lasa(shape)[0].positions
     vias = [ViaPoint(X[0], node=0), ViaPoint(X[len(X) // 2], phase=0.5), ViaPoint(X[-1], node=-1)]
     lo, hi = X.min(axis=0), X.max(axis=0)

@@ -47,7 +47,18 @@ class SweepResult:
 
 
 def sweep_point(item: tuple[str, int, dict]) -> tuple[float, float, int]:
-    """One cell of the sweep: (seconds per fit, Fréchet distance, EM iterations) for (shape, N, settings)."""
+    """One cell of the sweep.
+
+    Parameters
+    ----------
+    item : tuple
+        (shape, N, settings).
+
+    Returns
+    -------
+    tuple
+        (seconds per fit [s], Fréchet distance [mm], EM iterations).
+    """
     shape, n, settings = item
     compiled.warm_up()  # once per process: no timed fit loads the compiled kernels
     X = datasets.lasa(shape)[0].positions

@@ -98,7 +98,18 @@ def atomic_path(path: PathLike) -> Iterator[Path]:
     """Yield a temporary path next to ``path``; on a normal exit it replaces ``path`` atomically.
 
     On an exception the temporary file is deleted, ``path`` keeps its old content (or stays absent),
-    and the exception propagates. The writer may replace or re-create the temporary file."""
+    and the exception propagates. The writer may replace or re-create the temporary file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to replace.
+
+    Yields
+    ------
+    Path
+        The temporary path to write.
+    """
     target = Path(path)
     tmp = _temp_for(target)
     try:
@@ -178,7 +189,13 @@ class AtomicBatch:
         self.committed: list[Path] = []
 
     def path(self, target: PathLike) -> Path:
-        """A temporary path (same folder) to write ``target`` to; it replaces ``target`` on commit."""
+        """A temporary path (same folder) to write ``target`` to; it replaces ``target`` on commit.
+
+        Parameters
+        ----------
+        target : str or os.PathLike
+            The file to replace.
+        """
         target = Path(target)
         if any(t == target for t, _ in self._pending):
             raise ValueError(f"AtomicBatch: {target} is already part of this batch")

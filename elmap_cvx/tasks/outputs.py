@@ -79,7 +79,13 @@ class Interrupted(KeyboardInterrupt):
 
 
 def test_hook(point: str) -> None:
-    """Pause at ``point`` when ``ELMAP_CVX_TEST_PAUSE`` names it (see the module docstring)."""
+    """Pause at ``point`` when ``ELMAP_CVX_TEST_PAUSE`` names it (see the module docstring).
+
+    Parameters
+    ----------
+    point : str
+        ``"before-write"``, ``"staged"``, ``"commit"`` or ``"after-write"``.
+    """
     wanted = os.environ.get(PAUSE_ENV)
     if not wanted or point not in wanted.split(","):
         return
@@ -163,7 +169,18 @@ def check_output(path: str, suffixes: Sequence[str], option: str) -> Path:
 
 
 def check_distinct(paths: Iterable[tuple]) -> None:
-    """``(option, path)`` pairs: refuse two outputs that are one file."""
+    """Refuse two outputs that are one file.
+
+    Parameters
+    ----------
+    paths : iterable of tuple
+        ``(option, path)`` pairs.
+
+    Raises
+    ------
+    ValueError
+        Naming both options, if two paths are one file.
+    """
     seen: dict = {}
     for option, p in paths:
         if p is None:

@@ -205,7 +205,13 @@ def _nodes(value: Any, key: str) -> Union[None, tuple, str]:
 
 
 def node_slice(text: str) -> slice:
-    """The slice of a validated ``"start:stop[:step]"`` text."""
+    """The slice of a validated ``"start:stop[:step]"`` text.
+
+    Parameters
+    ----------
+    text : str
+        The selection, e.g. ``"10:-10"``.
+    """
     parts = [int(p) if p.strip() else None for p in text.split(":")]
     return slice(*parts)
 
