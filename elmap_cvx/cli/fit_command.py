@@ -29,7 +29,18 @@ _CLI_SPELLING = (
 def cli_spelling(message: str) -> str:
     """A message of :func:`elmap_cvx.fit` in the options of ``elmap-cvx fit``: ``weights='uniform'`` as
     ``--weights uniform``, ``init="cloud"`` as ``--init cloud``, a leading ``weights:`` or ``init:`` as
-    ``--weights:`` / ``--init:``."""
+    ``--weights:`` / ``--init:``.
+
+    Parameters
+    ----------
+    message : str
+        The error message of :func:`elmap_cvx.fit`.
+
+    Returns
+    -------
+    str
+        The message in the command's spelling.
+    """
     for python, cli in _CLI_SPELLING:
         message = message.replace(python, cli)
     for name in ("weights", "init"):
