@@ -249,14 +249,20 @@ class Table2:
     ----------
     cells, raw : (3, 4) ndarray
         Normalised and raw [data units] metrics, rows :data:`METRICS`, columns :data:`TABLE2_COLUMNS`.
+    demo : Demonstration
+        The demonstration.
     curves : dict
         The reproductions (N, d) by (scenario, method) [data units].
+    scenario : ConstrainedScenario
+        The constrained scenario.
     fits : dict
         ``"free"`` and ``"held"`` (the map's Reproductions), ``"dmp"`` (the fitted DMP).
     errors : dict
         Constraint errors of the map, start/goal errors of the DMP [data units].
     settings : dict
-        The arguments of :func:`table2`; ``demo``, ``scenario``, ``scope`` as used; ``seconds`` wall time [s].
+        The arguments of :func:`table2`.
+    scope : str
+        The normalisation scope; ``seconds`` the wall time [s].
     """
 
     cells: np.ndarray
@@ -450,9 +456,13 @@ class Table3:
     curves : dict
         Each method's reproduction (N, d) [data units].
     settings : dict
-        The arguments of :func:`table3`; ``normalisation`` as used.
+        The arguments of :func:`table3`.
+    normalisation : str
+        The normalisation rule (:func:`normalise_table3`).
     fit_seconds : dict
-        Each method's fit and reproduction time [s]; ``elastic_map`` the map's Reproduction.
+        Each method's fit and reproduction time [s].
+    elastic_map : Reproduction or None
+        The elastic map's Reproduction.
     """
 
     cells: np.ndarray

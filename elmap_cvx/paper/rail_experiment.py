@@ -201,8 +201,9 @@ class ScenarioResult:
     scenario : Scenario
         The scenario.
     demos : list of Demonstration
-        The fitted demonstrations; ``held_out`` the held-out user's, ``mean_demo`` (T, d) their
-        sample-wise mean [m].
+        The fitted demonstrations; ``mean_demo`` (T, d) their sample-wise mean [m].
+    held_out : Demonstration
+        The held-out user's demonstration of the slot.
     runs : list of Generalisation
         One per kind of new start.
     free : Reproduction or None
