@@ -340,7 +340,11 @@ class Baseline(ABC):
         start : (d,) array_like, optional
             Position the reproduction begins at [data units].
         goal : (d,) array_like, optional
-            Position it ends at [data units].
+            Position it should end at [data units]. How close it gets depends on the method (measured on
+            the 26 LASA shapes, first demonstration, goal moved by 10 % of the extent, distance of the last
+            sample to the goal over the extent, median / largest): elastic maps exactly (a hard
+            constraint, 0); ProMP by conditioning, 1.4e-5 / 1.5e-5; the DMPs converge towards it without
+            reaching it at s = 1: "dmp" 4.9e-3 / 1.3e-2, "pastor-dmp" 5.3e-3 / 2.8e-2.
         via_points : sequence of (float, (d,) array_like)
             (phase s in [0, 1], position) pairs to pass through.
 
