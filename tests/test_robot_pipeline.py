@@ -124,3 +124,20 @@ def test_plan_demonstration_uses_the_orientation_map(pressing, arm):
     assert robot.plan_demonstration(rep, demo, arm, check=False).orientations.method == "monotone"
     with pytest.raises(ValueError, match='orientation="map" needs nodes from fit_orientation_map'):
         robot.plan_demonstration(rep, demo, arm, orientation="map")
+
+
+def test_plan_trajectory_and_demonstration_reprs_are_one_short_line(arm):
+    """repr of the results a user prints: one line that says what it is, not the arrays."""
+    q_seed = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
+    centre, quat = arm.fk(q_seed)
+    phi = np.linspace(0, np.pi, 20)
+    nodes = centre + 0.05 * np.column_stack([np.cos(phi) - 1, np.sin(phi), np.zeros_like(phi)])
+    p = robot.plan(nodes, quat, q_seed, arm)
+    tr = p.trajectory
+    demo = em.Demonstration(nodes, times=np.linspace(0.0, 2.0, 20), name="arc", extras={"q": np.zeros((20, 6))})
+    for text in (repr(p), repr(tr), repr(demo)):
+        assert "\n" not in text and len(text) < 200, text
+    assert repr(p).startswith("Plan(timing='toppra'") and f"nodes={len(nodes)}" in repr(p) and "checks ok" in repr(p)
+    assert f"samples={tr.n_samples}" in repr(tr) and "joints=6" in repr(tr) and "500 Hz" in repr(tr)
+    assert repr(demo) == "Demonstration('arc', T=20, d=3, duration=2 s, extras=['q'])"
+    assert repr(em.Demonstration(nodes)) == "Demonstration('', T=20, d=3, untimed)"

@@ -99,6 +99,12 @@ class Demonstration:
         """d, the task-space dimension."""
         return self.positions.shape[1]
 
+    def __repr__(self) -> str:
+        """One line: name, T, d, duration and the extras' names (the arrays are attributes, not shown)."""
+        timed = f"duration={float(self.times[-1] - self.times[0]):.6g} s" if self.times is not None else "untimed"
+        extras = f", extras={sorted(self.extras)}" if self.extras else ""
+        return f"Demonstration({self.name!r}, T={self.n_samples}, d={self.dim}, {timed}{extras})"
+
     def phase(self) -> np.ndarray:
         """Normalised time s in [0, 1] of each sample (from ``times``, else from the sample index)."""
         if self.times is None:

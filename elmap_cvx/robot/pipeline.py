@@ -114,6 +114,14 @@ class Plan:
         """Largest joint change between consecutive nodes [rad]."""
         return self.ik.max_joint_step
 
+    def __repr__(self) -> str:
+        """One line: timing, duration, nodes and the checks' verdict (:meth:`summary` says more)."""
+        checks = "not checked" if self.report is None else ("checks ok" if self.report.ok else "checks FAILED")
+        return (
+            f"Plan(timing={self.timing!r}, duration={self.duration:.4g} s, nodes={len(self.nodes)}, "
+            f"samples={self.trajectory.n_samples}, {checks})"
+        )
+
     def summary(self) -> str:
         """A few lines: IK, timing (durations, samples), approach and retreat, collisions and checks."""
         tr = self.trajectory

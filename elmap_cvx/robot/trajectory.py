@@ -127,6 +127,13 @@ class JointTrajectory:
         """Time between samples [s] (the median step)."""
         return float(np.median(np.diff(self.t))) if self.n_samples > 1 else 0.0
 
+    def __repr__(self) -> str:
+        """One line: samples, joints, duration and rate (the arrays are attributes, not shown)."""
+        rate = f", {1.0 / self.sample_period:.0f} Hz" if self.sample_period > 0 else ""
+        return (
+            f"JointTrajectory(samples={self.n_samples}, joints={self.n_joints}, duration={self.duration:.4g} s{rate})"
+        )
+
     def state_at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, qd, qdd at arbitrary times by a second-order Taylor step from the sample before each:
         q(t) ~ q_k + qd_k tau + qdd_k tau^2 / 2, tau = t - t_k (exact for piecewise-constant acceleration).
