@@ -59,6 +59,7 @@ def test_fit_csv_matches_the_api(tmp_path):
         (["fit", "lasa:Angle", "--nodes", "1"], "n_nodes"),
         (["fit", "lasa:Angle", "--lam", "-1"], "lam"),
         (["fit", "lasa:Angle", "--demos", "9"], "--demos"),
+        (["fit", "lasa:Angle", "--demos", "0,0"], "listed twice"),
         (["fit", "lasa:Angle", "--mu", "nan"], "--mu"),
         (["fit", "lasa:Angle", "--via", "1,2"], "NODE:X,Y"),
         (["fit", "lasa:Angle", "--via", "a:1,2"], "not an integer"),
@@ -540,3 +541,11 @@ def test_demo_leaves_an_unchanged_figure_as_it_is(tmp_path, monkeypatch):
     assert png.read_bytes() == first
     assert main(["demo", "--out", str(tmp_path), "--shapes", "Worm", "--quiet"]) == 0
     assert png.read_bytes() != first and b"another one" in png.read_bytes()
+
+
+def test_fit_warns_when_em_stops_at_max_iter(capsys):
+    """A fit cut off by --max-iter is not a fixed point of EM: the command says so (exit status 0)."""
+    assert main(["fit", "lasa:Angle", "--demos", "0", "--max-iter", "2"]) == 0
+    assert "without meeting the stopping rule (--stop assignment)" in capsys.readouterr().err
+    assert main(["fit", "lasa:Angle", "--demos", "0"]) == 0
+    assert "without meeting the stopping rule" not in capsys.readouterr().err

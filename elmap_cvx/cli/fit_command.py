@@ -215,6 +215,12 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         print(f"{len(vias)} via-point(s), solver {rep.solver}, largest via-point error {rep.max_constraint_error:.2e}")
     if keep_out:
         print(f"{len(keep_out)} keep-out region(s), solver {rep.solver}: nodes and segments outside by the margin")
+    if not rep.converged:
+        print(
+            f"elmap-cvx: warning: EM stopped after --max-iter {args.max_iter} iterations without meeting the "
+            f"stopping rule (--stop {args.stop}); the map is not a fixed point: raise --max-iter",
+            file=sys.stderr,
+        )
     ratio = length_ratio(rep.nodes, demos)
     if ratio > ZIGZAG_FACTOR:
         print(

@@ -23,7 +23,13 @@ def _select(demos: list, which: str | None) -> list:
         raise ValueError(f"--demos must be comma-separated integers, got {which!r}") from None
     bad = [k for k in idx if not 0 <= k < len(demos)]
     if bad:
-        raise ValueError(f"--demos: index {bad[0]} out of range, the input has {len(demos)} demonstrations")
+        raise ValueError(
+            f"--demos: index {bad[0]} out of range, the input has {len(demos)} demonstrations "
+            f"(valid: 0..{len(demos) - 1})"
+        )
+    twice = sorted({k for k in idx if idx.count(k) > 1})
+    if twice:  # a repeated demonstration would double its weight and change the stiffness defaults
+        raise ValueError(f"--demos: index {twice[0]} is listed twice")
     return [demos[k] for k in idx]
 
 
