@@ -126,3 +126,25 @@ def test_execute_movej_program(pushing, tmp_path):
     assert main(["execute", str(pushing), "--out", str(out), "--script-mode", "movej"]) == 0
     text = out.read_text()
     assert "servoj(" not in text and text.count("movej(") > 10 and ", r=0.01)" in text
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--jerk-limit", "0"], "--jerk-limit: must be a finite number > 0, got 0"),
+        (["--tool-length", "-1"], "--tool-length: must be a finite number >= 0, got -1"),
+        (["--path-tolerance", "-1"], "--path-tolerance: must be a finite number > 0, got -1"),
+        (["--max-node-step", "nan"], "--max-node-step: must be a finite number > 0, got nan"),
+        (["--tool-down-within", "200"], r"--tool-down-within: must be an angle in \[0, 180\) degrees, got 200"),
+        (["--from-joints", "10,0,0,0,0,0"], r"--from-joints: joint 0 \(shoulder_pan_joint\) = 10 rad lies outside"),
+        (["--fixed-orientation", "0,0,0,0"], "--fixed-orientation must not be the zero quaternion"),
+    ],
+)
+def test_execute_checks_robot_options_before_the_fit(pushing, tmp_path, capsys, argv, message):
+    """A bad robot option is refused before EM runs (no "fit: ..." line), naming the option."""
+    import re
+
+    assert main(["execute", str(pushing), "--out", str(tmp_path / "t.csv")] + argv) == 2
+    out, err = capsys.readouterr()
+    assert re.search(message, err), err
+    assert "fit:" not in out, out

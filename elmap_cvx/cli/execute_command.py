@@ -14,6 +14,24 @@ from ..tasks.atomic import AtomicBatch
 from .outputs import _check_outputs, _floats, _make_folders, _parse_point
 
 
+def _check_robot_numbers(args: argparse.Namespace) -> None:
+    """The numeric robot options, checked before the fit so that a typo costs no EM run."""
+    bounds = (
+        ("--jerk-limit", args.jerk_limit, 0.0, False),
+        ("--tool-length", args.tool_length, 0.0, True),
+        ("--max-node-step", args.max_node_step, 0.0, False),
+        ("--path-tolerance", args.path_tolerance, 0.0, False),
+    )
+    for option, value, low, inclusive in bounds:
+        if value is None:
+            continue
+        if not np.isfinite(value) or value < low or (value == low and not inclusive):
+            relation = ">=" if inclusive else ">"
+            raise ValueError(f"{option}: must be a finite number {relation} {low:g}, got {value:g}")
+    if args.tool_down_within is not None and not 0.0 <= args.tool_down_within < 180.0:
+        raise ValueError(f"--tool-down-within: must be an angle in [0, 180) degrees, got {args.tool_down_within:g}")
+
+
 def _cmd_execute(args: argparse.Namespace) -> int:
     from .. import robot
     from ..core.keypoints import press_points, via_points_at_positions
@@ -24,6 +42,7 @@ def _cmd_execute(args: argparse.Namespace) -> int:
 
     for name in ("velocity_scale", "acceleration_scale", "jerk_scale"):
         check_scale("--" + name.replace("_", "-"), getattr(args, name))
+    _check_robot_numbers(args)
     _check_outputs(args, EXPORT_FORMATS)
     suffix = Path(args.out).suffix.lower()
     export_options = {}
@@ -52,12 +71,6 @@ def _cmd_execute(args: argparse.Namespace) -> int:
     labels = [name for name, _ in labelled]
     if not args.no_ends:
         labels = ["start of the recording"] + labels + ["end of the recording"]
-    solver = args.solver or ("kkt" if vias else "closed-form")
-    rep = fit(demo, n_nodes=args.nodes, lam=args.lam, mu=args.mu, constraints=vias, solver=solver)
-    print(
-        f"fit: {rep.iterations} EM iterations ({rep.stop_reason}), {len(vias)} via-points, "
-        f"max via-point error {rep.max_constraint_error:.2e} m"
-    )
     model = robot.RobotModel.from_urdf(args.urdf) if args.urdf else None
     q_start: str | np.ndarray | None
     if args.from_joints is None:
@@ -67,6 +80,14 @@ def _cmd_execute(args: argparse.Namespace) -> int:
     else:
         n = 6 if model is None else model.n_joints
         q_start = np.array(_floats(args.from_joints, n, "--from-joints"))
+        arm = model or robot.UR5e()
+        outside = arm.limits.violation(q_start)
+        if np.any(outside > 1e-12):
+            j = int(np.argmax(outside))
+            raise ValueError(
+                f"--from-joints: joint {j} ({arm.joint_names[j]}) = {q_start[j]:g} rad lies outside its limits "
+                f"[{arm.limits.lower[j]:.6g}, {arm.limits.upper[j]:.6g}]"
+            )
     if args.retreat and q_start is None:
         raise ValueError("--retreat moves back to --from-joints; it cannot be 'none'")
     collision: Environment | CollisionChecker | None = None
@@ -97,6 +118,12 @@ def _cmd_execute(args: argparse.Namespace) -> int:
         from ..robot.orientation_limits import ToolAxisCone
 
         limit = ToolAxisCone(args.tool_down_within)
+    solver = args.solver or ("kkt" if vias else "closed-form")
+    rep = fit(demo, n_nodes=args.nodes, lam=args.lam, mu=args.mu, constraints=vias, solver=solver)
+    print(
+        f"fit: {rep.iterations} EM iterations ({rep.stop_reason}), {len(vias)} via-points, "
+        f"max via-point error {rep.max_constraint_error:.2e} m"
+    )
     plan = robot.plan_demonstration(
         rep,
         demo,
