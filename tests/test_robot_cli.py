@@ -148,3 +148,32 @@ def test_execute_checks_robot_options_before_the_fit(pushing, tmp_path, capsys, 
     out, err = capsys.readouterr()
     assert re.search(message, err), err
     assert "fit:" not in out, out
+
+
+def test_execute_via_file_errors_name_the_option_file_and_line(pushing, tmp_path, capsys):
+    nan_row = tmp_path / "nan.csv"
+    nan_row.write_text("x,y,z\n0.1,-0.5,0.3\n0.1,nan,0.3\n")
+    cases = [
+        (tmp_path / "missing.csv", "--via-file: no such file: "),
+        (nan_row, r"--via-file: .*nan.csv: line 3 \(sample 1\), column 2: non-finite value 'nan'"),
+    ]
+    import re
+
+    for path, message in cases:
+        assert main(["execute", str(pushing), "--via-file", str(path), "--out", str(tmp_path / "t.csv")]) == 2
+        out, err = capsys.readouterr()
+        assert re.search(message, err), err
+        assert "fit:" not in out
+
+
+def test_read_table_takes_a_header_and_names_bad_fields(tmp_path):
+    from elmap_cvx.datasets.plain_files import read_table
+
+    p = tmp_path / "v.csv"
+    p.write_text("# via-points\nx,y,z\n0.1,-0.5,0.3\n\n1,2,3\n")
+    header, data = read_table(p)
+    assert header == ["x", "y", "z"]
+    np.testing.assert_array_equal(data, [[0.1, -0.5, 0.3], [1.0, 2.0, 3.0]])
+    p.write_text("1,2,3\n4,x,6\n")
+    with pytest.raises(ValueError, match=r"line 2 \(sample 1\), column 2: 'x' is not a number"):
+        read_table(p)

@@ -60,7 +60,13 @@ def _cmd_execute(args: argparse.Namespace) -> int:
     for k, v in enumerate(args.via):
         labelled.append((f"--via {k} ({v})", _parse_point(v)))
     if args.via_file:
-        arr = np.loadtxt(args.via_file, delimiter=",", ndmin=2)
+        from ..datasets.plain_files import read_table
+        from ..numerics.validate import existing_file
+
+        try:
+            _, arr = read_table(existing_file(args.via_file))
+        except (ValueError, FileNotFoundError) as exc:
+            raise ValueError(f"--via-file: {exc}") from None
         if arr.shape[1] != 3:
             raise ValueError(f"--via-file {args.via_file}: expected 3 columns x,y,z, got {arr.shape[1]}")
         labelled += [(f"--via-file row {k}", row) for k, row in enumerate(arr.tolist())]

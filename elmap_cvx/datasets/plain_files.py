@@ -33,12 +33,40 @@ def _split(line: str, delimiter: str | None) -> list[str]:
 
 @named_read_errors("CSV")
 def _load_csv(p: Path) -> list[Demonstration]:
-    """One demonstration from a text table: one sample a row, one coordinate a column.
+    """One demonstration from a text table (:func:`read_table`): one sample a row, one coordinate a
+    column; if the header's first name is ``t`` or ``time`` (any case) that column gives the times [s]."""
+    header, data = read_table(p)
+    times = None
+    if header is not None and header[0].lower() in ("t", "time"):
+        times, data = data[:, 0], data[:, 1:]
+        if data.shape[1] == 0:
+            raise ValueError(f"{p}: only a time column, no coordinates")
+    return [_demo(p, data, times, f"csv:{p.stem}")]
+
+
+def read_table(p: Path) -> tuple[list[str] | None, np.ndarray]:
+    """A numeric text table, every problem named by file, line and column.
 
     Blank lines and lines starting with ``#`` are ignored. The delimiter is a comma, else a semicolon,
     else a tab, else white space (decided from the first row). A first row with any non-numeric field
-    is a header of names; if its first name is ``t`` or ``time`` (any case) that column gives the
-    times (seconds).
+    is a header of names.
+
+    Parameters
+    ----------
+    p : pathlib.Path
+        The file.
+
+    Returns
+    -------
+    header : list of str or None
+        The header's names, None without a header.
+    data : (rows, columns) ndarray
+        The finite numbers.
+
+    Raises
+    ------
+    ValueError
+        Not text, empty, ragged rows, a field that is not a number, NaN or inf.
     """
     try:
         text = p.read_text()
@@ -73,12 +101,7 @@ def _load_csv(p: Path) -> list[Demonstration]:
                 raise ValueError(f"{p}: line {line_no} (sample {i}), column {j + 1}: {v!r} is not a number") from None
             if not math.isfinite(data[i, j]):
                 raise ValueError(f"{p}: line {line_no} (sample {i}), column {j + 1}: non-finite value {v!r}")
-    times = None
-    if header is not None and header[0].lower() in ("t", "time"):
-        times, data = data[:, 0], data[:, 1:]
-        if data.shape[1] == 0:
-            raise ValueError(f"{p}: only a time column, no coordinates")
-    return [_demo(p, data, times, f"csv:{p.stem}")]
+    return header, data
 
 
 def _npy_array(p: Path, arr: np.ndarray, what: str) -> np.ndarray:
