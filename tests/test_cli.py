@@ -60,6 +60,8 @@ def test_fit_csv_matches_the_api(tmp_path):
         (["fit", "lasa:Angle", "--lam", "-1"], "lam"),
         (["fit", "lasa:Angle", "--demos", "9"], "--demos"),
         (["fit", "lasa:Angle", "--demos", "0,0"], "listed twice"),
+        (["fit", "lasa:Angle", "--via", "0:0,0", "--solver", "closed-form"], "choose another --solver, or leave"),
+        (["fit", "lasa:Angle", "--keep-out", "sphere:0,0,1", "--accelerate"], "do not combine with --accelerate"),
         (["fit", "lasa:Angle", "--mu", "nan"], "--mu"),
         (["fit", "lasa:Angle", "--via", "1,2"], "NODE:X,Y"),
         (["fit", "lasa:Angle", "--via", "a:1,2"], "not an integer"),

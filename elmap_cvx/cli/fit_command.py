@@ -23,6 +23,12 @@ _CLI_SPELLING = (
     ("weights='uniform'", "--weights uniform"),
     ('init="cloud"', "--init cloud"),
     ("init='cloud'", "--init cloud"),
+    ("accelerate=True", "--accelerate"),
+    (  # elmap-cvx fit has no soft via-points: only the solver half of the library's advice applies
+        "use soft=True for via-points to insert them as heavy data points as the paper does, "
+        "or choose another solver (elmap_cvx.solvers.available())",
+        "choose another --solver, or leave --solver out to take the cheapest one that can",
+    ),
 )
 
 
