@@ -98,7 +98,12 @@ def _parser() -> argparse.ArgumentParser:
         choices=sorted(INITIALISERS),
         help="initialisation (default distance; cloud, where listed: for unordered point clouds)",
     )
-    f.add_argument("--weights", default="curvature", choices=sorted(WEIGHTINGS), help="data weighting")
+    f.add_argument(
+        "--weights",
+        default="curvature",
+        choices=sorted(WEIGHTINGS),
+        help="data weights w_j of eq. (1) (default curvature; uniform for straight or 1-D data)",
+    )
     f.add_argument(
         "--demos", default=None, help="which demonstrations of the input to use, e.g. '0' or '0,2,3' (default: all)"
     )
@@ -253,10 +258,21 @@ def _parser() -> argparse.ArgumentParser:
         "--plot", default=None, help="figure of the path and q, qd, qdd against the limits (.png, .pdf, .svg)"
     )
 
-    r = add("run", help="run a task file (fit, optional IK + TOPP-RA) and write its outputs")
+    r = add(
+        "run",
+        help="run a task file (fit, optional IK + TOPP-RA) and write its outputs",
+        description="Run the TOML task file TASK: load its demonstrations, fit the elastic map with its "
+        "constraints, plan the robot step if it has one, and write its outputs all at once (nothing on "
+        "an error or an interrupt). The keys are documented in examples/README.md.",
+    )
     r.add_argument("task", help="a TOML task file (schema: examples/README.md)")
     r.add_argument("--out", default=None, help="output folder (default: the task's outputs.dir)")
-    c = add("check", help="validate a task file without running it")
+    c = add(
+        "check",
+        help="validate a task file without running it",
+        description="Check the TOML task file TASK without fitting: keys, values, files, conflicting "
+        "constraints, solver and robot reach; every problem is named by its key.",
+    )
     c.add_argument("task", help="a TOML task file")
 
     d = add("demo", help="fit the 26 LASA shapes as in the paper's Fig. 6 and write the figure")
