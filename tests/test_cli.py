@@ -551,3 +551,11 @@ def test_fit_warns_when_em_stops_at_max_iter(capsys):
     assert "without meeting the stopping rule (--stop assignment)" in capsys.readouterr().err
     assert main(["fit", "lasa:Angle", "--demos", "0"]) == 0
     assert "without meeting the stopping rule" not in capsys.readouterr().err
+
+
+def test_fit_of_a_one_column_csv_says_it_was_read_as_1d(tmp_path, capsys):
+    p = tmp_path / "one.csv"
+    p.write_text("\n".join(str(k) for k in range(1, 11)) + "\n")
+    assert main(["fit", str(p), "--nodes", "5"]) == 2
+    assert "was read as one column, d = 1: --weights uniform fits a 1-D map" in capsys.readouterr().err
+    assert main(["fit", str(p), "--nodes", "5", "--weights", "uniform"]) == 0

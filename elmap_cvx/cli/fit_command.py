@@ -209,7 +209,10 @@ def _cmd_fit(args: argparse.Namespace) -> int:
                 accelerate=args.accelerate,
             )
     except ValueError as exc:
-        raise ValueError(cli_spelling(str(exc))) from None
+        message = cli_spelling(str(exc))
+        if dim == 1 and "weights" in message:  # curvature of a 1-D series is zero everywhere
+            message += f" ({args.input} was read as one column, d = 1: --weights uniform fits a 1-D map)"
+        raise ValueError(message) from None
     for w in caught:
         print(f"elmap-cvx: warning: {cli_spelling(str(w.message))}", file=sys.stderr)
     print(
