@@ -45,8 +45,8 @@ import numpy as np
 from .model import JointLimits, RobotModel
 from .trajectory import JointTrajectory
 
+# JointTrajectory is importable from here too (it lived here) but is documented in robot.trajectory
 __all__ = [
-    "JointTrajectory",
     "TimeParameterizationError",
     "time_parameterize",
     "SAMPLE_RATE",
