@@ -27,7 +27,11 @@ for the built-in kinds only, which :attr:`Certificate.partial` says.
 
 :func:`polish` repairs an answer that fails: it holds the constraints active at Z (slack below a
 looser threshold) as equalities and solves the equality-constrained QP exactly (a sparse KKT
-system; cones linearised at Z and the node projected back onto the sphere, repeated), then drops
+system; each held cone by Newton's method on its KKT conditions: the sphere linearised at Z with its
+curvature nu (I - n n^T) / ||z - q|| added to the Hessian, nu the multiplier of the last solve, then
+the node projected back onto the sphere, repeated; quadratic near the answer for any distance of the
+node's free optimum from the centre, where the curvature-free step is a fixed-point iteration with
+factor |1 - rho / r| that diverges beyond rho = 2 r), then drops
 constraints whose multiplier has the wrong sign and adds violated ones, a few rounds, like one
 primal active-set method started at the backend's active set.
 """
@@ -362,11 +366,7 @@ def _equality_rows(
             nodes, unit, h = cs.halfspaces[a]
             i, n, e = int(nodes[b]), unit, float(h)
         else:
-            if kind == "ball":
-                i, q, r = cs.balls[a]
-            else:
-                nodes, centres, r = cs.tubes[a]
-                i, q = int(nodes[b]), centres[b]
+            i, q, r = _cone(cs, key)
             diff = Z[i] - q
             n = diff / (np.linalg.norm(diff) or 1.0)
             e = float(n @ q + r)
@@ -375,6 +375,43 @@ def _equality_rows(
         rhs.append(e)
         keys.append((("rows", key), 1.0))
     return idx, vals, rhs, keys
+
+
+def _cone(cs: ConstraintSet, key: RowKey) -> tuple[int, np.ndarray, float]:
+    """A ball or tube row as (node, centre q, radius r): ||z_node - q|| <= r."""
+    kind, (a, b) = key
+    if kind == "ball":
+        i, q, r = cs.balls[a]
+        return int(i), q, r
+    nodes, centres, r = cs.tubes[a]
+    return int(nodes[b]), centres[b], r
+
+
+def _cone_curvature(cs: ConstraintSet, Z: np.ndarray, held: Held, nu: dict[RowKey, float]) -> sp.csc_matrix | None:
+    """sum_j nu_j (I - n_j n_j^T) / ||z_i - q_j|| over the held cones with nu_j > 0 (the Hessian of
+    nu_j (||z_i - q_j|| - r_j) at Z, node-major), or None if there is none."""
+    N, d = Z.shape
+    rows: list[np.ndarray] = []
+    cols: list[np.ndarray] = []
+    vals: list[np.ndarray] = []
+    for key in sorted(held["rows"]):  # sorted: the same sums in every process
+        lam = nu.get(key, 0.0)
+        if key[0] == "halfspace" or not lam > 0:
+            continue
+        i, q, _ = _cone(cs, key)
+        diff = Z[i] - q
+        dist = float(np.linalg.norm(diff))
+        if dist <= 0:
+            continue
+        n = diff / dist
+        ix = i * d + np.arange(d)
+        rows.append(np.repeat(ix, d))
+        cols.append(np.tile(ix, d))
+        vals.append((lam / dist * (np.eye(d) - np.outer(n, n))).reshape(-1))
+    if not vals:
+        return None
+    data = (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols)))
+    return sp.csc_matrix(data, shape=(N * d, N * d))
 
 
 def _hessian(band: np.ndarray, v: np.ndarray, d: int) -> sp.csc_matrix:
@@ -388,14 +425,27 @@ def _hessian(band: np.ndarray, v: np.ndarray, d: int) -> sp.csc_matrix:
 
 
 def _kkt_solve(
-    cs: ConstraintSet, band: np.ndarray, v: np.ndarray, c: np.ndarray, Z: np.ndarray, held: Held
+    cs: ConstraintSet,
+    band: np.ndarray,
+    v: np.ndarray,
+    c: np.ndarray,
+    Z: np.ndarray,
+    held: Held,
+    nu: dict[RowKey, float] | None = None,
 ) -> tuple[np.ndarray, dict[HeldKey, float]]:
     """min f(Z) s.t. the held constraints as equalities (cones linearised at Z), by a sparse KKT
-    solve for the step from Z (minimum-norm least squares if the KKT matrix is singular). Returns
-    the nodes and the signed multipliers (sign * nu, >= 0 when right) of the held inequalities."""
+    solve for the step from Z (minimum-norm least squares if the KKT matrix is singular). ``nu``:
+    multiplier estimates of the held cones, whose curvature (:func:`_cone_curvature`) joins the
+    Hessian of the step (a Newton step on the KKT conditions; none: the plain linearisation).
+    Returns the nodes and the signed multipliers (sign * nu, >= 0 when right) of the held inequalities."""
     N, d = Z.shape
     n = N * d
     H = _hessian(band, v, d)
+    curv = _cone_curvature(cs, Z, held, nu) if nu else None
+    top = 2.0 * np.asarray(c, dtype=float).reshape(-1)
+    if curv is not None:  # (H + C) x + B^T nu = 2 c + C Z: the step's model keeps f's gradient at Z
+        H = (H + curv).tocsc()
+        top = top + curv @ Z.reshape(-1)
     idx, vals, rhs, keys = _equality_rows(cs, Z, held)
     m = len(rhs)
     if m:
@@ -404,7 +454,7 @@ def _kkt_solve(
         K = sp.bmat([[H, B.T], [B, None]], format="csc")
     else:
         K = H
-    b = np.concatenate([2.0 * np.asarray(c, dtype=float).reshape(-1), np.asarray(rhs, dtype=float)])
+    b = np.concatenate([top, np.asarray(rhs, dtype=float)])
     x0 = np.concatenate([Z.reshape(-1), np.zeros(m)])
     r0 = b - K @ x0
     try:
@@ -421,14 +471,10 @@ def _kkt_solve(
 def _project_cones(cs: ConstraintSet, Z: np.ndarray, held: Held) -> np.ndarray:
     """Nodes of held cone constraints moved radially onto their spheres."""
     Z = Z.copy()
-    for kind, (a, b) in held["rows"]:
-        if kind == "ball":
-            i, q, r = cs.balls[a]
-        elif kind == "tube":
-            nodes, centres, r = cs.tubes[a]
-            i, q = int(nodes[b]), centres[b]
-        else:
+    for key in sorted(held["rows"]):
+        if key[0] == "halfspace":
             continue
+        i, q, r = _cone(cs, key)
         diff = Z[i] - q
         dist = np.linalg.norm(diff)
         if dist > 0:
@@ -454,12 +500,15 @@ def polish(
         return best
     held = _active_at(cs, Z, threshold)
     has_cones = bool(cs.balls or cs.tubes)
+    # the cones' multiplier estimates for the first Newton step: the certificate's, at Z
+    nu: dict[RowKey, float] = dict(best[1].multipliers["rows"]) if has_cones and best[1].multipliers else {}
     for _ in range(rounds):
         W = Z
         signed: dict[HeldKey, float] = {}
-        for _inner in range(8 if has_cones else 1):  # cones: linearise, solve, project, until settled
-            W_new, signed = _kkt_solve(cs, band, v, c, W, held)
+        for _inner in range(12 if has_cones else 1):  # cones: Newton step, project, until settled
+            W_new, signed = _kkt_solve(cs, band, v, c, W, held, nu)
             W_new = _project_cones(cs, W_new, held)
+            nu = {key[1]: lam for key, lam in signed.items() if key[0] == "rows"}
             settled = np.abs(W_new - W).max() <= 1e-15 * (1.0 + np.abs(W).max())
             W = W_new
             if settled:
