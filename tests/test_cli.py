@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -559,3 +560,11 @@ def test_fit_of_a_one_column_csv_says_it_was_read_as_1d(tmp_path, capsys):
     assert main(["fit", str(p), "--nodes", "5"]) == 2
     assert "was read as one column, d = 1: --weights uniform fits a 1-D map" in capsys.readouterr().err
     assert main(["fit", str(p), "--nodes", "5", "--weights", "uniform"]) == 0
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc (an unwritable folder even for root)")
+def test_an_unwritable_output_folder_is_refused_before_the_fit(capsys):
+    """os.access says yes to root and on read-only mounts: a probe file decides, before EM runs."""
+    assert main(["fit", "lasa:Angle", "--demos", "0", "--out", "/proc/x.csv"]) == 2
+    out, err = capsys.readouterr()
+    assert "--out /proc/x.csv: folder /proc is not writable" in err and "EM iterations" not in out

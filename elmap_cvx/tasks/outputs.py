@@ -165,6 +165,13 @@ def check_output(path: str, suffixes: Sequence[str], option: str) -> Path:
         raise ValueError(f"{option} {path}: {folder} is not a folder")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ValueError(f"{option} {path}: folder {folder} is not writable")
+    try:  # os.access says yes to root, on read-only mounts and in /proc: write a probe file to be sure
+        import tempfile
+
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".elmap-cvx-probe-"):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option} {path}: folder {folder} is not writable ({exc.strerror or exc})") from None
     return p
 
 
