@@ -147,7 +147,7 @@ def test_separable_minimisers_in_closed_form_are_certified_and_polish_finds_them
         cons = [em.ViaPoint(free[4] + [0.3, 0.0], node=4, radius=0.1), em.ViaPoint(free[7], node=7, radius=0.2)]
     elif kind == "tube":
         ref = np.column_stack([np.linspace(-1, 1, 50), np.zeros(50)])
-        cons = [em.Tube(ref, 0.5)]  # the pull on every node outside is < 2 radii (see the xfail below)
+        cons = [em.Tube(ref, 0.5)]  # the pull on every node outside is < 2 radii
     elif kind == "box":
         cons = [em.Box([-0.4, -0.1], [0.4, 0.1])]
     elif kind == "halfspace":
@@ -291,14 +291,9 @@ def test_singular_systems_nodes_without_data():
     assert cf2.gap == np.inf and not cf2.ok
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="polish's cone step (linearise at Z, solve on the tangent plane, project back radially) is a "
-    "fixed-point iteration with factor |1 - rho / r| (rho: distance of the node's unconstrained optimum from "
-    "the centre), so it drifts away when rho > 2 r; certify refuses the result (no wrong answer), but the "
-    "repair fails (reported in tests/MUTANTS.md, 2026-12-23)",
-)
 def test_polish_of_a_narrow_tube_far_from_the_data():
+    """rho / r up to 20 (rho: distance of a node's free optimum from its centre): the curvature-free
+    cone step diverged beyond rho = 2 r (an xfail until 0ba026f); the Newton step repairs it."""
     v0, c0 = _data(0)
     free = c0 / v0[:, None]
     ref = np.column_stack([np.linspace(-1, 1, 50), np.zeros(50)])
@@ -533,3 +528,115 @@ def test_scales_of_an_all_zero_problem_and_primal_of_interior_answers():
     for extra in ([], [em.HalfSpace([1.0, 0.0], 5.0)]):
         cs3 = compile_constraints([em.ViaPoint([0.0, 0.0], node=2), em.ViaPoint([0.0, 0.0], node=6), *extra], N, D)
         assert certify(cs3, band, np.ones(N), Z, Z).primal == pytest.approx(5e-4, rel=1e-12)
+
+
+def test_active_at_holds_a_constraint_met_exactly_at_threshold_zero():
+    """``slack <= threshold``: with threshold 0 a node exactly on a bound or a half-space is held."""
+    cons = [em.Box([-0.5, -0.25], [0.5, 0.75]), em.HalfSpace([0.0, 1.0], 0.5, nodes=[4])]
+    cs = compile_constraints(cons, N, D)
+    Z = np.zeros((N, D))
+    Z[2] = [0.5, -0.25]  # on the upper side of x and the lower side of y, exactly
+    Z[4] = [0.0, 0.5]  # on the half-space y <= 0.5, exactly
+    held = cert._active_at(cs, Z, 0.0)
+    assert held["bounds"] == {(2, 0): +1, (2, 1): -1}
+    assert held["rows"] == {("halfspace", (0, 0))}
+
+
+@pytest.mark.parametrize("target", [1e-4, 1e-2, 0.5])
+@pytest.mark.parametrize("far", ["box", "halfspace"])
+def test_the_stationarity_gap_is_exact_unless_its_bound_is_negligible(far, target):
+    """Nothing active: gap = (1/4) s^T A^-1 s (A = K + diag v, s = 2 (A W - c)). The shortcut
+    |s|^2 / (4 min v) may replace it only when that bound is below 1e-3 x the gap tolerance x energy
+    scale; then the gap lies between the exact value and the bound. Small data (energy scale << 1)
+    and a residual placed at ``target`` x the gap tolerance, below and above the shortcut's limit."""
+    cons = [em.Box([-50.0, -50.0], [50.0, 50.0])] if far == "box" else [em.HalfSpace([1.0, 0.0], 50.0)]
+    v, c = _data()
+    c = 0.01 * c
+    band = ElasticMap.create(N, LAM, MU).stiffness_band()
+    cs = compile_constraints(cons, N, D)
+    A = band_to_dense(band) + np.diag(v)
+    Z = np.linalg.solve(A, c)
+    delta = np.random.default_rng(3).normal(size=Z.shape)
+    s1 = 2.0 * A @ delta
+    e0 = certify(cs, band, v, c, Z + 1e-9 * delta).energy_scale
+    W = Z + np.sqrt(target * DEFAULT_TOLERANCES.gap * e0 / (0.25 * np.sum(s1 * s1) / v.min())) * delta
+    cf = certify(cs, band, v, c, W)
+    assert cf.energy_scale < 0.01 and cf.complementarity == 0.0 and cf.primal == 0.0
+    s = 2.0 * (A @ W - c)
+    exact = 0.25 * float(np.sum(s * np.linalg.solve(A, s)))
+    bound = 0.25 * float(np.sum(s * s)) / v.min()
+    assert bound > 1.2 * exact  # the two differ, so the test tells which was returned
+    negligible = 1e-3 * DEFAULT_TOLERANCES.gap * cf.energy_scale
+    if bound > negligible:
+        assert cf.gap == pytest.approx(exact, rel=1e-6, abs=0.0)
+    else:
+        assert exact * (1 - 1e-9) <= cf.gap <= bound * (1 + 1e-12)
+
+
+def test_tolerances_scale_with_the_problem():
+    """Large data (scale, energy scale >> 1): an answer with stationarity 1e-6 and gap ~1e-12 is
+    within tol.dual x scale and tol.gap x energy scale, and not within them divided by the scales."""
+    for cons in ([em.Box([-5e3, -5e3], [5e3, 5e3])], [em.HalfSpace([1.0, 0.0], 5e3)]):
+        v, c = _data()
+        c = 100.0 * c
+        band = ElasticMap.create(N, LAM, MU).stiffness_band()
+        cs = compile_constraints(cons, N, D)
+        A = band_to_dense(band) + np.diag(v)
+        delta = np.random.default_rng(4).normal(size=(N, D))
+        W = np.linalg.solve(A, c) + 1e-6 * delta / np.abs(2.0 * A @ delta).max()
+        cf = certify(cs, band, v, c, W)
+        tol = DEFAULT_TOLERANCES
+        assert cf.scale > 100 and cf.energy_scale > 1e3
+        assert tol.dual / cf.scale < cf.stationarity <= tol.dual * cf.scale
+        assert tol.gap / cf.energy_scale < cf.gap <= tol.gap * cf.energy_scale
+        assert cf.ok is True
+
+
+def test_every_node_pinned_has_no_gap():
+    """Every node pinned where the data pull elsewhere: the pins' multipliers take the whole
+    gradient, nothing is left to a gap; with a half-space, too (certify's own path)."""
+    v, c = _data()
+    band = ElasticMap.create(N, LAM, MU).stiffness_band()
+    Z = np.column_stack([np.linspace(0.0, 0.5, N), np.zeros(N)])
+    pins = [em.ViaPoint(Z[k], node=k) for k in range(N)]
+    for extra in ([], [em.HalfSpace([1.0, 0.0], 5.0)]):
+        cs = compile_constraints(pins + extra, N, D)
+        cf = certify(cs, band, v, c, Z)
+        assert cf.gap == 0.0 and cf.stationarity == 0.0 and cf.ok is True
+        grad = 2.0 * ((band_to_dense(band) + np.diag(v)) @ Z - c)
+        np.testing.assert_allclose(cf.multipliers["pins"], -grad, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    "cons",
+    [
+        [em.ViaPoint([-1.0, 0.2], node=0), em.HalfSpace([0.0, 1.0], 0.2)],  # a pinned node on the half-space, first
+        [em.Box([-0.75, -0.25], [0.75, 0.6]), em.HalfSpace([1.0, 0.0], 50.0)],  # bounds through certify's own path
+        [em.Box([-0.5, -np.inf], [0.5, 0.6]), em.HalfSpace([-1.0, 1.0], 0.3)],
+    ],
+    ids=["pinned-on-the-row", "box-with-far-row", "box-and-row"],
+)
+def test_reference_minimisers_with_rows_are_certified(cons):
+    """The reference minimiser is certified when a pinned node lies on an active half-space (its
+    row is skipped, the others still get multipliers) and when bounds go through certify's row path
+    (complementarity from the active side's slack)."""
+    cs, band, v, c, Z = _banded_case(cons)
+    cf = certify(cs, band, v, c, Z)
+    assert cf.ok is True, cf.describe()
+    assert cf.complementarity <= 1e-9 * cf.scale
+    assert abs(cf.gap) <= 1e-9 * cf.energy_scale
+    assert np.any(cf.multipliers["bounds"] != 0.0) or any(lam > 0 for lam in cf.multipliers["rows"].values())
+
+
+def test_row_multipliers_are_keyed_by_kind():
+    """The certificate's row multipliers are keyed ("tube" | "ball" | "halfspace", (constraint, row))."""
+    centres = np.column_stack([np.linspace(-1.0, 1.0, N), np.zeros(N)])
+    cons = [em.HalfSpace([0.0, 1.0], 1.0), em.Tube(centres, 0.25)]
+    cs = compile_constraints(cons, N, D)
+    v, c = _data()
+    band = ElasticMap.create(N, LAM, MU).stiffness_band()
+    Z = centres.copy()
+    Z[:, 1] = 0.25  # every node on the tube's surface
+    Z[3, 1] = 1.0  # node 3 on the half-space (outside the tube: not certified, but keyed)
+    kinds = {key[0] for key in certify(cs, band, v, c, Z).multipliers["rows"]}
+    assert kinds == {"tube", "halfspace"}
