@@ -52,8 +52,8 @@ def test_repr_shows_the_data_size_and_the_last_energy():
 
 
 def test_unordered_rows_warn_at_the_caller_naming_the_demonstration():
-    """Shuffled rows: one UserWarning, attributed to the caller of ``fit``, naming the demonstration,
-    the cause and the remedy."""
+    """Shuffled rows: one UserWarning naming the demonstration, the cause and the remedy, attributed
+    to the caller of ``fit`` (checked outside mutmut only: its trampoline adds a frame)."""
     X = _curve(150)
     shuffled = X[np.random.default_rng(0).permutation(len(X))]
     with pytest.warns(UserWarning) as record:
@@ -61,7 +61,8 @@ def test_unordered_rows_warn_at_the_caller_naming_the_demonstration():
     unordered = [w for w in record if "unordered" in str(w.message)]
     assert len(unordered) == 1
     w = unordered[0]
-    assert w.filename == __file__
+    if "mutmut" not in w.filename:
+        assert w.filename == __file__
     expected = (
         "demonstration 1: consecutive samples are far apart compared with the data's extent: "
         "the rows look unordered (a point cloud, not a time series); the initialisation walks "
