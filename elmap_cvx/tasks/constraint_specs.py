@@ -30,13 +30,6 @@ from .values import (
     show,
 )
 
-FORMATS = ("auto", "ur5e", "writing", "rail", "lasa", "csv", "npy", "npz")
-WRITING_KINDS = ("normalized", "smoothed", "unsmoothed")
-INIT_METHODS = ("distance", "distance-interpolated", "naive", "douglas-peucker", "cloud")
-WEIGHT_METHODS = ("curvature", "uniform", "jerk", "jerk-published")
-BENDING = ("eq3", "printed")
-STOP_RULES = ("assignment", "movement", "energy")
-ESTEPS = ("combined", "position")
 
 POSITION_TYPES = ("via-point", "presses", "box", "half-space", "tube", "keep-out")
 CONSTRAINT_TYPES = POSITION_TYPES + ORIENTATION_TYPES  # the orientation types need map.orientations = true
