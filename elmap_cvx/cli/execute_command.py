@@ -86,14 +86,9 @@ def _cmd_execute(args: argparse.Namespace) -> int:
     else:
         n = 6 if model is None else model.n_joints
         q_start = np.array(_floats(args.from_joints, n, "--from-joints"))
-        arm = model or robot.UR5e()
-        outside = arm.limits.violation(q_start)
-        if np.any(outside > 1e-12):
-            j = int(np.argmax(outside))
-            raise ValueError(
-                f"--from-joints: joint {j} ({arm.joint_names[j]}) = {q_start[j]:g} rad lies outside its limits "
-                f"[{arm.limits.lower[j]:.6g}, {arm.limits.upper[j]:.6g}]"
-            )
+        from ..robot.pipeline import _within_limits  # the check plan() makes, here before the fit
+
+        _within_limits(model or robot.UR5e(), q_start, "--from-joints")
     if args.retreat and q_start is None:
         raise ValueError("--retreat moves back to --from-joints; it cannot be 'none'")
     collision: Environment | CollisionChecker | None = None
