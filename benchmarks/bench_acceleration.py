@@ -41,6 +41,8 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from _timing import median_time  # benchmarks/_timing.py (run as a script: its folder is on sys.path)
+
 import elmap_cvx as em
 from elmap_cvx.core import compiled
 from elmap_cvx.core.acceleration import DEFAULTS
@@ -49,15 +51,6 @@ from elmap_cvx.paper.provenance import markdown as provenance_markdown
 from elmap_cvx.paper.solver_comparison import lasa_task
 
 SETTINGS = dict(n_nodes=100, lam=0.01, mu=0.001, init="distance", weights="curvature")
-
-
-def timed(fn, repeats):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def noisy_helix(M=100_000, noise=0.05, turns=2, seed=0):
@@ -82,8 +75,8 @@ def bench_lasa(repeats, acc):
         r = dict(shape=shape)
         for key, kw in (("single", dict(demos=task.demo)), ("hard", dict(demos=task.demo, **hard)),
                         ("seven", dict(demos=demos))):
-            tp, rp = timed(lambda: em.fit(**kw, **SETTINGS), repeats)
-            ta, ra = timed(lambda: em.fit(**kw, **SETTINGS, accelerate=True, acceleration_options=acc), repeats)
+            tp, rp = median_time(lambda: em.fit(**kw, **SETTINGS), repeats)
+            ta, ra = median_time(lambda: em.fit(**kw, **SETTINGS, accelerate=True, acceleration_options=acc), repeats)
             r[key] = dict(tp=tp, ta=ta, ip=rp.iterations, ia=ra.iterations, Ep=rp.energies[-1], Ea=ra.energies[-1],
                           res_p=rp.max_constraint_error, res_a=ra.max_constraint_error,
                           viol_p=rp.max_constraint_violation, viol_a=ra.max_constraint_violation,

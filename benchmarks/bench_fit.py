@@ -17,12 +17,13 @@ from __future__ import annotations
 import argparse
 import platform
 import statistics
-import time
 from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
+
+from _timing import median_time  # benchmarks/_timing.py (run as a script: its folder is on sys.path)
 
 import elmap_cvx as em
 from elmap_cvx.core import compiled
@@ -31,26 +32,17 @@ from elmap_cvx.core.reference import algorithm1
 SETTINGS = dict(n_nodes=100, lam=0.01, mu=0.001, init="distance", weights="curvature")
 
 
-def _median_time(fn, repeats: int) -> tuple[float, object]:
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
-
-
 def bench_lasa(shapes: list[str], repeats: int) -> list[dict]:
     rows = []
     compiled.warm_up()   # Numba loads its cached kernels once per process (~0.2 s): not part of a fit
     for shape in tqdm(shapes, desc="LASA shapes", unit="shape"):
         X = em.datasets.lasa(shape)[0]
-        t_fast, rep = _median_time(lambda: em.fit(X, **SETTINGS), repeats)
+        t_fast, rep = median_time(lambda: em.fit(X, **SETTINGS), repeats)
         with compiled.disabled():
-            t_numpy, rep_numpy = _median_time(lambda: em.fit(X, **SETTINGS), repeats)
+            t_numpy, rep_numpy = median_time(lambda: em.fit(X, **SETTINGS), repeats)
         assert np.array_equal(rep_numpy.assignment, rep.assignment)
         # the literal version gets the same stacked data, weights and initial nodes (its set-up is not timed)
-        t_lit, (Y, _, iters) = _median_time(
+        t_lit, (Y, _, iters) = median_time(
             lambda: algorithm1(rep.data, rep.weights, rep.initial_nodes, SETTINGS["lam"], SETTINGS["mu"]),
             max(1, repeats // 2))
         rows.append(dict(shape=shape, fast=t_fast, numpy=t_numpy, literal=t_lit, iterations=rep.iterations,
@@ -61,7 +53,7 @@ def bench_lasa(shapes: list[str], repeats: int) -> list[dict]:
 
 def bench_large(repeats: int) -> dict:
     X = em.datasets.lasa("Sshape")[0].resampled(10_000)
-    t, rep = _median_time(lambda: em.fit(X, n_nodes=1000, lam=0.01, mu=0.001), repeats)
+    t, rep = median_time(lambda: em.fit(X, n_nodes=1000, lam=0.01, mu=0.001), repeats)
     return dict(time=t, iterations=rep.iterations, e_step=rep.timings["e_step"], m_step=rep.timings["m_step"])
 
 

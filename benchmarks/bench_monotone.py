@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 from pathlib import Path
 
 from threadpoolctl import threadpool_limits
+
+from _timing import median_time  # benchmarks/_timing.py (run as a script: its folder is on sys.path)
 
 import elmap_cvx as em
 from elmap_cvx.core import compiled, monotone
@@ -27,16 +27,6 @@ from elmap_cvx.paper.rail_experiment import ASSIGNMENTS, DEFAULT_DATA, DEFAULT_S
 from elmap_cvx.paper.rail_experiment import load_scenario
 
 DEFAULT_UR5E = Path(__file__).resolve().parents[2] / "shared" / "data" / "ur5e"
-
-
-def _median(fn, repeats: int):
-    """(median seconds, last result) of ``repeats`` calls of fn()."""
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def main() -> None:
@@ -64,7 +54,7 @@ def main() -> None:
         for label, demos in cases:
             base_s = None
             for kind in ASSIGNMENTS:
-                sec, rep = _median(lambda: em.fit(demos, assignment=kind, **PAPER_SETTINGS), args.repeats)
+                sec, rep = median_time(lambda: em.fit(demos, assignment=kind, **PAPER_SETTINGS), args.repeats)
                 base_s = sec if kind == "nearest" else base_s
                 share = rep.timings["e_step"] / rep.timings["total"]
                 lines.append(

@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 from pathlib import Path
 
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
+
+from _timing import median_time  # benchmarks/_timing.py (run as a script: its folder is on sys.path)
 
 import elmap_cvx as em
 from elmap_cvx.core import compiled
@@ -27,16 +27,6 @@ from elmap_cvx.core.keypoints import press_points, via_points_at_samples
 from elmap_cvx.core.orientation_map import ToolAxisWithin, fit_orientation_map
 from elmap_cvx.paper.orientation_experiment import (DEFAULT_DATA, DOWN, LENGTH_SCALE, MAX_ANGLE, RECORDINGS,
                                                     ROTATION_SETTINGS, SETTINGS, down_axis)
-
-
-def _median(fn, repeats: int):
-    """(median seconds, last result) of ``repeats`` calls of fn()."""
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def main() -> None:
@@ -57,7 +47,7 @@ def main() -> None:
                 vias = via_points_at_samples(demo, press_points(demo), SETTINGS["n_nodes"])
                 cone = ToolAxisWithin(MAX_ANGLE, DOWN, down_axis(demo.extras["quaternion_xyzw"]),
                                       nodes=tuple(v.node_index(SETTINGS["n_nodes"]) for v in vias[1:-1]))
-            base_s, base = _median(lambda: em.fit(demo, constraints=vias, **SETTINGS), args.repeats)
+            base_s, base = median_time(lambda: em.fit(demo, constraints=vias, **SETTINGS), args.repeats)
             common = dict(constraints=vias, length_scale=LENGTH_SCALE, **ROTATION_SETTINGS, **SETTINGS)
             cases.append(("orientation map (combined E-step)", lambda: fit_orientation_map(demo, **common)))
             cases.append(("orientation map (position E-step)",
@@ -68,7 +58,7 @@ def main() -> None:
             lines.append(f"| {name} | position-only `fit` (paper) | {1e3 * base_s:.1f} | 1.0 | {base.iterations} "
                          f"| {1e3 * base_s / base.iterations:.2f} | - | - | - |")
             for label, fn in cases:
-                sec, rep = _median(fn, args.repeats)
+                sec, rep = median_time(fn, args.repeats)
                 t = rep.timings
                 lines.append(f"| {name} | {label} | {1e3 * sec:.1f} | {sec / base_s:.1f} | {rep.iterations} | "
                              f"{1e3 * sec / rep.iterations:.2f} | {1e3 * t['e_step']:.0f} | "
