@@ -11,6 +11,7 @@ import numpy as np
 from .. import datasets
 from ..core.em import fit
 from ..tasks.atomic import AtomicBatch
+from .fit_command import check_onto, em_options
 from .outputs import _check_outputs, _floats, _make_folders, _parse_point
 
 
@@ -55,7 +56,9 @@ def _cmd_execute(args: argparse.Namespace) -> int:
             export_options["tcp"] = _floats(args.tcp, 6, "--tcp")
         if args.payload is not None:
             export_options["payload"] = args.payload
+    options = em_options(args)
     demo = datasets.ur5e(args.input)[0]
+    check_onto(args.assignment, demo.n_samples, args.nodes)
     labelled: list[tuple[str, list[float]]] = []
     for k, v in enumerate(args.via):
         labelled.append((f"--via {k} ({v})", _parse_point(v)))
@@ -120,7 +123,7 @@ def _cmd_execute(args: argparse.Namespace) -> int:
 
         limit = ToolAxisCone(args.tool_down_within)
     solver = args.solver or ("kkt" if vias else "closed-form")
-    rep = fit(demo, n_nodes=args.nodes, lam=args.lam, mu=args.mu, constraints=vias, solver=solver)
+    rep = fit(demo, n_nodes=args.nodes, lam=args.lam, mu=args.mu, constraints=vias, solver=solver, **options)
     print(
         f"fit: {rep.iterations} EM iterations ({rep.stop_reason}), {len(vias)} via-points, "
         f"max via-point error {rep.max_constraint_error:.2e} m"

@@ -153,6 +153,54 @@ def _parse_keep_out(text: str, dim: int) -> KeepOut:
     return KeepOut(region, margin=margin)
 
 
+def em_options(args: argparse.Namespace) -> dict:
+    """fit's ``assignment``, ``accelerate`` and ``acceleration_options`` from ``--assignment``, ``--accelerate``
+    and ``--acceleration-method``, checked before any data is read.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``fit`` or ``execute``.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :func:`elmap_cvx.fit`.
+
+    Raises
+    ------
+    ValueError
+        ``--acceleration-method`` without ``--accelerate``, or an order-preserving ``--assignment`` with
+        ``--accelerate``.
+    """
+    if args.acceleration_method is not None and not args.accelerate:
+        raise ValueError(
+            f"--acceleration-method {args.acceleration_method} chooses the method of --accelerate: "
+            "add --accelerate, or leave --acceleration-method out"
+        )
+    if args.assignment != "nearest" and args.accelerate:
+        raise ValueError(
+            f"--assignment {args.assignment} does not combine with --accelerate (the acceleration runs with the "
+            "nearest-node E-step): leave one of them out"
+        )
+    method = args.acceleration_method
+    return dict(
+        assignment=args.assignment,
+        accelerate=args.accelerate,
+        acceleration_options=None if method is None else {"method": method},
+    )
+
+
+def check_onto(assignment: str, n_samples: int, n_nodes: int) -> None:
+    """``--assignment monotone-onto`` gives every node points of every demonstration: refuse fewer samples T per
+    demonstration (after resampling to a common length) than nodes N, before the fit's set-up."""
+    if assignment == "monotone-onto" and n_samples < n_nodes:
+        raise ValueError(
+            f"--assignment monotone-onto gives every node points of every demonstration: it needs at least as "
+            f"many samples per demonstration ({n_samples}) as nodes (--nodes {n_nodes})"
+        )
+
+
 def _check_solver(name: str) -> None:
     from ..solvers import available
 
@@ -176,6 +224,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         if value is not None and not (np.isfinite(value) and value >= 0):
             raise ValueError(f"--{flag} must be a finite number >= 0, got {value}")
     _check_solver(args.solver)
+    options = em_options(args)
     demos = _select(datasets.load(args.input), args.demos)
     dim = int(np.asarray(demos[0].positions).shape[1])
     T = max(int(np.asarray(d.positions).shape[0]) for d in demos)
@@ -191,6 +240,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     mu = mu0 if args.mu is None else args.mu
     if not (np.isfinite(args.energy_tol) and args.energy_tol >= 0):
         raise ValueError(f"--energy-tol must be a finite number >= 0, got {args.energy_tol}")
+    check_onto(args.assignment, T, args.nodes)
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -206,7 +256,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
                 solver=args.solver,
                 stop=args.stop,
                 energy_tol=args.energy_tol,
-                accelerate=args.accelerate,
+                **options,
             )
     except ValueError as exc:
         message = cli_spelling(str(exc))

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-
+from ..core.acceleration import DEFAULTS as ACCELERATION_DEFAULTS
+from ..core.acceleration import METHODS as ACCELERATION_METHODS
 from ..core.em import STOP_RULES
 from ..core.initialisation import INITIALISERS
+from ..core.monotone import KINDS as MONOTONE_KINDS
 from ..core.weights import WEIGHTINGS
 
 NODE_FORMATS = (".csv", ".npy", ".npz")
@@ -27,6 +29,41 @@ def _version() -> str:
         from .. import __version__
 
         return __version__
+
+
+#: ``--assignment``: fit's E-steps, the paper's first
+ASSIGNMENTS = ("nearest",) + MONOTONE_KINDS
+#: ``--acceleration-method``: fit's default method first
+_DEFAULT_METHOD = ACCELERATION_DEFAULTS["method"]
+METHOD_CHOICES = (_DEFAULT_METHOD,) + tuple(m for m in ACCELERATION_METHODS if m != _DEFAULT_METHOD)
+
+
+def add_em_options(parser: argparse.ArgumentParser) -> None:
+    """The E-step and acceleration options of a subcommand that fits (``fit``, ``execute``):
+    ``--assignment``, ``--accelerate`` and ``--acceleration-method``, passed to :func:`elmap_cvx.fit` as
+    ``assignment``, ``accelerate`` and ``acceleration_options={"method": ...}``."""
+    parser.add_argument(
+        "--assignment",
+        default="nearest",
+        choices=ASSIGNMENTS,
+        help="E-step: nearest (every point to its nearest node, the paper, default), monotone (each demo's points "
+        "to nodes in order), monotone-onto (also every node gets points of every demo), monotone-shared (one "
+        "in-order assignment for all demos: follows them at equal phase); not with --accelerate",
+    )
+    parser.add_argument(
+        "--accelerate",
+        action="store_true",
+        help="safeguarded acceleration of the EM iterates (fewer iterations; on LASA about even in time "
+        "or slower); the method: --acceleration-method",
+    )
+    parser.add_argument(
+        "--acceleration-method",
+        default=None,
+        choices=METHOD_CHOICES,
+        help=f"the method of --accelerate (default {_DEFAULT_METHOD}): squarem (SQUAREM extrapolation from two EM "
+        "steps), overrelax (adaptive over-relaxation: more iterations saved, more time spent), anderson "
+        "(Anderson mixing of the last iterates)",
+    )
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -119,11 +156,7 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument(
         "--energy-tol", type=float, default=1e-9, help="relative energy decrease of --stop energy (default 1e-9)"
     )
-    f.add_argument(
-        "--accelerate",
-        action="store_true",
-        help="safeguarded over-relaxation of the EM iterates (fewer iterations, on LASA not less time)",
-    )
+    add_em_options(f)
     f.add_argument(
         "--out",
         default=None,
@@ -152,6 +185,7 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--lam", type=float, default=0.01, help="stretching stiffness lambda (default 0.01)")
     x.add_argument("--mu", type=float, default=0.01, help="bending stiffness mu (default 0.01)")
     x.add_argument("--solver", default=None, help="M-step solver (default: kkt, or closed-form without via-points)")
+    add_em_options(x)
     x.add_argument(
         "--orientation",
         default="monotone",
