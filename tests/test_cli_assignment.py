@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 from itertools import combinations
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,6 +23,7 @@ ASSIGNMENT_CHOICES = ["nearest", "monotone", "monotone-onto", "monotone-shared"]
 METHOD_CHOICES = ["squarem", "overrelax", "anderson"]
 #: the CLI's default stiffness for seven demonstrations
 LAM, MU = 0.1, 0.01
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "rail_reaching_shared.toml"
 
 
 def _settings() -> dict[str, dict]:
@@ -161,3 +163,26 @@ def test_execute_passes_the_options_to_its_fit(pushing, extra, options, tmp_path
     assert fitted[0].iterations == ref.iterations
     plain = em.fit(demo, **common)  # (the monotone E-step ends on the nearest-node map here, 2 iterations later)
     assert ref.iterations != plain.iterations or not np.array_equal(ref.nodes, plain.nodes)
+
+
+def _length(x: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(x, axis=0), axis=1).sum())
+
+
+def test_the_shared_example_follows_the_bundle(shared_data, tmp_path, capsys):
+    """examples/rail_reaching_shared.toml run by ``elmap-cvx run``: the map through user 1's start and end is
+    at most 1.2x as long as the sample-wise mean of the five demonstrations (issue 17's target), where the
+    nearest-node E-step with the same settings loops (more than 1.5x)."""
+    assert re.search(r'^assignment = "monotone-shared"', EXAMPLE.read_text(), re.M)
+    assert main(["run", str(EXAMPLE), "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    nodes = np.loadtxt(tmp_path / "nodes.csv", delimiter=",", skiprows=1)
+    demos = [em.datasets.load(shared_data / "rail" / "reaching" / f"{u}.mat")[3] for u in range(1, 6)]
+    X = np.stack([d.positions for d in demos])  # (5, 1000, 3): equal lengths, no resampling
+    mean_demo = X.mean(axis=0)
+    assert _length(nodes) <= 1.2 * _length(mean_demo)
+    np.testing.assert_array_equal(nodes[0], X[0, 0])
+    np.testing.assert_array_equal(nodes[-1], X[0, -1])
+    ends = [em.ViaPoint(X[0, 0], node=0), em.ViaPoint(X[0, -1], node=-1)]
+    nearest = em.fit(demos, n_nodes=100, lam=0.01, mu=0.1, constraints=ends)
+    assert _length(nearest.nodes) > 1.5 * _length(mean_demo)
