@@ -76,6 +76,9 @@ figures: $(STAMP)
 #   make mutants MUTANTS="elmap_cvx.metrics.* elmap_cvx.constraints.*"
 # MUTANTS_MODULE=NAME runs one module with its own tests (section [mutants.NAME] of setup.cfg), e.g.
 #   nice -n 19 make mutants MUTANTS_MODULE=constraints MUTANTS_JOBS=1 MUTANTS_DIR=/tmp/mutants-constraints
+# MUTANTS_MODULE=compiled also strips the @_njit decorators of core/compiled.py in the copy
+# (tests/mutants/undecorate.py; mutmut skips decorated functions) and runs with NUMBA_DISABLE_JIT=1
+# (the kernels then run as Python, as they do without their decorators)
 MUTANTS_DIR ?= /tmp/elmap_cvx-mutants
 MUTANTS ?=
 MUTANTS_MODULE ?=
@@ -90,7 +93,8 @@ mutants: $(STAMP)
 		c = cp.ConfigParser(interpolation=None); c.read('setup.cfg'); s = c['mutants.$(MUTANTS_MODULE)']; \
 		c['mutmut']['only_mutate'] = s['only_mutate']; c['mutmut']['pytest_add_cli_args_test_selection'] = s['tests']; \
 		c.write(open('setup.cfg', 'w'))"; fi
-	cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut run --max-children $(MUTANTS_JOBS) $(foreach m,$(MUTANTS),'$(m)')
+	if [ "$(MUTANTS_MODULE)" = compiled ]; then $(BIN)/python tests/mutants/undecorate.py $(MUTANTS_DIR)/elmap_cvx/core/compiled.py; fi
+	cd $(MUTANTS_DIR) && $(if $(filter compiled,$(MUTANTS_MODULE)),NUMBA_DISABLE_JIT=1) $(abspath $(BIN))/mutmut run --max-children $(MUTANTS_JOBS) $(foreach m,$(MUTANTS),'$(m)')
 	@echo "mutants per module and status (killed / survived / not checked ...):"
 	@cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut results --all true | \
 		awk -F': ' '{n = $$1; sub(/^ +/, "", n); sub(/\.x(ǁ|_).*/, "", n); c[n ": " $$2]++} \
