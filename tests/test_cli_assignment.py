@@ -40,12 +40,14 @@ def direct():
     return {name: em.fit(demos, n_nodes=NODES, lam=LAM, mu=MU, **kw) for name, kw in _settings().items()}
 
 
-def _cli_fit(tmp_path, capsys, extra: list[str]) -> tuple[np.ndarray, int]:
+def _cli_fit(tmp_path, capsys, extra: list[str]) -> tuple[np.ndarray, int, str]:
+    """elmap-cvx fit with ``extra``: the written nodes, the printed EM iterations and the whole stdout."""
     out = tmp_path / "nodes.npy"
     assert main(["fit", f"lasa:{SHAPE}", "--nodes", str(NODES), *extra, "--out", str(out)]) == 0
-    printed = re.search(r"(\d+) EM iterations", capsys.readouterr().out)
+    text = capsys.readouterr().out
+    printed = re.search(r"(\d+) EM iterations", text)
     assert printed is not None
-    return np.load(out), int(printed.group(1))
+    return np.load(out), int(printed.group(1)), text
 
 
 def test_the_choices_are_fits_options():
@@ -62,21 +64,27 @@ def test_the_settings_give_different_maps(direct):
 
 @pytest.mark.parametrize("kind", ASSIGNMENT_CHOICES)
 def test_assignment_reaches_fit(kind, direct, tmp_path, capsys):
-    nodes, iterations = _cli_fit(tmp_path, capsys, ["--assignment", kind])
+    nodes, iterations, text = _cli_fit(tmp_path, capsys, ["--assignment", kind])
     np.testing.assert_array_equal(nodes, direct[kind].nodes)
     assert iterations == direct[kind].iterations
+    assert ("E-step: " in text) == (kind != "nearest") and (kind == "nearest" or f"E-step: {kind}\n" in text)
 
 
 @pytest.mark.parametrize("method", METHOD_CHOICES)
 def test_acceleration_method_reaches_fit(method, direct, tmp_path, capsys):
-    nodes, iterations = _cli_fit(tmp_path, capsys, ["--accelerate", "--acceleration-method", method])
-    np.testing.assert_array_equal(nodes, direct[f"accelerate-{method}"].nodes)
-    assert iterations == direct[f"accelerate-{method}"].iterations
+    nodes, iterations, text = _cli_fit(tmp_path, capsys, ["--accelerate", "--acceleration-method", method])
+    ref = direct[f"accelerate-{method}"]
+    np.testing.assert_array_equal(nodes, ref.nodes)
+    assert iterations == ref.iterations
+    counts = ref.acceleration
+    line = f"acceleration: {method}, {counts['accepted']} of {counts['proposed']} extrapolated steps accepted"
+    assert line in text
 
 
 def test_accelerate_alone_is_squarem(direct, tmp_path, capsys):
-    nodes, _ = _cli_fit(tmp_path, capsys, ["--accelerate"])
+    nodes, _, text = _cli_fit(tmp_path, capsys, ["--accelerate"])
     np.testing.assert_array_equal(nodes, direct["accelerate-squarem"].nodes)
+    assert "acceleration: squarem, " in text
 
 
 @pytest.mark.parametrize("command", ["fit", "execute"])

@@ -11,7 +11,7 @@ import numpy as np
 from .. import datasets
 from ..core.em import fit
 from ..tasks.atomic import AtomicBatch
-from .fit_command import check_onto, em_options
+from .fit_command import check_onto, em_options, em_summary
 from .outputs import _check_outputs, _floats, _make_folders, _parse_point
 
 
@@ -128,6 +128,9 @@ def _cmd_execute(args: argparse.Namespace) -> int:
         f"fit: {rep.iterations} EM iterations ({rep.stop_reason}), {len(vias)} via-points, "
         f"max via-point error {rep.max_constraint_error:.2e} m"
     )
+    summary = em_summary(args, rep)
+    if summary:
+        print(f"fit: {summary}")
     plan = robot.plan_demonstration(
         rep,
         demo,

@@ -15,7 +15,7 @@ from ..core.em import fit
 from ..constraints import Box, Capsule, KeepOut, Sphere, ViaPoint
 from ..tasks.atomic import AtomicBatch
 from .outputs import _check_outputs, _floats, _make_folders, _select, _write_nodes
-from .parser import NODE_FORMATS, ZIGZAG_FACTOR
+from .parser import _DEFAULT_METHOD, NODE_FORMATS, ZIGZAG_FACTOR
 
 
 #: fit's argument names and values in its messages, as the command line spells them
@@ -191,6 +191,21 @@ def em_options(args: argparse.Namespace) -> dict:
     )
 
 
+def em_summary(args: argparse.Namespace, rep) -> str | None:
+    """One line on a non-default E-step or the acceleration of the fit ``rep`` (None for the paper's EM)."""
+    parts = []
+    if args.assignment != "nearest":
+        parts.append(f"E-step: {args.assignment}")
+    if args.accelerate:
+        acc = rep.acceleration
+        method = args.acceleration_method or _DEFAULT_METHOD
+        parts.append(
+            f"acceleration: {method}, {acc.get('accepted', 0)} of {acc.get('proposed', 0)} extrapolated steps "
+            f"accepted, {acc.get('e_steps', 0)} E-steps"
+        )
+    return "; ".join(parts) or None
+
+
 def check_onto(assignment: str, n_samples: int, n_nodes: int) -> None:
     """``--assignment monotone-onto`` gives every node points of every demonstration: refuse fewer samples T per
     demonstration (after resampling to a common length) than nodes N, before the fit's set-up."""
@@ -270,6 +285,9 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         f"lambda={lam:g}, mu={mu:g}: {rep.iterations} EM iterations ({rep.stop_reason}), "
         f"energy {rep.energies[-1]:.6g}, {1e3 * rep.timings['total']:.1f} ms"
     )
+    summary = em_summary(args, rep)
+    if summary:
+        print(summary)
     if vias:
         print(f"{len(vias)} via-point(s), solver {rep.solver}, largest via-point error {rep.max_constraint_error:.2e}")
     if keep_out:
