@@ -215,6 +215,8 @@ OPTIONS = {
         "--stop",
         "--energy-tol",
         "--keep-out",
+        "--assignment",
+        "--acceleration-method",
     ],
     "execute": [
         "--via",
@@ -243,6 +245,8 @@ OPTIONS = {
         "--urdf",
         "--out",
         "--plot",
+        "--assignment",
+        "--acceleration-method",
     ],
     "run": ["--out"],
     "check": [],
@@ -250,7 +254,7 @@ OPTIONS = {
 }
 FLAGS = {
     "fit": ["--accelerate"],
-    "execute": ["--presses", "--no-ends", "--retreat", "--no-table", "--no-collision-check"],
+    "execute": ["--presses", "--no-ends", "--retreat", "--no-table", "--no-collision-check", "--accelerate"],
     "run": [],
     "check": [],
     "demo": ["--quiet"],
