@@ -454,3 +454,35 @@ def test_accelerated_fits_do_not_depend_on_the_data_origin_or_scale(method):
         assert rep.iterations == ref.iterations
         assert rep.acceleration == ref.acceleration
         np.testing.assert_allclose(rep.nodes, scale * ref.nodes + shift, rtol=0, atol=1e-7 * scale * 3e4)
+
+
+@pytest.mark.parametrize("seed, n_nodes", [(0, 60), (4, 40)])
+def test_keep_out_fits_end_settled_not_on_the_first_repeated_assignment(seed, n_nodes):
+    """With keep-outs an unchanged assignment ends EM only once the last M-step moved no node more than
+    SETTLE L (L the data frame's length), and a repeated assignment is no "cycle" (the planes moved).
+    Brute force on the recorded M-steps: these fits keep an assignment for several M-steps while the map
+    still slides, and end at the first M-step that moved less than SETTLE L."""
+    from elmap_cvx.core.keepout import SETTLE
+    from elmap_cvx.solvers.frame import frame_of
+
+    from conftest import wavy_curve
+
+    X = wavy_curve(300, 2, seed=seed)
+    keep = em.KeepOut(em.Sphere([5.0, 0.4], 1.2), margin=0.1)
+    steps = []
+    rep = em.fit(
+        X, n_nodes=n_nodes, constraints=[keep], callback=lambda i, v, c, a, b: steps.append((a.copy(), b.copy()))
+    )
+    G, tol = rep.data, SETTLE * frame_of(rep.data).length
+
+    def labels(Y):
+        return np.argmin(((G[:, None, :] - Y[None, :, :]) ** 2).sum(axis=2), axis=1)
+
+    keys = [labels(a).tobytes() for a, _ in steps] + [labels(steps[-1][1]).tobytes()]
+    moved = [float(np.sqrt(((b - a) ** 2).sum(axis=1)).max()) for a, b in steps]
+    # EM ends after M-step t (1-based) at the first t whose E-step repeats the assignment and which moved <= tol
+    ends = [t for t in range(1, len(steps) + 1) if keys[t] == keys[t - 1] and moved[t - 1] <= tol]
+    sliding = [t for t in range(1, len(steps) + 1) if keys[t] == keys[t - 1] and moved[t - 1] > tol]
+    assert sliding and min(sliding) < rep.iterations  # the same assignment while the map still slid
+    assert (rep.stop_reason, rep.iterations) == ("assignment", ends[0])
+    assert ends == [len(steps)]
