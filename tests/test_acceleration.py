@@ -109,7 +109,8 @@ def test_rejected_candidates_fall_back_to_the_plain_step(name, kwargs, monkeypat
     monkeypatch.setattr(acceleration.OverRelaxation, "propose", bad)
     plain = em.fit(**kwargs)
     for method in ("overrelax", "anderson"):
-        rep = em.fit(**kwargs, accelerate=True, acceleration_options=dict(method=method))
+        # (start="init": the plain fit's start; the pin-aware one is tested below)
+        rep = em.fit(**kwargs, accelerate=True, acceleration_options=dict(method=method, start="init"))
         assert rep.acceleration["accepted"] == 0
         assert rep.iterations == plain.iterations and rep.stop_reason == plain.stop_reason
         np.testing.assert_array_equal(rep.nodes, plain.nodes)
@@ -126,8 +127,15 @@ def test_rejected_squarem_candidates_leave_plain_em(name, kwargs, monkeypatch):
 
     monkeypatch.setattr(acceleration, "squarem_step", bad)
     plain = em.fit(**kwargs)
-    rep = em.fit(**kwargs, accelerate=True, acceleration_options=dict(method="squarem"))
+    rep = em.fit(**kwargs, accelerate=True, acceleration_options=dict(method="squarem", start="init"))
     assert rep.acceleration["accepted"] == 0 and rep.acceleration["proposed"] >= 1
+    assert rep.iterations == plain.iterations and rep.stop_reason == plain.stop_reason
+    np.testing.assert_array_equal(rep.nodes, plain.nodes)
+    np.testing.assert_array_equal(rep.energies, plain.energies)
+    # with the default start (pin-aware where there are hard via-points): plain EM from that start
+    rep = em.fit(**kwargs, accelerate=True)
+    plain = em.fit(**{**kwargs, "init": rep.initial_nodes})
+    assert rep.acceleration["accepted"] == 0
     assert rep.iterations == plain.iterations and rep.stop_reason == plain.stop_reason
     np.testing.assert_array_equal(rep.nodes, plain.nodes)
     np.testing.assert_array_equal(rep.energies, plain.energies)

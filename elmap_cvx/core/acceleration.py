@@ -121,10 +121,19 @@ __all__ = [
 ]
 
 #: Options of ``fit(accelerate=True, acceleration_options=...)``.
+#: ``start``: "pins" (with hard via-points and the default ``init="distance"``, the nodes start spread
+#: between the pins, :mod:`elmap_cvx.core.pinned_start`) or "init" (the start ``fit`` was given).
 DEFAULTS: dict[str, Any] = dict(
-    method="squarem", growth=2.0, max_step=16.0, window=5, regularisation=1e-10, restart_on_reject=False
+    method="squarem",
+    growth=2.0,
+    max_step=16.0,
+    window=5,
+    regularisation=1e-10,
+    restart_on_reject=False,
+    start="pins",
 )
 METHODS = ("overrelax", "anderson", "squarem")
+STARTS = ("pins", "init")
 
 
 def options(given: dict[str, Any] | None) -> dict[str, Any]:
@@ -136,6 +145,8 @@ def options(given: dict[str, Any] | None) -> dict[str, Any]:
         if key not in DEFAULTS:
             raise ValueError(f"acceleration_options: unknown key {key!r} (known: {sorted(DEFAULTS)})")
         opts[key] = value
+    if opts["start"] not in STARTS:
+        raise ValueError(f"acceleration_options['start'] must be one of {STARTS}, got {opts['start']!r}")
     if opts["method"] not in METHODS:
         raise ValueError(f"acceleration_options['method'] must be one of {METHODS}, got {opts['method']!r}")
     if not (np.isfinite(opts["growth"]) and opts["growth"] > 1.0):

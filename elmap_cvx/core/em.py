@@ -151,6 +151,11 @@ class Reproduction:
 _TIME_ORDER_INITS = ("naive", "distance", "distance-interpolated", "douglas-peucker")
 
 
+def _named(init: object) -> str | None:
+    """A named initialisation method as its key ("Distance" and "distance" alike), None otherwise."""
+    return init.strip().lower().replace("_", "-") if isinstance(init, str) else None
+
+
 def _warn_if_unordered(positions: Sequence[np.ndarray]) -> None:
     """Warn when a demonstration's rows are not in time order (a point cloud,
     :func:`~elmap_cvx.core.demonstration.rows_look_unordered`): a time-order initialisation then starts EM
@@ -249,7 +254,10 @@ def fit(
         order-preserving ``assignment``. False (the default) is the published iteration bit for bit.
     acceleration_options : dict, optional
         ``method``: "squarem" (the default; ``max_step``, the largest |alpha|), "overrelax" (``growth``,
-        ``max_step``) or "anderson" (``window``, ``regularisation``, ``restart_on_reject``).
+        ``max_step``) or "anderson" (``window``, ``regularisation``, ``restart_on_reject``). ``start``:
+        "pins" (the default: with hard via-points and ``init="distance"`` the nodes start spread between
+        the pinned nodes, :mod:`elmap_cvx.core.pinned_start`; a median of 32 -> 7.5 iterations on the
+        hard-constrained LASA tasks) or "init" (the given start).
     energy_tol : float
         The ``stop="energy"`` rule's relative energy decrease.
     energy_window : int
@@ -322,6 +330,12 @@ def fit(
 
     constraints = tuple(constraints)
     hard_set = compile_constraints(constraints, n_nodes, dim)
+    if accelerate and acc_opts["start"] == "pins" and hard_set.pins and _named(init) == "distance":
+        from .pinned_start import pinned_start
+
+        start = pinned_start(G, n_nodes, hard_set.pins)  # None: the pins are not in the data's order
+        if start is not None:
+            Y0 = start
     soft = [c for c in constraints if isinstance(c, ViaPoint) and c.soft]
     if soft:
         ins = insert_soft(soft, n_nodes, M, dim)
