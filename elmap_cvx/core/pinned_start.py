@@ -66,8 +66,8 @@ def pinned_start_indices(G: np.ndarray, n_nodes: int, pins: Mapping[int, np.ndar
     for node in sorted(pins):
         if not 0 <= node < N:
             raise ValueError(f"pins: node {node} outside 0..{N - 1}")
-        p = np.asarray(pins[node], dtype=float)
-        knots[int(node)] = int(np.argmin(np.sum((G - p) ** 2, axis=1)))
+        diff = G - np.asarray(pins[node], dtype=float)
+        knots[int(node)] = int(np.argmin(np.einsum("ij,ij->i", diff, diff)))
     nodes = sorted(knots)
     rows = [knots[k] for k in nodes]
     if any(b < a for a, b in zip(rows, rows[1:])):
