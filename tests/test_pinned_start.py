@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import elmap_cvx as em
-from elmap_cvx.core.initialisation import distance_indices
-from elmap_cvx.core.pinned_start import pinned_start, pinned_start_indices
+from elmap_cvx.core.initialisation import distance_interpolated
+from elmap_cvx.core.pinned_start import pinned_start
 from elmap_cvx.paper.solver_comparison import lasa_task
 
 
@@ -19,33 +19,39 @@ def _arc(G):
     return np.array(s)
 
 
-def _check_rule(G, N, pins, idx):
-    """idx against the rule of the module docstring, written out node by node."""
+def _point_at(G, s, t):
+    """The point at arc length t along the polyline G, by a walk over its segments (the reference)."""
+    for j in range(len(G) - 1):
+        if s[j] <= t < s[j + 1]:
+            return G[j] + (t - s[j]) / (s[j + 1] - s[j]) * (G[j + 1] - G[j])
+    return G[-1]
+
+
+def _check_rule(G, N, pins, Y):
+    """Y against the rule of the module docstring, written out node by node."""
     s = _arc(G)
     M = len(G)
     knots = {0: 0, N - 1: M - 1}
     for k, p in pins.items():
         knots[k] = int(np.argmin([np.sum((g - p) ** 2) for g in G]))
     nodes = sorted(knots)
-    assert idx[0] == knots[0] and idx[-1] == knots[N - 1]
+    tol = 1e-9 * max(1.0, np.abs(G).max())
     for ka, kb in zip(nodes, nodes[1:]):
         ja, jb = knots[ka], knots[kb]
-        assert idx[ka] == ja and idx[kb] == jb
+        np.testing.assert_array_equal(Y[ka], G[ja])
+        np.testing.assert_array_equal(Y[kb], G[jb])
         for k in range(ka + 1, kb):
             target = s[ja] + (k - ka) / (kb - ka) * (s[jb] - s[ja])
-            j = idx[k]
-            assert ja <= j <= jb
-            slack = 1e-12 * max(1.0, s[-1])
-            assert s[j] >= target - slack, (k, j, s[j], target)  # reached the target ...
-            assert j == ja or s[j - 1] < target + slack, (k, j)  # ... first
+            np.testing.assert_allclose(Y[k], _point_at(G, s, target), rtol=0, atol=tol)
 
 
 @pytest.mark.parametrize("shape", ["Angle", "Line", "Sshape", "heee"])
-def test_without_pins_it_is_the_distance_initialisation(shape):
+def test_without_pins_it_is_the_interpolated_distance_initialisation(shape):
     for demo in em.datasets.lasa(shape)[:3]:
         G = demo.positions
         for N in (2, 3, 17, 100):
-            assert np.array_equal(pinned_start_indices(G, N, {}), distance_indices(G, N))
+            Y = pinned_start(G, N, {})
+            np.testing.assert_allclose(Y, distance_interpolated(G, N), rtol=0, atol=1e-12 * np.abs(G).max())
 
 
 @pytest.mark.parametrize("shape", ["Angle", "Line", "JShape", "WShape"])
@@ -57,28 +63,31 @@ def test_nodes_are_spread_by_arc_length_between_the_pins(shape):
             nodes = np.sort(rng.choice(np.arange(1, N - 1), size=min(3, N - 2), replace=False))
             rows = np.sort(rng.choice(len(G), size=len(nodes), replace=False))
             pins = {int(k): G[j] + 1e-3 for k, j in zip(nodes, rows)}
-            idx = pinned_start_indices(G, N, pins)
-            assert idx is not None and np.all(np.diff(idx) >= 0)
-            _check_rule(G, N, pins, idx)
+            Y = pinned_start(G, N, pins)
+            assert Y is not None
+            _check_rule(G, N, pins, Y)
 
 
 def test_pins_at_the_ends_replace_the_end_rows():
     G = np.c_[np.linspace(0.0, 9.0, 10), np.zeros(10)]
-    idx = pinned_start_indices(G, 4, {0: np.array([2.2, 0.0]), 3: np.array([7.9, 0.1])})
-    assert idx.tolist() == [2, 4, 6, 8]
+    Y = pinned_start(G, 4, {0: np.array([2.2, 0.0]), 3: np.array([7.9, 0.1])})
+    np.testing.assert_allclose(Y[:, 0], [2.0, 4.0, 6.0, 8.0], rtol=0, atol=1e-12)
 
 
 def test_pins_out_of_the_data_order_give_no_start():
     G = np.c_[np.linspace(0.0, 9.0, 10), np.zeros(10)]
-    assert pinned_start_indices(G, 5, {1: np.array([8.0, 0.0]), 3: np.array([1.0, 0.0])}) is None
     assert pinned_start(G, 5, {1: np.array([8.0, 0.0]), 3: np.array([1.0, 0.0])}) is None
 
 
-def test_more_nodes_than_rows_in_a_piece_repeat_rows():
+def test_more_nodes_than_rows_and_zero_length_pieces():
     G = np.c_[np.arange(6.0), np.zeros(6)]
-    idx = pinned_start_indices(G, 8, {6: G[2]})
-    _check_rule(G, 8, {6: G[2]}, idx)
-    assert idx[-2] == 2 and idx[-1] == 5
+    Y = pinned_start(G, 8, {6: G[2]})
+    _check_rule(G, 8, {6: G[2]}, Y)
+    G2 = np.r_[G[:3], G[2:3], G[2:3], G[3:]]  # repeated rows: zero-length segments
+    Y2 = pinned_start(G2, 9, {4: G2[3]})
+    _check_rule(G2, 9, {4: G2[3]}, Y2)
+    Y3 = pinned_start(G2, 9, {2: G2[2], 5: G2[4]})  # a piece of zero length between two pins
+    np.testing.assert_array_equal(Y3[2:6], np.repeat(G2[2:3], 4, axis=0))
 
 
 def test_translation_and_scale_move_the_start_alike():
@@ -102,11 +111,11 @@ def test_input_is_not_modified_and_the_result_is_a_copy():
 def test_bad_input_is_named():
     G = np.c_[np.arange(5.0), np.zeros(5)]
     with pytest.raises(ValueError, match="pins: node 7"):
-        pinned_start_indices(G, 5, {7: G[1]})
+        pinned_start(G, 5, {7: G[1]})
     with pytest.raises(ValueError, match="G: expected an"):
-        pinned_start_indices(G[:, 0], 5, {})
+        pinned_start(G[:, 0], 5, {})
     with pytest.raises(ValueError, match="n_nodes"):
-        pinned_start_indices(G, 1, {})
+        pinned_start(G, 1, {})
 
 
 # ---- in fit: accelerate=True starts there (acceleration_options start="pins", the default)
