@@ -14,6 +14,7 @@ from typing import Callable, Sequence, Union
 
 import numpy as np
 
+from .numerics.onepass import any_finite
 from .numerics.validate import (
     NodeSelection,
     check_node_selection,
@@ -389,7 +390,7 @@ class ConstraintSet:
     @property
     def has_bounds(self) -> bool:
         """True when some node has a finite lower or upper bound (a box or an axis-aligned half-space)."""
-        return bool(np.isfinite(self.lower).any() or np.isfinite(self.upper).any())
+        return any_finite(self.lower) or any_finite(self.upper)
 
     def kinds(self) -> set[str]:
         """Which kinds are present: "pins", "bounds", "halfspaces", "balls", "tubes", "custom"."""
@@ -521,8 +522,7 @@ def compile_constraints(constraints: Sequence[object], n_nodes: int, dim: int) -
 
 
 def _check_cheap_infeasibility(cs: ConstraintSet, pin_source, box_source, constraints) -> None:
-    empty = np.argwhere(cs.lower > cs.upper)
-    if empty.size:
+    if box_source and (empty := np.argwhere(cs.lower > cs.upper)).size:  # only boxes move lower, upper off -+inf
         node = int(empty[0, 0])
         boxes = [b for b, idx in box_source if node in idx]
         raise _conflict(f"the boxes on node {node} do not intersect", *boxes)

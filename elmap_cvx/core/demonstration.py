@@ -19,6 +19,7 @@ from typing import Any, Iterable, Sequence, Union
 
 import numpy as np
 
+from ..numerics.onepass import unordered_statistics
 from ..numerics.validate import as_points
 
 MIN_SAMPLES = 3
@@ -34,8 +35,9 @@ class Demonstration:
     Parameters
     ----------
     positions : (T, d) array_like
-        The samples x_1 ... x_T [data units: LASA millimetres, the robot recordings metres], T >= 3; a 1-D
-        array is one coordinate.
+        The samples x_1 ... x_T [data units: LASA millimetres, the robot recordings metres], T >= 3. A 1-D
+        array is refused (one coordinate of a 2-D demonstration is not a demonstration of its own by
+        accident): ``X[:, None]`` gives a (T, 1) demonstration.
     times : (T,) array_like, optional
         Time stamps [s], finite, non-decreasing, spanning a positive duration; None: untimed.
     name : str
@@ -46,7 +48,8 @@ class Demonstration:
     Raises
     ------
     ValueError
-        Too few samples, NaN or inf, or ``times`` / ``extras`` that do not match T or are not ordered.
+        A 1-D array, too few samples, NaN or inf, or ``times`` / ``extras`` that do not match T or are
+        not ordered.
     """
 
     positions: np.ndarray
@@ -56,15 +59,8 @@ class Demonstration:
 
     def __post_init__(self) -> None:
         label = f"demonstration {self.name!r}" if self.name else "demonstration"
-        pos = as_points(
-            self.positions,
-            f"{label} positions",
-            min_rows=MIN_SAMPLES,
-            row="sample",
-            letter="T",
-            allow_1d=True,
-            copy=True,
-        )
+        _refuse_1d(self.positions, f"{label} positions")
+        pos = as_points(self.positions, f"{label} positions", min_rows=MIN_SAMPLES, row="sample", letter="T", copy=True)
         T = pos.shape[0]
         pos.setflags(write=False)
         object.__setattr__(self, "positions", pos)
@@ -138,6 +134,20 @@ class Demonstration:
 DemoLike = Union[Demonstration, np.ndarray, Sequence[Sequence[float]]]
 
 
+def _refuse_1d(x: object, name: str) -> None:
+    """ValueError for a 1-D array (or flat list of numbers) given as a demonstration, naming its shape
+    and how to pass one coordinate ((T, 1)); anything else is left to :func:`as_points`."""
+    try:
+        shape = np.shape(x)  # type: ignore[call-overload]
+    except ValueError:  # ragged: as_points says so
+        return
+    if len(shape) == 1:
+        raise ValueError(
+            f"{name}: got a 1-D array of shape {shape}, need a (T, d) array (T samples of d coordinates); "
+            "for 1-D data pass X[:, None], a (T, 1) demonstration"
+        )
+
+
 def as_demonstrations(data: DemoLike | Iterable[DemoLike], name: str = "demos") -> list[Demonstration]:
     """Normalise the inputs ``fit`` accepts to a non-empty list of Demonstration.
 
@@ -175,7 +185,8 @@ def as_demonstrations(data: DemoLike | Iterable[DemoLike], name: str = "demos") 
                 x if isinstance(x, Demonstration) else Demonstration(x, name=f"{name}[{k}]") for k, x in enumerate(data)
             ]
         # a nested list of numbers is one demonstration
-        return [Demonstration(as_points(data, name, min_rows=0, row="sample", letter="T", allow_1d=True))]
+        _refuse_1d(data, name)
+        return [Demonstration(as_points(data, name, min_rows=0, row="sample", letter="T"))]
     raise ValueError(f"{name}: expected a Demonstration, a (T, d) array or a list of them, got {type(data).__name__}")
 
 
@@ -215,6 +226,8 @@ def interleave(arrays: Sequence[np.ndarray]) -> np.ndarray:
     -------
     (m T, ...) ndarray
     """
+    if len(arrays) == 1:  # m = 1: G is the demonstration itself (a C-ordered copy, as np.stack makes)
+        return np.array(arrays[0], order="C")
     stacked = np.stack([np.asarray(a) for a in arrays], axis=1)  # (T, m, ...)
     return stacked.reshape((stacked.shape[0] * stacked.shape[1],) + stacked.shape[2:])
 
@@ -244,7 +257,8 @@ def stack(demos: Sequence[Demonstration]) -> np.ndarray:
 def rows_look_unordered(X: np.ndarray) -> bool:
     """Whether the rows of X look like an unordered cloud rather than a time series: T >= 100 and
     consecutive rows on average more than 0.1 x the data's extent apart (a demonstration's mean step is
-    at most its path length / 99). Estimated from about 64 steps and rows spread over X (cheap enough
+    at most its path length / 99). Estimated from about 64 steps and rows spread over X, in one
+    compiled pass (:func:`elmap_cvx.numerics.onepass.unordered_statistics`: ~1 us, cheap enough
     for every fit).
 
     Parameters
@@ -259,9 +273,5 @@ def rows_look_unordered(X: np.ndarray) -> bool:
     T = X.shape[0]
     if T < 100:
         return False
-    s = T // 64
-    rows = X[::s]
-    extent = float(np.sqrt(np.sum((rows.max(axis=0) - rows.min(axis=0)) ** 2)))
-    diff = X[1::s] - X[:-1:s]
-    step = float(np.sqrt(np.einsum("ij,ij->i", diff, diff)).mean())
+    extent, step = unordered_statistics(X, T // 64)
     return extent > 0 and step > 0.1 * extent

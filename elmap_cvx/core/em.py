@@ -40,9 +40,9 @@ from ..solvers.frame import frame_of
 from ..constraints import ConstraintSet, ViaPoint, compile_constraints, insert_soft, via_point_residuals
 from .estep import EStep, nearest_nodes
 from .demonstration import DemoLike, as_demonstrations, common_length, interleave, rows_look_unordered
-from .initialisation import initial_nodes
+from .initialisation import _initial_nodes
 from .keepout import KeepOutError, KeepOutMStep
-from .model import ElasticMap, EnergyTerms, cluster_sums
+from .model import ElasticMap, EnergyTerms, _compiled, cluster_sums
 from .weights import data_weights
 from . import acceleration as _acc
 
@@ -316,13 +316,14 @@ def fit(
         if n_nodes > M:
             raise ValueError(f"n_nodes={n_nodes} exceeds the number of data points M={M}")
     try:
-        w = data_weights(weights, positions)
+        w = data_weights(weights, demo_list)  # (Demonstrations: their positions are checked already)
     except ValueError as exc:  # name the argument of fit ("weights"), not of data_weights ("method")
         raise ValueError(f"weights: {str(exc).removeprefix('method: ')}") from None
     if isinstance(init, str) and init.strip().lower().replace("_", "-") in _TIME_ORDER_INITS:
         _warn_if_unordered(positions)
     try:
-        Y0 = np.array(initial_nodes(init, G, n_nodes, **(init_options or {})), dtype=float)
+        # G is stacked from checked demonstrations: the initialisation need not check it again
+        Y0 = np.asarray(_initial_nodes(init, G, n_nodes, dict(init_options or {})), dtype=float)
     except ValueError as exc:
         raise ValueError(f"init: {str(exc).removeprefix('method: ')}") from None
     n_nodes = Y0.shape[0]
@@ -392,7 +393,7 @@ def fit(
     def total_energy(Y, dist):
         return approximation_energy(dist) + emap.internal_energy(Y)
 
-    wG = G * w[:, None]
+    wG = G * w[:, None] if _compiled() is None else None  # (only the NumPy cluster sums use it)
     Y = Y0.copy()
     labels, dist = timed_e_step(Y)  # the assignment: node index of every data row
     # an initial map that breaks the hard constraints has no energy in the constrained problem

@@ -144,7 +144,11 @@ def distance_indices(G: ArrayLike, n_nodes: int) -> np.ndarray:
     -------
     (N,) ndarray of int, non-decreasing, first 0 and last M-1.
     """
-    G = _check_data(G)
+    return _distance_indices(_check_data(G), n_nodes)
+
+
+def _distance_indices(G: np.ndarray, n_nodes: int) -> np.ndarray:
+    """:func:`distance_indices` of data G that is checked already."""
     s, targets, N = _targets(G, n_nodes)
     idx = np.empty(N, dtype=np.intp)
     idx[0], idx[-1] = 0, G.shape[0] - 1
@@ -176,8 +180,12 @@ def distance(G: ArrayLike, n_nodes: int) -> np.ndarray:
     ValueError
         On bad input, or if the data has zero path length (L = 0).
     """
-    G = _check_data(G)
-    return G[distance_indices(G, n_nodes)].copy()
+    return _distance(_check_data(G), n_nodes)
+
+
+def _distance(G: np.ndarray, n_nodes: int) -> np.ndarray:
+    """:func:`distance` of data G that is checked already."""
+    return G[_distance_indices(G, n_nodes)].copy()
 
 
 def distance_interpolated(G: ArrayLike, n_nodes: int) -> np.ndarray:
@@ -417,7 +425,12 @@ def initial_nodes(method: InitMethod, G: ArrayLike, n_nodes: int | None, **optio
     -------
     (N, d) float array [data units], never sharing memory with G or with a user array.
     """
-    G = _check_data(G)
+    return _initial_nodes(method, _check_data(G), n_nodes, options)
+
+
+def _initial_nodes(method: InitMethod, G: np.ndarray, n_nodes: int | None, options: dict[str, Any]) -> np.ndarray:
+    """:func:`initial_nodes` of data G that is a finite float (M, d) array with M >= 2 already (the data
+    :func:`elmap_cvx.core.em.fit` stacks from checked demonstrations), without checking it again."""
     if isinstance(method, str):
         key = _method_key(method, INITIALISERS, "initialisation method")
         unknown = set(options) - _OPTIONS[key]
@@ -428,7 +441,10 @@ def initial_nodes(method: InitMethod, G: ArrayLike, n_nodes: int | None, **optio
             return douglas_peucker(G, n_nodes=n_nodes, epsilon=options.get("epsilon"))
         if n_nodes is None:
             raise ValueError(f"n_nodes: required for initialisation method {key!r}")
-        return INITIALISERS[key](G, n_nodes, **options)
+        named = INITIALISERS[key]
+        if named is distance:  # the default: the same rows, without a second check of G
+            return _distance(G, n_nodes)
+        return named(G, n_nodes, **options)
     if options:
         raise ValueError(f"options: {sorted(options)} only apply to named initialisation methods")
     if callable(method):

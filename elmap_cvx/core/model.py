@@ -24,6 +24,7 @@ is non-empty). Matrices are kept in LAPACK's upper banded storage ``ab`` of shap
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import ModuleType
 from typing import Union
@@ -40,6 +41,13 @@ _D2 = np.array([1.0, -2.0, 1.0])
 
 def _coefficients(value: ArrayLike, n: int, name: str) -> np.ndarray:
     """A scalar or per-element array of non-negative stiffnesses, as an (n,) float array."""
+    if type(value) is float or type(value) is int:  # the common case, checked without building arrays
+        scalar = float(value)
+        if not math.isfinite(scalar):
+            raise ValueError(f"{name} must be finite, got {value!r}")
+        if scalar < 0:
+            raise ValueError(f"{name} must be non-negative, got {value!r}")
+        return np.full(n, scalar)
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be a non-negative number or array, got the string {value!r}")
     try:
@@ -71,6 +79,12 @@ def _difference_band(n_nodes: int, stencil: np.ndarray, coeff: np.ndarray) -> np
             # row r of D touches columns r+p and r+q: entry A[r+p, r+q], offset q-p above the diagonal
             ab[2 - (q - p), q : q + rows] += coeff * cp * stencil[q]
     return ab
+
+
+#: E + S by N and the dtype, shape and bytes of lambda and mu (:meth:`ElasticMap.stiffness_band`), at
+#: most this many
+_STIFFNESS_BANDS: dict[tuple, np.ndarray] = {}
+_STIFFNESS_CACHE_SIZE = 64
 
 
 @dataclass(frozen=True)
@@ -141,8 +155,18 @@ class ElasticMap:
         return _difference_band(self.n_nodes, _D2, self.mu)
 
     def stiffness_band(self) -> np.ndarray:
-        """E + S, the data-independent part of the M-step matrix, upper banded (3, N)."""
-        return self.stretching_band() + self.bending_band()
+        """E + S, the data-independent part of the M-step matrix, upper banded (3, N) (a new array).
+
+        Cached on the stiffnesses' values (N, lambda, mu: most fits use the same ones), a copy each call."""
+        lam, mu = np.asarray(self.lam), np.asarray(self.mu)
+        key = (self.n_nodes, lam.dtype.str, lam.shape, lam.tobytes(), mu.dtype.str, mu.shape, mu.tobytes())
+        band = _STIFFNESS_BANDS.get(key)
+        if band is None:
+            band = self.stretching_band() + self.bending_band()
+            if len(_STIFFNESS_BANDS) >= _STIFFNESS_CACHE_SIZE:
+                _STIFFNESS_BANDS.pop(next(iter(_STIFFNESS_BANDS)))  # the oldest entry
+            _STIFFNESS_BANDS[key] = band
+        return band.copy()
 
     def stretching_energy(self, Y: np.ndarray) -> float:
         """U_E of eq. (2) [data units^2].

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..numerics.geometry import row_norms
+from ..numerics.onepass import stencil_weights
 from ..numerics.validate import as_points
 from .demonstration import Demonstration, interleave
 
@@ -185,6 +186,7 @@ _STENCILS: dict[str, tuple[tuple[float, ...], int]] = {
 
 # stencil weights at most this times max |x| are treated as zero
 _ROUNDING_LEVEL = 1e-12
+_EPS = float(np.finfo(float).eps)
 
 _MIN_SAMPLES: dict[str, int] = {"uniform": 1, "curvature": 3, "jerk": 5, "jerk-published": 5}
 
@@ -215,8 +217,8 @@ def _as_demo_arrays(demos: Any) -> list[np.ndarray]:
         raise ValueError("demos: no demonstrations given (empty list)")
     arrays = []
     for k, x in enumerate(items):
-        pos = x.positions if isinstance(x, Demonstration) else x
-        arrays.append(_check_demo(pos, 1, "", name=f"demos[{k}]"))
+        # a Demonstration's positions were checked when it was made (finite float (T, d), read-only)
+        arrays.append(x.positions if isinstance(x, Demonstration) else _check_demo(x, 1, "", name=f"demos[{k}]"))
     shapes = {a.shape for a in arrays}
     if len(shapes) != 1:
         raise ValueError(
@@ -288,17 +290,24 @@ def data_weights(method: WeightMethod, demos: Any, M: int | None = None) -> np.n
             return _check_weights(w, m, None, f"weights {key!r}", 0.0)
         # the arrays are checked already: the stencil of the public functions on the samples centred
         # once (the same values as curvature(X) etc., without a second check and a second mean)
+        # (one compiled pass per demonstration where it gives the same bits, numerics.onepass)
         coefficients, half = _STENCILS[key]
-        centred = [X - _column_means(X) for X in arrays]
-        per_demo = [_pad_ends(_centred_stencil_norm(Xc, coefficients), half) for Xc in centred]
+        per_demo, extents, offsets = [], [], []
+        for X in arrays:
+            one = stencil_weights(X, coefficients, half)
+            if one is None:
+                Xc = X - _column_means(X)
+                one = (_pad_ends(_centred_stencil_norm(Xc, coefficients), half), np.abs(Xc).max(), np.abs(X).max())
+            per_demo.append(one[0])
+            extents.append(one[1])
+            offsets.append(one[2])
         w = per_demo[0] if m == 1 else interleave(per_demo)  # float, a new array either way
         # On a straight, uniformly sampled demo the stencils give rounding noise, not exact zeros;
         # such weights would be arbitrary, so they count as zero.
         # (relative to each demonstration's extent about its mean, and at least the stencil of the
         # rounding of the samples themselves, which grows with their distance from the origin)
-        extent = max(np.abs(Xc).max() for Xc in centred)
-        offset = max(np.abs(X).max() for X in arrays)
-        input_rounding = 16.0 * np.finfo(float).eps * offset
+        extent, offset = max(extents), max(offsets)
+        input_rounding = 16.0 * _EPS * offset
         hint = _ZERO_HINT.get(key)
         if input_rounding > _ROUNDING_LEVEL * extent and not (w.size and w.max() > input_rounding):
             hint = (

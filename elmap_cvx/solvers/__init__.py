@@ -105,23 +105,44 @@ def candidates(problem: MStepProblem) -> list[str]:
     UnsupportedConstraint
         No installed backend enforces these constraint kinds together (the message names them).
     """
-    kinds = problem.constraints.kinds()
-    names = [n for n in PREFERENCE if n in _REGISTRY] + sorted(set(_REGISTRY) - set(PREFERENCE))
-    out = []
-    for name in names:
-        cls = _REGISTRY[name]
-        if not kinds <= set(cls.supports):
-            continue
-        if name == "active-set" and problem.constraints.halfspaces:
-            if any(np.count_nonzero(normal) != 1 for _, normal, _ in problem.constraints.halfspaces):
-                continue  # active-set takes axis-aligned half-spaces only
-        out.append(name)
+    kinds = frozenset(problem.constraints.kinds())
+    oblique = any(np.count_nonzero(normal) != 1 for _, normal, _ in problem.constraints.halfspaces)
+    # the answer depends on nothing else: cached on these and the registry's names, classes and supports
+    key: tuple | None = (kinds, oblique, tuple([(name, cls, cls.supports) for name, cls in _REGISTRY.items()]))
+    try:
+        out = _CANDIDATES.get(key)  # type: ignore[arg-type]
+    except TypeError:  # a backend's ``supports`` is a plain (unhashable) set: no caching
+        key, out = None, None
+    if out is None:
+        out = _candidates(kinds, oblique)
+        if key is not None:
+            if len(_CANDIDATES) >= 64:
+                _CANDIDATES.clear()
+            _CANDIDATES[key] = out
     if not out:
         raise UnsupportedConstraint(
             f"no installed M-step solver enforces these constraint kinds together: "
             f"{', '.join(sorted(kinds))}; installed: {', '.join(available())}"
         )
-    return out
+    return list(out)
+
+
+#: :func:`candidates` by (constraint kinds, oblique half-spaces present, registry entries)
+_CANDIDATES: dict[tuple, tuple[str, ...]] = {}
+
+
+def _candidates(kinds: frozenset[str], oblique: bool) -> tuple[str, ...]:
+    """The registered backends, in :data:`PREFERENCE` order, that enforce ``kinds`` (active-set not with
+    ``oblique`` half-spaces)."""
+    names = [n for n in PREFERENCE if n in _REGISTRY] + sorted(set(_REGISTRY) - set(PREFERENCE))
+    out = []
+    for name in names:
+        if not kinds <= set(_REGISTRY[name].supports):
+            continue
+        if name == "active-set" and oblique:
+            continue  # active-set takes axis-aligned half-spaces only
+        out.append(name)
+    return tuple(out)
 
 
 def choose(problem: MStepProblem) -> str:
