@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Optional, Sequence, TextIO, Union
 
 from .errors import TaskError
+from .summary import _em_settings
 from .task import Task
 
 _CLI_ERRORS = (TaskError, ValueError, OSError, RuntimeError, ImportError)
@@ -90,6 +91,9 @@ def cli_run(
         f"{1e3 * rep.timings['total']:.0f} ms",
         file=stdout,
     )
+    settings = _em_settings(task.map, rep)
+    if settings:  # which EM ran, when it is not the paper's
+        print(f"EM: {', '.join(settings)}", file=stdout)
     if result.plan is not None:
         print(result.plan.summary(), file=stdout)
     for name, p in result.files.items():

@@ -126,6 +126,10 @@ class CheckedTask:
             f"M = {self.n_data} data points",
             f"  map: N = {m.n_nodes}, lambda = {_fmt_coeff(m.lam)}, mu = {_fmt_coeff(m.mu)}, init = {m.init}, "
             f"weights = {m.weights}",
+            f"       E-step {m.assignment}, stop = {m.stop}"
+            + (f" (tol {m.tol:g})" if m.stop == "movement" else "")
+            + f", max_iter = {m.max_iter}, acceleration: "
+            + (m.acceleration_method if m.accelerate else "off"),
         ]
         if m.orientations:
             lines.append(

@@ -7,12 +7,14 @@ from __future__ import annotations
 import io
 import json
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import (
     TYPE_CHECKING,
     Any,
     Callable,
+    Iterator,
 )
 
 import numpy as np
@@ -81,62 +83,70 @@ def _fit(task: Task, checked: CheckedTask) -> Any:
     m = task.map
     if m.orientations:
         return _fit_orientations(task, checked)
-    try:
+    with _fit_errors(checked):
         return fit(
             checked.demos,
-            n_nodes=m.n_nodes,
-            lam=_coeff(m.lam),
-            mu=_coeff(m.mu),
-            init=m.init,
-            weights=m.weights,
-            constraints=checked.constraints,
+            **_map_arguments(task, checked),
             solver=checked.solver,
             bending=m.bending,
             stop=m.stop,
             tol=m.tol,
-            max_iter=m.max_iter,
             solver_options=dict(task.solver.options),
             assignment=m.assignment,
+            accelerate=m.accelerate,
+            acceleration_options={"method": m.acceleration_method} if m.accelerate else None,
         )
-    except InfeasibleConstraints as exc:
-        raise ConstraintConflict(
-            "constraints", f"solver {checked.solver!r} found the hard constraints infeasible: {exc}"
-        ) from None
-    except solver_registry.SolverError as exc:
-        raise FitError("solver.name", f"the M-step failed: {exc}") from None
-    except ValueError as exc:
-        raise TaskError("map", str(exc)) from None
 
 
 def _fit_orientations(task: Task, checked: CheckedTask):
     from ..core.orientation_map import OrientationMapError, fit_orientation_map
 
     m = task.map
+    with _fit_errors(checked):
+        try:
+            return fit_orientation_map(
+                checked.demos,
+                **_map_arguments(task, checked),
+                orientation_constraints=checked.orientation_constraints,
+                length_scale=m.length_scale,
+                lam_rot=None if m.lam_rot is None else _coeff(m.lam_rot),
+                mu_rot=None if m.mu_rot is None else _coeff(m.mu_rot),
+                estep=m.estep,
+                solver="auto" if checked.solver_auto else checked.solver,  # auto: per problem (positions, chart)
+            )
+        except OrientationMapError as exc:
+            raise FitError("map.orientations", f"the orientation map failed its own check: {exc}") from None
+
+
+def _map_arguments(task: Task, checked: CheckedTask) -> dict:
+    """The keyword arguments of ``[map]`` that fit and fit_orientation_map share (the map, its start, the
+    data weights, the position constraints, the iteration cap)."""
+    m = task.map
+    return dict(
+        n_nodes=m.n_nodes,
+        lam=_coeff(m.lam),
+        mu=_coeff(m.mu),
+        init=m.init,
+        weights=m.weights,
+        constraints=checked.constraints,
+        max_iter=m.max_iter,
+    )
+
+
+@contextmanager
+def _fit_errors(checked: CheckedTask) -> Iterator[None]:
+    """The fit's errors as task errors: infeasible hard constraints (ConstraintConflict), a failed M-step
+    (FitError, key solver.name), any other ValueError (TaskError, key map); task errors pass unchanged."""
     try:
-        return fit_orientation_map(
-            checked.demos,
-            n_nodes=m.n_nodes,
-            lam=_coeff(m.lam),
-            mu=_coeff(m.mu),
-            init=m.init,
-            weights=m.weights,
-            constraints=checked.constraints,
-            orientation_constraints=checked.orientation_constraints,
-            length_scale=m.length_scale,
-            lam_rot=None if m.lam_rot is None else _coeff(m.lam_rot),
-            mu_rot=None if m.mu_rot is None else _coeff(m.mu_rot),
-            estep=m.estep,
-            solver="auto" if checked.solver_auto else checked.solver,  # auto: per problem (positions, chart)
-            max_iter=m.max_iter,
-        )
+        yield
+    except TaskError:
+        raise
     except InfeasibleConstraints as exc:
         raise ConstraintConflict(
             "constraints", f"solver {checked.solver!r} found the hard constraints infeasible: {exc}"
         ) from None
     except solver_registry.SolverError as exc:
         raise FitError("solver.name", f"the M-step failed: {exc}") from None
-    except OrientationMapError as exc:
-        raise FitError("map.orientations", f"the orientation map failed its own check: {exc}") from None
     except ValueError as exc:
         raise TaskError("map", str(exc)) from None
 
@@ -326,9 +336,17 @@ def _metrics(task: Task, checked: CheckedTask, rep: Reproduction, plan, files: d
             "init": m.init,
             "weights": m.weights,
             "bending": m.bending,
+            "assignment": m.assignment,
+            "stop": m.stop,
+            "tol": m.tol,
+            "max_iter": m.max_iter,
+            "accelerate": m.accelerate,
+            "acceleration_method": m.acceleration_method if m.accelerate else None,
         },
         "solver": checked.solver,
         "iterations": rep.iterations,
+        # counts of the accelerated EM (Reproduction.acceleration: proposed, accepted, ..., e_steps)
+        "acceleration": dict(rep.acceleration) if m.accelerate else None,
         "stop_reason": rep.stop_reason,
         "converged": rep.converged,
         "energy_initial": float(rep.energies[0]),

@@ -36,6 +36,8 @@ from .constraint_specs import (  # noqa: F401 - the position constraints' specs 
     _CONSTRAINT_KEYS,
     _parse_constraints,
 )
+from ..core.acceleration import DEFAULTS as _ACCELERATION_DEFAULTS
+from ..core.acceleration import METHODS as _ACCELERATION_METHODS
 from ..core.monotone import KINDS as MONOTONE_KINDS
 from .errors import TaskError
 from .robot_setup import (  # noqa: F401 - the [robot] spec and the orientation-map constraints live there
@@ -75,6 +77,11 @@ STOP_RULES = ("assignment", "movement", "energy")
 #: map.assignment: the paper's nearest-node E-step or an order-preserving one (elmap_cvx.core.monotone)
 ASSIGNMENTS = ("nearest",) + MONOTONE_KINDS
 ESTEPS = ("combined", "position")
+#: map.acceleration_method: fit's acceleration methods (elmap_cvx.core.acceleration), fit's default first
+DEFAULT_ACCELERATION_METHOD = _ACCELERATION_DEFAULTS["method"]
+ACCELERATION_METHODS = (DEFAULT_ACCELERATION_METHOD,) + tuple(
+    m for m in _ACCELERATION_METHODS if m != DEFAULT_ACCELERATION_METHOD
+)
 
 
 @dataclass(frozen=True)
@@ -142,6 +149,12 @@ class MapSpec:
         Orientation-map E-step: ``"combined"`` or ``"position"``.
     assignment : str
         The E-step: ``"nearest"`` (the paper) or an order-preserving kind.
+    accelerate : bool
+        Safeguarded acceleration of EM (``fit(accelerate=True)``); False (the default) is the published
+        iteration.
+    acceleration_method : str
+        Its method (``acceleration_options={"method": ...}``): ``"squarem"`` (fit's default),
+        ``"overrelax"`` or ``"anderson"``.
     """
 
     n_nodes: int = 100
@@ -159,6 +172,8 @@ class MapSpec:
     mu_rot: Union[None, float, tuple] = None  # None: mu
     estep: str = "combined"
     assignment: str = "nearest"  # the E-step: "nearest" (the paper) or an order-preserving kind (ASSIGNMENTS)
+    accelerate: bool = False  # true: fit(accelerate=True), as fit off by default
+    acceleration_method: str = DEFAULT_ACCELERATION_METHOD  # acceleration_options={"method": ...}
 
 
 @dataclass(frozen=True)
@@ -288,6 +303,7 @@ def parse_task(data: Any, base_dir: Path, default_name: str = "task") -> TaskSpe
     if robot is not None and not robot.enabled:
         robot = None
     _check_orientation_use(map_spec, constraints, solver, robot)
+    _check_acceleration_use(map_spec, constraints)
     outputs = _parse_outputs(top.get("outputs", {}), base_dir, robot is not None)
     return TaskSpec(name, description.strip(), demos, map_spec, constraints, solver, robot, outputs)
 
@@ -342,19 +358,7 @@ def _parse_demonstrations(value: Any, base_dir: Path) -> DemonstrationsSpec:
 def _parse_map(value: Any) -> MapSpec:
     key = "map"
     t = _table(value, key)
-    names = (
-        "n_nodes",
-        "lam",
-        "mu",
-        "init",
-        "weights",
-        "bending",
-        "stop",
-        "tol",
-        "max_iter",
-        "assignment",
-    ) + _ORIENTATION_MAP_KEYS
-    _check_keys(t, key, names)
+    _check_keys(t, key, MAP_KEYS)
     d = MapSpec()
     n_nodes = _integer(t.get("n_nodes", d.n_nodes), _join(key, "n_nodes"), minimum=2)
     lam = _number_or_vector(t.get("lam", d.lam), _join(key, "lam"), minimum=0)
@@ -401,6 +405,7 @@ def _parse_map(value: Any) -> MapSpec:
             "an orientation map stops when the assignment is unchanged and no "
             'orientation moves (stop = "assignment" only)',
         )
+    accelerate, method = _parse_acceleration(t, assignment, orientations)
     return MapSpec(
         n_nodes,
         lam,
@@ -417,10 +422,72 @@ def _parse_map(value: Any) -> MapSpec:
         mu_rot,
         estep,
         assignment,
+        accelerate,
+        method,
     )
 
 
 _ORIENTATION_MAP_KEYS = ("orientations", "length_scale", "lam_rot", "mu_rot", "estep")
+#: every key of [map] (examples/README.md documents each)
+MAP_KEYS = (
+    "n_nodes",
+    "lam",
+    "mu",
+    "init",
+    "weights",
+    "bending",
+    "stop",
+    "tol",
+    "max_iter",
+    "assignment",
+    "accelerate",
+    "acceleration_method",
+) + _ORIENTATION_MAP_KEYS
+
+
+def _parse_acceleration(t: Mapping, assignment: str, orientations: bool) -> tuple:
+    """``map.accelerate`` and ``map.acceleration_method``, refusing what fit refuses with them (an
+    order-preserving assignment) and the orientation map (fit_orientation_map has no acceleration)."""
+    key = "map"
+    accelerate = _boolean(t.get("accelerate", False), _join(key, "accelerate"))
+    method = _string(
+        t.get("acceleration_method", DEFAULT_ACCELERATION_METHOD),
+        _join(key, "acceleration_method"),
+        ACCELERATION_METHODS,
+    )
+    if "acceleration_method" in t and not accelerate:
+        raise TaskError(
+            _join(key, "acceleration_method"),
+            f"chooses the method of map.accelerate: set map.accelerate = true, or leave "
+            f"acceleration_method = {show(method)} out",
+        )
+    if accelerate and orientations:
+        raise TaskError(
+            _join(key, "accelerate"),
+            "an orientation map runs the plain EM (fit_orientation_map has no acceleration): "
+            "leave map.accelerate or map.orientations out",
+        )
+    if accelerate and assignment != "nearest":
+        raise TaskError(
+            _join(key, "accelerate"),
+            f"does not combine with map.assignment = {show(assignment)} (the acceleration runs with the "
+            'nearest-node E-step): leave one of them out, or set assignment = "nearest"',
+        )
+    return accelerate, method
+
+
+def _check_acceleration_use(m: MapSpec, constraints: tuple) -> None:
+    """``map.accelerate = true`` with a keep-out constraint: refused before any data is read, as fit refuses
+    ``accelerate=True`` with KeepOut constraints (their M-steps are sequential convex programs)."""
+    if not m.accelerate:
+        return
+    for c in constraints:
+        if isinstance(c, KeepOutSpec):
+            raise TaskError(
+                "map.accelerate",
+                f"does not combine with the keep-out constraint {c.key} (fit refuses accelerate=True with "
+                "KeepOut constraints): leave map.accelerate out, or the keep-out",
+            )
 
 
 def _plain(value: Any, key: str) -> Any:

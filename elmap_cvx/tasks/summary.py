@@ -17,6 +17,7 @@ from .values import _fmt_coeff
 
 if TYPE_CHECKING:
     from .resolve import CheckedTask
+    from .schema import MapSpec
     from .task import Task
 
 
@@ -222,6 +223,7 @@ def _summary_lines(task: Task, checked: CheckedTask, rep: Reproduction, metrics:
         f"demonstrations   {len(checked.demos)} x {checked.n_samples} samples, d = {checked.dim}, M = {checked.n_data}",
         f"map              N = {m.n_nodes}, lambda = {_fmt_coeff(m.lam)}, mu = {_fmt_coeff(m.mu)}",
         f"                 init = {m.init}, weights = {m.weights}",
+        *_em_settings_lines(m, rep),
         f"solver           {checked.solver}" + (" (auto)" if checked.solver_auto else ""),
         f"EM               {rep.iterations} iterations, stop: {rep.stop_reason}",
         *_energy_lines(rep.energies[-1], metrics["energy_terms"]),
@@ -264,6 +266,29 @@ def _summary_lines(task: Task, checked: CheckedTask, rep: Reproduction, metrics:
             f"  checks: {r['checks'] if isinstance(r['checks'], str) else 'FAILED'}",
         ]
     return lines
+
+
+def _em_settings(m: MapSpec, rep: Reproduction) -> list:
+    """The EM settings that are not fit's defaults (E-step, stopping rule, acceleration with its counts), as
+    short phrases; none for the paper's EM (the summary figure and ``elmap-cvx run`` print them)."""
+    parts = []
+    if m.assignment != "nearest":
+        parts.append(f"E-step {m.assignment}")
+    if m.stop != "assignment":
+        parts.append(f"stop = {m.stop}" + (f" (tol {m.tol:g})" if m.stop == "movement" else ""))
+    if m.accelerate:
+        acc = getattr(rep, "acceleration", None) or {}
+        parts.append(
+            f"accelerated: {m.acceleration_method}, {acc.get('accepted', 0)} of {acc.get('proposed', 0)} "
+            f"steps accepted, {acc.get('e_steps', 0)} E-steps"
+        )
+    return parts
+
+
+def _em_settings_lines(m: MapSpec, rep: Reproduction) -> list:
+    """The summary figure's line on :func:`_em_settings` (none for the paper's EM)."""
+    parts = _em_settings(m, rep)
+    return [f"                 {', '.join(parts)}"] if parts else []
 
 
 def _energy_lines(total: float, e: dict) -> list:
