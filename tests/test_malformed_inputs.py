@@ -1315,7 +1315,7 @@ API_CASES = [
     ("complex data", lambda: _fit(X2 * 1j), r"complex"),
     ("NaN data", lambda: _fit(np.where(np.arange(X2.size).reshape(X2.shape) == 9, np.nan, X2)), r"NaN or inf"),
     ("inf data", lambda: _fit(np.where(np.arange(X2.size).reshape(X2.shape) == 9, np.inf, X2)), r"NaN or inf"),
-    ("4-D array", lambda: _fit(np.zeros((2, 2, 2, 2))), r"must be a 1-D .* or 2-D"),
+    ("4-D array", lambda: _fit(np.zeros((2, 2, 2, 2))), r"must be a 2-D \(T, d\) array, got ndim=4"),
     ("no coordinates", lambda: _fit(np.zeros((10, 0))), r"no coordinates"),
     ("two samples", lambda: _fit(X2[:2]), r"at least 3 samples"),
     ("n_nodes 1", lambda: _fit(X2, n_nodes=1), r"n_nodes"),
