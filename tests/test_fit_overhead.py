@@ -293,3 +293,19 @@ def test_a_1d_demonstration_is_a_clear_error():
     r = em.fit(X[:, :1], weights="uniform")  # (T, 1): a 1-D map, as the message says
     assert r.nodes.shape == (100, 1)
     assert Demonstration(X[:, 0][:, None]).dim == 1
+
+
+def test_compiled_arc_length_is_numpys_cumsum_of_row_norms():
+    if not onepass.COMPILED:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(9)
+    for M in (1, 2, 3, 100, 1000, 7001):
+        for far in (False, True):
+            G = samples(rng, M, 2, far=far)
+            expect = np.zeros(M)
+            np.cumsum(np.sqrt(np.einsum("ij,ij->i", G[1:] - G[:-1], G[1:] - G[:-1])), out=expect[1:])
+            got = onepass.arc_length(G)
+            assert got is not None and got.tobytes() == expect.tobytes(), (M, far)
+            assert initialisation._arc_length(G).tobytes() == expect.tobytes()
+    G3 = samples(rng, 50, 3)
+    assert onepass.arc_length(G3) is None and onepass.arc_length(np.asfortranarray(G3[:, :2])) is None

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..numerics.geometry import row_norms
+from ..numerics.onepass import arc_length
 from ..numerics.validate import as_points
 from .cloud_init import cloud_nodes
 
@@ -114,7 +115,11 @@ def naive(G: ArrayLike, n_nodes: int) -> np.ndarray:
 
 
 def _arc_length(G: np.ndarray) -> np.ndarray:
-    """Cumulative arc length s (M,): s_0 = 0, s_j = sum_{i<j} ||g_{i+1} - g_i|| [data units]."""
+    """Cumulative arc length s (M,): s_0 = 0, s_j = sum_{i<j} ||g_{i+1} - g_i|| [data units] (one
+    compiled pass where it gives the same bits, :func:`elmap_cvx.numerics.onepass.arc_length`)."""
+    s = arc_length(G)
+    if s is not None:
+        return s
     s = np.zeros(G.shape[0])
     np.cumsum(row_norms(G[1:] - G[:-1]), out=s[1:])
     return s

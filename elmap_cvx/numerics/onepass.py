@@ -15,6 +15,8 @@ slower than at 1ed54ab). Here each is one compiled pass (a few microseconds):
 * :func:`unordered_statistics`: the extent and the mean step of the rows sampled by
   :func:`elmap_cvx.core.demonstration.rows_look_unordered` (a heuristic; equal to the NumPy values
   to rounding).
+* :func:`arc_length`: the cumulative arc length of the distance initialisation, bit for bit
+  ``cumsum(sqrt(einsum(diff, diff)))`` for C-ordered float data with d = 2 (None otherwise).
 * :func:`any_finite`: whether an array has a finite entry (``ConstraintSet.has_bounds``, asked
   three times per fit), one pass that stops at the first.
 
@@ -31,7 +33,7 @@ try:
 except ImportError:  # pragma: no cover - exercised only where numba is not installed
     numba = None  # type: ignore[assignment]
 
-__all__ = ["stencil_weights", "unordered_statistics", "any_finite", "COMPILED"]
+__all__ = ["stencil_weights", "unordered_statistics", "arc_length", "any_finite", "COMPILED"]
 
 
 def _stencil_weights(X, coefficients, half, out):
@@ -110,6 +112,15 @@ def _unordered_statistics(X, s):
     return np.sqrt(extent_sq), total / count
 
 
+def _arc_length(G, s):
+    """s_0 = 0, s_j = s_{j-1} + ||g_j - g_{j-1}|| for the rows of G (M, 2), as NumPy's cumsum adds them."""
+    s[0] = 0.0
+    for j in range(1, G.shape[0]):
+        a0 = G[j, 0] - G[j - 1, 0]
+        a1 = G[j, 1] - G[j - 1, 1]
+        s[j] = s[j - 1] + np.sqrt(a0 * a0 + a1 * a1)
+
+
 def _any_finite(A):
     """Whether some entry of A is finite."""
     for x in A.flat:
@@ -122,6 +133,7 @@ if numba is not None:
     _stencil_kernel = numba.njit(cache=True, nogil=True)(_stencil_weights)
     _unordered_kernel = numba.njit(cache=True, nogil=True)(_unordered_statistics)
     _any_finite_kernel = numba.njit(cache=True, nogil=True)(_any_finite)
+    _arc_length_kernel = numba.njit(cache=True, nogil=True)(_arc_length)
 COMPILED = numba is not None
 
 
@@ -199,3 +211,26 @@ def any_finite(A: np.ndarray) -> bool:
     if COMPILED and isinstance(A, np.ndarray) and A.dtype == np.float64:
         return bool(_any_finite_kernel(A))
     return bool(np.isfinite(A).any())
+
+
+def arc_length(G: np.ndarray) -> np.ndarray | None:
+    """The cumulative arc length s (M,) along the rows of G, s_0 = 0, compiled.
+
+    Parameters
+    ----------
+    G : (M, d) ndarray
+        Finite float data [data units], M >= 1.
+
+    Returns
+    -------
+    (M,) ndarray or None
+        [data units]; None when the compiled pass would not give NumPy's bits (no Numba, not C-ordered
+        float64, d != 2): use ``cumsum(row_norms(diff))``.
+    """
+    if not COMPILED or G.ndim != 2 or G.dtype != np.float64 or not G.flags.c_contiguous or G.shape[1] != 2:
+        return None
+    if G.shape[0] == 0:
+        return None
+    s = np.empty(G.shape[0])
+    _arc_length_kernel(G, s)
+    return s
