@@ -640,3 +640,84 @@ def test_row_multipliers_are_keyed_by_kind():
     Z[3, 1] = 1.0  # node 3 on the half-space (outside the tube: not certified, but keyed)
     kinds = {key[0] for key in certify(cs, band, v, c, Z).multipliers["rows"]}
     assert kinds == {"tube", "halfspace"}
+
+
+def _project_onto_disk_and_half_plane(a, q, r, normal, offset):
+    """The nearest point to a of {|z - q| <= r} and {normal . z <= offset} in 2-D (by cases)."""
+    s = np.linalg.norm(normal)
+    n, b = normal / s, offset / s
+    dist = np.linalg.norm(a - q)
+    p1 = a if dist <= r else q + (a - q) * (r / dist)
+    if n @ p1 <= b:
+        return p1, "disk"
+    p2 = a - max(n @ a - b, 0.0) * n
+    if np.linalg.norm(p2 - q) <= r:
+        return p2, "plane"
+    foot = q - (n @ q - b) * n
+    h = np.sqrt(r * r - np.sum((foot - q) ** 2))
+    t = np.array([-n[1], n[0]])
+    ends = [foot + h * t, foot - h * t]
+    return min(ends, key=lambda e: np.linalg.norm(e - a)), "corner"
+
+
+def test_polish_of_a_narrow_tube_far_from_the_data_with_a_slanted_half_space():
+    """Zero stiffness (each node on its own: the answer is the projection of its data optimum onto its tube
+    disk and the half-plane), the nodes' optima up to 8 radii from the tube's centres, and a non-axis-aligned
+    half-space held at some of them: held half-space rows sort before the tube rows, and every tube still
+    needs its curvature for the Newton step to converge."""
+    N, D = 10, 2
+    rng = np.random.default_rng(4)
+    v = rng.uniform(0.2, 1.0, N)
+    a = np.column_stack([np.linspace(-1.0, 1.0, N), 0.8 * np.sin(np.linspace(0.0, 3.0, N))])
+    band = np.zeros((3, N))
+    ref_line = np.column_stack([np.linspace(-1.5, 1.5, 60), np.zeros(60)])
+    r = float(np.abs(a[:, 1]).max()) / 8.0
+    normal = np.array([1.0, 1.0])
+    tube = em.Tube(ref_line, r)
+    centres = tube.centres(N)
+    # a half-plane at each of the three nodes whose optimum lies furthest along the normal, cutting its
+    # disk halfway between the centre and the disk's nearest point to the optimum
+    nhat = normal / np.linalg.norm(normal)
+    u = [(p - q) / np.linalg.norm(p - q) for p, q in zip(a, centres)]
+    picked = np.argsort([nhat @ ui for ui in u])[-3:]
+    offsets = {int(k): float(np.linalg.norm(normal) * (nhat @ centres[k] + 0.5 * r * (nhat @ u[k]))) for k in picked}
+    halfspaces = [em.HalfSpace(normal, off, nodes=[k]) for k, off in offsets.items()]
+    cs = compile_constraints([tube, *halfspaces], N, D)
+    assert cs.halfspaces and cs.tubes  # a row, not a bound
+    exact, cases = np.empty_like(a), []
+    for i in range(N):
+        if i in offsets:
+            exact[i], case = _project_onto_disk_and_half_plane(a[i], centres[i], r, normal, offsets[i])
+            cases.append(case)
+        else:
+            exact[i] = centres[i] + r * u[i] if np.linalg.norm(a[i] - centres[i]) > r else a[i]
+    assert "disk" not in cases, cases
+    assert max(np.linalg.norm(a[i] - centres[i]) for i in range(N)) > 4 * r
+    assert certify(cs, band, v, v[:, None] * a, exact).ok
+    W = exact + 1e-7 * rng.normal(size=exact.shape)
+    assert not certify(cs, band, v, v[:, None] * a, W).ok
+    P, pc = polish(cs, band, v, v[:, None] * a, W)
+    assert pc.ok, pc.describe()
+    np.testing.assert_allclose(P, exact, rtol=0, atol=1e-10)
+
+
+def test_polish_with_a_node_without_data_solves_its_singular_kkt_system():
+    """Zero stiffness and no data at node 3: its row of the KKT matrix is zero, the sparse LU refuses the
+    singular system and the minimum-norm least-squares step leaves node 3 where it is; the other nodes
+    reach their closed-form answers (a ball far from node 6's optimum)."""
+    v, c = _data(0)
+    v[3], c[3] = 0.0, 0.0
+    free = np.where(v[:, None] > 0, c / np.where(v > 0, v, 1.0)[:, None], 0.0)
+    q, r = free[6] + [0.9, 0.0], 0.3  # node 6's optimum three radii from the centre
+    cs = compile_constraints([em.ViaPoint(q, node=6, radius=r)], N, D)
+    band = np.zeros((3, N))
+    exact = free.copy()
+    exact[6] = _project_ball(free[6], q, r)
+    rng = np.random.default_rng(5)
+    W = exact + 1e-7 * rng.normal(size=exact.shape)
+    W[3] = [0.25, -0.5]  # any point minimises at node 3
+    assert not certify(cs, band, v, c, W).ok
+    P, pc = polish(cs, band, v, c, W)
+    assert pc.ok, pc.describe()
+    np.testing.assert_allclose(np.delete(P, 3, axis=0), np.delete(exact, 3, axis=0), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(P[3], W[3], rtol=0, atol=1e-12)

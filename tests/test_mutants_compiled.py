@@ -54,6 +54,7 @@ def test_squared_and_scaled_distances_by_hand(d):
         for i in range(3):
             assert C._scaled_dist(Gt, j, Yt, i) == pytest.approx(math.dist(Gt[j], Yt[i]), rel=1e-14, abs=0.0)
     assert C._scaled_dist(G, 0, G, 0) == 0.0
+    assert C._scaled_dist(G, 0, -G, 0) == pytest.approx(2.0 * math.dist(G[0], 0 * G[0]), rel=1e-14, abs=0.0)
     # one coordinate dominating: the largest |t_k| is found whichever coordinate holds it
     for k in range(d):
         A, B = np.zeros((1, d)), np.zeros((1, d))
@@ -685,3 +686,66 @@ def test_warm_up_compiles_what_fits_call(monkeypatch):
     monkeypatch.setattr(C, "AVAILABLE", False)
     C.warm_up()
     assert not any(calls.values()) and not C._WARM
+
+
+def test_window_search_keeps_the_first_of_tied_nodes():
+    G = np.array([[0.0, 0.0]])
+    Y = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, 5.0], [0.0, 1.0]])
+    p, u, ln, lf = _state(1)
+    assert C._window(G, 0, Y, 1, 0, math.inf, p, u, ln, lf, np.empty(4))
+    assert (p[0], u[0]) == (0, 1.0)  # nodes 0 and 1 tie: the first, as the full search and NumPy's argmin
+    assert C._window(G, 0, Y, 1, 2, math.inf, p, u, ln, lf, np.empty(4))
+    assert (p[0], u[0]) == (1, 1.0)  # nodes 1 and 3 tie in the window of node 2
+
+
+def test_update_by_a_movement_of_exactly_one():
+    # the largest movement, inflated, is exactly 1.0: still a movement (the bounds shrink, rows are searched)
+    t = 1.0 / INFLATE
+    for _ in range(64):
+        if np.sqrt(t * t) * INFLATE == 1.0:
+            break
+        t = np.nextafter(t, 2.0)
+    assert np.sqrt(t * t) * INFLATE == 1.0
+    G = np.array([[0.0], [2.0], [4.2]])
+    Y = np.array([[0.0], [3.0], [10.0]])
+    p, u, ln, lf = _searched(G, Y, 1)
+    Y2 = Y.copy()
+    Y2[1, 0] -= t  # node 1 moves to just below 2: now the nearest node of the point at 2
+    delta, dwin = np.empty(3), np.empty(3)
+    C._update(G, Y2, Y, 1, p, u, ln, lf, np.empty(3), delta, dwin)
+    assert delta.max() == 1.0
+    ref_a, ref_d = _brute_nearest(G, Y2)
+    np.testing.assert_array_equal(p, ref_a)
+    np.testing.assert_allclose(u, ref_d, rtol=1e-14, atol=0.0)
+
+
+def test_update_counts_each_search_with_scaled_distances_and_goes_on():
+    G = np.array([[0.0, 0.0], [0.0, 0.0], [5.0, 0.0]])
+    Y = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [4.0, 0.0]])
+    p, u, ln, lf = _searched(G, Y, 1)
+    Y2 = Y.copy()
+    Y2[0] = [1e-170, 0.0]  # rows 0 and 1: their node too close to square, searched again in full
+    Y2[3] = [4.5, 0.0]  # row 2, after them: its node moved
+    full = C._update(G, Y2, Y, 1, p, u, ln, lf, np.empty(4), np.empty(4), np.empty(4))
+    assert full == 2
+    assert list(p) == [0, 0, 3] and u[2] == 0.5
+
+
+def test_update_leaves_a_point_on_its_node_without_search():
+    G = np.array([[0.0, 0.0], [3.0, 0.3]])
+    Y = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])
+    p, u, ln, lf = _searched(G, Y, 1)
+    Y2 = Y.copy()
+    Y2[3] = [3.0, 0.2]  # the point on node 0 stays on it: u = 0 is below both bounds
+    assert C._update(G, Y2, Y, 1, p, u, ln, lf, np.empty(4), np.empty(4), np.empty(4)) == 0
+    assert (p[0], u[0], p[1]) == (0, 0.0, 3) and u[1] == pytest.approx(0.1, rel=1e-12)
+
+
+def test_integer_coordinates_whose_squares_overflow_int64():
+    # 4e9 apart: the square 1.6e19 exceeds int64; the wrappers compute in float
+    P = np.array([[0, 0], [4_000_000_000, 0]], dtype=np.int64)
+    Q = np.array([[0, 3_000_000_000], [4_000_000_000, 3_000_000_000]], dtype=np.int64)
+    assert C.frechet(P, Q) == 3e9
+    assert C.frechet(Q, P) == 3e9
+    Y = np.array([[0, 0], [4_000_000_000, 0], [0, 0]], dtype=np.int64)
+    assert C.internal_energy(Y, np.ones(2), np.ones(1)) == pytest.approx(2 * 1.6e19 + 6.4e19, rel=1e-14)
