@@ -486,3 +486,17 @@ def test_keep_out_fits_end_settled_not_on_the_first_repeated_assignment(seed, n_
     assert sliding and min(sliding) < rep.iterations  # the same assignment while the map still slid
     assert (rep.stop_reason, rep.iterations) == ("assignment", ends[0])
     assert ends == [len(steps)]
+
+
+@pytest.mark.parametrize("kind", ["monotone", "monotone-shared"])
+def test_order_preserving_fits_give_soft_points_their_nearest_node(kind):
+    """Soft via-points are extra rows after the demonstrations: an order-preserving E-step gives them
+    their nearest node (brute force), not a place in a demonstration's order (a soft point at the start
+    would otherwise go to the last node)."""
+    X = _curve(100)
+    vp = em.ViaPoint(X[0] + [0.0, 0.1], node=0, soft=True)
+    for demos in (X, [X, X + [0.0, 0.02]]):
+        rep = em.fit(demos, n_nodes=12, assignment=kind, constraints=[vp])
+        d2 = ((rep.nodes - rep.data[-1]) ** 2).sum(axis=1)
+        assert rep.assignment[-1] == np.argmin(d2) == 0
+        assert np.sqrt(d2[0]) < 0.05
