@@ -721,3 +721,19 @@ def test_polish_with_a_node_without_data_solves_its_singular_kkt_system():
     assert pc.ok, pc.describe()
     np.testing.assert_allclose(np.delete(P, 3, axis=0), np.delete(exact, 3, axis=0), rtol=0, atol=1e-10)
     np.testing.assert_allclose(P[3], W[3], rtol=0, atol=1e-12)
+
+
+def test_polish_judges_by_the_tolerances_it_is_given():
+    """Tolerances no answer in floating point meets: polish reports not ok, with the certificate certify gives
+    under those tolerances (at the start when no round runs, at its best answer otherwise)."""
+    cs, band, v, c, Z = _banded_case(LINEAR_CASES["mixed"])
+    assert certify(cs, band, v, c, Z).ok
+    strict = Tolerances(primal=1e-300, dual=1e-300, gap=1e-300)
+    P0, pc0 = polish(cs, band, v, c, Z, tol=strict, rounds=0)
+    np.testing.assert_array_equal(P0, Z)
+    assert not pc0.ok
+    assert cert._badness(pc0, strict) == cert._badness(certify(cs, band, v, c, Z, strict), strict)
+    P, pc = polish(cs, band, v, c, Z, tol=strict)
+    assert not pc.ok
+    assert cert._badness(pc, strict) == cert._badness(certify(cs, band, v, c, P, strict), strict)
+    np.testing.assert_allclose(P, Z, rtol=0, atol=1e-9)
