@@ -463,6 +463,7 @@ def warm_up() -> None:
     onepass.stencil_weights(np.ascontiguousarray(G[:5]), (1.0, -2.0, 1.0), 1)
     onepass.unordered_statistics(G, 2)
     onepass.any_finite(G)
+    onepass.arc_length(G)
     from ..solvers import active_set  # the compiled active-set M-step
 
     if active_set.COMPILED:
