@@ -749,3 +749,17 @@ def test_integer_coordinates_whose_squares_overflow_int64():
     assert C.frechet(Q, P) == 3e9
     Y = np.array([[0, 0], [4_000_000_000, 0], [0, 0]], dtype=np.int64)
     assert C.internal_energy(Y, np.ones(2), np.ones(1)) == pytest.approx(2 * 1.6e19 + 6.4e19, rel=1e-14)
+
+
+@needs_numba
+def test_default_window_and_empty_data_count_no_search():
+    from elmap_cvx.core._estep_numpy import NearestNodes
+
+    G = np.arange(12.0).reshape(6, 2)
+    assert C.CompiledNearestNodes(G).W == 3 == NearestNodes(G).W
+    e = C.CompiledNearestNodes(np.zeros((0, 2)))
+    Y = np.array([[0.0, 0.0], [1.0, 1.0]])
+    for step in range(3):
+        a, dist = e(Y + step)
+        assert a.shape == (0,) and dist.shape == (0,)
+    assert e.queried == 0
