@@ -744,9 +744,10 @@ def test_update_leaves_a_point_on_its_node_without_search():
 def test_integer_coordinates_whose_squares_overflow_int64():
     # 4e9 apart: the square 1.6e19 exceeds int64; the wrappers compute in float
     P = np.array([[0, 0], [4_000_000_000, 0]], dtype=np.int64)
-    Q = np.array([[0, 3_000_000_000], [4_000_000_000, 3_000_000_000]], dtype=np.int64)
-    assert C.frechet(P, Q) == 3e9
-    assert C.frechet(Q, P) == 3e9
+    Q = np.array([[0, 4_000_000_000], [4_000_000_000, 4_000_000_000]], dtype=np.int64)
+    assert C.frechet(P, Q) == 4e9
+    assert C.frechet(Q, P) == 4e9
+    assert C.frechet(P, Q.astype(float)) == 4e9 and C.frechet(P.astype(float), Q) == 4e9
     Y = np.array([[0, 0], [4_000_000_000, 0], [0, 0]], dtype=np.int64)
     assert C.internal_energy(Y, np.ones(2), np.ones(1)) == pytest.approx(2 * 1.6e19 + 6.4e19, rel=1e-14)
 
@@ -763,3 +764,18 @@ def test_default_window_and_empty_data_count_no_search():
         a, dist = e(Y + step)
         assert a.shape == (0,) and dist.shape == (0,)
     assert e.queried == 0
+
+
+@needs_numba
+def test_nearest_nodes_of_large_integer_data():
+    # int64 data 3e9 apart along a line: its squared differences would overflow int64, so the data are float
+    rng = np.random.default_rng(8)
+    t = np.sort(rng.integers(0, 60, 96))
+    G = np.column_stack([t * 3_000_000_000, rng.integers(-5, 5, 96) * 1_000_000_000]).astype(np.int64)
+    Y = np.column_stack([np.arange(0, 60, 3) * 3e9, np.zeros(20)])
+    e = C.CompiledNearestNodes(G)
+    for step in range(3):
+        a, dist = e(Y + step * 1e8)
+        ref_a, ref_d = _brute_nearest(G.astype(float), Y + step * 1e8)
+        np.testing.assert_array_equal(a, ref_a)
+        np.testing.assert_allclose(dist, ref_d, rtol=1e-14, atol=0.0)
