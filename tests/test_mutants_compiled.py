@@ -630,27 +630,14 @@ def test_njit_options(monkeypatch):
     assert C._njit(inline="always")(f) is f
 
 
-@needs_numba
-def test_warm_up_compiles_what_fits_call(monkeypatch):
-    """warm_up calls every top-level kernel with the argument types (Numba's signatures) that fits use."""
+def _warm_up_and_fit_signatures(monkeypatch, kernels):
+    """The Numba signatures (``numba.typeof`` of the arguments) with which three fits and a Fréchet distance call
+    each of ``kernels`` ((module, attribute) pairs), and those with which warm_up calls them."""
     import numba
 
     import elmap_cvx as em
     from elmap_cvx import metrics
-    from elmap_cvx.numerics import residual
-    from elmap_cvx.solvers import active_set
 
-    kernels = [
-        (C, "_start"),
-        (C, "_update"),
-        (C, "_cluster_sums"),
-        (C, "_internal_energy"),
-        (C, "_frechet_points"),
-        (C, "_range_code"),
-        (residual, "_compiled_terms"),
-        (residual, "_compiled_bound_terms"),
-        (active_set, "_active_set_kernel"),
-    ]
     calls: dict[str, set] = {name: set() for _, name in kernels}
 
     def recorder(name, fn):
@@ -668,16 +655,13 @@ def test_warm_up_compiles_what_fits_call(monkeypatch):
     em.fit(curve, n_nodes=40, constraints=[em.Box([-0.5, -0.6], [0.9, 0.8])], solver="active-set")
     em.fit(np.column_stack([curve, t]), n_nodes=30)
     metrics.frechet(curve, curve[::3])
-    metrics_compiled = C.ENABLED
     used = {name: set(sigs) for name, sigs in calls.items()}
-    assert all(used[name] for name in used if name != "_frechet_points" or metrics_compiled), used
     for sigs in calls.values():
         sigs.clear()
     monkeypatch.setattr(C, "_WARM", False)
     assert C.warm_up() is None
     assert C._WARM
-    for name, sigs in used.items():
-        assert sigs <= calls[name], (name, sigs - calls[name])
+    warmed = {name: set(sigs) for name, sigs in calls.items()}
     for sigs in calls.values():
         sigs.clear()
     C.warm_up()  # once per process
@@ -686,6 +670,51 @@ def test_warm_up_compiles_what_fits_call(monkeypatch):
     monkeypatch.setattr(C, "AVAILABLE", False)
     C.warm_up()
     assert not any(calls.values()) and not C._WARM
+    return used, warmed
+
+
+@needs_numba
+def test_warm_up_compiles_what_fits_call(monkeypatch):
+    """warm_up calls every top-level kernel of compiled.py, and the residual and active-set kernels, with the
+    argument types (Numba's signatures) that fits use."""
+    from elmap_cvx.numerics import residual
+    from elmap_cvx.solvers import active_set
+
+    kernels = [
+        (C, "_start"),
+        (C, "_update"),
+        (C, "_cluster_sums"),
+        (C, "_internal_energy"),
+        (C, "_frechet_points"),
+        (C, "_range_code"),
+        (residual, "_compiled_terms"),
+        (residual, "_compiled_bound_terms"),
+        (active_set, "_active_set_kernel"),
+    ]
+    used, warmed = _warm_up_and_fit_signatures(monkeypatch, kernels)
+    assert all(used.values()), used
+    missing = {name: sigs - warmed[name] for name, sigs in used.items() if sigs - warmed[name]}
+    assert not missing, missing
+
+
+@needs_numba
+@pytest.mark.xfail(
+    strict=True,
+    reason="warm_up compiles numerics.onepass's stencil and unordered-rows kernels for writable arrays only; fits "
+    "pass read-only demonstration positions, so the first timed fit loads second specialisations (~6 ms here; "
+    "tests/MUTANTS.md, core/compiled)",
+)
+def test_warm_up_compiles_the_one_pass_kernels_fits_call(monkeypatch):
+    """The same for numerics.onepass's kernels (added to warm_up in 60bf194 and 4e7deb0)."""
+    from elmap_cvx.numerics import onepass
+
+    names = ["_stencil_kernel", "_unordered_kernel", "_any_finite_kernel", "_arc_length_kernel"]
+    kernels = [(onepass, n) for n in names if getattr(onepass, n, None) is not None]
+    assert kernels
+    used, warmed = _warm_up_and_fit_signatures(monkeypatch, kernels)
+    assert any(used.values()), used
+    missing = {name: sigs - warmed[name] for name, sigs in used.items() if sigs - warmed[name]}
+    assert not missing, missing
 
 
 def test_window_search_keeps_the_first_of_tied_nodes():
