@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
@@ -302,8 +302,15 @@ def test_scaling_and_translating_the_task_moves_the_fit(problem, data, log_s, sh
         ref = em.fit(demos, constraints=cons, **kw)
     except InfeasibleConstraints:
         return
-    moved = em.fit([s * x + t for x in demos], constraints=[transform(c, s, t) for c in cons], **kw)
     scale = 1.0 + float(np.abs(np.vstack(demos)).max())
+    # Several initial nodes projected onto the same corner of the constraints make the first E-step a tie,
+    # which round-off breaks differently once the task is moved: EM then takes another path, to another
+    # fixed point just as valid (found by hypothesis: 4 of 5 nodes on one corner). Such starts say nothing
+    # about invariance.
+    Y0 = ref.initial_nodes
+    gaps = np.sqrt(np.sum((Y0[:, None] - Y0[None]) ** 2, axis=-1))[np.triu_indices(len(Y0), 1)]
+    assume(gaps.min() > 1e-9 * scale)
+    moved = em.fit([s * x + t for x in demos], constraints=[transform(c, s, t) for c in cons], **kw)
     np.testing.assert_allclose(moved.nodes, s * ref.nodes + t, rtol=0, atol=1e-7 * s * scale + 1e-9 * np.abs(t).max())
     assert moved.iterations == ref.iterations
     np.testing.assert_allclose(moved.energies, s * s * ref.energies, rtol=1e-6)
