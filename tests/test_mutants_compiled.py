@@ -698,12 +698,6 @@ def test_warm_up_compiles_what_fits_call(monkeypatch):
 
 
 @needs_numba
-@pytest.mark.xfail(
-    strict=True,
-    reason="warm_up compiles numerics.onepass's stencil and unordered-rows kernels for writable arrays only; fits "
-    "pass read-only demonstration positions, so the first timed fit loads second specialisations (~6 ms here; "
-    "tests/MUTANTS.md, core/compiled)",
-)
 def test_warm_up_compiles_the_one_pass_kernels_fits_call(monkeypatch):
     """The same for numerics.onepass's kernels (added to warm_up in 60bf194 and 4e7deb0)."""
     from elmap_cvx.numerics import onepass

@@ -460,10 +460,13 @@ def warm_up() -> None:
     bound_terms(np.ones((3, 4)), np.ones(4), Y, Y, Y - 1, Y + 1, Y, np.array([True, False, False, False]), 1e-9)
     from ..numerics import onepass  # the one-pass set-up kernels of fit (weights, the unordered-rows check)
 
-    onepass.stencil_weights(np.ascontiguousarray(G[:5]), (1.0, -2.0, 1.0), 1)
-    onepass.unordered_statistics(G, 2)
-    onepass.any_finite(G)
-    onepass.arc_length(G)
+    frozen = G.copy()  # fits pass read-only positions: to Numba another signature than a writable array
+    frozen.setflags(write=False)
+    for X in (G, frozen):
+        onepass.stencil_weights(np.ascontiguousarray(X[:5]), (1.0, -2.0, 1.0), 1)
+        onepass.unordered_statistics(X, 2)
+        onepass.any_finite(X)
+        onepass.arc_length(X)
     from ..solvers import active_set  # the compiled active-set M-step
 
     if active_set.COMPILED:
