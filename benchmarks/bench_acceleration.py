@@ -26,7 +26,9 @@ start and the end are written into the report.
 slow plain iterations each) and compares with plain EM from the same cloud init. Files:
 results_acceleration_small.md (``--skip-large``, default method), results_acceleration_overrelax_small.md
 (``--skip-large --method overrelax``), results_acceleration_cloud.md and ..._cloud_overrelax.md
-(``--skip-lasa --cloud-only``), results_acceleration.md (everything, over-relaxation, an earlier run).
+(``--skip-lasa --cloud-only``), results_acceleration_helix.md (``--skip-lasa --max-iter 5000 --repeats 1``: plain EM
+from "distance" run to its fixed point, 1509 / 3232 iterations), results_acceleration.md (everything,
+over-relaxation, an earlier run).
 """
 
 from __future__ import annotations
