@@ -76,6 +76,15 @@ point in a median of 148 (N = 100) and 206 (N = 1000) iterations over five seeds
 over-relaxation in 91 and 87 (SQUAREM: 87 and 130), at 31 % and 18 % lower energy
 (benchmarks/results_acceleration.md, workload C; results_acceleration_cloud*.md).
 
+The start, with hard via-points
+-------------------------------
+Where a fit with hard via-points crawls, the cause is the start, not a slow mode: the published distance
+start puts node k where no pin holds it, and EM slides the nodes along the curve towards the pins a few
+data points per iteration (LASA "Line": 203 iterations). So ``accelerate=True`` starts with the nodes
+spread between the pins (:mod:`elmap_cvx.core.pinned_start`, ``start="pins"``, the default; ``"init"``
+keeps the given start): on the 26 hard-constrained LASA tasks (3 via-points and a box) a median of 7.5
+iterations instead of 32, lower final energy on every task (benchmarks/results_pinned_start.md).
+
 The iteration (one M-step per step)
 -----------------------------------
 With the accepted iterate Y_k and its nearest-node assignment a_k:
