@@ -20,6 +20,7 @@ from elmap_cvx.constraints import Box, HalfSpace, Tube, ViaPoint
 from elmap_cvx.tasks import ERROR_TYPES, Task, cli_check, cli_run, main
 from elmap_cvx.tasks import ConstraintConflict, TaskError, UnreachableError, to_toml
 from elmap_cvx.tasks.schema import (
+    MAP_KEYS,
     TOP_KEYS,
     MapSpec,
     OutputsSpec,
@@ -709,24 +710,7 @@ def test_readme_documents_every_key_and_error_type():
     text = README.read_text()
     keys = set(TOP_KEYS) | set(_ROBOT_KEYS) | set(_OUTPUT_SUFFIXES) | {"dir"}
     keys |= {k for ks in _CONSTRAINT_KEYS.values() for k in ks}
-    keys |= {
-        "files",
-        "format",
-        "demos",
-        "writing_kind",
-        "reference",
-        "n_nodes",
-        "lam",
-        "mu",
-        "init",
-        "weights",
-        "bending",
-        "stop",
-        "tol",
-        "max_iter",
-        "name",
-        "options",
-    }
+    keys |= set(MAP_KEYS) | {"files", "format", "demos", "writing_kind", "reference", "name", "options"}
     missing = sorted(k for k in keys if f"`{k}`" not in text)
     assert not missing, f"keys not documented in examples/README.md: {missing}"
     for cls, _ in ERROR_TYPES:
