@@ -147,3 +147,24 @@ def test_callable_initialisers_get_n_nodes_as_given_and_are_named():
         with pytest.raises(ValueError) as info:
             initial_nodes(func, G, None)
         assert str(info.value).startswith(f"{label}: initial nodes must be a 2-D (N, d) array"), str(info.value)
+
+
+def _shuffled_arc(M: int = 400) -> np.ndarray:
+    rng = np.random.default_rng(11)
+    t = rng.permutation(np.linspace(0.0, 3.0, M))
+    return np.column_stack([np.cos(t), np.sin(2.0 * t)]) + 0.01 * rng.normal(size=(M, 2))
+
+
+def test_cloud_passes_its_options_and_defaults_to_seed_0():
+    from elmap_cvx.core.cloud_init import cloud_nodes
+
+    G = _shuffled_arc()
+    n = 12
+    # preconditions: the seed and the number of centres change the answer, else nothing below could fail
+    assert not np.array_equal(cloud_nodes(G, n, seed=0), cloud_nodes(G, n, seed=1))
+    assert not np.array_equal(cloud_nodes(G, n, coarse=5, seed=3), cloud_nodes(G, n, seed=3))
+    np.testing.assert_array_equal(initialisation.cloud(G, n), cloud_nodes(G, n, coarse=None, seed=0))
+    np.testing.assert_array_equal(initialisation.cloud(G, n, seed=1), cloud_nodes(G, n, seed=1))
+    np.testing.assert_array_equal(initialisation.cloud(G, n, coarse=5, seed=3), cloud_nodes(G, n, coarse=5, seed=3))
+    via_name = initialisation.initial_nodes("cloud", G, n, coarse=5, seed=3)
+    np.testing.assert_array_equal(via_name, cloud_nodes(G, n, coarse=5, seed=3))

@@ -123,3 +123,101 @@ def test_bad_stiffnesses_are_named(kwargs, message):
     with pytest.raises(ValueError) as info:
         ElasticMap.create(5, **kwargs)
     assert message in str(info.value)
+
+
+def _dense_stiffness(lam: np.ndarray, mu: np.ndarray, n: int) -> np.ndarray:
+    """E + S as a dense (N, N) matrix from the difference operators, by loops."""
+    A = np.zeros((n, n))
+    for i, lam_i in enumerate(lam):  # edge i joins nodes i, i + 1
+        for a, ca in ((i, 1.0), (i + 1, -1.0)):
+            for b, cb in ((i, 1.0), (i + 1, -1.0)):
+                A[a, b] += lam_i * ca * cb
+    for i, mu_i in enumerate(mu):  # rib i: nodes i, i + 1, i + 2 with (1, -2, 1)
+        for a, ca in ((i, 1.0), (i + 1, -2.0), (i + 2, 1.0)):
+            for b, cb in ((i, 1.0), (i + 1, -2.0), (i + 2, 1.0)):
+                A[a, b] += mu_i * ca * cb
+    return A
+
+
+def _band_to_dense(ab: np.ndarray) -> np.ndarray:
+    n = ab.shape[1]
+    A = np.zeros((n, n))
+    for k in range(3):  # ab[2 - k, j] = A[j - k, j]
+        for j in range(k, n):
+            A[j - k, j] = A[j, j - k] = ab[2 - k, j]
+    return A
+
+
+@pytest.fixture
+def empty_band_cache():
+    """An empty stiffness-band cache (the mutation run's stats pass fills it before each mutant's tests)."""
+    saved = dict(model._STIFFNESS_BANDS)
+    model._STIFFNESS_BANDS.clear()
+    yield model._STIFFNESS_BANDS
+    model._STIFFNESS_BANDS.clear()
+    model._STIFFNESS_BANDS.update(saved)
+
+
+def test_stiffness_band_on_a_miss_and_a_hit_is_e_plus_s(empty_band_cache):
+    rng = np.random.default_rng(3)
+    for n in (2, 3, 4, 9):
+        lam, mu = rng.uniform(0.1, 2.0, n - 1), rng.uniform(0.1, 2.0, max(n - 2, 0))
+        emap = ElasticMap.create(n, lam=lam, mu=mu)
+        want = _dense_stiffness(lam, mu, n)
+        for _ in range(2):  # first call computes, second reads the cache
+            ab = emap.stiffness_band()
+            assert ab.shape == (3, n)
+            np.testing.assert_allclose(_band_to_dense(ab), want, rtol=1e-14, atol=1e-15)
+            ab[:] = -1.0  # a copy: the cached band must not change
+        assert emap.stretching_band().shape == (3, n) and emap.bending_band().shape == (3, n)
+        np.testing.assert_allclose(_band_to_dense(emap.stretching_band()), _dense_stiffness(lam, [], n), atol=1e-15)
+
+
+def test_stiffness_band_cache_tells_lambda_from_mu(empty_band_cache):
+    n = 6
+    base = ElasticMap.create(n, lam=0.5, mu=0.25)
+    other_lam = ElasticMap.create(n, lam=0.75, mu=0.25)
+    other_mu = ElasticMap.create(n, lam=0.5, mu=0.125)
+    for emap in (base, other_lam, other_mu, base):
+        np.testing.assert_allclose(
+            _band_to_dense(emap.stiffness_band()), _dense_stiffness(emap.lam, emap.mu, n), rtol=1e-14, atol=1e-15
+        )
+
+
+def test_stiffness_band_cache_keeps_at_most_its_size(empty_band_cache):
+    size = model._STIFFNESS_CACHE_SIZE
+    maps = [ElasticMap.create(4, lam=1.0 + k, mu=0.5) for k in range(size + 5)]
+    for emap in maps:
+        emap.stiffness_band()
+        assert len(empty_band_cache) <= size
+    assert len(empty_band_cache) == size
+    for emap in maps[:6] + maps[-3:]:  # evicted (oldest first) and kept entries both give E + S
+        np.testing.assert_allclose(
+            _band_to_dense(emap.stiffness_band()), _dense_stiffness(emap.lam, emap.mu, 4), rtol=1e-14
+        )
+
+
+@pytest.mark.parametrize("kind", [np.float64, np.float32, np.int64, np.array])
+def test_numpy_scalar_stiffnesses_equal_python_ones(kind):
+    emap = ElasticMap.create(5, lam=kind(3), mu=kind(2))
+    np.testing.assert_array_equal(emap.lam, np.full(4, 3.0))
+    np.testing.assert_array_equal(emap.mu, np.full(3, 2.0))
+    assert emap.lam.dtype == float and emap.mu.dtype == float
+    zero = ElasticMap.create(5, lam=kind(0), mu=np.zeros(3))  # zero stiffness is allowed in every form
+    np.testing.assert_array_equal(zero.lam, np.zeros(4))
+    np.testing.assert_array_equal(zero.mu, np.zeros(3))
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(lam=np.float64("nan")), "lam must be finite, got "),
+        (dict(mu=np.array([1.0, np.inf, 1.0])), "mu must be finite, got "),
+        (dict(lam=np.float64(-0.5)), "lam must be non-negative, got "),
+        (dict(mu=np.array([1.0, -1e-300, 1.0])), "mu must be non-negative, got "),
+    ],
+)
+def test_bad_array_stiffnesses_are_named(kwargs, message):
+    with pytest.raises(ValueError) as info:
+        ElasticMap.create(5, **kwargs)
+    assert message in str(info.value)

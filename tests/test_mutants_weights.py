@@ -179,3 +179,30 @@ def test_a_resting_demonstration_at_the_origin_is_not_called_far_from_it():
     msg = str(info.value)
     assert msg.startswith("weights 'curvature': all weights are zero: curvature weights vanish")
     assert "too far from the origin" not in msg
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_column_means_are_numpys_mean_bit_for_bit_in_every_layout(d: int) -> None:
+    # the cumsum shortcut is NumPy's row-after-row order only for C-ordered d >= 2; d = 1 and Fortran
+    # order are summed pairwise by NumPy, so they must take X.mean (the rerun at 1891a9b found the gate
+    # untested once the stencil weights of C-ordered d = 2 moved to numerics.onepass)
+    rng = np.random.default_rng(d)
+    for T in (1, 9, 1000):
+        X = rng.normal(size=(T, d)) * 3.0 + 1e3 * rng.normal(size=d)
+        for arr in (X, np.asfortranarray(X), np.repeat(X, 2, axis=0)[::2]):
+            got = weights._column_means(arr)
+            want = np.array([float(np.sum(np.array(arr[:, k], order="C"))) for k in range(d)])  # pairwise
+            assert got.shape == (d,)
+            np.testing.assert_array_equal(got, arr.mean(axis=0))
+            np.testing.assert_allclose(got * T, want, rtol=1e-13)
+
+
+def test_an_infinite_user_weight_is_refused() -> None:
+    X = _curve(8)
+    for bad in (np.inf, -np.inf, np.nan):
+        w = np.ones(8)
+        w[3] = bad
+        with pytest.raises(ValueError, match=r"must be finite, got .* at index 3"):
+            data_weights(w, [X])
+        with pytest.raises(ValueError, match=r"must be finite"):
+            data_weights(lambda Y, b=bad: np.where(np.arange(len(Y)) == 5, b, 1.0), [X])
