@@ -79,6 +79,8 @@ figures: $(STAMP)
 # MUTANTS_MODULE=compiled also strips the @_njit decorators of core/compiled.py in the copy
 # (tests/mutants/undecorate.py; mutmut skips decorated functions) and runs with NUMBA_DISABLE_JIT=1
 # (the kernels then run as Python, as they do without their decorators)
+# MUTANTS_MODULE=weights (numerics/onepass's kernels) and active_set run with NUMBA_DISABLE_JIT=1 too: Numba
+# cannot compile mutmut's trampolines
 MUTANTS_DIR ?= /tmp/elmap_cvx-mutants
 MUTANTS ?=
 MUTANTS_MODULE ?=
@@ -94,7 +96,7 @@ mutants: $(STAMP)
 		c['mutmut']['only_mutate'] = s['only_mutate']; c['mutmut']['pytest_add_cli_args_test_selection'] = s['tests']; \
 		c.write(open('setup.cfg', 'w'))"; fi
 	if [ "$(MUTANTS_MODULE)" = compiled ]; then $(BIN)/python tests/mutants/undecorate.py $(MUTANTS_DIR)/elmap_cvx/core/compiled.py; fi
-	cd $(MUTANTS_DIR) && $(if $(filter compiled,$(MUTANTS_MODULE)),NUMBA_DISABLE_JIT=1) $(abspath $(BIN))/mutmut run --max-children $(MUTANTS_JOBS) $(foreach m,$(MUTANTS),'$(m)')
+	cd $(MUTANTS_DIR) && $(if $(filter compiled weights active_set,$(MUTANTS_MODULE)),NUMBA_DISABLE_JIT=1) $(abspath $(BIN))/mutmut run --max-children $(MUTANTS_JOBS) $(foreach m,$(MUTANTS),'$(m)')
 	@echo "mutants per module and status (killed / survived / not checked ...):"
 	@cd $(MUTANTS_DIR) && $(abspath $(BIN))/mutmut results --all true | \
 		awk -F': ' '{n = $$1; sub(/^ +/, "", n); sub(/\.x(ǁ|_).*/, "", n); c[n ": " $$2]++} \
