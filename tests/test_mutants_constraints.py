@@ -350,3 +350,77 @@ def test_insert_soft_resolves_nodes_points_and_weights():
     none = insert_soft([], 11, 1000, 3)
     assert none.nodes.shape == (0,) and none.nodes.dtype.kind == "i"
     assert none.points.shape == (0, 3) and none.weights.shape == (0,)
+
+
+# --- the keep-out regions (Sphere, Capsule, KeepOut): the rerun at 0ecd139 found them tested only by
+# test_keepout.py, outside this module's selection
+
+
+def _nearest_on_segment_by_sampling(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ts = np.linspace(0.0, 1.0, 20001)
+    pts = a + ts[:, None] * (b - a)
+    return pts[np.argmin(np.linalg.norm(pts - x, axis=1))]
+
+
+def test_capsule_axis_points_against_sampling_the_segment():
+    a, b = np.array([1.0, -2.0]), np.array([4.0, 2.0])
+    cap = em.Capsule(a, b, 0.5)
+    X = np.array([[-3.0, -5.0], [9.0, 8.0], [2.0, 0.5], [4.0, -2.0], [1.0, -2.0]])  # before a, beyond b, inside
+    got = cap.axis_points(X)
+    for x, g in zip(X, got):
+        np.testing.assert_allclose(g, _nearest_on_segment_by_sampling(x, a, b), atol=5e-4)
+    point = em.Capsule([2.0, 3.0, 1.0], [2.0, 3.0, 1.0], 1.0)  # a == b: a ball
+    np.testing.assert_array_equal(
+        point.axis_points(np.array([[0.0, 0.0, 0.0], [5.0, 5.0, 5.0]])), [[2.0, 3.0, 1.0]] * 2
+    )
+    np.testing.assert_allclose(point.signed_distance(np.array([[2.0, 3.0, 4.0]])), [2.0])
+
+
+def test_box_keep_out_clearance_against_a_brute_force_distance():
+    box = em.Box(lower=[1.0, 2.0], upper=[4.0, 3.0])
+    ko = em.KeepOut(box, margin=0.25)
+    rng = np.random.default_rng(4)
+    X = rng.uniform(-2.0, 7.0, size=(200, 2))
+    for x, c in zip(X, ko.clearance(X)):
+        inside = np.all(x >= box.lower) and np.all(x <= box.upper)
+        outside_gap = np.linalg.norm(np.maximum(np.maximum(box.lower - x, x - box.upper), 0.0))
+        depth = min(np.min(x - box.lower), np.min(box.upper - x))
+        want = (-depth if inside else outside_gap) - 0.25
+        assert c == pytest.approx(want, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: em.Sphere([np.nan, 0.0], 1.0), "Sphere: centre"),
+        (lambda: em.Sphere([0.0, 0.0], 0.0), "Sphere: radius"),
+        (lambda: em.Sphere([0.0, 0.0], "1"), "Sphere: radius"),
+        (lambda: em.Capsule([np.inf, 0.0], [1.0, 0.0], 1.0), "Capsule: a"),
+        (lambda: em.Capsule([0.0, 0.0], [np.nan, 0.0], 1.0), "Capsule: b"),
+        (lambda: em.Capsule([0.0, 0.0], [1.0, 0.0, 0.0], 1.0), "Capsule: a and b have different lengths (2 and 3)"),
+        (lambda: em.Capsule([0.0, 0.0], [1.0, 0.0], 0.0), "Capsule: radius"),
+        (lambda: em.Capsule([0.0, 0.0], [1.0, 0.0], -1.0), "Capsule: radius"),
+        (lambda: em.KeepOut(object()), "KeepOut: region must be a Sphere, Capsule or Box, got object"),
+        (lambda: em.KeepOut(em.Sphere([0.0, 0.0], 1.0), margin=-0.1), "KeepOut: margin"),
+        (lambda: em.KeepOut(em.Box(lower=[0.0, 0.0], upper=[1.0, 1.0], nodes=[2])), "KeepOut: a Box region"),
+        (lambda: em.KeepOut(em.Box(lower=[0.0, -np.inf], upper=[1.0, 1.0])), "KeepOut: a Box region"),
+        (lambda: em.KeepOut(em.Box(lower=[0.0, 0.0], upper=[1.0, np.inf])), "KeepOut: a Box region"),
+        (lambda: em.KeepOut(em.Box(lower=[0.0, 1.0], upper=[1.0, 1.0])), "KeepOut: a Box region"),
+    ],
+)
+def test_bad_keep_out_regions_are_named(make, message):
+    with pytest.raises(ValueError) as info:
+        make()
+    assert message in str(info.value)
+
+
+def test_keep_out_regions_store_floats_and_print_six_decimals():
+    s = em.Sphere([0.1234567, 1], 2)
+    assert type(s.radius) is float and s.centre.dtype == float
+    assert repr(s) == "Sphere([0.123457, 1.0], 2)"
+    c = em.Capsule([0.1234567, 0], [1, 0.7654321], np.float32(0.5))
+    assert type(c.radius) is float
+    assert repr(c) == "Capsule([0.123457, 0.0], [1.0, 0.765432], 0.5)"
+    ko = em.KeepOut(s, margin=np.int64(1))
+    assert type(ko.margin) is float and ko.margin == 1.0
+    em.KeepOut(em.Box(lower=[0.0, 0.0], upper=[1.0, 2.0]))  # a bounded box without nodes is accepted
