@@ -424,3 +424,23 @@ def test_keep_out_regions_store_floats_and_print_six_decimals():
     ko = em.KeepOut(s, margin=np.int64(1))
     assert type(ko.margin) is float and ko.margin == 1.0
     em.KeepOut(em.Box(lower=[0.0, 0.0], upper=[1.0, 2.0]))  # a bounded box without nodes is accepted
+
+
+def test_via_point_inside_a_keep_out_region_at_the_tolerance():
+    region = em.KeepOut(em.Sphere([1000.0, 0.0], 2.0))
+    for inside, refused in ((1e-8, True), (1e-10, False)):  # the tolerance is 1e-12 (1 + |p|) ~ 1e-9 here
+        pin = em.ViaPoint(node=3, position=[1000.0, 2.0 - inside])
+        if refused:
+            with pytest.raises(InfeasibleConstraints) as info:
+                compile_constraints([pin, region], 10, 2)
+            assert str(info.value) == f"via-point on node 3 lies inside the keep-out region: {pin!r} and {region!r}"
+        else:
+            compile_constraints([pin, region], 10, 2)
+    near_origin = em.KeepOut(em.Sphere([0.0, 0.0], 2.0))
+    compile_constraints([em.ViaPoint(node=1, position=[0.0, 2.0 - 1e-12]), near_origin], 10, 2)  # within 3e-12
+    with pytest.raises(InfeasibleConstraints):
+        compile_constraints([em.ViaPoint(node=1, position=[0.0, 2.0 - 1e-11]), near_origin], 10, 2)
+    # a ball via-point that reaches out of the region by part of its radius can hold; one deeper cannot
+    compile_constraints([em.ViaPoint(node=2, position=[0.0, 1.7], radius=0.5), near_origin], 10, 2)
+    with pytest.raises(InfeasibleConstraints):
+        compile_constraints([em.ViaPoint(node=2, position=[0.0, 1.2], radius=0.5), near_origin], 10, 2)
