@@ -411,7 +411,7 @@ def test_box_keep_out_clearance_against_a_brute_force_distance():
 def test_bad_keep_out_regions_are_named(make, message):
     with pytest.raises(ValueError) as info:
         make()
-    assert message in str(info.value)
+    assert str(info.value).startswith(message)
 
 
 def test_keep_out_regions_store_floats_and_print_six_decimals():
