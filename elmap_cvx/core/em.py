@@ -319,7 +319,7 @@ def fit(
         w = data_weights(weights, demo_list)  # (Demonstrations: their positions are checked already)
     except ValueError as exc:  # name the argument of fit ("weights"), not of data_weights ("method")
         raise ValueError(f"weights: {str(exc).removeprefix('method: ')}") from None
-    if isinstance(init, str) and init.strip().lower().replace("_", "-") in _TIME_ORDER_INITS:
+    if _named(init) in _TIME_ORDER_INITS:
         _warn_if_unordered(positions)
     try:
         # G is stacked from checked demonstrations: the initialisation need not check it again
