@@ -34,10 +34,11 @@ FLOORS = {
     "__init__": 7,
     "__main__": 7,
 }
-#: what the top level may hold besides the rooms' folders: the public face (constraints, metrics, plotting);
-#: the loaders and the CLI grew into packages of their own (datasets/, cli/) with the same import paths
-TOP_LEVEL_MODULES = {"__init__", "constraints", "metrics", "plotting"}
-TOP_LEVEL_PACKAGES = {"datasets", "cli"}
+#: what the top level may hold besides the rooms' folders: the public face (metrics, plotting); the
+#: constraints, the loaders and the CLI grew into packages of their own (constraints/, datasets/, cli/)
+#: with the same import paths
+TOP_LEVEL_MODULES = {"__init__", "metrics", "plotting"}
+TOP_LEVEL_PACKAGES = {"constraints", "datasets", "cli"}
 MAX_LINES = 600
 
 
