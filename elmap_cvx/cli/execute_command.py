@@ -5,14 +5,18 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import datasets
 from ..core.em import fit
 from ..tasks.atomic import AtomicBatch
-from .fit_command import check_onto, em_options, em_summary
+from .fit_command import check_onto, check_solver, em_options, em_summary
 from .outputs import _check_outputs, _floats, _make_folders, _parse_point
+
+if TYPE_CHECKING:
+    from ..robot.model import RobotModel
 
 
 def _check_robot_numbers(args: argparse.Namespace) -> None:
@@ -31,6 +35,32 @@ def _check_robot_numbers(args: argparse.Namespace) -> None:
             raise ValueError(f"{option}: must be a finite number {relation} {low:g}, got {value:g}")
     if args.tool_down_within is not None and not 0.0 <= args.tool_down_within < 180.0:
         raise ValueError(f"--tool-down-within: must be an angle in [0, 180) degrees, got {args.tool_down_within:g}")
+
+
+def _check_fit_numbers(args: argparse.Namespace) -> None:
+    """``--nodes``, ``--lam``, ``--mu`` and ``--solver``, checked under their own names before the recording is
+    read (fit would name its arguments, ``n_nodes`` or ``lam``, after the loading)."""
+    if args.nodes < 2:
+        raise ValueError(f"--nodes: n_nodes must be at least 2, got {args.nodes}")
+    for flag in ("lam", "mu"):
+        value = getattr(args, flag)
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"--{flag} must be a finite number >= 0, got {value}")
+    if args.solver is not None:
+        check_solver(args.solver)
+
+
+def _check_reach(model: RobotModel, labels: list[str], vias: list) -> None:
+    """Every via-point within the arm's reach of its first joint, before the fit (as ``elmap-cvx check`` does
+    for task files): a point out of reach would otherwise be found by IK only after EM, at a node near it."""
+    centre, reach = model.first_joint_position(), model.reach
+    for label, via in zip(labels, vias):
+        dist = float(np.linalg.norm(via.position - centre))
+        if dist > reach:
+            raise ValueError(
+                f"{label} on node {via.node}: {np.round(via.position, 4).tolist()} m is {dist:.3f} m from the arm's "
+                f"first joint, beyond its reach of {reach:.3f} m"
+            )
 
 
 def _cmd_execute(args: argparse.Namespace) -> int:
@@ -57,11 +87,19 @@ def _cmd_execute(args: argparse.Namespace) -> int:
         if args.payload is not None:
             export_options["payload"] = args.payload
     options = em_options(args)
-    demo = datasets.ur5e(args.input)[0]
-    check_onto(args.assignment, demo.n_samples, args.nodes)
+    _check_fit_numbers(args)
     labelled: list[tuple[str, list[float]]] = []
     for k, v in enumerate(args.via):
-        labelled.append((f"--via {k} ({v})", _parse_point(v)))
+        point = _parse_point(v)
+        if not np.isfinite(point).all():
+            raise ValueError(f"--via {k} ({v}): the point must be finite")
+        labelled.append((f"--via {k} ({v})", point))
+    demo = datasets.ur5e(args.input)[0]
+    if args.nodes > demo.n_samples:
+        raise ValueError(
+            f"--nodes: {args.nodes} exceeds the number of data points M = {demo.n_samples} of {args.input}"
+        )
+    check_onto(args.assignment, demo.n_samples, args.nodes)
     if args.via_file:
         from ..datasets.plain_files import read_table
         from ..numerics.validate import existing_file
@@ -81,6 +119,7 @@ def _cmd_execute(args: argparse.Namespace) -> int:
     if not args.no_ends:
         labels = ["start of the recording"] + labels + ["end of the recording"]
     model = robot.RobotModel.from_urdf(args.urdf) if args.urdf else None
+    _check_reach(model or robot.UR5e(), labels, vias)
     q_start: str | np.ndarray | None
     if args.from_joints is None:
         q_start = "demonstration"

@@ -144,13 +144,16 @@ def _parse_keep_out(text: str, dim: int) -> KeepOut:
         )
     margin = v[size] if len(v) > size else 0.0
     region: Sphere | Capsule | Box
-    if kind == "sphere":
-        region = Sphere(np.array(v[:dim]), v[dim])
-    elif kind == "capsule":
-        region = Capsule(np.array(v[:dim]), np.array(v[dim : 2 * dim]), v[2 * dim])
-    else:
-        region = Box(np.array(v[:dim]), np.array(v[dim : 2 * dim]))
-    return KeepOut(region, margin=margin)
+    try:
+        if kind == "sphere":
+            region = Sphere(np.array(v[:dim]), v[dim])
+        elif kind == "capsule":
+            region = Capsule(np.array(v[:dim]), np.array(v[dim : 2 * dim]), v[2 * dim])
+        else:
+            region = Box(np.array(v[:dim]), np.array(v[dim : 2 * dim]))
+        return KeepOut(region, margin=margin)
+    except ValueError as exc:  # the region's own check ("Sphere: radius must be ..."), under the option's name
+        raise ValueError(f"--keep-out {text!r}: {exc}") from None
 
 
 def em_options(args: argparse.Namespace) -> dict:
@@ -216,7 +219,33 @@ def check_onto(assignment: str, n_samples: int, n_nodes: int) -> None:
         )
 
 
-def _check_solver(name: str) -> None:
+def _energy_tol(args: argparse.Namespace) -> float:
+    """``--energy-tol`` (default 1e-9), refused without ``--stop energy``, the only rule that reads it."""
+    if args.energy_tol is None:
+        return 1e-9
+    if not (np.isfinite(args.energy_tol) and args.energy_tol >= 0):
+        raise ValueError(f"--energy-tol must be a finite number >= 0, got {args.energy_tol}")
+    if args.stop != "energy":
+        raise ValueError(
+            f"--energy-tol is the tolerance of --stop energy, and the stopping rule is --stop {args.stop}: "
+            "add --stop energy, or leave --energy-tol out"
+        )
+    return float(args.energy_tol)
+
+
+def check_solver(name: str) -> None:
+    """``--solver NAME``: ``auto`` or an installed backend, else a one-line error with a did-you-mean.
+
+    Parameters
+    ----------
+    name : str
+        The option's value.
+
+    Raises
+    ------
+    ValueError
+        ``NAME`` is not ``auto`` nor a name of :func:`elmap_cvx.solvers.available`.
+    """
     from ..solvers import available
 
     known = ["auto", *available()]
@@ -238,7 +267,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         value = getattr(args, flag)
         if value is not None and not (np.isfinite(value) and value >= 0):
             raise ValueError(f"--{flag} must be a finite number >= 0, got {value}")
-    _check_solver(args.solver)
+    check_solver(args.solver)
+    energy_tol = _energy_tol(args)
     options = em_options(args)
     demos = _select(datasets.load(args.input), args.demos)
     dim = int(np.asarray(demos[0].positions).shape[1])
@@ -253,8 +283,6 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     lam0, mu0 = default_stiffness(len(demos))
     lam = lam0 if args.lam is None else args.lam
     mu = mu0 if args.mu is None else args.mu
-    if not (np.isfinite(args.energy_tol) and args.energy_tol >= 0):
-        raise ValueError(f"--energy-tol must be a finite number >= 0, got {args.energy_tol}")
     check_onto(args.assignment, T, args.nodes)
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -270,7 +298,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
                 constraints=vias + keep_out,
                 solver=args.solver,
                 stop=args.stop,
-                energy_tol=args.energy_tol,
+                energy_tol=energy_tol,
                 **options,
             )
     except ValueError as exc:
@@ -281,7 +309,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     for w in caught:
         print(f"elmap-cvx: warning: {cli_spelling(str(w.message))}", file=sys.stderr)
     print(
-        f"{len(demos)} demonstration(s), M={rep.data.shape[0]} points, N={rep.n_nodes} nodes, "
+        f"{len(demos)} demonstration(s) in {dim}-D, M={rep.data.shape[0]} points, N={rep.n_nodes} nodes, "
         f"lambda={lam:g}, mu={mu:g}: {rep.iterations} EM iterations ({rep.stop_reason}), "
         f"energy {rep.energies[-1]:.6g}, {1e3 * rep.timings['total']:.1f} ms"
     )

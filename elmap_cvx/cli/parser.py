@@ -154,7 +154,10 @@ def _parser() -> argparse.ArgumentParser:
         "than --energy-tol over the last 10 iterations: large noisy data)",
     )
     f.add_argument(
-        "--energy-tol", type=float, default=1e-9, help="relative energy decrease of --stop energy (default 1e-9)"
+        "--energy-tol",
+        type=float,
+        default=None,
+        help="relative energy decrease of --stop energy (default 1e-9; only with --stop energy)",
     )
     add_em_options(f)
     f.add_argument(

@@ -318,7 +318,7 @@ def fit(
     try:
         w = data_weights(weights, demo_list)  # (Demonstrations: their positions are checked already)
     except ValueError as exc:  # name the argument of fit ("weights"), not of data_weights ("method")
-        raise ValueError(f"weights: {str(exc).removeprefix('method: ')}") from None
+        raise ValueError(f"weights: {str(exc).removeprefix('method: ').removeprefix('weights: ')}") from None
     if _named(init) in _TIME_ORDER_INITS:
         _warn_if_unordered(positions)
     try:

@@ -50,6 +50,8 @@ def _coefficients(value: ArrayLike, n: int, name: str) -> np.ndarray:
         return np.full(n, scalar)
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be a non-negative number or array, got the string {value!r}")
+    if isinstance(value, (bool, np.bool_)) or getattr(value, "dtype", None) == np.bool_:
+        raise ValueError(f"{name} must be a number or an array of numbers, got a boolean {value!r}")
     try:
         arr = np.array(value, dtype=float, copy=True)
     except (TypeError, ValueError):

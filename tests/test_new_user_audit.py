@@ -1,0 +1,191 @@
+"""Defects a new user met in a first session (the audit of 2026-12-24): README.md, docs/getting-started.md and
+examples/README.md followed literally, then every subcommand and ``fit`` with wrong inputs.
+
+Each test failed before its fix: ``execute`` read the recording before it checked ``--nodes``, ``--lam``,
+``--mu`` and ``--solver`` and then named fit's arguments instead of its options; it fitted for seconds before
+finding a via-point 2 m from the arm; ``fit --energy-tol`` without ``--stop energy`` was ignored; a keep-out
+region's own error did not name ``--keep-out``; ``fit(lam=True)`` fitted with lambda = 1; the fit's weight
+errors said ``weights: weights:``; the summary line did not say how many coordinates a file was read with;
+examples/README.md gave TOPP-RA durations for tasks whose default timing is jerk-limited."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import elmap_cvx as em
+from elmap_cvx.cli import main
+
+from conftest import wavy_curve
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _error(capsys) -> str:
+    """The one stderr line of a failed command (no traceback)."""
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("elmap-cvx: error:"), err
+    assert "\n" not in err and "Traceback" not in err, err
+    return err
+
+
+# --- elmap-cvx execute: the fit's numbers are checked first, under the options' names ---------------------
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (["--nodes", "1"], "--nodes"),
+        (["--nodes", "-3"], "--nodes"),
+        (["--lam", "-1"], "--lam"),
+        (["--mu", "nan"], "--mu"),
+        (["--solver", "kktt"], "--solver: unknown solver 'kktt' (did you mean 'kkt'?)"),
+        (["--via", "0,0,nan"], "--via"),
+    ],
+)
+def test_execute_checks_its_fit_options_before_reading_the_recording(extra, needle, tmp_path, capsys):
+    """A typo in an option costs no loading: the error names the option even when the input is missing."""
+    assert main(["execute", str(tmp_path / "missing.h5"), *extra]) == 2
+    err = _error(capsys)
+    assert needle in err
+    assert "no such file" not in err
+
+
+def test_execute_nodes_beyond_the_recording_name_the_option(shared_data, capsys):
+    assert main(["execute", str(shared_data / "ur5e" / "pressing.h5"), "--nodes", "7000"]) == 2
+    err = _error(capsys)
+    assert "--nodes" in err and "6121" in err
+
+
+def test_execute_refuses_a_via_point_beyond_reach_before_fitting(shared_data, tmp_path, capsys):
+    """[2, 0, 0.5] m is 2.03 m from the UR5e's first joint (reach 1.04 m): refused before EM, naming the via-point
+    and its own distance (the check ``elmap-cvx check`` makes for task files)."""
+    from elmap_cvx import robot
+
+    arm = robot.UR5e()
+    dist = float(np.linalg.norm(np.array([2.0, 0.0, 0.5]) - arm.first_joint_position()))
+    out = tmp_path / "t.csv"
+    argv = ["execute", str(shared_data / "ur5e" / "pressing.h5"), "--via", "2,0,0.5", "--out", str(out)]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert "EM iterations" not in captured.out  # no fit was run
+    err = captured.err.strip()
+    assert err.startswith("elmap-cvx: error: --via 0") and "\n" not in err
+    assert f"{dist:.3f} m" in err and f"{arm.reach:.3f} m" in err and "reach" in err
+    assert not out.exists()
+
+
+# --- elmap-cvx fit ---------------------------------------------------------------------------------------
+
+
+def test_fit_energy_tol_without_stop_energy_is_refused(capsys):
+    """--energy-tol only acts with --stop energy (as --acceleration-method only with --accelerate)."""
+    assert main(["fit", "lasa:Angle", "--demos", "0", "--energy-tol", "1e-3"]) == 2
+    err = _error(capsys)
+    assert "--energy-tol" in err and "--stop energy" in err
+
+
+def test_fit_energy_tol_reaches_fit_with_stop_energy(tmp_path):
+    """The refusal above leaves the documented use intact: the nodes equal fit's with the same options."""
+    out = tmp_path / "n.npy"
+    argv = ["fit", "lasa:Angle", "--demos", "0", "--stop", "energy", "--energy-tol", "1e-3", "--out", str(out)]
+    assert main(argv) == 0
+    demo = em.datasets.lasa("Angle")[0]
+    rep = em.fit(demo, n_nodes=100, lam=0.01, mu=0.001, stop="energy", energy_tol=1e-3)
+    np.testing.assert_array_equal(np.load(out), rep.nodes)
+
+
+@pytest.mark.parametrize(
+    "spec, needle",
+    [
+        ("sphere:-20,20,-1", "radius"),
+        ("capsule:0,0,1,1,0", "radius"),
+        ("box:1,1,0,0", "lower"),
+        ("sphere:-20,20,1,-0.5", "margin"),
+    ],
+)
+def test_fit_keep_out_region_errors_name_the_option(spec, needle, capsys):
+    assert main(["fit", "lasa:Angle", "--demos", "0", "--keep-out", spec]) == 2
+    err = _error(capsys)
+    assert err.startswith(f"elmap-cvx: error: --keep-out {spec!r}: ") and needle in err
+
+
+@pytest.mark.parametrize("d", [1, 4])
+def test_fit_says_how_many_coordinates_it_read(d, tmp_path, capsys):
+    """A 1- or 4-column file is a d = 1 or d = 4 demonstration (elastic maps take any d); the summary line says
+    so, so that a file read with a time column or one coordinate short is not taken for a 2-D fit."""
+    src = tmp_path / "demo.csv"
+    np.savetxt(src, wavy_curve(200, d), delimiter=",")
+    assert main(["fit", str(src), "--nodes", "20", "--weights", "uniform"]) == 0
+    assert f"1 demonstration(s) in {d}-D, M=200 points" in capsys.readouterr().out
+
+
+# --- the Python API --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(lam=True), "lam"),
+        (dict(mu=True), "mu"),
+        (dict(lam=np.True_), "lam"),
+        (dict(mu=np.ones(48, dtype=bool)), "mu"),
+    ],
+)
+def test_fit_refuses_boolean_stiffness(kwargs, name):
+    """fit(n_nodes=True) is refused; fit(lam=True) fitted with lambda = 1. Both are refused now."""
+    with pytest.raises(ValueError, match=rf"^{name} must be a number or an array of numbers, got a boolean"):
+        em.fit(wavy_curve(200), n_nodes=50, **kwargs)
+
+
+def test_fit_weight_errors_name_the_argument_once():
+    X = wavy_curve(200)
+    with pytest.raises(ValueError) as info:
+        em.fit(X, n_nodes=20, weights=np.ones(5))
+    assert str(info.value).startswith("weights: array must have shape (M,) = (200,)")
+    with pytest.raises(ValueError) as info:
+        em.fit(X, n_nodes=20, weights=-np.ones(200))
+    assert str(info.value).startswith("weights: weights must be non-negative, got -1.0 at index 0")
+    assert "weights: weights: " not in str(info.value)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="requested (audit, /tmp/requests/audit.md): constraints are dataclasses with array fields, whose "
+    "generated __eq__ compares arrays with ==; elmap_cvx/constraints is being split by another helper",
+)
+def test_constraints_compare_without_raising():
+    """``a == b`` (and so ``a in constraints``) raised 'The truth value of an array ... is ambiguous'."""
+    a, b = em.ViaPoint([1.0, 2.0], node=0), em.ViaPoint([1.0, 2.0], node=0)
+    assert a == b and a in [b]
+    assert em.Box([0, 0], [1, 1]) == em.Box([0, 0], [1, 1])
+    assert em.HalfSpace([1, 0], 1.0) != em.HalfSpace([0, 1], 1.0)
+
+
+# --- examples/README.md: the robot rows give what a run prints ------------------------------------------
+
+
+def _readme_row(name: str) -> str:
+    text = (ROOT / "examples" / "README.md").read_text()
+    rows = [line for line in text.splitlines() if line.startswith(f"| [`{name}.toml`]")]
+    assert len(rows) == 1, name
+    return rows[0]
+
+
+@pytest.mark.parametrize("name", ["pressing", "pushing", "rail_reaching", "pressing_orientation"])
+def test_examples_readme_rows_give_the_run_s_numbers(name, shared_data, tmp_path):
+    """The rows said 5.80 s / 4.37 s / 1.09 s, TOPP-RA's durations, for tasks whose default timing became
+    jerk-limited (8.35 s / 5.98 s / 1.56 s), and 117 EM iterations where the orientation task takes 123."""
+    from elmap_cvx.tasks import Task
+
+    result = Task.from_file(ROOT / "examples" / f"{name}.toml").run(tmp_path / "out")
+    m = result.metrics
+    row = _readme_row(name)
+    assert re.search(rf"\| {m['iterations']} iterations", row), (m["iterations"], row)
+    robot = m["robot"]
+    assert robot["timing"] == "jerk-limited"
+    expected = f"{robot['duration']:.2f} s jerk-limited trajectory (TOPP-RA {robot['toppra_duration']:.2f} s"
+    assert expected in row, (expected, row)
