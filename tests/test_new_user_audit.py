@@ -160,7 +160,7 @@ def test_fit_weight_errors_name_the_argument_once():
 def test_constraints_compare_without_raising():
     """``a == b`` (and so ``a in constraints``) raised 'The truth value of an array ... is ambiguous'."""
     a, b = em.ViaPoint([1.0, 2.0], node=0), em.ViaPoint([1.0, 2.0], node=0)
-    assert a == b and a in [b]
+    assert a == b and a in [b] and hash(a) == hash(b)  # frozen: hashable, as a frozen dataclass promises
     assert em.Box([0, 0], [1, 1]) == em.Box([0, 0], [1, 1])
     assert em.HalfSpace([1, 0], 1.0) != em.HalfSpace([0, 1], 1.0)
 
