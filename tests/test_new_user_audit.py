@@ -152,6 +152,29 @@ def test_fit_weight_errors_name_the_argument_once():
     assert "weights: weights: " not in str(info.value)
 
 
+@pytest.mark.parametrize(
+    "value, what",
+    [
+        (em.ViaPoint([0.0, 0.0], node=0), "ViaPoint"),
+        (5, "int"),
+        ("via", "str"),
+    ],
+)
+def test_fit_constraints_must_be_a_list(value, what):
+    """fit(constraints=ViaPoint(...)) raised Python's "TypeError: 'ViaPoint' object is not iterable" (and a string
+    was split into characters); the error now names the argument and the fix."""
+    with pytest.raises(ValueError, match=rf"^constraints: expected a list of constraints, got {what} "):
+        em.fit(wavy_curve(200), n_nodes=20, constraints=value)
+
+
+def test_fit_orientation_map_constraints_must_be_a_list():
+    from conftest import wavy_curve as curve
+
+    demo = em.Demonstration(curve(200, 3), extras={"quaternion_xyzw": np.tile([0.0, 0.0, 0.0, 1.0], (200, 1))})
+    with pytest.raises(ValueError, match=r"^constraints: expected a list of constraints, got ViaPoint "):
+        em.fit_orientation_map(demo, n_nodes=20, constraints=em.ViaPoint([0.0, 0.0, 0.0], node=0))
+
+
 @pytest.mark.xfail(
     strict=True,
     reason="requested (audit, /tmp/requests/audit.md): constraints are dataclasses with array fields, whose "

@@ -37,6 +37,7 @@ import numpy as np
 from .. import solvers as solver_registry
 from ..solvers.certified import CertifiedMStep
 from ..solvers.frame import frame_of
+from ..numerics.validate import constraint_tuple
 from ..constraints import ConstraintSet, ViaPoint, compile_constraints, insert_soft, via_point_residuals
 from .estep import EStep, nearest_nodes
 from .demonstration import DemoLike, as_demonstrations, common_length, interleave, rows_look_unordered
@@ -329,7 +330,7 @@ def fit(
     n_nodes = Y0.shape[0]
     emap = ElasticMap.create(n_nodes, lam, mu, bending)
 
-    constraints = tuple(constraints)
+    constraints = constraint_tuple(constraints)
     hard_set = compile_constraints(constraints, n_nodes, dim)
     if accelerate and acc_opts["start"] == "pins" and hard_set.pins and _named(init) == "distance":
         from .pinned_start import pinned_start

@@ -54,6 +54,7 @@ from .. import solvers as solver_registry
 from ..constraints import Box, HalfSpace, ViaPoint, compile_constraints, via_point_residuals
 from ..solvers.certified import CertifiedMStep
 from ..solvers.frame import frame_of
+from ..numerics.validate import constraint_tuple
 from .demonstration import DemoLike, as_demonstrations, common_length, interleave
 from .estep import nearest_nodes
 from .initialisation import initial_nodes
@@ -429,7 +430,7 @@ def fit_orientation_map(
     Y = np.array(initial_nodes(init, G, n_nodes), dtype=float)
     emap = ElasticMap.create(n_nodes, lam, mu)
     rmap = ElasticMap.create(n_nodes, lam if lam_rot is None else lam_rot, mu if mu_rot is None else mu_rot)
-    constraints = tuple(constraints)
+    constraints = constraint_tuple(constraints)
     if any(getattr(c, "soft", False) for c in constraints):
         raise ValueError("fit_orientation_map takes hard position constraints only (no soft via-points)")
     hard = compile_constraints(constraints, n_nodes, 3)

@@ -184,6 +184,32 @@ def named_read_errors(kind: str):
 # vectors, numbers and node selections of the constraints
 
 
+def constraint_tuple(constraints: object) -> tuple:
+    """``fit``'s ``constraints`` argument as a tuple, refusing a single constraint, a string or a number.
+
+    Parameters
+    ----------
+    constraints : iterable
+        The constraints the user passed (a list, tuple or other iterable of constraint objects).
+
+    Returns
+    -------
+    tuple
+        The constraints in order (their kinds are checked by :func:`elmap_cvx.constraints.compile_constraints`).
+
+    Raises
+    ------
+    ValueError
+        ``constraints`` is not an iterable, or is a string or bytes; the message names the argument.
+    """
+    if isinstance(constraints, (str, bytes)) or not hasattr(constraints, "__iter__"):
+        raise ValueError(
+            f"constraints: expected a list of constraints, got {type(constraints).__name__} "
+            f"(a single constraint goes in a list: constraints=[...])"
+        )
+    return tuple(constraints)
+
+
 def finite_vector(value: object, name: str, allow_inf: bool = False) -> np.ndarray:
     """A read-only float copy of a numeric vector named ``name``: non-empty, finite (or only non-NaN
     with ``allow_inf``, for open box sides).
