@@ -123,6 +123,34 @@ def test_fit_says_how_many_coordinates_it_read(d, tmp_path, capsys):
     assert f"1 demonstration(s) in {d}-D, M=200 points" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_tasks_module_takes_debug_before_or_after_the_subcommand(where, tmp_path, capsys):
+    """``python -m elmap_cvx.tasks check T.toml --debug`` said "unrecognized arguments: --debug", where
+    ``elmap-cvx check T.toml --debug`` (README: before or after the subcommand) works."""
+    from elmap_cvx.tasks.commands import main as tasks_main
+
+    task = tmp_path / "t.toml"
+    task.write_text('[demonstrations]\nfiles = ["lasa:Angle"]\ndemos = [0]\n')
+    argv = ["--debug", "check", str(task)] if where == "before" else ["check", str(task), "--debug"]
+    assert tasks_main(argv) == 0
+    assert ": OK" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("command", ["check", "run"])
+def test_run_and_check_debug_print_the_traceback(command, tmp_path, capsys):
+    """README: "--debug (before or after the subcommand) also prints the Python traceback; the exit status is
+    the same". fit and execute did; run and check printed the one line only."""
+    task = tmp_path / "t.toml"
+    task.write_text('[demonstrations]\nfiles = ["lasa:Angle"]\n\n[map]\nn_nodes = 0\n')
+    argv = [command, str(task), "--out", str(tmp_path / "out")] if command == "run" else [command, str(task)]
+    assert main([*argv, "--debug"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback (most recent call last)" in err and "TaskError" in err
+    assert err.strip().splitlines()[-1] == "elmap-cvx: error: map.n_nodes: must be an integer >= 2, got 0"
+    assert main(argv) == 2  # without --debug: the one line
+    assert capsys.readouterr().err == "elmap-cvx: error: map.n_nodes: must be an integer >= 2, got 0\n"
+
+
 # --- the Python API --------------------------------------------------------------------------------------
 
 

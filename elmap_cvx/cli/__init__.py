@@ -42,7 +42,10 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command in ("run", "check"):
         from ..tasks import commands
 
-        return commands.cli_run(args.task, args.out) if args.command == "run" else commands.cli_check(args.task)
+        debug = bool(getattr(args, "debug", False))
+        if args.command == "run":
+            return commands.cli_run(args.task, args.out, debug=debug)
+        return commands.cli_check(args.task, debug=debug)
     return {"fit": _cmd_fit, "execute": _cmd_execute, "demo": _cmd_demo}[args.command](args)
 
 

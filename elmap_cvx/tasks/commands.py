@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 from pathlib import Path
 from typing import Optional, Sequence, TextIO, Union
 
@@ -17,13 +18,17 @@ from .task import Task
 _CLI_ERRORS = (TaskError, ValueError, OSError, RuntimeError, ImportError)
 
 
-def _error(exc: BaseException, stderr: TextIO) -> int:
+def _error(exc: BaseException, stderr: TextIO, debug: bool = False) -> int:
+    if debug:  # the traceback as well (--debug), the exit status the same
+        traceback.print_exception(exc, file=stderr)
     text = " ".join(str(exc).split("\n"))
     print(f"elmap-cvx: error: {text}", file=stderr)
     return 2
 
 
-def cli_check(path: Union[str, Path], *, stdout: Optional[TextIO] = None, stderr: Optional[TextIO] = None) -> int:
+def cli_check(
+    path: Union[str, Path], *, stdout: Optional[TextIO] = None, stderr: Optional[TextIO] = None, debug: bool = False
+) -> int:
     """``elmap-cvx check TASK.toml``: validate without fitting and print a summary.
 
     Parameters
@@ -32,6 +37,8 @@ def cli_check(path: Union[str, Path], *, stdout: Optional[TextIO] = None, stderr
         The task file.
     stdout, stderr : text stream, optional
         Where the summary and the error line go (default: the process's).
+    debug : bool
+        Also print the traceback of an error (``--debug``).
 
     Returns
     -------
@@ -43,7 +50,7 @@ def cli_check(path: Union[str, Path], *, stdout: Optional[TextIO] = None, stderr
     try:
         checked = Task.from_file(path).check()
     except _CLI_ERRORS as exc:
-        return _error(exc, stderr)
+        return _error(exc, stderr, debug)
     print(checked.summary(), file=stdout)
     return 0
 
@@ -54,6 +61,7 @@ def cli_run(
     *,
     stdout: Optional[TextIO] = None,
     stderr: Optional[TextIO] = None,
+    debug: bool = False,
 ) -> int:
     """``elmap-cvx run TASK.toml [--out DIR]``: check, fit, robot step, write the outputs; print what was done.
 
@@ -65,6 +73,8 @@ def cli_run(
         Output folder (default: the task's ``outputs.dir``).
     stdout, stderr : text stream, optional
         Where the report and the error line go (default: the process's).
+    debug : bool
+        Also print the traceback of an error (``--debug``).
 
     Returns
     -------
@@ -78,7 +88,7 @@ def cli_run(
         task = Task.from_file(argv_path)
         result = task.run(out_dir)
     except _CLI_ERRORS as exc:
-        return _error(exc, stderr)
+        return _error(exc, stderr, debug)
     rep, m = result.reproduction, result.metrics
     print(
         f"task {task.name}: {len(result.checked.demos)} demonstration(s), M = {result.checked.n_data} points, "
@@ -122,6 +132,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     c = sub.add_parser("check", help="validate a task file without fitting")
     c.add_argument("task", help="a TOML task file")
     ap.add_argument("--debug", action="store_true", help="show Python tracebacks of errors")
+    for p in (r, c):  # also after the subcommand, as elmap-cvx takes it (SUPPRESS keeps a --debug given before)
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show Python tracebacks")
     try:
         args = ap.parse_args(argv)
     except SystemExit as exc:
@@ -129,5 +141,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     from .outputs import guarded
 
     return guarded(
-        lambda: cli_run(args.task, args.out) if args.command == "run" else cli_check(args.task), debug=args.debug
+        lambda: (
+            cli_run(args.task, args.out, debug=args.debug)
+            if args.command == "run"
+            else cli_check(args.task, debug=args.debug)
+        ),
+        debug=args.debug,
     )
