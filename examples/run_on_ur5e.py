@@ -69,7 +69,11 @@ def main(argv=None) -> int:
     p.add_argument("--show", type=int, default=3, help="dry run: how many servoJ calls to print (default 3)")
     args = p.parse_args(argv)
 
-    traj = JointTrajectory.load(Path(args.trajectory))
+    try:
+        traj = JointTrajectory.load(Path(args.trajectory))
+    except (OSError, ValueError) as exc:  # missing, empty, not a joint trajectory: one line, no traceback
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if not 0.03 <= args.lookahead_time <= 0.2 or not 100 <= args.gain <= 2000:
         print("error: lookahead_time must be in [0.03, 0.2] s and gain in [100, 2000]", file=sys.stderr)
         return 2
@@ -89,8 +93,13 @@ def main(argv=None) -> int:
         print(f"  ... {traj.n_samples - 1} servoJ calls in all, then servoStop(), stopScript()")
         return 0
 
-    import rtde_control
-    import rtde_receive
+    try:
+        import rtde_control
+        import rtde_receive
+    except ImportError:
+        print("error: --host needs the ur_rtde package (pip install ur_rtde), which elmap_cvx does not install",
+              file=sys.stderr)
+        return 2
 
     receive = rtde_receive.RTDEReceiveInterface(args.host)
     actual = np.array(receive.getActualQ())

@@ -216,6 +216,48 @@ def test_constraints_compare_without_raising():
     assert em.HalfSpace([1, 0], 1.0) != em.HalfSpace([0, 1], 1.0)
 
 
+# --- examples/run_on_ur5e.py ---------------------------------------------------------------------------
+
+
+def _run_on_ur5e():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("run_on_ur5e", ROOT / "examples" / "run_on_ur5e.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("kind", ["missing", "empty", "nodes", "script"])
+def test_run_on_ur5e_bad_trajectory_file_is_one_line(kind, tmp_path, capsys):
+    """A missing file, an empty one, a nodes.csv of ``fit`` and a URScript export gave Python tracebacks."""
+    path = tmp_path / {"missing": "t.npz", "empty": "t.csv", "nodes": "nodes.csv", "script": "t.script"}[kind]
+    if kind == "empty":
+        path.write_text("")
+    elif kind == "nodes":
+        path.write_text("x,y\n0,0\n1,1\n")
+    elif kind == "script":
+        path.write_text("def program():\nend\n")
+    assert _run_on_ur5e().main([str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and str(path) in err and "\n" not in err
+
+
+def test_run_on_ur5e_host_without_ur_rtde_is_one_line(tmp_path, capsys, monkeypatch):
+    """--host without the ur_rtde package raised ModuleNotFoundError; it is not a dependency of elmap_cvx."""
+    import sys
+
+    from elmap_cvx import robot
+
+    Q = np.array([[0.0, -1.57, 1.57, -1.57, -1.57, 0.0], [0.3, -1.4, 1.5, -1.7, -1.5, 0.2]])
+    path = robot.jerk_limited(Q, robot.UR5e()).save(tmp_path / "t.npz")
+    monkeypatch.setitem(sys.modules, "rtde_receive", None)  # importing it fails, as without the package
+    monkeypatch.setitem(sys.modules, "rtde_control", None)
+    assert _run_on_ur5e().main([str(path), "--host", "127.0.0.1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --host needs the ur_rtde package") and "pip install ur_rtde" in err
+
+
 # --- examples/README.md: the robot rows give what a run prints ------------------------------------------
 
 
