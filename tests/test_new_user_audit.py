@@ -54,6 +54,23 @@ def test_execute_checks_its_fit_options_before_reading_the_recording(extra, need
     assert "no such file" not in err
 
 
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (["--payload", "-3"], "--payload must be in [0, 5] kg"),
+        (["--payload", "nan"], "--payload must be in [0, 5] kg"),
+        (["--tcp", "0,0,0.1,nan,0,0"], "--tcp must be 6 finite numbers"),
+    ],
+)
+def test_execute_checks_the_urscript_options_before_anything_is_computed(extra, needle, tmp_path, capsys):
+    """A bad --payload was refused only when the .script was written, after the fit, IK and timing (seconds);
+    README: execute checks every output option before it loads or computes anything."""
+    argv = ["execute", str(tmp_path / "missing.h5"), "--out", str(tmp_path / "t.script"), *extra]
+    assert main(argv) == 2
+    err = _error(capsys)
+    assert needle in err and "no such file" not in err
+
+
 def test_execute_nodes_beyond_the_recording_name_the_option(shared_data, capsys):
     assert main(["execute", str(shared_data / "ur5e" / "pressing.h5"), "--nodes", "7000"]) == 2
     err = _error(capsys)
@@ -214,6 +231,33 @@ def test_constraints_compare_without_raising():
     assert a == b and a in [b] and hash(a) == hash(b)  # frozen: hashable, as a frozen dataclass promises
     assert em.Box([0, 0], [1, 1]) == em.Box([0, 0], [1, 1])
     assert em.HalfSpace([1, 0], 1.0) != em.HalfSpace([0, 1], 1.0)
+
+
+# --- a URDF that does not parse ------------------------------------------------------------------------
+
+
+def test_an_invalid_urdf_is_one_line_without_the_parser_s_own_output(tmp_path, capfd):
+    """``execute --urdf garbage.urdf`` printed urdfdom's two lines ("Error:   Error=XML_ERROR_PARSING_TEXT ...
+    at line 103 in /project/urdfdom/urdf_parser/src/model.cpp") on the process's stderr before the error;
+    the parser's words now go into the one error line."""
+    from elmap_cvx.robot.model import RobotModel
+
+    path = tmp_path / "garbage.urdf"
+    path.write_text("garbage\n")
+    with pytest.raises(ValueError) as info:
+        RobotModel.from_urdf(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: not a valid URDF (") and "\n" not in message
+    assert "XML_ERROR_PARSING_TEXT" in message  # the parser's reason, kept
+    assert capfd.readouterr().err == ""
+
+
+def test_a_valid_urdf_loads_as_before(capfd):
+    from elmap_cvx import robot
+
+    arm = robot.RobotModel(robot.UR5e().urdf, source="UR5e")
+    assert arm.n_joints == 6 and arm.reach == pytest.approx(robot.UR5e().reach)
+    assert capfd.readouterr().err == ""
 
 
 # --- examples/run_on_ur5e.py ---------------------------------------------------------------------------

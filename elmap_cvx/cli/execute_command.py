@@ -84,7 +84,11 @@ def _cmd_execute(args: argparse.Namespace) -> int:
             export_options["mode"] = args.script_mode
         if args.tcp is not None:
             export_options["tcp"] = _floats(args.tcp, 6, "--tcp")
-        if args.payload is not None:
+            if not np.isfinite(export_options["tcp"]).all():
+                raise ValueError(f"--tcp must be 6 finite numbers x,y,z [m],rx,ry,rz [rad], got {args.tcp!r}")
+        if args.payload is not None:  # (the export checks the same, but only after the fit, IK and timing)
+            if not (np.isfinite(args.payload) and 0.0 <= args.payload <= 5.0):
+                raise ValueError(f"--payload must be in [0, 5] kg (the UR5e's rated payload), got {args.payload:g}")
             export_options["payload"] = args.payload
     options = em_options(args)
     _check_fit_numbers(args)

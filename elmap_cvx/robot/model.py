@@ -30,6 +30,7 @@ import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
 from .ik import solve_path
+from .native_output import native_stderr
 
 __all__ = ["JointLimits", "RobotModel", "UR5e", "ur5e_urdf", "UR5E_JOINT_NAMES", "UR5E_ACCELERATION_LIMIT"]
 
@@ -263,9 +264,11 @@ class RobotModel:
         if not isinstance(urdf_xml, str) or not urdf_xml.strip():
             raise ValueError(f"{source}: URDF text is empty")
         try:
-            model = pin.buildModelFromXML(urdf_xml)
+            with native_stderr() as parser_said:  # urdfdom prints its reason on stderr: into the one line
+                model = pin.buildModelFromXML(urdf_xml)
         except (RuntimeError, ValueError) as exc:
-            raise ValueError(f"{source}: not a valid URDF ({exc})") from None
+            said = " ".join(" ".join(parser_said).split())
+            raise ValueError(f"{source}: not a valid URDF ({exc}{'; the parser: ' + said if said else ''})") from None
         self._urdf = urdf_xml
         self._source = source
         self.model = model
