@@ -220,11 +220,22 @@ def test_fit_orientation_map_constraints_must_be_a_list():
         em.fit_orientation_map(demo, n_nodes=20, constraints=em.ViaPoint([0.0, 0.0, 0.0], node=0))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="requested (audit, /tmp/requests/audit.md): constraints are dataclasses with array fields, whose "
-    "generated __eq__ compares arrays with ==; elmap_cvx/constraints is being split by another helper",
-)
+def test_keep_out_with_too_few_nodes_says_so():
+    """3 nodes, only the middle one inside a 3 mm disc: the error said "the whole initial map lies in" the
+    region, which is false (the detour needs more nodes than the map has)."""
+    X = em.datasets.lasa("Angle")[0].positions
+    Y0 = em.core.initialisation.initial_nodes("distance", X, 3)
+    inside = np.linalg.norm(Y0 - [-25.0, 38.0], axis=1) < 3.0
+    assert inside.tolist() == [False, True, False]  # the premise, computed independently of keepout.py
+    with pytest.raises(em.KeepOutError) as info:
+        em.fit(X, n_nodes=3, constraints=[em.KeepOut(em.Sphere([-25.0, 38.0], 3.0))])
+    message = str(info.value)
+    assert "lies in" not in message
+    assert "has too few nodes (3) to go around: use more nodes" in message
+    with pytest.raises(em.KeepOutError, match="the whole initial map lies in"):  # the true case keeps its words
+        em.fit(X, n_nodes=3, constraints=[em.KeepOut(em.Sphere([-22.0, 20.0], 60.0))])
+
+
 def test_constraints_compare_without_raising():
     """``a == b`` (and so ``a in constraints``) raised 'The truth value of an array ... is ambiguous'."""
     a, b = em.ViaPoint([1.0, 2.0], node=0), em.ViaPoint([1.0, 2.0], node=0)

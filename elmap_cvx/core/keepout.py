@@ -289,6 +289,7 @@ def route_around(Y: np.ndarray, keep_outs: Sequence[KeepOut], pinned: Sequence[i
             j = i
             while j + 1 < N and bad[j + 1]:
                 j += 1
+            i0, j0 = i, j
             i, j = _widen(Y, i, j, centre, R_arc, step)
             if any(i <= k <= j for k in held):
                 raise KeepOutError(
@@ -297,10 +298,12 @@ def route_around(Y: np.ndarray, keep_outs: Sequence[KeepOut], pinned: Sequence[i
                     "via-points; otherwise give init= a map outside it",
                     Y,
                 )
-            if i == 0 and j == N - 1:
-                raise KeepOutError(
-                    f"keep-out: the whole initial map lies in {keep!r}; give init= a map outside the region", Y
+            if i == 0 and j == N - 1:  # every node in it, or a detour (an arc of 6 steps) needs them all
+                few = f"the initial map enters {keep!r} at nodes {i0}..{j0} and has too few nodes ({N}) to go around"
+                why = (
+                    f"the whole initial map lies in {keep!r};" if (node_c <= 0).all() else few + ": use more nodes, or"
                 )
+                raise KeepOutError(f"keep-out: {why} give init= a map outside the region", Y)
             Y[i : j + 1] = _arc(Y, i, j, centre, R_arc)
             bad[i : j + 1] = False
             i = j + 1
