@@ -5,7 +5,10 @@ Soft constraints (``ViaPoint(..., soft=True)``) are what the paper does (Sec. IV
 the initial map is moved onto the point, and the point is inserted into the data G with a heavy weight, by default the
 published rule ``w_c = (M + n) d`` (M demonstration points, n the number of constraint points inserted so far, this one
 included, d the dimension: 2002 for one 1000 x 2 demo). The point then pulls on whichever node is nearest, so it is met
-only approximately. Hard constraints (the default) are enforced exactly by the M-step solver at every EM iteration."""
+only approximately. Hard constraints (the default) are enforced exactly by the M-step solver at every EM iteration.
+
+The constraint objects are frozen and compare and hash by value: equal when of the same type with equal fields
+(arrays element by element), so ``c in constraints``, sets and dict keys work."""
 
 from __future__ import annotations
 

@@ -8,9 +8,11 @@ import numpy as np
 
 from ..numerics.validate import NodeSelection, check_node_selection, finite_vector, nodes_repr, select_nodes
 from .infeasible import InfeasibleConstraints
+from ._value import value_semantics
 
 
-@dataclass(frozen=True, repr=False)
+@value_semantics
+@dataclass(frozen=True, repr=False, eq=False)
 class Box:
     """lower <= y_i <= upper coordinate-wise for the selected nodes (a workspace).
 

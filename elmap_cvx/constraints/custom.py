@@ -5,10 +5,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+from ._value import value_semantics
 
-@dataclass(frozen=True, repr=False)
+
+@value_semantics
+@dataclass(frozen=True, repr=False, eq=False)
 class CvxpyConstraint:
     """Extra constraints written in CVXPY, DPP-compliant and convex; only ``cvxpy:*`` solvers take them.
+
+    Two are equal when they hold the same callable (by its own ``==``: identity for a function, the same object
+    and function for a bound method; the code is not compared) and the same name.
 
     Parameters
     ----------

@@ -14,9 +14,11 @@ from ..numerics.validate import (
     nodes_repr,
     select_nodes,
 )
+from ._value import value_semantics
 
 
-@dataclass(frozen=True, repr=False)
+@value_semantics
+@dataclass(frozen=True, repr=False, eq=False)
 class HalfSpace:
     """normal . y_i <= offset for the selected nodes (a table, a wall).
 

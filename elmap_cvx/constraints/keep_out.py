@@ -9,9 +9,11 @@ import numpy as np
 
 from ..numerics.validate import checked_number, finite_vector
 from .box import Box
+from ._value import value_semantics
 
 
-@dataclass(frozen=True, repr=False)
+@value_semantics
+@dataclass(frozen=True, repr=False, eq=False)
 class Sphere:
     """The ball ||x - centre|| <= radius; a disc in 2-D.
 
@@ -40,7 +42,8 @@ class Sphere:
         return f"Sphere({np.round(self.centre, 6).tolist()}, {self.radius:g})"
 
 
-@dataclass(frozen=True, repr=False)
+@value_semantics
+@dataclass(frozen=True, repr=False, eq=False)
 class Capsule:
     """Points within ``radius`` of the segment [a, b]: a rod, an arm link.
 
@@ -79,7 +82,8 @@ class Capsule:
         return f"Capsule({np.round(self.a, 6).tolist()}, {np.round(self.b, 6).tolist()}, {self.radius:g})"
 
 
-@dataclass(frozen=True, repr=False)
+@value_semantics
+@dataclass(frozen=True, repr=False, eq=False)
 class KeepOut:
     """Every node and every segment between nodes stays at least ``margin`` outside ``region``.
 

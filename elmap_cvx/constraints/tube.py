@@ -7,9 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..numerics.validate import NodeSelection, check_node_selection, checked_number, nodes_repr, select_nodes
+from ._value import value_semantics
 
 
-@dataclass(frozen=True, repr=False)
+@value_semantics
+@dataclass(frozen=True, repr=False, eq=False)
 class Tube:
     """||y_i - p_i|| <= radius, p_i the reference polyline resampled to N points uniformly in arc length.
 

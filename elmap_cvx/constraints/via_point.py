@@ -7,9 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..numerics.validate import checked_number, finite_vector
+from ._value import value_semantics
 
 
-@dataclass(frozen=True, repr=False)
+@value_semantics
+@dataclass(frozen=True, repr=False, eq=False)
 class ViaPoint:
     """Node k passes through ``position``, exactly (radius 0) or within ``radius`` (a second-order cone).
 
