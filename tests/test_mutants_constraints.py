@@ -1,6 +1,6 @@
-"""Tests written for the mutants of elmap_cvx/constraints.py that survived the mutmut run (issue 18,
-tests/MUTANTS.md): validation messages that name the argument, boundary cases of the cheap
-infeasibility check, and the projections of ``make_feasible`` against their closed forms."""
+"""Tests written for the mutants of the elmap_cvx/constraints/ package (elmap_cvx/constraints.py until 33b3911)
+that survived the mutmut run (issue 18, tests/MUTANTS.md): validation messages that name the argument, boundary
+cases of the cheap infeasibility check, and the projections of ``make_feasible`` against their closed forms."""
 
 import numpy as np
 import pytest

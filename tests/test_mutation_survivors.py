@@ -88,7 +88,7 @@ PRECHECK_CASES = {
 
 @pytest.mark.parametrize("case", sorted(PRECHECK_CASES))
 def test_precheck_rejects_a_via_point_just_outside(case):
-    """Kills: constraints.py ``_check_cheap_infeasibility`` with ``tol = 1e-12`` loosened to 1e-3 (or any
+    """Kills: constraints/precheck.py ``_check_cheap_infeasibility`` with ``tol = 1e-12`` loosened to 1e-3 (or any
     tolerance >= 1e-6): a via-point 1e-6 outside a box, a half-space, a tube, a ball 1e-6 from a box or two
     via-point balls 1e-6 apart must be reported as InfeasibleConstraints when compiled."""
     with pytest.raises(InfeasibleConstraints):
@@ -419,7 +419,8 @@ def test_angular_dissimilarity_three_points_and_antiparallel_round_off():
 
 
 # ------------------------------------------------------------------------------------------------
-# mutmut survivors in elmap_cvx/constraints.py (tests/MUTANTS.md, partial run of 2026-12-15)
+# mutmut survivors in elmap_cvx/constraints.py, now the package elmap_cvx/constraints/ (tests/MUTANTS.md, partial
+# run of 2026-12-15)
 
 
 def test_constraint_reprs():
