@@ -130,6 +130,23 @@ def test_fit_keep_out_region_errors_name_the_option(spec, needle, capsys):
     assert err.startswith(f"elmap-cvx: error: --keep-out {spec!r}: ") and needle in err
 
 
+@pytest.mark.parametrize("name", ["N.NPY", "N.NPZ", "N.Npz", "n.npy", "n.npz"])
+def test_fit_writes_upper_case_extensions_as_their_format(name, tmp_path, capsys):
+    """--out N.NPZ printed "nodes written to N.NPZ" and left it empty: numpy appended ".npz" to the temporary file
+    (its suffix test is case-sensitive), so the empty temporary was renamed into place and a stray
+    ".N.NPZ.xxxx.tmp.NPZ.npz" stayed in the folder. The format check itself takes any case."""
+    src = tmp_path / "demo.csv"
+    X = wavy_curve(200)
+    np.savetxt(src, X, delimiter=",")
+    out = tmp_path / "out" / name
+    out.parent.mkdir()
+    assert main(["fit", str(src), "--nodes", "20", "--out", str(out)]) == 0
+    loaded = np.load(out)
+    nodes = loaded["nodes"] if name.lower().endswith(".npz") else loaded
+    np.testing.assert_array_equal(nodes, em.fit(X, n_nodes=20, lam=0.01, mu=0.001).nodes)
+    assert sorted(p.name for p in out.parent.iterdir()) == [name]  # no temporary file left
+
+
 @pytest.mark.parametrize("d", [1, 4])
 def test_fit_says_how_many_coordinates_it_read(d, tmp_path, capsys):
     """A 1- or 4-column file is a d = 1 or d = 4 demonstration (elastic maps take any d); the summary line says

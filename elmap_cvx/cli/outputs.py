@@ -36,10 +36,12 @@ def _select(demos: list, which: str | None) -> list:
 def _write_nodes(tmp: Path, nodes: np.ndarray) -> None:
     """Nodes in the format of the extension (.csv, .npy or .npz) of ``tmp`` (a batch's temporary file)."""
     suffix = tmp.suffix.lower()
-    if suffix == ".npy":
-        np.save(tmp, nodes)
-    elif suffix == ".npz":
-        np.savez(tmp, nodes=nodes)
+    if suffix in (".npy", ".npz"):  # through a file handle: given a path, numpy appends ".npy" / ".npz" to "N.NPY"
+        with open(tmp, "wb") as fh:
+            if suffix == ".npy":
+                np.save(fh, nodes)
+            else:
+                np.savez(fh, nodes=nodes)
     else:
         header = ",".join("xyz"[k] if nodes.shape[1] <= 3 else f"x{k}" for k in range(nodes.shape[1]))
         np.savetxt(tmp, nodes, delimiter=",", header=header, comments="", fmt="%.17g")
