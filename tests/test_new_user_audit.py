@@ -185,6 +185,38 @@ def test_run_and_check_debug_print_the_traceback(command, tmp_path, capsys):
     assert capsys.readouterr().err == "elmap-cvx: error: map.n_nodes: must be an integer >= 2, got 0\n"
 
 
+@pytest.mark.parametrize(
+    "first_line, encoding",
+    [
+        ("t,x,y", "utf-8-sig"),  # Excel's "CSV UTF-8" starts with a byte-order mark
+        ('"t","x","y"', "utf-8"),  # quoted names (pandas' quoting=QUOTE_ALL, many spreadsheet exports)
+        ("t [s],x,y", "utf-8"),
+        ("Time (s);x;y", "utf-8"),
+    ],
+)
+def test_csv_time_column_is_found_in_common_exports(first_line, encoding, tmp_path):
+    """The time column was recognised only as a bare t or time: with a byte-order mark, quotes or a unit it was
+    read as a coordinate, and the fit ran silently in 3-D on (t, x, y)."""
+    X = wavy_curve(50)
+    t = np.linspace(0.0, 4.9, 50)
+    sep = ";" if ";" in first_line else ","
+    rows = "\n".join(sep.join(repr(float(v)) for v in (ti, *xi)) for ti, xi in zip(t, X))
+    path = tmp_path / "demo.csv"
+    path.write_text(first_line + "\n" + rows + "\n", encoding=encoding)
+    (demo,) = em.datasets.load(path)
+    np.testing.assert_array_equal(demo.positions, X)
+    np.testing.assert_array_equal(demo.times, t)
+
+
+@pytest.mark.parametrize("first_line", ["temperature,x,y", "tx,x,y", "times_x,x,y"])
+def test_csv_other_first_names_stay_coordinates(first_line, tmp_path):
+    X = wavy_curve(50, 3)
+    path = tmp_path / "demo.csv"
+    path.write_text(first_line + "\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in X) + "\n")
+    (demo,) = em.datasets.load(path)
+    np.testing.assert_array_equal(demo.positions, X)
+
+
 # --- the Python API --------------------------------------------------------------------------------------
 
 

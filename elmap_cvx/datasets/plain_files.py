@@ -31,13 +31,18 @@ def _split(line: str, delimiter: str | None) -> list[str]:
     return [f.strip() for f in (line.split(delimiter) if delimiter else line.split())]
 
 
+#: a time column's name: t or time (any case), optionally with a unit in brackets, "t [s]", "Time (s)"
+_TIME_NAME = re.compile(r"(t|time)\s*(\[[^\]]*\]|\([^)]*\))?", re.IGNORECASE)
+
+
 @named_read_errors("CSV")
 def _load_csv(p: Path) -> list[Demonstration]:
     """One demonstration from a text table (:func:`read_table`): one sample a row, one coordinate a
-    column; if the header's first name is ``t`` or ``time`` (any case) that column gives the times [s]."""
+    column; if the header's first name is ``t`` or ``time`` (any case, quoted or not, optionally with a unit
+    in brackets: ``t [s]``, ``Time (s)``) that column gives the times [s]."""
     header, data = read_table(p)
     times = None
-    if header is not None and header[0].lower() in ("t", "time"):
+    if header is not None and _TIME_NAME.fullmatch(header[0].strip("\"'").strip()):
         times, data = data[:, 0], data[:, 1:]
         if data.shape[1] == 0:
             raise ValueError(f"{p}: only a time column, no coordinates")
@@ -69,7 +74,7 @@ def read_table(p: Path) -> tuple[list[str] | None, np.ndarray]:
         Not text, empty, ragged rows, a field that is not a number, NaN or inf.
     """
     try:
-        text = p.read_text()
+        text = p.read_text().removeprefix("\ufeff")  # the byte-order mark of Excel's "CSV UTF-8"
     except UnicodeDecodeError as exc:
         raise ValueError(f"{p}: not a text file ({exc})") from None
     rows = [
