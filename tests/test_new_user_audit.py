@@ -208,6 +208,16 @@ def test_csv_time_column_is_found_in_common_exports(first_line, encoding, tmp_pa
     np.testing.assert_array_equal(demo.times, t)
 
 
+def test_csv_byte_order_mark_without_a_header_keeps_the_first_sample(tmp_path):
+    """With a byte-order mark, a header-less file's first row did not parse as numbers: it became a header and
+    the first sample was lost."""
+    X = wavy_curve(50)
+    path = tmp_path / "demo.csv"
+    path.write_text("\n".join(",".join(repr(float(v)) for v in r) for r in X) + "\n", encoding="utf-8-sig")
+    (demo,) = em.datasets.load(path)
+    np.testing.assert_array_equal(demo.positions, X)
+
+
 @pytest.mark.parametrize("first_line", ["temperature,x,y", "tx,x,y", "times_x,x,y"])
 def test_csv_other_first_names_stay_coordinates(first_line, tmp_path):
     X = wavy_curve(50, 3)
