@@ -71,6 +71,16 @@ def test_execute_checks_the_urscript_options_before_anything_is_computed(extra, 
     assert needle in err and "no such file" not in err
 
 
+def test_execute_on_a_file_that_is_not_a_ur5e_recording_says_what_it_takes(tmp_path, capsys):
+    """execute demo.csv said only "not a readable HDF5 file (OSError: Unable to synchronously open file (file
+    signature not found))"; a writing .h5 said "no demoN groups"."""
+    src = tmp_path / "demo.csv"
+    np.savetxt(src, wavy_curve(50, 3), delimiter=",")
+    assert main(["execute", str(src)]) == 2
+    err = _error(capsys)
+    assert str(src) in err and "execute takes a UR5e .h5 recording" in err
+
+
 def test_execute_nodes_beyond_the_recording_name_the_option(shared_data, capsys):
     assert main(["execute", str(shared_data / "ur5e" / "pressing.h5"), "--nodes", "7000"]) == 2
     err = _error(capsys)

@@ -98,7 +98,13 @@ def _cmd_execute(args: argparse.Namespace) -> int:
         if not np.isfinite(point).all():
             raise ValueError(f"--via {k} ({v}): the point must be finite")
         labelled.append((f"--via {k} ({v})", point))
-    demo = datasets.ur5e(args.input)[0]
+    try:
+        demo = datasets.ur5e(args.input)[0]
+    except ValueError as exc:  # (a missing file stays a FileNotFoundError: its message is clear)
+        raise ValueError(
+            f"{exc} (execute takes a UR5e .h5 recording with demoN groups, as in ../shared/data/ur5e; "
+            "elmap-cvx fit takes any demonstration file)"
+        ) from None
     if args.nodes > demo.n_samples:
         raise ValueError(
             f"--nodes: {args.nodes} exceeds the number of data points M = {demo.n_samples} of {args.input}"
