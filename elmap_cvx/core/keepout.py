@@ -54,19 +54,24 @@ energy flat to 1e-6 after a few dozen; ``stop="energy"`` ends such fits earlier.
 to the one of two M-steps before (to 1e-3 of the step) while moving more than SETTLE L in between (an
 oscillation; the energy, never rising, is then constant) or that does not settle within ``max_iter``
 raises :class:`KeepOutError` carrying the last feasible iterate (the lowest energy seen).
+
+The regions' geometry (:func:`support`, :func:`segment_nearest`, :func:`clearances`) is in
+:mod:`elmap_cvx.core.keepout_geometry`, the initial map (:func:`route_around`) and :class:`KeepOutError` in
+:mod:`elmap_cvx.core.keepout_route`; this module imports them, and they keep its name as their module.
 """
 
 from __future__ import annotations
 
 import time
-from typing import Sequence
 
 import numpy as np
 
 from .. import solvers as solver_registry
-from ..constraints import Box, Capsule, ConstraintSet, KeepOut, Sphere
+from ..constraints import Box, Capsule, ConstraintSet, KeepOut, Sphere  # noqa: F401 (Box: as before)
 from ..solvers.certified import CertifiedMStep
 from ..solvers.frame import Frame
+from .keepout_geometry import _bounding_ball, clearances, segment_nearest, support
+from .keepout_route import DELTA, KeepOutError, route_around
 
 __all__ = [
     "KeepOut",
@@ -81,285 +86,20 @@ __all__ = [
     "DELTA",
 ]
 
-#: relative (to the frame's half extent L) extra clearance of every plane
-DELTA = 1e-6
 #: relative movement below which an unchanged assignment ends EM (10 DELTA)
 SETTLE = 1e-5
 #: relative rounding accepted in the clearance checks
 CHECK = 1e-9
-_GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
 #: the backend ``solver="auto"`` tries first on the linearised M-steps (the fastest on them: 1.4 x
 #: faster than osqp and 1.8 x than qpsolvers:daqp per LASA fit, benchmarks/results_keepout.md), then
 #: the order of solvers.candidates
 PREFERRED = ("piqp",)
 
-
-class KeepOutError(RuntimeError):
-    """Keep-out regions could not be honoured (no initial map around them, a wrong M-step, or EM did not
-    settle within max_iter).
-
-    Parameters
-    ----------
-    message : str
-    nodes : (N, d) array_like
-        The closest iterate: the last feasible one (or the routed initial map) [data units]; kept as a copy.
-    iteration : int; its EM iteration
-    energy : float; its energy [data units^2] (NaN when unknown)
-
-    Attributes
-    ----------
-    nodes : (N, d) ndarray
-    iteration : int
-    energy : float
-    """
-
-    def __init__(self, message: str, nodes: np.ndarray, iteration: int = 0, energy: float = np.nan) -> None:
-        super().__init__(message)
-        self.nodes, self.iteration, self.energy = np.array(nodes, dtype=float), iteration, energy
-
-
-# ------------------------------------------------------------------------------------------------
-# geometry
-
-
-def support(region: object, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Nearest points of ``region`` to points X outside or on it, and the outward unit normals there: the
-    plane n . (y - p) = 0 supports the region at p. Another region type is a ValueError.
-
-    Parameters
-    ----------
-    region : Sphere, Capsule or Box
-    X : (k, d) array_like, points outside or on the region [data units]
-
-    Returns
-    -------
-    P : (k, d) ndarray, the nearest points [data units]
-    n : (k, d) ndarray, the outward unit normals
-    """
-    X = np.atleast_2d(np.asarray(X, dtype=float))
-    if isinstance(region, Sphere):
-        diff = X - region.centre
-        n = diff / np.linalg.norm(diff, axis=1)[:, None]
-        return region.centre + region.radius * n, n
-    if isinstance(region, Capsule):
-        s = region.axis_points(X)
-        diff = X - s
-        n = diff / np.linalg.norm(diff, axis=1)[:, None]
-        return s + region.radius * n, n
-    if isinstance(region, Box):
-        P = np.clip(X, region.lower, region.upper)
-        diff = X - P
-        gap = np.linalg.norm(diff, axis=1)
-        n = np.zeros_like(X)
-        out = gap > 0
-        n[out] = diff[out] / gap[out, None]
-        if (~out).any():  # on the surface: the normal of the face it lies on
-            centre, half = 0.5 * (region.lower + region.upper), 0.5 * (region.upper - region.lower)
-            q = (X[~out] - centre) / half
-            k = np.argmax(np.abs(q), axis=1)
-            rows = np.flatnonzero(~out)
-            n[rows, k] = np.sign(q[np.arange(rows.size), k])
-        return P, n
-    raise ValueError(f"keep-out: unknown region {region!r}")
-
-
-def segment_nearest(keep: KeepOut, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For segments [A_s, B_s]: the point nearest the region, and the clearance there.
-
-    The signed distance to a convex set is convex along a segment: exact for a sphere (projection of
-    the centre), golden-section search to 1e-16 in t for capsules and boxes, both ends compared.
-
-    Parameters
-    ----------
-    keep : KeepOut
-    A, B : (s, d) ndarray, the segments' ends [data units]
-
-    Returns
-    -------
-    t : (s,) ndarray, the parameter in [0, 1] of the nearest point A + t (B - A)
-    clearance : (s,) ndarray, the least clearance along each segment [data units]
-    """
-    A, B = np.atleast_2d(A), np.atleast_2d(B)
-    D = B - A
-    if isinstance(keep.region, Sphere):
-        dd = np.einsum("ij,ij->i", D, D)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = np.where(dd > 0, np.einsum("ij,ij->i", keep.region.centre - A, D) / dd, 0.0)
-        t = np.clip(t, 0.0, 1.0)
-        return t, keep.clearance(A + t[:, None] * D)
-
-    def f(t):
-        return keep.clearance(A + t[:, None] * D)
-
-    lo, hi = np.zeros(A.shape[0]), np.ones(A.shape[0])
-    c, d = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
-    fc, fd = f(c), f(d)
-    for _ in range(80):
-        left = fc < fd
-        hi, lo = np.where(left, d, hi), np.where(left, lo, c)
-        c_new, d_new = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
-        # one of the two interior points carries over; recomputing both keeps the code short
-        c, d, fc, fd = c_new, d_new, f(c_new), f(d_new)
-    t = 0.5 * (lo + hi)
-    cand = np.column_stack([np.zeros_like(t), t, np.ones_like(t)])
-    vals = np.column_stack([f(cand[:, 0]), f(t), f(cand[:, 2])])
-    best = np.argmin(vals, axis=1)
-    rows = np.arange(t.size)
-    return cand[rows, best], vals[rows, best]
-
-
-def clearances(nodes: np.ndarray, keep_outs: Sequence[KeepOut]) -> tuple[np.ndarray, np.ndarray]:
-    """Least clearance over all regions, dist(., K) - margin, of every node and of every segment: >= 0 when
-    the keep-outs hold (negative: how deep inside).
-
-    Parameters
-    ----------
-    nodes : (N, d) array_like [data units]
-    keep_outs : sequence of KeepOut
-
-    Returns
-    -------
-    node : (N,) ndarray [data units]
-    segment : (N-1,) ndarray [data units]
-    """
-    Y = np.asarray(nodes, dtype=float)
-    node = np.full(Y.shape[0], np.inf)
-    seg = np.full(max(Y.shape[0] - 1, 0), np.inf)
-    for k in keep_outs:
-        node = np.minimum(node, k.clearance(Y))
-        if seg.size:
-            seg = np.minimum(seg, segment_nearest(k, Y[:-1], Y[1:])[1])
-    return node, seg
-
-
-# ------------------------------------------------------------------------------------------------
-# the initial map
-
-
-def _bounding_ball(region: Sphere | Capsule | Box) -> tuple[np.ndarray, float]:
-    """A ball (centre (d,), radius [data units]) holding the region."""
-    if isinstance(region, Sphere):
-        return region.centre, region.radius
-    if isinstance(region, Capsule):
-        return 0.5 * (region.a + region.b), 0.5 * float(np.linalg.norm(region.b - region.a)) + region.radius
-    return 0.5 * (region.lower + region.upper), 0.5 * float(np.linalg.norm(region.upper - region.lower))
-
-
-def route_around(Y: np.ndarray, keep_outs: Sequence[KeepOut], pinned: Sequence[int], length: float) -> np.ndarray:
-    """A copy of the initial map Y (N, d) with every stretch that enters a region (a node or a
-    segment closer than the margin) moved onto a detour around the region's bounding ball B(c, R)
-    (R = 1.01 (radius + margin)): the stretch's nodes go on a circular arc in the plane of c and the
-    two clean nodes at its ends, at radius R / cos(pi / 12), at most pi / 6 apart, so every new segment
-    keeps distance >= R from c (a chord between points at radii >= R / cos(D / 2), D apart, does).
-    Stretches are widened until their end nodes lie beyond that radius. Raises KeepOutError when a
-    stretch holds a pinned node or the whole map, when d = 1, or when the routed map still cuts a region.
-
-    Parameters
-    ----------
-    Y : (N, d) ndarray, the initial map [data units]
-    keep_outs : sequence of KeepOut
-    pinned : sequence of int, nodes that must not move
-    length : float, the data's length scale L [data units] (stretches closer than DELTA L are routed)
-
-    Returns
-    -------
-    (N, d) ndarray, the routed map
-    """
-    Y = np.array(Y, dtype=float, copy=True)
-    N, dim = Y.shape
-    held = set(int(k) for k in pinned)
-    step = np.pi / 6
-    for keep in keep_outs:
-        node_c, seg_c = clearances(Y, [keep])
-        bad = node_c < DELTA * length
-        bad[:-1] |= seg_c < DELTA * length
-        bad[1:] |= seg_c < DELTA * length
-        if not bad.any():
-            continue
-        if dim < 2:
-            raise KeepOutError(f"keep-out: a 1-D map cannot pass {keep!r}", Y)
-        centre, rho = _bounding_ball(keep.region)
-        R = 1.01 * (rho + keep.margin) + DELTA * length
-        R_arc = R / np.cos(step / 2)
-        i = 0
-        while i < N:
-            if not bad[i]:
-                i += 1
-                continue
-            j = i
-            while j + 1 < N and bad[j + 1]:
-                j += 1
-            i0, j0 = i, j
-            i, j = _widen(Y, i, j, centre, R_arc, step)
-            if any(i <= k <= j for k in held):
-                raise KeepOutError(
-                    f"keep-out: cannot route the initial map around {keep!r} without moving a "
-                    f"pinned node (nodes {i}..{j}): the region may be unavoidable between the "
-                    "via-points; otherwise give init= a map outside it",
-                    Y,
-                )
-            if i == 0 and j == N - 1:  # every node in it, or a detour (an arc of 6 steps) needs them all
-                few = f"the initial map enters {keep!r} at nodes {i0}..{j0} and has too few nodes ({N}) to go around"
-                why = (
-                    f"the whole initial map lies in {keep!r};" if (node_c <= 0).all() else few + ": use more nodes, or"
-                )
-                raise KeepOutError(f"keep-out: {why} give init= a map outside the region", Y)
-            Y[i : j + 1] = _arc(Y, i, j, centre, R_arc)
-            bad[i : j + 1] = False
-            i = j + 1
-    node_c, seg_c = clearances(Y, keep_outs)
-    if min(node_c.min(), seg_c.min(initial=np.inf)) < 0:
-        raise KeepOutError(
-            "keep-out: the initial map routed around the regions still cuts one (regions "
-            "too close to each other?); give init= a map outside them",
-            Y,
-        )
-    return Y
-
-
-def _widen(Y, i, j, centre, R_arc, step):
-    """Widen the stretch i..j until its outside neighbours lie beyond R_arc and the arc between them
-    needs steps of at most ``step``."""
-    N = Y.shape[0]
-    while True:
-        grow = False
-        if i > 0 and np.linalg.norm(Y[i - 1] - centre) < R_arc * (1 + 1e-9):
-            i, grow = i - 1, True
-        if j < N - 1 and np.linalg.norm(Y[j + 1] - centre) < R_arc * (1 + 1e-9):
-            j, grow = j + 1, True
-        if not grow:
-            n_steps = (j - i + 2) - (i == 0) - (j == N - 1)
-            if n_steps * step >= np.pi or (i == 0 and j == N - 1):
-                return i, j
-            i, j = max(i - 1, 0), min(j + 1, N - 1)
-
-
-def _arc(Y, i, j, centre, R_arc):
-    """Nodes i..j on the arc of radius R_arc from the direction of node i-1 (or node i) to that of
-    node j+1 (or node j), in their plane through the centre."""
-    N, dim = Y.shape
-    start = Y[i - 1] if i > 0 else Y[i]
-    end = Y[j + 1] if j < N - 1 else Y[j]
-    u1 = _unit(start - centre, dim)
-    w = (end - centre) - ((end - centre) @ u1) * u1
-    if np.linalg.norm(w) < 1e-9 * np.linalg.norm(end - centre):  # opposite sides: the stretch's side
-        w = np.mean(Y[i : j + 1] - centre, axis=0)
-        w = w - (w @ u1) * u1
-        if np.linalg.norm(w) < 1e-9 * R_arc:
-            w = np.eye(dim)[int(np.argmin(np.abs(u1)))]
-            w = w - (w @ u1) * u1
-    u2 = w / np.linalg.norm(w)
-    phi = float(np.arctan2((end - centre) @ u2, (end - centre) @ u1))
-    k = j - i + 1
-    first = 1 if i > 0 else 0
-    n_steps = k + (i > 0) + (j < N - 1) - 1
-    theta = phi * (np.arange(k) + first) / n_steps
-    return centre + R_arc * (np.cos(theta)[:, None] * u1 + np.sin(theta)[:, None] * u2)
-
-
-def _unit(v, dim):
-    n = np.linalg.norm(v)
-    return v / n if n > 0 else np.eye(dim)[0]
+# The names that moved to keepout_geometry and keepout_route keep this module as theirs, so pickles,
+# tracebacks and reprs name them as before (elmap_cvx.core.keepout.KeepOutError).
+for _moved in (KeepOutError, support, segment_nearest, clearances, route_around):
+    _moved.__module__ = __name__
+del _moved
 
 
 # ------------------------------------------------------------------------------------------------
