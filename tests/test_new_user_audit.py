@@ -240,6 +240,44 @@ def test_csv_other_first_names_stay_coordinates(first_line, tmp_path):
 # --- the Python API --------------------------------------------------------------------------------------
 
 
+def _polyline_distance(p: np.ndarray, Y: np.ndarray) -> float:
+    """Distance from the point p to the polyline through the rows of Y (brute force over its segments)."""
+    A, B = Y[:-1], Y[1:]
+    AB = B - A
+    t = np.clip(((p - A) * AB).sum(1) / np.maximum((AB * AB).sum(1), 1e-300), 0.0, 1.0)
+    return float(np.linalg.norm(A + t[:, None] * AB - p, axis=1).min())
+
+
+def test_elmap_baseline_samples_visit_every_node_of_its_map():
+    """baselines.make("elmap").reproduce() skipped whole stretches of its own map: node phases (mean times of
+    their clusters) made non-decreasing by a running maximum have flat runs where a 7-demonstration map goes
+    back in time, and interpolating over a flat run jumps from its first node to the one after it (Angle:
+    nodes 9 % of the shape's extent off the samples, at any number of samples)."""
+    demos = em.datasets.lasa("Angle")
+    from elmap_cvx import baselines
+
+    model = baselines.make("elmap").fit(demos)
+    extent = np.ptp(np.vstack([d.positions for d in demos]), axis=0).max()
+    Y = model.reproduce(n_samples=20000)
+    worst = max(_polyline_distance(node, Y) for node in model.nodes_)
+    assert worst < 1e-3 * extent, worst / extent
+    assert np.all(np.diff(model.phases_) > 0)  # strictly increasing: no node is skipped by the interpolation
+
+
+def test_elmap_baseline_reproduction_passes_its_hard_via_point():
+    """reproduce(via_points=[(0.5, p)]) pins node 50 to p (residual 0), but the samples missed p by 4 mm
+    (nodes 45-53 shared phase 0.5)."""
+    demos = em.datasets.lasa("Angle")
+    from elmap_cvx import baselines
+
+    model = baselines.make("elmap").fit(demos)
+    p = np.array([-30.0, 30.0])
+    Y = model.reproduce(n_samples=20000, via_points=[(0.5, p)])
+    np.testing.assert_array_equal(model.last_reproduction_.nodes[50], p)
+    extent = np.ptp(np.vstack([d.positions for d in demos]), axis=0).max()
+    assert _polyline_distance(p, Y) < 1e-4 * extent  # a corner cut by one chord of 20000 samples: 0.003 mm
+
+
 @pytest.mark.parametrize(
     "kwargs, name",
     [

@@ -26,7 +26,10 @@ baselines.
 Time. A map has nodes, not times. Each node gets the phase of the demonstration samples it fitted:
 the mean normalised time s = t / (T - 1) of the data points assigned to it (its cluster K_i), made
 non-decreasing along the map, with the end nodes at s = 0 and 1 and nodes of empty clusters
-interpolated. Reproductions are sampled at ``n`` phases s = linspace(0, 1, n), as for the other
+interpolated; where the map goes back in time (a run of equal phases, e.g. a map of several
+demonstrations hopping between them) the run's nodes are spread by arc length up to the next phase,
+so the samples pass every node of the map (before, they cut across such runs: on LASA Angle with
+7 demonstrations, nodes 9 % of the shape's extent off the samples). Reproductions are sampled at ``n`` phases s = linspace(0, 1, n), as for the other
 baselines, by linear interpolation of the nodes over their phases (so a demonstration that slows
 down or rests is reproduced with the same timing), and
 :meth:`~elmap_cvx.baselines.base.Baseline.reproduction_times` spreads the demonstrations' mean
@@ -51,10 +54,16 @@ __all__ = ["ElasticMapModel", "RETARGET_SPACING", "node_phases", "retarget_map",
 RETARGET_SPACING = 1.25
 
 
-def node_phases(assignment: np.ndarray, n_nodes: int, n_demos: int, n_samples: int) -> np.ndarray:
+def node_phases(
+    assignment: np.ndarray, n_nodes: int, n_demos: int, n_samples: int, nodes: np.ndarray | None = None
+) -> np.ndarray:
     """Phase s_i in [0, 1] of each node: the mean normalised time of the demonstration samples assigned
     to it (rows r < n_demos * n_samples of the interleaved G have time index r // n_demos), made
-    non-decreasing, the ends at 0 and 1, empty clusters interpolated over the node index.
+    non-decreasing, the ends at 0 and 1, empty clusters interpolated over the node index. With ``nodes``,
+    every run of equal phases (where the map goes back in time, e.g. hopping between demonstrations) is
+    spread by arc length up to the next phase (:func:`_spread_flat_runs`), so the phases strictly increase
+    and sampling over them passes every node; interpolating over a flat run jumped from its first node
+    to the one after it.
 
     Parameters
     ----------
@@ -66,6 +75,8 @@ def node_phases(assignment: np.ndarray, n_nodes: int, n_demos: int, n_samples: i
         Number of demonstrations m.
     n_samples : int
         Samples per demonstration T.
+    nodes : (N, d) ndarray, optional
+        The map [data units], for spreading the flat runs by arc length.
 
     Returns
     -------
@@ -82,6 +93,26 @@ def node_phases(assignment: np.ndarray, n_nodes: int, n_demos: int, n_samples: i
     phase = np.interp(idx, idx[have], total[have] / count[have]) if have.any() else idx / max(n_nodes - 1, 1)
     phase = np.maximum.accumulate(np.clip(phase, 0.0, 1.0))
     phase[0], phase[-1] = 0.0, 1.0
+    return phase if nodes is None else _spread_flat_runs(phase, np.asarray(nodes, dtype=float))
+
+
+def _spread_flat_runs(phase: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Each run i..j of equal phases, with the node after it (the node before it for a run that ends the
+    map), on phases linear in arc length from the run's phase to that node's. Coincident nodes keep one
+    phase (skipping them moves nothing)."""
+    phase = phase.copy()
+    seg = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
+    N, i = phase.size, 0
+    while i < N - 1:
+        j = i
+        while j + 1 < N and phase[j + 1] == phase[i]:
+            j += 1
+        if j > i:
+            a, b = (i, j + 1) if j < N - 1 else (i - 1, j)
+            arc = np.concatenate([[0.0], np.cumsum(seg[a:b])])
+            if arc[-1] > 0.0:
+                phase[a : b + 1] = phase[a] + (phase[b] - phase[a]) * arc / arc[-1]
+        i = j + 1
     return phase
 
 
@@ -261,7 +292,7 @@ class ElasticMapModel(Baseline):
         self._data_weights = self.reproduction_.weights[: len(demos) * demos[0].n_samples].copy()
 
     def _phases(self, rep: Reproduction) -> np.ndarray:
-        return node_phases(rep.assignment, rep.n_nodes, len(self.demos_), self.demos_[0].n_samples)
+        return node_phases(rep.assignment, rep.n_nodes, len(self.demos_), self.demos_[0].n_samples, rep.nodes)
 
     def reproduce(
         self,
