@@ -28,8 +28,10 @@ the mean normalised time s = t / (T - 1) of the data points assigned to it (its 
 non-decreasing along the map, with the end nodes at s = 0 and 1 and nodes of empty clusters
 interpolated; where the map goes back in time (a run of equal phases, e.g. a map of several
 demonstrations hopping between them) the run's nodes are spread by arc length up to the next phase,
-so the samples pass every node of the map (before, they cut across such runs: on LASA Angle with
-7 demonstrations, nodes 9 % of the shape's extent off the samples). Reproductions are sampled at ``n`` phases s = linspace(0, 1, n), as for the other
+so the phase-to-position curve passes every node of the map (before, the samples cut across such
+runs at any number of samples: on the 26 LASA shapes with 7 demonstrations, nodes up to 12.9 % of the
+shape's extent off them; now 3.5 % at 1000 samples, a run crossed in little time being undersampled,
+and 0.4 % at 20000). Reproductions are sampled at ``n`` phases s = linspace(0, 1, n), as for the other
 baselines, by linear interpolation of the nodes over their phases (so a demonstration that slows
 down or rests is reproduced with the same timing), and
 :meth:`~elmap_cvx.baselines.base.Baseline.reproduction_times` spreads the demonstrations' mean
