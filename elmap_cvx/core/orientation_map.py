@@ -37,13 +37,17 @@ phibar - n . w_k <= theta - margin (n = abar x dir / |.|) inside a trust box |w_
 (phibar < theta / 2) only the box |w_k|_inf <= (theta - phibar) / sqrt(3), an inner approximation (the axis moves by at
 most |w_k|). The half-space is exact to first order only: a node that the step leaves outside the cone by the
 second-order excess is turned back to theta - margin by the smallest rotation (restoration), and then the step must
-pass the energy test. The true angle of every accepted iterate is checked."""
+pass the energy test. The true angle of every accepted iterate is checked.
+
+The result class :class:`OrientationReproduction` is in :mod:`elmap_cvx.core.orientation_result`, the combined
+E-step in :mod:`elmap_cvx.core.orientation_estep`, the rotation energy and the chart M-step in
+:mod:`elmap_cvx.core.orientation_mstep`; this module imports them, and the public ones keep its name as their
+module."""
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 from typing import Sequence, Union
 
 import numpy as np
@@ -51,27 +55,23 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation, Slerp
 
 from .. import solvers as solver_registry
-from ..constraints import Box, HalfSpace, ViaPoint, compile_constraints, via_point_residuals
-from ..solvers.certified import CertifiedMStep
-from ..solvers.frame import frame_of
+from ..constraints import compile_constraints, via_point_residuals
 from ..numerics.validate import constraint_tuple
 from .demonstration import DemoLike, as_demonstrations, common_length, interleave
 from .estep import nearest_nodes
 from .initialisation import initial_nodes
 from .model import ElasticMap, cluster_sums
 from .orientation_constraints import OrientationViaPoint, ToolAxisWithin, _rotate_towards, rotate_into_cone
+from .orientation_estep import _combined_estep
+from .orientation_mstep import _as_solver, _orientation_step, _rotation_energy, rotation_energy
+from .orientation_result import OrientationReproduction
 from .weights import data_weights
 from .so3 import (
-    exp_vectors as _exp,
     geodesic_angles,
-    inverse_left_jacobians as _inverse_left_jacobians,
-    log_matrices as _log,
-    qangle as _qangle,
-    qlog as _qlog,
-    qrel as _qrel,
+    qlog as _qlog,  # noqa: F401 (tests import it from here)
+    qrel as _qrel,  # noqa: F401
     quat as _quat,
     rotation_matrices,
-    steps as _steps,
     unrolled_rotation_vectors,
 )
 
@@ -90,109 +90,16 @@ __all__ = [
 ]
 
 ESTEPS = ("combined", "position")
-_HALVINGS = 40
+
+# The public names that moved to orientation_result and orientation_mstep keep this module as theirs, so
+# pickles and reprs name them as before (elmap_cvx.core.orientation_map.OrientationReproduction).
+for _moved in (OrientationReproduction, rotation_energy):
+    _moved.__module__ = __name__
+del _moved
 
 
 class OrientationMapError(RuntimeError):
     """An orientation constraint does not hold on a result (never returned, always raised)."""
-
-
-def rotation_energy(
-    emap: ElasticMap, R: np.ndarray, Q: np.ndarray, w: np.ndarray, assignment: np.ndarray
-) -> tuple[float, float, float]:
-    """The three terms of U_rot [rad^2] (data, stretching, bending) for node orientations R (N, 3, 3),
-    data orientations Q (M, 3, 3), weights w (M,) and the assignment (M,)."""
-    return _rotation_energy(emap, R, _quat(R), _quat(Q), w, assignment)
-
-
-def _rotation_energy(emap, R, qR, qQ, w, assignment) -> tuple[float, float, float]:
-    theta = _qangle(_qrel(qQ, qR[assignment]))
-    d = _steps(R, qR)
-    data = float(np.dot(w, theta * theta) / np.sum(w))
-    stretch = float(np.dot(emap.lam, np.einsum("ij,ij->i", d, d)))
-    bend = 0.0
-    if emap.n_nodes >= 3:
-        dd = d[1:] - d[:-1]
-        bend = float(np.dot(emap.mu, np.einsum("ij,ij->i", dd, dd)))
-    return data, stretch, bend
-
-
-@dataclass(repr=False)
-class OrientationReproduction:
-    """The result of :func:`fit_orientation_map`.
-
-    Attributes
-    ----------
-    nodes : (N, 3) ndarray [m]
-    rotations : (N, 3, 3) ndarray; the node orientations R_i
-    length_scale : float; s [m/rad]
-    assignment : (M,) ndarray of int; the node of each data point
-    iterations : int; EM iterations run
-    energies : (iterations + 1,) ndarray [m^2]
-        U = U_pos + s^2 U_rot after each iteration (never increasing with estep="combined").
-    converged : bool; stop_reason == "assignment"
-    stop_reason : str; "assignment" (assignment unchanged, no orientation step above rot_tol) or "max_iter"
-    energy : dict
-        The terms: position data/stretching/bending [m^2], rotation data/stretching/bending [rad^2].
-    data : (M, 3) ndarray [m]; the stacked positions G
-    data_rotations : (M, 3, 3) ndarray; the stacked orientations Q_j
-    weights : (M,) ndarray; the data weights w
-    elastic_map : ElasticMap of the positions' stiffnesses
-    rotation_map : ElasticMap of the orientations' stiffnesses
-    estep : str; "combined" or "position"
-    solver : str; the position M-step backend
-    constraints : tuple; the hard position constraints
-    orientation_constraints : tuple of OrientationViaPoint and ToolAxisWithin
-    constraint_residuals : ndarray [m]; ||y_k - c|| of each position via-point
-    cone_angles : tuple of ndarray [deg]; per ToolAxisWithin the achieved angles at its nodes
-    line_search : dict; counts of step halvings and of iterations where no step was accepted
-    timings : dict [s]
-    """
-
-    nodes: np.ndarray
-    rotations: np.ndarray
-    length_scale: float
-    assignment: np.ndarray
-    iterations: int
-    energies: np.ndarray
-    converged: bool
-    stop_reason: str
-    energy: dict
-    data: np.ndarray
-    data_rotations: np.ndarray
-    weights: np.ndarray
-    elastic_map: ElasticMap
-    rotation_map: ElasticMap
-    estep: str
-    solver: str
-    constraints: tuple = ()
-    orientation_constraints: tuple = ()
-    constraint_residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    cone_angles: tuple = ()
-    line_search: dict = field(default_factory=dict)
-    timings: dict = field(default_factory=dict)
-
-    @property
-    def n_nodes(self) -> int:
-        """N, the number of nodes of the map."""
-        return self.nodes.shape[0]
-
-    @property
-    def quaternions_xyzw(self) -> np.ndarray:
-        """Node orientations as sign-continuous unit quaternions xyzw (N, 4) (first w >= 0)."""
-        q = Rotation.from_matrix(self.rotations).as_quat().reshape(-1, 4)
-        if q[0, 3] < 0:
-            q[0] = -q[0]
-        signs = np.cumprod(np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0, -1.0, 1.0))
-        q[1:] *= signs[:, None]
-        return q
-
-    def __repr__(self) -> str:
-        return (
-            f"OrientationReproduction(n_nodes={self.n_nodes}, data={self.data.shape[0]}, "
-            f"length_scale={self.length_scale:g} m/rad, estep={self.estep!r}, iterations={self.iterations}, "
-            f"stop_reason={self.stop_reason!r}, energy={self.energies[-1]:.6g})"
-        )
 
 
 def _demo_rotations(demo_list, orientations, key: str, T: int) -> list[np.ndarray]:
@@ -231,108 +138,6 @@ def _chordal_means(Q: np.ndarray, w: np.ndarray, assignment: np.ndarray, n: int,
     D[:, 2] = np.sign(np.linalg.det(U @ Vt))
     R[full] = (U * D[:, None, :]) @ Vt
     return R
-
-
-class _Chart:
-    """The unrolled tangent chart at the node orientations Rbar (N, 3, 3): offsets a (N, 3)."""
-
-    def __init__(self, Rbar: np.ndarray, qbar: np.ndarray) -> None:
-        self.Rbar = Rbar
-        self.qbar = qbar
-        self.a = np.vstack([np.zeros((1, 3)), np.cumsum(_steps(Rbar, qbar), axis=0)])
-
-    def data(self, qQ: np.ndarray, assignment: np.ndarray) -> np.ndarray:
-        """u_j = a_a(j) + log(Q_j Rbar_a(j)^T) (M, 3) (from quaternions qQ (M, 4))."""
-        return self.a[assignment] + _qlog(_qrel(qQ, self.qbar[assignment]))
-
-    def constraints(self, vias: dict, cones: Sequence[ToolAxisWithin], trust: float, margin: float) -> list:
-        """The orientation constraints as convex constraints on the chart coordinates z (N, 3)."""
-        out: list[ViaPoint | Box | HalfSpace] = [
-            ViaPoint(self.a[k] + _log((R @ self.Rbar[k].T)[None])[0], node=k) for k, R in vias.items()
-        ]
-        for cone in cones:
-            theta = math.radians(cone.max_angle)
-            for k in cone.node_indices(self.a.shape[0]):
-                if k in vias:
-                    continue
-                phi = float(cone.angles(self.Rbar[k])[0])
-                if phi < theta / 2:  # inner ball (as a box): the axis moves by at most |w|
-                    r = (theta - phi) / math.sqrt(3.0)
-                    out.append(Box(self.a[k] - r, self.a[k] + r, nodes=[int(k)]))
-                    continue
-                abar = self.Rbar[k] @ np.asarray(cone.tool_axis)
-                n = np.cross(abar, np.asarray(cone.direction))
-                n /= np.linalg.norm(n)
-                # phi - n . (z_k - a_k) <= theta - margin
-                out.append(HalfSpace(-n, theta - margin - phi - float(n @ self.a[k]), nodes=[int(k)]))
-                out.append(Box(self.a[k] - trust, self.a[k] + trust, nodes=[int(k)]))
-        return out
-
-
-def _bending_correction(rmap: ElasticMap, d: np.ndarray) -> np.ndarray:
-    """l (N, 3): the exact gradient of the bending sum_i mu_i |d_{i+1} - d_i|^2 with respect to the chart
-    perturbations w at w = 0, minus the chart's own (identity Jacobians). Data and stretching need none:
-    J^T phi = phi makes their chart gradients exact. With C/b - l/2 in the M-step the chart model is
-    exact to first order, so its fixed point (no step) is a stationary point of U_rot."""
-    n = d.shape[0] + 1
-    out = np.zeros((n, 3))
-    if n < 3:
-        return out
-    r = d[1:] - d[:-1]
-    q = np.zeros_like(d)  # dB / d d_i
-    q[1:] += 2.0 * rmap.mu[:, None] * r
-    q[:-1] -= 2.0 * rmap.mu[:, None] * r
-    J = _inverse_left_jacobians(d)  # d d_i / d w_{i+1} = J_i, d d_i / d w_i = -J_i^T
-    out[1:] += np.einsum("nji,nj->ni", J, q) - q
-    out[:-1] += -np.einsum("nij,nj->ni", J, q) + q
-    return out
-
-
-def _combined_estep(G, qQ, Y, R, s2: float, previous: np.ndarray | None, k: int = 8):
-    """argmin_i ||g_j - y_i||^2 + s^2 theta(Q_j, R_i)^2 for every j, and that distance (exact).
-
-    The combined distance of a reference node (the previous one, else the nearest by position) bounds
-    the answer, so only nodes no farther than that by position are candidates: the ``k`` nearest within
-    the bound from a k-d tree (all nodes within it, from the dense distance matrix, for the points whose
-    k slots all fill). Their exact angles decide, and a tie keeps the reference, so the data term never
-    increases."""
-    M, N = G.shape[0], Y.shape[0]
-    qR = _quat(R)
-
-    def exact(a, rows=slice(None)):
-        return np.sum((G[rows] - Y[a]) ** 2, axis=1) + s2 * _qangle(_qrel(qQ[rows], qR[a])) ** 2
-
-    tree = cKDTree(Y)
-    ref = tree.query(G)[1] if previous is None else previous
-    dr = exact(ref)
-    k = min(k, N)
-    bound = np.sqrt(dr) * (1.0 + 1e-9) + 1e-12 * (1.0 + np.abs(G).max())
-    dd, idx = tree.query(G, k=k)
-    dd, idx = dd.reshape(M, k), idx.reshape(M, k)
-    found = dd <= bound[:, None]
-    fr, fc = np.nonzero(found)
-    val = np.full((M, k), np.inf)
-    val[fr, fc] = exact(idx[fr, fc], fr)  # only the pairs within the bound
-    cand = np.where(found.any(axis=1), idx[np.arange(M), np.argmin(val, axis=1)], ref)
-    crowded = np.flatnonzero(found[:, -1])  # maybe more than k candidates: all nodes within the bound
-    if crowded.size:
-        d2 = np.sum((G[crowded, None, :] - Y[None, :, :]) ** 2, axis=2)
-        r_, c_ = np.nonzero(d2 <= (bound[crowded] ** 2)[:, None])
-        v = exact(c_, crowded[r_])
-        order = np.lexsort((v, r_))
-        first = np.unique(r_[order], return_index=True)[1]
-        cand[crowded[r_[order[first]]]] = c_[order[first]]
-    dist = exact(cand)
-    keep = dr <= dist
-    return np.where(keep, ref, cand), np.where(keep, dr, dist)
-
-
-def _as_solver(name: str, problem, G):
-    fallbacks: tuple = ()
-    if name == "auto":
-        name, *rest = solver_registry.candidates(problem)
-        fallbacks = tuple(rest)
-    return CertifiedMStep(name, solver_registry.get(name), problem, lambda: frame_of(G), fallbacks=fallbacks)
 
 
 def _check_number(value, name: str, positive: bool = True) -> float:
@@ -560,39 +365,3 @@ def fit_orientation_map(
         line_search=ls,
         timings=timings,
     )
-
-
-def _orientation_step(emap, R, qQ, w, b, assignment, vias, cones, trust, margin, solver, ls, cache):
-    """One chart M-step with backtracking; returns the accepted orientations and the largest rotation
-    of a node in the step [rad] (0 if no step was accepted)."""
-    n = R.shape[0]
-    qR = _quat(R)
-    chart = _Chart(R, qR)
-    U = chart.data(qQ, assignment)
-    V, C = cluster_sums(U, w, assignment, n)
-    if vias or cones or "m_step" not in cache:  # the chart constraints move with the chart: a new QP
-        cs = compile_constraints(chart.constraints(vias, cones, trust, margin), n, 3)
-        cache["m_step"] = _as_solver(solver, solver_registry.MStepProblem(emap.stiffness_band(), 3, cs, {}), U)
-    m_step = cache["m_step"]
-    Z = m_step.solve(V / b, C / b - 0.5 * _bending_correction(emap, np.diff(chart.a, axis=0)), chart.a)
-    W = Z - chart.a
-    for k in vias:
-        W[k] = 0.0
-    before = sum(_rotation_energy(emap, R, qR, qQ, w, assignment))
-    t = 1.0
-    for _ in range(_HALVINGS):
-        cand = np.einsum("nij,njk->nik", _exp(t * W), R)
-        for k, Rv in vias.items():
-            cand[k] = Rv
-        for c in cones:  # restoration: the linearisation's second-order excess turned back into the cone
-            target = max(math.radians(c.max_angle) - margin, 0.0)
-            for k in c.node_indices(n):
-                if k not in vias:
-                    cand[k] = _rotate_towards(cand[k], c, target)
-        ok = all(np.all(c.angles(cand[c.node_indices(n)]) <= math.radians(c.max_angle)) for c in cones)
-        if ok and sum(_rotation_energy(emap, cand, _quat(cand), qQ, w, assignment)) <= before:
-            return cand, float(t * np.max(np.linalg.norm(W, axis=1)))
-        t *= 0.5
-        ls["halvings"] += 1
-    ls["rejected_iterations"] += 1
-    return R, 0.0
