@@ -26,8 +26,9 @@ def draw_reproduction(
 ) -> None:
     """Demonstrations (grey), the map's nodes (red polyline) and via-points (black dots), 2-D or 3-D.
 
-    ``ax`` must be a 3-D axis for 3-D data. For d > 3 only the first two coordinates are drawn; 1-D data
-    is drawn against normalised time (the nodes and via-points at their node index / (N - 1)).
+    ``ax`` must be a 3-D axis for 3-D data. For d > 3 only the first three coordinates are drawn (two on a
+    2-D axis), and the title says which; 1-D data is drawn against normalised time (the nodes and
+    via-points at their node index / (N - 1)).
 
     Parameters
     ----------
@@ -60,6 +61,8 @@ def draw_reproduction(
         pts = np.array([c.position for c in vias])
         phase = np.array([c.node_index(n) / max(n - 1, 1) for c in vias])
         ax.scatter(*coords(pts, phase).T, color="black", s=14, zorder=5)
+    if nodes.shape[1] > dims:  # the coordinates left out are not silently dropped
+        title = f"{title} (coordinates 1-{dims} of {nodes.shape[1]})".strip()
     if title:
         ax.set_title(title, fontsize=8)
     if dims == 2 and not one_d:

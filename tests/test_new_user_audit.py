@@ -237,6 +237,24 @@ def test_csv_other_first_names_stay_coordinates(first_line, tmp_path):
     np.testing.assert_array_equal(demo.positions, X)
 
 
+@pytest.mark.parametrize("d, projection, shown", [(4, "3d", "1-3"), (5, None, "1-2")])
+def test_figure_of_a_map_in_more_dimensions_says_which_coordinates_it_shows(d, projection, shown):
+    """fit four_col.csv --plot p.png drew coordinates 1-3 of 4 without saying so (the docstring said 1-2)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from elmap_cvx.plotting import draw_reproduction
+
+    X = wavy_curve(60, d)
+    fig = plt.figure()
+    ax = fig.add_subplot(projection=projection)
+    draw_reproduction(ax, [em.Demonstration(X)], X[::6], title="demo.csv")
+    assert ax.get_title() == f"demo.csv (coordinates {shown} of {d})"
+    plt.close(fig)
+
+
 # --- the Python API --------------------------------------------------------------------------------------
 
 
