@@ -255,6 +255,20 @@ def test_figure_of_a_map_in_more_dimensions_says_which_coordinates_it_shows(d, p
     plt.close(fig)
 
 
+@pytest.mark.parametrize("stop", ["assignment", "energy"])
+def test_task_tol_without_stop_movement_is_refused(stop):
+    """map.tol is the node movement of stop = "movement"; with another rule it was accepted and ignored (as
+    map.acceleration_method without map.accelerate is refused, and fit's --energy-tol without --stop energy)."""
+    from elmap_cvx.tasks import Task, TaskError
+
+    table = {"demonstrations": {"files": ["lasa:Angle"], "demos": [0]}, "map": {"stop": stop, "tol": 1e-3}}
+    with pytest.raises(TaskError) as info:
+        Task.from_dict(table)
+    assert info.value.key == "map.tol" and 'stop = "movement"' in str(info.value)
+    table["map"]["stop"] = "movement"
+    assert Task.from_dict(table).map.tol == 1e-3
+
+
 # --- the Python API --------------------------------------------------------------------------------------
 
 

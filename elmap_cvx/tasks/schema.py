@@ -390,6 +390,12 @@ def _parse_map(value: Any) -> MapSpec:
     bending = _string(t.get("bending", d.bending), _join(key, "bending"), BENDING)
     stop = _string(t.get("stop", d.stop), _join(key, "stop"), STOP_RULES)
     tol = _number(t.get("tol", d.tol), _join(key, "tol"), minimum=0)
+    if "tol" in t and stop != "movement":  # the only rule that reads it: refused rather than ignored
+        raise TaskError(
+            _join(key, "tol"),
+            f'is the node movement of stop = "movement", and the rule is stop = {show(stop)}: set '
+            'stop = "movement", or leave tol out',
+        )
     max_iter = _integer(t.get("max_iter", d.max_iter), _join(key, "max_iter"), minimum=1)
     assignment = _string(t.get("assignment", d.assignment), _join(key, "assignment"), ASSIGNMENTS)
     if orientations and assignment != "nearest":
