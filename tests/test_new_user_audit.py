@@ -105,6 +105,14 @@ def test_execute_refuses_a_via_point_beyond_reach_before_fitting(shared_data, tm
     assert not out.exists()
 
 
+def test_demo_refuses_a_shape_listed_twice(tmp_path, capsys):
+    """demo --shapes Angle,Angle fitted and drew Angle twice (fit --demos 0,0 is refused as listed twice)."""
+    assert main(["demo", "--shapes", "Angle,Sine,Angle", "--out", str(tmp_path / "d"), "--quiet"]) == 2
+    err = _error(capsys)
+    assert "--shapes" in err and "'Angle' is listed twice" in err
+    assert not (tmp_path / "d").exists()
+
+
 # --- elmap-cvx fit ---------------------------------------------------------------------------------------
 
 

@@ -227,6 +227,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
             raise ValueError(
                 f"--shapes: unknown LASA shape {bad[0] if bad else ''!r}{hint}; valid shapes: {', '.join(known)}"
             )
+        twice = next((s for k, s in enumerate(shapes) if s in shapes[:k]), None)
+        if twice is not None:
+            raise ValueError(f"--shapes: {twice!r} is listed twice")
     if not args.out.strip():
         raise ValueError("--out: give an output folder")
     if Path(args.out).exists() and not Path(args.out).is_dir():
