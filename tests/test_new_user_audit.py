@@ -277,6 +277,28 @@ def test_task_tol_without_stop_movement_is_refused(stop):
     assert Task.from_dict(table).map.tol == 1e-3
 
 
+def test_a_transposed_array_gets_a_hint(tmp_path, capsys):
+    """A (2, 1000) array said only "needs at least 3 samples, got T=2"; a (3, 1000) one was read as 3 samples in
+    1000-D. Both now say that a sample is a row."""
+    X = wavy_curve(300)
+    with pytest.raises(ValueError, match=r"got T=2 \(shape \(2, 300\): one sample a row; transposed\? pass X\.T\)"):
+        em.fit(X.T)
+    src = tmp_path / "t.npy"
+    np.save(src, wavy_curve(300, 3).T)
+    assert main(["fit", str(src)]) == 2
+    err = _error(capsys)
+    assert "3 samples in 300-D" in err and "one sample a row; transposed?" in err
+
+
+def test_fit_file_with_mixed_dimensions_names_the_file(tmp_path, capsys):
+    src = tmp_path / "m.npz"
+    X = wavy_curve(100)
+    np.savez(src, a=X, b=np.hstack([X, X[:, :1]]))
+    assert main(["fit", str(src)]) == 2
+    err = _error(capsys)
+    assert err.startswith(f"elmap-cvx: error: {src}: ") and "2-D" in err and "3-D" in err
+
+
 # --- the Python API --------------------------------------------------------------------------------------
 
 

@@ -271,12 +271,17 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     energy_tol = _energy_tol(args)
     options = em_options(args)
     demos = _select(datasets.load(args.input), args.demos)
-    dim = int(np.asarray(demos[0].positions).shape[1])
+    dims = sorted({int(np.asarray(d.positions).shape[1]) for d in demos})
+    if len(dims) > 1:
+        shown = ", ".join(f"{k}-D" for k in dims)
+        raise ValueError(f"{args.input}: the demonstrations have different dimensions ({shown})")
+    dim = dims[0]
     T = max(int(np.asarray(d.positions).shape[0]) for d in demos)
     if args.nodes > len(demos) * T:  # (demonstrations of different lengths are resampled to the longest)
+        hint = "; one sample a row; transposed?" if dim > T else ""
         raise ValueError(
             f"--nodes: {args.nodes} exceeds the number of data points M = {len(demos) * T} "
-            f"(read as {len(demos)} demonstration(s) of {T} samples in {dim}-D)"
+            f"(read as {len(demos)} demonstration(s) of {T} samples in {dim}-D{hint})"
         )
     vias: list[object] = [_parse_via(text, args.nodes, dim) for text in args.via]
     keep_out = [_parse_keep_out(text, dim) for text in args.keep_out]

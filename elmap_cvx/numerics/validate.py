@@ -85,7 +85,10 @@ def as_points(
     if arr.shape[1] < 1:
         raise ValueError(f"{name}: has no coordinates (shape {arr.shape}); need d >= 1")
     if arr.shape[0] < min_rows:
-        raise ValueError(f"{name}: needs at least {min_rows} {row}s, got {letter}={arr.shape[0]}")
+        hint = ""
+        if arr.shape[1] > max(arr.shape[0], min_rows):  # more columns than rows: most likely transposed
+            hint = f" (shape {arr.shape}: one {row} a row; transposed? pass X.T)"
+        raise ValueError(f"{name}: needs at least {min_rows} {row}s, got {letter}={arr.shape[0]}{hint}")
     finite = np.isfinite(arr)
     if not finite.all():
         bad = int(np.argwhere(~finite)[0, 0])
