@@ -75,6 +75,11 @@ from "distance" has not converged after 1,000 iterations; from "cloud" it reache
 point in a median of 148 (N = 100) and 206 (N = 1000) iterations over five seeds, and with
 over-relaxation in 91 and 87 (SQUAREM: 87 and 130), at 31 % and 18 % lower energy
 (benchmarks/results_acceleration.md, workload C; results_acceleration_cloud*.md).
+On the 7-demonstration fits the crawl is not the hard assignment itself: from the optimum of a
+deterministic annealing of the data term (Gaussian soft assignments, sigma lowered to 0.25 node spacings)
+the published rule ends in a median of 5 iterations, at 1.7 % lower energy. But reaching that optimum
+costs more passes over the data than plain EM, even by damped Newton on the smoothed energy
+(benchmarks/bench_hard_tail.py, results_hard_tail.md).
 
 The start, with hard via-points
 -------------------------------
