@@ -299,6 +299,26 @@ def test_fit_file_with_mixed_dimensions_names_the_file(tmp_path, capsys):
     assert err.startswith(f"elmap-cvx: error: {src}: ") and "2-D" in err and "3-D" in err
 
 
+def test_warnings_of_run_are_one_line_in_the_command_s_words(tmp_path, capsys):
+    """elmap-cvx run printed Python's warning format: "/.../robot/pipeline.py:519: SingularityWarning: ..." and
+    then the source line "return plan(Y, ori, q_seed, model, ...)". fit printed "elmap-cvx: warning: ..."."""
+    import warnings
+
+    s = np.linspace(0.0, 1.0, 200)
+    np.save(tmp_path / "demo.npy", np.column_stack([0.30 + 0.20 * s, -0.30 + 0.10 * np.sin(3 * s), 0.30 - 0.10 * s**2]))
+    task = tmp_path / "t.toml"
+    task.write_text(
+        '[demonstrations]\nfiles = ["demo.npy"]\n[map]\nn_nodes = 25\n[robot]\n'
+        'q_seed = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]\norientation = "position-only"\n'
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")  # as outside pytest, which records warnings instead of showing them
+        assert main(["run", str(task), "--out", str(tmp_path / "out")]) == 0
+    err = capsys.readouterr().err
+    assert "elmap-cvx: warning: node 5: the tool Jacobian's smallest singular value is" in err
+    assert "pipeline.py" not in err and "return plan(" not in err and "SingularityWarning" not in err
+
+
 # --- the Python API --------------------------------------------------------------------------------------
 
 

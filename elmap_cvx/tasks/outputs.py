@@ -30,6 +30,7 @@ import signal
 import sys
 import time
 import traceback
+import warnings
 from pathlib import Path
 from typing import Callable, Iterable, Iterator, Optional, Sequence, TextIO
 
@@ -278,7 +279,12 @@ def guarded(
     except ValueError:  # not the main thread: signals stay as they are
         pass
     try:
-        return command()
+        with (
+            warnings.catch_warnings()
+        ):  # warnings as one line in the command's words (--debug: Python's, with the place)
+            if not debug:
+                warnings.showwarning = _warning_line(prog, stderr)
+            return command()
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", signal.SIGINT)
         if debug:
@@ -305,6 +311,23 @@ def guarded(
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _warning_line(prog: str, stderr: TextIO) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that prints ``<prog>: warning: <message>`` on one line, without Python's file,
+    line number, category and source line (a user of the command line cannot act on those)."""
+
+    def show(
+        message: Warning | str,
+        category: type[Warning],
+        filename: str,
+        lineno: int,
+        file: Optional[TextIO] = None,
+        line: Optional[str] = None,
+    ) -> None:
+        print(f"{prog}: warning: {' '.join(str(message).split())}", file=stderr)
+
+    return show
 
 
 def _internal(exc: BaseException, stderr: TextIO, prog: str) -> int:
