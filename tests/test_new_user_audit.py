@@ -425,6 +425,15 @@ def test_keep_out_with_too_few_nodes_says_so():
         em.fit(X, n_nodes=3, constraints=[em.KeepOut(em.Sphere([-22.0, 20.0], 60.0))])
 
 
+@pytest.mark.parametrize("name", ["lam_rot", "mu_rot"])
+def test_fit_orientation_map_names_the_rotation_stiffness_it_refuses(name):
+    """fit_orientation_map(lam_rot=-1) said "lam must be non-negative": the position stiffness, not the one given."""
+    X = wavy_curve(100, 3)
+    demo = em.Demonstration(X, extras={"quaternion_xyzw": np.tile([0.0, 0.0, 0.0, 1.0], (100, 1))})
+    with pytest.raises(ValueError, match=rf"^{name} must be non-negative, got -1"):
+        em.fit_orientation_map(demo, n_nodes=20, **{name: -1.0})
+
+
 def test_constraints_compare_without_raising():
     """``a == b`` (and so ``a in constraints``) raised 'The truth value of an array ... is ambiguous'."""
     a, b = em.ViaPoint([1.0, 2.0], node=0), em.ViaPoint([1.0, 2.0], node=0)

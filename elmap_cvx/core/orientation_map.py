@@ -234,7 +234,12 @@ def fit_orientation_map(
     b = float(np.sum(w))
     Y = np.array(initial_nodes(init, G, n_nodes), dtype=float)
     emap = ElasticMap.create(n_nodes, lam, mu)
-    rmap = ElasticMap.create(n_nodes, lam if lam_rot is None else lam_rot, mu if mu_rot is None else mu_rot)
+    try:  # (ElasticMap names them lam and mu: here they are the rotation stiffnesses the user gave)
+        rmap = ElasticMap.create(n_nodes, lam if lam_rot is None else lam_rot, mu if mu_rot is None else mu_rot)
+    except ValueError as exc:
+        text = str(exc)
+        name = "lam" if text.startswith("lam") else "mu"
+        raise ValueError(text.replace(name, f"{name}_rot", 1) if text.startswith(name) else text) from None
     constraints = constraint_tuple(constraints)
     if any(getattr(c, "soft", False) for c in constraints):
         raise ValueError("fit_orientation_map takes hard position constraints only (no soft via-points)")
