@@ -375,6 +375,17 @@ def test_fit_refuses_boolean_stiffness(kwargs, name):
         em.fit(wavy_curve(200), n_nodes=50, **kwargs)
 
 
+def test_fit_acceleration_options_without_accelerate_are_refused():
+    """fit(acceleration_options={"method": "anderson"}) without accelerate=True fitted plain EM and ignored them
+    (--acceleration-method without --accelerate, and map.acceleration_method without map.accelerate, are refused)."""
+    X = wavy_curve(200)
+    with pytest.raises(ValueError, match=r"^acceleration_options: .*accelerate=True"):
+        em.fit(X, n_nodes=20, acceleration_options={"method": "anderson"})
+    plain = em.fit(X, n_nodes=20)
+    np.testing.assert_array_equal(em.fit(X, n_nodes=20, acceleration_options=None).nodes, plain.nodes)
+    np.testing.assert_array_equal(em.fit(X, n_nodes=20, acceleration_options={}).nodes, plain.nodes)
+
+
 def test_fit_weight_errors_name_the_argument_once():
     X = wavy_curve(200)
     with pytest.raises(ValueError) as info:

@@ -312,6 +312,11 @@ def fit(
     if not isinstance(accelerate, (bool, np.bool_)):
         raise ValueError(f"accelerate must be True or False, got {accelerate!r}")
     acc_opts = _acc.options(acceleration_options)
+    if acceleration_options and not accelerate:  # refused rather than ignored, as the CLI and task files do
+        raise ValueError(
+            f"acceleration_options: {dict(acceleration_options)!r} set up accelerate=True, which is off: pass "
+            "accelerate=True, or leave acceleration_options out"
+        )
     if n_nodes is not None:
         n_nodes = _check_int(n_nodes, "n_nodes", 2)
         if n_nodes > M:
