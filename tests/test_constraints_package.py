@@ -323,3 +323,38 @@ NAN_INPUTS: list[Callable[[], Any]] = [
 def test_no_field_can_hold_nan(make):
     with pytest.raises(ValueError):
         make()
+
+
+def _array_fields(obj: Any) -> list[np.ndarray]:
+    return [v for v in vars(obj).values() if isinstance(v, np.ndarray)]
+
+
+@pytest.mark.parametrize("cls", list(BASES), ids=lambda c: c.__name__)
+def test_unpickled_and_copied_constraints_keep_their_arrays_read_only(cls):
+    # pickle and deepcopy skip __post_init__; a writeable array would let the hash change under a set or dict
+    obj = cls(**BASES[cls])
+    for back in (pickle.loads(pickle.dumps(obj)), copy.deepcopy(obj), copy.copy(obj)):
+        arrays = _array_fields(back) + [
+            a for v in vars(back).values() if hasattr(v, "__dataclass_fields__") for a in _array_fields(v)
+        ]
+        assert all(not a.flags.writeable for a in arrays), cls.__name__
+        assert back == obj and hash(back) == hash(obj)
+        for a in arrays:
+            with pytest.raises(ValueError):
+                a[...] = 0.0
+
+
+def test_every_constraint_class_has_array_fields_to_check():
+    # the test above checks something for every class that holds arrays (CvxpyConstraint holds none)
+    holders = {cls for cls in BASES if _array_fields(cls(**BASES[cls]))}
+    assert holders >= set(BASES) - {C.CvxpyConstraint, C.KeepOut}
+
+
+def test_type_hints_of_every_class_resolve():
+    # typing.get_type_hints evaluates string annotations in the module a class reports (elmap_cvx.constraints)
+    import typing
+
+    classes = [o for o in vars(C).values() if inspect.isclass(o) and o.__module__ == C.__name__]
+    assert {c.__name__ for c in classes} >= {"ViaPoint", "Box", "KeepOut", "CvxpyConstraint", "ConstraintSet"}
+    for cls in classes:
+        typing.get_type_hints(cls)

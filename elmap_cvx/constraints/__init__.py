@@ -26,6 +26,13 @@ from .soft import published_soft_weight, SoftInsertion, insert_soft, via_point_r
 from .infeasible import _conflict as _conflict
 from .precheck import _check_cheap_infeasibility as _check_cheap_infeasibility
 
+# The names the classes' string annotations use (they were attributes of the one-file module too):
+# typing.get_type_hints evaluates them in the module a class names as its own, which is this one (the
+# __module__ loop below), not the module that defines the class.
+from typing import Callable, Union  # noqa: E402, F401
+import numpy as np  # noqa: E402, F401
+from ..numerics.validate import NodeSelection  # noqa: E402, F401
+
 __all__ = [
     "InfeasibleConstraints",
     "ViaPoint",

@@ -43,7 +43,8 @@ def value_semantics(cls: T) -> T:
 
     ``a == b`` holds when ``type(a) is type(b)`` and every field is equal by :func:`same_value`; another type gives
     ``NotImplemented`` (so ``==`` is False). Equal objects hash alike. Equality is of the fields as stored, not of
-    what they select: ``nodes=slice(0, 3)`` and ``nodes=[0, 1, 2]`` differ, as do ``node=-1`` and ``node=N-1``."""
+    what they select: ``nodes=slice(0, 3)`` and ``nodes=[0, 1, 2]`` differ, as do ``node=-1`` and ``node=N-1``.
+    Also ``__setstate__``, so that unpickled and deep-copied objects keep their arrays read-only."""
     names = tuple(f.name for f in fields(cls))
 
     def __eq__(self: Any, other: object) -> Any:
@@ -54,8 +55,20 @@ def value_semantics(cls: T) -> T:
     def __hash__(self: Any) -> int:
         return hash((type(self), *(value_key(getattr(self, n)) for n in names)))
 
+    def __setstate__(self: Any, state: Any) -> None:
+        # pickle and copy.deepcopy rebuild the fields without __post_init__, which made the arrays read-only:
+        # without this, an unpickled or copied constraint's arrays could be written and its hash change
+        # under a set or dict. Loading only: the pickled bytes stay those of the plain dataclass.
+        attrs, slots = state if isinstance(state, tuple) else (state, None)
+        for key, value in {**(attrs or {}), **(slots or {})}.items():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(self, key, value)
+
     __eq__.__qualname__ = f"{cls.__qualname__}.__eq__"
     __hash__.__qualname__ = f"{cls.__qualname__}.__hash__"
+    __setstate__.__qualname__ = f"{cls.__qualname__}.__setstate__"
     setattr(cls, "__eq__", __eq__)
     setattr(cls, "__hash__", __hash__)
+    setattr(cls, "__setstate__", __setstate__)
     return cls
