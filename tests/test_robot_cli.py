@@ -80,7 +80,12 @@ def test_execute_mcap_and_toppra(pushing, tmp_path):
             ["--via", "0.0,-0.6,-0.25"],
             r"collision at t = .* caused by --via 0 \(0.0,-0.6,-0.25\) at \[0.0, -0.6, -0.25\] m",
         ),
-        (["--via", "0.0,-1.3,0.3"], r"--via 0 \(0.0,-1.3,0.3\) at \[0.0, -1.3, 0.3\] m \(node \d+\): node \d+: target"),
+        # beyond the arm's reach: refused before fitting (35bcf1d), naming the via-point, its node and the reach
+        (
+            ["--via", "0.0,-1.3,0.3"],
+            r"--via 0 \(0.0,-1.3,0.3\) on node \d+: \[0.0, -1.3, 0.3\] m is 1.307 m from the arm's first joint, "
+            r"beyond its reach of 1.039 m",
+        ),
     ],
 )
 def test_execute_errors_name_their_cause(pushing, tmp_path, capsys, argv, message):
