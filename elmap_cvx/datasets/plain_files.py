@@ -31,18 +31,48 @@ def _split(line: str, delimiter: str | None) -> list[str]:
     return [f.strip() for f in (line.split(delimiter) if delimiter else line.split())]
 
 
-#: a time column's name: t or time (any case), optionally with a unit in brackets, "t [s]", "Time (s)"
-_TIME_NAME = re.compile(r"(t|time)\s*(\[[^\]]*\]|\([^)]*\))?", re.IGNORECASE)
+#: a time-like name: t or time (any case), optionally with a unit in brackets, "t [s]", "Time (ms)", "T [K]"
+_TIME_NAME = re.compile(r"(?:t|time)\s*(?:\[([^\]]*)\]|\(([^)]*)\))?", re.IGNORECASE)
+#: the units read as seconds (any case); "" is no unit or empty brackets
+_SECONDS = frozenset({"", "s", "sec", "second", "seconds"})
+
+
+def _time_column(p: Path, header: list[str]) -> bool:
+    """Whether the first column gives the times; a time-like name that cannot be read as seconds is refused.
+
+    Only seconds are read (no unit, ``s``, ``sec``, ``second``, ``seconds``): a column ``time (ms)`` taken
+    as seconds would make every duration 1000 times too long, and ``T [K]`` (a temperature) would lose a
+    coordinate without a word. Neither is converted or guessed: the message says what to change. A time-like
+    name in a later column is refused too (read as a coordinate, the fit would silently gain a dimension).
+    """
+    names = [name.strip("\"'").strip() for name in header]
+    for j, name in enumerate(names[1:], start=2):
+        if _TIME_NAME.fullmatch(name):
+            raise ValueError(
+                f"{p}: column {j} {name!r} is named like a time column, but only the first column can give "
+                "the times: put it first, or rename it if it is not a time"
+            )
+    match = _TIME_NAME.fullmatch(names[0])
+    if match is None:
+        return False
+    unit = (match.group(1) or match.group(2) or "").strip().lower()
+    if unit not in _SECONDS:
+        raise ValueError(
+            f"{p}: time column {names[0]!r}: give the times in seconds (a header t, t [s] or time (s)); "
+            f"unit {unit!r} is not read, and a column that is not a time needs another name"
+        )
+    return True
 
 
 @named_read_errors("CSV")
 def _load_csv(p: Path) -> list[Demonstration]:
     """One demonstration from a text table (:func:`read_table`): one sample a row, one coordinate a
-    column; if the header's first name is ``t`` or ``time`` (any case, quoted or not, optionally with a unit
-    in brackets: ``t [s]``, ``Time (s)``) that column gives the times [s]."""
+    column; if the header's first name is ``t`` or ``time`` (any case, quoted or not, optionally with the
+    unit seconds in brackets: ``t [s]``, ``Time (sec)``) that column gives the times [s]. Another unit
+    (``time (ms)``, ``T [K]``) or a time-like name in a later column is a ValueError (:func:`_time_column`)."""
     header, data = read_table(p)
     times = None
-    if header is not None and _TIME_NAME.fullmatch(header[0].strip("\"'").strip()):
+    if header is not None and _time_column(p, header):
         times, data = data[:, 0], data[:, 1:]
         if data.shape[1] == 0:
             raise ValueError(f"{p}: only a time column, no coordinates")
@@ -74,7 +104,7 @@ def read_table(p: Path) -> tuple[list[str] | None, np.ndarray]:
         Not text, empty, ragged rows, a field that is not a number, NaN or inf.
     """
     try:
-        text = p.read_text().removeprefix("\ufeff")  # the byte-order mark of Excel's "CSV UTF-8"
+        text = p.read_text(encoding="utf-8-sig")  # utf-8, less the byte-order mark of Excel's "CSV UTF-8"
     except UnicodeDecodeError as exc:
         raise ValueError(f"{p}: not a text file ({exc})") from None
     rows = [
