@@ -101,6 +101,10 @@ def _cmd_execute(args: argparse.Namespace) -> int:
     try:
         demo = datasets.ur5e(args.input)[0]
     except ValueError as exc:  # (a missing file stays a FileNotFoundError: its message is clear)
+        # the hint only for a file that is no UR5e recording at all (datasets.ur5e's two messages for that); a
+        # recording with a content problem keeps its own message, which names what to mend
+        if "not a readable HDF5 file" not in str(exc) and "no demoN groups" not in str(exc):
+            raise
         raise ValueError(
             f"{exc} (execute takes a UR5e .h5 recording with demoN groups, as in ../shared/data/ur5e; "
             "elmap-cvx fit takes any demonstration file)"

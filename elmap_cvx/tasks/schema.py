@@ -391,10 +391,14 @@ def _parse_map(value: Any) -> MapSpec:
     stop = _string(t.get("stop", d.stop), _join(key, "stop"), STOP_RULES)
     tol = _number(t.get("tol", d.tol), _join(key, "tol"), minimum=0)
     if "tol" in t and stop != "movement":  # the only rule that reads it: refused rather than ignored
+        advice = (  # an orientation map has no movement rule (refused below): do not suggest it
+            'an orientation map has no stop = "movement" (it stops when the assignment is unchanged): leave tol out'
+            if orientations
+            else 'set stop = "movement", or leave tol out'
+        )
         raise TaskError(
             _join(key, "tol"),
-            f'is the node movement of stop = "movement", and the rule is stop = {show(stop)}: set '
-            'stop = "movement", or leave tol out',
+            f'is the node movement of stop = "movement", and the rule is stop = {show(stop)}: {advice}',
         )
     max_iter = _integer(t.get("max_iter", d.max_iter), _join(key, "max_iter"), minimum=1)
     assignment = _string(t.get("assignment", d.assignment), _join(key, "assignment"), ASSIGNMENTS)

@@ -1,0 +1,49 @@
+"""Defects a second review of the new-user audit's fixes found (2026-12-24): each test failed before its fix."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+
+from elmap_cvx.cli import main
+from elmap_cvx.tasks import Task, TaskError
+
+LASA = {"demonstrations": {"files": ["lasa:Angle"], "demos": [0]}}
+
+
+def test_map_tol_on_an_orientation_task_does_not_advise_the_refused_movement_rule():
+    with pytest.raises(TaskError) as info:
+        Task.from_dict({**LASA, "map": {"orientations": True, "tol": 1e-3}})
+    message = str(info.value)
+    assert "map.tol" in message and "leave tol out" in message
+    assert 'set stop = "movement"' not in message
+    # without orientations the movement rule is still the advice
+    with pytest.raises(TaskError, match='set stop = "movement", or leave tol out'):
+        Task.from_dict({**LASA, "map": {"tol": 1e-3}})
+
+
+def _recording(path, pos_rot_rows: int) -> None:
+    T = 20
+    with h5py.File(path, "w") as h5:
+        g = h5.create_group("demo0")
+        g.create_dataset("tf_info/pos_rot_data", data=np.zeros((pos_rot_rows, T)))
+        g.create_dataset("time_info/time_data", data=np.vstack([np.arange(T), np.zeros(T)]))
+
+
+def test_execute_keeps_a_recordings_own_message_without_the_not_a_recording_hint(tmp_path, capsys):
+    src = tmp_path / "bad.h5"
+    _recording(src, pos_rot_rows=6)  # a UR5e recording whose pose rows are short: a content problem
+    assert main(["execute", str(src)]) == 2
+    err = capsys.readouterr().err
+    assert "tf_info/pos_rot_data must be (7, T), got (6, 20)" in err
+    assert "execute takes a UR5e .h5 recording" not in err
+
+
+def test_execute_still_says_what_it_takes_for_an_hdf5_file_without_demo_groups(tmp_path, capsys):
+    src = tmp_path / "other.h5"
+    with h5py.File(src, "w") as h5:
+        h5.create_dataset("x", data=np.zeros(3))
+    assert main(["execute", str(src)]) == 2
+    err = capsys.readouterr().err
+    assert "no demoN groups" in err and "execute takes a UR5e .h5 recording" in err
