@@ -50,7 +50,9 @@ def load(source: PathLike, **kwargs: Any) -> list[Demonstration]:
     * ``.h5`` / ``.hdf5`` -> :func:`ur5e` if it has ``demoN/tf_info``, :func:`writing` if it has a
       ``normalized``/``smoothed``/``unsmoothed`` group; ``kwargs`` go to that loader.
     * ``.csv`` -> one demonstration, one sample a row (optional header; a first column named ``t``
-      or ``time``, any case, quoted or not, optionally with a unit as in ``t [s]``, gives the times in seconds).
+      or ``time``, any case, quoted or not, optionally with the unit seconds as in ``t [s]`` or ``time (sec)``,
+      gives the times in seconds; another unit, as in ``time (ms)``, or a ``t``/``time`` name in a later column
+      is a ValueError).
     * ``.npy`` -> (T, d): one demonstration, (m, T, d): m demonstrations.
     * ``.npz`` -> one demonstration per array, keys in natural order; an array named ``t`` or
       ``times`` gives the times of a single-demonstration file.
