@@ -47,3 +47,20 @@ def test_execute_still_says_what_it_takes_for_an_hdf5_file_without_demo_groups(t
     assert main(["execute", str(src)]) == 2
     err = capsys.readouterr().err
     assert "no demoN groups" in err and "execute takes a UR5e .h5 recording" in err
+
+
+@pytest.mark.parametrize("soft", ["no", "False", 0, 1, None, np.array([True])])
+def test_via_point_soft_must_be_a_boolean(soft):
+    # ViaPoint(soft="no") was truthy, so the via-point became soft (heavy-weight data, met only approximately)
+    from elmap_cvx.constraints import ViaPoint
+
+    with pytest.raises(ValueError, match="ViaPoint: soft must be True or False"):
+        ViaPoint([0.0, 0.0], node=0, soft=soft)
+
+
+def test_via_point_soft_accepts_numpy_booleans_as_python_ones():
+    from elmap_cvx.constraints import ViaPoint
+
+    via = ViaPoint([0.0, 0.0], node=0, soft=np.bool_(True))
+    assert via.soft is True and via == ViaPoint([0.0, 0.0], node=0, soft=True)
+    assert ViaPoint([0.0, 0.0], node=0, soft=np.False_).soft is False

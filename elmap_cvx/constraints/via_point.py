@@ -42,6 +42,9 @@ class ViaPoint:
             if phase > 1.0:
                 raise ValueError(f"ViaPoint: phase must be a number in [0, 1], got {self.phase!r}")
         object.__setattr__(self, "radius", checked_number(self.radius, "ViaPoint: radius"))
+        if not isinstance(self.soft, (bool, np.bool_)):  # soft="no" was truthy: a soft via-point
+            raise ValueError(f"ViaPoint: soft must be True or False, got {self.soft!r}")
+        object.__setattr__(self, "soft", bool(self.soft))
         if self.weight is not None:
             if not self.soft:
                 raise ValueError("ViaPoint: weight only applies to soft constraints (soft=True)")
