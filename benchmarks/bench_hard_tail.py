@@ -10,9 +10,10 @@ For each shape (N = 100, lambda = 0.01, mu = 0.001, curvature weights, as in ben
 * ``plain``: ``fit`` from the published start (the distance rule on the interleaved data G): I_p
   iterations, energy E_p.
 * annealed starts: deterministic annealing (Rose, Proc. IEEE 86(11), 1998) of the data term. The E-step
-  gives every point to its K = 24 nearest nodes with Gaussian responsibilities
-  r_ji = exp(-|g_j - y_i|^2 / (2 sigma^2)) / sum_k exp(-|g_j - y_k|^2 / (2 sigma^2)) (the 25th node is at
-  least 6 sigma away at the widest sigma here, so the truncation is below round-off). The soft M-step
+  gives every point to every node with Gaussian responsibilities
+  r_ji = exp(-|g_j - y_i|^2 / (2 sigma^2)) / sum_k exp(-|g_j - y_k|^2 / (2 sigma^2)) (no truncation: with
+  the 24 nearest nodes only, up to 0.8 % of a point's weight was dropped at sigma = 2 spacings, and a
+  truncated free energy is not smooth). The soft M-step
   solves the usual banded system with V_ii = sum_j w_j r_ji and C_i = sum_j w_j r_ji g_j. Both descend the
   free energy F_sigma(Y) = -(2 sigma^2 / b) sum_j w_j log sum_i exp(-|g_j - y_i|^2 / (2 sigma^2)) + U_E + U_G
   [data units^2], which tends to the elastic-map energy as sigma -> 0. Stages sigma = f h, h = the mean
@@ -28,7 +29,8 @@ For each shape (N = 100, lambda = 0.01, mu = 0.001, curvature weights, as in ben
   Then ``fit(init=that map)`` runs the hard tail to the published rule: I_t iterations, energy E_t.
 
 Work is counted in passes over the data: every E-step (plain, soft, or a candidate's energy) is one
-pass, so ``fit``'s I_p iterations are I_p + 1 passes and a method's are its soft passes plus the tail's.
+pass, and so is every gradient-and-Hessian assembly of Newton's method. So ``fit``'s I_p iterations are
+I_p + 1 passes, and a method's are its soft passes plus the tail's.
 Reported: passes and their ratio to plain EM's, the tail alone against I_p (what a method could reach
 if everything before its hard tail were free), and E_t against E_p.
 
@@ -45,8 +47,6 @@ import statistics
 from pathlib import Path
 
 import numpy as np
-from scipy import sparse
-from scipy.spatial import cKDTree
 from scipy.special import logsumexp
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
@@ -62,7 +62,6 @@ from elmap_cvx.solvers.banded import banded_solve
 
 N, LAM, MU = 100, 0.01, 0.001
 SETTINGS = dict(n_nodes=N, lam=LAM, mu=MU, init="distance", weights="curvature")
-K_NEAREST = 24
 MOVE_TOL = 1e-3  # of h
 MAX_CYCLES = 300  # per stage
 MAX_STEP = 16.0
@@ -86,21 +85,19 @@ class SoftProblem:
         self.steps = 0
 
     def e_step(self, Y: np.ndarray, sigma: float) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-        """F_sigma(Y); the K nearest nodes of every point (M, K), their responsibilities and distances."""
+        """F_sigma(Y); the node indices (M, N), the responsibilities (M, N) and the distances (M, N)."""
         self.passes += 1
-        dist, idx = cKDTree(Y).query(self.G, k=min(K_NEAREST, N))
+        dist = np.sqrt(np.sum((self.G[:, None, :] - Y[None, :, :]) ** 2, axis=2))  # (M, N): every node
+        idx = np.broadcast_to(np.arange(N), dist.shape)
         z = -(dist * dist) / (2.0 * sigma * sigma)
         lse = logsumexp(z, axis=1)
         F = float(self.w @ (-2.0 * sigma * sigma * lse)) / self.b + self.emap.internal_energy(Y)
         return F, idx, np.exp(z - lse[:, None]), dist
 
     def shares(self, idx: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """V (N,) and C (N, d) of the soft assignment."""
-        wr = (self.w[:, None] * r).ravel()
-        flat = idx.ravel()
-        V = np.bincount(flat, wr, N)
-        C = np.column_stack([np.bincount(flat, wr * np.repeat(g, idx.shape[1]), N) for g in self.G.T])
-        return V, C
+        """V (N,) and C (N, d) of the soft assignment (``idx`` is every node for every point)."""
+        wr = self.w[:, None] * r
+        return wr.sum(axis=0), wr.T @ self.G
 
     def m_step(self, idx: np.ndarray, r: np.ndarray) -> np.ndarray:
         """The nodes minimising the soft upper bound: (diag(V) / b + E + S) Y = C / b."""
@@ -115,27 +112,18 @@ class SoftProblem:
         grad_i = (2/b) sum_j w_j r_ji u_ji + 2 (K Y)_i;
         H_ik = (2/b) [delta_ik (V_i I - sigma^-2 sum_j w_j r_ji u_ji u_ji^T) + sigma^-2 sum_j w_j r_ji r_jk u_ji u_jk^T]
         + 2 K_ik I."""
+        self.passes += 1  # a pass over the data, as an E-step
         M, d = self.G.shape
-        k = idx.shape[1]
-        U = Y[idx] - self.G[:, None, :]  # (M, k, d)
+        U = Y[None, :, :] - self.G[:, None, :]  # (M, N, d)
         wr = self.w[:, None] * r
-        grad = np.zeros((N, d))
-        np.add.at(grad, idx, wr[:, :, None] * U)
-        grad = (2.0 / self.b) * grad + 2.0 * self.K @ Y
-        V, _ = self.shares(idx, r)
-        diag = np.zeros((N, d, d))
-        np.add.at(diag, idx, wr[:, :, None, None] * U[:, :, :, None] * U[:, :, None, :])
-        blocks = V[:, None, None] * np.eye(d) - diag / sigma**2
-        H = np.zeros((N * d, N * d))
-        for c1 in range(d):
-            for c2 in range(d):
-                H[c1::d, c2::d][np.arange(N), np.arange(N)] += (2.0 / self.b) * blocks[:, c1, c2]
-        # the cross term as W^T W, W (M, N d) sparse with w_j^1/2 r_ji u_ji in the columns of node i
-        vals = (np.sqrt(self.w)[:, None, None] * r[:, :, None] * U).ravel()
-        rows = np.repeat(np.arange(M), k * d)
-        cols = (idx[:, :, None] * d + np.arange(d)).ravel()
-        W = sparse.csr_matrix((vals, (rows, cols)), shape=(M, N * d))
-        H += (2.0 / self.b) / sigma**2 * (W.T @ W).toarray()
+        V, C = self.shares(idx, r)
+        grad = (2.0 / self.b) * (V[:, None] * Y - C) + 2.0 * self.K @ Y
+        blocks = V[:, None, None] * np.eye(d) - np.einsum("ji,jia,jib->iab", wr, U, U) / sigma**2
+        H = np.zeros((N, d, N, d))
+        H[np.arange(N), :, np.arange(N), :] = (2.0 / self.b) * blocks
+        H = H.reshape(N * d, N * d)
+        W = (np.sqrt(self.w)[:, None, None] * r[:, :, None] * U).reshape(M, N * d)  # the cross term is W^T W
+        H += (2.0 / self.b) / sigma**2 * (W.T @ W)
         H += 2.0 * np.kron(self.K, np.eye(d))
         return grad.ravel(), H, V
 

@@ -77,7 +77,7 @@ over-relaxation in 91 and 87 (SQUAREM: 87 and 130), at 31 % and 18 % lower energ
 (benchmarks/results_acceleration.md, workload C; results_acceleration_cloud*.md).
 On the 7-demonstration fits the crawl is not the hard assignment itself: from the optimum of a
 deterministic annealing of the data term (Gaussian soft assignments, sigma lowered to 0.25 node spacings)
-the published rule ends in a median of 5 iterations, at 1.7 % lower energy. But reaching that optimum
+the published rule ends in a median of 4-5 iterations, at 1.7 % lower energy. But reaching that optimum
 costs more passes over the data than plain EM, even by damped Newton on the smoothed energy
 (benchmarks/bench_hard_tail.py, results_hard_tail.md).
 
