@@ -207,6 +207,14 @@ def test_one_field_changed_gives_unequal(cls, field, base, change):
     assert a not in [b] and b in [a, b]
 
 
+@pytest.mark.parametrize("cls, field, base, change", VARIANTS, ids=[f"{v[0].__name__}.{v[1]}" for v in VARIANTS])
+def test_one_field_changed_gives_another_hash(cls, field, base, change):
+    # not required by the hash contract, but a hash that ignores a field (or every field) puts all the
+    # variants of a constraint in one bucket of a set or dict; over Python's tuple hash a collision here is
+    # a 2^-64 event
+    assert hash(cls(**base)) != hash(cls(**{**base, **change}))
+
+
 @pytest.mark.parametrize("cls", list(BASES), ids=lambda c: c.__name__)
 def test_equal_arguments_give_equal_objects_with_equal_hashes(cls):
     a, b = cls(**BASES[cls]), cls(**copy.deepcopy(BASES[cls]))
