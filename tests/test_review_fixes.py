@@ -64,3 +64,21 @@ def test_via_point_soft_accepts_numpy_booleans_as_python_ones():
     via = ViaPoint([0.0, 0.0], node=0, soft=np.bool_(True))
     assert via.soft is True and via == ViaPoint([0.0, 0.0], node=0, soft=True)
     assert ViaPoint([0.0, 0.0], node=0, soft=np.False_).soft is False
+
+
+def test_beyond_reach_is_the_distance_to_the_first_joint_against_reach_plus_radius():
+    # one check for task files (robot_setup) and execute, which had each its own copy
+    from elmap_cvx import robot
+    from elmap_cvx.robot.guards import beyond_reach
+
+    arm = robot.UR5e()
+    centre, reach = arm.first_joint_position(), arm.reach
+    out = centre + np.array([reach + 0.1, 0.0, 0.0])
+    assert beyond_reach(arm, centre) is None
+    assert beyond_reach(arm, centre + np.array([0.0, reach, 0.0])) is None  # on the bound: not refused
+    assert beyond_reach(arm, out, radius=0.1) is None  # a ball via-point with a point in reach
+    why = beyond_reach(arm, out, radius=0.05)
+    assert why == (
+        f"{np.round(out, 4).tolist()} m is {reach + 0.1:.3f} m from the arm's first joint, "
+        f"beyond its reach of {reach:.3f} m"
+    )

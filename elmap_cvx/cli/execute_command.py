@@ -53,14 +53,12 @@ def _check_fit_numbers(args: argparse.Namespace) -> None:
 def _check_reach(model: RobotModel, labels: list[str], vias: list) -> None:
     """Every via-point within the arm's reach of its first joint, before the fit (as ``elmap-cvx check`` does
     for task files): a point out of reach would otherwise be found by IK only after EM, at a node near it."""
-    centre, reach = model.first_joint_position(), model.reach
+    from ..robot.guards import beyond_reach
+
     for label, via in zip(labels, vias):
-        dist = float(np.linalg.norm(via.position - centre))
-        if dist > reach:
-            raise ValueError(
-                f"{label} on node {via.node}: {np.round(via.position, 4).tolist()} m is {dist:.3f} m from the arm's "
-                f"first joint, beyond its reach of {reach:.3f} m"
-            )
+        why = beyond_reach(model, via.position, via.radius)
+        if why is not None:
+            raise ValueError(f"{label} on node {via.node}: {why}")
 
 
 def _cmd_execute(args: argparse.Namespace) -> int:
@@ -133,7 +131,8 @@ def _cmd_execute(args: argparse.Namespace) -> int:
     if not args.no_ends:
         labels = ["start of the recording"] + labels + ["end of the recording"]
     model = robot.RobotModel.from_urdf(args.urdf) if args.urdf else None
-    _check_reach(model or robot.UR5e(), labels, vias)
+    arm = model or robot.UR5e()  # for the checks before planning (plan gets model: None means the UR5e)
+    _check_reach(arm, labels, vias)
     q_start: str | np.ndarray | None
     if args.from_joints is None:
         q_start = "demonstration"
@@ -144,7 +143,7 @@ def _cmd_execute(args: argparse.Namespace) -> int:
         q_start = np.array(_floats(args.from_joints, n, "--from-joints"))
         from ..robot.pipeline import _within_limits  # the check plan() makes, here before the fit
 
-        _within_limits(model or robot.UR5e(), q_start, "--from-joints")
+        _within_limits(arm, q_start, "--from-joints")
     if args.retreat and q_start is None:
         raise ValueError("--retreat moves back to --from-joints; it cannot be 'none'")
     collision: Environment | CollisionChecker | None = None
@@ -161,7 +160,7 @@ def _cmd_execute(args: argparse.Namespace) -> int:
             print(f"collision check skipped: {args.urdf} has no <collision> geometry")
             collision = None
         elif model is not None or args.tool_length:
-            collision = CollisionChecker(model or robot.UR5e(), collision, tool_length=args.tool_length)
+            collision = CollisionChecker(arm, collision, tool_length=args.tool_length)
     elif args.obstacle or args.table_z is not None:
         raise ValueError("--obstacle/--table-z need the collision check (remove --no-collision-check)")
     orientation = None if args.orientation == "position-only" else args.orientation

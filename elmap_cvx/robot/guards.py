@@ -29,6 +29,7 @@ __all__ = [
     "via_point_refs",
     "name_via_point",
     "manipulability",
+    "beyond_reach",
 ]
 
 MAX_NODE_STEP = 0.5  # [rad]
@@ -190,3 +191,16 @@ def warn_singular(model, Q: np.ndarray, threshold: float, refs: Sequence[ViaPoin
             stacklevel=3,
         )
     return sv
+
+
+def beyond_reach(model, position, radius: float = 0.0) -> str | None:
+    """Why ``position`` [m] is out of the arm's reach, or None: the test |p - c| > reach + radius, with c the
+    first joint's origin and ``model.reach`` an upper bound on the distance from it to the tool [m] (so a point
+    it refuses is unreachable; a ball via-point of ``radius`` [m] only needs a point of the ball in reach)."""
+    dist = float(np.linalg.norm(np.asarray(position, dtype=float) - model.first_joint_position()))
+    if dist <= model.reach + radius:
+        return None
+    return (
+        f"{np.round(position, 4).tolist()} m is {dist:.3f} m from the arm's first joint, beyond its reach of "
+        f"{model.reach:.3f} m"
+    )

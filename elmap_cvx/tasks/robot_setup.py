@@ -443,17 +443,13 @@ def _build_robot(task: Task, ref: Demonstration, dim: int, objs, keys) -> tuple:
     else:
         orientation = None
     # reach of every via-point
-    centre, reach = model.first_joint_position(), model.reach
+    from ..robot.guards import beyond_reach
+
     for obj, key in zip(objs, keys):
         if isinstance(obj, ViaPoint):
-            dist = float(np.linalg.norm(obj.position - centre))
-            if dist > reach + obj.radius:
-                label = key if "(press" in key else f"{key}.position"
-                raise UnreachableError(
-                    label,
-                    f"{np.round(obj.position, 4).tolist()} m is {dist:.3f} m from the "
-                    f"arm's first joint, beyond its reach of {reach:.3f} m",
-                )
+            why = beyond_reach(model, obj.position, obj.radius)
+            if why is not None:
+                raise UnreachableError(key if "(press" in key else f"{key}.position", why)
     # a hard via-point inside the table or an obstacle: the tool would have to be there (cheap, before fitting)
     if spec.collision_check is not False:
         for obj, key in zip(objs, keys):
