@@ -279,9 +279,8 @@ def guarded(
     except ValueError:  # not the main thread: signals stay as they are
         pass
     try:
-        with (
-            warnings.catch_warnings()
-        ):  # warnings as one line in the command's words (--debug: Python's, with the place)
+        # warnings as one line in the command's words (--debug: Python's, with the place)
+        with warnings.catch_warnings():
             if not debug:
                 warnings.showwarning = _warning_line(prog, stderr)
             return command()
