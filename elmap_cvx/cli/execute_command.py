@@ -12,7 +12,7 @@ import numpy as np
 from .. import datasets
 from ..core.em import fit
 from ..tasks.atomic import AtomicBatch
-from .fit_command import check_onto, check_solver, em_options, em_summary
+from .fit_command import check_fit_numbers, check_onto, em_options, em_summary
 from .outputs import _check_outputs, _floats, _make_folders, _parse_point
 
 if TYPE_CHECKING:
@@ -35,19 +35,6 @@ def _check_robot_numbers(args: argparse.Namespace) -> None:
             raise ValueError(f"{option}: must be a finite number {relation} {low:g}, got {value:g}")
     if args.tool_down_within is not None and not 0.0 <= args.tool_down_within < 180.0:
         raise ValueError(f"--tool-down-within: must be an angle in [0, 180) degrees, got {args.tool_down_within:g}")
-
-
-def _check_fit_numbers(args: argparse.Namespace) -> None:
-    """``--nodes``, ``--lam``, ``--mu`` and ``--solver``, checked under their own names before the recording is
-    read (fit would name its arguments, ``n_nodes`` or ``lam``, after the loading)."""
-    if args.nodes < 2:
-        raise ValueError(f"--nodes: n_nodes must be at least 2, got {args.nodes}")
-    for flag in ("lam", "mu"):
-        value = getattr(args, flag)
-        if not (np.isfinite(value) and value >= 0):
-            raise ValueError(f"--{flag} must be a finite number >= 0, got {value}")
-    if args.solver is not None:
-        check_solver(args.solver)
 
 
 def _check_reach(model: RobotModel, labels: list[str], vias: list) -> None:
@@ -89,7 +76,7 @@ def _cmd_execute(args: argparse.Namespace) -> int:
                 raise ValueError(f"--payload must be in [0, 5] kg (the UR5e's rated payload), got {args.payload:g}")
             export_options["payload"] = args.payload
     options = em_options(args)
-    _check_fit_numbers(args)
+    check_fit_numbers(args)
     labelled: list[tuple[str, list[float]]] = []
     for k, v in enumerate(args.via):
         point = _parse_point(v)

@@ -257,17 +257,31 @@ def check_solver(name: str) -> None:
         raise ValueError(f"--solver: unknown solver {name!r}{hint}; installed: {', '.join(known)}")
 
 
-def _cmd_fit(args: argparse.Namespace) -> int:
-    _check_outputs(args, NODE_FORMATS)
+def check_fit_numbers(args: argparse.Namespace) -> None:
+    """``--nodes``, ``--lam``, ``--mu`` (None: the command's default) and ``--solver`` (None: the command
+    picks one), checked under their own names before any file is read (fit would name its arguments,
+    ``n_nodes`` or ``lam``, and only after the loading).
+
+    Raises
+    ------
+    ValueError
+        ``--nodes`` below 2, a negative or non-finite stiffness, or an unknown solver.
+    """
     if args.nodes < 2:
         raise ValueError(f"--nodes: n_nodes must be at least 2, got {args.nodes}")
-    if args.max_iter < 1:
-        raise ValueError(f"--max-iter: must be at least 1, got {args.max_iter}")
     for flag in ("lam", "mu"):
         value = getattr(args, flag)
         if value is not None and not (np.isfinite(value) and value >= 0):
             raise ValueError(f"--{flag} must be a finite number >= 0, got {value}")
-    check_solver(args.solver)
+    if args.solver is not None:
+        check_solver(args.solver)
+
+
+def _cmd_fit(args: argparse.Namespace) -> int:
+    _check_outputs(args, NODE_FORMATS)
+    check_fit_numbers(args)
+    if args.max_iter < 1:
+        raise ValueError(f"--max-iter: must be at least 1, got {args.max_iter}")
     energy_tol = _energy_tol(args)
     options = em_options(args)
     demos = _select(datasets.load(args.input), args.demos)
